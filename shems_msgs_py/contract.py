@@ -1,0 +1,80 @@
+"""Topic names, message types and QoS profiles of the contract (see ARCHITECTURE.md)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Qos:
+    """A QoS profile in plain terms (mapped to rclpy in the nodes, to rosbag2 YAML in the log)."""
+
+    depth: int
+    reliable: bool = True
+    transient_local: bool = False
+
+
+#: Data topics: reliable so that lockstep and the recorder lose nothing; depth covers >1 s at 1 kHz
+#: of back-log. A reliable, volatile publisher matches the default QoS of ``ros2 topic echo``.
+DATA_QOS = Qos(depth=2000)
+#: Latched topics (run information, status): late joiners such as the recorder get the last value.
+LATCHED_QOS = Qos(depth=1, transient_local=True)
+
+CLOCK = "/clock"
+MOUNT_STATE = "/shems/mount_state"
+BODY_ACCEL = "/shems/body_accel"
+EXCITATION = "/shems/excitation"
+DAMPING_CMD = "/shems/damping_cmd"
+RUN_INFO = "/shems/run_info"
+STATUS = "/shems/status"
+
+FLOAT64_MULTI_ARRAY = "std_msgs/msg/Float64MultiArray"
+STRING = "std_msgs/msg/String"
+CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
+
+#: topic -> (ROS type name, QoS)
+TOPICS: dict[str, tuple[str, Qos]] = {
+    CLOCK: (CLOCK_TYPE, DATA_QOS),
+    MOUNT_STATE: (FLOAT64_MULTI_ARRAY, DATA_QOS),
+    BODY_ACCEL: (FLOAT64_MULTI_ARRAY, DATA_QOS),
+    EXCITATION: (FLOAT64_MULTI_ARRAY, DATA_QOS),
+    DAMPING_CMD: (FLOAT64_MULTI_ARRAY, DATA_QOS),
+    RUN_INFO: (STRING, LATCHED_QOS),
+    STATUS: (STRING, LATCHED_QOS),
+}
+
+#: Full ros2msg definitions (dependencies appended the way rosbag2 stores them).
+_SEPARATOR = "=" * 80 + "\n"
+MESSAGE_DEFINITIONS: dict[str, str] = {
+    FLOAT64_MULTI_ARRAY: (
+        "# Please look at the MultiArrayLayout message definition for\n"
+        "# documentation on all multiarrays.\n\n"
+        "MultiArrayLayout  layout        # specification of data layout\n"
+        "float64[]         data          # array of data\n"
+        + _SEPARATOR + "MSG: std_msgs/MultiArrayLayout\n"
+        "MultiArrayDimension[] dim # Array of dimension properties\n"
+        "uint32 data_offset        # padding elements at front of data\n"
+        + _SEPARATOR + "MSG: std_msgs/MultiArrayDimension\n"
+        "string label   # label of given dimension\n"
+        "uint32 size    # size of given dimension (in type units)\n"
+        "uint32 stride  # stride of given dimension\n"
+    ),
+    STRING: "string data\n",
+    CLOCK_TYPE: (
+        "# This message communicates the current time.\n"
+        "builtin_interfaces/Time clock\n"
+        + _SEPARATOR + "MSG: builtin_interfaces/Time\n"
+        "int32 sec\n"
+        "uint32 nanosec\n"
+    ),
+}
+
+
+def rosbag2_qos_yaml(qos: Qos) -> str:
+    """``offered_qos_profiles`` channel metadata in rosbag2's YAML layout (numeric enums)."""
+    zero = "{sec: 0, nsec: 0}"
+    return (
+        f"- history: 1\n  depth: {qos.depth}\n  reliability: {1 if qos.reliable else 2}\n"
+        f"  durability: {1 if qos.transient_local else 2}\n  deadline: {zero}\n  lifespan: {zero}\n"
+        f"  liveliness: 1\n  liveliness_lease_duration: {zero}\n  avoid_ros_namespace_conventions: false\n"
+    )

@@ -1,0 +1,150 @@
+"""Typed samples of the contract topics and their codecs to and from CDR bytes.
+
+Every Float64MultiArray of the contract starts with ``step`` (control step index k) and ``t``
+(simulation time, s); ``layout.dim`` lists the fields in order, one dimension per field with its label
+and element count (stride = size), so ``ros2 topic echo`` shows what each number is. The array is the
+concatenation of the fields. Decoding checks labels, sizes and finiteness and raises
+:class:`SampleError` naming the problem.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from . import cdr
+
+
+class SampleError(ValueError):
+    """A message that does not fit the contract (layout, length, NaN/inf, step)."""
+
+
+class ArrayCodec:
+    """Codec of one Float64MultiArray layout: ``fields`` is a sequence of ``(label, size)``."""
+
+    def __init__(self, fields: tuple[tuple[str, int], ...]) -> None:
+        self.fields = fields
+        self.dims = [(label, size, size) for label, size in fields]
+        self.size = sum(size for _, size in fields)
+        self._layout = cdr.encode_layout(self.dims)
+
+    def encode(self, values: np.ndarray) -> bytes:
+        """CDR bytes of ``values`` (shape (size,))."""
+        if values.shape != (self.size,):
+            raise SampleError(f"expected {self.size} values, got shape {values.shape}")
+        return cdr.encode_float64_array(self._layout, values)
+
+    def decode(self, buf: bytes) -> np.ndarray:
+        """Validated values of a message."""
+        try:
+            dims, data = cdr.decode_float64_array(buf)
+        except cdr.CdrError as exc:
+            raise SampleError(f"malformed message: {exc}") from None
+        if data.size != self.size:
+            raise SampleError(f"wrong length: {data.size} values, expected {self.size}")
+        if [(d[0], d[1]) for d in dims] != [tuple(f) for f in self.fields]:
+            got = ", ".join(f"{d[0]}[{d[1]}]" for d in dims) or "none"
+            raise SampleError(f"unexpected layout: {got}")
+        if not np.all(np.isfinite(data)):
+            bad = [label for (label, _), part in zip(self.fields, self._split(data)) if not np.all(np.isfinite(part))]
+            raise SampleError(f"non-finite value in {', '.join(bad)}")
+        step = data[0]
+        if step < 0 or step != math.floor(step):
+            raise SampleError(f"step must be a non-negative integer, got {step}")
+        return data
+
+    def _split(self, data: np.ndarray) -> list[np.ndarray]:
+        out, i = [], 0
+        for _, size in self.fields:
+            out.append(data[i : i + size])
+            i += size
+        return out
+
+
+@dataclass(frozen=True)
+class _Sample:
+    step: int  #: control step index k
+    t: float  #: simulation time, s
+
+    codec: ClassVar[ArrayCodec]
+
+    def values(self) -> np.ndarray:
+        raise NotImplementedError
+
+    def encode(self) -> bytes:
+        """CDR bytes of this sample as a std_msgs/Float64MultiArray."""
+        return self.codec.encode(self.values())
+
+    @classmethod
+    def decode(cls, buf: bytes):
+        """The sample in a CDR message; raises :class:`SampleError`."""
+        data = cls.codec.decode(buf)
+        parts = cls.codec._split(data)
+        return cls(int(parts[0][0]), float(parts[1][0]), *parts[2:])
+
+
+@dataclass(frozen=True)
+class MountState(_Sample):
+    """State of the four mounts at step k.
+
+    z_rel: relative displacement engine side minus body side, deviation from static equilibrium, m.
+    zdot_rel: relative velocity, m/s. zdot_engine: absolute vertical velocity of the engine-side
+    mount points, m/s (for skyhook laws).
+    """
+
+    z_rel: np.ndarray
+    zdot_rel: np.ndarray
+    zdot_engine: np.ndarray
+
+    codec: ClassVar[ArrayCodec] = ArrayCodec(
+        (("step", 1), ("t", 1), ("z_rel:1,2,3,4", 4), ("zdot_rel:1,2,3,4", 4), ("zdot_engine:1,2,3,4", 4))
+    )
+
+    def values(self) -> np.ndarray:
+        return np.concatenate(([self.step, self.t], self.z_rel, self.zdot_rel, self.zdot_engine))
+
+
+@dataclass(frozen=True)
+class BodyAccel(_Sample):
+    """Accelerations at step k: body (z_b'' m/s^2, phi'' rad/s^2 pitch, theta'' rad/s^2 roll) and engine
+    (z_e'', phi_e'', theta_e'')."""
+
+    body: np.ndarray
+    engine: np.ndarray
+
+    codec: ClassVar[ArrayCodec] = ArrayCodec(
+        (("step", 1), ("t", 1), ("body:z_b,phi,theta", 3), ("engine:z_e,phi_e,theta_e", 3))
+    )
+
+    def values(self) -> np.ndarray:
+        return np.concatenate(([self.step, self.t], self.body, self.engine))
+
+
+@dataclass(frozen=True)
+class ExcitationSample(_Sample):
+    """Inputs at step k: road heights at FL, FR, RL, RR (m); engine F_ez (N), M_ex roll, M_ey pitch (N m)."""
+
+    road: np.ndarray
+    engine: np.ndarray
+
+    codec: ClassVar[ArrayCodec] = ArrayCodec(
+        (("step", 1), ("t", 1), ("road:fl,fr,rl,rr", 4), ("engine:F_ez,M_ex,M_ey", 3))
+    )
+
+    def values(self) -> np.ndarray:
+        return np.concatenate(([self.step, self.t], self.road, self.engine))
+
+
+@dataclass(frozen=True)
+class DampingCommand(_Sample):
+    """Semi-active damping c_semi of mounts 1..4 (N s/m), answering the mount state of ``step``."""
+
+    c_semi: np.ndarray
+
+    codec: ClassVar[ArrayCodec] = ArrayCodec((("step", 1), ("t", 1), ("c_semi:1,2,3,4", 4)))
+
+    def values(self) -> np.ndarray:
+        return np.concatenate(([self.step, self.t], self.c_semi))
