@@ -38,12 +38,17 @@ def encode_layout(dims: Sequence[tuple[str, int, int]], data_offset: int = 0) ->
     return _HEADER + bytes(body)
 
 
-def encode_float64_array(layout: bytes, data: np.ndarray) -> bytes:
-    """A Float64MultiArray from an encoded layout prefix and float64 data."""
+def float64_array_prefix(dims: Sequence[tuple[str, int, int]], count: int) -> bytes:
+    """Everything of a Float64MultiArray before its ``count`` float64 values (layout, length, padding)."""
+    layout = encode_layout(dims)
     offset = len(layout) - 4
-    head = _pad(offset, 4) + _U32.pack(data.size)
-    offset += len(head)
-    return layout + head + _pad(offset, 8) + np.ascontiguousarray(data, dtype="<f8").tobytes()
+    head = _pad(offset, 4) + _U32.pack(count)
+    return layout + head + _pad(offset + len(head), 8)
+
+
+def encode_float64_array(prefix: bytes, data: np.ndarray) -> bytes:
+    """A Float64MultiArray from its :func:`float64_array_prefix` and the float64 values."""
+    return prefix + np.ascontiguousarray(data, dtype="<f8").tobytes()
 
 
 def decode_float64_array(buf: bytes) -> tuple[list[tuple[str, int, int]], np.ndarray]:

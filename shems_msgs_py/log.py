@@ -20,6 +20,7 @@ from mcap.reader import NonSeekingReader
 from mcap.writer import CompressionType, Writer
 
 from . import cdr
+from .run_info import encode_json
 from .contract import MESSAGE_DEFINITIONS, RUN_INFO, STATUS, TOPICS, rosbag2_qos_yaml
 from .samples import BodyAccel, DampingCommand, ExcitationSample, MountState, SampleError
 
@@ -77,8 +78,16 @@ class LogWriter:
 
     def write_run_info(self, time_ns: int, info: dict[str, Any]) -> None:
         """Store the run information as the run_info channel and as a metadata record."""
-        text = json.dumps(info, sort_keys=True)
-        self.write(RUN_INFO, time_ns, cdr.encode_string(text))
+        self.write(RUN_INFO, time_ns, encode_json(info))
+        self.add_run_info_metadata(json.dumps(info, sort_keys=True))
+
+    def write_raw_run_info(self, time_ns: int, data: bytes) -> None:
+        """Store an already encoded run_info message (the recorder's path) and its metadata record."""
+        self.write(RUN_INFO, time_ns, data)
+        self.add_run_info_metadata(cdr.decode_string(data))
+
+    def add_run_info_metadata(self, text: str) -> None:
+        """The run information as the MCAP metadata record ``shems_run_info`` (key ``json``)."""
         self._writer.add_metadata(RUN_INFO_METADATA, {"json": text})
 
     def close(self) -> None:

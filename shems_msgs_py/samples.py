@@ -29,13 +29,13 @@ class ArrayCodec:
         self.fields = fields
         self.dims = [(label, size, size) for label, size in fields]
         self.size = sum(size for _, size in fields)
-        self._layout = cdr.encode_layout(self.dims)
+        self._prefix = cdr.float64_array_prefix(self.dims, self.size)
 
     def encode(self, values: np.ndarray) -> bytes:
         """CDR bytes of ``values`` (shape (size,))."""
         if values.shape != (self.size,):
             raise SampleError(f"expected {self.size} values, got shape {values.shape}")
-        return cdr.encode_float64_array(self._layout, values)
+        return cdr.encode_float64_array(self._prefix, values)
 
     def decode(self, buf: bytes) -> np.ndarray:
         """Validated values of a message."""

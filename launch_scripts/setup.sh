@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# Create .venv in the repository and install shems with the ROS 2 (Jazzy wheels), test and plot extras.
+# Idempotent: a second run only re-checks the editable install (fast).
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+venv="$root/.venv"
+stamp="$venv/.shems-installed"
+if [ ! -x "$venv/bin/python" ]; then
+  python3 -m venv "$venv"
+fi
+if [ ! -f "$stamp" ] || [ "$root/pyproject.toml" -nt "$stamp" ]; then
+  "$venv/bin/python" -m pip install --quiet --disable-pip-version-check --upgrade pip
+  "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -e "$root[ros,test,plot]"
+  touch "$stamp"
+fi
