@@ -51,7 +51,7 @@ class LogWriter:
     def __init__(self, path: str | Path, chunk_size: int = 256 * 1024) -> None:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._file: IO[bytes] = open(self.path, "wb", buffering=0)
+        self._file = _DirectFile(self.path)
         self._writer = Writer(self._file, chunk_size=chunk_size, compression=CompressionType.ZSTD)
         self._writer.start(profile="ros2", library="shems")
         self._channels: dict[str, int] = {}
@@ -104,6 +104,29 @@ class LogWriter:
         self.close()
 
 
+class _DirectFile:
+    """A write-only file that hands every write straight to the operating system (no user-space buffer),
+    so a killed process loses nothing the MCAP writer has already written out."""
+
+    def __init__(self, path: Path) -> None:
+        self._raw: IO[bytes] = open(path, "wb", buffering=0)
+
+    def write(self, data: bytes) -> int:
+        view = memoryview(data)
+        while view:
+            view = view[self._raw.write(view):]
+        return len(data)
+
+    def tell(self) -> int:
+        return self._raw.tell()
+
+    def flush(self) -> None:
+        pass
+
+    def close(self) -> None:
+        self._raw.close()
+
+
 @dataclass
 class LogContent:
     """Everything read from a log.
@@ -142,7 +165,7 @@ def iter_raw(path: str | Path, problems: list[str] | None = None) -> Iterator[tu
         stream.seek(0)
         reader = NonSeekingReader(stream, validate_crcs=True)
         try:
-            for _schema, channel, message in reader.iter_messages():
+            for _schema, channel, message in reader.iter_messages(log_time_order=False):
                 yield channel.topic, message.log_time, message.data
         except (McapError, EOFError, ValueError, KeyError, OSError, struct.error) as exc:
             note = f"{path}: log is truncated or corrupt after the readable part ({type(exc).__name__}: {exc})"

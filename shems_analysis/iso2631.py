@@ -1,0 +1,115 @@
+"""ISO 2631-1 (Annex A, identical to ISO 8041) frequency weightings.
+
+Each weighting is the product of four second-order stages (angular frequencies w_i = 2 pi f_i):
+
+- band-limiting high-pass ``s^2 / (s^2 + w1 s / Q1 + w1^2)`` and low-pass ``w2^2 / (s^2 + w2 s / Q2 + w2^2)``
+  with ``Q1 = Q2 = 1/sqrt(2)``;
+- acceleration-velocity transition ``(1 + s / w3) / (1 + s / (Q4 w4) + s^2 / w4^2)``;
+- upward step ``(s^2 + w5 s / Q5 + w5^2) / (s^2 + w6 s / Q6 + w6^2)`` (unity at high frequency).
+
+A missing stage has its frequencies at infinity (gain 1). The time-domain filters are second-order
+sections from the bilinear transform, each stage pre-warped at its own characteristic frequency.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.signal
+
+INF = math.inf
+_Q_BUTTERWORTH = 1.0 / math.sqrt(2.0)
+
+
+@dataclass(frozen=True)
+class Weighting:
+    """Parameters of one ISO 2631-1 weighting (Hz and quality factors)."""
+
+    name: str
+    f1: float
+    f2: float
+    f3: float
+    f4: float
+    Q4: float
+    f5: float
+    Q5: float
+    f6: float
+    Q6: float
+
+
+WEIGHTINGS: dict[str, Weighting] = {
+    "Wk": Weighting("Wk", 0.4, 100.0, 12.5, 12.5, 0.63, 2.37, 0.91, 3.35, 0.91),  # vertical, z
+    "Wd": Weighting("Wd", 0.4, 100.0, 2.0, 2.0, 0.63, INF, 1.0, INF, 1.0),  # horizontal, x and y
+    "Wc": Weighting("Wc", 0.4, 100.0, 8.0, 8.0, 0.63, INF, 1.0, INF, 1.0),  # seat back, x
+    "We": Weighting("We", 0.4, 100.0, 1.0, 1.0, 0.63, INF, 1.0, INF, 1.0),  # rotational
+    "Wj": Weighting("Wj", 0.4, 100.0, INF, INF, 1.0, 3.75, 0.91, 5.32, 0.91),  # head, x
+    "Wf": Weighting("Wf", 0.08, 0.63, INF, 0.25, 0.86, 0.0625, 0.80, 0.10, 0.80),  # motion sickness
+}
+
+
+def _stages(w: Weighting) -> list[tuple[np.ndarray, np.ndarray, float]]:
+    """Analog stages as (b, a, prewarp angular frequency), coefficients in descending powers of s."""
+    two_pi = 2.0 * math.pi
+    w1, w2 = two_pi * w.f1, two_pi * w.f2
+    out = [
+        (np.array([1.0, 0.0, 0.0]), np.array([1.0, w1 / _Q_BUTTERWORTH, w1**2]), w1),
+        (np.array([0.0, 0.0, w2**2]), np.array([1.0, w2 / _Q_BUTTERWORTH, w2**2]), w2),
+    ]
+    if math.isfinite(w.f4):
+        w4 = two_pi * w.f4
+        b = np.array([0.0, 1.0 / (two_pi * w.f3), 1.0]) if math.isfinite(w.f3) else np.array([0.0, 0.0, 1.0])
+        out.append((b, np.array([1.0 / w4**2, 1.0 / (w.Q4 * w4), 1.0]), w4))
+    if math.isfinite(w.f5):
+        w5, w6 = two_pi * w.f5, two_pi * w.f6
+        out.append((np.array([1.0, w5 / w.Q5, w5**2]), np.array([1.0, w6 / w.Q6, w6**2]), math.sqrt(w5 * w6)))
+    return out
+
+
+def response(weighting: str, f: np.ndarray) -> np.ndarray:
+    """Complex analog response H(j 2 pi f) of a weighting at frequencies f (Hz)."""
+    s = 2j * math.pi * np.asarray(f, dtype=float)
+    h = np.ones_like(s)
+    for b, a, _ in _stages(WEIGHTINGS[weighting]):
+        h = h * np.polyval(b, s) / np.polyval(a, s)
+    return h
+
+
+def sos(weighting: str, fs: float) -> np.ndarray:
+    """Second-order sections (n, 6) of the weighting at sample rate ``fs`` (Hz)."""
+    sections = []
+    for b, a, w_c in _stages(WEIGHTINGS[weighting]):
+        if w_c / (2.0 * math.pi) >= 0.5 * fs:
+            raise ValueError(f"{weighting}: sample rate {fs} Hz too low for a stage at {w_c / (2 * math.pi):.1f} Hz")
+        fs_warped = w_c / (2.0 * math.tan(w_c / (2.0 * fs)))  # bilinear exact at w_c
+        bz, az = scipy.signal.bilinear(b, a, fs=fs_warped)
+        sections.append(np.concatenate([np.pad(bz, (3 - bz.size, 0)), np.pad(az, (3 - az.size, 0))]) / az[0])
+    return np.array(sections)
+
+
+class WeightingFilter:
+    """A weighting as a causal time-domain filter, usable chunk by chunk (state kept between calls).
+
+    Args:
+        weighting: 'Wk', 'Wd', 'Wc', 'We', 'Wj' or 'Wf'.
+        fs: sample rate, Hz.
+    """
+
+    def __init__(self, weighting: str, fs: float) -> None:
+        if weighting not in WEIGHTINGS:
+            raise ValueError(f"unknown weighting {weighting!r} (choose from {', '.join(WEIGHTINGS)})")
+        self.weighting = weighting
+        self.fs = fs
+        self.sos = sos(weighting, fs)
+        self._zi = np.zeros((self.sos.shape[0], 2))
+
+    def process(self, x: np.ndarray) -> np.ndarray:
+        """Weighted samples of the next chunk ``x`` (any length, including 1)."""
+        y, self._zi = scipy.signal.sosfilt(self.sos, np.asarray(x, dtype=float), zi=self._zi)
+        return y
+
+
+def weighted(x: np.ndarray, weighting: str, fs: float) -> np.ndarray:
+    """The whole signal ``x`` (sampled at fs, Hz) filtered by the weighting, from rest."""
+    return WeightingFilter(weighting, fs).process(x)
