@@ -18,8 +18,8 @@ from .rulebases import RULEBASES
 #: Default input scales of the fuzzy laws: 3 x the r.m.s. of the mount relative displacement and
 #: velocity in the passive default scenario (class C road, 76.6 km/h, 1780 rpm, 10 s, seed 1),
 #: averaged over the four mounts (measured with `shems-sim --law passive`, see tests/test_laws.py).
-Z_SCALE_DEFAULT = 3.0e-4  # m   (r.m.s. about 1.0e-4 m)
-V_SCALE_DEFAULT = 3.0e-2  # m/s (r.m.s. about 1.0e-2 m/s)
+Z_SCALE_DEFAULT = 1.8e-3  # m   (r.m.s. 5.95e-4 m; per mount 5.8e-4 .. 6.0e-4 m)
+V_SCALE_DEFAULT = 0.11  # m/s (r.m.s. 3.74e-2 m/s; per mount 3.66e-2 .. 3.78e-2 m/s)
 
 
 class LawError(ValueError):

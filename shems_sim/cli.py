@@ -29,7 +29,7 @@ def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="shems-sim", description=__doc__.split(":", 1)[1].strip())
     p.add_argument("--law", default="passive", choices=LAW_NAMES, help="damping law (default passive)")
     p.add_argument("--set", dest="settings", type=_setting, action="append", default=[], metavar="KEY=VALUE",
-                   help="law setting, e.g. --set z_scale=3e-4 --set c_constant=800")
+                   help="law setting, e.g. --set z_scale=1.8e-3 --set c_constant=800")
     p.add_argument("--params", metavar="FILE", help="YAML overriding the shipped vehicle/scenario defaults")
     p.add_argument("--duration", type=float, help="simulated time, s (default from the parameters: 10)")
     p.add_argument("--seed", type=int, help="road seed (default from the parameters: 1)")
