@@ -77,7 +77,7 @@ def load_body_series(path: str | Path) -> BodySeries:
     Raises:
         LogError: not a readable MCAP file. ReportError: no body acceleration channel or samples.
     """
-    content = read_log(path)
+    content = read_log(path, [BODY_ACCEL])
     samples = content.samples[BODY_ACCEL]
     if not content.counts.get(BODY_ACCEL):
         raise ReportError(f"{path}: no {BODY_ACCEL} messages in the log")

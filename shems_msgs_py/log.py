@@ -13,7 +13,7 @@ import struct
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import IO, Any, Iterator
+from typing import IO, Any, Iterable, Iterator
 
 from mcap.exceptions import McapError
 from mcap.reader import NonSeekingReader
@@ -175,14 +175,15 @@ def iter_raw(path: str | Path, problems: list[str] | None = None) -> Iterator[tu
                 problems.append(note)
 
 
-def read_log(path: str | Path) -> LogContent:
-    """Read and decode a whole log (see :class:`LogContent`)."""
+def read_log(path: str | Path, sample_topics: Iterable[str] | None = None) -> LogContent:
+    """Read a log (see :class:`LogContent`); decode only ``sample_topics`` of the array topics (all if None)."""
     content = LogContent(samples={topic: [] for topic in SAMPLE_TYPES})
+    wanted = set(SAMPLE_TYPES if sample_topics is None else sample_topics)
     problems: list[str] = []
     for topic, _time, data in iter_raw(path, problems):
         content.counts[topic] = content.counts.get(topic, 0) + 1
         try:
-            if topic in SAMPLE_TYPES:
+            if topic in wanted:
                 content.samples[topic].append(SAMPLE_TYPES[topic].decode(data))
             elif topic == RUN_INFO and content.run_info is None:
                 content.run_info = json.loads(cdr.decode_string(data))
