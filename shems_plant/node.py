@@ -1,0 +1,203 @@
+"""``shems-plant``: ROS 2 node ``shems_plant``, the vehicle plant in lockstep or real-time mode.
+
+Every vehicle and scenario parameter is a declared ROS parameter named ``group.key`` (as in
+defaults.yaml), so ``--ros-args --params-file`` takes the standard ROS YAML layout.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from collections import Counter
+
+import numpy as np
+import rclpy
+from rcl_interfaces.srv import GetParameters
+from rclpy.node import Node
+
+from shems_msgs_py import cdr
+from shems_msgs_py.contract import BODY_ACCEL, CLOCK, DAMPING_CMD, EXCITATION, MOUNT_STATE, RUN_INFO, STATUS
+from shems_msgs_py.ros_qos import message_class, qos_profile
+from shems_msgs_py.run_info import encode_json, run_info, status
+from shems_msgs_py.samples import DampingCommand, SampleError
+
+from .params import ParameterError, default_dict, flatten, from_dict, unflatten
+from .plant import Plant, check_damping
+
+NODE_PARAMETERS = {
+    "mode": "lockstep",  # lockstep | realtime
+    "command_timeout": 0.5,  # wall s to wait for the command of a step (lockstep)
+    "failsafe_damping": 0.0,  # N s/m applied when no valid command comes: the mount falls back to passive
+    "start_timeout": 30.0,  # wall s to wait for the controller
+}
+_LAW_PARAMETERS = ["law", "c_min", "c_max", "c_constant", "z_scale", "v_scale", "skyhook_mode", "c_sky"]
+
+
+class PlantNode(Node):
+    def __init__(self) -> None:
+        super().__init__("shems_plant")
+        flat = flatten(default_dict())
+        for name, value in {**flat, **NODE_PARAMETERS}.items():
+            self.declare_parameter(name, [float(v) for v in value] if isinstance(value, list) else value)
+        values = {name: self.get_parameter(name).value for name in flat}
+        values = {k: list(v) if not isinstance(v, (str, int, float, bool)) else v for k, v in values.items()}
+        self.params = from_dict(unflatten(values))
+        self.mode = self.get_parameter("mode").value
+        if self.mode not in ("lockstep", "realtime"):
+            raise ParameterError(f"mode: must be 'lockstep' or 'realtime', got {self.mode!r}")
+        self.command_timeout = float(self.get_parameter("command_timeout").value)
+        self.failsafe = np.full(4, float(self.get_parameter("failsafe_damping").value))
+        check_damping(self.failsafe, self.params.mounts.c_semi_min, self.params.mounts.c_semi_max)
+        self.plant = Plant(self.params)
+        self.counters = Counter(steps=0, commands=0, failsafe_steps=0, rejected=0)
+        self.ages: Counter = Counter()
+        self.latest: DampingCommand | None = None
+        self.pub = {topic: self.create_publisher(message_class(topic), topic, qos_profile(topic))
+                    for topic in (CLOCK, MOUNT_STATE, BODY_ACCEL, EXCITATION, RUN_INFO, STATUS)}
+        self.command_sub = self.create_subscription(message_class(DAMPING_CMD), DAMPING_CMD, self._on_command,
+                                                    qos_profile(DAMPING_CMD), raw=True)
+
+    # -- commands ---------------------------------------------------------------------------------
+    def _reject(self, reason: str) -> None:
+        self.counters["rejected"] += 1
+        self.get_logger().warning(f"damping command rejected: {reason} ({self.counters['rejected']} so far)",
+                                  throttle_duration_sec=1.0)
+
+    def _on_command(self, data: bytes) -> None:
+        try:
+            command = DampingCommand.decode(data)
+            check_damping(command.c_semi, self.params.mounts.c_semi_min, self.params.mounts.c_semi_max)
+        except (SampleError, ValueError) as exc:
+            return self._reject(str(exc))
+        k = self.plant.step
+        if command.step > k:
+            return self._reject(f"step {command.step} is from the future (plant at {k})")
+        if self.mode == "lockstep" and command.step < k:
+            return self._reject(f"step {command.step} is from the past (plant at {k})")
+        if self.latest is None or command.step >= self.latest.step:
+            self.latest = command
+
+    # -- run --------------------------------------------------------------------------------------
+    def _publish(self, topic: str, data: bytes) -> None:
+        self.pub[topic].publish(data)
+
+    def _status(self, state: str, **extra) -> None:
+        self._publish(STATUS, encode_json(status(state, self.plant.step, self.counters, mode=self.mode, **extra)))
+
+    def _law_info(self) -> dict:
+        client = self.create_client(GetParameters, "/shems_controller/get_parameters")
+        if not client.wait_for_service(timeout_sec=2.0):
+            return {"name": "unknown", "settings": {}}
+        future = client.call_async(GetParameters.Request(names=_LAW_PARAMETERS))
+        rclpy.spin_until_future_complete(self, future, timeout_sec=2.0)
+        if not future.done() or future.result() is None:
+            return {"name": "unknown", "settings": {}}
+        values = {}
+        for name, value in zip(_LAW_PARAMETERS, future.result().values):
+            values[name] = {1: value.bool_value, 2: value.integer_value, 3: value.double_value,
+                            4: value.string_value}.get(value.type)
+        return {"name": values.pop("law", "unknown"), "settings": values}
+
+    def wait_for_controller(self, timeout: float) -> bool:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if self.pub[MOUNT_STATE].get_subscription_count() > 0 and self.command_sub and \
+                    self.count_publishers(DAMPING_CMD) > 0:
+                return True
+            rclpy.spin_once(self, timeout_sec=0.05)
+        return False
+
+    def run(self) -> int:
+        start_timeout = float(self.get_parameter("start_timeout").value)
+        if not self.wait_for_controller(start_timeout):
+            self.get_logger().error(f"no controller on {MOUNT_STATE}/{DAMPING_CMD} within {start_timeout} s")
+            self._status("failed", reason="no controller")
+            return 1
+        info = run_info(self.params.to_dict(), self._law_info(), self.mode, node="shems_plant")
+        self._publish(RUN_INFO, encode_json(info))
+        self._status("running")
+        period = self.plant.control_period
+        wall_start = time.monotonic()
+        in_failsafe = False
+        while not self.plant.finished:
+            k, t_ns = self.plant.step, self.plant.time_ns
+            mount, body, excitation = self.plant.observe()
+            self._publish(CLOCK, cdr.encode_clock(t_ns))
+            self._publish(MOUNT_STATE, mount.encode())
+            self._publish(BODY_ACCEL, body.encode())
+            self._publish(EXCITATION, excitation.encode())
+            if self.mode == "lockstep":
+                command = self._await_command(k)
+            else:
+                command = self._latest_command(wall_start + (k + 1) * period)
+            if command is None:
+                c_semi = self.failsafe
+                self.counters["failsafe_steps"] += 1
+                if not in_failsafe:
+                    self.get_logger().warning(f"step {k}: no valid command, fail-safe damping {self.failsafe[0]} N s/m")
+                    self._status("running", event="failsafe_start")
+                in_failsafe = True
+            else:
+                c_semi = command.c_semi
+                self.counters["commands"] += 1
+                if in_failsafe:
+                    self.get_logger().info(f"step {k}: commands back")
+                    self._status("running", event="failsafe_end")
+                in_failsafe = False
+            self.plant.advance(c_semi)
+            self.counters["steps"] += 1
+        extra = {"command_age_steps": dict(sorted(self.ages.items()))} if self.mode == "realtime" else {}
+        self._status("finished", **extra)
+        self.get_logger().info(f"finished: {dict(self.counters)}")
+        return 0
+
+    def _await_command(self, k: int) -> DampingCommand | None:
+        deadline = time.monotonic() + self.command_timeout
+        while True:
+            if self.latest is not None and self.latest.step == k:
+                return self.latest
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                return None
+            rclpy.spin_once(self, timeout_sec=min(remaining, 0.05))
+
+    def _latest_command(self, tick: float) -> DampingCommand | None:
+        while True:
+            remaining = tick - time.monotonic()
+            rclpy.spin_once(self, timeout_sec=max(0.0, min(remaining, 0.01)))
+            if remaining <= 0:
+                break
+        if self.latest is None or self.plant.step - self.latest.step > max(1, math.ceil(
+                self.command_timeout / self.plant.control_period)):
+            return None
+        self.ages[self.plant.step - self.latest.step] += 1
+        return self.latest
+
+
+def main(argv: list[str] | None = None) -> int:
+    if argv is None and any(a in ("-h", "--help") for a in sys.argv[1:]):
+        print("shems-plant [--ros-args -p mode:=lockstep|realtime -p simulation.duration:=10.0 "
+              "--params-file FILE]\nROS 2 node shems_plant: the 10-DOF vehicle; parameters are those of "
+              "defaults.yaml as group.key,\nplus " + ", ".join(NODE_PARAMETERS) + ".")
+        return 0
+    rclpy.init(args=argv)
+    try:
+        node = PlantNode()
+    except (ParameterError, ValueError) as exc:
+        print(f"shems-plant: error: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    try:
+        code = node.run()
+        time.sleep(0.2)  # let the reliable writers hand the last samples over
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        code = 130
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())

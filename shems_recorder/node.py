@@ -1,0 +1,101 @@
+"""``shems-recorder``: ROS 2 node ``shems_recorder``, writes every contract topic to an MCAP log.
+
+Messages are taken serialized (no decode, no re-encode); log_time is the sample's simulation time
+(read from the array's ``t`` or the clock). Small chunks keep a killed recorder's loss under ~0.1 s.
+"""
+
+from __future__ import annotations
+
+import json
+import signal
+import struct
+import sys
+
+import rclpy
+from rclpy.node import Node
+
+from shems_msgs_py import cdr
+from shems_msgs_py.contract import CLOCK, RUN_INFO, STATUS, TOPICS
+from shems_msgs_py.log import LogWriter
+from shems_msgs_py.ros_qos import message_class, qos_profile
+
+#: Chunk size: ~0.1 s of data at 1 kHz.
+CHUNK_BYTES = 64 * 1024
+
+
+class RecorderNode(Node):
+    def __init__(self) -> None:
+        super().__init__("shems_recorder")
+        self.declare_parameter("output", "shems_run.mcap")
+        self.declare_parameter("control_period", 0.001)
+        path = self.get_parameter("output").value
+        self.period_ns = round(self.get_parameter("control_period").value * 1e9)
+        self.writer = LogWriter(path, chunk_size=CHUNK_BYTES)
+        self.last_ns = 0
+        self.finished = False
+        for topic in TOPICS:
+            self.create_subscription(message_class(topic), topic, lambda data, t=topic: self._on_message(t, data),
+                                     qos_profile(topic), raw=True)
+        self.get_logger().info(f"recording to {path}")
+
+    def _time_ns(self, topic: str, data: bytes) -> int:
+        if topic == CLOCK:
+            return cdr.decode_clock(data)
+        if topic in (RUN_INFO, STATUS):
+            return self.last_ns
+        # step is the first float64 of every contract array: the last 8 * n bytes hold the data
+        _dims, values = cdr.decode_float64_array(data)
+        return int(values[0]) * self.period_ns
+
+    def _on_message(self, topic: str, data: bytes) -> None:
+        try:
+            time_ns = self._time_ns(topic, data)
+        except (cdr.CdrError, struct.error, IndexError, ValueError) as exc:
+            self.get_logger().warning(f"{topic}: undecodable message recorded at the last time ({exc})",
+                                      throttle_duration_sec=1.0)
+            time_ns = self.last_ns
+        self.last_ns = max(self.last_ns, time_ns)
+        if topic == RUN_INFO:
+            self.writer.write_raw_run_info(time_ns, data)
+        else:
+            self.writer.write(topic, time_ns, data)
+        if topic == STATUS:
+            try:
+                state = json.loads(cdr.decode_string(data)).get("state")
+            except (cdr.CdrError, ValueError):
+                state = None
+            if state in ("finished", "failed"):
+                self.finished = True
+
+    def close(self) -> None:
+        self.writer.close()
+        self.get_logger().info(f"wrote {self.writer.count} messages to {self.writer.path}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    if argv is None and any(a in ("-h", "--help") for a in sys.argv[1:]):
+        print("shems-recorder [--ros-args -p output:=run.mcap]\n"
+              "ROS 2 node shems_recorder: records the shems contract topics to MCAP; stops on the plant's\n"
+              "finished/failed status, SIGINT or SIGTERM, closing the file cleanly.")
+        return 0
+    rclpy.init(args=argv)
+    node = RecorderNode()
+    stop = []
+    signal.signal(signal.SIGTERM, lambda *_: stop.append(True))
+    try:
+        while rclpy.ok() and not node.finished and not stop:
+            rclpy.spin_once(node, timeout_sec=0.1)
+        # drain what is still queued after the final status
+        for _ in range(20):
+            rclpy.spin_once(node, timeout_sec=0.025)
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+    finally:
+        node.close()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
