@@ -10,6 +10,7 @@ import json
 import signal
 import struct
 import sys
+import time
 
 import rclpy
 from rclpy.node import Node
@@ -33,6 +34,7 @@ class RecorderNode(Node):
         self.writer = LogWriter(path, chunk_size=CHUNK_BYTES)
         self.last_ns = 0
         self.finished = False
+        self.last_wall = time.monotonic()  #: wall time of the last message, s
         for topic in TOPICS:
             self.create_subscription(message_class(topic), topic, lambda data, t=topic: self._on_message(t, data),
                                      qos_profile(topic), raw=True)
@@ -55,6 +57,7 @@ class RecorderNode(Node):
                                       throttle_duration_sec=1.0)
             time_ns = self.last_ns
         self.last_ns = max(self.last_ns, time_ns)
+        self.last_wall = time.monotonic()
         if topic == RUN_INFO:
             self.writer.write_raw_run_info(time_ns, data)
         else:
@@ -85,9 +88,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         while rclpy.ok() and not node.finished and not stop:
             rclpy.spin_once(node, timeout_sec=0.1)
-        # drain what is still queued after the final status
-        for _ in range(20):
-            rclpy.spin_once(node, timeout_sec=0.025)
+        # drain what other topics still hold after the final status: until 0.5 s pass without a message
+        while not stop and time.monotonic() - node.last_wall < 0.5:
+            rclpy.spin_once(node, timeout_sec=0.05)
     except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
         pass
     finally:

@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# Start plant, controller and recorder as three ROS 2 processes on a fresh domain id, wait for the
+# plant to finish, let the recorder close, print shems-rms of the log.
+# Usage: run_distributed.sh [--law L] [--duration S] [--mode lockstep|realtime] [--out DIR] [--params FILE]
+# Uses a sourced ROS 2 install if there is one (ROS_DISTRO set), else the repository's .venv.
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+law=fuzzy9; duration=10.0; mode=lockstep; out="$root/runs/distributed"; params=""
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --law) law="$2"; shift 2 ;;
+    --duration) duration="$2"; shift 2 ;;
+    --mode) mode="$2"; shift 2 ;;
+    --out) out="$2"; shift 2 ;;
+    --params) params="$2"; shift 2 ;;
+    -h|--help) sed -n 2,5p "$0"; exit 0 ;;
+    *) echo "run_distributed.sh: unknown option $1" >&2; exit 2 ;;
+  esac
+done
+if [ -z "${ROS_DISTRO:-}" ]; then
+  "$root/launch_scripts/setup.sh"
+  export PATH="$root/.venv/bin:$PATH"
+fi
+export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( (RANDOM % 100) + 100 ))}"
+mkdir -p "$out"
+log="$out/${law}_${mode}.mcap"
+extra=()
+[ -n "$params" ] && extra=(--params-file "$params")
+pids=()
+cleanup() { for p in "${pids[@]}"; do kill -INT "$p" 2>/dev/null || true; done; wait 2>/dev/null || true; }
+trap 'cleanup; exit 130' INT TERM
+shems-recorder --ros-args -p output:="$log" >"$out/recorder.log" 2>&1 & pids+=($!)
+shems-controller --ros-args -p law:="$law" >"$out/controller.log" 2>&1 & pids+=($!)
+echo "domain $ROS_DOMAIN_ID: plant in $mode mode, law $law, $duration s -> $log"
+status=0
+shems-plant --ros-args -p mode:="$mode" -p simulation.duration:="$duration" "${extra[@]}" || status=$?
+wait "${pids[0]}" || true   # the recorder exits on the plant's finished status
+kill -INT "${pids[1]}" 2>/dev/null || true
+wait "${pids[1]}" 2>/dev/null || true
+trap - INT TERM
+[ "$status" -eq 0 ] || { echo "run_distributed.sh: plant exited with $status" >&2; exit "$status"; }
+shems-rms "$log"
