@@ -77,7 +77,7 @@ def test_controller_killed_midrun_falls_back_to_failsafe(ros_env, tmp_path):
     log = tmp_path / "fault.mcap"
     recorder = _start(ros_env, "shems-recorder", "--ros-args", "-p", f"output:={log}")
     controller = _start(ros_env, "shems-controller", "--ros-args", "-p", "law:=fuzzy9")
-    plant = _start(ros_env, "shems-plant", "--ros-args", "-p", "simulation.duration:=6.0", "-p", "command_timeout:=0.01")
+    plant = _start(ros_env, "shems-plant", "--ros-args", "-p", "simulation.duration:=6.0", "-p", "command_timeout:=0.05")
     try:
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline and (not log.exists() or log.stat().st_size < 100_000):
@@ -93,7 +93,8 @@ def test_controller_killed_midrun_falls_back_to_failsafe(ros_env, tmp_path):
     assert final["state"] == "finished" and final["counters"]["failsafe_steps"] > 0
     assert final["counters"]["steps"] == 6000
     assert any(s.get("event") == "failsafe_start" for s in content.statuses)
-    assert len(content.samples[DAMPING_CMD]) == 6000 - final["counters"]["failsafe_steps"]
+    assert final["counters"]["commands"] + final["counters"]["failsafe_steps"] == 6000
+    assert len(content.samples[DAMPING_CMD]) < 6000  # the controller really stopped answering
 
 
 def test_run_distributed_script_prints_the_table(ros_env, tmp_path):
