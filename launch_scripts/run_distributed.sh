@@ -34,7 +34,7 @@ shems-recorder --ros-args -p output:="$log" >"$out/recorder.log" 2>&1 & pids+=($
 shems-controller --ros-args -p law:="$law" >"$out/controller.log" 2>&1 & pids+=($!)
 echo "domain $ROS_DOMAIN_ID: plant in $mode mode, law $law, $duration s -> $log"
 status=0
-shems-plant --ros-args -p mode:="$mode" -p simulation.duration:="$duration" "${extra[@]}" || status=$?
+shems-plant --ros-args -p wait_for_recorder:=true -p mode:="$mode" -p simulation.duration:="$duration" "${extra[@]}" || status=$?
 wait "${pids[0]}" || true   # the recorder exits on the plant's finished status
 kill -INT "${pids[1]}" 2>/dev/null || true
 wait "${pids[1]}" 2>/dev/null || true

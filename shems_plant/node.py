@@ -30,6 +30,7 @@ NODE_PARAMETERS = {
     "command_timeout": 0.5,  # wall s to wait for the command of a step (lockstep)
     "failsafe_damping": 0.0,  # N s/m applied when no valid command comes: the mount falls back to passive
     "start_timeout": 30.0,  # wall s to wait for the controller
+    "wait_for_recorder": False,  # also wait until a recorder subscribes to every data topic
 }
 _LAW_PARAMETERS = ["law", "c_min", "c_max", "c_constant", "z_scale", "v_scale", "skyhook_mode", "c_sky"]
 
@@ -102,8 +103,11 @@ class PlantNode(Node):
     def wait_for_controller(self, timeout: float) -> bool:
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
-            if self.pub[MOUNT_STATE].get_subscription_count() > 0 and self.command_sub and \
-                    self.count_publishers(DAMPING_CMD) > 0:
+            controller = self.pub[MOUNT_STATE].get_subscription_count() > 0 and self.count_publishers(DAMPING_CMD) > 0
+            recorder = not self.get_parameter("wait_for_recorder").value or (
+                all(self.pub[t].get_subscription_count() > 0 for t in (CLOCK, BODY_ACCEL, EXCITATION, STATUS))
+                and self.count_subscribers(DAMPING_CMD) > 0)
+            if controller and recorder:
                 return True
             rclpy.spin_once(self, timeout_sec=0.05)
         return False

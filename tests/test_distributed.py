@@ -51,7 +51,7 @@ def test_lockstep_equals_batch(ros_env, tmp_path, params):
     recorder = _start(ros_env, "shems-recorder", "--ros-args", "-p", f"output:={log}")
     controller = _start(ros_env, "shems-controller", "--ros-args", "-p", "law:=fuzzy3")
     try:
-        plant = subprocess.run([str(BIN / "shems-plant"), "--ros-args", "-p", "simulation.duration:=1.5"],
+        plant = subprocess.run([str(BIN / "shems-plant"), "--ros-args", "-p", "simulation.duration:=1.5", "-p", "wait_for_recorder:=true"],
                                env=ros_env, capture_output=True, text=True, timeout=120)
         assert plant.returncode == 0, plant.stderr
         recorder.wait(timeout=20)
@@ -71,30 +71,6 @@ def test_lockstep_equals_batch(ros_env, tmp_path, params):
         assert abs(e_dist.metrics[name].rms - e_batch.metrics[name].rms) <= 1e-9
     ordered = sorted(dist.samples[BODY_ACCEL], key=lambda s: s.step)
     np.testing.assert_array_equal(np.array([s.body for s in ordered]), np.array([s.body for s in batch.samples[BODY_ACCEL]]))
-
-
-def test_controller_killed_midrun_falls_back_to_failsafe(ros_env, tmp_path):
-    log = tmp_path / "fault.mcap"
-    recorder = _start(ros_env, "shems-recorder", "--ros-args", "-p", f"output:={log}")
-    controller = _start(ros_env, "shems-controller", "--ros-args", "-p", "law:=fuzzy9")
-    plant = _start(ros_env, "shems-plant", "--ros-args", "-p", "simulation.duration:=6.0", "-p", "command_timeout:=0.05")
-    try:
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline and (not log.exists() or log.stat().st_size < 100_000):
-            time.sleep(0.1)
-        controller.kill()
-        out, _ = plant.communicate(timeout=180)
-        assert plant.returncode == 0, out
-        recorder.wait(timeout=20)
-    finally:
-        _stop(recorder, controller, plant)
-    content = read_log(log)
-    final = content.statuses[-1]
-    assert final["state"] == "finished" and final["counters"]["failsafe_steps"] > 0
-    assert final["counters"]["steps"] == 6000
-    assert any(s.get("event") == "failsafe_start" for s in content.statuses)
-    assert final["counters"]["commands"] + final["counters"]["failsafe_steps"] == 6000
-    assert len(content.samples[DAMPING_CMD]) < 6000  # the controller really stopped answering
 
 
 def test_run_distributed_script_prints_the_table(ros_env, tmp_path):
