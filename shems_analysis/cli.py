@@ -28,22 +28,19 @@ def parser() -> argparse.ArgumentParser:
 
 def table(evaluations: list[Evaluation]) -> str:
     """The Table 3 layout: one row per log, then the decrease of each against the first in %."""
+    rows = [e.row() for e in evaluations]
+    names = [name for name, *_ in SIGNALS] + ["a_v"]
+    widths = (13, 17, 19, 7)
     head = f"{'law':28s} {'a_wb (m/s^2)':>13s} {'a_wphi (rad/s^2)':>17s} {'a_wtheta (rad/s^2)':>19s} {'a_v':>7s}"
     lines = [head, "-" * len(head)]
-    for e in evaluations:
-        r = e.row()
-        lines.append(f"{_LABELS.get(r['law'], r['law']):28s} {r['a_wb']:13.4f} {r['a_wphi']:17.4f} "
-                     f"{r['a_wtheta']:19.4f} {r['a_v']:7.4f}")
-    ref = evaluations[0].row()
-    for e in evaluations[1:]:
-        r = e.row()
-        name = f"decrease vs {ref['law']} (%)" if len(evaluations) > 2 else "decrease (%)"
-        lines.append(f"{(name + ' ' + r['law']) if len(evaluations) > 2 else name:28s} "
-                     + " ".join(f"{decrease_percent(ref[n], r[n]):{w}.2f}" for (n, *_), w in zip(SIGNALS, (13, 17, 19)))
-                     + f" {decrease_percent(ref['a_v'], r['a_v']):7.2f}")
-    first = evaluations[0].row()
-    lines.append(f"(ISO 2631-1 Wk / We weighted r.m.s.; class {first['road_class']} road, {first['speed_kmh']} km/h, "
-                 f"{first['rpm']} rpm, {first['duration_s']} s; comfort (a_v): {evaluations[0].comfort and evaluations[0].row()['comfort']})")
+    for r in rows:
+        lines.append(f"{_LABELS.get(r['law'], r['law']):28s} " + " ".join(f"{r[n]:{w}.4f}" for n, w in zip(names, widths)))
+    ref = rows[0]
+    for r in rows[1:]:
+        label = "decrease (%)" if len(rows) == 2 else f"decrease {r['law']} (%)"
+        lines.append(f"{label:28s} " + " ".join(f"{decrease_percent(ref[n], r[n]):{w}.2f}" for n, w in zip(names, widths)))
+    lines.append(f"(ISO 2631-1 Wk / We weighted r.m.s., decrease against {ref['law']}; class {ref['road_class']} road, "
+                 f"{ref['speed_kmh']} km/h, {ref['rpm']} rpm, {ref['duration_s']} s; comfort of {ref['law']} (a_v): {ref['comfort']})")
     return "\n".join(lines)
 
 

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from shems_msgs_py.contract import BODY_ACCEL
-from shems_msgs_py.log import LogError, read_log
+from shems_msgs_py.log import read_log
 
 from .iso2631 import weighted
 from .metrics import SignalMetrics, combined, comfort_bands, signal_metrics
@@ -120,5 +120,3 @@ def decrease_percent(reference: float, value: float) -> float:
     """Decrease of ``value`` against ``reference`` in % (positive = lower = better)."""
     return 100.0 * (reference - value) / reference
 
-
-__all__ = ["evaluate", "load_body_series", "decrease_percent", "Evaluation", "ReportError", "LogError", "SIGNALS"]

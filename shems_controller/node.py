@@ -8,14 +8,14 @@ import rclpy
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 
-from shems_msgs_py.contract import DAMPING_CMD, MOUNT_STATE
-from shems_msgs_py.ros_qos import message_class, qos_profile
+from shems_msgs_py.contract import CONTROLLER_NODE, DAMPING_CMD, MOUNT_STATE
+from shems_msgs_py.node import message_class, qos_profile
 from shems_msgs_py.samples import DampingCommand, MountState, SampleError
 from shems_plant.params import defaults
 
 from .laws import V_SCALE_DEFAULT, Z_SCALE_DEFAULT, LawError, make_law
 
-#: ROS parameters of the law and their defaults.
+#: ROS parameters of the law and their defaults (names shared with the plant through the contract).
 LAW_PARAMETERS = {
     "law": "fuzzy9",
     "c_min": None,  # from the vehicle defaults
@@ -40,7 +40,7 @@ def law_from(values: dict):
 
 class ControllerNode(Node):
     def __init__(self) -> None:
-        super().__init__("shems_controller")
+        super().__init__(CONTROLLER_NODE)
         mounts = defaults().mounts
         for name, value in LAW_PARAMETERS.items():
             self.declare_parameter(name, value if value is not None else

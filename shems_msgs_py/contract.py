@@ -32,6 +32,13 @@ FLOAT64_MULTI_ARRAY = "std_msgs/msg/Float64MultiArray"
 STRING = "std_msgs/msg/String"
 CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
 
+#: Node names, and the controller parameters that describe its law (the plant reads them through the
+#: controller's standard get_parameters service for the run information).
+PLANT_NODE = "shems_plant"
+CONTROLLER_NODE = "shems_controller"
+RECORDER_NODE = "shems_recorder"
+LAW_PARAMETER_NAMES = ("law", "c_min", "c_max", "c_constant", "z_scale", "v_scale", "skyhook_mode", "c_sky")
+
 #: topic -> (ROS type name, QoS)
 TOPICS: dict[str, tuple[str, Qos]] = {
     CLOCK: (CLOCK_TYPE, DATA_QOS),

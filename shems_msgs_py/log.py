@@ -179,8 +179,9 @@ def read_log(path: str | Path, sample_topics: Iterable[str] | None = None) -> Lo
     """Read a log (see :class:`LogContent`); decode only ``sample_topics`` of the array topics (all if None)."""
     content = LogContent(samples={topic: [] for topic in SAMPLE_TYPES})
     wanted = set(SAMPLE_TYPES if sample_topics is None else sample_topics)
+    damage: list[str] = []
     problems: list[str] = []
-    for topic, _time, data in iter_raw(path, problems):
+    for topic, _time, data in iter_raw(path, damage):
         content.counts[topic] = content.counts.get(topic, 0) + 1
         try:
             if topic in wanted:
@@ -191,6 +192,6 @@ def read_log(path: str | Path, sample_topics: Iterable[str] | None = None) -> Lo
                 content.statuses.append(json.loads(cdr.decode_string(data)))
         except (SampleError, cdr.CdrError, ValueError) as exc:
             problems.append(f"{topic}: undecodable message skipped ({exc})")
-    content.warnings = problems
-    content.complete = not any("truncated" in p for p in problems)
+    content.warnings = damage + problems
+    content.complete = not damage
     return content

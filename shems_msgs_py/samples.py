@@ -10,7 +10,7 @@ concatenation of the fields. Decoding checks labels, sizes and finiteness and ra
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import ClassVar
 
 import numpy as np
@@ -49,14 +49,15 @@ class ArrayCodec:
             got = ", ".join(f"{d[0]}[{d[1]}]" for d in dims) or "none"
             raise SampleError(f"unexpected layout: {got}")
         if not np.all(np.isfinite(data)):
-            bad = [label for (label, _), part in zip(self.fields, self._split(data)) if not np.all(np.isfinite(part))]
+            bad = [label for (label, _), part in zip(self.fields, self.split(data)) if not np.all(np.isfinite(part))]
             raise SampleError(f"non-finite value in {', '.join(bad)}")
         step = data[0]
         if step < 0 or step != math.floor(step):
             raise SampleError(f"step must be a non-negative integer, got {step}")
         return data
 
-    def _split(self, data: np.ndarray) -> list[np.ndarray]:
+    def split(self, data: np.ndarray) -> list[np.ndarray]:
+        """The values cut into the fields of the layout."""
         out, i = [], 0
         for _, size in self.fields:
             out.append(data[i : i + size])
@@ -72,7 +73,8 @@ class _Sample:
     codec: ClassVar[ArrayCodec]
 
     def values(self) -> np.ndarray:
-        raise NotImplementedError
+        """All fields concatenated in layout order: step, t, then the arrays."""
+        return np.concatenate([np.atleast_1d(getattr(self, f.name)) for f in fields(self)]).astype(float)
 
     def encode(self) -> bytes:
         """CDR bytes of this sample as a std_msgs/Float64MultiArray."""
@@ -82,7 +84,7 @@ class _Sample:
     def decode(cls, buf: bytes):
         """The sample in a CDR message; raises :class:`SampleError`."""
         data = cls.codec.decode(buf)
-        parts = cls.codec._split(data)
+        parts = cls.codec.split(data)
         return cls(int(parts[0][0]), float(parts[1][0]), *parts[2:])
 
 
@@ -103,9 +105,6 @@ class MountState(_Sample):
         (("step", 1), ("t", 1), ("z_rel:1,2,3,4", 4), ("zdot_rel:1,2,3,4", 4), ("zdot_engine:1,2,3,4", 4))
     )
 
-    def values(self) -> np.ndarray:
-        return np.concatenate(([self.step, self.t], self.z_rel, self.zdot_rel, self.zdot_engine))
-
 
 @dataclass(frozen=True)
 class BodyAccel(_Sample):
@@ -119,9 +118,6 @@ class BodyAccel(_Sample):
         (("step", 1), ("t", 1), ("body:z_b,phi,theta", 3), ("engine:z_e,phi_e,theta_e", 3))
     )
 
-    def values(self) -> np.ndarray:
-        return np.concatenate(([self.step, self.t], self.body, self.engine))
-
 
 @dataclass(frozen=True)
 class ExcitationSample(_Sample):
@@ -134,9 +130,6 @@ class ExcitationSample(_Sample):
         (("step", 1), ("t", 1), ("road:fl,fr,rl,rr", 4), ("engine:F_ez,M_ex,M_ey", 3))
     )
 
-    def values(self) -> np.ndarray:
-        return np.concatenate(([self.step, self.t], self.road, self.engine))
-
 
 @dataclass(frozen=True)
 class DampingCommand(_Sample):
@@ -145,6 +138,3 @@ class DampingCommand(_Sample):
     c_semi: np.ndarray
 
     codec: ClassVar[ArrayCodec] = ArrayCodec((("step", 1), ("t", 1), ("c_semi:1,2,3,4", 4)))
-
-    def values(self) -> np.ndarray:
-        return np.concatenate(([self.step, self.t], self.c_semi))

@@ -17,8 +17,9 @@ from rcl_interfaces.srv import GetParameters
 from rclpy.node import Node
 
 from shems_msgs_py import cdr
-from shems_msgs_py.contract import BODY_ACCEL, CLOCK, DAMPING_CMD, EXCITATION, MOUNT_STATE, RUN_INFO, STATUS
-from shems_msgs_py.ros_qos import message_class, qos_profile
+from shems_msgs_py.contract import (BODY_ACCEL, CLOCK, CONTROLLER_NODE, DAMPING_CMD, EXCITATION, LAW_PARAMETER_NAMES,
+                                    MOUNT_STATE, PLANT_NODE, RUN_INFO, STATUS)
+from shems_msgs_py.node import message_class, qos_profile
 from shems_msgs_py.run_info import encode_json, run_info, status
 from shems_msgs_py.samples import DampingCommand, SampleError
 
@@ -32,12 +33,11 @@ NODE_PARAMETERS = {
     "start_timeout": 30.0,  # wall s to wait for the controller
     "wait_for_recorder": False,  # also wait until a recorder subscribes to every data topic
 }
-_LAW_PARAMETERS = ["law", "c_min", "c_max", "c_constant", "z_scale", "v_scale", "skyhook_mode", "c_sky"]
 
 
 class PlantNode(Node):
     def __init__(self) -> None:
-        super().__init__("shems_plant")
+        super().__init__(PLANT_NODE)
         flat = flatten(default_dict())
         for name, value in {**flat, **NODE_PARAMETERS}.items():
             self.declare_parameter(name, [float(v) for v in value] if isinstance(value, list) else value)
@@ -80,22 +80,19 @@ class PlantNode(Node):
             self.latest = command
 
     # -- run --------------------------------------------------------------------------------------
-    def _publish(self, topic: str, data: bytes) -> None:
-        self.pub[topic].publish(data)
-
     def _status(self, state: str, **extra) -> None:
-        self._publish(STATUS, encode_json(status(state, self.plant.step, self.counters, mode=self.mode, **extra)))
+        self.pub[STATUS].publish(encode_json(status(state, self.plant.step, self.counters, mode=self.mode, **extra)))
 
     def _law_info(self) -> dict:
-        client = self.create_client(GetParameters, "/shems_controller/get_parameters")
+        client = self.create_client(GetParameters, f"/{CONTROLLER_NODE}/get_parameters")
         if not client.wait_for_service(timeout_sec=2.0):
             return {"name": "unknown", "settings": {}}
-        future = client.call_async(GetParameters.Request(names=_LAW_PARAMETERS))
+        future = client.call_async(GetParameters.Request(names=list(LAW_PARAMETER_NAMES)))
         rclpy.spin_until_future_complete(self, future, timeout_sec=2.0)
         if not future.done() or future.result() is None:
             return {"name": "unknown", "settings": {}}
         values = {}
-        for name, value in zip(_LAW_PARAMETERS, future.result().values):
+        for name, value in zip(LAW_PARAMETER_NAMES, future.result().values):
             values[name] = {1: value.bool_value, 2: value.integer_value, 3: value.double_value,
                             4: value.string_value}.get(value.type)
         return {"name": values.pop("law", "unknown"), "settings": values}
@@ -118,8 +115,8 @@ class PlantNode(Node):
             self.get_logger().error(f"no controller on {MOUNT_STATE}/{DAMPING_CMD} within {start_timeout} s")
             self._status("failed", reason="no controller")
             return 1
-        info = run_info(self.params.to_dict(), self._law_info(), self.mode, node="shems_plant")
-        self._publish(RUN_INFO, encode_json(info))
+        info = run_info(self.params.to_dict(), self._law_info(), self.mode, node=PLANT_NODE)
+        self.pub[RUN_INFO].publish(encode_json(info))
         self._status("running")
         period = self.plant.control_period
         wall_start = time.monotonic()
@@ -127,10 +124,10 @@ class PlantNode(Node):
         while not self.plant.finished:
             k, t_ns = self.plant.step, self.plant.time_ns
             mount, body, excitation = self.plant.observe()
-            self._publish(CLOCK, cdr.encode_clock(t_ns))
-            self._publish(MOUNT_STATE, mount.encode())
-            self._publish(BODY_ACCEL, body.encode())
-            self._publish(EXCITATION, excitation.encode())
+            self.pub[CLOCK].publish(cdr.encode_clock(t_ns))
+            self.pub[MOUNT_STATE].publish(mount.encode())
+            self.pub[BODY_ACCEL].publish(body.encode())
+            self.pub[EXCITATION].publish(excitation.encode())
             if self.mode == "lockstep":
                 command = self._await_command(k)
             else:

@@ -80,18 +80,17 @@ class Plant:
         self.road = RoadProfile(params.road, params.geometry.a + params.geometry.b, sim.seed)
         self.engine = EngineExcitation(params.excitation)
         self.step = 0  #: current control step k
-        road0, rate0 = self.road.sample(0.0, self.h, 1)
-        mean_engine = np.array([[0.0, params.excitation.M_e, 0.0]])
-        self.q_static = np.linalg.solve(self.model.K, generalised_force(self.model, road0, np.zeros_like(rate0), mean_engine)[0])
         self._chunk_start = 0
         self._chunk = self._inputs(0, _CHUNK)
-        force0 = self._chunk[0][0]
+        force0, road0 = self._chunk[0][0], self._chunk[1][:1]
+        mean_engine = np.array([[0.0, params.excitation.M_e, 0.0]])
+        static_load = generalised_force(self.model, road0, np.zeros_like(road0), mean_engine)[0]
+        self.q_static = np.linalg.solve(self.model.K, static_load)  #: static equilibrium at t = 0
         a0 = np.linalg.solve(self.model.M, force0 - self.model.K @ self.q_static)
         self._x = np.zeros(4 * N_DOF)  # [q, v, a, F_next]
         self._x[:N_DOF] = self.q_static
         self._x[2 * N_DOF : 3 * N_DOF] = a0
-        self._c_semi: list[float] | None = None
-        self._map = np.empty((3 * N_DOF, 4 * N_DOF))
+        self._c_semi: list[float] | None = None  # the damping the step map was built for
 
     @property
     def t(self) -> float:

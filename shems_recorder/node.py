@@ -16,9 +16,9 @@ import rclpy
 from rclpy.node import Node
 
 from shems_msgs_py import cdr
-from shems_msgs_py.contract import CLOCK, RUN_INFO, STATUS, TOPICS
+from shems_msgs_py.contract import CLOCK, RECORDER_NODE, RUN_INFO, STATUS, TOPICS
 from shems_msgs_py.log import LogWriter
-from shems_msgs_py.ros_qos import message_class, qos_profile
+from shems_msgs_py.node import message_class, qos_profile
 
 #: Chunk size: ~0.1 s of data at 1 kHz.
 CHUNK_BYTES = 64 * 1024
@@ -26,7 +26,7 @@ CHUNK_BYTES = 64 * 1024
 
 class RecorderNode(Node):
     def __init__(self) -> None:
-        super().__init__("shems_recorder")
+        super().__init__(RECORDER_NODE)
         self.declare_parameter("output", "shems_run.mcap")
         self.declare_parameter("control_period", 0.001)
         path = self.get_parameter("output").value

@@ -1,4 +1,4 @@
-"""Contract QoS as rclpy profiles (imported by the nodes only; needs rclpy)."""
+"""The ROS side of the contract: rclpy QoS profiles and message classes of the topics (for the nodes only)."""
 
 from __future__ import annotations
 
