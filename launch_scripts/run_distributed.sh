@@ -33,11 +33,14 @@ trap 'cleanup; exit 130' INT TERM
 shems-recorder --ros-args -p output:="$log" >"$out/recorder.log" 2>&1 & pids+=($!)
 shems-controller --ros-args -p law:="$law" >"$out/controller.log" 2>&1 & pids+=($!)
 echo "domain $ROS_DOMAIN_ID: plant in $mode mode, law $law, $duration s -> $log"
+shems-plant --ros-args -p wait_for_recorder:=true -p mode:="$mode" -p simulation.duration:="$duration" "${extra[@]}" &
+plant=$!
+pids+=("$plant")
 status=0
-shems-plant --ros-args -p wait_for_recorder:=true -p mode:="$mode" -p simulation.duration:="$duration" "${extra[@]}" || status=$?
-wait "${pids[0]}" || true   # the recorder exits on the plant's finished status
-kill -INT "${pids[1]}" 2>/dev/null || true
-wait "${pids[1]}" 2>/dev/null || true
+wait "$plant" || status=$?   # (a background wait, so that Ctrl-C reaches the trap at once)
+# the recorder exits by itself on the plant's final status; give it 10 s, then stop it cleanly
+for _ in $(seq 100); do kill -0 "${pids[0]}" 2>/dev/null || break; sleep 0.1; done
+cleanup
 trap - INT TERM
 [ "$status" -eq 0 ] || { echo "run_distributed.sh: plant exited with $status" >&2; exit "$status"; }
 shems-rms "$log"

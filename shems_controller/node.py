@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 
 import rclpy
-from rcl_interfaces.msg import SetParametersResult
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 
 from shems_msgs_py.contract import CONTROLLER_NODE, DAMPING_CMD, MOUNT_STATE
@@ -42,9 +42,10 @@ class ControllerNode(Node):
     def __init__(self) -> None:
         super().__init__(CONTROLLER_NODE)
         mounts = defaults().mounts
+        any_type = ParameterDescriptor(dynamic_typing=True)  # `-p z_scale:=1` is a number too; laws validate
         for name, value in LAW_PARAMETERS.items():
             self.declare_parameter(name, value if value is not None else
-                                   (mounts.c_semi_min if name == "c_min" else mounts.c_semi_max))
+                                   (mounts.c_semi_min if name == "c_min" else mounts.c_semi_max), any_type)
         self.law = law_from(self._values())
         self.add_on_set_parameters_callback(self._on_set)
         self.rejected = 0
@@ -91,7 +92,7 @@ def main(argv: list[str] | None = None) -> int:
     rclpy.init(args=argv)
     try:
         node = ControllerNode()
-    except LawError as exc:
+    except (LawError, TypeError, ValueError) as exc:
         print(f"shems-controller: error: {exc}", file=sys.stderr)
         rclpy.shutdown()
         return 2

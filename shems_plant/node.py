@@ -13,6 +13,7 @@ from collections import Counter
 
 import numpy as np
 import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
 from rcl_interfaces.srv import GetParameters
 from rclpy.node import Node
 
@@ -39,16 +40,19 @@ class PlantNode(Node):
     def __init__(self) -> None:
         super().__init__(PLANT_NODE)
         flat = flatten(default_dict())
+        # dynamic typing: `-p simulation.duration:=10` (an integer) is fine; the parameter set validates
+        # types and values itself and names the field when one is wrong
+        any_type = ParameterDescriptor(dynamic_typing=True)
         for name, value in {**flat, **NODE_PARAMETERS}.items():
-            self.declare_parameter(name, [float(v) for v in value] if isinstance(value, list) else value)
+            self.declare_parameter(name, [float(v) for v in value] if isinstance(value, list) else value, any_type)
         values = {name: self.get_parameter(name).value for name in flat}
         values = {k: list(v) if not isinstance(v, (str, int, float, bool)) else v for k, v in values.items()}
         self.params = from_dict(unflatten(values))
         self.mode = self.get_parameter("mode").value
         if self.mode not in ("lockstep", "realtime"):
             raise ParameterError(f"mode: must be 'lockstep' or 'realtime', got {self.mode!r}")
-        self.command_timeout = float(self.get_parameter("command_timeout").value)
-        self.failsafe = np.full(4, float(self.get_parameter("failsafe_damping").value))
+        self.command_timeout = _number(self, "command_timeout")
+        self.failsafe = np.full(4, _number(self, "failsafe_damping"))
         check_damping(self.failsafe, self.params.mounts.c_semi_min, self.params.mounts.c_semi_max)
         self.plant = Plant(self.params)
         self.counters = Counter(steps=0, commands=0, failsafe_steps=0, rejected=0)
@@ -110,7 +114,7 @@ class PlantNode(Node):
         return False
 
     def run(self) -> int:
-        start_timeout = float(self.get_parameter("start_timeout").value)
+        start_timeout = _number(self, "start_timeout")
         if not self.wait_for_controller(start_timeout):
             self.get_logger().error(f"no controller on {MOUNT_STATE}/{DAMPING_CMD} within {start_timeout} s")
             self._status("failed", reason="no controller")
@@ -174,6 +178,13 @@ class PlantNode(Node):
             return None
         self.ages[self.plant.step - self.latest.step] += 1
         return self.latest
+
+
+def _number(node: Node, name: str) -> float:
+    value = node.get_parameter(name).value
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
+        raise ParameterError(f"{name}: expected a finite number >= 0, got {value!r}")
+    return float(value)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,8 +1,10 @@
-"""The three nodes as separate processes on real Fast DDS, against the batch run."""
+"""The three nodes as separate processes on real Fast DDS: equivalence with the batch run,
+introspection as the ROS tools see it, faults, bad commands, and the shell scripts."""
 
+import itertools
+import json
 import os
 import random
-import shutil
 import signal
 import subprocess
 import sys
@@ -16,61 +18,315 @@ rclpy = pytest.importorskip("rclpy")
 
 from shems_analysis.report import evaluate  # noqa: E402
 from shems_controller.laws import make_law  # noqa: E402
-from shems_msgs_py.contract import BODY_ACCEL, DAMPING_CMD, MOUNT_STATE  # noqa: E402
+from shems_msgs_py import cdr  # noqa: E402
+from shems_msgs_py.contract import (BODY_ACCEL, CLOCK, DAMPING_CMD, LAW_PARAMETER_NAMES, MOUNT_STATE,  # noqa: E402
+                                    TOPICS)
 from shems_msgs_py.log import read_log  # noqa: E402
+from shems_msgs_py.samples import DampingCommand, MountState  # noqa: E402
 from shems_sim.runner import simulate  # noqa: E402
 
 BIN = Path(sys.executable).parent
 ROOT = Path(__file__).resolve().parents[1]
+# one domain per test, never reused in a session: a killed node's endpoints linger in discovery
+_DOMAINS = itertools.count(random.randrange(130))
 
 
 @pytest.fixture()
-def ros_env():
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(random.randint(120, 230)))
-    env["PATH"] = f"{BIN}:{env['PATH']}"
+def ros_env(monkeypatch):
+    """A fresh domain for this test, for the spawned nodes and for this process's own rclpy."""
+    domain = str(101 + next(_DOMAINS) % 130)
+    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    monkeypatch.setenv("ROS_DOMAIN_ID", domain)
+    env = dict(os.environ, PATH=f"{BIN}:{os.environ['PATH']}")
     return env
 
 
-def _start(env, *args):
-    return subprocess.Popen([str(BIN / args[0]), *args[1:]], env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+@pytest.fixture()
+def probe(ros_env):
+    """An rclpy node of the test itself, on the test's domain."""
+    rclpy.init()
+    node = rclpy.create_node("shems_test_probe")
+    yield node
+    node.destroy_node()
+    rclpy.try_shutdown()
 
 
-def _stop(*procs):
-    for p in procs:
-        if p.poll() is None:
-            p.send_signal(signal.SIGINT)
-    for p in procs:
-        try:
-            p.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            p.kill()
+class Nodes:
+    """Spawned node processes with their output in files; every one is ended by the test."""
+
+    def __init__(self, env, directory: Path):
+        self.env, self.dir, self.procs = env, directory, {}
+
+    def start(self, name: str, *ros_args: str) -> subprocess.Popen:
+        out = open(self.dir / f"{name}.out", "a")
+        proc = subprocess.Popen([str(BIN / f"shems-{name}"), "--ros-args", *ros_args], env=self.env,
+                                stdout=out, stderr=subprocess.STDOUT, text=True)
+        self.procs[name] = proc
+        return proc
+
+    def output(self, name: str) -> str:
+        return (self.dir / f"{name}.out").read_text()
+
+    def stop_all(self):
+        for p in self.procs.values():
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)
+        for p in self.procs.values():
+            try:
+                p.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
 
 
-def test_lockstep_equals_batch(ros_env, tmp_path, params):
+@pytest.fixture()
+def nodes(ros_env, tmp_path):
+    n = Nodes(ros_env, tmp_path)
+    yield n
+    n.stop_all()
+
+
+def _spin_until(node, condition, timeout: float) -> bool:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if condition():
+            return True
+        rclpy.spin_once(node, timeout_sec=0.05)
+    return condition()
+
+
+def _batch_figures(params, law: str, duration: float, tmp_path: Path):
+    path = tmp_path / f"batch_{law}.mcap"
+    simulate(params.replace(simulation={"duration": duration}), make_law(law, 0.0, 2000.0), path)
+    return evaluate(path), read_log(path)
+
+
+def _assert_same_figures(log: Path, reference):
+    e = evaluate(log)
+    for name in ("a_wb", "a_wphi", "a_wtheta"):
+        assert abs(e.metrics[name].rms - reference.metrics[name].rms) <= 1e-9, name
+
+
+@pytest.mark.parametrize("node,args,message", [
+    ("plant", ["-p", "simulation.step:=0.0003"], "simulation.step: 0.0003 s does not divide"),
+    ("plant", ["-p", "body.m_b:=-3.0"], "body.m_b: must be > 0"),
+    ("plant", ["-p", "mode:=fast"], "mode: must be 'lockstep' or 'realtime'"),
+    ("controller", ["-p", "law:=fuzzy27"], "unknown law 'fuzzy27'"),
+    ("controller", ["-p", "law:=fuzzy9", "-p", "z_scale:=0"], "z_scale must be finite and > 0"),
+])
+def test_bad_node_parameters_exit_2_with_the_field(ros_env, node, args, message):
+    proc = subprocess.run([str(BIN / f"shems-{node}"), "--ros-args", *args], env=ros_env, capture_output=True, text=True, timeout=30)
+    assert proc.returncode == 2 and message in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
+
+
+def test_bad_params_file_exits_2(ros_env, tmp_path):
+    path = tmp_path / "bad.yaml"
+    path.write_text("shems_plant:\n  ros__parameters:\n    tyre.k_t: stiff\n")
+    proc = subprocess.run([str(BIN / "shems-plant"), "--ros-args", "--params-file", str(path)], env=ros_env,
+                          capture_output=True, text=True, timeout=30)
+    assert proc.returncode == 2 and "tyre.k_t: expected a number" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_lockstep_equals_batch(nodes, tmp_path, params):
     log = tmp_path / "dist.mcap"
-    recorder = _start(ros_env, "shems-recorder", "--ros-args", "-p", f"output:={log}")
-    controller = _start(ros_env, "shems-controller", "--ros-args", "-p", "law:=fuzzy3")
-    try:
-        plant = subprocess.run([str(BIN / "shems-plant"), "--ros-args", "-p", "simulation.duration:=1.5", "-p", "wait_for_recorder:=true"],
-                               env=ros_env, capture_output=True, text=True, timeout=120)
-        assert plant.returncode == 0, plant.stderr
-        recorder.wait(timeout=20)
-    finally:
-        _stop(recorder, controller)
-    short = params.replace(simulation={"duration": 1.5})
-    batch_log = tmp_path / "batch.mcap"
-    simulate(short, make_law("fuzzy3", 0.0, 2000.0), batch_log)
-    dist, batch = read_log(log), read_log(batch_log)
+    nodes.start("recorder", "-p", f"output:={log}")
+    nodes.start("controller", "-p", "law:=fuzzy3")
+    plant = nodes.start("plant", "-p", "simulation.duration:=1.5", "-p", "wait_for_recorder:=true")
+    assert plant.wait(timeout=120) == 0, nodes.output("plant")
+    assert nodes.procs["recorder"].wait(timeout=20) == 0
+    reference, batch = _batch_figures(params, "fuzzy3", 1.5, tmp_path)
+    dist = read_log(log)
     for topic in (MOUNT_STATE, BODY_ACCEL, DAMPING_CMD):
         steps = [s.step for s in dist.samples[topic]]
         assert sorted(steps) == list(range(1500)), topic  # every step exactly once
+    assert dist.counts[CLOCK] == 1500
     assert dist.run_info["law"]["name"] == "fuzzy3" and dist.run_info["mode"] == "lockstep"
+    assert dist.run_info["law"]["settings"]["z_scale"] == pytest.approx(1.8e-3)
     assert dist.statuses[-1]["state"] == "finished" and dist.statuses[-1]["counters"]["failsafe_steps"] == 0
-    e_dist, e_batch = evaluate(log), evaluate(batch_log)
-    for name in ("a_wb", "a_wphi", "a_wtheta"):
-        assert abs(e_dist.metrics[name].rms - e_batch.metrics[name].rms) <= 1e-9
+    _assert_same_figures(log, reference)
     ordered = sorted(dist.samples[BODY_ACCEL], key=lambda s: s.step)
-    np.testing.assert_array_equal(np.array([s.body for s in ordered]), np.array([s.body for s in batch.samples[BODY_ACCEL]]))
+    np.testing.assert_array_equal([s.body for s in ordered], [s.body for s in batch.samples[BODY_ACCEL]])
+
+
+def _parameter_client(probe, node: str, service: str, srv_type):
+    client = probe.create_client(srv_type, f"/{node}/{service}")
+    assert client.wait_for_service(timeout_sec=20), f"{node}/{service}"
+    return client
+
+
+def _call(probe, client, request):
+    future = client.call_async(request)
+    rclpy.spin_until_future_complete(probe, future, timeout_sec=10)
+    assert future.done()
+    return future.result()
+
+
+def test_introspection_graph_and_parameters(nodes, probe, tmp_path):
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import GetParameters, ListParameters, SetParameters
+
+    nodes.start("recorder", "-p", f"output:={tmp_path / 'i.mcap'}")
+    nodes.start("controller", "-p", "law:=fuzzy9")
+    # a long run that the test ends itself; start_timeout keeps the plant waiting for the controller
+    params_file = tmp_path / "plant.yaml"  # the standard ROS layout
+    params_file.write_text("shems_plant:\n  ros__parameters:\n    road.road_class: D\n    simulation.duration: 60\n")
+    nodes.start("plant", "--params-file", str(params_file), "-p", "wait_for_recorder:=true")
+    names = {"shems_plant", "shems_controller", "shems_recorder"}
+    assert _spin_until(probe, lambda: names <= set(probe.get_node_names()), 30)
+    assert _spin_until(probe, lambda: all(probe.count_publishers(t) >= 1 for t in TOPICS), 30)
+    types = dict(probe.get_topic_names_and_types())
+    for topic, (type_name, _qos) in TOPICS.items():
+        assert types[topic] == [type_name], topic
+    assert probe.count_publishers(MOUNT_STATE) == 1 and probe.count_subscribers(MOUNT_STATE) == 2  # controller, recorder
+    assert probe.count_publishers(DAMPING_CMD) == 1 and probe.count_subscribers(DAMPING_CMD) == 2  # plant, recorder
+    assert probe.count_subscribers(CLOCK) >= 1
+
+    listed = _call(probe, _parameter_client(probe, "shems_plant", "list_parameters", ListParameters), ListParameters.Request())
+    assert {"body.m_b", "mounts.x", "road.road_class", "simulation.duration", "mode", "command_timeout"} <= set(listed.result.names)
+    got = _call(probe, _parameter_client(probe, "shems_plant", "get_parameters", GetParameters),
+                GetParameters.Request(names=["suspension.k_sf", "mounts.y", "road.road_class"]))
+    assert got.values[0].double_value == 28000.0 and list(got.values[1].double_array_value) == [0.25, 0.25, -0.25, -0.25]
+    assert got.values[2].string_value == "D"
+
+    controller_params = _call(probe, _parameter_client(probe, "shems_controller", "list_parameters", ListParameters),
+                              ListParameters.Request())
+    assert set(LAW_PARAMETER_NAMES) <= set(controller_params.result.names)
+    setter = _parameter_client(probe, "shems_controller", "set_parameters", SetParameters)
+
+    def set_law(value):
+        p = Parameter(name="law", value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value))
+        return _call(probe, setter, SetParameters.Request(parameters=[p])).results[0]
+
+    refused = set_law("fuzzy27")
+    assert not refused.successful and "unknown law" in refused.reason
+    assert set_law("skyhook").successful
+    law_now = _call(probe, _parameter_client(probe, "shems_controller", "get_parameters", GetParameters),
+                    GetParameters.Request(names=["law"]))
+    assert law_now.values[0].string_value == "skyhook"
+    recorder = _call(probe, _parameter_client(probe, "shems_recorder", "get_parameters", GetParameters),
+                     GetParameters.Request(names=["output"]))
+    assert recorder.values[0].string_value.endswith("i.mcap")
+
+
+def _watch_clock(probe):
+    """The latest simulation time on /clock, in ns, as a one-element list updated by spinning."""
+    from rosgraph_msgs.msg import Clock
+
+    latest = [-1]
+    probe.create_subscription(Clock, CLOCK, lambda m: latest.__setitem__(0, m.clock.sec * 10**9 + m.clock.nanosec), 100)
+    return latest
+
+
+def test_controller_killed_then_restarted(nodes, probe, tmp_path):
+    log = tmp_path / "fault.mcap"
+    clock = _watch_clock(probe)
+    nodes.start("recorder", "-p", f"output:={log}")
+    nodes.start("controller", "-p", "law:=fuzzy9")
+    plant = nodes.start("plant", "-p", "simulation.duration:=4.0", "-p", "command_timeout:=0.005",
+                        "-p", "wait_for_recorder:=true")
+    assert _spin_until(probe, lambda: clock[0] >= 500_000_000, 60)  # 0.5 s simulated
+    nodes.procs["controller"].kill()
+    nodes.procs["controller"].wait()
+    killed_at = clock[0]
+    assert _spin_until(probe, lambda: clock[0] >= killed_at + 300_000_000, 60)  # 300 fail-safe steps
+    nodes.start("controller", "-p", "law:=fuzzy9")
+    assert plant.wait(timeout=120) == 0, nodes.output("plant")
+    assert nodes.procs["recorder"].wait(timeout=20) == 0
+    content = read_log(log)
+    final = content.statuses[-1]
+    counters = final["counters"]
+    assert final["state"] == "finished" and counters["steps"] == 4000
+    assert counters["failsafe_steps"] >= 300 and counters["commands"] + counters["failsafe_steps"] == 4000
+    events = [s.get("event") for s in content.statuses]
+    assert "failsafe_start" in events and "failsafe_end" in events  # marked in the log
+    command_steps = sorted(s.step for s in content.samples[DAMPING_CMD])
+    assert command_steps[-1] == 3999  # lockstep resumed with the restarted controller to the end
+    assert len(content.samples[BODY_ACCEL]) == 4000
+
+
+def test_bad_commands_rejected_counted_and_harmless(nodes, probe, tmp_path, params):
+    from std_msgs.msg import Float64MultiArray
+
+    from shems_msgs_py.node import qos_profile
+
+    log = tmp_path / "bad.mcap"
+    clock = _watch_clock(probe)
+    publisher = probe.create_publisher(Float64MultiArray, DAMPING_CMD, qos_profile(DAMPING_CMD))
+    nodes.start("recorder", "-p", f"output:={log}")
+    nodes.start("controller", "-p", "law:=fuzzy9")
+    plant = nodes.start("plant", "-p", "simulation.duration:=2.0", "-p", "wait_for_recorder:=true")
+    assert _spin_until(probe, lambda: clock[0] >= 0, 60)
+    sent = 0
+    while plant.poll() is None and sent < 60:
+        k = max(clock[0], 0) // 1_000_000
+        bad = [
+            MountState(k, 0.0, np.zeros(4), np.zeros(4), np.zeros(4)).encode(),  # wrong length and layout
+            DampingCommand(k, 0.0, np.array([1.0, np.nan, 1.0, 1.0])).encode(),  # NaN
+            DampingCommand(k, 0.0, np.array([1.0, np.inf, 1.0, 1.0])).encode(),  # inf
+            DampingCommand(k, 0.0, np.array([-5.0, 1.0, 1.0, 1.0])).encode(),  # negative
+            DampingCommand(k, 0.0, np.array([9000.0, 1.0, 1.0, 1.0])).encode(),  # above c_semi_max
+            DampingCommand(k + 500, 0.0, np.full(4, 100.0)).encode(),  # from the future
+            DampingCommand(max(k - 50, 0), 0.0, np.full(4, 100.0)).encode() if k >= 50 else None,  # from the past
+            cdr.encode_string("not an array"),  # not a Float64MultiArray at all
+        ]
+        for data in filter(None, bad):
+            publisher.publish(data)
+            sent += 1
+        rclpy.spin_once(probe, timeout_sec=0.02)
+    assert plant.wait(timeout=120) == 0
+    assert nodes.procs["recorder"].wait(timeout=20) == 0
+    content = read_log(log)
+    final = content.statuses[-1]
+    assert final["counters"]["rejected"] >= 50 and final["counters"]["failsafe_steps"] == 0
+    assert "rejected" in nodes.output("plant")
+    reference, _ = _batch_figures(params, "fuzzy9", 2.0, tmp_path)
+    _assert_same_figures(log, reference)
+
+
+def test_recorder_sigkill_keeps_chunks_sigint_closes_indexed(nodes, probe, tmp_path):
+    from mcap.reader import make_reader
+
+    clock = _watch_clock(probe)
+    killed_log, stopped_log = tmp_path / "killed.mcap", tmp_path / "stopped.mcap"
+    killed = nodes.start("recorder", "-p", f"output:={killed_log}")
+    nodes.start("controller", "-p", "law:=passive")
+    plant = nodes.start("plant", "-p", "simulation.duration:=30.0", "-p", "wait_for_recorder:=true")
+    assert _spin_until(probe, lambda: clock[0] >= 2_000_000_000, 60)
+    killed.kill()
+    killed.wait()
+    at_kill = clock[0] // 1_000_000
+    stopped = nodes.start("recorder", "-p", f"output:={stopped_log}")
+    # (the killed recorder's reader lingers in discovery until its lease ends, so wait for data instead)
+    assert _spin_until(probe, lambda: stopped_log.exists() and stopped_log.stat().st_size > 200_000, 60)
+    stopped.send_signal(signal.SIGINT)
+    assert stopped.wait(timeout=20) == 0
+    plant.send_signal(signal.SIGINT)
+    plant.wait(timeout=20)
+
+    proc = subprocess.run([str(BIN / "shems-rms"), str(killed_log), "--json"], capture_output=True, text=True)
+    assert proc.returncode == 0 and "Traceback" not in proc.stderr, proc.stderr
+    assert "truncated" in proc.stderr
+    row = json.loads(proc.stdout)[0]
+    assert row["duration_s"] >= at_kill / 1000 - 1.0  # at most ~1 s lost (64 kB chunks hold ~0.1 s)
+    with open(stopped_log, "rb") as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        assert summary is not None and summary.chunk_indexes and summary.statistics.message_count > 0
+    assert read_log(stopped_log).complete
+
+
+def test_realtime_mode_records_command_ages(nodes, tmp_path):
+    log = tmp_path / "rt.mcap"
+    nodes.start("recorder", "-p", f"output:={log}")
+    nodes.start("controller", "-p", "law:=fuzzy9")
+    plant = nodes.start("plant", "-p", "mode:=realtime", "-p", "simulation.duration:=2.0", "-p", "wait_for_recorder:=true")
+    assert plant.wait(timeout=60) == 0, nodes.output("plant")
+    assert nodes.procs["recorder"].wait(timeout=20) == 0
+    final = read_log(log).statuses[-1]
+    ages = {int(k): v for k, v in final["command_age_steps"].items()}
+    assert final["mode"] == "realtime" and final["counters"]["steps"] == 2000
+    assert sum(ages.values()) == final["counters"]["commands"] > 1000
+    assert min(ages) >= 0  # a command never answers a step the plant has not published
 
 
 def test_run_distributed_script_prints_the_table(ros_env, tmp_path):
@@ -78,3 +334,29 @@ def test_run_distributed_script_prints_the_table(ros_env, tmp_path):
                            "--out", str(tmp_path)], env=ros_env, capture_output=True, text=True, timeout=180)
     assert proc.returncode == 0, proc.stderr + proc.stdout
     assert "improved SHEMs (Table 2)" in proc.stdout and "a_wb" in proc.stdout
+
+
+def test_compare_laws_script_prints_table3(ros_env, tmp_path):
+    proc = subprocess.run(["bash", str(ROOT / "launch_scripts/compare_laws.sh"), "--duration", "0.5", "--out", str(tmp_path)],
+                          env=ros_env, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr + proc.stdout
+    for label in ("PHEMs (passive)", "SHEMs (Table 1)", "improved SHEMs (Table 2)", "decrease fuzzy9 (%)"):
+        assert label in proc.stdout
+    assert (tmp_path / "rms_bars.png").stat().st_size > 10_000
+    assert {p.name for p in tmp_path.glob("*.mcap")} == {"passive_lockstep.mcap", "fuzzy3_lockstep.mcap", "fuzzy9_lockstep.mcap"}
+
+
+def test_run_distributed_interrupted_leaves_a_readable_log(ros_env, tmp_path):
+    proc = subprocess.Popen(["bash", str(ROOT / "launch_scripts/run_distributed.sh"), "--law", "passive", "--duration", "120",
+                             "--out", str(tmp_path)], env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    log = tmp_path / "passive_lockstep.mcap"
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and not (log.exists() and log.stat().st_size > 300_000):
+        time.sleep(0.1)
+    proc.send_signal(signal.SIGINT)  # what Ctrl-C sends
+    out, _ = proc.communicate(timeout=30)
+    assert proc.returncode == 130, out
+    content = read_log(log)
+    assert content.complete and len(content.samples[BODY_ACCEL]) > 500
+    leftovers = subprocess.run(["pgrep", "-f", f"output:={log}"], capture_output=True, text=True).stdout
+    assert leftovers == ""  # nothing it started is still running
