@@ -12,26 +12,38 @@ from shems_controller.rulebases import FUZZY9  # noqa: E402
 from tests.oracles import pyfuzzylite_engine, skfuzzy_simulation  # noqa: E402
 
 
-def per_call(fn, calls: int) -> float:
-    start = time.perf_counter()
-    for _ in range(calls):
-        fn()
-    return (time.perf_counter() - start) / calls
+def per_call(fn, calls: int, repeats: int = 5) -> float:
+    """Best of ``repeats`` averages over ``calls`` calls, s (the same rule for every contender)."""
+    best = float("inf")
+    for _ in range(repeats):
+        start = time.perf_counter()
+        for _ in range(calls):
+            fn()
+        best = min(best, (time.perf_counter() - start) / calls)
+    return best
 
 
 def main() -> None:
     rng = np.random.default_rng(0)
-    pairs = rng.uniform(-1, 1, size=(4, 2))
+    pool = rng.uniform(-1.2, 1.2, size=(4096, 4, 2))  # fresh inputs on every call, for every contender
+    counter = iter(range(10**9))
+    next_pairs = lambda: pool[next(counter) % len(pool)]
     ours = MamdaniEngine(FUZZY9)
-    t_ours = per_call(lambda: ours.evaluate(pairs[:, 0], pairs[:, 1]), 3000) / 4
-    sk = skfuzzy_simulation(FUZZY9, points=401)
-    t_sk = per_call(lambda: [sk(z, zd) for z, zd in pairs], 5) / 4
+
+    def ours_call():
+        pairs = next_pairs()
+        ours.evaluate(pairs[:, 0], pairs[:, 1])
+
+    sk = skfuzzy_simulation(FUZZY9, points=401)  # its default cache on; every input is new anyway
     fl = pyfuzzylite_engine(FUZZY9, resolution=401)
-    t_fl = per_call(lambda: [fl(z, zd) for z, zd in pairs], 50) / 4
+    t_ours = per_call(ours_call, 3000) / 4
+    t_sk = per_call(lambda: [sk(*np.clip(p, -1, 1)) for p in next_pairs()], 5) / 4
+    t_fl = per_call(lambda: [fl(z, zd) for z, zd in next_pairs()], 20) / 4
+    pairs = pool[:64].reshape(-1, 2)
     worst = max(abs(float(ours.evaluate(np.array([z]), np.array([zd]))[0]) - fl(z, zd)) for z, zd in pairs)
-    print(f"per mount evaluation, 81 rules: shems {t_ours * 1e6:.1f} us, scikit-fuzzy {t_sk * 1e3:.2f} ms, "
-          f"pyfuzzylite {t_fl * 1e3:.2f} ms")
-    print(f"ratios: {t_sk / t_ours:.0f}x scikit-fuzzy, {t_fl / t_ours:.0f}x pyfuzzylite (max |diff| {worst:.1e})")
+    print(f"per mount evaluation, 81 rules, 401-point output universe: shems {t_ours * 1e6:.1f} us, "
+          f"scikit-fuzzy {t_sk * 1e3:.2f} ms, pyfuzzylite {t_fl * 1e3:.2f} ms")
+    print(f"ratios: {t_sk / t_ours:.0f}x scikit-fuzzy, {t_fl / t_ours:.0f}x pyfuzzylite (max |diff| vs pyfuzzylite {worst:.1e})")
 
 
 if __name__ == "__main__":

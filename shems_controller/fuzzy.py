@@ -4,8 +4,10 @@ AND = min, implication = min, aggregation = max, centroid defuzzification. Input
 triangles over [-1, 1]; inputs are clipped to the universe first, so the outermost sets act as
 shoulders (an input beyond the universe keeps full membership of the outer set). Output sets are
 triangles on the output universe, evaluated on a grid; the centroid integral uses the trapezoidal
-rule on that grid (default 401 points; the error, a few 1e-5 of the universe width, is checked against two independent libraries in the tests). If no rule fires
-(possible only with an incomplete table), the output is the centre of the output universe.
+rule on that grid (default 401 points, rounded up to the same count on every interval between output
+centres). The error, a few 1e-5 of the universe width, is checked against two independent libraries
+in the tests. If no rule fires (possible only with an incomplete table), the output is the centre
+of the output universe.
 """
 
 from __future__ import annotations
@@ -70,22 +72,28 @@ class MamdaniEngine:
         self._in_centres = np.linspace(-1.0, 1.0, n)
         self._in_half = 2.0 / (n - 1)
         lo, hi = rules.output_range
-        self.grid = np.linspace(lo, hi, resolution)
         centres = np.asarray(rules.output_centres)
-        out_half = float(centres[1] - centres[0])
-        self._out_mu = triangles(self.grid, centres, out_half).T  # (n_out, G)
+        intervals = centres.size - 1
+        # The output triangles are a uniform partition (half-width = spacing): on the interval between two
+        # centres only those two sets have membership, 1 - u and u. The grid puts the same P points on every
+        # interval (resolution rounded up to 1 + P * intervals), so the aggregate is a (B, intervals, P) array.
+        per_interval = -(-(resolution - 1) // intervals)
+        self.grid = np.linspace(lo, hi, per_interval * intervals + 1)
+        u = np.arange(per_interval) / per_interval
+        self._mu_left, self._mu_right = 1.0 - u, u
         # rules (i = zdot set, j = z set, flattened i * n + j) grouped by the output set they conclude,
         # so that the strength of each output set is one max-reduction over its group
         conclusion = np.array([rules.output_labels.index(c) for row in rules.table for c in row])
-        self._order = np.argsort(conclusion, kind="stable")
+        order = np.argsort(conclusion, kind="stable")
+        self._rule_zdot, self._rule_z = np.divmod(order, n)  # input sets of each rule, in that order
         self._used = np.unique(conclusion)  # output sets that some rule concludes
-        self._group_starts = np.searchsorted(conclusion[self._order], self._used)
-        self._out_mu = self._out_mu[self._used]
+        self._group_starts = np.searchsorted(conclusion[order], self._used)
+        self._n_out = centres.size
         # trapezoid weights of the grid, so the integrals are dot products
-        w = np.full(resolution, self.grid[1] - self.grid[0])
+        w = np.full(self.grid.size, self.grid[1] - self.grid[0])
         w[[0, -1]] *= 0.5
-        self._weights = w
-        self._weighted_grid = w * self.grid
+        weights = np.column_stack([w, w * self.grid])  # (G, 2): area and moment
+        self._weights, self._weights_last = weights[:-1], weights[-1]
         self._centre = 0.5 * (lo + hi)
 
     def evaluate(self, z: np.ndarray, zdot: np.ndarray) -> np.ndarray:
@@ -94,23 +102,28 @@ class MamdaniEngine:
         Raises:
             ValueError: if any input is NaN or infinite.
         """
-        z = np.asarray(z, dtype=float)
-        zdot = np.asarray(zdot, dtype=float)
-        if not (np.all(np.isfinite(z)) and np.all(np.isfinite(zdot))):
+        z, zdot = np.asarray(z, dtype=float), np.asarray(zdot, dtype=float)
+        if z.shape != zdot.shape:
+            z, zdot = np.broadcast_arrays(z, zdot)
+        shape, count = z.shape, z.size
+        both = np.concatenate([zdot.ravel(), z.ravel()])
+        if not np.isfinite(both).all():
             raise ValueError("fuzzy inputs must be finite (got NaN or inf)")
-        shape = np.broadcast(z, zdot).shape
-        z = np.clip(np.broadcast_to(z, shape).ravel(), -1.0, 1.0)
-        zdot = np.clip(np.broadcast_to(zdot, shape).ravel(), -1.0, 1.0)
-        mu_z = triangles(z, self._in_centres, self._in_half)  # (B, n)
-        mu_zdot = triangles(zdot, self._in_centres, self._in_half)  # (B, n)
-        firing = np.minimum(mu_zdot[:, :, None], mu_z[:, None, :]).reshape(z.size, -1)  # (B, n*n)
-        # strength of each concluded output set: max over the rules that conclude it
-        strength = np.maximum.reduceat(firing[:, self._order], self._group_starts, axis=1)  # (B, n_used)
-        aggregate = np.max(np.minimum(strength[:, :, None], self._out_mu[None, :, :]), axis=1)  # (B, G)
-        area = aggregate @ self._weights
-        moment = aggregate @ self._weighted_grid
-        with np.errstate(invalid="ignore", divide="ignore"):
-            out = np.where(area > 0.0, moment / np.where(area > 0.0, area, 1.0), self._centre)
+        mu = triangles(np.minimum(np.maximum(both, -1.0), 1.0), self._in_centres, self._in_half)  # (2B, n)
+        # firing strength of every rule, already in the order of its conclusion
+        firing = np.minimum(mu[:count, self._rule_zdot], mu[count:, self._rule_z])  # (B, n*n)
+        # strength of each output set: max over the rules that conclude it (0 if none does)
+        strength = np.maximum.reduceat(firing, self._group_starts, axis=1)
+        if strength.shape[1] != self._n_out:
+            full = np.zeros((count, self._n_out))
+            full[:, self._used] = strength
+            strength = full
+        aggregate = np.maximum(np.minimum(strength[:, :-1, None], self._mu_left),
+                               np.minimum(strength[:, 1:, None], self._mu_right))  # (B, intervals, P)
+        # the last grid point is the centre of the last set: membership = its strength
+        area, moment = (aggregate.reshape(count, -1) @ self._weights + strength[:, -1:] * self._weights_last).T
+        out = np.full(count, self._centre)
+        np.divide(moment, area, out=out, where=area > 0.0)
         return out.reshape(shape)
 
 

@@ -153,7 +153,7 @@ class PlantNode(Node):
             self.plant.advance(c_semi)
             self.counters["steps"] += 1
         extra = {"command_age_steps": dict(sorted(self.ages.items()))} if self.mode == "realtime" else {}
-        self._status("finished", **extra)
+        self._status("finished", wall_s=round(time.monotonic() - wall_start, 6), **extra)
         self.get_logger().info(f"finished: {dict(self.counters)}")
         return 0
 

@@ -51,8 +51,11 @@ def pyfuzzylite_engine(rb: RuleBase, resolution: int = 2001):
     return evaluate
 
 
-def skfuzzy_simulation(rb: RuleBase, points: int = 2001):
-    """A scikit-fuzzy ControlSystemSimulation of the rule base; inputs must lie in [-1, 1]."""
+def skfuzzy_simulation(rb: RuleBase, points: int = 2001, cache: bool = True):
+    """A scikit-fuzzy ControlSystemSimulation of the rule base; inputs must lie in [-1, 1].
+
+    ``cache=False`` makes every evaluation compute (scikit-fuzzy otherwise reuses results of inputs it
+    has seen, which a benchmark must not count)."""
     import skfuzzy as fuzz
     from skfuzzy import control as ctrl
 
@@ -70,7 +73,7 @@ def skfuzzy_simulation(rb: RuleBase, points: int = 2001):
     for label, centre in zip(rb.output_labels, oc):
         u[label] = fuzz.trimf(out_universe, [centre - oh, centre, centre + oh])
     rules = [ctrl.Rule(zd[a] & z[b], u[rb.rule(a, b)]) for a in rb.input_labels for b in rb.input_labels]
-    sim = ctrl.ControlSystemSimulation(ctrl.ControlSystem(rules))
+    sim = ctrl.ControlSystemSimulation(ctrl.ControlSystem(rules), cache=cache)
 
     def evaluate(z_value: float, zdot_value: float) -> float:
         sim.input["z"] = z_value

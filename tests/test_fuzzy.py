@@ -85,4 +85,4 @@ def test_vectorised_over_many_pairs_equals_one_by_one():
     pairs = _inputs(50)
     batch = engine.evaluate(pairs[:, 0], pairs[:, 1])
     single = [float(engine.evaluate(np.array([z]), np.array([zd]))[0]) for z, zd in pairs]
-    np.testing.assert_allclose(batch, single, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(batch, single, rtol=0, atol=1e-12)  # BLAS rounding differs with batch size
