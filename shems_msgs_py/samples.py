@@ -9,6 +9,7 @@ concatenation of the fields. Decoding checks labels, sizes and finiteness and ra
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, fields
 from typing import ClassVar
@@ -65,6 +66,12 @@ class ArrayCodec:
         return out
 
 
+@functools.cache
+def _array_fields(cls: type) -> tuple[str, ...]:
+    """Names of the array fields of a sample class, after step and t."""
+    return tuple(f.name for f in fields(cls))[2:]
+
+
 @dataclass(frozen=True)
 class _Sample:
     step: int  #: control step index k
@@ -74,7 +81,7 @@ class _Sample:
 
     def values(self) -> np.ndarray:
         """All fields concatenated in layout order: step, t, then the arrays."""
-        return np.concatenate([np.atleast_1d(getattr(self, f.name)) for f in fields(self)]).astype(float)
+        return np.concatenate(([self.step, self.t], *(getattr(self, name) for name in _array_fields(type(self)))))
 
     def encode(self) -> bytes:
         """CDR bytes of this sample as a std_msgs/Float64MultiArray."""

@@ -89,12 +89,15 @@ class PlantNode(Node):
 
     def _law_info(self) -> dict:
         client = self.create_client(GetParameters, f"/{CONTROLLER_NODE}/get_parameters")
-        if not client.wait_for_service(timeout_sec=2.0):
-            return {"name": "unknown", "settings": {}}
-        future = client.call_async(GetParameters.Request(names=list(LAW_PARAMETER_NAMES)))
-        rclpy.spin_until_future_complete(self, future, timeout_sec=2.0)
-        if not future.done() or future.result() is None:
-            return {"name": "unknown", "settings": {}}
+        try:
+            if not client.wait_for_service(timeout_sec=2.0):
+                return {"name": "unknown", "settings": {}}
+            future = client.call_async(GetParameters.Request(names=list(LAW_PARAMETER_NAMES)))
+            rclpy.spin_until_future_complete(self, future, timeout_sec=2.0)
+            if not future.done() or future.result() is None:
+                return {"name": "unknown", "settings": {}}
+        finally:
+            self.destroy_client(client)  # out of the wait set of every later step
         values = {}
         for name, value in zip(LAW_PARAMETER_NAMES, future.result().values):
             values[name] = {1: value.bool_value, 2: value.integer_value, 3: value.double_value,
@@ -128,8 +131,8 @@ class PlantNode(Node):
         while not self.plant.finished:
             k, t_ns = self.plant.step, self.plant.time_ns
             mount, body, excitation = self.plant.observe()
+            self.pub[MOUNT_STATE].publish(mount.encode())  # first: the controller works while we publish on
             self.pub[CLOCK].publish(cdr.encode_clock(t_ns))
-            self.pub[MOUNT_STATE].publish(mount.encode())
             self.pub[BODY_ACCEL].publish(body.encode())
             self.pub[EXCITATION].publish(excitation.encode())
             if self.mode == "lockstep":

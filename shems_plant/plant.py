@@ -36,8 +36,8 @@ def newmark_map(model: VehicleModel, c_semi: np.ndarray, h: float) -> np.ndarray
     C = model.damping(c_semi)
     n = N_DOF
     eye = np.eye(n)
-    k_inv = np.linalg.inv(K + (2.0 / h) * C + (4.0 / h**2) * M)
-    q_row = np.hstack([k_inv @ ((4.0 / h**2) * M + (2.0 / h) * C), k_inv @ ((4.0 / h) * M + C), k_inv @ M, k_inv])
+    rhs = np.hstack([(4.0 / h**2) * M + (2.0 / h) * C, (4.0 / h) * M + C, M, eye])
+    q_row = np.linalg.solve(K + (2.0 / h) * C + (4.0 / h**2) * M, rhs)  # one factorisation, 40 right-hand sides
     base = np.zeros((n, 4 * n))
     base[:, :n] = eye
     a_row = (4.0 / h**2) * (q_row - base)
