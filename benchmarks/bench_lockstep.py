@@ -95,10 +95,11 @@ def main() -> None:
           f"(fail-safe steps: {lockstep['counters']['failsafe_steps']})")
     realtime = plant_run(env, "realtime", 5.0)
     ages = {int(k): v for k, v in realtime["command_age_steps"].items()}
-    total = sum(ages.values())
-    shares = ", ".join(f"{k} step{'s' if k != 1 else ''}: {100 * v / total:.1f} %" for k, v in sorted(ages.items()))
-    print(f"real-time mode at 1 kHz, 5 s: command age {shares}; fail-safe steps {realtime['counters']['failsafe_steps']}, "
-          f"wall {realtime['wall_s']:.2f} s")
+    sample = np.repeat(list(ages), list(ages.values()))
+    p50, p90, p99 = np.percentile(sample, [50, 90, 99])
+    print(f"real-time mode at 1 kHz, 5 s: command age (steps of 1 ms) 0: {100 * np.mean(sample == 0):.1f} %, "
+          f"<= 1: {100 * np.mean(sample <= 1):.1f} %, median {p50:.0f}, p90 {p90:.0f}, p99 {p99:.0f}, max {sample.max()}; "
+          f"fail-safe steps {realtime['counters']['failsafe_steps']}, wall {realtime['wall_s']:.2f} s")
     rclpy.shutdown()
 
 

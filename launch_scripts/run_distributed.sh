@@ -28,7 +28,17 @@ log="$out/${law}_${mode}.mcap"
 extra=()
 [ -n "$params" ] && extra=(--params-file "$params")
 pids=()
-cleanup() { for p in "${pids[@]}"; do kill -INT "$p" 2>/dev/null || true; done; wait 2>/dev/null || true; }
+# stop what is still running: SIGINT (a clean close), after 5 s SIGTERM, after 5 s more SIGKILL
+alive() { for p in "${pids[@]}"; do kill -0 "$p" 2>/dev/null && return 0; done; return 1; }
+cleanup() {
+  local sig
+  for sig in INT TERM KILL; do
+    for p in "${pids[@]}"; do kill -"$sig" "$p" 2>/dev/null || true; done
+    for _ in $(seq 50); do alive || break; sleep 0.1; done
+    alive || break
+  done
+  wait 2>/dev/null || true
+}
 trap 'cleanup; exit 130' INT TERM
 shems-recorder --ros-args -p output:="$log" >"$out/recorder.log" 2>&1 & pids+=($!)
 shems-controller --ros-args -p law:="$law" >"$out/controller.log" 2>&1 & pids+=($!)

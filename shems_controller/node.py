@@ -9,6 +9,7 @@ from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 
 from shems_msgs_py.contract import CONTROLLER_NODE, DAMPING_CMD, MOUNT_STATE
+from shems_msgs_py.node import init as ros_init
 from shems_msgs_py.node import message_class, qos_profile
 from shems_msgs_py.samples import DampingCommand, MountState, SampleError
 from shems_plant.params import defaults
@@ -51,7 +52,7 @@ class ControllerNode(Node):
         self.rejected = 0
         self.publisher = self.create_publisher(message_class(DAMPING_CMD), DAMPING_CMD, qos_profile(DAMPING_CMD))
         self.create_subscription(message_class(MOUNT_STATE), MOUNT_STATE, self._on_state,
-                                 qos_profile(MOUNT_STATE), raw=True)
+                                 qos_profile(MOUNT_STATE, late_joiner=False), raw=True)
         self.get_logger().info(f"law {self.law.name} {self.law.settings()}")
 
     def _values(self, changes: dict | None = None) -> dict:
@@ -89,7 +90,7 @@ def main(argv: list[str] | None = None) -> int:
               "ROS 2 node shems_controller: answers /shems/mount_state with /shems/damping_cmd.\n"
               f"Parameters: {', '.join(LAW_PARAMETERS)}; law is one of passive, constant, skyhook, fuzzy3, fuzzy9.")
         return 0
-    rclpy.init(args=argv)
+    stop = ros_init(argv)
     try:
         node = ControllerNode()
     except (LawError, TypeError, ValueError) as exc:
@@ -97,9 +98,8 @@ def main(argv: list[str] | None = None) -> int:
         rclpy.shutdown()
         return 2
     try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
+        while not stop:
+            rclpy.spin_once(node, timeout_sec=0.1)
     finally:
         node.destroy_node()
         rclpy.try_shutdown()

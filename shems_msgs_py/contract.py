@@ -14,9 +14,10 @@ class Qos:
     transient_local: bool = False
 
 
-#: Data topics: reliable so that lockstep and the recorder lose nothing; depth covers >1 s at 1 kHz
-#: of back-log. A reliable, volatile publisher matches the default QoS of ``ros2 topic echo``.
-DATA_QOS = Qos(depth=2000)
+#: Data topics: reliable so that lockstep and the recorder lose nothing; transient-local with 2 s of
+#: history at 1 kHz, so a recorder whose reader is matched a little after the run starts still gets
+#: the first samples. Volatile subscribers (``ros2 topic echo`` by default) match these publishers too.
+DATA_QOS = Qos(depth=2000, transient_local=True)
 #: Latched topics (run information, status): late joiners such as the recorder get the last value.
 LATCHED_QOS = Qos(depth=1, transient_local=True)
 

@@ -2,18 +2,28 @@
 
 from __future__ import annotations
 
+import signal
+
+import rclpy
+
+from rclpy.signals import SignalHandlerOptions
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from .contract import TOPICS
 
 
-def qos_profile(topic: str) -> QoSProfile:
-    """The rclpy QoS profile of a contract topic."""
+def qos_profile(topic: str, late_joiner: bool = True) -> QoSProfile:
+    """The rclpy QoS profile of a contract topic: what publishers offer and the recorder asks for.
+
+    ``late_joiner=False`` gives the volatile profile of a subscriber that wants only new samples
+    (the controller, the plant), and that ``ros2 topic echo`` uses by default.
+    """
     qos = TOPICS[topic][1]
+    durable = qos.transient_local and late_joiner
     return QoSProfile(
         history=HistoryPolicy.KEEP_LAST, depth=qos.depth,
         reliability=ReliabilityPolicy.RELIABLE if qos.reliable else ReliabilityPolicy.BEST_EFFORT,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL if qos.transient_local else DurabilityPolicy.VOLATILE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if durable else DurabilityPolicy.VOLATILE,
     )
 
 
@@ -31,3 +41,29 @@ def message_class(topic: str):
     from rosgraph_msgs.msg import Clock
 
     return Clock
+
+
+class StopRequest:
+    """SIGINT and SIGTERM as a flag the node loops check between waits (``if stop: ...``).
+
+    The nodes take over the signals from rclpy so that a stop is seen at the next wait (at most
+    0.1 s later) whatever rclpy was doing, and so that the nodes end the same way under Ctrl-C,
+    ``kill`` and a launcher.
+    """
+
+    def __init__(self) -> None:
+        self.signal: int | None = None
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, self._request)
+
+    def _request(self, signum: int, _frame: object) -> None:
+        self.signal = signum
+
+    def __bool__(self) -> bool:
+        return self.signal is not None
+
+
+def init(argv: list[str] | None) -> StopRequest:
+    """``rclpy.init`` without rclpy's own signal handlers, and the stop flag that replaces them."""
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    return StopRequest()

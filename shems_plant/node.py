@@ -20,7 +20,8 @@ from rclpy.node import Node
 from shems_msgs_py import cdr
 from shems_msgs_py.contract import (BODY_ACCEL, CLOCK, CONTROLLER_NODE, DAMPING_CMD, EXCITATION, LAW_PARAMETER_NAMES,
                                     MOUNT_STATE, PLANT_NODE, RUN_INFO, STATUS)
-from shems_msgs_py.node import message_class, qos_profile
+from shems_msgs_py.node import StopRequest, message_class, qos_profile
+from shems_msgs_py.node import init as ros_init
 from shems_msgs_py.run_info import encode_json, run_info, status
 from shems_msgs_py.samples import DampingCommand, SampleError
 
@@ -37,8 +38,9 @@ NODE_PARAMETERS = {
 
 
 class PlantNode(Node):
-    def __init__(self) -> None:
+    def __init__(self, stop: StopRequest) -> None:
         super().__init__(PLANT_NODE)
+        self.stop = stop  #: set by SIGINT / SIGTERM
         flat = flatten(default_dict())
         # dynamic typing: `-p simulation.duration:=10` (an integer) is fine; the parameter set validates
         # types and values itself and names the field when one is wrong
@@ -61,7 +63,7 @@ class PlantNode(Node):
         self.pub = {topic: self.create_publisher(message_class(topic), topic, qos_profile(topic))
                     for topic in (CLOCK, MOUNT_STATE, BODY_ACCEL, EXCITATION, RUN_INFO, STATUS)}
         self.command_sub = self.create_subscription(message_class(DAMPING_CMD), DAMPING_CMD, self._on_command,
-                                                    qos_profile(DAMPING_CMD), raw=True)
+                                                    qos_profile(DAMPING_CMD, late_joiner=False), raw=True)
 
     # -- commands ---------------------------------------------------------------------------------
     def _reject(self, reason: str) -> None:
@@ -106,7 +108,7 @@ class PlantNode(Node):
 
     def wait_for_controller(self, timeout: float) -> bool:
         deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
+        while time.monotonic() < deadline and not self.stop:
             controller = self.pub[MOUNT_STATE].get_subscription_count() > 0 and self.count_publishers(DAMPING_CMD) > 0
             recorder = not self.get_parameter("wait_for_recorder").value or (
                 all(self.pub[t].get_subscription_count() > 0 for t in (CLOCK, BODY_ACCEL, EXCITATION, STATUS))
@@ -119,6 +121,8 @@ class PlantNode(Node):
     def run(self) -> int:
         start_timeout = _number(self, "start_timeout")
         if not self.wait_for_controller(start_timeout):
+            if self.stop:
+                return 130
             self.get_logger().error(f"no controller on {MOUNT_STATE}/{DAMPING_CMD} within {start_timeout} s")
             self._status("failed", reason="no controller")
             return 1
@@ -129,14 +133,23 @@ class PlantNode(Node):
         wall_start = time.monotonic()
         in_failsafe = False
         while not self.plant.finished:
+            if self.stop:
+                self.get_logger().info(f"stopped at step {self.plant.step}: {dict(self.counters)}")
+                self._status("failed", reason="interrupted")
+                return 130
             k, t_ns = self.plant.step, self.plant.time_ns
             mount, body, excitation = self.plant.observe()
             self.pub[MOUNT_STATE].publish(mount.encode())  # first: the controller works while we publish on
             self.pub[CLOCK].publish(cdr.encode_clock(t_ns))
             self.pub[BODY_ACCEL].publish(body.encode())
             self.pub[EXCITATION].publish(excitation.encode())
-            if self.mode == "lockstep":
-                command = self._await_command(k)
+            if k == 0:
+                # the handshake: the loop is closed once the first answer is back (the command path is
+                # discovered separately from the state path); real-time pacing starts from here
+                command = self._await_command(0, start_timeout)
+                wall_start = time.monotonic() - period
+            elif self.mode == "lockstep":
+                command = self._await_command(k, self.command_timeout)
             else:
                 command = self._latest_command(wall_start + (k + 1) * period)
             if command is None:
@@ -149,6 +162,8 @@ class PlantNode(Node):
             else:
                 c_semi = command.c_semi
                 self.counters["commands"] += 1
+                if self.mode == "realtime":
+                    self.ages[k - command.step] += 1
                 if in_failsafe:
                     self.get_logger().info(f"step {k}: commands back")
                     self._status("running", event="failsafe_end")
@@ -160,13 +175,13 @@ class PlantNode(Node):
         self.get_logger().info(f"finished: {dict(self.counters)}")
         return 0
 
-    def _await_command(self, k: int) -> DampingCommand | None:
-        deadline = time.monotonic() + self.command_timeout
+    def _await_command(self, k: int, timeout: float) -> DampingCommand | None:
+        deadline = time.monotonic() + timeout
         while True:
             if self.latest is not None and self.latest.step == k:
                 return self.latest
             remaining = deadline - time.monotonic()
-            if remaining <= 0:
+            if remaining <= 0 or self.stop:
                 return None
             rclpy.spin_once(self, timeout_sec=min(remaining, 0.05))
 
@@ -174,12 +189,11 @@ class PlantNode(Node):
         while True:
             remaining = tick - time.monotonic()
             rclpy.spin_once(self, timeout_sec=max(0.0, min(remaining, 0.01)))
-            if remaining <= 0:
+            if remaining <= 0 or self.stop:
                 break
         if self.latest is None or self.plant.step - self.latest.step > max(1, math.ceil(
                 self.command_timeout / self.plant.control_period)):
             return None
-        self.ages[self.plant.step - self.latest.step] += 1
         return self.latest
 
 
@@ -196,9 +210,9 @@ def main(argv: list[str] | None = None) -> int:
               "--params-file FILE]\nROS 2 node shems_plant: the 10-DOF vehicle; parameters are those of "
               "defaults.yaml as group.key,\nplus " + ", ".join(NODE_PARAMETERS) + ".")
         return 0
-    rclpy.init(args=argv)
+    stop = ros_init(argv)
     try:
-        node = PlantNode()
+        node = PlantNode(stop)
     except (ParameterError, ValueError) as exc:
         print(f"shems-plant: error: {exc}", file=sys.stderr)
         rclpy.try_shutdown()
@@ -206,8 +220,6 @@ def main(argv: list[str] | None = None) -> int:
     try:
         code = node.run()
         time.sleep(0.2)  # let the reliable writers hand the last samples over
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        code = 130
     finally:
         node.destroy_node()
         rclpy.try_shutdown()

@@ -7,7 +7,6 @@ Messages are taken serialized (no decode, no re-encode); log_time is the sample'
 from __future__ import annotations
 
 import json
-import signal
 import struct
 import sys
 import time
@@ -18,6 +17,7 @@ from rclpy.node import Node
 from shems_msgs_py import cdr
 from shems_msgs_py.contract import CLOCK, RECORDER_NODE, RUN_INFO, STATUS, TOPICS
 from shems_msgs_py.log import LogWriter
+from shems_msgs_py.node import init as ros_init
 from shems_msgs_py.node import message_class, qos_profile
 
 #: Chunk size: ~0.1 s of data at 1 kHz.
@@ -81,18 +81,14 @@ def main(argv: list[str] | None = None) -> int:
               "ROS 2 node shems_recorder: records the shems contract topics to MCAP; stops on the plant's\n"
               "finished/failed status, SIGINT or SIGTERM, closing the file cleanly.")
         return 0
-    rclpy.init(args=argv)
+    stop = ros_init(argv)
     node = RecorderNode()
-    stop = []
-    signal.signal(signal.SIGTERM, lambda *_: stop.append(True))
     try:
-        while rclpy.ok() and not node.finished and not stop:
+        while not node.finished and not stop:
             rclpy.spin_once(node, timeout_sec=0.1)
         # drain what other topics still hold after the final status: until 0.5 s pass without a message
         while not stop and time.monotonic() - node.last_wall < 0.5:
             rclpy.spin_once(node, timeout_sec=0.05)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
     finally:
         node.close()
         node.destroy_node()
