@@ -30,7 +30,7 @@ from .plant import Plant, check_damping
 
 NODE_PARAMETERS = {
     "mode": "lockstep",  # lockstep | realtime
-    "command_timeout": 0.5,  # wall s to wait for the command of a step (lockstep)
+    "command_timeout": 0.5,  # wall s: lockstep wait for a step's command; real time: oldest usable command
     "failsafe_damping": 0.0,  # N s/m applied when no valid command comes: the mount falls back to passive
     "start_timeout": 30.0,  # wall s to wait for the controller
     "wait_for_recorder": False,  # also wait until a recorder subscribes to every data topic
@@ -59,7 +59,8 @@ class PlantNode(Node):
         self.plant = Plant(self.params)
         self.counters = Counter(steps=0, commands=0, failsafe_steps=0, rejected=0)
         self.ages: Counter = Counter()
-        self.latest: DampingCommand | None = None
+        self.latest: DampingCommand | None = None  #: newest valid command received
+        self._in_failsafe = False
         self.pub = {topic: self.create_publisher(message_class(topic), topic, qos_profile(topic))
                     for topic in (CLOCK, MOUNT_STATE, BODY_ACCEL, EXCITATION, RUN_INFO, STATUS)}
         self.command_sub = self.create_subscription(message_class(DAMPING_CMD), DAMPING_CMD, self._on_command,
@@ -130,8 +131,7 @@ class PlantNode(Node):
         self.pub[RUN_INFO].publish(encode_json(info))
         self._status("running")
         period = self.plant.control_period
-        wall_start = time.monotonic()
-        in_failsafe = False
+        wall_start = time.monotonic()  # reset by the handshake of step 0
         while not self.plant.finished:
             if self.stop:
                 self.get_logger().info(f"stopped at step {self.plant.step}: {dict(self.counters)}")
@@ -152,28 +152,31 @@ class PlantNode(Node):
                 command = self._await_command(k, self.command_timeout)
             else:
                 command = self._latest_command(wall_start + (k + 1) * period)
-            if command is None:
-                c_semi = self.failsafe
-                self.counters["failsafe_steps"] += 1
-                if not in_failsafe:
-                    self.get_logger().warning(f"step {k}: no valid command, fail-safe damping {self.failsafe[0]} N s/m")
-                    self._status("running", event="failsafe_start")
-                in_failsafe = True
-            else:
-                c_semi = command.c_semi
-                self.counters["commands"] += 1
-                if self.mode == "realtime":
-                    self.ages[k - command.step] += 1
-                if in_failsafe:
-                    self.get_logger().info(f"step {k}: commands back")
-                    self._status("running", event="failsafe_end")
-                in_failsafe = False
-            self.plant.advance(c_semi)
+            self.plant.advance(self._damping(k, command))
             self.counters["steps"] += 1
         extra = {"command_age_steps": dict(sorted(self.ages.items()))} if self.mode == "realtime" else {}
         self._status("finished", wall_s=round(time.monotonic() - wall_start, 6), **extra)
         self.get_logger().info(f"finished: {dict(self.counters)}")
         return 0
+
+    def _damping(self, k: int, command: DampingCommand | None) -> np.ndarray:
+        """c_semi to apply at step k: the command's, or the fail-safe one (counted, and marked in the
+        status at the start and end of each fail-safe stretch)."""
+        if command is None:
+            self.counters["failsafe_steps"] += 1
+            if not self._in_failsafe:
+                self.get_logger().warning(f"step {k}: no valid command, fail-safe damping {self.failsafe[0]} N s/m")
+                self._status("running", event="failsafe_start")
+            self._in_failsafe = True
+            return self.failsafe
+        self.counters["commands"] += 1
+        if self.mode == "realtime":
+            self.ages[k - command.step] += 1
+        if self._in_failsafe:
+            self.get_logger().info(f"step {k}: commands back")
+            self._status("running", event="failsafe_end")
+        self._in_failsafe = False
+        return command.c_semi
 
     def _await_command(self, k: int, timeout: float) -> DampingCommand | None:
         deadline = time.monotonic() + timeout
