@@ -51,8 +51,11 @@ class ControllerNode(Node):
         self.add_on_set_parameters_callback(self._on_set)
         self.rejected = 0
         self.publisher = self.create_publisher(message_class(DAMPING_CMD), DAMPING_CMD, qos_profile(DAMPING_CMD))
+        # history depth 1: the controller answers the newest state. Lockstep has one state outstanding at
+        # a time, so nothing is lost; in real time a controller that falls behind skips stale states
+        # instead of working through a growing queue (commands would age without bound).
         self.create_subscription(message_class(MOUNT_STATE), MOUNT_STATE, self._on_state,
-                                 qos_profile(MOUNT_STATE, late_joiner=False), raw=True)
+                                 qos_profile(MOUNT_STATE, late_joiner=False, depth=1), raw=True)
         self.get_logger().info(f"law {self.law.name} {self.law.settings()}")
 
     def _values(self, changes: dict | None = None) -> dict:

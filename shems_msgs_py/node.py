@@ -12,16 +12,17 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from .contract import TOPICS
 
 
-def qos_profile(topic: str, late_joiner: bool = True) -> QoSProfile:
+def qos_profile(topic: str, late_joiner: bool = True, depth: int | None = None) -> QoSProfile:
     """The rclpy QoS profile of a contract topic: what publishers offer and the recorder asks for.
 
     ``late_joiner=False`` gives the volatile profile of a subscriber that wants only new samples
-    (the controller, the plant), and that ``ros2 topic echo`` uses by default.
+    (the controller, the plant), and that ``ros2 topic echo`` uses by default. ``depth`` overrides the
+    history depth of a subscriber.
     """
     qos = TOPICS[topic][1]
     durable = qos.transient_local and late_joiner
     return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST, depth=qos.depth,
+        history=HistoryPolicy.KEEP_LAST, depth=qos.depth if depth is None else depth,
         reliability=ReliabilityPolicy.RELIABLE if qos.reliable else ReliabilityPolicy.BEST_EFFORT,
         durability=DurabilityPolicy.TRANSIENT_LOCAL if durable else DurabilityPolicy.VOLATILE,
     )

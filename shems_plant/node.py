@@ -63,8 +63,11 @@ class PlantNode(Node):
         self._in_failsafe = False
         self.pub = {topic: self.create_publisher(message_class(topic), topic, qos_profile(topic))
                     for topic in (CLOCK, MOUNT_STATE, BODY_ACCEL, EXCITATION, RUN_INFO, STATUS)}
+        # real time holds the newest command, so older ones need not queue up (depth 1); lockstep keeps the
+        # full depth so that a burst of bad messages cannot push the answer of the current step out
+        depth = 1 if self.mode == "realtime" else None
         self.command_sub = self.create_subscription(message_class(DAMPING_CMD), DAMPING_CMD, self._on_command,
-                                                    qos_profile(DAMPING_CMD, late_joiner=False), raw=True)
+                                                    qos_profile(DAMPING_CMD, late_joiner=False, depth=depth), raw=True)
 
     # -- commands ---------------------------------------------------------------------------------
     def _reject(self, reason: str) -> None:
