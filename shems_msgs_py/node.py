@@ -5,7 +5,8 @@ from __future__ import annotations
 import signal
 
 import rclpy
-
+import rclpy.node
+from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.signals import SignalHandlerOptions
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -26,6 +27,27 @@ def qos_profile(topic: str, late_joiner: bool = True, depth: int | None = None) 
         reliability=ReliabilityPolicy.RELIABLE if qos.reliable else ReliabilityPolicy.BEST_EFFORT,
         durability=DurabilityPolicy.TRANSIENT_LOCAL if durable else DurabilityPolicy.VOLATILE,
     )
+
+
+def create_publisher(node: rclpy.node.Node, topic: str):
+    """A publisher of a contract topic with its contract QoS, and without rclpy's default event handlers.
+
+    The contract publishers offer reliable (and mostly transient-local) delivery, which every
+    reliability and durability request is compatible with, so the default "incompatible QoS" handler
+    could never fire; a subscriber of another type is reported on the subscriber's side. Each handler
+    is one more entity the executor polls on every wait, which is on the lockstep's critical path.
+    """
+    return node.create_publisher(message_class(topic), topic, qos_profile(topic),
+                                 event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
+
+
+def add_wake_timer(node: rclpy.node.Node, period: float = 0.05) -> None:
+    """A no-op timer that bounds a blocking ``rclpy.spin_once(node)`` to ``period`` seconds.
+
+    The node loops wait without a timeout argument (rclpy builds a timer object for every wait that has
+    one) and still see a stop request or a deadline at least every ``period``.
+    """
+    node.create_timer(period, lambda: None)
 
 
 def message_class(topic: str):

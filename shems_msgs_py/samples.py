@@ -10,6 +10,7 @@ concatenation of the fields. Decoding checks labels, sizes and finiteness and ra
 from __future__ import annotations
 
 import functools
+import itertools
 import math
 from dataclasses import dataclass, fields
 from typing import ClassVar
@@ -31,6 +32,9 @@ class ArrayCodec:
         self.dims = [(label, size, size) for label, size in fields]
         self.size = sum(size for _, size in fields)
         self._prefix = cdr.float64_array_prefix(self.dims, self.size)
+        self._length = len(self._prefix) + 8 * self.size
+        ends = list(itertools.accumulate(size for _, size in fields))
+        self._slices = [slice(end - size, end) for end, (_, size) in zip(ends, fields)]
 
     def encode(self, values: np.ndarray) -> bytes:
         """CDR bytes of ``values`` (shape (size,))."""
@@ -40,6 +44,20 @@ class ArrayCodec:
 
     def decode(self, buf: bytes) -> np.ndarray:
         """Validated values of a message."""
+        if len(buf) == self._length and buf[: len(self._prefix)] == self._prefix:  # the bytes this codec writes
+            data = np.frombuffer(buf, dtype="<f8", offset=len(self._prefix)).astype(float)
+        else:
+            data = self._parse(buf)
+        if not np.isfinite(data).all():
+            bad = [label for (label, _), part in zip(self.fields, self.split(data)) if not np.all(np.isfinite(part))]
+            raise SampleError(f"non-finite value in {', '.join(bad)}")
+        step = data[0]
+        if step < 0 or step != math.floor(step):
+            raise SampleError(f"step must be a non-negative integer, got {step}")
+        return data
+
+    def _parse(self, buf: bytes) -> np.ndarray:
+        """The values of a message in any valid CDR encoding, checked against the layout."""
         try:
             dims, data = cdr.decode_float64_array(buf)
         except cdr.CdrError as exc:
@@ -49,21 +67,11 @@ class ArrayCodec:
         if [(d[0], d[1]) for d in dims] != [tuple(f) for f in self.fields]:
             got = ", ".join(f"{d[0]}[{d[1]}]" for d in dims) or "none"
             raise SampleError(f"unexpected layout: {got}")
-        if not np.all(np.isfinite(data)):
-            bad = [label for (label, _), part in zip(self.fields, self.split(data)) if not np.all(np.isfinite(part))]
-            raise SampleError(f"non-finite value in {', '.join(bad)}")
-        step = data[0]
-        if step < 0 or step != math.floor(step):
-            raise SampleError(f"step must be a non-negative integer, got {step}")
         return data
 
     def split(self, data: np.ndarray) -> list[np.ndarray]:
         """The values cut into the fields of the layout."""
-        out, i = [], 0
-        for _, size in self.fields:
-            out.append(data[i : i + size])
-            i += size
-        return out
+        return [data[part] for part in self._slices]
 
 
 @functools.cache

@@ -20,7 +20,7 @@ from rclpy.node import Node
 from shems_msgs_py import cdr
 from shems_msgs_py.contract import (BODY_ACCEL, CLOCK, CONTROLLER_NODE, DAMPING_CMD, EXCITATION, LAW_PARAMETER_NAMES,
                                     MOUNT_STATE, PLANT_NODE, RUN_INFO, STATUS)
-from shems_msgs_py.node import StopRequest, message_class, qos_profile
+from shems_msgs_py.node import StopRequest, add_wake_timer, create_publisher, message_class, qos_profile
 from shems_msgs_py.node import init as ros_init
 from shems_msgs_py.run_info import encode_json, run_info, status
 from shems_msgs_py.samples import DampingCommand, SampleError
@@ -61,11 +61,11 @@ class PlantNode(Node):
         self.ages: Counter = Counter()
         self.latest: DampingCommand | None = None  #: newest valid command received
         self._in_failsafe = False
-        self.pub = {topic: self.create_publisher(message_class(topic), topic, qos_profile(topic))
-                    for topic in (CLOCK, MOUNT_STATE, BODY_ACCEL, EXCITATION, RUN_INFO, STATUS)}
+        self.pub = {topic: create_publisher(self, topic) for topic in (CLOCK, MOUNT_STATE, BODY_ACCEL, EXCITATION, RUN_INFO, STATUS)}
         # real time holds the newest command, so older ones need not queue up (depth 1); lockstep keeps the
         # full depth so that a burst of bad messages cannot push the answer of the current step out
         depth = 1 if self.mode == "realtime" else None
+        add_wake_timer(self)
         self.command_sub = self.create_subscription(message_class(DAMPING_CMD), DAMPING_CMD, self._on_command,
                                                     qos_profile(DAMPING_CMD, late_joiner=False, depth=depth), raw=True)
 
@@ -189,7 +189,7 @@ class PlantNode(Node):
             remaining = deadline - time.monotonic()
             if remaining <= 0 or self.stop:
                 return None
-            rclpy.spin_once(self, timeout_sec=min(remaining, 0.05))
+            rclpy.spin_once(self)  # bounded by the wake timer
 
     def _latest_command(self, tick: float) -> DampingCommand | None:
         while True:

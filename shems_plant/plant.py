@@ -24,29 +24,44 @@ from .params import VehicleParameters
 _CHUNK = 8192
 
 
-def newmark_map(model: VehicleModel, c_semi: np.ndarray, h: float) -> np.ndarray:
-    """The (30 x 40) average-acceleration step map ``[q; v; a]_{j+1} = T [q; v; a; F_{j+1}]``.
+class NewmarkMap:
+    """The (30 x 40) average-acceleration step maps ``[q; v; a]_{j+1} = T(c_semi) [q; v; a; F_{j+1}]``.
+
+    Newmark (beta = 1/4, gamma = 1/2): ``S q_{j+1} = F_{j+1} + M (4/h^2 q + 4/h v + a) + C (2/h q + v)``
+    with ``S = K + 2/h C + 4/h^2 M``, then ``a_{j+1} = 4/h^2 (q_{j+1} - q) - 4/h v - a`` and
+    ``v_{j+1} = v + h/2 (a + a_{j+1})``. The semi-active damping enters only through the rank-4 term
+    ``G^T D G``, D = diag(c_semi), of the mount dampers: ``S = S0 + G^T D (2/h) G`` and the right-hand
+    side is ``(R0 + G^T D E) x``. With P = S0^-1, H = 2/h G P G^T and W = (I + H D)^-1, the Woodbury
+    identity gives ``S^-1 (R0 + G^T D E) = P R0 + P G^T D W (E - 2/h G P R0)``: a new damping costs a
+    4 x 4 inverse instead of a 10 x 10 factorisation (the controller changes c_semi every period).
 
     Args:
         model: assembled vehicle model.
-        c_semi: semi-active damping of the four mounts, N s/m.
         h: integration step, s.
     """
-    M, K = model.M, model.K
-    C = model.damping(c_semi)
-    n = N_DOF
-    eye = np.eye(n)
-    rhs = np.hstack([(4.0 / h**2) * M + (2.0 / h) * C, (4.0 / h) * M + C, M, eye])
-    q_row = np.linalg.solve(K + (2.0 / h) * C + (4.0 / h**2) * M, rhs)  # one factorisation, 40 right-hand sides
-    base = np.zeros((n, 4 * n))
-    base[:, :n] = eye
-    a_row = (4.0 / h**2) * (q_row - base)
-    a_row[:, n : 2 * n] -= (4.0 / h) * eye
-    a_row[:, 2 * n : 3 * n] -= eye
-    v_row = 0.5 * h * a_row
-    v_row[:, n : 2 * n] += eye
-    v_row[:, 2 * n : 3 * n] += 0.5 * h * eye
-    return np.vstack([q_row, v_row, a_row])
+
+    def __init__(self, model: VehicleModel, h: float) -> None:
+        n, G = N_DOF, model.G_mount
+        M, C0, eye, zero = model.M, model.C_passive, np.eye(n), np.zeros_like(G)
+        S0 = model.K + (2.0 / h) * C0 + (4.0 / h**2) * M
+        R0 = np.hstack([(4.0 / h**2) * M + (2.0 / h) * C0, (4.0 / h) * M + C0, M, eye])
+        E = np.hstack([(2.0 / h) * G, G, zero, zero])
+        solved = np.linalg.solve(S0, np.hstack([R0, G.T]))
+        PR0, PG = solved[:, : 4 * n], solved[:, 4 * n :]  # P R0 (10 x 40), P G^T (10 x 4)
+        self._H = (2.0 / h) * G @ PG
+        self._E_corrected = E - (2.0 / h) * G @ PR0
+        # v_{j+1} and a_{j+1} are affine in q_{j+1}: T = coef * q_row + offset, block by block
+        a_offset = np.hstack([-(4.0 / h**2) * eye, -(4.0 / h) * eye, -eye, np.zeros((n, n))])
+        v_offset = 0.5 * h * a_offset + np.hstack([np.zeros((n, n)), eye, 0.5 * h * eye, np.zeros((n, n))])
+        coef = np.repeat([1.0, 2.0 / h, 4.0 / h**2], n)[:, None]
+        self._T_passive = coef * np.vstack([PR0, PR0, PR0]) + np.vstack([np.zeros((n, 4 * n)), v_offset, a_offset])
+        self._coef_PG = coef * np.vstack([PG, PG, PG])
+        self._eye4 = np.eye(4)
+
+    def __call__(self, c_semi: np.ndarray) -> np.ndarray:
+        """T for the semi-active damping ``c_semi`` (4,) >= 0, N s/m."""
+        W = np.linalg.inv(self._eye4 + self._H * c_semi)  # I + H D is invertible for D >= 0
+        return self._T_passive + (self._coef_PG @ (c_semi[:, None] * W)) @ self._E_corrected
 
 
 def generalised_force(model: VehicleModel, road: np.ndarray, road_rate: np.ndarray,
@@ -90,6 +105,7 @@ class Plant:
         self._x = np.zeros(4 * N_DOF)  # [q, v, a, F_next]
         self._x[:N_DOF] = self.q_static
         self._x[2 * N_DOF : 3 * N_DOF] = a0
+        self._newmark = NewmarkMap(self.model, self.h)
         self._c_semi: list[float] | None = None  # the damping the step map was built for
 
     @property
@@ -146,7 +162,7 @@ class Plant:
         if self.finished:
             raise RuntimeError("the run is finished")
         if key != self._c_semi:
-            self._map = newmark_map(self.model, c_semi, self.h)
+            self._map = self._newmark(c_semi)
             self._c_semi = key
         x, n = self._x, N_DOF
         j0 = self.step * self.substeps

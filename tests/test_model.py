@@ -5,7 +5,7 @@ import pytest
 
 from shems_plant.model import assemble
 from shems_plant.modes import modes
-from shems_plant.plant import Plant, newmark_map
+from shems_plant.plant import NewmarkMap, Plant
 
 
 def test_forces_reproduce_balance_equations(params):
@@ -113,11 +113,32 @@ def test_modes_in_expected_bands_and_match_independent_eigenvalues(params):
     assert len(wheel_hop) == 4 and all(12.0 <= f <= 14.0 for f in wheel_hop)
 
 
+def test_rank4_step_map_equals_the_direct_newmark_step(params):
+    """The Woodbury step map against the textbook step with S(c_semi) factorised afresh."""
+    m = assemble(params)
+    h = params.simulation.step
+    step_map = NewmarkMap(m, h)
+    rng = np.random.default_rng(3)
+    c_max = params.mounts.c_semi_max
+    for c_semi in (np.zeros(4), np.full(4, c_max), np.array([0.0, c_max, 0.3 * c_max, 1e-3]),
+                   rng.uniform(0, c_max, 4)):
+        x = rng.normal(size=40) * np.repeat([1e-2, 1e-1, 1.0, 1e3], 10)  # q, v, a, F_{j+1}
+        q, v, a, force = np.split(x, 4)
+        C = m.damping(c_semi)
+        S = m.K + (2 / h) * C + (4 / h**2) * m.M
+        q1 = np.linalg.solve(S, force + m.M @ (4 / h**2 * q + 4 / h * v + a) + C @ (2 / h * q + v))
+        a1 = 4 / h**2 * (q1 - q) - 4 / h * v - a
+        v1 = v + h / 2 * (a + a1)
+        got = step_map(c_semi) @ x
+        for part, want in zip(np.split(got, 3), (q1, v1, a1)):
+            np.testing.assert_allclose(part, want, rtol=1e-9, atol=1e-9 * np.abs(want).max())
+
+
 def test_energy_conserved_without_damping_or_input(params):
     undamped = params.replace(suspension={"c_sf": 0.0, "c_sr": 0.0}, mounts={"c_en": 0.0})
     m = assemble(undamped)
     h = undamped.simulation.step
-    T = newmark_map(m, np.zeros(4), h)
+    T = NewmarkMap(m, h)(np.zeros(4))
     rng = np.random.default_rng(0)
     q = rng.normal(scale=1e-2, size=10)
     x = np.concatenate([q, np.zeros(10), np.linalg.solve(m.M, -m.K @ q), np.zeros(10)])
