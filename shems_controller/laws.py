@@ -134,7 +134,9 @@ class FuzzyLaw(_RangeLaw):
         self.z_scale = float(z_scale)
         self.v_scale = float(v_scale)
         self.engine = MamdaniEngine(RULEBASES[rulebase], resolution)
-        self._lo, self._hi = RULEBASES[rulebase].output_range
+        lo, hi = RULEBASES[rulebase].output_range
+        self._gain = (self.c_max - self.c_min) / (hi - lo)  # the output universe onto [c_min, c_max]
+        self._offset = self.c_min - lo * self._gain
 
     def settings(self) -> dict[str, Any]:
         return {**super().settings(), "z_scale": self.z_scale, "v_scale": self.v_scale,
@@ -143,8 +145,7 @@ class FuzzyLaw(_RangeLaw):
     def damping(self, z: np.ndarray, zdot: np.ndarray) -> np.ndarray:
         """c_semi for relative displacements z (m) and velocities zdot (m/s), any matching shape."""
         u = self.engine.evaluate(np.asarray(z) / self.z_scale, np.asarray(zdot) / self.v_scale)
-        fraction = (u - self._lo) / (self._hi - self._lo)
-        return np.clip(self.c_min + fraction * (self.c_max - self.c_min), self.c_min, self.c_max)
+        return np.minimum(np.maximum(self._gain * u + self._offset, self.c_min), self.c_max)
 
     def __call__(self, state: MountState) -> np.ndarray:
         return self.damping(state.z_rel, state.zdot_rel)

@@ -10,7 +10,7 @@ from rclpy.node import Node
 
 from shems_msgs_py.contract import CONTROLLER_NODE, DAMPING_CMD, MOUNT_STATE
 from shems_msgs_py.node import init as ros_init
-from shems_msgs_py.node import add_wake_timer, create_publisher, message_class, qos_profile
+from shems_msgs_py.node import make_executor, message_class, qos_profile
 from shems_msgs_py.samples import DampingCommand, MountState, SampleError
 from shems_plant.params import defaults
 
@@ -50,13 +50,13 @@ class ControllerNode(Node):
         self.law = law_from(self._values())
         self.add_on_set_parameters_callback(self._on_set)
         self.rejected = 0
-        self.publisher = create_publisher(self, DAMPING_CMD)
+        self.publisher = self.create_publisher(message_class(DAMPING_CMD), DAMPING_CMD, qos_profile(DAMPING_CMD))
         # history depth 1: the controller answers the newest state. Lockstep has one state outstanding at
         # a time, so nothing is lost; in real time a controller that falls behind skips stale states
         # instead of working through a growing queue (commands would age without bound).
-        add_wake_timer(self)
         self.create_subscription(message_class(MOUNT_STATE), MOUNT_STATE, self._on_state,
                                  qos_profile(MOUNT_STATE, late_joiner=False, depth=1), raw=True)
+        self.spinner = make_executor(self)  #: the executor that runs this node's callbacks
         self.get_logger().info(f"law {self.law.name} {self.law.settings()}")
 
     def _values(self, changes: dict | None = None) -> dict:
@@ -103,7 +103,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         while not stop:
-            rclpy.spin_once(node)  # bounded by the wake timer
+            node.spinner.spin_once(timeout_sec=0.1)
     finally:
         node.destroy_node()
         rclpy.try_shutdown()

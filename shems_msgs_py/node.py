@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+import os
 import signal
 
 import rclpy
+import rclpy.executors
 import rclpy.node
-from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.signals import SignalHandlerOptions
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -29,25 +30,36 @@ def qos_profile(topic: str, late_joiner: bool = True, depth: int | None = None) 
     )
 
 
-def create_publisher(node: rclpy.node.Node, topic: str):
-    """A publisher of a contract topic with its contract QoS, and without rclpy's default event handlers.
+#: Environment variable that picks the executor of the nodes: ``events`` (the default where rclpy has
+#: it) or ``single``.
+EXECUTOR_VARIABLE = "SHEMS_EXECUTOR"
 
-    The contract publishers offer reliable (and mostly transient-local) delivery, which every
-    reliability and durability request is compatible with, so the default "incompatible QoS" handler
-    could never fire; a subscriber of another type is reported on the subscriber's side. Each handler
-    is one more entity the executor polls on every wait, which is on the lockstep's critical path.
+
+def make_executor(node: rclpy.node.Node) -> rclpy.executors.Executor:
+    """An executor that spins ``node``: rclpy's events executor where there is one, else the single-threaded one.
+
+    The events executor (``rclpy.experimental``, written in C++, in Jazzy since rclpy 7.1.4) hands a
+    message to its callback in a fraction of the time of the Python executor, which rebuilds its wait
+    set from every entity of the node on each wait. Both take ``spin_once(timeout_sec=...)`` and
+    ``spin_until_future_complete``. Humble and older Jazzy installs get the single-threaded executor,
+    as does ``SHEMS_EXECUTOR=single`` (the events executor is marked experimental by rclpy).
     """
-    return node.create_publisher(message_class(topic), topic, qos_profile(topic),
-                                 event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
-
-
-def add_wake_timer(node: rclpy.node.Node, period: float = 0.05) -> None:
-    """A no-op timer that bounds a blocking ``rclpy.spin_once(node)`` to ``period`` seconds.
-
-    The node loops wait without a timeout argument (rclpy builds a timer object for every wait that has
-    one) and still see a stop request or a deadline at least every ``period``.
-    """
-    node.create_timer(period, lambda: None)
+    choice = os.environ.get(EXECUTOR_VARIABLE, "events")
+    if choice not in ("events", "single"):
+        raise ValueError(f"{EXECUTOR_VARIABLE}: expected 'events' or 'single', got {choice!r}")
+    executor: rclpy.executors.Executor | None = None
+    if choice == "events":
+        try:
+            from rclpy.experimental import EventsExecutor
+        except ImportError:
+            pass
+        else:
+            executor = EventsExecutor()
+    if executor is None:
+        executor = rclpy.executors.SingleThreadedExecutor()
+    executor.add_node(node)
+    node.get_logger().info(f"executor: {type(executor).__name__}")
+    return executor
 
 
 def message_class(topic: str):

@@ -20,7 +20,7 @@ from rclpy.node import Node
 from shems_msgs_py import cdr
 from shems_msgs_py.contract import (BODY_ACCEL, CLOCK, CONTROLLER_NODE, DAMPING_CMD, EXCITATION, LAW_PARAMETER_NAMES,
                                     MOUNT_STATE, PLANT_NODE, RUN_INFO, STATUS)
-from shems_msgs_py.node import StopRequest, add_wake_timer, create_publisher, message_class, qos_profile
+from shems_msgs_py.node import StopRequest, make_executor, message_class, qos_profile
 from shems_msgs_py.node import init as ros_init
 from shems_msgs_py.run_info import encode_json, run_info, status
 from shems_msgs_py.samples import DampingCommand, SampleError
@@ -61,13 +61,14 @@ class PlantNode(Node):
         self.ages: Counter = Counter()
         self.latest: DampingCommand | None = None  #: newest valid command received
         self._in_failsafe = False
-        self.pub = {topic: create_publisher(self, topic) for topic in (CLOCK, MOUNT_STATE, BODY_ACCEL, EXCITATION, RUN_INFO, STATUS)}
+        self.pub = {topic: self.create_publisher(message_class(topic), topic, qos_profile(topic))
+                    for topic in (CLOCK, MOUNT_STATE, BODY_ACCEL, EXCITATION, RUN_INFO, STATUS)}
         # real time holds the newest command, so older ones need not queue up (depth 1); lockstep keeps the
         # full depth so that a burst of bad messages cannot push the answer of the current step out
         depth = 1 if self.mode == "realtime" else None
-        add_wake_timer(self)
         self.command_sub = self.create_subscription(message_class(DAMPING_CMD), DAMPING_CMD, self._on_command,
                                                     qos_profile(DAMPING_CMD, late_joiner=False, depth=depth), raw=True)
+        self.spinner = make_executor(self)  #: the executor that runs this node's callbacks
 
     # -- commands ---------------------------------------------------------------------------------
     def _reject(self, reason: str) -> None:
@@ -99,7 +100,7 @@ class PlantNode(Node):
             if not client.wait_for_service(timeout_sec=2.0):
                 return {"name": "unknown", "settings": {}}
             future = client.call_async(GetParameters.Request(names=list(LAW_PARAMETER_NAMES)))
-            rclpy.spin_until_future_complete(self, future, timeout_sec=2.0)
+            self.spinner.spin_until_future_complete(future, timeout_sec=2.0)
             if not future.done() or future.result() is None:
                 return {"name": "unknown", "settings": {}}
         finally:
@@ -119,7 +120,7 @@ class PlantNode(Node):
                 and self.count_subscribers(DAMPING_CMD) > 0)
             if controller and recorder:
                 return True
-            rclpy.spin_once(self, timeout_sec=0.05)
+            self.spinner.spin_once(timeout_sec=0.05)
         return False
 
     def run(self) -> int:
@@ -189,12 +190,12 @@ class PlantNode(Node):
             remaining = deadline - time.monotonic()
             if remaining <= 0 or self.stop:
                 return None
-            rclpy.spin_once(self)  # bounded by the wake timer
+            self.spinner.spin_once(timeout_sec=min(remaining, 0.05))
 
     def _latest_command(self, tick: float) -> DampingCommand | None:
         while True:
             remaining = tick - time.monotonic()
-            rclpy.spin_once(self, timeout_sec=max(0.0, min(remaining, 0.01)))
+            self.spinner.spin_once(timeout_sec=max(0.0, min(remaining, 0.01)))
             if remaining <= 0 or self.stop:
                 break
         if self.latest is None or self.plant.step - self.latest.step > max(1, math.ceil(

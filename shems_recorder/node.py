@@ -18,7 +18,7 @@ from shems_msgs_py import cdr
 from shems_msgs_py.contract import CLOCK, RECORDER_NODE, RUN_INFO, STATUS, TOPICS
 from shems_msgs_py.log import LogWriter
 from shems_msgs_py.node import init as ros_init
-from shems_msgs_py.node import message_class, qos_profile
+from shems_msgs_py.node import make_executor, message_class, qos_profile
 
 #: Chunk size: ~0.1 s of data at 1 kHz.
 CHUNK_BYTES = 64 * 1024
@@ -38,6 +38,7 @@ class RecorderNode(Node):
         for topic in TOPICS:
             self.create_subscription(message_class(topic), topic, lambda data, t=topic: self._on_message(t, data),
                                      qos_profile(topic), raw=True)
+        self.spinner = make_executor(self)  #: the executor that runs this node's callbacks
         self.get_logger().info(f"recording to {path}")
 
     def _time_ns(self, topic: str, data: bytes) -> int:
@@ -82,13 +83,18 @@ def main(argv: list[str] | None = None) -> int:
               "finished/failed status, SIGINT or SIGTERM, closing the file cleanly.")
         return 0
     stop = ros_init(argv)
-    node = RecorderNode()
+    try:
+        node = RecorderNode()
+    except (OSError, ValueError) as exc:  # an output that cannot be written, a bad SHEMS_EXECUTOR
+        print(f"shems-recorder: error: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
     try:
         while not node.finished and not stop:
-            rclpy.spin_once(node, timeout_sec=0.1)
+            node.spinner.spin_once(timeout_sec=0.1)
         # drain what other topics still hold after the final status: until 0.5 s pass without a message
         while not stop and time.monotonic() - node.last_wall < 0.5:
-            rclpy.spin_once(node, timeout_sec=0.05)
+            node.spinner.spin_once(timeout_sec=0.05)
     finally:
         node.close()
         node.destroy_node()

@@ -113,6 +113,7 @@ def _assert_same_figures(log: Path, reference):
     ("plant", ["-p", "mode:=fast"], "mode: must be 'lockstep' or 'realtime'"),
     ("controller", ["-p", "law:=fuzzy27"], "unknown law 'fuzzy27'"),
     ("controller", ["-p", "law:=fuzzy9", "-p", "z_scale:=0"], "z_scale must be finite and > 0"),
+    ("recorder", ["-p", "output:=/dev/null/run.mcap"], "/dev/null"),
 ])
 def test_bad_node_parameters_exit_2_with_the_field(ros_env, node, args, message):
     proc = subprocess.run([str(BIN / f"shems-{node}"), "--ros-args", *args], env=ros_env, capture_output=True, text=True, timeout=30)
@@ -127,13 +128,17 @@ def test_bad_params_file_exits_2(ros_env, tmp_path):
     assert proc.returncode == 2 and "tyre.k_t: expected a number" in proc.stderr and "Traceback" not in proc.stderr
 
 
-def test_lockstep_equals_batch(nodes, tmp_path, params):
+@pytest.mark.parametrize("executor", ["events", "single"])
+def test_lockstep_equals_batch(nodes, tmp_path, params, executor):
+    nodes.env = dict(nodes.env, SHEMS_EXECUTOR=executor)  # rclpy's events executor, or the fallback of Humble
     log = tmp_path / "dist.mcap"
     nodes.start("recorder", "-p", f"output:={log}")
     nodes.start("controller", "-p", "law:=fuzzy3")
     plant = nodes.start("plant", "-p", "simulation.duration:=1.5", "-p", "wait_for_recorder:=true")
     assert plant.wait(timeout=120) == 0, nodes.output("plant")
     assert nodes.procs["recorder"].wait(timeout=20) == 0
+    expected = {"events": "executor: EventsExecutor", "single": "executor: SingleThreadedExecutor"}[executor]
+    assert expected in nodes.output("plant") and expected in nodes.output("recorder")
     reference, batch = _batch_figures(params, "fuzzy3", 1.5, tmp_path)
     dist = read_log(log)
     for topic in (MOUNT_STATE, BODY_ACCEL, DAMPING_CMD):
@@ -252,9 +257,13 @@ def test_bad_commands_rejected_counted_and_harmless(nodes, probe, tmp_path, para
     log = tmp_path / "bad.mcap"
     clock = _watch_clock(probe)
     publisher = probe.create_publisher(Float64MultiArray, DAMPING_CMD, qos_profile(DAMPING_CMD))
-    nodes.start("recorder", "-p", f"output:={log}")
     nodes.start("controller", "-p", "law:=fuzzy9")
     plant = nodes.start("plant", "-p", "simulation.duration:=2.0", "-p", "wait_for_recorder:=true")
+    # the plant waits for the recorder: start it once this probe has discovered the plant, so that the
+    # probe sees /clock from the first step (the run takes about a second)
+    assert _spin_until(probe, lambda: probe.count_publishers(CLOCK) > 0, 60)
+    _spin_until(probe, lambda: False, 0.3)
+    nodes.start("recorder", "-p", f"output:={log}")
     assert _spin_until(probe, lambda: clock[0] >= 0, 60)
     sent = 0
     while plant.poll() is None and sent < 60:

@@ -116,6 +116,20 @@ def test_codec_rejects_bad_messages():
         DampingCommand.decode(DampingCommand(-1, 0.0, np.zeros(4)).encode())
 
 
+def test_codec_reads_any_valid_encoding_of_its_layout():
+    """Bytes other than the codec's own (here data_offset = 7) take the general parser, same values."""
+    values = np.array([5.0, 0.005, 10.0, 20.0, 30.0, 40.0])
+    codec = DampingCommand.codec
+    layout = cdr.encode_layout(codec.dims, data_offset=7)
+    other = layout + cdr.float64_array_prefix(codec.dims, codec.size)[len(layout):] + values.astype("<f8").tobytes()
+    own = DampingCommand(5, 0.005, values[2:]).encode()
+    assert other != own and len(other) == len(own)
+    np.testing.assert_array_equal(codec.decode(other), values)
+    relabelled = other.replace(b"c_semi", b"c_semX")
+    with pytest.raises(SampleError, match="unexpected layout: step.1., t.1., c_semX"):
+        codec.decode(relabelled)
+
+
 def test_cdr_bytes_match_rclpy_serialisation():
     rclpy_serialization = pytest.importorskip("rclpy.serialization")
     from rosgraph_msgs.msg import Clock
