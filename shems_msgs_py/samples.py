@@ -12,6 +12,7 @@ from __future__ import annotations
 import functools
 import itertools
 import math
+import struct
 from dataclasses import dataclass, fields
 from typing import ClassVar
 
@@ -33,6 +34,7 @@ class ArrayCodec:
         self.size = sum(size for _, size in fields)
         self._prefix = cdr.float64_array_prefix(self.dims, self.size)
         self._length = len(self._prefix) + 8 * self.size
+        self._values = struct.Struct(f"<{self.size}d")
         ends = list(itertools.accumulate(size for _, size in fields))
         self._slices = [slice(end - size, end) for end, (_, size) in zip(ends, fields)]
 
@@ -45,18 +47,19 @@ class ArrayCodec:
     def decode(self, buf: bytes) -> np.ndarray:
         """Validated values of a message."""
         if len(buf) == self._length and buf[: len(self._prefix)] == self._prefix:  # the bytes this codec writes
-            data = np.frombuffer(buf, dtype="<f8", offset=len(self._prefix)).astype(float)
+            values = self._values.unpack_from(buf, len(self._prefix))
         else:
-            data = self._parse(buf)
-        if not np.isfinite(data).all():
-            bad = [label for (label, _), part in zip(self.fields, self.split(data)) if not np.all(np.isfinite(part))]
+            values = self._parse(buf)
+        if not all(map(math.isfinite, values)):
+            data = np.array(values)
+            bad = [label for (label, _), part in zip(self.fields, self.split(data)) if not np.isfinite(part).all()]
             raise SampleError(f"non-finite value in {', '.join(bad)}")
-        step = data[0]
+        step = values[0]
         if step < 0 or step != math.floor(step):
             raise SampleError(f"step must be a non-negative integer, got {step}")
-        return data
+        return np.array(values)
 
-    def _parse(self, buf: bytes) -> np.ndarray:
+    def _parse(self, buf: bytes) -> list[float]:
         """The values of a message in any valid CDR encoding, checked against the layout."""
         try:
             dims, data = cdr.decode_float64_array(buf)
@@ -67,7 +70,7 @@ class ArrayCodec:
         if [(d[0], d[1]) for d in dims] != [tuple(f) for f in self.fields]:
             got = ", ".join(f"{d[0]}[{d[1]}]" for d in dims) or "none"
             raise SampleError(f"unexpected layout: {got}")
-        return data
+        return data.tolist()
 
     def split(self, data: np.ndarray) -> list[np.ndarray]:
         """The values cut into the fields of the layout."""
@@ -99,8 +102,7 @@ class _Sample:
     def decode(cls, buf: bytes):
         """The sample in a CDR message; raises :class:`SampleError`."""
         data = cls.codec.decode(buf)
-        parts = cls.codec.split(data)
-        return cls(int(parts[0][0]), float(parts[1][0]), *parts[2:])
+        return cls(int(data[0]), float(data[1]), *cls.codec.split(data)[2:])
 
 
 @dataclass(frozen=True)
