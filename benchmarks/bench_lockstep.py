@@ -76,6 +76,7 @@ def ping_rate(kind: str, rounds: int) -> float:
     publisher = node.create_publisher(Float64MultiArray, f"/bench/{kind}/ping", QOS)
     node.create_subscription(Float64MultiArray, f"/bench/{kind}/pong", lambda data: got.append(decode(data)),
                              SUB_QOS, raw=True)
+    # the three other per-step publishers exist in both kinds (the same entities); only the contract uses them
     clock = node.create_publisher(Clock, f"/bench/{kind}/clock", QOS)
     body = node.create_publisher(Float64MultiArray, f"/bench/{kind}/body_accel", QOS)
     excitation = node.create_publisher(Float64MultiArray, f"/bench/{kind}/excitation", QOS)

@@ -50,18 +50,19 @@ class NewmarkMap:
         PR0, PG = solved[:, : 4 * n], solved[:, 4 * n :]  # P R0 (10 x 40), P G^T (10 x 4)
         self._H = (2.0 / h) * G @ PG
         self._E_corrected = E - (2.0 / h) * G @ PR0
-        # v_{j+1} and a_{j+1} are affine in q_{j+1}: T = coef * q_row + offset, block by block
+        # v_{j+1} and a_{j+1} are affine in q_{j+1}: T = coef * q_row + offset, block by block; T(0) and the
+        # rank-4 factor P G^T scaled alike
         a_offset = np.hstack([-(4.0 / h**2) * eye, -(4.0 / h) * eye, -eye, np.zeros((n, n))])
         v_offset = 0.5 * h * a_offset + np.hstack([np.zeros((n, n)), eye, 0.5 * h * eye, np.zeros((n, n))])
         coef = np.repeat([1.0, 2.0 / h, 4.0 / h**2], n)[:, None]
-        self._T_passive = coef * np.vstack([PR0, PR0, PR0]) + np.vstack([np.zeros((n, 4 * n)), v_offset, a_offset])
+        self._T_zero = coef * np.vstack([PR0, PR0, PR0]) + np.vstack([np.zeros((n, 4 * n)), v_offset, a_offset])
         self._coef_PG = coef * np.vstack([PG, PG, PG])
         self._eye4 = np.eye(4)
 
     def __call__(self, c_semi: np.ndarray) -> np.ndarray:
         """T for the semi-active damping ``c_semi`` (4,) >= 0, N s/m."""
         W = np.linalg.inv(self._eye4 + self._H * c_semi)  # I + H D is invertible for D >= 0
-        return self._T_passive + (self._coef_PG @ (c_semi[:, None] * W)) @ self._E_corrected
+        return self._T_zero + (self._coef_PG @ (c_semi[:, None] * W)) @ self._E_corrected
 
 
 def generalised_force(model: VehicleModel, road: np.ndarray, road_rate: np.ndarray,
