@@ -70,7 +70,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         except ImportError as exc:
             print(f"shems-rms: error: --plot needs matplotlib (pip install 'shems[plot]'): {exc}", file=sys.stderr)
             return 2
-        for path in write_plots(evaluations, args.plot):
+        try:
+            written = write_plots(evaluations, args.plot)
+        except OSError as exc:
+            print(f"shems-rms: error: cannot write the plots to {args.plot}: {exc}", file=sys.stderr)
+            return 2
+        for path in written:
             print(f"shems-rms: wrote {path}", file=sys.stderr)
     return 0
 

@@ -47,15 +47,13 @@ def make_executor(node: rclpy.node.Node) -> rclpy.executors.Executor:
     choice = os.environ.get(EXECUTOR_VARIABLE, "events")
     if choice not in ("events", "single"):
         raise ValueError(f"{EXECUTOR_VARIABLE}: expected 'events' or 'single', got {choice!r}")
-    executor: rclpy.executors.Executor | None = None
-    if choice == "events":
-        try:
-            from rclpy.experimental import EventsExecutor
-        except ImportError:
-            pass
-        else:
-            executor = EventsExecutor()
-    if executor is None:
+    try:
+        from rclpy.experimental import EventsExecutor
+    except ImportError:  # Humble; Jazzy before rclpy 7.1.4
+        EventsExecutor = None
+    if choice == "events" and EventsExecutor is not None:
+        executor = EventsExecutor()
+    else:
         executor = rclpy.executors.SingleThreadedExecutor()
     executor.add_node(node)
     node.get_logger().info(f"executor: {type(executor).__name__}")

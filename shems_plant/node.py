@@ -54,6 +54,10 @@ class PlantNode(Node):
         if self.mode not in ("lockstep", "realtime"):
             raise ParameterError(f"mode: must be 'lockstep' or 'realtime', got {self.mode!r}")
         self.command_timeout = _number(self, "command_timeout")
+        self.start_timeout = _number(self, "start_timeout")
+        self.wait_for_recorder = self.get_parameter("wait_for_recorder").value
+        if not isinstance(self.wait_for_recorder, bool):
+            raise ParameterError(f"wait_for_recorder: expected true or false, got {self.wait_for_recorder!r}")
         self.failsafe = np.full(4, _number(self, "failsafe_damping"))
         check_damping(self.failsafe, self.params.mounts.c_semi_min, self.params.mounts.c_semi_max)
         self.plant = Plant(self.params)
@@ -115,7 +119,7 @@ class PlantNode(Node):
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline and not self.stop:
             controller = self.pub[MOUNT_STATE].get_subscription_count() > 0 and self.count_publishers(DAMPING_CMD) > 0
-            recorder = not self.get_parameter("wait_for_recorder").value or (
+            recorder = not self.wait_for_recorder or (
                 all(self.pub[t].get_subscription_count() > 0 for t in (CLOCK, BODY_ACCEL, EXCITATION, STATUS))
                 and self.count_subscribers(DAMPING_CMD) > 0)
             if controller and recorder:
@@ -124,11 +128,10 @@ class PlantNode(Node):
         return False
 
     def run(self) -> int:
-        start_timeout = _number(self, "start_timeout")
-        if not self.wait_for_controller(start_timeout):
+        if not self.wait_for_controller(self.start_timeout):
             if self.stop:
                 return 130
-            self.get_logger().error(f"no controller on {MOUNT_STATE}/{DAMPING_CMD} within {start_timeout} s")
+            self.get_logger().error(f"no controller on {MOUNT_STATE}/{DAMPING_CMD} within {self.start_timeout} s")
             self._status("failed", reason="no controller")
             return 1
         info = run_info(self.params.to_dict(), self._law_info(), self.mode, node=PLANT_NODE)
@@ -150,7 +153,7 @@ class PlantNode(Node):
             if k == 0:
                 # the handshake: the loop is closed once the first answer is back (the command path is
                 # discovered separately from the state path); real-time pacing starts from here
-                command = self._await_command(0, start_timeout)
+                command = self._await_command(0, self.start_timeout)
                 wall_start = time.monotonic() - period
             elif self.mode == "lockstep":
                 command = self._await_command(k, self.command_timeout)

@@ -7,11 +7,13 @@ Messages are taken serialized (no decode, no re-encode); log_time is the sample'
 from __future__ import annotations
 
 import json
+import math
 import struct
 import sys
 import time
 
 import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 
 from shems_msgs_py import cdr
@@ -27,10 +29,16 @@ CHUNK_BYTES = 64 * 1024
 class RecorderNode(Node):
     def __init__(self) -> None:
         super().__init__(RECORDER_NODE)
-        self.declare_parameter("output", "shems_run.mcap")
-        self.declare_parameter("control_period", 0.001)
+        any_type = ParameterDescriptor(dynamic_typing=True)  # `-p control_period:=1` is a number too; checked below
+        self.declare_parameter("output", "shems_run.mcap", any_type)
+        self.declare_parameter("control_period", 0.001, any_type)
         path = self.get_parameter("output").value
-        self.period_ns = round(self.get_parameter("control_period").value * 1e9)
+        if not isinstance(path, str) or not path:
+            raise ValueError(f"output: expected a file path, got {path!r}")
+        period = self.get_parameter("control_period").value
+        if isinstance(period, bool) or not isinstance(period, (int, float)) or not 0 < period < math.inf:
+            raise ValueError(f"control_period: expected a number of seconds > 0, got {period!r}")
+        self.period_ns = round(period * 1e9)
         self.writer = LogWriter(path, chunk_size=CHUNK_BYTES)
         self.last_ns = 0
         self.finished = False
@@ -46,9 +54,11 @@ class RecorderNode(Node):
             return cdr.decode_clock(data)
         if topic in (RUN_INFO, STATUS):
             return self.last_ns
-        # step is the first float64 of every contract array: the last 8 * n bytes hold the data
-        _dims, values = cdr.decode_float64_array(data)
-        return int(values[0]) * self.period_ns
+        _dims, values = cdr.decode_float64_array(data)  # step is the first value of every contract array
+        step = float(values[0])
+        if not 0 <= step < math.inf:  # an MCAP time is unsigned
+            raise ValueError(f"step {step} is not a time")
+        return int(step) * self.period_ns
 
     def _on_message(self, topic: str, data: bytes) -> None:
         try:

@@ -61,7 +61,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"\r  step {k}/{n} ({100 * k / n:.0f} %)", end="", file=sys.stderr, flush=True)
 
     show = None if (args.quiet or args.json or params.simulation.duration < 5) else progress
-    result = simulate(params, law, args.out, show)
+    try:
+        result = simulate(params, law, args.out, show)
+    except OSError as exc:
+        print(f"\nshems-sim: error: cannot write the log {args.out}: {exc}", file=sys.stderr)
+        return 2
     if show:
         print(file=sys.stderr)
     rms = np.sqrt(np.mean(result.body_accel**2, axis=0))

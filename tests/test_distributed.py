@@ -111,9 +111,13 @@ def _assert_same_figures(log: Path, reference):
     ("plant", ["-p", "simulation.step:=0.0003"], "simulation.step: 0.0003 s does not divide"),
     ("plant", ["-p", "body.m_b:=-3.0"], "body.m_b: must be > 0"),
     ("plant", ["-p", "mode:=fast"], "mode: must be 'lockstep' or 'realtime'"),
+    ("plant", ["-p", "start_timeout:=-1"], "start_timeout: expected a finite number >= 0"),
+    ("plant", ["-p", "wait_for_recorder:=maybe"], "wait_for_recorder: expected true or false"),
     ("controller", ["-p", "law:=fuzzy27"], "unknown law 'fuzzy27'"),
     ("controller", ["-p", "law:=fuzzy9", "-p", "z_scale:=0"], "z_scale must be finite and > 0"),
     ("recorder", ["-p", "output:=/dev/null/run.mcap"], "/dev/null"),
+    ("recorder", ["-p", "control_period:=0.0"], "control_period: expected a number of seconds > 0"),
+    ("recorder", ["-p", "output:=5"], "output: expected a file path"),
 ])
 def test_bad_node_parameters_exit_2_with_the_field(ros_env, node, args, message):
     proc = subprocess.run([str(BIN / f"shems-{node}"), "--ros-args", *args], env=ros_env, capture_output=True, text=True, timeout=30)
@@ -277,6 +281,8 @@ def test_bad_commands_rejected_counted_and_harmless(nodes, probe, tmp_path, para
             DampingCommand(k + 500, 0.0, np.full(4, 100.0)).encode(),  # from the future
             DampingCommand(max(k - 50, 0), 0.0, np.full(4, 100.0)).encode() if k >= 50 else None,  # from the past
             cdr.encode_string("not an array"),  # not a Float64MultiArray at all
+            DampingCommand(-3, 0.0, np.full(4, 100.0)).encode(),  # a negative step (no time for the recorder)
+            DampingCommand.codec.encode(np.array([np.inf, 0.0, 1.0, 1.0, 1.0, 1.0])),  # an infinite step
         ]
         for data in filter(None, bad):
             publisher.publish(data)

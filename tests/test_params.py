@@ -46,6 +46,11 @@ def test_cli_exits_2_with_message_and_no_traceback(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "shems_sim.cli", "--params", str(path)], capture_output=True, text=True)
     assert proc.returncode == 2
     assert "simulation.step" in proc.stderr and "Traceback" not in proc.stderr
+    blocked = tmp_path / "file"
+    blocked.write_text("")
+    proc = subprocess.run([sys.executable, "-m", "shems_sim.cli", "--duration", "0.01", "--quiet",
+                           "--out", str(blocked / "run.mcap")], capture_output=True, text=True)
+    assert proc.returncode == 2 and "cannot write the log" in proc.stderr and "Traceback" not in proc.stderr
 
 
 def test_cli_modes_json():
