@@ -27,14 +27,16 @@ from shems_sim.runner import simulate  # noqa: E402
 
 BIN = Path(sys.executable).parent
 ROOT = Path(__file__).resolve().parents[1]
-# one domain per test, never reused in a session: a killed node's endpoints linger in discovery
-_DOMAINS = itertools.count(random.randrange(130))
+# one domain per test, never reused in a session: a killed node's endpoints linger in discovery.
+# SHEMS_TEST_DOMAINS=LO-HI confines the tests to a range (two suites on one machine never share one).
+_LO, _HI = (int(v) for v in os.environ.get("SHEMS_TEST_DOMAINS", "101-230").split("-"))
+_DOMAINS = itertools.count(random.randrange(_HI - _LO + 1))
 
 
 @pytest.fixture()
 def ros_env(monkeypatch):
     """A fresh domain for this test, for the spawned nodes and for this process's own rclpy."""
-    domain = str(101 + next(_DOMAINS) % 130)
+    domain = str(_LO + next(_DOMAINS) % (_HI - _LO + 1))
     monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     monkeypatch.setenv("ROS_DOMAIN_ID", domain)
     env = dict(os.environ, PATH=f"{BIN}:{os.environ['PATH']}")
