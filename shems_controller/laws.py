@@ -1,19 +1,31 @@
 """Damping laws: mount state of step k in, semi-active damping c_semi of the four mounts out (N s/m).
 
-A law is applied from step k to step k+1 (zero-order hold), in the batch simulator and in the
-controller node alike. Every law returns values within [c_min, c_max].
+A law is applied from step k to step k+1 (zero-order hold), in the batch simulator, the study engine
+and the controller node alike. Every law returns values within [c_min, c_max].
+
+A law is a :class:`DampingLaw` subclass that names itself (``name``), declares its settings as
+:class:`Setting` entries (type, default, range, unit; validated in one place, and the controller node
+declares them as ROS parameters with these descriptors) and implements :meth:`DampingLaw.damping_batch`
+on (N, 4) arrays. Laws are found by name in the entry-point group ``shems.laws`` (see
+:func:`registry`); the built-in laws are its first entries, so a law of another installed package is
+available to ``shems-sim --law``, the controller node and the study tool in the same way.
 """
 
 from __future__ import annotations
 
-from typing import Any, Callable, Protocol
+import copy
+import math
+from dataclasses import dataclass
+from functools import cache
+from importlib import metadata
+from typing import Any, ClassVar, Mapping, Sequence
 
 import numpy as np
 
 from shems_msgs_py.samples import MountState
 
-from .fuzzy import MamdaniEngine
-from .rulebases import RULEBASES
+from .fuzzy import MamdaniEngine, RuleBase
+from .rulebases import FUZZY3, FUZZY9
 
 #: Default input scales of the fuzzy laws: 3 x the r.m.s. of the mount relative displacement and
 #: velocity in the passive default scenario (class C road, 76.6 km/h, 1780 rpm, 10 s, seed 1),
@@ -21,67 +33,140 @@ from .rulebases import RULEBASES
 Z_SCALE_DEFAULT = 1.8e-3  # m   (r.m.s. 5.95e-4 m; per mount 5.8e-4 .. 6.0e-4 m)
 V_SCALE_DEFAULT = 0.11  # m/s (r.m.s. 3.74e-2 m/s; per mount 3.66e-2 .. 3.78e-2 m/s)
 
+#: Entry-point group in which damping laws are registered (``name = "module:Class"``).
+ENTRY_POINT_GROUP = "shems.laws"
+
 
 class LawError(ValueError):
     """An unknown law or an invalid law setting; the message names it."""
 
 
-class DampingLaw(Protocol):
-    """The interface of a damping law."""
+@dataclass(frozen=True)
+class Setting:
+    """One setting of a damping law.
+
+    Attributes:
+        name: the setting's name, the same everywhere (``--set NAME=``, ROS parameter, ``law.NAME``).
+        kind: ``float``, ``int``, ``str`` or ``bool``.
+        default: the default value; None where the law derives it (the description says how).
+        description: what it is, with its unit.
+        minimum, maximum: inclusive bounds of a number (None: unbounded).
+        choices: the allowed strings of a ``str`` setting (empty: any).
+    """
 
     name: str
+    kind: type
+    default: Any
+    description: str
+    minimum: float | None = None
+    maximum: float | None = None
+    choices: tuple[str, ...] = ()
+
+    def check(self, law: str, value: Any) -> Any:
+        """``value`` converted to the setting's kind; LawError naming ``law.name`` unless valid."""
+        where = f"{law}: {self.name}"
+        if self.kind in (float, int):
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise LawError(f"{where}: expected a number, got {value!r}")
+            if self.kind is int:
+                if isinstance(value, float) and not value.is_integer():
+                    raise LawError(f"{where}: expected an integer, got {value!r}")
+                value = int(value)
+            else:
+                value = float(value)
+                if not math.isfinite(value):
+                    raise LawError(f"{where}: must be finite, got {value!r}")
+            if (self.minimum is not None and value < self.minimum) or (self.maximum is not None and value > self.maximum):
+                raise LawError(f"{where}: {value!r} outside [{self.minimum}, {self.maximum}]")
+            return value
+        if not isinstance(value, self.kind):
+            raise LawError(f"{where}: expected {self.kind.__name__}, got {value!r}")
+        if self.choices and value not in self.choices:
+            raise LawError(f"{where}: must be one of {', '.join(self.choices)}, got {value!r}")
+        return value
+
+
+#: The damping range, a setting of every law; its defaults come from the plant's limits (the caller's).
+RANGE_SETTINGS = (
+    Setting("c_min", float, None, "lowest c_semi the law commands, N s/m (default: the plant's c_semi_min)", 0.0),
+    Setting("c_max", float, None, "highest c_semi the law commands, N s/m (default: the plant's c_semi_max)", 0.0),
+)
+
+
+class DampingLaw:
+    """Base of the damping laws: settings validated from :attr:`SETTINGS`, one vectorized evaluation.
+
+    Subclasses set ``name`` and ``SETTINGS`` and implement :meth:`damping_batch`, written so that every
+    ``float`` setting may also be an (N, 1) array (one value per scenario): then :func:`stack_laws` runs
+    N scenarios of the law with different settings in one call. A law whose evaluation does not
+    broadcast so sets ``stackable = False`` and is evaluated scenario by scenario.
+
+    Args:
+        c_min, c_max: damping range, N s/m, 0 <= c_min <= c_max.
+        **settings: values of the law's own settings (the others take their defaults).
+    """
+
+    name: ClassVar[str] = ""
+    SETTINGS: ClassVar[tuple[Setting, ...]] = ()
+    stackable: ClassVar[bool] = True
+
+    def __init__(self, c_min: float, c_max: float, **settings: Any) -> None:
+        self.c_min = RANGE_SETTINGS[0].check(self.name, c_min)
+        self.c_max = RANGE_SETTINGS[1].check(self.name, c_max)
+        if self.c_max < self.c_min:
+            raise LawError(f"{self.name}: need c_min <= c_max, got c_min={c_min}, c_max={c_max}")
+        known = {s.name for s in self.SETTINGS}
+        unknown = sorted(set(settings) - known)
+        if unknown:
+            raise LawError(f"{self.name}: unknown setting {unknown[0]!r} (settings: {', '.join(sorted(known)) or 'none'})")
+        for s in self.SETTINGS:
+            value = settings.get(s.name, s.default)
+            setattr(self, s.name, None if value is None else s.check(self.name, value))
+        self.setup()
+
+    def setup(self) -> None:
+        """Derive defaults and check settings against each other (LawError); after ``__init__``'s checks."""
 
     def settings(self) -> dict[str, Any]:
-        """All settings of the law (goes into the run information)."""
-        ...
+        """All settings of the law, the range first (goes into the run information)."""
+        return {"c_min": self.c_min, "c_max": self.c_max, **{s.name: getattr(self, s.name) for s in self.SETTINGS}}
+
+    def damping_batch(self, z_rel: np.ndarray, zdot_rel: np.ndarray, zdot_engine: np.ndarray) -> np.ndarray:
+        """c_semi (N, 4), N s/m, for N mount states: relative displacements z_rel (m), relative velocities
+        zdot_rel (m/s) and engine-side absolute velocities zdot_engine (m/s), each (N, 4)."""
+        raise NotImplementedError
 
     def __call__(self, state: MountState) -> np.ndarray:
         """c_semi (4,), N s/m, answering ``state``."""
-        ...
+        return self.damping_batch(state.z_rel[None], state.zdot_rel[None], state.zdot_engine[None])[0]
 
 
-class _RangeLaw:
-    name = ""
-
-    def __init__(self, c_min: float, c_max: float) -> None:
-        if not (np.isfinite(c_min) and np.isfinite(c_max)) or c_min < 0 or c_max < c_min:
-            raise LawError(f"{self.name}: need 0 <= c_min <= c_max, got c_min={c_min}, c_max={c_max}")
-        self.c_min = float(c_min)
-        self.c_max = float(c_max)
-
-    def settings(self) -> dict[str, Any]:
-        return {"c_min": self.c_min, "c_max": self.c_max}
-
-
-class PassiveLaw(_RangeLaw):
+class PassiveLaw(DampingLaw):
     """PHEMs: no controllable damping, c_semi = c_min (0 with the defaults)."""
 
     name = "passive"
 
-    def __call__(self, state: MountState) -> np.ndarray:
-        return np.full(4, self.c_min)
+    def damping_batch(self, z_rel: np.ndarray, zdot_rel: np.ndarray, zdot_engine: np.ndarray) -> np.ndarray:
+        return np.broadcast_to(self.c_min, z_rel.shape).copy()
 
 
-class ConstantLaw(_RangeLaw):
+class ConstantLaw(DampingLaw):
     """A fixed c_semi on all mounts, N s/m."""
 
     name = "constant"
+    SETTINGS = (Setting("c_constant", float, None, "c_semi of every mount, N s/m (default: middle of the range)", 0.0),)
 
-    def __init__(self, c_min: float, c_max: float, c_constant: float | None = None) -> None:
-        super().__init__(c_min, c_max)
-        value = 0.5 * (self.c_min + self.c_max) if c_constant is None else float(c_constant)
-        if not (self.c_min <= value <= self.c_max):
-            raise LawError(f"constant: c_constant={value} outside [{self.c_min}, {self.c_max}]")
-        self.c_constant = value
+    def setup(self) -> None:
+        if self.c_constant is None:
+            self.c_constant = 0.5 * (self.c_min + self.c_max)
+        if not (self.c_min <= self.c_constant <= self.c_max):
+            raise LawError(f"constant: c_constant={self.c_constant} outside [{self.c_min}, {self.c_max}]")
 
-    def settings(self) -> dict[str, Any]:
-        return {**super().settings(), "c_constant": self.c_constant}
-
-    def __call__(self, state: MountState) -> np.ndarray:
-        return np.full(4, self.c_constant)
+    def damping_batch(self, z_rel: np.ndarray, zdot_rel: np.ndarray, zdot_engine: np.ndarray) -> np.ndarray:
+        return np.broadcast_to(self.c_constant, z_rel.shape).copy()
 
 
-class SkyhookLaw(_RangeLaw):
+class SkyhookLaw(DampingLaw):
     """Skyhook on the engine side of each mount.
 
     The mount damper acts on the engine with ``c_semi zdot_rel``; a skyhook damper would act with
@@ -91,81 +176,189 @@ class SkyhookLaw(_RangeLaw):
     """
 
     name = "skyhook"
+    SETTINGS = (
+        Setting("skyhook_mode", str, "continuous", "continuous (c_sky zdot_engine / zdot_rel, clipped) or on-off",
+                choices=("continuous", "on-off")),
+        Setting("c_sky", float, None, "skyhook damping, N s/m (default: c_max)", 0.0),
+    )
 
-    def __init__(self, c_min: float, c_max: float, mode: str = "continuous", c_sky: float | None = None) -> None:
-        super().__init__(c_min, c_max)
-        if mode not in ("continuous", "on-off"):
-            raise LawError(f"skyhook: mode must be 'continuous' or 'on-off', got {mode!r}")
-        self.mode = mode
-        self.c_sky = self.c_max if c_sky is None else float(c_sky)
-        if not (np.isfinite(self.c_sky) and self.c_sky >= 0):
-            raise LawError(f"skyhook: c_sky must be finite and >= 0, got {self.c_sky}")
+    def setup(self) -> None:
+        if self.c_sky is None:
+            self.c_sky = self.c_max
 
-    def settings(self) -> dict[str, Any]:
-        return {**super().settings(), "mode": self.mode, "c_sky": self.c_sky}
-
-    def __call__(self, state: MountState) -> np.ndarray:
-        v_e, v_rel = state.zdot_engine, state.zdot_rel
-        agree = v_e * v_rel > 0.0
-        if self.mode == "on-off":
+    def damping_batch(self, z_rel: np.ndarray, zdot_rel: np.ndarray, zdot_engine: np.ndarray) -> np.ndarray:
+        agree = zdot_engine * zdot_rel > 0.0
+        if self.skyhook_mode == "on-off":
             return np.where(agree, self.c_max, self.c_min)
         with np.errstate(divide="ignore", invalid="ignore"):
-            ideal = np.where(agree, self.c_sky * v_e / np.where(agree, v_rel, 1.0), self.c_min)
+            ideal = np.where(agree, self.c_sky * zdot_engine / np.where(agree, zdot_rel, 1.0), self.c_min)
         return np.clip(ideal, self.c_min, self.c_max)
 
 
-class FuzzyLaw(_RangeLaw):
+class FuzzyLaw(DampingLaw):
     """Mamdani fuzzy law on (z_rel / z_scale, zdot_rel / v_scale), output mapped onto [c_min, c_max].
 
-    Args:
-        rulebase: 'fuzzy3' (Table 1) or 'fuzzy9' (Table 2).
-        z_scale: relative displacement at which the input saturates, m.
-        v_scale: relative velocity at which the input saturates, m/s.
-        resolution: output grid points of the centroid.
+    Subclasses set ``RULEBASE``: :data:`~shems_controller.rulebases.FUZZY3` (Table 1) or
+    :data:`~shems_controller.rulebases.FUZZY9` (Table 2).
     """
 
-    def __init__(self, rulebase: str, c_min: float, c_max: float, z_scale: float = Z_SCALE_DEFAULT,
-                 v_scale: float = V_SCALE_DEFAULT, resolution: int = 401) -> None:
-        self.name = rulebase
-        super().__init__(c_min, c_max)
-        for key, value in (("z_scale", z_scale), ("v_scale", v_scale)):
-            if not (np.isfinite(value) and value > 0):
-                raise LawError(f"{rulebase}: {key} must be finite and > 0, got {value}")
-        self.z_scale = float(z_scale)
-        self.v_scale = float(v_scale)
-        self.engine = MamdaniEngine(RULEBASES[rulebase], resolution)
-        lo, hi = RULEBASES[rulebase].output_range
-        self._gain = (self.c_max - self.c_min) / (hi - lo)  # the output universe onto [c_min, c_max]
-        self._offset = self.c_min - lo * self._gain
+    RULEBASE: ClassVar[RuleBase]
+    SETTINGS = (
+        Setting("z_scale", float, Z_SCALE_DEFAULT, "relative displacement at which the input saturates, m",
+                1e-9, 1.0),
+        Setting("v_scale", float, V_SCALE_DEFAULT, "relative velocity at which the input saturates, m/s",
+                1e-9, 100.0),
+        # 201 points: a few 1e-4 of the output universe; 100001: far below any physical effect
+        Setting("resolution", int, 401, "output grid points of the centroid", 201, 100001),
+    )
+
+    def setup(self) -> None:
+        self.engine = MamdaniEngine(self.RULEBASE, self.resolution)
 
     def settings(self) -> dict[str, Any]:
-        return {**super().settings(), "z_scale": self.z_scale, "v_scale": self.v_scale,
-                "resolution": self.engine.grid.size}
+        return {**super().settings(), "resolution": self.engine.grid.size}
 
-    def damping(self, z: np.ndarray, zdot: np.ndarray) -> np.ndarray:
-        """c_semi for relative displacements z (m) and velocities zdot (m/s), any matching shape."""
-        u = self.engine.evaluate(np.asarray(z) / self.z_scale, np.asarray(zdot) / self.v_scale)
-        return np.minimum(np.maximum(self._gain * u + self._offset, self.c_min), self.c_max)
-
-    def __call__(self, state: MountState) -> np.ndarray:
-        return self.damping(state.z_rel, state.zdot_rel)
+    def damping_batch(self, z_rel: np.ndarray, zdot_rel: np.ndarray, zdot_engine: np.ndarray) -> np.ndarray:
+        u = self.engine.evaluate(z_rel / self.z_scale, zdot_rel / self.v_scale)
+        lo, hi = self.RULEBASE.output_range
+        gain = (self.c_max - self.c_min) / (hi - lo)  # the output universe onto [c_min, c_max]
+        return np.minimum(np.maximum(gain * (u - lo) + self.c_min, self.c_min), self.c_max)
 
 
-_FACTORIES: dict[str, Callable[..., DampingLaw]] = {
-    "passive": PassiveLaw,
-    "constant": ConstantLaw,
-    "skyhook": SkyhookLaw,
-    "fuzzy3": lambda c_min, c_max, **kw: FuzzyLaw("fuzzy3", c_min, c_max, **kw),
-    "fuzzy9": lambda c_min, c_max, **kw: FuzzyLaw("fuzzy9", c_min, c_max, **kw),
+class Fuzzy3Law(FuzzyLaw):
+    """The reference SHEMs law of the paper: Table 1, three sets per input."""
+
+    name = "fuzzy3"
+    RULEBASE = FUZZY3
+
+
+class Fuzzy9Law(FuzzyLaw):
+    """The improved law of the paper: Table 2, nine sets per input."""
+
+    name = "fuzzy9"
+    RULEBASE = FUZZY9
+
+
+#: The built-in laws; pyproject.toml registers the same classes in :data:`ENTRY_POINT_GROUP`.
+BUILTIN_LAWS: dict[str, type[DampingLaw]] = {
+    cls.name: cls for cls in (PassiveLaw, ConstantLaw, SkyhookLaw, Fuzzy3Law, Fuzzy9Law)
 }
-LAW_NAMES = tuple(_FACTORIES)
+
+
+@cache
+def registry() -> dict[str, type[DampingLaw]]:
+    """Law classes by name: the entries of :data:`ENTRY_POINT_GROUP` of every installed package, over the
+    built-in ones (which are its first entries; they are also known without an installed package).
+
+    An entry that cannot be loaded, is not a :class:`DampingLaw` or whose ``name`` differs from its entry
+    name is left out with its reason in :func:`broken_plugins`, so one broken plugin hides no other law.
+    """
+    laws = dict(BUILTIN_LAWS)
+    for entry in metadata.entry_points(group=ENTRY_POINT_GROUP):
+        if laws.get(entry.name) is not None and entry.value == f"{laws[entry.name].__module__}:{laws[entry.name].__qualname__}":
+            continue
+        try:
+            cls = entry.load()
+        except Exception as exc:  # a plugin's import error is the plugin's, not ours: report and go on
+            _BROKEN[entry.name] = f"cannot load {entry.value}: {type(exc).__name__}: {exc}"
+            continue
+        if not (isinstance(cls, type) and issubclass(cls, DampingLaw)) or cls.name != entry.name:
+            _BROKEN[entry.name] = f"{entry.value} is not a DampingLaw subclass named {entry.name!r}"
+            continue
+        if entry.name in BUILTIN_LAWS:
+            _BROKEN[entry.name] = f"{entry.value} would replace the built-in law {entry.name!r}"
+            continue
+        laws[entry.name] = cls
+    return laws
+
+
+_BROKEN: dict[str, str] = {}
+
+
+def broken_plugins() -> dict[str, str]:
+    """Registered laws that could not be used, with the reason."""
+    registry()
+    return dict(_BROKEN)
+
+
+def law_names() -> tuple[str, ...]:
+    """Names of every available law."""
+    return tuple(registry())
+
+
+def law_class(name: str) -> type[DampingLaw]:
+    """The class of law ``name``; LawError naming the known laws (and why a broken plugin is missing)."""
+    laws = registry()
+    if name not in laws:
+        why = f"; {broken_plugins()[name]}" if name in broken_plugins() else ""
+        raise LawError(f"unknown law {name!r} (choose from {', '.join(laws)}){why}")
+    return laws[name]
+
+
+def law_settings(name: str) -> tuple[Setting, ...]:
+    """Every setting of law ``name``: the damping range, then the law's own."""
+    return RANGE_SETTINGS + law_class(name).SETTINGS
 
 
 def make_law(name: str, c_min: float, c_max: float, **settings: Any) -> DampingLaw:
     """The law ``name`` with the damping range and optional settings; LawError when invalid."""
-    if name not in _FACTORIES:
-        raise LawError(f"unknown law {name!r} (choose from {', '.join(LAW_NAMES)})")
-    try:
-        return _FACTORIES[name](c_min, c_max, **settings)
-    except TypeError as exc:
-        raise LawError(f"{name}: invalid setting ({exc})") from None
+    return law_class(name)(c_min, c_max, **settings)
+
+
+class BatchLaw:
+    """N laws evaluated as one: ``batch(z_rel, zdot_rel, zdot_engine)`` ((N, 4) each) -> c_semi (N, 4)."""
+
+    def __init__(self, laws: Sequence[DampingLaw]) -> None:
+        self.laws = tuple(laws)
+        self._groups = _stack_groups(self.laws)
+
+    def __call__(self, z_rel: np.ndarray, zdot_rel: np.ndarray, zdot_engine: np.ndarray) -> np.ndarray:
+        if len(self._groups) == 1:
+            _rows, law = self._groups[0]
+            return law.damping_batch(z_rel, zdot_rel, zdot_engine)
+        out = np.empty_like(z_rel)
+        for rows, law in self._groups:
+            out[rows] = law.damping_batch(z_rel[rows], zdot_rel[rows], zdot_engine[rows])
+        return out
+
+
+def stack_laws(laws: Sequence[DampingLaw]) -> BatchLaw:
+    """One evaluation for N scenarios' laws (scenario i answered by ``laws[i]``).
+
+    Laws of one stackable class whose non-float settings agree are evaluated in one call, their float
+    settings as (N, 1) columns; others by groups. The result of scenario i equals ``laws[i]`` alone.
+    """
+    if not laws:
+        raise LawError("stack_laws: no laws")
+    return BatchLaw(laws)
+
+
+def _stack_groups(laws: Sequence[DampingLaw]) -> list[tuple[np.ndarray, DampingLaw]]:
+    """(rows, stacked law) groups covering ``laws``."""
+    keys: dict[tuple, list[int]] = {}
+    for i, law in enumerate(laws):
+        fixed = tuple((s.name, getattr(law, s.name)) for s in type(law).SETTINGS if s.kind is not float)
+        key = (type(law), fixed) if type(law).stackable else (type(law), i)
+        keys.setdefault(key, []).append(i)
+    groups = []
+    for rows in keys.values():
+        members = [laws[i] for i in rows]
+        groups.append((np.array(rows), _stacked(members)))
+    return groups
+
+
+def _stacked(members: list[DampingLaw]) -> DampingLaw:
+    """A copy of ``members[0]`` whose float settings that differ are (N, 1) columns of the members' values."""
+    if len(members) == 1:
+        return members[0]
+    law = copy.copy(members[0])
+    for name in ("c_min", "c_max", *(s.name for s in type(law).SETTINGS if s.kind is float)):
+        values = [getattr(m, name) for m in members]
+        if any(v != values[0] for v in values):
+            setattr(law, name, np.array(values, dtype=float)[:, None])
+    return law
+
+
+def law_values(name: str, values: Mapping[str, Any]) -> dict[str, Any]:
+    """The settings of law ``name`` found in ``values`` (e.g. every ROS parameter of the controller)."""
+    return {s.name: values[s.name] for s in law_class(name).SETTINGS if s.name in values and values[s.name] is not None}

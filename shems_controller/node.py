@@ -14,39 +14,44 @@ from shems_msgs_py.node import make_executor, message_class, qos_profile
 from shems_msgs_py.samples import DampingCommand, MountState, SampleError
 from shems_plant.params import defaults
 
-from .laws import V_SCALE_DEFAULT, Z_SCALE_DEFAULT, LawError, make_law
+from .laws import LawError, Setting, law_names, law_settings, law_values, make_law
 
-#: ROS parameters of the law and their defaults (names shared with the plant through the contract).
-LAW_PARAMETERS = {
-    "law": "fuzzy9",
-    "c_min": None,  # from the vehicle defaults
-    "c_max": None,
-    "c_constant": 1000.0,
-    "z_scale": Z_SCALE_DEFAULT,
-    "v_scale": V_SCALE_DEFAULT,
-    "skyhook_mode": "continuous",
-    "c_sky": 2000.0,
-}
+
+def law_parameters() -> dict[str, Setting]:
+    """The controller's law parameters: ``law``'s choice and the settings of every available law by name.
+
+    Raises:
+        LawError: two laws give one setting name different kinds (one ROS parameter cannot be both).
+    """
+    found: dict[str, Setting] = {}
+    for name in law_names():
+        for setting in law_settings(name):
+            other = found.setdefault(setting.name, setting)
+            if other.kind is not setting.kind:
+                raise LawError(f"law {name!r}: setting {setting.name!r} is a {setting.kind.__name__}, "
+                               f"another law's is a {other.kind.__name__}")
+    return found
 
 
 def law_from(values: dict):
     """Build the law named by ``values['law']`` from the flat ROS parameter values."""
     name = values["law"]
-    extra = {"constant": {"c_constant": values["c_constant"]},
-             "skyhook": {"mode": values["skyhook_mode"], "c_sky": values["c_sky"]},
-             "fuzzy3": {"z_scale": values["z_scale"], "v_scale": values["v_scale"]},
-             "fuzzy9": {"z_scale": values["z_scale"], "v_scale": values["v_scale"]}}.get(name, {})
-    return make_law(name, values["c_min"], values["c_max"], **extra)
+    return make_law(name, values["c_min"], values["c_max"], **law_values(name, values))
 
 
 class ControllerNode(Node):
     def __init__(self) -> None:
         super().__init__(CONTROLLER_NODE)
         mounts = defaults().mounts
+        self.parameters = law_parameters()
         any_type = ParameterDescriptor(dynamic_typing=True)  # `-p z_scale:=1` is a number too; laws validate
-        for name, value in LAW_PARAMETERS.items():
-            self.declare_parameter(name, value if value is not None else
-                                   (mounts.c_semi_min if name == "c_min" else mounts.c_semi_max), any_type)
+        self.declare_parameter("law", "fuzzy9", any_type)
+        # a setting whose default the law derives is declared with the value the law derives for the
+        # vehicle's damping range (e.g. c_constant: the middle of it)
+        derived = {name: value for law in law_names()
+                   for name, value in make_law(law, mounts.c_semi_min, mounts.c_semi_max).settings().items()}
+        for name, setting in self.parameters.items():
+            self.declare_parameter(name, setting.default if setting.default is not None else derived[name], any_type)
         self.law = law_from(self._values())
         self.add_on_set_parameters_callback(self._on_set)
         self.rejected = 0
@@ -60,12 +65,12 @@ class ControllerNode(Node):
         self.get_logger().info(f"law {self.law.name} {self.law.settings()}")
 
     def _values(self, changes: dict | None = None) -> dict:
-        values = {name: self.get_parameter(name).value for name in LAW_PARAMETERS}
+        values = {name: self.get_parameter(name).value for name in ("law", *self.parameters)}
         values.update(changes or {})
         return values
 
     def _on_set(self, parameters) -> SetParametersResult:
-        changes = {p.name: p.value for p in parameters if p.name in LAW_PARAMETERS}
+        changes = {p.name: p.value for p in parameters if p.name == "law" or p.name in self.parameters}
         if not changes:
             return SetParametersResult(successful=True)
         try:
@@ -92,7 +97,8 @@ def main(argv: list[str] | None = None) -> int:
     if argv is None and any(a in ("-h", "--help") for a in sys.argv[1:]):
         print("shems-controller [--ros-args -p law:=fuzzy9 -p z_scale:=1.8e-3 ...]\n"
               "ROS 2 node shems_controller: answers /shems/mount_state with /shems/damping_cmd.\n"
-              f"Parameters: {', '.join(LAW_PARAMETERS)}; law is one of passive, constant, skyhook, fuzzy3, fuzzy9.")
+              f"Parameters: law (one of {', '.join(law_names())}) and the laws' settings: "
+              f"{', '.join(law_parameters())}.")
         return 0
     stop = ros_init(argv)
     try:

@@ -38,7 +38,8 @@ CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
 PLANT_NODE = "shems_plant"
 CONTROLLER_NODE = "shems_controller"
 RECORDER_NODE = "shems_recorder"
-LAW_PARAMETER_NAMES = ("law", "c_min", "c_max", "c_constant", "z_scale", "v_scale", "skyhook_mode", "c_sky")
+LAW_PARAMETER_NAMES = ("law", "c_min", "c_max", "c_constant", "z_scale", "v_scale", "skyhook_mode", "c_sky",
+                       "resolution")
 
 #: topic -> (ROS type name, QoS)
 TOPICS: dict[str, tuple[str, Qos]] = {

@@ -9,7 +9,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from shems_controller.laws import LAW_NAMES, LawError, make_law
+from shems_controller.laws import LawError, law_names, make_law
 from shems_plant.model import assemble
 from shems_plant.modes import modes
 from shems_plant.params import ParameterError, load
@@ -27,7 +27,7 @@ def _setting(text: str) -> tuple[str, Any]:
 
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="shems-sim", description=__doc__.split(":", 1)[1].strip())
-    p.add_argument("--law", default="passive", choices=LAW_NAMES, help="damping law (default passive)")
+    p.add_argument("--law", default="passive", choices=law_names(), help="damping law (default passive)")
     p.add_argument("--set", dest="settings", type=_setting, action="append", default=[], metavar="KEY=VALUE",
                    help="law setting, e.g. --set z_scale=1.8e-3 --set c_constant=800")
     p.add_argument("--params", metavar="FILE", help="YAML overriding the shipped vehicle/scenario defaults")

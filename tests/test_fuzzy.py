@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from shems_controller.fuzzy import MamdaniEngine
-from shems_controller.laws import FuzzyLaw
+from shems_controller.laws import make_law
 from shems_controller.rulebases import FUZZY3, FUZZY9
 
 from .oracles import pyfuzzylite_engine, skfuzzy_simulation
@@ -70,14 +70,14 @@ def test_single_rule_centroids():
 
 @pytest.mark.parametrize("name", ["fuzzy3", "fuzzy9"])
 def test_output_within_range_for_any_finite_input_and_errors_on_nan(name):
-    law = FuzzyLaw(name, 100.0, 1800.0)
+    law = make_law(name, 100.0, 1800.0)
     z = np.array([0.0, 1e9, -1e9, 3e-4, -1e-12, 1e-300])
     zd = np.array([1e9, -1e9, 0.0, -2e-2, 5.0, -1e-300])
-    c = law.damping(z, zd)
+    c = law.damping_batch(z, zd, zd)
     assert np.all((c >= 100.0) & (c <= 1800.0))
     for bad in (np.nan, np.inf, -np.inf):
         with pytest.raises(ValueError, match="finite"):
-            law.damping(np.array([0.0, bad]), np.array([0.0, 0.0]))
+            law.damping_batch(np.array([0.0, bad]), np.zeros(2), np.zeros(2))
 
 
 def test_vectorised_over_many_pairs_equals_one_by_one():

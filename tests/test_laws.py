@@ -38,7 +38,7 @@ def test_closed_loop_runs_with_commands_in_range(params, name):
 
 def test_skyhook_modes():
     state = MountState(0, 0.0, np.zeros(4), np.array([0.1, -0.1, 0.1, 0.0]), np.array([0.05, 0.05, -0.5, 1.0]))
-    np.testing.assert_allclose(make_law("skyhook", 0, 2000, mode="on-off")(state), [2000, 0, 0, 0])
+    np.testing.assert_allclose(make_law("skyhook", 0, 2000, skyhook_mode="on-off")(state), [2000, 0, 0, 0])
     np.testing.assert_allclose(make_law("skyhook", 0, 2000, c_sky=1000.0)(state), [500, 0, 0, 0])
 
 
@@ -49,5 +49,15 @@ def test_bad_law_settings_are_refused():
         make_law("fuzzy9", 0, 2000, z_scale=-1.0)
     with pytest.raises(LawError, match="c_constant"):
         make_law("constant", 0, 2000, c_constant=5000.0)
-    with pytest.raises(LawError, match="invalid setting"):
+    with pytest.raises(LawError, match="unknown setting 'gain'"):
         make_law("passive", 0, 2000, gain=3)
+    with pytest.raises(LawError, match="constant: c_constant: expected a number, got 'abc'"):
+        make_law("constant", 0, 2000, c_constant="abc")
+    with pytest.raises(LawError, match="fuzzy9: resolution: expected an integer, got 2.5"):
+        make_law("fuzzy9", 0, 2000, resolution=2.5)
+    with pytest.raises(LawError, match=r"fuzzy3: resolution: 0 outside \[201, 100001\]"):
+        make_law("fuzzy3", 0, 2000, resolution=0)
+    with pytest.raises(LawError, match="skyhook_mode: must be one of continuous, on-off"):
+        make_law("skyhook", 0, 2000, skyhook_mode="sometimes")
+    with pytest.raises(LawError, match="need c_min <= c_max"):
+        make_law("fuzzy9", 5, 2)
