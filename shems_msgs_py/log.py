@@ -13,15 +13,16 @@ import struct
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import IO, Any, Iterable, Iterator
+import zlib
+from collections.abc import Iterable, Iterator, Mapping
+from typing import IO, Any
 
 from mcap.exceptions import McapError
 from mcap.reader import NonSeekingReader
-from mcap.writer import CompressionType, Writer
 
 from . import cdr
 from .run_info import encode_json
-from .contract import MESSAGE_DEFINITIONS, RUN_INFO, STATUS, TOPICS, rosbag2_qos_yaml
+from .contract import MESSAGE_DEFINITIONS, RUN_INFO, STATUS, TOPICS, Qos, rosbag2_qos_yaml
 from .samples import BodyAccel, DampingCommand, ExcitationSample, MountState, SampleError
 
 #: Name of the MCAP metadata record holding the run information (key ``json``).
@@ -40,41 +41,73 @@ class LogError(RuntimeError):
 
 
 class LogWriter:
-    """Writes contract messages to an MCAP file.
+    """Writes contract messages to an MCAP file, chunk by chunk, from pre-encoded records.
+
+    The records are the ones the ``mcap`` library's writer produces for the same calls (same chunking,
+    message indexes, chunk indexes, statistics, summary and summary offsets, zstd level 3, chunk and
+    data-section CRCs), at about a tenth of its cost per message: a message is one struct pack and two
+    appends to the open chunk. The schemas and channels open the first chunk and are repeated in the
+    summary.
 
     Args:
         path: output file; parent directories are created.
-        chunk_size: bytes per chunk. Each chunk reaches the operating system as soon as it is full
-            (the file is unbuffered), so a killed writer loses at most the open chunk.
+        chunk_size: uncompressed bytes after which a chunk is closed. Each chunk reaches the operating
+            system as soon as it is closed (the file is unbuffered), so a killed writer loses at most the
+            open chunk.
+        topics: the channels to register, topic -> (ROS type name, QoS); None: the contract's ``TOPICS``.
     """
 
-    def __init__(self, path: str | Path, chunk_size: int = 256 * 1024) -> None:
+    def __init__(self, path: str | Path, chunk_size: int = 256 * 1024,
+                 topics: Mapping[str, tuple[str, Qos]] | None = None) -> None:
+        import zstandard  # only a writer needs it
+
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._file = _DirectFile(self.path)
-        self._writer = Writer(self._file, chunk_size=chunk_size, compression=CompressionType.ZSTD)
-        self._writer.start(profile="ros2", library="shems")
-        self._channels: dict[str, int] = {}
-        self._sequence: dict[str, int] = {}
         self.count = 0  #: messages written
-        schemas: dict[str, int] = {}
-        for topic, (type_name, qos) in TOPICS.items():
-            if type_name not in schemas:
-                schemas[type_name] = self._writer.register_schema(
-                    type_name, "ros2msg", MESSAGE_DEFINITIONS[type_name].encode()
-                )
-            self._channels[topic] = self._writer.register_channel(
-                topic, "cdr", schemas[type_name], {"offered_qos_profiles": rosbag2_qos_yaml(qos)}
-            )
-            self._sequence[topic] = 0
+        self._chunk_size = chunk_size
+        self._compress = zstandard.ZstdCompressor(level=3).compress  # the mcap writer's level
+        self._channels: dict[str, _Channel] = {}
+        self._schemas: list[bytes] = []  # Schema records, for the summary
+        registrations: list[bytes] = []  # Schema and Channel records in registration order, open chunk 1
+        schema_ids: dict[str, int] = {}
+        for topic, (type_name, qos) in (TOPICS if topics is None else topics).items():
+            if type_name not in schema_ids:
+                schema_ids[type_name] = len(schema_ids) + 1
+                definition = MESSAGE_DEFINITIONS[type_name].encode()
+                self._schemas.append(_record(_SCHEMA, _U16.pack(schema_ids[type_name]), _string(type_name),
+                                             _string("ros2msg"), _U32.pack(len(definition)), definition))
+                registrations.append(self._schemas[-1])
+            channel = _Channel(len(self._channels) + 1, _record(
+                _CHANNEL, struct.pack("<HH", len(self._channels) + 1, schema_ids[type_name]), _string(topic),
+                _string("cdr"), _string_map({"offered_qos_profiles": rosbag2_qos_yaml(qos)})))
+            self._channels[topic] = channel
+            registrations.append(channel.record)
+        self._chunk = bytearray(b"".join(registrations))
+        self._chunk_indexes: list[bytes] = []
+        self._metadata_indexes: list[bytes] = []
+        self._message_counts: dict[int, int] = {}  # channel id -> messages, in order of the first message
+        self._start_time: int | None = None  # log_time range of all messages, ns
+        self._end_time = 0
+        self._offset = 0  # bytes written to the file
+        self._crc = 0  # CRC-32 of the file so far (magic included, as the mcap readers check it)
+        self._file: IO[bytes] = open(self.path, "wb", buffering=0)
         self._closed = False
+        self._emit(_MAGIC + _record(_HEADER, _string("ros2"), _string("shems")))
 
     def write(self, topic: str, time_ns: int, data: bytes) -> None:
         """Append the CDR bytes of one message of ``topic`` at simulation time ``time_ns``."""
-        self._writer.add_message(self._channels[topic], log_time=time_ns, data=data,
-                                 publish_time=time_ns, sequence=self._sequence[topic])
-        self._sequence[topic] += 1
+        try:
+            channel = self._channels[topic]
+        except KeyError:
+            raise LogError(f"{self.path}: no channel for topic {topic!r}") from None
+        chunk = self._chunk
+        channel.index += (time_ns, len(chunk))
+        chunk += _MESSAGE.pack(_MESSAGE_OPCODE, 22 + len(data), channel.id, channel.sequence, time_ns, time_ns)
+        chunk += data
+        channel.sequence += 1
         self.count += 1
+        if len(chunk) > self._chunk_size:
+            self._close_chunk()
 
     def write_run_info(self, time_ns: int, info: dict[str, Any]) -> None:
         """Store the run information as the run_info channel and as a metadata record."""
@@ -87,44 +120,124 @@ class LogWriter:
         self.add_run_info_metadata(cdr.decode_string(data))
 
     def add_run_info_metadata(self, text: str) -> None:
-        """The run information as the MCAP metadata record ``shems_run_info`` (key ``json``)."""
-        self._writer.add_metadata(RUN_INFO_METADATA, {"json": text})
+        """The run information as the MCAP metadata record ``shems_run_info`` (key ``json``), written
+        at once (before the open chunk, as the mcap writer does)."""
+        record = _record(_METADATA, _string(RUN_INFO_METADATA), _string_map({"json": text}))
+        self._metadata_indexes.append(_record(_METADATA_INDEX, struct.pack("<QQ", self._offset, len(record)),
+                                              _string(RUN_INFO_METADATA)))
+        self._emit(record)
 
     def close(self) -> None:
-        """Write the summary and index and close the file (idempotent)."""
-        if not self._closed:
-            self._closed = True
-            self._writer.finish()
+        """Write the open chunk, the summary and the footer and close the file (idempotent)."""
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            self._close_chunk()
+            self._emit(_record(_DATA_END, _U32.pack(self._crc)))
+            counts = b"".join(struct.pack("<HQ", cid, n) for cid, n in self._message_counts.items())
+            statistics = _record(_STATISTICS, struct.pack(
+                "<QHIIIIQQI", self.count, len(self._schemas), len(self._channels), 0, len(self._metadata_indexes),
+                len(self._chunk_indexes), self._start_time or 0, self._end_time, len(counts)), counts)
+            groups = [(_SCHEMA, self._schemas), (_CHANNEL, [c.record for c in self._channels.values()]),
+                      (_STATISTICS, [statistics]), (_CHUNK_INDEX, self._chunk_indexes), (_ATTACHMENT_INDEX, []),
+                      (_METADATA_INDEX, self._metadata_indexes)]
+            summary: list[bytes] = []
+            offsets: list[bytes] = []
+            position = summary_start = self._offset
+            for opcode, records in groups:
+                summary.append(b"".join(records))
+                offsets.append(_record(_SUMMARY_OFFSET, struct.pack("<BQQ", opcode, position, len(summary[-1]))))
+                position += len(summary[-1])
+            footer = _RECORD.pack(_FOOTER, 20) + struct.pack("<QQ", summary_start, position)
+            summary_crc = zlib.crc32(footer, zlib.crc32(b"".join(summary + offsets)))
+            self._emit(b"".join(summary + offsets) + footer + _U32.pack(summary_crc) + _MAGIC)
+        finally:
             self._file.close()
 
-    def __enter__(self) -> "LogWriter":
+    def _close_chunk(self) -> None:
+        """Compress the open chunk and write it with its message indexes (nothing if it holds no message)."""
+        chunk = self._chunk
+        used = [c for c in self._channels.values() if c.index]
+        if not used:
+            return
+        used.sort(key=lambda c: c.index[1])  # the order of their first message in the chunk
+        start = min(min(c.index[0::2]) for c in used)
+        end = max(0, max(max(c.index[0::2]) for c in used))
+        compressed = self._compress(chunk)
+        record = _record(_CHUNK, struct.pack("<QQQI", start, end, len(chunk), zlib.crc32(chunk)), _string("zstd"),
+                         _U64.pack(len(compressed)), compressed)
+        indexes: list[bytes] = []
+        position = self._offset + len(record)
+        offsets = bytearray()
+        for channel in used:
+            offsets += struct.pack("<HQ", channel.id, position)
+            indexes.append(_record(_MESSAGE_INDEX, struct.pack(f"<HI{len(channel.index)}Q", channel.id,
+                                                              8 * len(channel.index), *channel.index)))
+            position += len(indexes[-1])
+            self._message_counts.setdefault(channel.id, 0)
+            self._message_counts[channel.id] += len(channel.index) // 2
+            channel.index = []
+        self._chunk_indexes.append(_record(
+            _CHUNK_INDEX, struct.pack("<QQQQI", start, end, self._offset, len(record), len(offsets)), offsets,
+            _U64.pack(position - self._offset - len(record)), _string("zstd"),
+            struct.pack("<QQ", len(compressed), len(chunk))))
+        self._start_time = start if self._start_time is None else min(start, self._start_time)
+        self._end_time = max(end, self._end_time)
+        self._chunk = bytearray()
+        self._emit(record + b"".join(indexes))
+
+    def _emit(self, data: bytes) -> None:
+        """Hand ``data`` to the operating system (no user-space buffer), keeping offset and CRC."""
+        self._crc = zlib.crc32(data, self._crc)
+        self._offset += len(data)
+        view = memoryview(data)
+        while view:
+            view = view[self._file.write(view):]
+
+    def __enter__(self) -> LogWriter:
         return self
 
     def __exit__(self, *exc: object) -> None:
         self.close()
 
 
-class _DirectFile:
-    """A write-only file that hands every write straight to the operating system (no user-space buffer),
-    so a killed process loses nothing the MCAP writer has already written out."""
+class _Channel:
+    """A channel of the writer: id, Channel record, next sequence number, open chunk's (log_time, offset)s."""
 
-    def __init__(self, path: Path) -> None:
-        self._raw: IO[bytes] = open(path, "wb", buffering=0)
+    __slots__ = ("id", "record", "sequence", "index")
 
-    def write(self, data: bytes) -> int:
-        view = memoryview(data)
-        while view:
-            view = view[self._raw.write(view):]
-        return len(data)
+    def __init__(self, channel_id: int, record: bytes) -> None:
+        self.id = channel_id
+        self.record = record
+        self.sequence = 0
+        self.index: list[int] = []  # log_time, offset, log_time, offset, ... of the open chunk
 
-    def tell(self) -> int:
-        return self._raw.tell()
 
-    def flush(self) -> None:
-        pass
+# MCAP records (https://mcap.dev/spec): opcode u8, content length u64, fields little endian; strings and
+# maps prefixed by their byte length u32.
+_MAGIC = b"\x89MCAP0\r\n"
+(_HEADER, _FOOTER, _SCHEMA, _CHANNEL, _MESSAGE_OPCODE, _CHUNK, _MESSAGE_INDEX, _CHUNK_INDEX, _ATTACHMENT_INDEX,
+ _STATISTICS, _METADATA, _METADATA_INDEX, _SUMMARY_OFFSET, _DATA_END) = (
+    0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x07, 0x08, 0x0A, 0x0B, 0x0C, 0x0D, 0x0E, 0x0F)
+_RECORD = struct.Struct("<BQ")
+_MESSAGE = struct.Struct("<BQHIQQ")  # record head, channel_id, sequence, log_time, publish_time
+_U16, _U32, _U64 = struct.Struct("<H"), struct.Struct("<I"), struct.Struct("<Q")
 
-    def close(self) -> None:
-        self._raw.close()
+
+def _record(opcode: int, *fields: bytes) -> bytes:
+    body = b"".join(fields)
+    return _RECORD.pack(opcode, len(body)) + body
+
+
+def _string(text: str) -> bytes:
+    raw = text.encode()
+    return _U32.pack(len(raw)) + raw
+
+
+def _string_map(items: Mapping[str, str]) -> bytes:
+    body = b"".join(_string(key) + _string(value) for key, value in items.items())
+    return _U32.pack(len(body)) + body
 
 
 @dataclass
