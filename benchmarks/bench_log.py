@@ -1,0 +1,93 @@
+"""Log writing: us per message of shems' LogWriter against the ``mcap`` library's writer, same messages, same run.
+
+The messages are those of the 10 s default batch run (passive law, 50,000 + 4 messages), read back
+from a log written first; both writers then write them with the same chunk size (256 KiB), zstd
+compression, indexes and CRCs, into unbuffered files. Alternating rounds, best of each.
+Goal: <= 2 us per message for LogWriter.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from pathlib import Path
+
+from mcap.writer import CompressionType, Writer
+
+from shems_controller.laws import make_law
+from shems_msgs_py.contract import MESSAGE_DEFINITIONS, TOPICS, rosbag2_qos_yaml
+from shems_msgs_py.log import LogWriter, iter_raw
+from shems_plant.params import defaults
+from shems_sim.runner import simulate
+
+CHUNK = 256 * 1024  #: LogWriter's default chunk size, bytes
+ROUNDS = 5
+
+
+def write_shems(path: Path, messages: list[tuple[str, int, bytes]]) -> float:
+    """Seconds to write ``messages`` with LogWriter (open to close)."""
+    start = time.perf_counter()
+    with LogWriter(path, chunk_size=CHUNK) as writer:
+        for topic, time_ns, data in messages:
+            writer.write(topic, time_ns, data)
+    return time.perf_counter() - start
+
+
+def write_mcap(path: Path, messages: list[tuple[str, int, bytes]]) -> float:
+    """Seconds to write ``messages`` with mcap's Writer, registered and called as LogWriter did before."""
+    start = time.perf_counter()
+    with open(path, "wb", buffering=0) as raw:
+        writer = Writer(_Unbuffered(raw), chunk_size=CHUNK, compression=CompressionType.ZSTD, enable_data_crcs=True)
+        writer.start(profile="ros2", library="shems")
+        schemas: dict[str, int] = {}
+        channels: dict[str, int] = {}
+        sequence: dict[str, int] = {}
+        for topic, (type_name, qos) in TOPICS.items():
+            if type_name not in schemas:
+                schemas[type_name] = writer.register_schema(type_name, "ros2msg", MESSAGE_DEFINITIONS[type_name].encode())
+            channels[topic] = writer.register_channel(topic, "cdr", schemas[type_name],
+                                                      {"offered_qos_profiles": rosbag2_qos_yaml(qos)})
+            sequence[topic] = 0
+        for topic, time_ns, data in messages:
+            writer.add_message(channels[topic], log_time=time_ns, data=data, publish_time=time_ns,
+                               sequence=sequence[topic])
+            sequence[topic] += 1
+        writer.finish()
+    return time.perf_counter() - start
+
+
+class _Unbuffered:
+    """Every write straight to the OS, as LogWriter does (mcap would wrap a raw file in a BufferedWriter)."""
+
+    def __init__(self, raw) -> None:
+        self.raw = raw
+
+    def write(self, data: bytes) -> int:
+        view = memoryview(data)
+        while view:
+            view = view[self.raw.write(view):]
+        return len(data)
+
+    def tell(self) -> int:
+        return self.raw.tell()
+
+
+def main() -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        source = Path(tmp) / "run.mcap"
+        simulate(defaults(), make_law("passive", 0.0, 2000.0), source)
+        messages = list(iter_raw(source))
+        ours, theirs = [], []
+        for _ in range(ROUNDS):
+            ours.append(write_shems(Path(tmp) / "shems.mcap", messages))
+            theirs.append(write_mcap(Path(tmp) / "mcap.mcap", messages))
+        same = (Path(tmp) / "shems.mcap").read_bytes() == (Path(tmp) / "mcap.mcap").read_bytes()
+    n = len(messages)
+    print(f"{n} messages of the 10 s default batch run, chunk {CHUNK // 1024} KiB, zstd, best of {ROUNDS}")
+    print(f"  shems LogWriter:  {1e6 * min(ours) / n:5.2f} us per message ({min(ours):.3f} s)")
+    print(f"  mcap Writer:      {1e6 * min(theirs) / n:5.2f} us per message ({min(theirs):.3f} s)")
+    print(f"  ratio mcap / shems: {min(theirs) / min(ours):.1f}x; files identical: {same}")
+
+
+if __name__ == "__main__":
+    main()

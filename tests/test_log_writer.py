@@ -1,0 +1,136 @@
+"""LogWriter against the ``mcap`` library: the same calls give the same file, byte for byte; kill safety."""
+
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from mcap.reader import SeekingReader
+from mcap.stream_reader import StreamReader
+from mcap.writer import CompressionType, Writer
+
+from shems_msgs_py.contract import DATA_QOS, FLOAT64_MULTI_ARRAY, LATCHED_QOS, STRING, TOPICS, rosbag2_qos_yaml
+from shems_msgs_py.contract import MESSAGE_DEFINITIONS
+from shems_msgs_py.log import RUN_INFO_METADATA, LogError, LogWriter, iter_raw
+
+#: Namespaced topics of another type order (the channel set a remapped recorder registers).
+NAMESPACED = {"/car1/shems/status": (STRING, LATCHED_QOS), "/car1/shems/body_accel": (FLOAT64_MULTI_ARRAY, DATA_QOS),
+              "/car1/shems/damping_cmd": (FLOAT64_MULTI_ARRAY, DATA_QOS)}
+
+
+def mcap_library_file(path: Path, topics, calls, chunk_size: int) -> bytes:
+    """The file the mcap library's writer makes of ``calls``, registered the way LogWriter documents."""
+    with open(path, "wb") as stream:
+        writer = Writer(stream, chunk_size=chunk_size, compression=CompressionType.ZSTD, enable_data_crcs=True)
+        writer.start(profile="ros2", library="shems")
+        schemas, channels, sequence = {}, {}, {}
+        for topic, (type_name, qos) in topics.items():
+            if type_name not in schemas:
+                schemas[type_name] = writer.register_schema(type_name, "ros2msg", MESSAGE_DEFINITIONS[type_name].encode())
+            channels[topic] = writer.register_channel(topic, "cdr", schemas[type_name],
+                                                      {"offered_qos_profiles": rosbag2_qos_yaml(qos)})
+            sequence[topic] = 0
+        for call in calls:
+            if call[0] == "metadata":
+                writer.add_metadata(RUN_INFO_METADATA, {"json": call[1]})
+            else:
+                _, topic, time_ns, data = call
+                writer.add_message(channels[topic], log_time=time_ns, data=data, publish_time=time_ns,
+                                   sequence=sequence[topic])
+                sequence[topic] += 1
+        writer.finish()
+    return path.read_bytes()
+
+
+def shems_file(path: Path, topics, calls, chunk_size: int) -> bytes:
+    with LogWriter(path, chunk_size=chunk_size, topics=topics) as writer:
+        for call in calls:
+            if call[0] == "metadata":
+                writer.add_run_info_metadata(call[1])
+            else:
+                writer.write(*call[1:])
+    assert writer.count == sum(call[0] == "message" for call in calls)
+    return path.read_bytes()
+
+
+def calls_strategy(topics):
+    message = st.tuples(st.just("message"), st.sampled_from(sorted(topics)), st.integers(0, 2**40),
+                        st.binary(max_size=400))
+    metadata = st.tuples(st.just("metadata"), st.text(max_size=40))
+    return st.lists(st.one_of(message, message, message, metadata), max_size=300)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.data())
+def test_same_calls_same_bytes_as_the_mcap_writer(tmp_path_factory, data):
+    """Random message sizes, topics, unordered times and metadata, chunk sizes from one message per chunk
+    up to a single chunk; the contract's channels and namespaced ones."""
+    topics = data.draw(st.sampled_from([None, NAMESPACED]))
+    calls = data.draw(calls_strategy(TOPICS if topics is None else topics))
+    chunk_size = data.draw(st.sampled_from([1, 700, 4096, 256 * 1024]))
+    tmp = tmp_path_factory.mktemp("w")
+    theirs = mcap_library_file(tmp / "mcap.mcap", TOPICS if topics is None else topics, calls, chunk_size)
+    ours = shems_file(tmp / "shems.mcap", topics, calls, chunk_size)
+    assert ours == theirs
+
+
+def test_records_and_index_as_the_mcap_readers_see_them(tmp_path):
+    """The record stream (CRCs checked) and the indexed read agree with what was written."""
+    calls = [("message", topic, 1000 * k, bytes([k % 256]) * (k % 97))
+             for k in range(2000) for topic in ("/shems/body_accel", "/shems/damping_cmd")]
+    calls.insert(3, ("metadata", '{"seed": 1}'))
+    ours = shems_file(tmp_path / "a.mcap", None, calls, 4096)
+    assert ours == mcap_library_file(tmp_path / "b.mcap", TOPICS, calls, 4096)
+    with open(tmp_path / "a.mcap", "rb") as stream:  # chunks opened, chunk and data-section CRCs checked
+        inside = [type(r).__name__ for r in StreamReader(stream, skip_magic=False, validate_crcs=True).records]
+    with open(tmp_path / "a.mcap", "rb") as stream:
+        records = list(StreamReader(stream, skip_magic=False, emit_chunks=True).records)
+    kinds = [type(r).__name__ for r in records]
+    assert kinds[:3] == ["Header", "Metadata", "Chunk"] and kinds[-2:] == ["SummaryOffset", "Footer"]
+    # schemas as first needed, in TOPICS order: Clock, Float64MultiArray (4 channels), String (2 channels)
+    assert inside[2:12] == ["Schema", "Channel", "Schema"] + ["Channel"] * 4 + ["Schema", "Channel", "Channel"]
+    assert inside.count("Message") == 4000 and inside.count("MessageIndex") == 2 * kinds.count("Chunk")
+    assert kinds.count("Chunk") > 10 and kinds.count("Chunk") == kinds.count("ChunkIndex")
+    statistics = next(r for r in records if type(r).__name__ == "Statistics")
+    assert statistics.message_count == 4000 and statistics.chunk_count == kinds.count("Chunk")
+    assert (statistics.message_start_time, statistics.message_end_time) == (0, 1999 * 1000)
+    with open(tmp_path / "a.mcap", "rb") as stream:
+        reader = SeekingReader(stream, validate_crcs=True)  # reads through the summary, chunk and message indexes
+        indexed = [(c.topic, m.log_time, m.data, m.sequence) for _s, c, m in reader.iter_messages(log_time_order=False)]
+        window = [m.log_time for _s, _c, m in reader.iter_messages(starting_at=500_000, ending_before=501_000)]
+    written = [(topic, t, data) for _kind, topic, t, data in calls[:3] + calls[4:]]
+    assert [row[:3] for row in indexed] == written
+    assert [row[3] for row in indexed if row[0] == "/shems/damping_cmd"] == list(range(2000))
+    assert window == [500_000, 500_000]
+
+
+def test_unknown_topic_is_a_clear_error(tmp_path):
+    with LogWriter(tmp_path / "a.mcap") as writer, pytest.raises(LogError, match="no channel for topic '/other'"):
+        writer.write("/other", 0, b"")
+
+
+KILLED = """
+import os, signal, sys
+from shems_msgs_py.log import LogWriter
+writer = LogWriter(sys.argv[1], chunk_size=2000)
+for k in range(1000):
+    writer.write("/shems/body_accel", 1000 * k, k.to_bytes(4, "little") * 25)
+os.kill(os.getpid(), signal.SIGKILL)
+"""
+
+
+def test_killed_writer_loses_at_most_the_open_chunk(tmp_path):
+    path = tmp_path / "killed.mcap"
+    done = subprocess.run([sys.executable, "-c", KILLED, str(path)], timeout=60)
+    assert done.returncode == -signal.SIGKILL
+    problems: list[str] = []
+    read = list(iter_raw(path, problems))
+    assert problems and "truncated" in problems[0]
+    per_chunk = 2000 // (31 + 100) + 1  # messages in one chunk: 31 bytes of record head + 100 of data
+    assert 1000 - per_chunk <= len(read) < 1000
+    assert [data for _t, _time, data in read] == [k.to_bytes(4, "little") * 25 for k in range(len(read))]
+    assert os.path.getsize(path) > 0
