@@ -1,0 +1,236 @@
+"""Spectral ride prediction: expected ISO 2631-1 weighted r.m.s. for a constant mount damping.
+
+For a constant ``c_semi`` the model is linear, so the expected weighted mean square of each body
+signal (z_b'' with Wk, pitch phi'' and roll theta'' with We, eq. 16) is the road part plus the engine
+part, uncorrelated (the road phases are random, the engine lines deterministic):
+
+- road (eq. 12, ISO 8608): temporal PSD ``G(f) = Gd(f / v) / v`` (m^2/Hz) on each track over
+  ``n_min v .. n_max v``; the left and right tracks independent; on a track the rear wheel sees the
+  front input delayed by ``(a + b) / v``, so a track's response is ``H_front + H_rear e^{-j omega tau}``
+  (:class:`~shems_plant.excitation.RoadProfile` defines tracks, delay and lines, used here as is);
+  ``ms_road = sum_tracks integral G(f) |W(f) H_track(f)|^2 df``;
+- engine (eqs. 13-15): one line at ``2 omega0`` with the coherent phasors of F_ez, M_ey (cos) and M_ex
+  (sin) taken from :class:`~shems_plant.excitation.EngineExcitation` itself; the mean torque is static
+  and drops out; ``ms_engine = |W Y|^2 / 2``.
+
+Two road spectra (``spectrum``):
+
+- ``"continuous"`` (the main figure): the integral of the continuous ISO 8608 PSD, by the trapezoidal
+  rule in ``ln f`` on a logarithmic grid. It is the expectation for the road of the standard, independent
+  of how a simulation discretises it.
+- ``"lines"``: the time-domain road is a sum of N = ``n_harmonics`` harmonics with the exact band power
+  P_k of each uniform interval, so the expected mean square of a simulation is exactly the line sum
+  ``sum_k P_k |W H(f_k)|^2``. It differs from the integral by the interval grid (by ~0.1-1 % with the
+  defaults, more where a resonance is narrower than an interval) and is what seed-averaged simulations
+  are compared with.
+
+``as_simulated=True`` further replaces the continuous model by the steady state of the plant's Newmark
+integrator (step ``simulation.step``, see :mod:`shems_plant.frequency`) and the analog weighting by the
+digital filters of :mod:`shems_analysis.iso2631` at the control rate (their bilinear transform bends the
+response near the 59 Hz engine line): the exact expectation of the mean square of a simulated run in
+steady state. With ``spectrum="lines"`` it is the reference of the seed-averaged validation.
+
+Per-band contributions: the cumulative weighted mean square against frequency, and its increments
+over the 1/3-octave bands of IEC 61260 (base 10, centres ``10^(k/10)`` Hz), so that a user sees which
+band dominates and where the mount damping adds or removes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Literal, Sequence
+
+import numpy as np
+import scipy.integrate
+import scipy.signal
+
+from shems_plant.excitation import EngineExcitation, RoadProfile, iso8608_psd
+from shems_plant.frequency import ENGINE_INPUTS, as_damping, frequency_response
+from shems_plant.params import VehicleParameters
+
+from .iso2631 import response, sos
+from .metrics import combined
+from .report import SIGNALS
+
+Spectrum = Literal["continuous", "lines"]
+
+#: Points of the logarithmic frequency grid of the continuous integral (the 1/3-octave band edges
+#: inside the band are added, so that band contributions need no interpolation). 500 points over the
+#: default band 0.23..60 Hz are ~210 per decade, ~15 across the half-power width of the least damped
+#: resonance (the engine bounce at 10 Hz): doubling them changes the prediction by ~1e-7
+#: (tests/test_spectral.py checks < 0.1 %), at ~10 ms per damping value.
+DEFAULT_POINTS = 500
+
+#: Wheels of each track, rows of :attr:`RoadProfile.phase` that share phases: left (FL, RL), right (FR, RR).
+TRACKS = ((0, 2), (1, 3))
+#: Samples per period used to take the engine line's phasors from :meth:`EngineExcitation.sample`
+#: (the discrete Fourier coefficient of a sampled sinusoid over one whole period is exact for > 2).
+_ENGINE_SAMPLES = 16
+
+
+def weighting_response(weighting: str, f: np.ndarray, fs: float | None = None) -> np.ndarray:
+    """Complex response of an ISO 2631-1 weighting at ``f`` (Hz): analog, or the digital filter at ``fs`` (Hz)."""
+    if fs is None:
+        return response(weighting, f)
+    return scipy.signal.sosfreqz(sos(weighting, fs), worN=np.asarray(f, dtype=float), fs=fs)[1]
+
+
+def third_octave_edges(f_lo: float, f_hi: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact centres ``10^(k/10)`` (Hz) of the 1/3-octave bands covering f_lo..f_hi, and their edges (n + 1)."""
+    k = np.arange(np.floor(10 * np.log10(f_lo) + 0.5), np.floor(10 * np.log10(f_hi) + 0.5) + 1)
+    return 10.0 ** (k / 10), 10.0 ** ((np.append(k, k[-1] + 1) - 0.5) / 10)
+
+
+@dataclass(frozen=True)
+class Band:
+    """Weighted mean square (units of the signal squared) of the signals of :data:`SIGNALS` in one band."""
+
+    centre: float  #: Hz
+    lo: float  #: Hz
+    hi: float  #: Hz
+    mean_square: np.ndarray  #: (3,) a_wb (m^2/s^4), a_wphi, a_wtheta (rad^2/s^4)
+
+
+@dataclass(frozen=True)
+class RidePrediction:
+    """Expected weighted figures of one constant damping.
+
+    Attributes:
+        c_semi: semi-active damping per mount, N s/m (4,).
+        spectrum: "continuous" or "lines" (see the module docstring).
+        as_simulated: Newmark steady state and digital weighting instead of the continuous model.
+        f: frequency grid (continuous) or road line frequencies (lines), Hz.
+        road_cumulative: (len(f), 3) road part of the weighted mean square from the lowest road
+            frequency up to f, for a_wb (m^2/s^4), a_wphi and a_wtheta (rad^2/s^4).
+        engine_frequency: the engine line 2 omega0, Hz.
+        engine_mean_square: (3,) the engine line's weighted mean squares.
+    """
+
+    c_semi: np.ndarray
+    spectrum: Spectrum
+    as_simulated: bool
+    f: np.ndarray
+    road_cumulative: np.ndarray
+    engine_frequency: float
+    engine_mean_square: np.ndarray
+
+    @property
+    def road_mean_square(self) -> np.ndarray:
+        """(3,) road part of the weighted mean squares."""
+        return self.road_cumulative[-1]
+
+    @property
+    def mean_square(self) -> np.ndarray:
+        """(3,) expected weighted mean squares of a_wb, a_wphi, a_wtheta."""
+        return self.road_mean_square + self.engine_mean_square
+
+    @property
+    def rms(self) -> dict[str, float]:
+        """Expected weighted r.m.s. ``sqrt(E[a_w^2])``: a_wb (m/s^2), a_wphi and a_wtheta (rad/s^2)."""
+        return {name: float(np.sqrt(ms)) for (name, *_), ms in zip(SIGNALS, self.mean_square)}
+
+    @property
+    def a_v(self) -> float:
+        """Point vibration total value from the expected r.m.s. values (ISO 2631-1 factors), m/s^2."""
+        r = self.rms
+        return combined(r["a_wb"], r["a_wtheta"], r["a_wphi"])
+
+    def cumulative(self, f: np.ndarray) -> np.ndarray:
+        """(len(f), 3) weighted mean square of all content (road and engine) at frequencies <= f (Hz)."""
+        f = np.atleast_1d(np.asarray(f, dtype=float))
+        if self.spectrum == "continuous":
+            road = np.column_stack([np.interp(f, self.f, c, left=0.0) for c in self.road_cumulative.T])
+        else:
+            i = np.searchsorted(self.f, f, side="right") - 1
+            road = np.where((i >= 0)[:, None], self.road_cumulative[np.maximum(i, 0)], 0.0)
+        return road + (f >= self.engine_frequency)[:, None] * self.engine_mean_square
+
+    def bands(self) -> list[Band]:
+        """Contributions of the 1/3-octave bands from the lowest road frequency to the engine line."""
+        centres, edges = third_octave_edges(self.f[0], max(self.f[-1], self.engine_frequency))
+        below = self.cumulative(edges - 1e-12 * edges)  # content strictly below each edge
+        below[-1] = self.mean_square
+        return [Band(float(c), float(lo), float(hi), below[i + 1] - below[i])
+                for i, (c, lo, hi) in enumerate(zip(centres, edges[:-1], edges[1:]))]
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready record: figures, engine share, and per band mean squares and cumulative r.m.s."""
+        names = [name for name, *_ in SIGNALS]
+        cumulative = 0.0
+        bands = []
+        for band in self.bands():
+            cumulative = cumulative + band.mean_square
+            bands.append({"centre_hz": round(band.centre, 4), "lo_hz": band.lo, "hi_hz": band.hi,
+                          **{f"{n}_ms": float(v) for n, v in zip(names, band.mean_square)},
+                          **{f"{n}_cumulative_rms": float(np.sqrt(v)) for n, v in zip(names, cumulative)}})
+        return {
+            "c_semi": self.c_semi.tolist(), "spectrum": self.spectrum, "as_simulated": self.as_simulated,
+            **self.rms, "a_v": self.a_v, "engine_line_hz": self.engine_frequency,
+            "engine_share": {n: float(e / t) for n, e, t in zip(names, self.engine_mean_square, self.mean_square)},
+            "dominant_band_hz": {n: bands[int(np.argmax([b[f"{n}_ms"] for b in bands]))]["centre_hz"] for n in names},
+            "bands": bands,
+        }
+
+
+def engine_phasors(params: VehicleParameters) -> tuple[float, np.ndarray]:
+    """The engine line: frequency 2 omega0 (Hz) and complex amplitudes of F_ez (N), M_ex, M_ey (N m).
+
+    Taken as the Fourier coefficient of :meth:`EngineExcitation.sample` over one period, so the
+    amplitudes and the cos/sin phases are those of the time-domain excitation by construction
+    (``x(t) = Re(U e^{j 2 omega0 t})``; the mean torque M_e is the static part and drops out).
+    """
+    engine = EngineExcitation(params.excitation)
+    omega = 2.0 * engine.omega0
+    t = np.arange(_ENGINE_SAMPLES) * (2.0 * np.pi / omega) / _ENGINE_SAMPLES
+    phasors = (2.0 / _ENGINE_SAMPLES) * (np.exp(-1j * omega * t) @ engine.sample(t))
+    return omega / (2.0 * np.pi), phasors
+
+
+def predict_ride(params: VehicleParameters, c_semi: float | Sequence[float], *,
+                 spectrum: Spectrum = "continuous", as_simulated: bool = False,
+                 points: int = DEFAULT_POINTS) -> RidePrediction:
+    """Expected ISO 2631-1 weighted figures of the scenario of ``params`` with constant ``c_semi`` (N s/m).
+
+    Args:
+        params: vehicle and scenario (road class, band, speed, rpm; the step and control period only
+            with ``as_simulated``).
+        c_semi: one value for all mounts or four values, N s/m.
+        spectrum: "continuous" (ISO 8608 integral, the main figure) or "lines" (the N harmonics of the
+            time-domain road).
+        as_simulated: the Newmark integrator's steady state and the digital weighting filters.
+        points: logarithmic grid points of the continuous integral (>= 2; the band edges are added).
+
+    Raises:
+        ValueError: invalid c_semi, spectrum or points.
+    """
+    if spectrum not in ("continuous", "lines"):
+        raise ValueError(f"spectrum: expected 'continuous' or 'lines', got {spectrum!r}")
+    if isinstance(points, bool) or not isinstance(points, (int, np.integer)) or points < 2:
+        raise ValueError(f"points: need an integer >= 2, got {points!r}")
+    road = RoadProfile(params.road, params.geometry.a + params.geometry.b, seed=0)  # lines and delays only
+    v = road.speed
+    if spectrum == "continuous":
+        f_lo, f_hi = params.road.n_min * v, params.road.n_max * v
+        edges = third_octave_edges(f_lo, f_hi)[1]
+        f = np.union1d(np.geomspace(f_lo, f_hi, points), edges[(edges > f_lo) & (edges < f_hi)])
+    else:
+        f = road.n * v
+    f_engine, engine_u = engine_phasors(params)
+    step = params.simulation.step if as_simulated else None
+    fs = 1.0 / params.simulation.control_period if as_simulated else None
+    H = frequency_response(params, c_semi, np.append(f, f_engine), step).acceleration[:, :3]  # (n + 1, 3, 7)
+    W = np.column_stack([weighting_response(w, np.append(f, f_engine), fs) for _, _, w, _ in SIGNALS])
+    road_h, engine_h = H[:-1], H[-1]
+    delay = np.exp(-2j * np.pi * f[:, None] * road.delay[None, :])  # (n, 4)
+    power = np.zeros((f.size, 3))
+    for wheels in TRACKS:
+        track = np.einsum("nsw,nw->ns", road_h[:, :, wheels], delay[:, wheels])
+        power += np.abs(W[:-1] * track) ** 2
+    if spectrum == "continuous":
+        density = (iso8608_psd(f / v, params.road) / v)[:, None] * power  # per Hz
+        cumulative = scipy.integrate.cumulative_trapezoid(f[:, None] * density, np.log(f), axis=0, initial=0.0)
+    else:
+        cumulative = np.cumsum((0.5 * road.amplitude**2)[:, None] * power, axis=0)  # P_k = amplitude^2 / 2
+    engine_ms = 0.5 * np.abs(W[-1] * (engine_h[:, ENGINE_INPUTS] @ engine_u)) ** 2
+    return RidePrediction(as_damping(c_semi), spectrum, as_simulated, f, cumulative,
+                          f_engine, engine_ms)

@@ -1,0 +1,137 @@
+"""Frequency responses of the 10-DOF model against closed forms and against the Newmark plant in time."""
+
+import numpy as np
+import pytest
+
+from shems_plant.frequency import INPUTS, RIGID, frequency_response, input_matrices
+from shems_plant.model import N_DOF, assemble
+from shems_plant.plant import NewmarkMap, generalised_force
+
+F_GRID = np.geomspace(2.0, 100.0, 60)  # Hz
+
+
+def test_engine_on_mounts_of_a_rigid_body_is_three_single_dof_systems(params):
+    """A body of 1e9 kg (and kg m^2) is ground for the engine above 2 Hz (its motion is ~k_en / (m_b omega^2)
+    < 1e-5 of the engine's); the symmetric mounts (sum x = sum y = sum x y = 0) decouple bounce, pitch and
+    roll, each a single-DOF system with the closed form ``1 / (k - I omega^2 + j omega c)``."""
+    p = params.replace(body={"m_b": 1e9, "I_by": 1e9, "I_bx": 1e9})
+    c_semi = 700.0
+    frf = frequency_response(p, c_semi, F_GRID)
+    mt, e = p.mounts, p.engine
+    x, y = np.array(mt.x), np.array(mt.y)
+    k, c = mt.k_en, mt.c_en + c_semi
+    w = 2 * np.pi * F_GRID
+    cases = [  # (input, coordinate, inertia, stiffness weight sum of the lever arms squared)
+        ("F_ez", "z_e", e.m_e, 4.0),
+        ("M_ey", "phi_e", e.I_ey, np.sum(x**2)),
+        ("M_ex", "theta_e", e.I_ex, np.sum(y**2)),
+    ]
+    for name, coordinate, inertia, arms in cases:
+        closed = 1.0 / (arms * k - inertia * w**2 + 1j * w * arms * c)
+        i, j = INPUTS.index(name), 3 + ("z_e", "phi_e", "theta_e").index(coordinate)
+        np.testing.assert_allclose(frf.displacement[:, j, i], closed, rtol=1e-5)
+        np.testing.assert_allclose(frf.acceleration[:, j, i], -(w**2) * closed, rtol=1e-5)
+        others = np.delete(np.abs(frf.displacement[:, 3:6, i]), j - 3, axis=1)
+        assert np.all(others < 1e-5 * np.abs(closed)[:, None]), f"{name} couples into other engine coordinates"
+    # force transmissibility of the bounce system: total force on the body over F_ez
+    transmitted = frf.mount_force[:, :, INPUTS.index("F_ez")].sum(axis=1)
+    closed_t = (4 * k + 1j * w * 4 * c) / (4 * k - e.m_e * w**2 + 1j * w * 4 * c)
+    np.testing.assert_allclose(transmitted, closed_t, rtol=1e-5)
+
+
+def test_symmetric_car_under_in_phase_road_is_the_two_dof_quarter_car(params):
+    """A car symmetric front/rear and left/right, with a negligible engine (1e-6 kg), under the same road
+    height at all four wheels moves only in bounce: four quarter cars of m_b / 4 on k_s, c_s over m_u on
+    k_t, c_t (tyre damping on, to test the road-rate path). Closed form by Cramer's rule."""
+    p = params.replace(geometry={"a": 1.3, "b": 1.3, "B_f": 1.5, "B_r": 1.5}, unsprung={"m_r": params.unsprung.m_f},
+                       suspension={"k_sr": params.suspension.k_sf, "c_sr": params.suspension.c_sf},
+                       tyre={"c_t": 150.0}, engine={"m_e": 1e-6, "I_ey": 1e-6, "I_ex": 1e-6, "x": 0.0})
+    frf = frequency_response(p, 1000.0, F_GRID)
+    in_phase = frf.displacement[:, :, :4].sum(axis=2)  # per m of road height under every wheel
+    m_s, m_u = p.body.m_b / 4, p.unsprung.m_f
+    k_s, c_s, k_t, c_t = p.suspension.k_sf, p.suspension.c_sf, p.tyre.k_t, p.tyre.c_t
+    s = 2j * np.pi * F_GRID
+    a_ss, a_uu, a_su = m_s * s**2 + c_s * s + k_s, m_u * s**2 + (c_s + c_t) * s + k_s + k_t, k_s + c_s * s
+    det = a_ss * a_uu - a_su**2
+    z_s, z_u = a_su * (k_t + c_t * s) / det, a_ss * (k_t + c_t * s) / det
+    np.testing.assert_allclose(in_phase[:, 0], z_s, rtol=1e-6)
+    for wheel in range(6, 10):
+        np.testing.assert_allclose(in_phase[:, wheel], z_u, rtol=1e-6)
+    np.testing.assert_allclose(frf.acceleration[:, 0, :4].sum(axis=1), s**2 * z_s, rtol=1e-6)
+    assert np.all(np.abs(in_phase[:, 1:3]) < 1e-9 * np.abs(z_s)[:, None]), "pitch or roll excited"
+
+
+def _newmark_steady_state(params, c_semi, f, periods=4):
+    """Complex amplitudes of q, q', q'' of the Newmark plant (step 0.5 ms) under ``cos(2 pi f t)`` in each
+    input separately (7 runs in one batch, columns = INPUTS), from rest, after the slowest mode has decayed
+    by 1e-9; fitted over whole periods as ``2 / N sum x_j e^{-j omega t_j}``."""
+    model = assemble(params)
+    h = params.simulation.step
+    w = 2 * np.pi * f
+    samples = round(1 / (f * h))
+    assert abs(samples * f * h - 1) < 1e-12, "choose f with an integer number of steps per period"
+    # slowest decay rate of the damped model: eigenvalues of the first-order system
+    A = np.block([[np.zeros((N_DOF, N_DOF)), np.eye(N_DOF)],
+                  [-np.linalg.solve(model.M, model.K), -np.linalg.solve(model.M, model.damping(c_semi))]])
+    sigma = -np.linalg.eigvals(A).real.max()
+    settle = int(np.ceil(np.log(1e9) / sigma / h / samples)) * samples
+    n = settle + periods * samples
+    t = np.arange(n + 1) * h
+    B0, B1 = input_matrices(model)
+    forces = (np.cos(w * t)[:, None, None] * B0[None] - (w * np.sin(w * t))[:, None, None] * B1[None])  # (n+1, 10, 7)
+    T = NewmarkMap(model, h)(c_semi)
+    x = np.zeros((4 * N_DOF, len(INPUTS)))
+    x[2 * N_DOF : 3 * N_DOF] = np.linalg.solve(model.M, forces[0])  # at rest, a0 = M^-1 F(0)
+    history = np.empty((periods * samples, 3 * N_DOF, len(INPUTS)))
+    for j in range(1, n + 1):
+        x[3 * N_DOF :] = forces[j]
+        x[: 3 * N_DOF] = T @ x
+        if j > settle:
+            history[j - settle - 1] = x[: 3 * N_DOF]
+    phase = np.exp(-1j * w * t[settle + 1 :])
+    amplitude = (2 / history.shape[0]) * np.einsum("j,jsi->si", phase, history)
+    return amplitude[:N_DOF], amplitude[N_DOF : 2 * N_DOF], amplitude[2 * N_DOF :]
+
+
+@pytest.mark.parametrize("f", [10.0, 50.0])
+def test_frf_equals_steady_state_of_the_newmark_plant(params, f):
+    """The 10-DOF plant integrated in time (Newmark, 0.5 ms) under a sinusoid in each of the 7 inputs
+    reaches the FRF. Its known error is the trapezoidal period error: the integrator responds as the
+    model at ``omega_w = 2/h tan(omega h / 2)`` (+8e-5 at 10 Hz, +2e-3 at 50 Hz). So the run must equal
+    ``frequency_response(step=h)`` to rounding (measured 1e-12, asserted 1e-9), and differ from the continuous FRF by no
+    more than the continuous FRF's own change from omega to omega_w (the whole discrepancy is the period
+    error). 10 Hz sits on the engine modes, where the FRF is the most sensitive to that error; unequal
+    c_semi per mount and tyre damping exercise the per-mount damping and the road-rate path."""
+    p = params.replace(tyre={"c_t": 150.0})
+    c_semi = np.array([300.0, 900.0, 1500.0, 2000.0])
+    h = p.simulation.step
+    q, v, a = _newmark_steady_state(p, c_semi, f)
+    model = assemble(p)
+    mount_q = model.G_mount @ q
+    measured = {
+        "acceleration": a[RIGID],
+        "mount_displacement": mount_q,
+        "mount_force": p.mounts.k_en * mount_q + (p.mounts.c_en + c_semi)[:, None] * (model.G_mount @ v),
+    }
+    discrete = frequency_response(p, c_semi, [f], step=h)
+    continuous = frequency_response(p, c_semi, [f])
+    warped = 2 / h * np.tan(np.pi * f * h) / (2 * np.pi)
+    at_warped = frequency_response(p, c_semi, [warped])  # continuous model at omega_w: the period error
+    for name, value in measured.items():
+        scale = np.abs(value).max(axis=0)  # per input
+        np.testing.assert_allclose(value / scale, getattr(discrete, name)[0] / scale, atol=1e-9, err_msg=name)
+        cont = getattr(continuous, name)[0]
+        period_error = np.abs(getattr(at_warped, name)[0] - cont)
+        assert np.all(np.abs(value - cont) <= 1.5 * period_error + 1e-7 * scale), name
+    assert np.abs(measured["mount_force"]).max() > 0 and np.all(np.abs(a[RIGID]).max(axis=0) > 0)
+
+
+def test_bad_arguments_are_refused(params):
+    with pytest.raises(ValueError, match="c_semi"):
+        frequency_response(params, [1.0, 2.0], F_GRID)
+    with pytest.raises(ValueError, match="c_semi"):
+        frequency_response(params, -1.0, F_GRID)
+    with pytest.raises(ValueError, match="f:"):
+        frequency_response(params, 0.0, [1.0, np.nan])
+    with pytest.raises(ValueError, match="Nyquist"):
+        frequency_response(params, 0.0, [1000.0], step=5e-4)
