@@ -1,0 +1,134 @@
+"""Spectral ride prediction against seed-averaged time-domain runs, the paper's excitation and itself."""
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from shems_analysis.iso2631 import weighted
+from shems_analysis.metrics import signal_metrics
+from shems_analysis.report import SIGNALS
+from shems_analysis.spectral import engine_phasors, predict_ride
+from shems_controller.laws import make_law
+from shems_sim.runner import simulate
+
+#: Seed-averaged runs: 32 seeds x 5 s per damping (~12 s of CPU for the three dampings). The first
+#: SKIP seconds are weighted but not evaluated (as ``shems-rms --skip``): the run starts from the static
+#: equilibrium and the weighting filters from rest, and the slowest of their transients is the 0.4 Hz
+#: Butterworth high-pass of Wk/We (decay rate 2 pi 0.4 / sqrt 2 = 1.8 1/s; the plant's slowest mode decays
+#: faster): after 1 s its amplitude is e^-1.8 = 0.17 of the start, so what is left of its energy in the 4 s
+#: window is ~0.2 % of a signal's mean square, well inside the confidence intervals (5-15 %).
+SEEDS, DURATION, SKIP = 32, 5.0, 1.0
+DAMPINGS = (0.0, 1000.0, 2000.0)  # N s/m: the passive law and two constants
+
+
+@pytest.fixture(scope="module")
+def seed_runs(params):
+    """Weighted mean squares (seeds, 3) per damping, by the path of ``shems_analysis.report.evaluate``."""
+    c_min, c_max = params.mounts.c_semi_min, params.mounts.c_semi_max
+    out = {}
+    for c in DAMPINGS:
+        law = make_law("passive", c_min, c_max) if c == c_min else make_law("constant", c_min, c_max, c_constant=c)
+        rows = []
+        for seed in range(SEEDS):
+            p = params.replace(simulation={"duration": DURATION, "seed": seed})
+            run = simulate(p, law)
+            fs = 1.0 / p.simulation.control_period
+            keep = np.arange(run.steps) / fs >= SKIP
+            rows.append([signal_metrics(weighted(run.body_accel[:, column], w, fs)[keep], fs).rms ** 2
+                         for _, column, w, _ in SIGNALS])
+        out[c] = np.array(rows)
+    return out
+
+
+def _half_width(samples: np.ndarray, comparisons: int) -> np.ndarray:
+    """Half-width of the two-sided Student-t confidence interval of the mean, Bonferroni-corrected so that
+    all ``comparisons`` together hold at 95 % (a correct prediction then fails the test with <= 5 %)."""
+    q = stats.t.ppf(1 - 0.05 / (2 * comparisons), samples.shape[0] - 1)
+    return q * samples.std(axis=0, ddof=1) / np.sqrt(samples.shape[0])
+
+
+def test_prediction_equals_seed_average_of_time_domain_runs(params, seed_runs):
+    """The expected mean square of a run is the line-spectrum sum of the simulated road's harmonics
+    (random phases make the cross terms vanish in expectation), through the Newmark integrator's steady
+    state and the digital weighting filters: ``predict_ride(spectrum="lines", as_simulated=True)``. It must
+    lie inside the 95 % interval of the seed mean, for a_wb, a_wphi and a_wtheta of the three dampings.
+    The intervals are narrow enough to catch e.g. a lost factor 2 in the PSD or a missing rear wheel."""
+    for c, ms in seed_runs.items():
+        predicted = predict_ride(params, c, spectrum="lines", as_simulated=True).mean_square
+        half = _half_width(ms, 3 * len(DAMPINGS))
+        mean = ms.mean(axis=0)
+        assert np.all(np.abs(mean - predicted) <= half), (c, mean, predicted, half)
+        assert np.all(half < 0.25 * mean) and half[0] < 0.1 * mean[0], "too few seeds to test anything"
+
+
+def test_predicted_effect_of_damping_equals_paired_seed_average(params, seed_runs):
+    """The same seeds under each damping (common random numbers) give the change of the mean square by
+    the damping with a much narrower interval than the values themselves: the prediction of that change
+    (the quantity the law comparison is about) must lie inside it."""
+    base = predict_ride(params, DAMPINGS[0], spectrum="lines", as_simulated=True).mean_square
+    for c in DAMPINGS[1:]:
+        change = predict_ride(params, c, spectrum="lines", as_simulated=True).mean_square - base
+        paired = seed_runs[c] - seed_runs[DAMPINGS[0]]
+        half = _half_width(paired, 3 * (len(DAMPINGS) - 1))
+        assert np.all(np.abs(paired.mean(axis=0) - change) <= half), (c, paired.mean(axis=0), change, half)
+    assert half[0] < 0.5 * abs(change[0]), "the a_wb change is not resolved by the seeds"
+
+
+@pytest.mark.parametrize("c_semi", [0.0, 2000.0])
+def test_frequency_grid_is_converged(params, c_semi):
+    """Doubling the grid of the continuous integral changes the prediction by < 0.1 % (issue #10)."""
+    coarse = predict_ride(params, c_semi)
+    fine = predict_ride(params, c_semi, points=2 * 500)
+    np.testing.assert_allclose(coarse.mean_square, fine.mean_square, rtol=1e-3)
+    share = [np.array([b.mean_square for b in p.bands()]) / fine.mean_square for p in (coarse, fine)]
+    np.testing.assert_allclose(share[0], share[1], atol=1e-3)  # each band's share of the total
+
+
+def test_line_spectrum_converges_to_the_continuous_integral(params):
+    """The N harmonics of eq. (12) carry the exact band power of their intervals, so the line sum is a
+    midpoint rule of the continuous integral: its difference from it falls as 1/N^2 (x100 for 10 x N).
+    An independent check of the two PSD scalings (band power per line vs Gd(f / v) / v per Hz)."""
+    continuous = predict_ride(params, 1000.0).mean_square
+    diff = [np.abs(predict_ride(params.replace(road={"n_harmonics": n}), 1000.0, spectrum="lines").mean_square
+                   / continuous - 1) for n in (400, 4000)]
+    assert np.all(diff[0] < 1e-2) and np.all(diff[1] < diff[0] / 30), diff
+
+
+def test_main_figure_is_close_to_the_simulated_expectation(params):
+    """The continuous, analog prediction (the main figure) and the expectation of a simulation (lines,
+    Newmark, digital filters) differ by the interval grid and the discretisations only: < 0.5 %."""
+    for c in DAMPINGS:
+        np.testing.assert_allclose(predict_ride(params, c).mean_square,
+                                   predict_ride(params, c, spectrum="lines", as_simulated=True).mean_square, rtol=5e-3)
+
+
+def test_engine_line_is_that_of_eqs_13_to_15(params):
+    """Phasors at 2 omega0 of F_ez = 4 m_c r lambda omega0^2 cos, M_ex = M_e (1 + 1.3 sin), M_ey = F_ez l."""
+    e = params.excitation
+    omega0 = 2 * np.pi * e.rpm / 60
+    f, u = engine_phasors(params)
+    A = 4 * e.m_c * e.r * e.lam * omega0**2
+    assert f == pytest.approx(2 * omega0 / (2 * np.pi))
+    np.testing.assert_allclose(u, [A, -1.3j * e.M_e, A * e.l], atol=1e-9 * A)
+
+
+def test_bands_add_up_and_cumulative_is_monotone(params):
+    prediction = predict_ride(params, 1000.0)
+    bands = prediction.bands()
+    np.testing.assert_allclose(np.sum([b.mean_square for b in bands], axis=0), prediction.mean_square, rtol=1e-12)
+    assert all(b.lo < b.centre < b.hi for b in bands) and all(a.hi == pytest.approx(b.lo) for a, b in zip(bands, bands[1:]))
+    assert bands[0].lo <= prediction.f[0] and bands[-1].hi > prediction.engine_frequency
+    curve = prediction.cumulative(np.geomspace(0.1, 100.0, 300))
+    assert np.all(np.diff(curve, axis=0) >= 0) and np.allclose(curve[-1], prediction.mean_square)
+    record = prediction.to_dict()
+    assert record["a_wb"] == pytest.approx(np.sqrt(prediction.mean_square[0]))
+    assert record["bands"][-1]["a_wb_cumulative_rms"] == pytest.approx(record["a_wb"])
+
+
+def test_bad_arguments_are_refused(params):
+    with pytest.raises(ValueError, match="spectrum"):
+        predict_ride(params, 0.0, spectrum="psd")
+    with pytest.raises(ValueError, match="points"):
+        predict_ride(params, 0.0, points=1)
+    with pytest.raises(ValueError, match="c_semi"):
+        predict_ride(params, float("nan"))
