@@ -45,7 +45,7 @@ import scipy.integrate
 import scipy.signal
 
 from shems_plant.excitation import EngineExcitation, RoadProfile, iso8608_psd
-from shems_plant.frequency import ENGINE_INPUTS, as_damping, frequency_response
+from shems_plant.frequency import ENGINE_INPUTS, FrequencyResponse, as_damping, frequency_response
 from shems_plant.params import VehicleParameters
 
 from .iso2631 import response, sos
@@ -172,6 +172,30 @@ class RidePrediction:
         }
 
 
+def track_responses(params: VehicleParameters, frf: FrequencyResponse) -> np.ndarray:
+    """(n, 6, 2) rigid-body accelerations per m of the left and right track profiles (m/s^2 or rad/s^2 per m):
+    ``H_front + H_rear e^{-j omega tau}`` with the rear wheels' delays of :class:`RoadProfile`."""
+    delay = RoadProfile(params.road, params.geometry.a + params.geometry.b, seed=0).delay  # (4,), s
+    shift = np.exp(-2j * np.pi * frf.f[:, None] * delay[None, :])  # (n, 4)
+    return np.stack([np.einsum("nsw,nw->ns", frf.acceleration[:, :, list(wheels)], shift[:, list(wheels)])
+                     for wheels in TRACKS], axis=2)
+
+
+def band_comparison(predictions: Sequence[RidePrediction], signal: str = "a_wb") -> list[dict[str, Any]]:
+    """Per 1/3-octave band: the mean square of ``signal`` for each prediction and its change against the
+    first one, both also as % of the first one's total (positive change = the damping adds there)."""
+    column = [name for name, *_ in SIGNALS].index(signal)
+    per = [p.bands() for p in predictions]
+    total = predictions[0].mean_square[column]
+    rows = []
+    for i, band in enumerate(per[0]):
+        values = [bands[i].mean_square[column] for bands in per]
+        rows.append({"centre_hz": round(band.centre, 4), "lo_hz": band.lo, "hi_hz": band.hi,
+                     "mean_square": values, "share_percent": [100 * v / total for v in values],
+                     "change_percent": [100 * (v - values[0]) / total for v in values]})
+    return rows
+
+
 def engine_phasors(params: VehicleParameters) -> tuple[float, np.ndarray]:
     """The engine line: frequency 2 omega0 (Hz) and complex amplitudes of F_ez (N), M_ex, M_ey (N m).
 
@@ -218,14 +242,11 @@ def predict_ride(params: VehicleParameters, c_semi: float | Sequence[float], *,
     f_engine, engine_u = engine_phasors(params)
     step = params.simulation.step if as_simulated else None
     fs = 1.0 / params.simulation.control_period if as_simulated else None
-    H = frequency_response(params, c_semi, np.append(f, f_engine), step).acceleration[:, :3]  # (n + 1, 3, 7)
-    W = np.column_stack([weighting_response(w, np.append(f, f_engine), fs) for _, _, w, _ in SIGNALS])
-    road_h, engine_h = H[:-1], H[-1]
-    delay = np.exp(-2j * np.pi * f[:, None] * road.delay[None, :])  # (n, 4)
-    power = np.zeros((f.size, 3))
-    for wheels in TRACKS:
-        track = np.einsum("nsw,nw->ns", road_h[:, :, wheels], delay[:, wheels])
-        power += np.abs(W[:-1] * track) ** 2
+    frf = frequency_response(params, c_semi, np.append(f, f_engine), step)
+    W = np.column_stack([weighting_response(w, frf.f, fs) for _, _, w, _ in SIGNALS])  # (n + 1, 3)
+    tracks = track_responses(params, frf)[:-1, :3]  # (n, 3, 2)
+    power = np.sum(np.abs(W[:-1, :, None] * tracks) ** 2, axis=2)
+    engine_h = frf.acceleration[-1, :3]
     if spectrum == "continuous":
         density = (iso8608_psd(f / v, params.road) / v)[:, None] * power  # per Hz
         cumulative = scipy.integrate.cumulative_trapezoid(f[:, None] * density, np.log(f), axis=0, initial=0.0)

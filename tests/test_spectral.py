@@ -1,4 +1,10 @@
-"""Spectral ride prediction against seed-averaged time-domain runs, the paper's excitation and itself."""
+"""Spectral ride prediction against seed-averaged time-domain runs, the paper's excitation and itself;
+the ``shems-frf`` command."""
+
+import csv
+import json
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -132,3 +138,41 @@ def test_bad_arguments_are_refused(params):
         predict_ride(params, 0.0, points=1)
     with pytest.raises(ValueError, match="c_semi"):
         predict_ride(params, float("nan"))
+
+
+def test_cli_prediction_json_matches_the_api(params, capsys):
+    from shems_analysis.frf_cli import main
+
+    assert main(["--predict", "--c-semi", "0,2000", "--json"]) == 0
+    record = json.loads(capsys.readouterr().out)
+    assert [p["c_semi"][0] for p in record["predictions"]] == [0.0, 2000.0]
+    assert record["predictions"][1]["a_wb"] == pytest.approx(predict_ride(params, 2000.0).rms["a_wb"], rel=1e-12)
+    assert sum(r["change_percent"][1] for r in record["a_wb_bands"]) == pytest.approx(
+        100 * (record["predictions"][1]["a_wb"] ** 2 / record["predictions"][0]["a_wb"] ** 2 - 1), rel=1e-9)
+
+
+def test_cli_frf_csv_and_json_agree(tmp_path, capsys):
+    from shems_analysis.frf_cli import main
+
+    out = tmp_path / "frf.csv"
+    assert main(["--c-semi", "1000", "--points", "5", "--f-min", "1", "--f-max", "20", "--csv", str(out)]) == 0
+    rows = list(csv.DictReader(out.open()))
+    assert len(rows) == 5 * (6 + 4 + 4) * 7
+    assert main(["--c-semi", "1000", "--points", "5", "--f-min", "1", "--f-max", "20", "--json"]) == 0
+    record = json.loads(capsys.readouterr().out)
+    row = next(r for r in rows if r["quantity"] == "mount_force" and r["output"] == "mount_2" and r["input"] == "F_ez"
+               and float(r["f_hz"]) == pytest.approx(20.0))
+    assert float(row["re"]) == pytest.approx(record["responses"][0]["mount_force"]["mount_2"]["F_ez"]["re"][-1], rel=1e-8)
+
+
+@pytest.mark.parametrize("argv, option", [
+    (["--c-semi", "0,abc"], "--c-semi"), (["--c-semi", "0,9000"], "--c-semi"), (["--c-semi", "nan"], "--c-semi"),
+    (["--f-min", "10", "--f-max", "5"], "--f-max"), (["--f-min", "-1"], "--f-min"), (["--points", "1"], "--points"),
+    (["--params", "/nonexistent.yaml"], "/nonexistent.yaml"), (["--predict", "--f-min", "1"], "--f-min"),
+    (["--predict", "--csv", "x.csv"], "--csv"), (["--csv", "/nonexistent/dir/x.csv"], "--csv"),
+])
+def test_cli_bad_input_exits_2_naming_the_option(argv, option):
+    run = subprocess.run([sys.executable, "-m", "shems_analysis.frf_cli", *argv], capture_output=True, text=True,
+                         timeout=60)
+    assert run.returncode == 2, run.stderr
+    assert option in run.stderr and "Traceback" not in run.stderr

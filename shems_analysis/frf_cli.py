@@ -1,0 +1,261 @@
+"""``shems-frf``: frequency responses of the vehicle model and the spectral ride prediction (no simulation).
+
+Without ``--predict``: the complex responses per unit input (road height under each wheel, m; engine
+F_ez, N; M_ex and M_ey, N m) of the body and engine accelerations, mount relative displacements and
+forces transmitted to the body, for each constant c_semi. With ``--predict``: the expected ISO 2631-1
+weighted r.m.s. (a_wb, a_wphi, a_wtheta, a_v) of the scenario per c_semi, from the ISO 8608 road
+spectrum and the engine line, with the contributions of the 1/3-octave bands.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from shems_plant.frequency import INPUTS, RIGID_BODY, FrequencyResponse, frequency_response
+from shems_plant.model import assemble
+from shems_plant.modes import modes
+from shems_plant.params import ParameterError, VehicleParameters, load
+
+from .report import SIGNALS
+from .spectral import DEFAULT_POINTS, RidePrediction, band_comparison, predict_ride
+
+#: Default FRF grid: 0.1..100 Hz covers the road band (0.23-60 Hz by default), the engine line (59 Hz)
+#: and the ISO 2631-1 weighting band (0.4-100 Hz) with 400 logarithmic points (~130 per decade).
+F_MIN, F_MAX, FRF_POINTS = 0.1, 100.0, 400
+#: Output groups of the FRF records: (name, attribute of FrequencyResponse, output names, unit per input).
+QUANTITIES = (
+    ("acceleration", "acceleration", RIGID_BODY, "m/s^2 or rad/s^2"),
+    ("mount_displacement", "mount_displacement", ("mount_1", "mount_2", "mount_3", "mount_4"), "m"),
+    ("mount_force", "mount_force", ("mount_1", "mount_2", "mount_3", "mount_4"), "N"),
+)
+INPUT_UNITS = {"road_fl": "m", "road_fr": "m", "road_rl": "m", "road_rr": "m", "F_ez": "N", "M_ex": "N m", "M_ey": "N m"}
+
+
+class UsageError(ValueError):
+    """A bad command-line value; the message names the option."""
+
+
+def _damping_list(text: str) -> list[float]:
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers (N s/m), got {text!r}") from None
+    if not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(f"non-finite value in {text!r}")
+    return values
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"expected a finite number > 0, got {text!r}")
+    return value
+
+
+def _points(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if value < 2:
+        raise argparse.ArgumentTypeError(f"need at least 2 points, got {value}")
+    return value
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="shems-frf", description=__doc__.split(":", 1)[1].strip())
+    p.add_argument("--c-semi", type=_damping_list, metavar="C1,C2,...",
+                   help="constant semi-active damping values, N s/m (default: c_min, c_min + (c_max - c_min)/4, ..., c_max)")
+    p.add_argument("--params", metavar="FILE", help="YAML overriding the shipped vehicle/scenario defaults")
+    p.add_argument("--predict", action="store_true", help="spectral ride prediction instead of the FRFs")
+    p.add_argument("--f-min", type=_positive_float, help=f"FRF grid start, Hz (default {F_MIN})")
+    p.add_argument("--f-max", type=_positive_float, help=f"FRF grid end, Hz (default {F_MAX})")
+    p.add_argument("--points", type=_points, help=f"logarithmic grid points (default {FRF_POINTS} for the FRFs, "
+                                                  f"{DEFAULT_POINTS} for the prediction's integral)")
+    out = p.add_mutually_exclusive_group()
+    out.add_argument("--json", action="store_true", help="JSON on stdout")
+    out.add_argument("--csv", metavar="FILE", help="CSV records to FILE ('-' for stdout)")
+    p.add_argument("--plot", metavar="DIR", help="write PNG figures (|H| of body accelerations, cumulative weighted r.m.s.)")
+    return p
+
+
+def damping_values(args: argparse.Namespace, params: VehicleParameters) -> list[float]:
+    """The --c-semi values, checked against the mounts' range; default the quarter sweep of the range."""
+    lo, hi = params.mounts.c_semi_min, params.mounts.c_semi_max
+    if args.c_semi is None:
+        return [lo + i * (hi - lo) / 4 for i in range(5)]
+    outside = [c for c in args.c_semi if not lo <= c <= hi]
+    if outside:
+        raise UsageError(f"--c-semi: {outside} outside the mounts' range [{lo:g}, {hi:g}] N s/m")
+    return args.c_semi
+
+
+def frf_grid(args: argparse.Namespace) -> np.ndarray:
+    """The FRF frequencies, Hz."""
+    f_min = F_MIN if args.f_min is None else args.f_min
+    f_max = F_MAX if args.f_max is None else args.f_max
+    if f_max <= f_min:
+        raise UsageError(f"--f-max: {f_max:g} Hz must exceed --f-min {f_min:g} Hz")
+    return np.geomspace(f_min, f_max, FRF_POINTS if args.points is None else args.points)
+
+
+def frf_record(responses: Sequence[FrequencyResponse], params: VehicleParameters) -> dict[str, Any]:
+    """JSON-ready FRFs: per damping, quantity, output and input the real and imaginary parts."""
+    out: dict[str, Any] = {
+        "f_hz": responses[0].f.tolist(), "inputs": list(INPUTS), "input_units": INPUT_UNITS,
+        "output_units": {name: unit for name, _, _, unit in QUANTITIES},
+        "modes": [{"frequency_hz": m.frequency, "dominant": m.dominant} for m in modes(assemble(params))],
+        "responses": [],
+    }
+    for r in responses:
+        entry: dict[str, Any] = {"c_semi": r.c_semi.tolist()}
+        for name, attribute, outputs, _ in QUANTITIES:
+            values = getattr(r, attribute)
+            entry[name] = {o: {i: {"re": values[:, k, n].real.tolist(), "im": values[:, k, n].imag.tolist()}
+                               for n, i in enumerate(INPUTS)} for k, o in enumerate(outputs)}
+        out["responses"].append(entry)
+    return out
+
+
+def write_frf_csv(responses: Sequence[FrequencyResponse], stream) -> None:
+    """Long-format CSV: one row per damping, frequency, quantity, output and input."""
+    writer = csv.writer(stream)
+    writer.writerow(["c_semi_n_s_m", "f_hz", "quantity", "output", "input", "re", "im", "abs", "phase_deg"])
+    for r in responses:
+        c = r.c_semi[0] if np.all(r.c_semi == r.c_semi[0]) else ";".join(f"{v:g}" for v in r.c_semi)
+        for name, attribute, outputs, _ in QUANTITIES:
+            values = getattr(r, attribute)
+            for j, f in enumerate(r.f):
+                for k, o in enumerate(outputs):
+                    for n, i in enumerate(INPUTS):
+                        v = values[j, k, n]
+                        writer.writerow([c, f"{f:.6g}", name, o, i, f"{v.real:.9g}", f"{v.imag:.9g}",
+                                         f"{abs(v):.9g}", f"{np.degrees(np.angle(v)):.4f}"])
+
+
+def frf_summary(responses: Sequence[FrequencyResponse], params: VehicleParameters) -> str:
+    """Modes and, per damping, the peak |H| of the body bounce acceleration per input."""
+    lines = ["undamped modes (Hz, dominant coordinate): "
+             + ", ".join(f"{m.frequency:.2f} {m.dominant}" for m in modes(assemble(params))),
+             "peak |z_b''| per unit input ((m/s^2)/m for the road, (m/s^2)/N, (m/s^2)/(N m) for the engine) at Hz:",
+             f"{'c_semi (N s/m)':>15s} " + " ".join(f"{i:>18s}" for i in INPUTS)]
+    for r in responses:
+        mag = np.abs(r.acceleration[:, 0, :])
+        peaks = np.argmax(mag, axis=0)
+        lines.append(f"{r.c_semi[0]:15g} " + " ".join(f"{mag[j, n]:9.3g} @{r.f[j]:6.2f} Hz" for n, j in enumerate(peaks)))
+    return "\n".join(lines)
+
+
+def prediction_record(params: VehicleParameters, main: Sequence[RidePrediction],
+                      simulated: Sequence[RidePrediction]) -> dict[str, Any]:
+    """JSON-ready predictions per damping (continuous figure with bands, and the expectation of a simulated
+    run) and the a_wb band comparison against the first damping."""
+    r = params.road
+    return {
+        "scenario": {"road_class": r.road_class, "speed_kmh": r.speed_kmh, "rpm": params.excitation.rpm,
+                     "band_hz": [r.n_min * r.speed, r.n_max * r.speed]},
+        "predictions": [{**m.to_dict(), "simulated_expectation": {**s.rms, "a_v": s.a_v}}
+                        for m, s in zip(main, simulated)],
+        "a_wb_bands": band_comparison(main, "a_wb"),
+    }
+
+
+def prediction_table(record: dict[str, Any]) -> str:
+    """Short table: figures per damping, then the a_wb per band and its change against the first damping."""
+    preds = record["predictions"]
+    names = [name for name, *_ in SIGNALS] + ["a_v"]
+    s = record["scenario"]
+    lines = [f"expected ISO 2631-1 weighted r.m.s. (class {s['road_class']} road, {s['speed_kmh']} km/h, "
+             f"{s['rpm']:g} rpm; continuous ISO 8608 PSD + engine line; 'sim.' = expectation of a simulated run)",
+             f"{'c_semi (N s/m)':>15s} {'a_wb (m/s^2)':>13s} {'a_wphi (rad/s^2)':>17s} {'a_wtheta (rad/s^2)':>19s} "
+             f"{'a_v':>7s} {'a_wb sim.':>10s} {'a_wb peak band':>15s} {'engine %':>9s}"]
+    for p in preds:
+        lines.append(f"{p['c_semi'][0]:15g} " + " ".join(f"{p[n]:{w}.4f}" for n, w in zip(names, (13, 17, 19, 7)))
+                     + f" {p['simulated_expectation']['a_wb']:10.4f} {p['dominant_band_hz']['a_wb']:12.3g} Hz"
+                     + f" {100 * p['engine_share']['a_wb']:9.3f}")
+    lines.append("a_wb mean square per 1/3-octave band, % of the first damping's total (change against it):")
+    lines.append(f"{'band (Hz)':>10s} " + " ".join(f"{'c=' + format(p['c_semi'][0], 'g'):>16s}" for p in preds))
+    for row in record["a_wb_bands"]:
+        if max(row["share_percent"]) < 0.05:
+            continue
+        cells = [f"{v:6.2f}" + (f" ({d:+6.2f})" if k else " " * 9) for k, (v, d) in
+                 enumerate(zip(row["share_percent"], row["change_percent"]))]
+        lines.append(f"{row['centre_hz']:10.3g} " + " ".join(f"{c:>16s}" for c in cells))
+    return "\n".join(lines)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    try:
+        params = load(args.params)
+        values = damping_values(args, params)
+        if args.predict and (args.f_min is not None or args.f_max is not None):
+            raise UsageError("--f-min/--f-max: the prediction integrates over the road band of the parameters; "
+                             "these options set the FRF grid only")
+        f = None if args.predict else frf_grid(args)
+    except (ParameterError, UsageError) as exc:
+        print(f"shems-frf: error: {exc}", file=sys.stderr)
+        return 2
+    if args.predict:
+        points = DEFAULT_POINTS if args.points is None else args.points
+        predictions = [predict_ride(params, c, points=points) for c in values]
+        simulated = [predict_ride(params, c, spectrum="lines", as_simulated=True) for c in values]
+        record = prediction_record(params, predictions, simulated)
+        if args.json:
+            print(json.dumps(record, indent=2))
+        elif args.csv:
+            print("shems-frf: error: --csv: the prediction is written as --json or a table", file=sys.stderr)
+            return 2
+        else:
+            print(prediction_table(record))
+    else:
+        responses = [frequency_response(params, c, f) for c in values]
+        predictions = [predict_ride(params, c) for c in values] if args.plot else []
+        if args.json:
+            print(json.dumps(frf_record(responses, params)))
+        elif args.csv:
+            try:
+                if args.csv == "-":
+                    write_frf_csv(responses, sys.stdout)
+                else:
+                    with open(args.csv, "w", newline="") as stream:
+                        write_frf_csv(responses, stream)
+            except OSError as exc:
+                print(f"shems-frf: error: --csv: cannot write {args.csv}: {exc.strerror}", file=sys.stderr)
+                return 2
+        else:
+            print(frf_summary(responses, params))
+    if args.plot:
+        return _plot(params, values, predictions, args.plot)
+    return 0
+
+
+def _plot(params: VehicleParameters, values: Sequence[float], predictions: Sequence[RidePrediction], out: str) -> int:
+    try:
+        from .frf_plots import write_plots
+    except ImportError as exc:
+        print(f"shems-frf: error: --plot needs matplotlib (pip install 'shems[plot]'): {exc}", file=sys.stderr)
+        return 2
+    try:
+        written = write_plots(params, values, predictions, Path(out))
+    except OSError as exc:
+        print(f"shems-frf: error: --plot: cannot write the figures to {out}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
+    for path in written:
+        print(f"shems-frf: wrote {path}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,96 @@
+"""Figures of ``shems-frf --plot``: |H| of the body accelerations per input group for a sweep of c_semi,
+with the undamped modes marked, and the cumulative weighted r.m.s. against frequency per damping."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from shems_plant.frequency import INPUTS, frequency_response  # noqa: E402
+from shems_plant.model import assemble  # noqa: E402
+from shems_plant.modes import modes  # noqa: E402
+from shems_plant.params import VehicleParameters  # noqa: E402
+
+from .report import SIGNALS  # noqa: E402
+from .spectral import RidePrediction, track_responses  # noqa: E402
+
+#: FRF plot grid, Hz: the road band and engine line with margin, 600 logarithmic points.
+F_PLOT = np.geomspace(0.1, 100.0, 600)
+_BODY = (("z_b''", "m/s^2"), ("phi''", "rad/s^2"), ("theta''", "rad/s^2"))
+
+
+def _mark_modes(ax, params: VehicleParameters, label: bool) -> None:
+    for m in modes(assemble(params)):
+        ax.axvline(m.frequency, color="0.6", lw=0.6, ls=":")
+        if label:
+            ax.text(m.frequency, 1.0, m.dominant, rotation=90, va="top", ha="right", fontsize=6,
+                    transform=ax.get_xaxis_transform(), color="0.4")
+
+
+def _frf_figure(params: VehicleParameters, values: Sequence[float], columns: Sequence[tuple[str, str]],
+                curves, path: Path) -> Path:
+    """curves[c][:, row, column]: complex body accelerations per unit input of ``columns`` (title, unit)."""
+    fig, axes = plt.subplots(3, len(columns), figsize=(4.2 * len(columns), 8.5), sharex=True, squeeze=False)
+    colours = plt.cm.viridis(np.linspace(0, 0.9, len(values)))
+    for col, (title, unit) in enumerate(columns):
+        for row, (name, out_unit) in enumerate(_BODY):
+            ax = axes[row, col]
+            for c, colour, h in zip(values, colours, curves):
+                ax.loglog(F_PLOT, np.abs(h[:, row, col]), color=colour, lw=1.0, label=f"c_semi = {c:g} N s/m")
+            _mark_modes(ax, params, row == 0)
+            ax.set_ylabel(f"|{name}| per {unit} ({out_unit}/{unit})")
+            ax.grid(True, which="both", lw=0.3)
+            if row == 0:
+                ax.set_title(title, fontsize=9)
+            if row == 2:
+                ax.set_xlabel("frequency (Hz)")
+    axes[0, 0].legend(fontsize=7)
+    fig.suptitle("body acceleration frequency responses (dotted: undamped modes)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _cumulative_figure(predictions: Sequence[RidePrediction], path: Path) -> Path:
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4))
+    f = np.geomspace(0.2, 100.0, 800)
+    colours = plt.cm.viridis(np.linspace(0, 0.9, len(predictions)))
+    for p, colour in zip(predictions, colours):
+        curve = np.sqrt(p.cumulative(f))
+        for k, (ax, (name, _, weighting, unit)) in enumerate(zip(axes, SIGNALS)):
+            ax.semilogx(f, curve[:, k], color=colour, label=f"c_semi = {p.c_semi[0]:g} N s/m")
+            ax.set_title(f"{name} ({weighting})", fontsize=9)
+            ax.set_xlabel("frequency (Hz)")
+            ax.set_ylabel(f"cumulative weighted r.m.s. ({unit})")
+            ax.grid(True, which="both", lw=0.3)
+    for ax in axes:
+        ax.axvline(predictions[0].engine_frequency, color="0.6", lw=0.6, ls=":")
+    axes[0].legend(fontsize=7)
+    fig.suptitle("expected weighted r.m.s. of the content below f (ISO 8608 road + engine line, dotted)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def write_plots(params: VehicleParameters, values: Sequence[float], predictions: Sequence[RidePrediction],
+                out: Path) -> list[Path]:
+    """Write frf_road.png, frf_engine.png and cumulative_rms.png into ``out`` (created); their paths."""
+    out.mkdir(parents=True, exist_ok=True)
+    responses = [frequency_response(params, c, F_PLOT) for c in values]
+    v = params.road.speed_kmh
+    road = _frf_figure(params, values, [(f"left track (FL + RL delayed, {v:g} km/h)", "m"),
+                                        (f"right track (FR + RR delayed, {v:g} km/h)", "m")],
+                       [track_responses(params, r) for r in responses], out / "frf_road.png")
+    engine_inputs = [INPUTS.index(n) for n in ("F_ez", "M_ex", "M_ey")]
+    engine = _frf_figure(params, values, [("engine force F_ez", "N"), ("engine roll moment M_ex", "N m"),
+                                          ("engine pitch moment M_ey", "N m")],
+                         [r.acceleration[:, :, engine_inputs] for r in responses], out / "frf_engine.png")
+    return [road, engine, _cumulative_figure(predictions, out / "cumulative_rms.png")]
