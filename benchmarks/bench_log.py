@@ -44,13 +44,17 @@ def write_mcap(path: Path, messages: list[tuple[str, int, bytes]]) -> float:
         sequence: dict[str, int] = {}
         for topic, (type_name, qos) in TOPICS.items():
             if type_name not in schemas:
-                schemas[type_name] = writer.register_schema(type_name, "ros2msg", MESSAGE_DEFINITIONS[type_name].encode())
-            channels[topic] = writer.register_channel(topic, "cdr", schemas[type_name],
-                                                      {"offered_qos_profiles": rosbag2_qos_yaml(qos)})
+                schemas[type_name] = writer.register_schema(
+                    type_name, "ros2msg", MESSAGE_DEFINITIONS[type_name].encode()
+                )
+            channels[topic] = writer.register_channel(
+                topic, "cdr", schemas[type_name], {"offered_qos_profiles": rosbag2_qos_yaml(qos)}
+            )
             sequence[topic] = 0
         for topic, time_ns, data in messages:
-            writer.add_message(channels[topic], log_time=time_ns, data=data, publish_time=time_ns,
-                               sequence=sequence[topic])
+            writer.add_message(
+                channels[topic], log_time=time_ns, data=data, publish_time=time_ns, sequence=sequence[topic]
+            )
             sequence[topic] += 1
         writer.finish()
     return time.perf_counter() - start
@@ -65,7 +69,7 @@ class _Unbuffered:
     def write(self, data: bytes) -> int:
         view = memoryview(data)
         while view:
-            view = view[self.raw.write(view):]
+            view = view[self.raw.write(view) :]
         return len(data)
 
     def tell(self) -> int:

@@ -18,8 +18,11 @@ from pathlib import Path
 
 ROUNDS = 7
 #: the console script of this venv (what a user runs), else the module
-SIM = ([str(Path(sys.executable).with_name("shems-sim"))] if Path(sys.executable).with_name("shems-sim").exists()
-       else [sys.executable, "-m", "shems_sim.cli"])
+SIM = (
+    [str(Path(sys.executable).with_name("shems-sim"))]
+    if Path(sys.executable).with_name("shems-sim").exists()
+    else [sys.executable, "-m", "shems_sim.cli"]
+)
 
 
 def wall(command: list[str]) -> float:
@@ -31,8 +34,13 @@ def wall(command: list[str]) -> float:
 
 def import_costs(module: str, top: int = 10) -> list[tuple[float, str]]:
     """The ``top`` imports of ``module`` with the largest cumulative import time (ms), two levels deep."""
-    done = subprocess.run([sys.executable, "-X", "importtime", "-c", f"import {module}"], capture_output=True,
-                          text=True, check=True, timeout=120)
+    done = subprocess.run(
+        [sys.executable, "-X", "importtime", "-c", f"import {module}"],
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=120,
+    )
     costs = []
     for line in done.stderr.splitlines():
         fields = line.removeprefix("import time:").split("|")
@@ -48,8 +56,8 @@ def main() -> None:
         commands = {
             'python -c "import numpy"': [sys.executable, "-c", "import numpy"],
             "shems-sim --help": SIM + ["--help"],
-            "shems-sim --law passive --duration 10 --out run.mcap": SIM + [
-                "--law", "passive", "--duration", "10", "--out", str(Path(tmp) / "run.mcap"), "--quiet"],
+            "shems-sim --law passive --duration 10 --out run.mcap": SIM
+            + ["--law", "passive", "--duration", "10", "--out", str(Path(tmp) / "run.mcap"), "--quiet"],
         }
         times: dict[str, list[float]] = {name: [] for name in commands}
         for _ in range(ROUNDS):

@@ -28,7 +28,9 @@ def main(argv: list[str] | None = None) -> None:
     params = load(None, {"simulation": {"duration": args.duration}})  # shipped defaults, one override
     law = make_law(args.law, params.mounts.c_semi_min, params.mounts.c_semi_max)  # default settings
     result = simulate(params, law, args.out)
-    print(f"{law.name}: {result.steps} steps, {result.simulated:g} s simulated, {result.real_time_factor:.0f}x real time")
+    print(
+        f"{law.name}: {result.steps} steps, {result.simulated:g} s simulated, {result.real_time_factor:.0f}x real time"
+    )
 
     rms = np.sqrt(np.mean(result.body_accel**2, axis=0))  # unweighted, over every step
     for name, value in zip(("z_b_m_s2", "phi_rad_s2", "theta_rad_s2"), rms):

@@ -29,8 +29,9 @@ def main(argv: list[str] | None = None) -> None:
     body = np.array([s.body for s in samples])  # (n, 3): z_b'' m/s^2, pitch phi'' and roll theta'' rad/s^2
     fs = 1.0 / float(np.median(np.diff(t)))  # Hz, one sample per control step
     law = content.run_info["law"] if content.run_info else {"name": "unknown"}
-    print(f"{path}: law {law['name']}, {len(samples)} body samples at {fs:g} Hz, "
-          f"{sum(content.counts.values())} messages")
+    print(
+        f"{path}: law {law['name']}, {len(samples)} body samples at {fs:g} Hz, {sum(content.counts.values())} messages"
+    )
 
     figures = {}
     for name, column, weighting in (("a_wb", 0, "Wk"), ("a_wphi", 1, "We"), ("a_wtheta", 2, "We")):

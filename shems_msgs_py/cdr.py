@@ -7,7 +7,7 @@ These bytes are what rclpy publishes for ``std_msgs/Float64MultiArray``, ``std_m
 from __future__ import annotations
 
 import struct
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 

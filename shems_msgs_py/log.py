@@ -11,24 +11,24 @@ from __future__ import annotations
 import json
 import struct
 import warnings
-from dataclasses import dataclass, field
-from pathlib import Path
 import zlib
 from collections.abc import Iterable, Iterator, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
 from typing import IO, Any
 
 from mcap.exceptions import McapError
 from mcap.reader import NonSeekingReader
 
 from . import cdr
-from .run_info import encode_json
 from .contract import MESSAGE_DEFINITIONS, RUN_INFO, STATUS, TOPICS, Qos, rosbag2_qos_yaml
+from .run_info import encode_json
 from .samples import BodyAccel, DampingCommand, ExcitationSample, MountState, SampleError
 
 #: Name of the MCAP metadata record holding the run information (key ``json``).
 RUN_INFO_METADATA = "shems_run_info"
 
-SAMPLE_TYPES = {
+SAMPLE_TYPES: dict[str, type[MountState | BodyAccel | ExcitationSample | DampingCommand]] = {
     "/shems/mount_state": MountState,
     "/shems/body_accel": BodyAccel,
     "/shems/excitation": ExcitationSample,
@@ -205,7 +205,7 @@ class LogWriter:
 class _Channel:
     """A channel of the writer: id, Channel record, next sequence number, open chunk's (log_time, offset)s."""
 
-    __slots__ = ("id", "record", "sequence", "index")
+    __slots__ = ("id", "index", "record", "sequence")
 
     def __init__(self, channel_id: int, record: bytes) -> None:
         self.id = channel_id
@@ -225,7 +225,7 @@ _MESSAGE = struct.Struct("<BQHIQQ")  # record head, channel_id, sequence, log_ti
 _U16, _U32, _U64 = struct.Struct("<H"), struct.Struct("<I"), struct.Struct("<Q")
 
 
-def _record(opcode: int, *fields: bytes) -> bytes:
+def _record(opcode: int, *fields: bytes | bytearray) -> bytes:
     body = b"".join(fields)
     return _RECORD.pack(opcode, len(body)) + body
 

@@ -23,7 +23,8 @@ DURATION = 1.0  # s
 
 @pytest.fixture(scope="module")
 def installed():
-    """The example package installed into this venv (its build backend from the package index, as any install), uninstalled after."""
+    """The example package installed into this venv (its build backend from the package index, as any
+    install), uninstalled after."""
     pip = [sys.executable, "-m", "pip", "--disable-pip-version-check", "--quiet"]
     subprocess.run([*pip, "install", "--no-deps", str(PACKAGE)], check=True, timeout=180)
     importlib.invalidate_caches()
@@ -48,9 +49,23 @@ def groundhook(state) -> list[float]:
 @pytest.fixture(scope="module")
 def batch(installed, tmp_path_factory):
     path = tmp_path_factory.mktemp("gh") / "batch.mcap"
-    done = subprocess.run([str(BIN / "shems-sim"), "--law", "groundhook", "--set", f"c_ground={C_GROUND}",
-                           "--duration", str(DURATION), "--out", str(path), "--json"],
-                          capture_output=True, text=True, timeout=120)
+    done = subprocess.run(
+        [
+            str(BIN / "shems-sim"),
+            "--law",
+            "groundhook",
+            "--set",
+            f"c_ground={C_GROUND}",
+            "--duration",
+            str(DURATION),
+            "--out",
+            str(path),
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert done.returncode == 0, done.stderr
     return json.loads(done.stdout), read_log(path)
 
@@ -67,18 +82,23 @@ def test_registered_by_name_with_its_settings(installed):
 def test_stackable_scenarios_equal_each_law_alone(installed):
     rng = np.random.default_rng(3)
     z, v, ve = (rng.normal(0.0, s, (6, 4)) for s in (1e-3, 0.05, 0.05))
-    members = [laws.make_law("groundhook", 0.0, 2000.0, c_ground=c) for c in (200.0, 900.0, 1500.0, 200.0, 3000.0, 50.0)]
+    members = [
+        laws.make_law("groundhook", 0.0, 2000.0, c_ground=c) for c in (200.0, 900.0, 1500.0, 200.0, 3000.0, 50.0)
+    ]
     batch_law = laws.stack_laws(members)
     assert len(batch_law._groups) == 1  # one broadcast call with c_ground as a column
     stacked = batch_law(z, v, ve)
     for i, law in enumerate(members):
-        np.testing.assert_array_equal(stacked[i], law.damping_batch(z[i:i + 1], v[i:i + 1], ve[i:i + 1])[0])
+        np.testing.assert_array_equal(stacked[i], law.damping_batch(z[i : i + 1], v[i : i + 1], ve[i : i + 1])[0])
 
 
 def test_batch_commands_are_the_formula_on_the_logged_state(batch):
     summary, log = batch
     assert summary["law"] == "groundhook" and summary["settings"]["c_ground"] == C_GROUND
-    assert log.run_info["law"] == {"name": "groundhook", "settings": {"c_min": 0.0, "c_max": 2000.0, "c_ground": C_GROUND}}
+    assert log.run_info["law"] == {
+        "name": "groundhook",
+        "settings": {"c_min": 0.0, "c_max": 2000.0, "c_ground": C_GROUND},
+    }
     states, commands = log.samples[MOUNT_STATE], log.samples[DAMPING_CMD]
     assert len(states) == len(commands) == round(DURATION * 1000)
     expected = np.array([groundhook(s) for s in states])
@@ -102,5 +122,6 @@ def test_distributed_equals_batch(batch, nodes, tmp_path):  # noqa: F811
     for topic, field in ((DAMPING_CMD, "c_semi"), (BODY_ACCEL, "body"), (MOUNT_STATE, "zdot_rel")):
         ordered = sorted(dist.samples[topic], key=lambda s: s.step)
         assert [s.step for s in ordered] == list(range(round(DURATION * 1000))), topic
-        np.testing.assert_array_equal([getattr(s, field) for s in ordered],
-                                      [getattr(s, field) for s in reference.samples[topic]], err_msg=topic)
+        np.testing.assert_array_equal(
+            [getattr(s, field) for s in ordered], [getattr(s, field) for s in reference.samples[topic]], err_msg=topic
+        )

@@ -4,10 +4,10 @@ the layer rule; nothing in the repository points outside it."""
 import ast
 import re
 import subprocess
-import tomllib
 from pathlib import Path
 
 import pytest
+import tomllib
 
 from shems_controller.laws import BUILTIN_LAWS
 from shems_msgs_py.contract import TOPICS
@@ -51,8 +51,13 @@ def test_rclpy_only_in_the_ros_shell():
         for path in (ROOT / package).rglob("*.py"):
             tree = ast.parse(path.read_text())
             for node in ast.walk(tree):
-                names = ([a.name for a in node.names] if isinstance(node, ast.Import)
-                         else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+                names = (
+                    [a.name for a in node.names]
+                    if isinstance(node, ast.Import)
+                    else [node.module or ""]
+                    if isinstance(node, ast.ImportFrom)
+                    else []
+                )
                 if any(n.split(".")[0] in ros_modules for n in names) and path.name != "node.py":
                     offenders.append(f"{path.relative_to(ROOT)}:{node.lineno}")
     assert not offenders
@@ -61,6 +66,11 @@ def test_rclpy_only_in_the_ros_shell():
 def test_nothing_points_outside_the_repository():
     tracked = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True, check=True).stdout.split()
     outside = re.compile(r"\.\./shared|/work/|shared brief")
-    hits = [name for name in tracked if name != "tests/test_docs.py" and (ROOT / name).is_file()
-            and outside.search((ROOT / name).read_text(errors="ignore"))]
+    hits = [
+        name
+        for name in tracked
+        if name != "tests/test_docs.py"
+        and (ROOT / name).is_file()
+        and outside.search((ROOT / name).read_text(errors="ignore"))
+    ]
     assert not hits, f"files pointing outside the repository: {hits}"

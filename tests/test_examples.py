@@ -44,8 +44,20 @@ def fuzzy3_logs(tmp_path_factory):
     """The example's batch run and shems-sim's of the same case."""
     tmp = tmp_path_factory.mktemp("examples")
     printed = example("batch_run.py", "--law", "fuzzy3", "--duration", DURATION, "--out", str(tmp / "example.mcap"))
-    summary = json.loads(run([str(BIN / "shems-sim"), "--law", "fuzzy3", "--duration", DURATION, "--out",
-                              str(tmp / "cli.mcap"), "--json"]))
+    summary = json.loads(
+        run(
+            [
+                str(BIN / "shems-sim"),
+                "--law",
+                "fuzzy3",
+                "--duration",
+                DURATION,
+                "--out",
+                str(tmp / "cli.mcap"),
+                "--json",
+            ]
+        )
+    )
     return printed, summary, tmp / "example.mcap", tmp / "cli.mcap"
 
 
@@ -60,7 +72,9 @@ def test_read_log_computes_the_metrics_of_shems_rms(fuzzy3_logs):
     _printed, _summary, _example_log, cli_log = fuzzy3_logs
     printed = example("read_log.py", str(cli_log))
     reference = cli_figures(cli_log)
-    assert_close(printed, reference, [f"{name}{suffix}" for name in FIGURES[:3] for suffix in ("", "_vdv", "_mtvv", "_crest")])
+    assert_close(
+        printed, reference, [f"{name}{suffix}" for name in FIGURES[:3] for suffix in ("", "_vdv", "_mtvv", "_crest")]
+    )
     assert_close(printed, reference, ("a_v",))
 
 

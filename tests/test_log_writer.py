@@ -13,13 +13,23 @@ from mcap.reader import SeekingReader
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
-from shems_msgs_py.contract import DATA_QOS, FLOAT64_MULTI_ARRAY, LATCHED_QOS, STRING, TOPICS, rosbag2_qos_yaml
-from shems_msgs_py.contract import MESSAGE_DEFINITIONS
+from shems_msgs_py.contract import (
+    DATA_QOS,
+    FLOAT64_MULTI_ARRAY,
+    LATCHED_QOS,
+    MESSAGE_DEFINITIONS,
+    STRING,
+    TOPICS,
+    rosbag2_qos_yaml,
+)
 from shems_msgs_py.log import RUN_INFO_METADATA, LogError, LogWriter, iter_raw
 
 #: Namespaced topics of another type order (the channel set a remapped recorder registers).
-NAMESPACED = {"/car1/shems/status": (STRING, LATCHED_QOS), "/car1/shems/body_accel": (FLOAT64_MULTI_ARRAY, DATA_QOS),
-              "/car1/shems/damping_cmd": (FLOAT64_MULTI_ARRAY, DATA_QOS)}
+NAMESPACED = {
+    "/car1/shems/status": (STRING, LATCHED_QOS),
+    "/car1/shems/body_accel": (FLOAT64_MULTI_ARRAY, DATA_QOS),
+    "/car1/shems/damping_cmd": (FLOAT64_MULTI_ARRAY, DATA_QOS),
+}
 
 
 def mcap_library_file(path: Path, topics, calls, chunk_size: int) -> bytes:
@@ -30,17 +40,21 @@ def mcap_library_file(path: Path, topics, calls, chunk_size: int) -> bytes:
         schemas, channels, sequence = {}, {}, {}
         for topic, (type_name, qos) in topics.items():
             if type_name not in schemas:
-                schemas[type_name] = writer.register_schema(type_name, "ros2msg", MESSAGE_DEFINITIONS[type_name].encode())
-            channels[topic] = writer.register_channel(topic, "cdr", schemas[type_name],
-                                                      {"offered_qos_profiles": rosbag2_qos_yaml(qos)})
+                schemas[type_name] = writer.register_schema(
+                    type_name, "ros2msg", MESSAGE_DEFINITIONS[type_name].encode()
+                )
+            channels[topic] = writer.register_channel(
+                topic, "cdr", schemas[type_name], {"offered_qos_profiles": rosbag2_qos_yaml(qos)}
+            )
             sequence[topic] = 0
         for call in calls:
             if call[0] == "metadata":
                 writer.add_metadata(RUN_INFO_METADATA, {"json": call[1]})
             else:
                 _, topic, time_ns, data = call
-                writer.add_message(channels[topic], log_time=time_ns, data=data, publish_time=time_ns,
-                                   sequence=sequence[topic])
+                writer.add_message(
+                    channels[topic], log_time=time_ns, data=data, publish_time=time_ns, sequence=sequence[topic]
+                )
                 sequence[topic] += 1
         writer.finish()
     return path.read_bytes()
@@ -58,8 +72,9 @@ def shems_file(path: Path, topics, calls, chunk_size: int) -> bytes:
 
 
 def calls_strategy(topics):
-    message = st.tuples(st.just("message"), st.sampled_from(sorted(topics)), st.integers(0, 2**40),
-                        st.binary(max_size=400))
+    message = st.tuples(
+        st.just("message"), st.sampled_from(sorted(topics)), st.integers(0, 2**40), st.binary(max_size=400)
+    )
     metadata = st.tuples(st.just("metadata"), st.text(max_size=40))
     return st.lists(st.one_of(message, message, message, metadata), max_size=300)
 
@@ -80,8 +95,11 @@ def test_same_calls_same_bytes_as_the_mcap_writer(tmp_path_factory, data):
 
 def test_records_and_index_as_the_mcap_readers_see_them(tmp_path):
     """The record stream (CRCs checked) and the indexed read agree with what was written."""
-    calls = [("message", topic, 1000 * k, bytes([k % 256]) * (k % 97))
-             for k in range(2000) for topic in ("/shems/body_accel", "/shems/damping_cmd")]
+    calls = [
+        ("message", topic, 1000 * k, bytes([k % 256]) * (k % 97))
+        for k in range(2000)
+        for topic in ("/shems/body_accel", "/shems/damping_cmd")
+    ]
     calls.insert(3, ("metadata", '{"seed": 1}'))
     ours = shems_file(tmp_path / "a.mcap", None, calls, 4096)
     assert ours == mcap_library_file(tmp_path / "b.mcap", TOPICS, calls, 4096)
