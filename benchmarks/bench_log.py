@@ -1,8 +1,10 @@
 """Log writing: us per message of shems' LogWriter against the ``mcap`` library's writer, same messages, same run.
 
-The messages are those of the 10 s default batch run (passive law, 50,000 + 4 messages), read back
-from a log written first; both writers then write them with the same chunk size (256 KiB), zstd
-compression, indexes and CRCs, into unbuffered files. Alternating rounds, best of each.
+The messages are those of the 10 s default batch run (passive law; 5 messages per step, run_info and
+2 statuses: 50,003), read back from a log written first; both writers then write them with the same
+chunk size (256 KiB), zstd compression, indexes and CRCs, into unbuffered files. Alternating rounds,
+best of each; CPU time of this process (user + system, so the unbuffered writes count), which other
+load on a shared machine disturbs less than wall time.
 Goal: <= 2 us per message for LogWriter.
 """
 
@@ -25,17 +27,17 @@ ROUNDS = 5
 
 
 def write_shems(path: Path, messages: list[tuple[str, int, bytes]]) -> float:
-    """Seconds to write ``messages`` with LogWriter (open to close)."""
-    start = time.perf_counter()
+    """CPU seconds to write ``messages`` with LogWriter (open to close)."""
+    start = time.process_time()
     with LogWriter(path, chunk_size=CHUNK) as writer:
         for topic, time_ns, data in messages:
             writer.write(topic, time_ns, data)
-    return time.perf_counter() - start
+    return time.process_time() - start
 
 
 def write_mcap(path: Path, messages: list[tuple[str, int, bytes]]) -> float:
-    """Seconds to write ``messages`` with mcap's Writer, registered and called as LogWriter did before."""
-    start = time.perf_counter()
+    """CPU seconds to write ``messages`` with mcap's Writer, registered and called as LogWriter did before."""
+    start = time.process_time()
     with open(path, "wb", buffering=0) as raw:
         writer = Writer(_Unbuffered(raw), chunk_size=CHUNK, compression=CompressionType.ZSTD, enable_data_crcs=True)
         writer.start(profile="ros2", library="shems")
@@ -57,7 +59,7 @@ def write_mcap(path: Path, messages: list[tuple[str, int, bytes]]) -> float:
             )
             sequence[topic] += 1
         writer.finish()
-    return time.perf_counter() - start
+    return time.process_time() - start
 
 
 class _Unbuffered:

@@ -1,6 +1,6 @@
 """Start-up: whole ``shems-sim`` processes against a bare ``python -c "import numpy"`` process, same run.
 
-Measured (wall time of the process, best of alternating rounds):
+Measured (wall and CPU time of the process, best of alternating rounds):
   * peer: ``python -c "import numpy"`` (the floor of any process of this package);
   * ``shems-sim --help``;
   * ``shems-sim --law passive --duration 10 --out run.mcap --quiet`` (10,000 steps, 50,003 messages logged).
@@ -10,13 +10,14 @@ Then the imports that cost most before the first step (``python -X importtime``,
 
 from __future__ import annotations
 
+import resource
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
-ROUNDS = 7
+ROUNDS = 5
 #: the console script of this venv (what a user runs), else the module
 SIM = (
     [str(Path(sys.executable).with_name("shems-sim"))]
@@ -25,11 +26,17 @@ SIM = (
 )
 
 
-def wall(command: list[str]) -> float:
-    """Seconds of wall time of one process running ``command`` to its end."""
+def measure(command: list[str]) -> tuple[float, float]:
+    """Seconds of wall time and of CPU time (user + system) of one process running ``command`` to its end.
+
+    The CPU time is what the process itself needs, less disturbed by other load on a shared machine.
+    """
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     subprocess.run(command, check=True, stdout=subprocess.DEVNULL, timeout=120)
-    return time.perf_counter() - start
+    wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
 def import_costs(module: str, top: int = 10) -> list[tuple[float, str]]:
@@ -59,15 +66,19 @@ def main() -> None:
             "shems-sim --law passive --duration 10 --out run.mcap": SIM
             + ["--law", "passive", "--duration", "10", "--out", str(Path(tmp) / "run.mcap"), "--quiet"],
         }
-        times: dict[str, list[float]] = {name: [] for name in commands}
+        walls: dict[str, list[float]] = {name: [] for name in commands}
+        cpus: dict[str, list[float]] = {name: [] for name in commands}
         for _ in range(ROUNDS):
             for name, command in commands.items():
-                times[name].append(wall(command))
-    peer = min(times['python -c "import numpy"'])
-    print(f"whole processes, best of {ROUNDS} alternating rounds")
-    for name, values in times.items():
-        print(f"  {name:55s} {min(values):6.3f} s  ({min(values) / peer:4.1f}x the numpy process)")
-    run = min(times["shems-sim --law passive --duration 10 --out run.mcap"])
+                wall, cpu = measure(command)
+                walls[name].append(wall)
+                cpus[name].append(cpu)
+    peer_wall, peer_cpu = min(walls['python -c "import numpy"']), min(cpus['python -c "import numpy"'])
+    print(f"whole processes, best of {ROUNDS} alternating rounds: wall s (x the numpy process), CPU s (x)")
+    for name in commands:
+        wall, cpu = min(walls[name]), min(cpus[name])
+        print(f"  {name:55s} {wall:6.3f} ({wall / peer_wall:4.1f}x)   {cpu:6.3f} ({cpu / peer_cpu:4.1f}x)")
+    run = min(walls["shems-sim --law passive --duration 10 --out run.mcap"])
     print(f"  10 s run incl. start-up and log: real-time factor {10 / run:.1f} (goal >= 20, i.e. <= 0.5 s)")
     for module in ("shems_sim.cli", "shems_sim.runner"):
         print(f"largest cumulative imports of {module} (ms):")
