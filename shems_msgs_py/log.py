@@ -9,19 +9,17 @@ The run information is stored both as the ``/shems/run_info`` channel and as a m
 from __future__ import annotations
 
 import json
-import struct
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any, Iterable, Iterator
 
-from mcap.exceptions import McapError
-from mcap.reader import NonSeekingReader
 from mcap.writer import CompressionType, Writer
 
 from . import cdr
 from .run_info import encode_json
 from .contract import MESSAGE_DEFINITIONS, RUN_INFO, STATUS, TOPICS, rosbag2_qos_yaml
+from .mcap_scan import MAGIC, Note, scan
 from .samples import BodyAccel, DampingCommand, ExcitationSample, MountState, SampleError
 
 #: Name of the MCAP metadata record holding the run information (key ``json``).
@@ -133,11 +131,14 @@ class LogContent:
 
     Attributes:
         samples: topic -> list of typed samples in file order (the four array topics).
-        run_info: the run information of the run_info channel, or None.
-        statuses: the status messages, decoded JSON, in order.
-        counts: topic -> number of messages.
-        warnings: problems met while reading (truncation, undecodable messages).
-        complete: False when the file ended early or was corrupt.
+        run_info: the run information of the run_info channel (a JSON object; sections that are not
+            objects are dropped with a warning), or None.
+        statuses: the status messages that are JSON objects, in order.
+        counts: topic -> number of messages read (decodable or not).
+        warnings: every problem met while reading, each naming its layer (compression, CRC, record,
+            schema, CDR, JSON, sample) and where.
+        complete: False when messages may be missing (a truncated file, a skipped chunk or record); an
+            undecodable message or a damaged record that holds no message (metadata, index) leaves it True.
     """
 
     samples: dict[str, list] = field(default_factory=dict)
@@ -148,50 +149,101 @@ class LogContent:
     complete: bool = True
 
 
-def iter_raw(path: str | Path, problems: list[str] | None = None) -> Iterator[tuple[str, int, bytes]]:
+def iter_raw(path: str | Path, problems: list[Note] | None = None) -> Iterator[tuple[str, int, bytes]]:
     """Yield ``(topic, log_time_ns, data)`` of every message that can be read, in file order.
 
-    A truncated or corrupt file stops the iteration at the damage with a note appended to
-    ``problems`` (everything before it is yielded); a file that is not MCAP at all raises LogError.
+    Damage is stepped over where the format allows (see :mod:`shems_msgs_py.mcap_scan`): a chunk that
+    fails to decompress or its CRC is skipped, the reading goes on with the next intact record, and each
+    problem is appended to ``problems`` as a :class:`Note` (warned if ``problems`` is None). A file that is
+    not MCAP at all raises LogError.
     """
     path = Path(path)
     try:
-        stream = open(path, "rb")
+        data = path.read_bytes()
     except OSError as exc:
         raise LogError(f"{path}: cannot open ({exc.strerror})") from None
-    with stream:
-        if stream.read(8) != b"\x89MCAP0\r\n":
-            raise LogError(f"{path}: not an MCAP file (bad magic)")
-        stream.seek(0)
-        reader = NonSeekingReader(stream, validate_crcs=True)
-        try:
-            for _schema, channel, message in reader.iter_messages(log_time_order=False):
-                yield channel.topic, message.log_time, message.data
-        except (McapError, EOFError, ValueError, KeyError, OSError, struct.error) as exc:
-            note = f"{path}: log is truncated or corrupt after the readable part ({type(exc).__name__}: {exc})"
-            if problems is None:
-                warnings.warn(note, stacklevel=2)
-            else:
-                problems.append(note)
+    if not data.startswith(MAGIC):
+        raise LogError(f"{path}: not an MCAP file (bad magic)")
+    notes: list[Note] = [] if problems is None else problems
+    yield from scan(data, {topic: type_name for topic, (type_name, _qos) in TOPICS.items()}, notes)
+    if problems is None:
+        for note in notes:
+            warnings.warn(f"{path}: {note}", stacklevel=2)
 
 
 def read_log(path: str | Path, sample_topics: Iterable[str] | None = None) -> LogContent:
-    """Read a log (see :class:`LogContent`); decode only ``sample_topics`` of the array topics (all if None)."""
+    """Read a log (see :class:`LogContent`); decode only ``sample_topics`` of the array topics (all if None).
+
+    Raises:
+        LogError: the file cannot be opened or is not MCAP.
+    """
     content = LogContent(samples={topic: [] for topic in SAMPLE_TYPES})
     wanted = set(SAMPLE_TYPES if sample_topics is None else sample_topics)
-    damage: list[str] = []
-    problems: list[str] = []
-    for topic, _time, data in iter_raw(path, damage):
+    notes: list[Note] = []
+    bad: dict[tuple[str, str], list[str]] = {}  # (topic, layer) -> reasons, reported once per pair
+    for topic, time_ns, data in iter_raw(path, notes):
         content.counts[topic] = content.counts.get(topic, 0) + 1
         try:
             if topic in wanted:
                 content.samples[topic].append(SAMPLE_TYPES[topic].decode(data))
             elif topic == RUN_INFO and content.run_info is None:
-                content.run_info = json.loads(cdr.decode_string(data))
+                content.run_info = _run_info(_json_object(data, "run_info"), notes)
             elif topic == STATUS:
-                content.statuses.append(json.loads(cdr.decode_string(data)))
-        except (SampleError, cdr.CdrError, ValueError) as exc:
-            problems.append(f"{topic}: undecodable message skipped ({exc})")
-    content.warnings = damage + problems
-    content.complete = not damage
+                content.statuses.append(_json_object(data, "status"))
+        except _Undecodable as exc:
+            bad.setdefault((topic, exc.layer), []).append(f"{exc} at {time_ns / 1e9:.3f} s")
+        except SampleError as exc:
+            layer = "CDR" if str(exc).startswith("malformed") else "sample"
+            bad.setdefault((topic, layer), []).append(f"{exc} at {time_ns / 1e9:.3f} s")
+    for (topic, layer), reasons in bad.items():
+        more = f" (and {len(reasons) - 1} more)" if len(reasons) > 1 else ""
+        notes.append(Note(layer, f"{topic}: {len(reasons)} undecodable messages skipped; first: {reasons[0]}{more}",
+                          lost=False))
+    content.warnings = [str(n) for n in notes]
+    content.complete = not any(n.lost for n in notes)
     return content
+
+
+class _Undecodable(ValueError):
+    def __init__(self, layer: str, text: str) -> None:
+        super().__init__(text)
+        self.layer = layer
+
+
+def _json_object(data: bytes, what: str) -> dict[str, Any]:
+    """The JSON object in a std_msgs/String message; _Undecodable naming the layer otherwise."""
+    try:
+        text = cdr.decode_string(data)
+    except (cdr.CdrError, UnicodeDecodeError) as exc:
+        raise _Undecodable("CDR", f"{what}: malformed string ({exc})") from None
+    try:
+        obj = json.loads(text)
+    except (ValueError, RecursionError) as exc:
+        raise _Undecodable("JSON", f"{what}: not JSON ({exc})") from None
+    if not isinstance(obj, dict):
+        raise _Undecodable("JSON", f"{what}: a JSON {type(obj).__name__}, expected an object")
+    return obj
+
+
+#: Parts of the run information that are JSON objects when present: (path, key).
+_RUN_INFO_OBJECTS = ((), "parameters"), ((), "law"), (("law",), "settings")
+
+
+def _run_info(info: dict[str, Any], notes: list[Note]) -> dict[str, Any]:
+    """The run information with every part that should be an object but is not dropped (noted), as are
+    the sections of ``parameters`` that are not objects, so readers can rely on the structure."""
+    for parents, key in _RUN_INFO_OBJECTS:
+        holder = info
+        for parent in parents:
+            holder = holder.get(parent, {})
+        if key in holder and not isinstance(holder[key], dict):
+            name = ".".join((*parents, key))
+            notes.append(Note("JSON", f"run_info: {name} is a {type(holder[key]).__name__}, expected an object: "
+                                      "ignored", lost=False))
+            del holder[key]
+    for section, value in list(info.get("parameters", {}).items()):
+        if not isinstance(value, dict):
+            notes.append(Note("JSON", f"run_info: parameters.{section} is a {type(value).__name__}, expected an "
+                                      "object: ignored", lost=False))
+            del info["parameters"][section]
+    return info
