@@ -1,5 +1,10 @@
 """The paper's ride-comfort figures from a log: a_wb (Wk on z_b''), a_wphi and a_wtheta (We on the
-pitch and roll accelerations), with the other ISO 2631-1 metrics."""
+pitch and roll accelerations), with the other ISO 2631-1 metrics, the run's state and the law diagnostics.
+
+Only samples that decode, are finite and lie within :data:`BODY_LIMITS` enter the figures. The weighting
+filters need the true time base, so samples that are missing or rejected are bridged by linear
+interpolation for the filter and left out of every average (r.m.s., VDV, MTVV); their number is reported.
+"""
 
 from __future__ import annotations
 
@@ -9,27 +14,59 @@ from typing import Any
 
 import numpy as np
 
-from shems_msgs_py.contract import BODY_ACCEL
-from shems_msgs_py.log import read_log
+from shems_msgs_py.contract import BODY_ACCEL, DAMPING_CMD, MOUNT_STATE
+from shems_msgs_py.log import LogContent, read_log
 
+from .diagnostics import DiagnosticsError, LawDiagnostics, diagnose
 from .iso2631 import weighted
 from .metrics import SignalMetrics, combined, comfort_bands, signal_metrics
 
 #: Body signals evaluated: name, column of BodyAccel.body, weighting, unit.
 SIGNALS = (("a_wb", 0, "Wk", "m/s^2"), ("a_wphi", 1, "We", "rad/s^2"), ("a_wtheta", 2, "We", "rad/s^2"))
 
+#: Physical magnitude limit of the body samples: |z_b''| <= 1000 m/s^2 (about 100 g), |phi''| and
+#: |theta''| <= 1000 rad/s^2. A car body on its suspension sees a few m/s^2 on a rough road and some tens
+#: of g only in a crash, so a larger value is a corrupt or diverged sample, not a ride event; beyond it the
+#: weighting filters' arithmetic (1e308 squared) would also overflow to inf/nan.
+BODY_LIMITS = np.array([1000.0, 1000.0, 1000.0])
+#: Above this share of bridged (missing or rejected) samples the figures are flagged as approximate.
+BRIDGED_WARNING_SHARE = 0.01
+
 
 class ReportError(RuntimeError):
-    """A log that holds nothing to evaluate; the message says why."""
+    """A log that holds nothing to evaluate, or a strict check that fails; the message says why."""
+
+
+@dataclass
+class RunState:
+    """How the run ended, from its status messages and sample count.
+
+    Attributes:
+        state: 'finished', 'interrupted', 'failed' or 'unfinished' (no final status in the log).
+        failsafe_steps: steps on fail-safe damping (no valid command in time).
+        marks: one line per reason the run is not a clean, complete run of its law (empty when it is).
+    """
+
+    state: str
+    failsafe_steps: int
+    marks: list[str]
+
+    @property
+    def clean(self) -> bool:
+        return not self.marks
 
 
 @dataclass
 class BodySeries:
-    """Body accelerations of a log on a uniform time base."""
+    """Body accelerations of a log on a uniform time base (one sample per control step).
+
+    ``good`` marks the samples read from the log; the others were missing or rejected and are bridged.
+    """
 
     t: np.ndarray  #: s
     accel: np.ndarray  #: (n, 3) z_b'' (m/s^2), phi'', theta'' (rad/s^2)
     fs: float  #: Hz
+    good: np.ndarray  #: (n,) bool
     info: dict[str, Any]
     warnings: list[str] = field(default_factory=list)
 
@@ -45,78 +82,194 @@ class Evaluation:
     comfort: list[str]
     warnings: list[str]
     series: BodySeries
+    run: RunState
+    diagnostics: LawDiagnostics | None = None
+
+    @property
+    def law(self) -> str:
+        name = self.info.get("law", {}).get("name")
+        return name if isinstance(name, str) else "unknown"
+
+    def label(self) -> str:
+        """The law's name, with ' *' when the run is marked (interrupted, fail-safe steps, damaged log)."""
+        return self.law + ("" if self.run.clean else " *")
 
     def row(self) -> dict[str, Any]:
-        """A flat record (for tables, JSON and CSV)."""
+        """A flat record (for tables, JSON and CSV); undefined figures are None."""
         p = self.info.get("parameters", {})
-        law = self.info.get("law", {})
         out: dict[str, Any] = {
             "log": self.path,
-            "law": law.get("name", "unknown"),
+            "law": self.law,
             "mode": self.info.get("mode", "unknown"),
             "road_class": p.get("road", {}).get("road_class"),
             "speed_kmh": p.get("road", {}).get("speed_kmh"),
             "rpm": p.get("excitation", {}).get("rpm"),
             "duration_s": round(self.series.t.size / self.series.fs, 6),
+            "run_state": self.run.state,
+            "failsafe_steps": self.run.failsafe_steps,
+            "marks": "; ".join(self.run.marks),
+            "bridged_samples": int(np.count_nonzero(~self.series.good)),
         }
         for name, m in self.metrics.items():
             out[name] = m.rms
         for name, m in self.metrics.items():
             out[f"{name}_vdv"] = m.vdv
             out[f"{name}_mtvv"] = m.mtvv
-            out[f"{name}_crest"] = m.crest_factor
+            out[f"{name}_crest"] = _finite(m.crest_factor)
         out["a_v"] = self.a_v
         out["comfort"] = "; ".join(self.comfort)
-        out["additional_methods"] = any(m.needs_additional_methods for m in self.metrics.values())
+        # undefined for a signal that is zero throughout (ratios 0/0): no call for the additional methods
+        out["additional_methods"] = any(m.rms > 0 and m.needs_additional_methods for m in self.metrics.values())
         return out
 
 
-def load_body_series(path: str | Path) -> BodySeries:
-    """Body accelerations of a log, one sample per control step, in step order.
+def body_series(content: LogContent, path: str | Path) -> BodySeries:
+    """Body accelerations of a read log, one sample per control step, in step order.
+
+    Samples beyond :data:`BODY_LIMITS` or whose time does not fit the step are rejected; they and the
+    missing steps are bridged by linear interpolation and marked in ``good``.
 
     Raises:
-        LogError: not a readable MCAP file. ReportError: no body acceleration channel or samples.
+        ReportError: no body samples, fewer than two usable, or a time base that does not increase.
     """
-    content = read_log(path, [BODY_ACCEL])
     samples = content.samples[BODY_ACCEL]
+    damage = "" if content.complete else " (the log is damaged: " + "; ".join(content.warnings[:2]) + ")"
     if not content.counts.get(BODY_ACCEL):
-        raise ReportError(f"{path}: no {BODY_ACCEL} messages in the log")
+        raise ReportError(f"{path}: no {BODY_ACCEL} messages in the log{damage}")
     if not samples:
-        raise ReportError(f"{path}: no decodable {BODY_ACCEL} message")
+        raise ReportError(f"{path}: no decodable {BODY_ACCEL} message{damage}")
     problems = list(content.warnings)
-    by_step = {}
+    by_step: dict[int, Any] = {}
     for s in samples:
         by_step.setdefault(s.step, s)
     if len(by_step) != len(samples):
         problems.append(f"{path}: {len(samples) - len(by_step)} duplicate body samples ignored")
-    steps = np.array(sorted(by_step))
+    within = {k: s for k, s in by_step.items() if np.all(np.abs(s.body) <= BODY_LIMITS)}
+    if len(within) != len(by_step):
+        problems.append(f"{path}: {len(by_step) - len(within)} body samples beyond the physical limit "
+                        f"(|z_b''| <= {BODY_LIMITS[0]:g} m/s^2, |phi''|, |theta''| <= {BODY_LIMITS[1]:g} rad/s^2) rejected")
+    steps = np.array(sorted(within), dtype=np.int64)
     if steps.size < 2:
-        raise ReportError(f"{path}: only {steps.size} body sample, cannot evaluate")
-    t = np.array([by_step[k].t for k in steps])
-    accel = np.array([by_step[k].body for k in steps])
-    dt = np.diff(t) / np.diff(steps)
-    period = float(np.median(dt))
-    gaps = int(np.sum(np.diff(steps) > 1))
-    if gaps:
-        problems.append(f"{path}: {gaps} gaps in the steps ({steps[-1] - steps[0] + 1 - steps.size} samples missing)")
-    return BodySeries(t, accel, 1.0 / period, content.run_info or {}, problems)
+        raise ReportError(f"{path}: only {steps.size} usable body sample, cannot evaluate{damage}")
+    t = np.array([within[k].t for k in steps])
+    rates = np.diff(t) / np.diff(steps)
+    period = float(np.median(rates))
+    if not (np.isfinite(period) and period > 0):
+        raise ReportError(f"{path}: the body samples' time does not increase with the step "
+                          f"(t from {t.min():g} to {t.max():g} s over steps {steps[0]}..{steps[-1]})")
+    # time of each sample against the step's time on the median period: off by half a period = rejected
+    start = float(np.median(t - (steps - steps[0]) * period))
+    fits = np.abs(t - start - (steps - steps[0]) * period) <= 0.5 * period
+    if not fits.all():
+        problems.append(f"{path}: {np.count_nonzero(~fits)} body samples whose time does not fit their step rejected")
+        steps = steps[fits]
+        if steps.size < 2:
+            raise ReportError(f"{path}: fewer than two body samples with a consistent time, cannot evaluate")
+    accel_good = np.array([within[k].body for k in steps])
+    grid = np.arange(steps[0], steps[-1] + 1)
+    good = np.isin(grid, steps)
+    accel = np.column_stack([np.interp(grid, steps, accel_good[:, c]) for c in range(3)])
+    bridged = grid.size - steps.size
+    if bridged:
+        share = bridged / grid.size
+        approximate = "; the figures are approximate" if share > BRIDGED_WARNING_SHARE else ""
+        problems.append(f"{path}: {bridged} of {grid.size} body samples missing or rejected ({100 * share:.2f} %), "
+                        f"bridged for the weighting filter and left out of the figures{approximate}")
+    return BodySeries(start + (grid - steps[0]) * period, accel, 1.0 / period, good, content.run_info or {}, problems)
+
+
+def run_state(content: LogContent, series: BodySeries) -> RunState:
+    """The run's end state and marks from its status messages, sample count and log integrity."""
+    marks: list[str] = []
+    final = next((s for s in reversed(content.statuses) if s.get("state") in ("finished", "failed")), None)
+    last = final or (content.statuses[-1] if content.statuses else {})
+    counters = last.get("counters") if isinstance(last.get("counters"), dict) else {}
+    failsafe = counters.get("failsafe_steps", 0)
+    failsafe = int(failsafe) if isinstance(failsafe, (int, float)) and np.isfinite(failsafe) and failsafe >= 0 else 0
+    if final is None:
+        state = "unfinished"
+        marks.append("unfinished: no finished/failed status in the log (the run or its recording stopped early)")
+    elif final["state"] == "failed":
+        reason = final.get("reason", "unknown")
+        state = "interrupted" if reason == "interrupted" else "failed"
+        marks.append(f"{state} at step {final.get('step', '?')} ({reason})")
+    else:
+        state = "finished"
+    if failsafe:
+        marks.append(f"fail-safe damping on {failsafe} steps")
+    simulation = series.info.get("parameters", {}).get("simulation", {})
+    duration, period = simulation.get("duration"), simulation.get("control_period")
+    if state == "finished" and all(isinstance(v, (int, float)) and v > 0 for v in (duration, period)):
+        expected = round(duration / period)
+        if series.t.size < expected:
+            marks.append(f"incomplete: {series.t.size} of {expected} steps in the log")
+    if not content.complete:
+        marks.append("damaged log: messages lost (see the warnings)")
+    return RunState(state, failsafe, marks)
 
 
 def evaluate(path: str | Path, skip: float = 0.0) -> Evaluation:
-    """The ISO 2631-1 figures of a log; ``skip`` seconds at the start are weighted but not evaluated."""
-    series = load_body_series(path)
-    keep = series.t >= series.t[0] + skip
+    """The ISO 2631-1 figures of a log; ``skip`` seconds at the start are weighted but not evaluated.
+
+    Raises:
+        LogError: not a readable MCAP file. ReportError: nothing to evaluate (the message says why).
+    """
+    content = read_log(path, [BODY_ACCEL, MOUNT_STATE, DAMPING_CMD])
+    series = body_series(content, path)
+    keep = (series.t >= series.t[0] + skip) & series.good
     if np.count_nonzero(keep) < 2:
         raise ReportError(f"{path}: nothing left after skipping {skip} s")
     metrics = {}
+    warnings = series.warnings
     for name, column, weighting, _unit in SIGNALS:
         a_w = weighted(series.accel[:, column], weighting, series.fs)
-        metrics[name] = signal_metrics(a_w[keep], series.fs)
+        with np.errstate(invalid="ignore", divide="ignore"):  # crest factor 0/0 of a zero signal -> nan
+            metrics[name] = signal_metrics(a_w[keep], series.fs)
+        if metrics[name].rms == 0.0:
+            warnings.append(f"{path}: {name} is zero throughout (no body motion recorded): crest factor undefined")
     a_v = combined(metrics["a_wb"].rms, metrics["a_wtheta"].rms, metrics["a_wphi"].rms)
-    return Evaluation(str(path), series.info, metrics, a_v, comfort_bands(a_v), series.warnings, series)
+    evaluation = Evaluation(str(path), series.info, metrics, a_v, comfort_bands(a_v), warnings, series,
+                            run_state(content, series))
+    evaluation.diagnostics = law_diagnostics(content, series.info, skip, warnings, path)
+    return evaluation
 
 
-def decrease_percent(reference: float, value: float) -> float:
-    """Decrease of ``value`` against ``reference`` in % (positive = lower = better)."""
-    return 100.0 * (reference - value) / reference
+def law_diagnostics(content: LogContent, info: dict[str, Any], skip: float, warnings: list[str],
+                    path: str | Path) -> LawDiagnostics | None:
+    """Diagnostics of the log's law (see :mod:`shems_analysis.diagnostics`) over the steps with both a
+    mount state and a damping command, after ``skip`` s; None (with a warning) when they cannot be made."""
+    states = {s.step: s for s in content.samples[MOUNT_STATE]}
+    commands = {c.step: c for c in content.samples[DAMPING_CMD]}
+    steps = sorted(states.keys() & commands.keys())
+    if steps:
+        t0 = states[steps[0]].t
+        steps = [k for k in steps if states[k].t >= t0 + skip]
+    if not steps:
+        warnings.append(f"{path}: no step with both a mount state and a damping command: no law diagnostics")
+        return None
+    law = info.get("law", {})
+    settings = dict(law.get("settings", {}))
+    mounts = info.get("parameters", {}).get("mounts", {})
+    for key, fallback in (("c_min", "c_semi_min"), ("c_max", "c_semi_max")):
+        settings.setdefault(key, mounts.get(fallback))
+    k_en, c_en = (_finite(mounts.get(key)) for key in ("k_en", "c_en"))
+    try:
+        return diagnose(law.get("name", "unknown"), settings,
+                        np.array([states[k].z_rel for k in steps]), np.array([states[k].zdot_rel for k in steps]),
+                        np.array([commands[k].c_semi for k in steps]), k_en, c_en)
+    except DiagnosticsError as exc:
+        warnings.append(f"{path}: no law diagnostics: {exc}")
+        return None
 
+
+def decrease_percent(reference: float, value: float) -> float | None:
+    """Decrease of ``value`` against ``reference`` in %: (reference - value) / reference x 100
+    (positive = lower = better); None when the reference is zero."""
+    return 100.0 * (reference - value) / reference if reference != 0 else None
+
+
+def _finite(value: Any) -> float | None:
+    """``value`` as a float if it is a finite number, else None."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) or not np.isfinite(value):
+        return None
+    return float(value)
