@@ -146,7 +146,7 @@ class LawDiagnostics:
     def text(self) -> str:
         """A readable block for the terminal."""
         mounts = "  ".join(f"{m:>9d}" for m in range(1, 5))
-        rows = [(f"mean c_semi (N s/m)", self.c_semi_mean, ".1f"), ("time at c_min", self.at_min, ".3f"),
+        rows = [("mean c_semi (N s/m)", self.c_semi_mean, ".1f"), ("time at c_min", self.at_min, ".3f"),
                 ("time at c_max", self.at_max, ".3f"), ("stroke r.m.s. (mm)", 1e3 * self.stroke_rms, ".4f"),
                 ("stroke peak (mm)", 1e3 * self.stroke_peak, ".4f")]
         if self.force_rms is not None:
@@ -219,7 +219,7 @@ def diagnose(law: str, settings: dict[str, Any], z_rel: np.ndarray, zdot_rel: np
     if law in RULEBASES:
         z_scale, v_scale = _number(settings, "z_scale"), _number(settings, "v_scale")
         if z_scale is None or v_scale is None or z_scale <= 0 or v_scale <= 0:
-            notes.append(f"no valid z_scale / v_scale in the law settings: rule firing not computed")
+            notes.append("no valid z_scale / v_scale in the law settings: rule firing not computed")
         else:
             rules = _rules(RULEBASES[law], z_rel / z_scale, zdot_rel / v_scale)
     return LawDiagnostics(
