@@ -1,0 +1,152 @@
+"""shems-rms on crafted logs: the paper's Table 3 layout, run marks and --strict, bad samples and bad
+run information (the log examples of issue 11), always a figure over the good samples or a named error."""
+
+import csv
+import io
+import json
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from shems_analysis.cli import main, table
+from shems_analysis.report import ReportError, evaluate
+from shems_controller.laws import make_law
+from shems_msgs_py import cdr
+from shems_msgs_py.contract import BODY_ACCEL, DAMPING_CMD, MOUNT_STATE, RUN_INFO, STATUS
+from shems_msgs_py.log import LogWriter, read_log
+from shems_msgs_py.run_info import encode_json
+from shems_msgs_py.samples import BodyAccel, DampingCommand, MountState
+from shems_sim.runner import simulate
+
+
+@pytest.fixture(scope="module")
+def real(params, tmp_path_factory):
+    """A 1 s fuzzy9 run: its log and its content."""
+    path = tmp_path_factory.mktemp("report") / "fuzzy9.mcap"
+    simulate(params.replace(simulation={"duration": 1.0}), make_law("fuzzy9", 0, 2000), path)
+    return path, read_log(path)
+
+
+def craft(path: Path, content, body=None, t=None, run_info=None, statuses=None) -> Path:
+    """A log with the real run's samples, optionally replacing the body values, the times, the run
+    information (any JSON value) or the statuses."""
+    states, commands = content.samples[MOUNT_STATE], content.samples[DAMPING_CMD]
+    samples = content.samples[BODY_ACCEL]
+    with LogWriter(path) as w:
+        info = content.run_info if run_info is None else run_info
+        w.write(RUN_INFO, 0, cdr.encode_string(json.dumps(info)))
+        for k, s in enumerate(samples):
+            time_s = s.t if t is None else t[k]
+            w.write(MOUNT_STATE, s.step * 1000000, states[k].encode())
+            w.write(BODY_ACCEL, s.step * 1000000, BodyAccel(s.step, time_s, s.body if body is None else body[k], s.engine).encode())
+            w.write(DAMPING_CMD, s.step * 1000000, commands[k].encode())
+        for status in content.statuses if statuses is None else statuses:
+            w.write(STATUS, len(samples) * 1000000, encode_json(status))
+    return path
+
+
+def rms_cli(*args) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "shems_analysis.cli", *map(str, args)], capture_output=True, text=True,
+                          timeout=120)
+
+
+def test_table3_decrease_column_for_the_papers_values():
+    """The paper's Table 3 values in: Decrease (%) = (T1 - T2) / T1 x 100; the footnote's paper basis
+    (T1 - T2) / T2 x 100 reproduces the paper's printed 8.69, 7.52, 7.54 (to its rounding)."""
+    base = {"road_class": "C", "speed_kmh": 76.6, "rpm": 1780.0, "duration_s": 10.0, "comfort": "", "marks": "", "log": "x"}
+    rows = [{**base, "law": "fuzzy3", "a_wb": 0.4525, "a_wphi": 0.6816, "a_wtheta": 0.6013, "a_v": 1.0},
+            {**base, "law": "fuzzy9", "a_wb": 0.4163, "a_wphi": 0.6339, "a_wtheta": 0.5592, "a_v": 0.9},
+            {**base, "law": "passive", "a_wb": 0.5, "a_wphi": 0.7, "a_wtheta": 0.6, "a_v": 1.2}]
+    text = table(rows)
+    lines = text.splitlines()
+    assert lines[2].startswith("SHEMs[11] (Table 1)") and lines[3].startswith("Improved SHEMs (Table 2)")
+    decrease = [float(v) for v in lines[4].removeprefix("Decrease (%)").split()]
+    assert decrease == [8.0, 7.0, 7.0, 10.0]  # 0.0362/0.4525, 0.0477/0.6816, 0.0421/0.6013, 0.1/1.0
+    assert lines[5].startswith("PHEMs (passive)")
+    assert [float(v) for v in lines[6].split("(%)")[1].split()][:1] == [9.5]  # (0.5 - 0.4525) / 0.5
+    assert [float(v) for v in lines[7].split("(%)")[1].split()][:1] == [16.74]  # (0.5 - 0.4163) / 0.5
+    paper = [float(v) for v in re.search(r"this run gives ([-\d., ]+)\.\)", text).group(1).split(", ")]
+    np.testing.assert_allclose(paper, [8.69, 7.52, 7.54], atol=0.015)
+    # without both fuzzy laws, the generic layout: decrease against the first log
+    generic = table(rows[1:]).splitlines()
+    assert generic[0].startswith("law") and generic[-2].startswith("(decrease = (first - row) / first")
+
+
+def test_interrupted_and_failsafe_runs_are_marked_and_strict_refuses(real, tmp_path):
+    path, content = real
+    interrupted = craft(tmp_path / "int.mcap", content, statuses=[
+        {"state": "running", "step": 0, "counters": {}},
+        {"state": "failed", "step": 1000, "reason": "interrupted", "counters": {"failsafe_steps": 0}}])
+    failsafe = craft(tmp_path / "fs.mcap", content, statuses=[
+        {"state": "running", "step": 400, "event": "failsafe_start", "counters": {}},
+        {"state": "finished", "step": 1000, "counters": {"steps": 1000, "failsafe_steps": 7}}])
+    e = evaluate(interrupted)
+    assert e.run.state == "interrupted" and "interrupted at step 1000" in e.run.marks[0] and e.label() == "fuzzy9 *"
+    f = evaluate(failsafe)
+    assert f.run.state == "finished" and f.run.failsafe_steps == 7 and f.run.marks == ["fail-safe damping on 7 steps"]
+    assert evaluate(path).run.clean
+    proc = rms_cli(path, interrupted, failsafe)
+    assert proc.returncode == 0 and "run marked" in proc.stderr
+    assert "Improved SHEMs (Table 2) *" in proc.stdout and f"* fuzzy9 ({failsafe}): fail-safe damping on 7 steps" in proc.stdout
+    records = json.loads(rms_cli(interrupted, "--json").stdout)
+    assert records[0]["run_state"] == "interrupted" and records[0]["diagnostics"]["law"] == "fuzzy9"
+    row = next(csv.DictReader(io.StringIO(rms_cli(failsafe, "--csv").stdout)))
+    assert row["failsafe_steps"] == "7" and "fail-safe" in row["marks"]
+    strict = rms_cli(path, failsafe, "--strict")
+    assert strict.returncode == 2 and "--strict" in strict.stderr and "Traceback" not in strict.stderr
+    assert rms_cli(path, "--strict").returncode == 0
+    unfinished = craft(tmp_path / "unf.mcap", content, statuses=[{"state": "running", "step": 0, "counters": {}}])
+    assert evaluate(unfinished).run.state == "unfinished"
+
+
+def test_one_huge_sample_is_rejected_and_the_rest_evaluated(real, tmp_path):
+    path, content = real
+    body = np.array([s.body for s in content.samples[BODY_ACCEL]])
+    body[500, 0] = 1e308
+    e = evaluate(craft(tmp_path / "huge.mcap", content, body=body))
+    clean = evaluate(path)
+    assert np.isfinite(e.metrics["a_wb"].rms) and e.row()["bridged_samples"] == 1
+    assert e.metrics["a_wb"].rms == pytest.approx(clean.metrics["a_wb"].rms, rel=2e-3)
+    assert any("beyond the physical limit" in w for w in e.warnings)
+
+
+def test_all_samples_at_one_time_stamp_is_a_named_error(real, tmp_path):
+    _, content = real
+    bad = craft(tmp_path / "same_t.mcap", content, t=np.full(len(content.samples[BODY_ACCEL]), 0.25))
+    with pytest.raises(ReportError, match="time does not increase with the step"):
+        evaluate(bad)
+    proc = rms_cli(bad)
+    assert proc.returncode == 2 and "does not increase" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_all_zero_accelerations_give_zero_not_a_crash(real, tmp_path):
+    _, content = real
+    zero = craft(tmp_path / "zero.mcap", content, body=np.zeros((len(content.samples[BODY_ACCEL]), 3)))
+    proc = rms_cli(zero, "--json")
+    assert proc.returncode == 0, proc.stderr
+    record = json.loads(proc.stdout)[0]
+    assert record["a_wb"] == 0.0 and record["a_wb_crest"] is None and record["additional_methods"] is False
+    assert "zero throughout" in proc.stderr
+
+
+@pytest.mark.parametrize("info,message", [([1, 2, 3], "run_info: a JSON list, expected an object"),
+                                          ({"parameters": "x", "law": {"name": "fuzzy9", "settings": []}},
+                                           "parameters is a str, expected an object")])
+def test_run_info_of_the_wrong_shape_is_named_and_the_log_evaluated(real, tmp_path, info, message):
+    path, content = real
+    bad = craft(tmp_path / "info.mcap", content, run_info=info)
+    proc = rms_cli(bad, "--json")
+    assert proc.returncode == 0 and message in proc.stderr and "Traceback" not in proc.stderr
+    record = json.loads(proc.stdout)[0]
+    assert record["a_wb"] == pytest.approx(evaluate(path).metrics["a_wb"].rms, rel=1e-12)
+
+
+def test_options_are_checked():
+    for args in (["--window", "0"], ["--window", "abc"], ["--skip", "-1"], ["--skip", "nan"]):
+        with pytest.raises(SystemExit) as exc:
+            main(["x.mcap", *args])
+        assert exc.value.code == 2
