@@ -110,8 +110,12 @@ def _schema(body: memoryview) -> tuple[int, str]:
 def _records(data: memoryview, start: int, where: Callable[[int], str],
              notes: list[Note]) -> Iterator[tuple[int, int, memoryview]]:
     """``(opcode, offset, body)`` of the records of ``data`` from ``start``; a corrupt length is noted and
-    the scan goes on at the next record that parses as a chunk with a valid CRC (none: the scan ends)."""
-    pos, end = start, len(data)
+    the scan goes on at the next record that parses as a chunk with a valid CRC (none: the scan ends).
+
+    The search starts just after the previous record's start, not at the damage: when the previous
+    record's own length was the corrupt one, the next real record begins before the point it led to.
+    """
+    pos, end, previous = start, len(data), start - 1
     while pos < end:
         if end - pos < _RECORD_HEAD.size:
             notes.append(Note("record", f"{where(pos)}: ends inside a record header (the log is truncated)"))
@@ -123,17 +127,16 @@ def _records(data: memoryview, start: int, where: Callable[[int], str],
                 what = f"record 0x{opcode:02x} of {length} bytes runs past the end of the file"
             else:
                 what = f"invalid record (opcode 0x{opcode:02x}, length {length})"
-            resume = _next_chunk(data, pos + 1)
+            resume = _next_chunk(data, previous + 1)
             if resume is None:
                 notes.append(Note("record", f"{where(pos)}: {what}: the log is truncated or corrupt from here "
                                             "(no intact chunk follows)"))
                 return
-            notes.append(Note("record", f"{where(pos)}: {what}: {resume - pos} bytes skipped, "
-                                        f"reading on at the chunk at byte {resume}"))
-            pos = resume
+            notes.append(Note("record", f"{where(pos)}: {what}: reading on at the chunk at byte {resume}"))
+            pos = previous = resume
             continue
         yield opcode, pos, data[pos + _RECORD_HEAD.size:body_end]
-        pos = body_end
+        previous, pos = pos, body_end
 
 
 def _next_chunk(data: memoryview, pos: int) -> int | None:
@@ -166,6 +169,8 @@ def _chunk_records(body: memoryview) -> tuple[int, int, bytes]:
     compression = b.string()
     (n,) = b.unpack(_U64)
     payload = b.take(n)
+    if b.pos != len(body):
+        raise RecordError(f"the record is {len(body) - b.pos} bytes longer than its content")
     if size > MAX_CHUNK_BYTES:
         raise _ChunkError("record", f"uncompressed size {size} bytes exceeds the limit of {MAX_CHUNK_BYTES}")
     if compression == "zstd":
