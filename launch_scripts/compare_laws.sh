@@ -1,19 +1,25 @@
 #!/usr/bin/env bash
-# Run passive (PHEMs), fuzzy3 (SHEMs, Table 1) and fuzzy9 (improved SHEMs, Table 2) on the default
+# Run fuzzy3 (SHEMs[11], Table 1), fuzzy9 (improved SHEMs, Table 2) and passive (PHEMs) on the default
 # scenario, distributed (three ROS 2 processes per law, lockstep), print the paper's Table 3 layout
-# and write the plots to OUT (default runs/compare). --batch runs the in-process simulator instead.
-# Usage: compare_laws.sh [--duration S] [--out DIR] [--batch]
+# (Table 1, Table 2, Decrease (%), then passive and the decreases against it) with the law diagnostics,
+# and write the plots and table3.txt / table3.json to OUT (default runs/compare). --batch runs the
+# in-process simulator instead; --window S sets the time-history plot window (default 1 s);
+# --strict fails on a run that was interrupted or had fail-safe steps.
+# Usage: compare_laws.sh [--duration S] [--out DIR] [--batch] [--window S] [--strict]
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 duration=10.0
 out="$root/runs/compare"
 batch=0
+rms_options=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --duration) duration="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
     --batch) batch=1; shift ;;
-    -h|--help) sed -n 2,6p "$0"; exit 0 ;;
+    --window) rms_options+=(--window "$2"); shift 2 ;;
+    --strict) rms_options+=(--strict); shift ;;
+    -h|--help) sed -n 2,9p "$0"; exit 0 ;;
     *) echo "compare_laws.sh: unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -21,7 +27,7 @@ done
 bin="$root/.venv/bin"
 mkdir -p "$out"
 logs=()
-for law in passive fuzzy3 fuzzy9; do
+for law in fuzzy3 fuzzy9 passive; do
   if [ "$batch" -eq 1 ]; then
     log="$out/${law}_batch.mcap"
     "$bin/shems-sim" --law "$law" --quiet --duration "$duration" --out "$log" >/dev/null
@@ -32,4 +38,5 @@ for law in passive fuzzy3 fuzzy9; do
   fi
   logs+=("$log")
 done
-"$bin/shems-rms" "${logs[@]}" --plot "$out"
+"$bin/shems-rms" "${logs[@]}" "${rms_options[@]}" --json > "$out/table3.json"
+"$bin/shems-rms" "${logs[@]}" "${rms_options[@]}" --diagnostics --plot "$out" | tee "$out/table3.txt"
