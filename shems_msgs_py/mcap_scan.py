@@ -294,7 +294,7 @@ def scan(data: bytes, expected_schemas: dict[str, str], notes: list[Note]) -> It
                                          "or index record); the chunks' own CRCs passed", lost=False))
             break
     if not data_end_seen and not any(n.lost for n in notes):
-        notes.append(Note("record", "the log ends without its data-end record (the writer did not close it)"))
+        notes.append(Note("record", "the log is truncated: it ends without its data-end record (the writer did not close it)"))
     if unknown:
         summary = _summary_channels(view)
         for channel_id, pending in unknown.items():

@@ -350,15 +350,17 @@ def test_run_distributed_script_prints_the_table(ros_env, tmp_path):
     proc = subprocess.run(["bash", str(ROOT / "launch_scripts/run_distributed.sh"), "--law", "fuzzy9", "--duration", "0.5",
                            "--out", str(tmp_path)], env=ros_env, capture_output=True, text=True, timeout=180)
     assert proc.returncode == 0, proc.stderr + proc.stdout
-    assert "improved SHEMs (Table 2)" in proc.stdout and "a_wb" in proc.stdout
+    assert "Improved SHEMs (Table 2)" in proc.stdout and "a_wb" in proc.stdout
 
 
 def test_compare_laws_script_prints_table3(ros_env, tmp_path):
     proc = subprocess.run(["bash", str(ROOT / "launch_scripts/compare_laws.sh"), "--duration", "0.5", "--out", str(tmp_path)],
                           env=ros_env, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr + proc.stdout
-    for label in ("PHEMs (passive)", "SHEMs (Table 1)", "improved SHEMs (Table 2)", "decrease fuzzy9 (%)"):
-        assert label in proc.stdout
+    lines = [line.split("  ")[0] for line in proc.stdout.splitlines()]
+    assert lines[2:8] == ["SHEMs[11] (Table 1)", "Improved SHEMs (Table 2)", "Decrease (%)", "PHEMs (passive)",
+                          "Decrease vs passive, Table 1 (%)", "Decrease vs passive, Table 2 (%)"], proc.stdout
+    assert (tmp_path / "table3.txt").read_text() in proc.stdout
     assert (tmp_path / "rms_bars.png").stat().st_size > 10_000
     assert {p.name for p in tmp_path.glob("*.mcap")} == {"passive_lockstep.mcap", "fuzzy3_lockstep.mcap", "fuzzy9_lockstep.mcap"}
 
