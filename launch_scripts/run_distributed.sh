@@ -40,17 +40,39 @@ cleanup() {
   wait 2>/dev/null || true
 }
 trap 'cleanup; exit 130' INT TERM
-shems-recorder --ros-args -p output:="$log" >"$out/recorder.log" 2>&1 & pids+=($!)
-shems-controller --ros-args -p law:="$law" >"$out/controller.log" 2>&1 & pids+=($!)
+# the first line of a node's log that tells what went wrong (an error line, else its last line)
+first_error() { grep -m1 -E 'error|ERROR|Error|Traceback' "$1" || tail -n 1 "$1"; }
+shems-recorder --ros-args -p output:="$log" >"$out/recorder.log" 2>&1 & recorder=$!; pids+=($recorder)
+shems-controller --ros-args -p law:="$law" >"$out/controller.log" 2>&1 & controller=$!; pids+=($controller)
 echo "domain $ROS_DOMAIN_ID: plant in $mode mode, law $law, $duration s -> $log"
-shems-plant --ros-args -p wait_for_recorder:=true -p mode:="$mode" -p simulation.duration:="$duration" "${extra[@]}" &
-plant=$!
-pids+=("$plant")
-status=0
-wait "$plant" || status=$?   # (a background wait, so that Ctrl-C reaches the trap at once)
+shems-plant --ros-args -p wait_for_recorder:=true -p mode:="$mode" -p simulation.duration:="$duration" "${extra[@]}" \
+  > >(tee "$out/plant.log") 2>&1 &
+plant=$!; pids+=("$plant")
+# watch all three: the plant ending ends the run; the controller or recorder ending before it is a failure,
+# reported within 0.1 s with the first error line of the node that failed
+failed=""; status=0
+while [ -z "$failed" ]; do
+  if ! kill -0 "$plant" 2>/dev/null; then
+    wait "$plant" || status=$?
+    [ "$status" -eq 0 ] || failed=plant
+    break
+  fi
+  for name in controller recorder; do
+    pid=${!name}
+    if ! kill -0 "$pid" 2>/dev/null; then
+      wait "$pid" || status=$?
+      failed=$name; [ "$status" -ne 0 ] || status=1
+    fi
+  done
+  [ -n "$failed" ] || sleep 0.1
+done
+if [ -n "$failed" ]; then
+  cleanup; trap - INT TERM
+  echo "run_distributed.sh: $failed exited with $status: $(first_error "$out/$failed.log")" >&2
+  exit "$status"
+fi
 # the recorder exits by itself on the plant's final status; give it 10 s, then stop it cleanly
-for _ in $(seq 100); do kill -0 "${pids[0]}" 2>/dev/null || break; sleep 0.1; done
+for _ in $(seq 100); do kill -0 "$recorder" 2>/dev/null || break; sleep 0.1; done
 cleanup
 trap - INT TERM
-[ "$status" -eq 0 ] || { echo "run_distributed.sh: plant exited with $status" >&2; exit "$status"; }
 shems-rms "$log"

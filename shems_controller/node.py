@@ -9,6 +9,7 @@ from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 
 from shems_msgs_py.contract import CONTROLLER_NODE, DAMPING_CMD, MOUNT_STATE
+from shems_msgs_py.node import RosArgumentError
 from shems_msgs_py.node import init as ros_init
 from shems_msgs_py.node import make_executor, message_class, qos_profile
 from shems_msgs_py.samples import DampingCommand, MountState, SampleError
@@ -100,7 +101,11 @@ def main(argv: list[str] | None = None) -> int:
               f"Parameters: law (one of {', '.join(law_names())}) and the laws' settings: "
               f"{', '.join(law_parameters())}.")
         return 0
-    stop = ros_init(argv)
+    try:
+        stop = ros_init(argv)
+    except RosArgumentError as exc:
+        print(f"shems-controller: error: {exc}", file=sys.stderr)
+        return 2
     try:
         node = ControllerNode()
     except (LawError, TypeError, ValueError) as exc:

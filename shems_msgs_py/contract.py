@@ -18,8 +18,12 @@ class Qos:
 #: history at 1 kHz, so a recorder whose reader is matched a little after the run starts still gets
 #: the first samples. Volatile subscribers (``ros2 topic echo`` by default) match these publishers too.
 DATA_QOS = Qos(depth=2000, transient_local=True)
-#: Latched topics (run information, status): late joiners such as the recorder get the last value.
+#: Run information: late joiners such as the recorder get the last value.
 LATCHED_QOS = Qos(depth=1, transient_local=True)
+#: Status: events come in bursts (controller lost, then failed), and a reliable writer of depth 1 may replace
+#: a sample before a busy reader has taken it; 100 holds every event of a run and gives a late joiner the
+#: recent history (the last one is the current state).
+STATUS_QOS = Qos(depth=100, transient_local=True)
 
 CLOCK = "/clock"
 MOUNT_STATE = "/shems/mount_state"
@@ -49,7 +53,7 @@ TOPICS: dict[str, tuple[str, Qos]] = {
     EXCITATION: (FLOAT64_MULTI_ARRAY, DATA_QOS),
     DAMPING_CMD: (FLOAT64_MULTI_ARRAY, DATA_QOS),
     RUN_INFO: (STRING, LATCHED_QOS),
-    STATUS: (STRING, LATCHED_QOS),
+    STATUS: (STRING, STATUS_QOS),
 }
 
 #: Full ros2msg definitions (dependencies appended the way rosbag2 stores them).

@@ -4,27 +4,30 @@ from __future__ import annotations
 
 import os
 import signal
+import sys
 
 import rclpy
 import rclpy.executors
 import rclpy.node
 from rclpy.signals import SignalHandlerOptions
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from .contract import TOPICS
 
 
-def qos_profile(topic: str, late_joiner: bool = True, depth: int | None = None) -> QoSProfile:
+def qos_profile(topic: str, late_joiner: bool = True, depth: int | None = None, keep_all: bool = False) -> QoSProfile:
     """The rclpy QoS profile of a contract topic: what publishers offer and the recorder asks for.
 
     ``late_joiner=False`` gives the volatile profile of a subscriber that wants only new samples
-    (the controller, the plant), and that ``ros2 topic echo`` uses by default. ``depth`` overrides the
-    history depth of a subscriber.
+    (the controller, the plant). ``depth`` overrides the history depth of a subscriber; ``keep_all`` makes
+    it keep every sample until taken (reliable delivery then holds the sender back instead of dropping).
     """
     qos = TOPICS[topic][1]
     durable = qos.transient_local and late_joiner
     return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST, depth=qos.depth if depth is None else depth,
+        history=HistoryPolicy.KEEP_ALL if keep_all else HistoryPolicy.KEEP_LAST,
+        depth=qos.depth if depth is None else depth,
         reliability=ReliabilityPolicy.RELIABLE if qos.reliable else ReliabilityPolicy.BEST_EFFORT,
         durability=DurabilityPolicy.TRANSIENT_LOCAL if durable else DurabilityPolicy.VOLATILE,
     )
@@ -96,7 +99,52 @@ class StopRequest:
         return self.signal is not None
 
 
+class RosArgumentError(ValueError):
+    """A ``--ros-args`` argument that rcl cannot take (a parameter file that is missing or not ROS YAML)."""
+
+
+#: Largest parameter file read (bytes): a real one is a few kB; a larger one is not a parameter file.
+PARAMS_FILE_LIMIT = 1 << 20
+
+
+def check_params_file(path: str) -> None:
+    """Raise RosArgumentError naming the problem of a ``--params-file`` that rcl would refuse with a traceback."""
+    import yaml
+
+    try:
+        with open(path, "rb") as f:
+            raw = f.read(PARAMS_FILE_LIMIT + 1)
+    except OSError as exc:
+        raise RosArgumentError(f"--params-file {path}: cannot read ({exc.strerror})") from None
+    if len(raw) > PARAMS_FILE_LIMIT:
+        raise RosArgumentError(f"--params-file {path}: larger than {PARAMS_FILE_LIMIT} bytes, not a parameter file")
+    try:
+        document = yaml.safe_load(raw.decode("utf-8"))
+    except UnicodeDecodeError as exc:
+        raise RosArgumentError(f"--params-file {path}: not UTF-8 text (byte {exc.start})") from None
+    except (yaml.YAMLError, RecursionError) as exc:
+        raise RosArgumentError(f"--params-file {path}: not YAML ({str(exc).splitlines()[0]})") from None
+    if not isinstance(document, dict) or not all(
+            isinstance(v, dict) and "ros__parameters" in v for v in document.values()):
+        found = ", ".join(map(str, document)) if isinstance(document, dict) else type(document).__name__
+        raise RosArgumentError(
+            f"--params-file {path}: not a ROS parameter file: expected '<node name>: {{ros__parameters: "
+            f"{{name: value}}}}' at the top, found {found} (a shems-sim file goes to shems-sim --params; for "
+            f"the plant, put its values under 'shems_plant: ros__parameters:' as group.key)")
+
+
 def init(argv: list[str] | None) -> StopRequest:
-    """``rclpy.init`` without rclpy's own signal handlers, and the stop flag that replaces them."""
-    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    """``rclpy.init`` without rclpy's own signal handlers, and the stop flag that replaces them.
+
+    Raises:
+        RosArgumentError: a parameter file or another ROS argument that rcl refuses.
+    """
+    args = sys.argv if argv is None else argv
+    for flag, value in zip(args, args[1:]):
+        if flag == "--params-file":
+            check_params_file(value)
+    try:
+        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    except _rclpy.RCLError as exc:
+        raise RosArgumentError(str(exc).split(", at ")[0]) from None
     return StopRequest()

@@ -21,6 +21,7 @@ from shems_msgs_py import cdr
 from shems_msgs_py.contract import (BODY_ACCEL, CLOCK, CONTROLLER_NODE, DAMPING_CMD, EXCITATION, LAW_PARAMETER_NAMES,
                                     MOUNT_STATE, PLANT_NODE, RUN_INFO, STATUS)
 from shems_msgs_py.node import StopRequest, make_executor, message_class, qos_profile
+from shems_msgs_py.node import RosArgumentError
 from shems_msgs_py.node import init as ros_init
 from shems_msgs_py.run_info import encode_json, run_info, status
 from shems_msgs_py.samples import DampingCommand, SampleError
@@ -34,6 +35,12 @@ NODE_PARAMETERS = {
     "failsafe_damping": 0.0,  # N s/m applied when no valid command comes: the mount falls back to passive
     "start_timeout": 30.0,  # wall s to wait for the controller
     "wait_for_recorder": False,  # also wait until a recorder subscribes to every data topic
+    # lockstep: consecutive steps without a command after which the controller counts as lost and the plant
+    # stops waiting command_timeout per step. 3: a working controller answers within milliseconds, so three
+    # timeouts in a row (1.5 s at the default command_timeout) are not a hiccup of a loaded machine, and the
+    # run loses at most three waits to a dead controller
+    "controller_lost_after": 3,
+    "on_controller_lost": "failsafe",  # failsafe: go on at full speed with fail-safe damping | stop: end the run
 }
 
 
@@ -58,6 +65,12 @@ class PlantNode(Node):
         self.wait_for_recorder = self.get_parameter("wait_for_recorder").value
         if not isinstance(self.wait_for_recorder, bool):
             raise ParameterError(f"wait_for_recorder: expected true or false, got {self.wait_for_recorder!r}")
+        self.lost_after = self.get_parameter("controller_lost_after").value
+        if isinstance(self.lost_after, bool) or not isinstance(self.lost_after, int) or self.lost_after < 1:
+            raise ParameterError(f"controller_lost_after: expected an integer >= 1, got {self.lost_after!r}")
+        self.on_lost = self.get_parameter("on_controller_lost").value
+        if self.on_lost not in ("failsafe", "stop"):
+            raise ParameterError(f"on_controller_lost: must be 'failsafe' or 'stop', got {self.on_lost!r}")
         self.failsafe = np.full(4, _number(self, "failsafe_damping"))
         check_damping(self.failsafe, self.params.mounts.c_semi_min, self.params.mounts.c_semi_max)
         self.plant = Plant(self.params)
@@ -65,13 +78,18 @@ class PlantNode(Node):
         self.ages: Counter = Counter()
         self.latest: DampingCommand | None = None  #: newest valid command received
         self._in_failsafe = False
+        self._missed = 0  #: consecutive lockstep steps without a command
+        self._lost_at: int | None = None  #: step at which the controller was declared lost (None: not lost)
+        self._heard = False  #: a valid command for a step at or after _lost_at came in (the controller is back)
         self.pub = {topic: self.create_publisher(message_class(topic), topic, qos_profile(topic))
                     for topic in (CLOCK, MOUNT_STATE, BODY_ACCEL, EXCITATION, RUN_INFO, STATUS)}
-        # real time holds the newest command, so older ones need not queue up (depth 1); lockstep keeps the
-        # full depth so that a burst of bad messages cannot push the answer of the current step out
-        depth = 1 if self.mode == "realtime" else None
-        self.command_sub = self.create_subscription(message_class(DAMPING_CMD), DAMPING_CMD, self._on_command,
-                                                    qos_profile(DAMPING_CMD, late_joiner=False, depth=depth), raw=True)
+        # real time holds the newest command, so older ones need not queue up (depth 1); lockstep keeps all,
+        # so that no burst of bad messages can push the answer of the current step out of the history
+        realtime = self.mode == "realtime"
+        self.command_sub = self.create_subscription(
+            message_class(DAMPING_CMD), DAMPING_CMD, self._on_command,
+            qos_profile(DAMPING_CMD, late_joiner=False, depth=1 if realtime else None, keep_all=not realtime), raw=True)
+        self._arrivals = 0  #: command messages handled so far, good or bad
         self.spinner = make_executor(self)  #: the executor that runs this node's callbacks
 
     # -- commands ---------------------------------------------------------------------------------
@@ -81,6 +99,7 @@ class PlantNode(Node):
                                   throttle_duration_sec=1.0)
 
     def _on_command(self, data: bytes) -> None:
+        self._arrivals += 1
         try:
             command = DampingCommand.decode(data)
             check_damping(command.c_semi, self.params.mounts.c_semi_min, self.params.mounts.c_semi_max)
@@ -90,6 +109,9 @@ class PlantNode(Node):
         if command.step > k:
             return self._reject(f"step {command.step} is from the future (plant at {k})")
         if self.mode == "lockstep" and command.step < k:
+            if self._lost_at is not None and command.step >= self._lost_at:
+                self._heard = True  # a late answer to a state published while lost: proof of life, not an error
+                return None
             return self._reject(f"step {command.step} is from the past (plant at {k})")
         if self.latest is None or command.step >= self.latest.step:
             self.latest = command
@@ -115,10 +137,26 @@ class PlantNode(Node):
                             4: value.string_value}.get(value.type)
         return {"name": values.pop("law", "unknown"), "settings": values}
 
+    def controller_in_graph(self) -> bool:
+        """True when the controller node (by name, in this node's namespace) is in the ROS graph."""
+        return (CONTROLLER_NODE, self.get_namespace()) in self.get_node_names_and_namespaces()
+
+    def controller_connected(self) -> bool:
+        """True when the controller node subscribes to the mount state and publishes damping commands, and both
+        endpoints are matched with this node's (not merely any node on those topics)."""
+        def of_controller(infos) -> bool:
+            return any(i.node_name == CONTROLLER_NODE and i.node_namespace == self.get_namespace() for i in infos)
+
+        readers = self.get_subscriptions_info_by_topic(self.pub[MOUNT_STATE].topic_name)
+        writers = self.get_publishers_info_by_topic(self.command_sub.topic_name)
+        # every listed reader of the mount state matched with our writer, so the controller's is among them
+        return (of_controller(readers) and self.pub[MOUNT_STATE].get_subscription_count() >= len(readers)
+                and of_controller(writers) and self.command_sub.get_publisher_count() >= len(writers))
+
     def wait_for_controller(self, timeout: float) -> bool:
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline and not self.stop:
-            controller = self.pub[MOUNT_STATE].get_subscription_count() > 0 and self.count_publishers(DAMPING_CMD) > 0
+            controller = self.controller_connected()
             recorder = not self.wait_for_recorder or (
                 all(self.pub[t].get_subscription_count() > 0 for t in (CLOCK, BODY_ACCEL, EXCITATION, STATUS))
                 and self.count_subscribers(DAMPING_CMD) > 0)
@@ -156,9 +194,15 @@ class PlantNode(Node):
                 command = self._await_command(0, self.start_timeout)
                 wall_start = time.monotonic() - period
             elif self.mode == "lockstep":
-                command = self._await_command(k, self.command_timeout)
+                command = self._lockstep_command(k)
+                if command is None and self._lost_at is not None and self.on_lost == "stop":
+                    self._status("failed", reason="controller lost")
+                    self.get_logger().error(f"stopped at step {k}: controller lost ({dict(self.counters)})")
+                    return 1
             else:
                 command = self._latest_command(wall_start + (k + 1) * period)
+            if self.stop:
+                continue  # an interrupted wait is no fail-safe step: the loop's top ends the run
             self.plant.advance(self._damping(k, command))
             self.counters["steps"] += 1
         extra = {"command_age_steps": dict(sorted(self.ages.items()))} if self.mode == "realtime" else {}
@@ -183,14 +227,51 @@ class PlantNode(Node):
             self.get_logger().info(f"step {k}: commands back")
             self._status("running", event="failsafe_end")
         self._in_failsafe = False
+        self._missed = 0  #: consecutive lockstep steps without a command
+        self._lost_at: int | None = None  #: step at which the controller was declared lost (None: not lost)
+        self._heard = False  #: a valid command for a step at or after _lost_at came in (the controller is back)
         return command.c_semi
 
+    def _lockstep_command(self, k: int) -> DampingCommand | None:
+        """The command answering step k in lockstep: waited for while the controller answers; once it has
+        missed ``controller_lost_after`` steps in a row, not waited for until it answers again."""
+        if self._lost_at is None:
+            command = self._await_command(k, self.command_timeout)
+            self._missed = 0 if command is not None else self._missed + 1
+            if self._missed >= self.lost_after:
+                self._controller_lost(k)
+            return command
+        self.spinner.spin_once(timeout_sec=0.0)
+        if self._heard or (self.latest is not None and self.latest.step == k):
+            self.get_logger().info(f"step {k}: controller back, lockstep resumed")
+            self._status("running", event="controller_back")
+            self._lost_at, self._heard, self._missed = None, False, 0
+            return self.latest if self.latest is not None and self.latest.step == k else None
+        return None
+
+    def _controller_lost(self, k: int) -> None:
+        in_graph = self.controller_in_graph()
+        # a killed process stays in the graph until its DDS participant lease ends (20 s with Fast DDS), so
+        # its absence is reported, not waited for
+        where = ("gone from the ROS graph" if not in_graph else
+                 "still listed in the ROS graph (a killed process stays listed until its discovery lease ends)")
+        action = "stopping" if self.on_lost == "stop" else "fail-safe damping without waiting per step"
+        self.get_logger().error(f"step {k}: controller lost: no command for {self._missed} steps, {where}; {action}")
+        self._status("running", event="controller_lost", controller_in_graph=in_graph, missed_steps=self._missed)
+        self._lost_at = k - self._missed + 1  # an answer to any missed step shows the controller is back
+
     def _await_command(self, k: int, timeout: float) -> DampingCommand | None:
-        deadline = time.monotonic() + timeout
+        """The command answering step k, waited for until ``timeout`` s pass with no message coming in: a
+        burst of bad commands queued before the answer is worked through first, up to 4 x ``timeout``."""
+        start = time.monotonic()
+        deadline, arrivals = start + timeout, self._arrivals
         while True:
             if self.latest is not None and self.latest.step == k:
                 return self.latest
-            remaining = deadline - time.monotonic()
+            now = time.monotonic()
+            if self._arrivals != arrivals:  # busy with messages, not waiting for a silent controller
+                deadline, arrivals = min(now + timeout, start + 4 * timeout), self._arrivals
+            remaining = deadline - now
             if remaining <= 0 or self.stop:
                 return None
             self.spinner.spin_once(timeout_sec=min(remaining, 0.05))
@@ -220,7 +301,11 @@ def main(argv: list[str] | None = None) -> int:
               "--params-file FILE]\nROS 2 node shems_plant: the 10-DOF vehicle; parameters are those of "
               "defaults.yaml as group.key,\nplus " + ", ".join(NODE_PARAMETERS) + ".")
         return 0
-    stop = ros_init(argv)
+    try:
+        stop = ros_init(argv)
+    except RosArgumentError as exc:
+        print(f"shems-plant: error: {exc}", file=sys.stderr)
+        return 2
     try:
         node = PlantNode(stop)
     except (ParameterError, ValueError) as exc:

@@ -19,6 +19,7 @@ from rclpy.node import Node
 from shems_msgs_py import cdr
 from shems_msgs_py.contract import CLOCK, RECORDER_NODE, RUN_INFO, STATUS, TOPICS
 from shems_msgs_py.log import LogWriter
+from shems_msgs_py.node import RosArgumentError
 from shems_msgs_py.node import init as ros_init
 from shems_msgs_py.node import make_executor, message_class, qos_profile
 
@@ -92,7 +93,11 @@ def main(argv: list[str] | None = None) -> int:
               "ROS 2 node shems_recorder: records the shems contract topics to MCAP; stops on the plant's\n"
               "finished/failed status, SIGINT or SIGTERM, closing the file cleanly.")
         return 0
-    stop = ros_init(argv)
+    try:
+        stop = ros_init(argv)
+    except RosArgumentError as exc:
+        print(f"shems-recorder: error: {exc}", file=sys.stderr)
+        return 2
     try:
         node = RecorderNode()
     except (OSError, ValueError) as exc:  # an output that cannot be written, a bad SHEMS_EXECUTOR

@@ -1,13 +1,9 @@
 """The three nodes as separate processes on real Fast DDS: equivalence with the batch run,
 introspection as the ROS tools see it, faults, bad commands, and the shell scripts."""
 
-import itertools
 import json
-import os
-import random
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -24,77 +20,8 @@ from shems_msgs_py.contract import (BODY_ACCEL, CLOCK, DAMPING_CMD, LAW_PARAMETE
 from shems_msgs_py.log import read_log  # noqa: E402
 from shems_msgs_py.samples import DampingCommand, MountState  # noqa: E402
 from shems_sim.runner import simulate  # noqa: E402
-
-BIN = Path(sys.executable).parent
-ROOT = Path(__file__).resolve().parents[1]
-# one domain per test, never reused in a session: a killed node's endpoints linger in discovery.
-# SHEMS_TEST_DOMAINS=LO-HI confines the tests to a range (two suites on one machine never share one).
-_LO, _HI = (int(v) for v in os.environ.get("SHEMS_TEST_DOMAINS", "101-230").split("-"))
-_DOMAINS = itertools.count(random.randrange(_HI - _LO + 1))
-
-
-@pytest.fixture()
-def ros_env(monkeypatch):
-    """A fresh domain for this test, for the spawned nodes and for this process's own rclpy."""
-    domain = str(_LO + next(_DOMAINS) % (_HI - _LO + 1))
-    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    monkeypatch.setenv("ROS_DOMAIN_ID", domain)
-    env = dict(os.environ, PATH=f"{BIN}:{os.environ['PATH']}")
-    return env
-
-
-@pytest.fixture()
-def probe(ros_env):
-    """An rclpy node of the test itself, on the test's domain."""
-    rclpy.init()
-    node = rclpy.create_node("shems_test_probe")
-    yield node
-    node.destroy_node()
-    rclpy.try_shutdown()
-
-
-class Nodes:
-    """Spawned node processes with their output in files; every one is ended by the test."""
-
-    def __init__(self, env, directory: Path):
-        self.env, self.dir, self.procs = env, directory, {}
-
-    def start(self, name: str, *ros_args: str) -> subprocess.Popen:
-        out = open(self.dir / f"{name}.out", "a")
-        proc = subprocess.Popen([str(BIN / f"shems-{name}"), "--ros-args", *ros_args], env=self.env,
-                                stdout=out, stderr=subprocess.STDOUT, text=True)
-        self.procs[name] = proc
-        return proc
-
-    def output(self, name: str) -> str:
-        return (self.dir / f"{name}.out").read_text()
-
-    def stop_all(self):
-        for p in self.procs.values():
-            if p.poll() is None:
-                p.send_signal(signal.SIGINT)
-        for p in self.procs.values():
-            try:
-                p.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait()
-
-
-@pytest.fixture()
-def nodes(ros_env, tmp_path):
-    n = Nodes(ros_env, tmp_path)
-    yield n
-    n.stop_all()
-
-
-def _spin_until(node, condition, timeout: float) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if condition():
-            return True
-        rclpy.spin_once(node, timeout_sec=0.05)
-    return condition()
+from tests.ros_fixtures import BIN, ROOT, nodes, probe, ros_env, spin_until as _spin_until  # noqa: E402,F401
+from tests.ros_fixtures import watch_clock as _watch_clock  # noqa: E402
 
 
 def _batch_figures(params, law: str, duration: float, tmp_path: Path):
@@ -116,7 +43,7 @@ def _assert_same_figures(log: Path, reference):
     ("plant", ["-p", "start_timeout:=-1"], "start_timeout: expected a finite number >= 0"),
     ("plant", ["-p", "wait_for_recorder:=maybe"], "wait_for_recorder: expected true or false"),
     ("controller", ["-p", "law:=fuzzy27"], "unknown law 'fuzzy27'"),
-    ("controller", ["-p", "law:=fuzzy9", "-p", "z_scale:=0"], "z_scale must be finite and > 0"),
+    ("controller", ["-p", "law:=fuzzy9", "-p", "z_scale:=0"], "fuzzy9: z_scale: 0.0 outside"),
     ("recorder", ["-p", "output:=/dev/null/run.mcap"], "/dev/null"),
     ("recorder", ["-p", "control_period:=0.0"], "control_period: expected a number of seconds > 0"),
     ("recorder", ["-p", "output:=5"], "output: expected a file path"),
@@ -217,42 +144,6 @@ def test_introspection_graph_and_parameters(nodes, probe, tmp_path):
     recorder = _call(probe, _parameter_client(probe, "shems_recorder", "get_parameters", GetParameters),
                      GetParameters.Request(names=["output"]))
     assert recorder.values[0].string_value.endswith("i.mcap")
-
-
-def _watch_clock(probe):
-    """The latest simulation time on /clock, in ns, as a one-element list updated by spinning."""
-    from rosgraph_msgs.msg import Clock
-
-    latest = [-1]
-    probe.create_subscription(Clock, CLOCK, lambda m: latest.__setitem__(0, m.clock.sec * 10**9 + m.clock.nanosec), 100)
-    return latest
-
-
-def test_controller_killed_then_restarted(nodes, probe, tmp_path):
-    log = tmp_path / "fault.mcap"
-    clock = _watch_clock(probe)
-    nodes.start("recorder", "-p", f"output:={log}")
-    nodes.start("controller", "-p", "law:=fuzzy9")
-    plant = nodes.start("plant", "-p", "simulation.duration:=4.0", "-p", "command_timeout:=0.005",
-                        "-p", "wait_for_recorder:=true")
-    assert _spin_until(probe, lambda: clock[0] >= 500_000_000, 60)  # 0.5 s simulated
-    nodes.procs["controller"].kill()
-    nodes.procs["controller"].wait()
-    killed_at = clock[0]
-    assert _spin_until(probe, lambda: clock[0] >= killed_at + 300_000_000, 60)  # 300 fail-safe steps
-    nodes.start("controller", "-p", "law:=fuzzy9")
-    assert plant.wait(timeout=120) == 0, nodes.output("plant")
-    assert nodes.procs["recorder"].wait(timeout=20) == 0
-    content = read_log(log)
-    final = content.statuses[-1]
-    counters = final["counters"]
-    assert final["state"] == "finished" and counters["steps"] == 4000
-    assert counters["failsafe_steps"] >= 300 and counters["commands"] + counters["failsafe_steps"] == 4000
-    events = [s.get("event") for s in content.statuses]
-    assert "failsafe_start" in events and "failsafe_end" in events  # marked in the log
-    command_steps = sorted(s.step for s in content.samples[DAMPING_CMD])
-    assert command_steps[-1] == 3999  # lockstep resumed with the restarted controller to the end
-    assert len(content.samples[BODY_ACCEL]) == 4000
 
 
 def test_bad_commands_rejected_counted_and_harmless(nodes, probe, tmp_path, params):

@@ -1,0 +1,107 @@
+"""Fixtures and helpers of the tests that start real node processes on Fast DDS: a fresh domain per test,
+the test's own rclpy node (``probe``), spawned nodes that the test ends itself."""
+
+import itertools
+import json
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+
+BIN = Path(sys.executable).parent
+ROOT = Path(__file__).resolve().parents[1]
+# one domain per test, never reused in a session: a killed node's endpoints linger in discovery.
+# SHEMS_TEST_DOMAINS=LO-HI confines the tests to a range (two suites on one machine never share one).
+_LO, _HI = (int(v) for v in os.environ.get("SHEMS_TEST_DOMAINS", "101-230").split("-"))
+_DOMAINS = itertools.count(random.randrange(_HI - _LO + 1))
+
+
+@pytest.fixture()
+def ros_env(monkeypatch):
+    """A fresh domain for this test, for the spawned nodes and for this process's own rclpy."""
+    domain = str(_LO + next(_DOMAINS) % (_HI - _LO + 1))
+    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    monkeypatch.setenv("ROS_DOMAIN_ID", domain)
+    env = dict(os.environ, PATH=f"{BIN}:{os.environ['PATH']}")
+    return env
+
+
+@pytest.fixture()
+def probe(ros_env):
+    """An rclpy node of the test itself, on the test's domain."""
+    rclpy.init()
+    node = rclpy.create_node("shems_test_probe")
+    yield node
+    node.destroy_node()
+    rclpy.try_shutdown()
+
+
+class Nodes:
+    """Spawned node processes with their output in files; every one is ended by the test."""
+
+    def __init__(self, env, directory: Path):
+        self.env, self.dir, self.procs = env, directory, {}
+
+    def start(self, name: str, *ros_args: str) -> subprocess.Popen:
+        out = open(self.dir / f"{name}.out", "a")
+        proc = subprocess.Popen([str(BIN / f"shems-{name}"), "--ros-args", *ros_args], env=self.env,
+                                stdout=out, stderr=subprocess.STDOUT, text=True)
+        self.procs[name] = proc
+        return proc
+
+    def output(self, name: str) -> str:
+        return (self.dir / f"{name}.out").read_text()
+
+    def stop_all(self):
+        for p in self.procs.values():
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)
+        for p in self.procs.values():
+            try:
+                p.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+
+
+@pytest.fixture()
+def nodes(ros_env, tmp_path):
+    n = Nodes(ros_env, tmp_path)
+    yield n
+    n.stop_all()
+
+
+def spin_until(node, condition, timeout: float) -> bool:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if condition():
+            return True
+        rclpy.spin_once(node, timeout_sec=0.05)
+    return condition()
+
+
+def watch_clock(probe, topic: str = "/clock"):
+    """The latest simulation time on /clock, in ns, as a one-element list updated by spinning."""
+    from rosgraph_msgs.msg import Clock
+
+    latest = [-1]
+    probe.create_subscription(Clock, topic, lambda m: latest.__setitem__(0, m.clock.sec * 10**9 + m.clock.nanosec), 100)
+    return latest
+
+
+def watch_status(probe, topic: str = "/shems/status") -> list[dict]:
+    """Every /shems/status received (decoded JSON), the latched last one first, updated by spinning."""
+    from std_msgs.msg import String
+
+    from shems_msgs_py.node import qos_profile
+
+    seen: list[dict] = []
+    probe.create_subscription(String, topic, lambda m: seen.append(json.loads(m.data)), qos_profile("/shems/status"))
+    return seen

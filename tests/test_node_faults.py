@@ -1,0 +1,105 @@
+"""Faults of the distributed run with real node processes: a dead controller, a failing node under
+run_distributed.sh, parameter files rcl cannot take."""
+
+import subprocess
+import time
+
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+
+from shems_msgs_py.contract import DAMPING_CMD  # noqa: E402
+from shems_msgs_py.log import read_log  # noqa: E402
+from tests.ros_fixtures import BIN, ROOT, nodes, probe, ros_env, spin_until, watch_clock, watch_status  # noqa: E402,F401
+
+
+def _event(statuses: list[dict], name: str) -> dict | None:
+    return next((s for s in statuses if s.get("event") == name), None)
+
+
+@pytest.mark.parametrize("on_lost", ["failsafe", "stop"])
+def test_dead_controller_detected_and_run_completes(nodes, probe, tmp_path, on_lost):
+    """SIGKILL the controller at 1 s of a 5 s lockstep run: the plant declares it lost once, goes on with
+    fail-safe damping at full speed (or stops), and the run ends within 10 s of wall time."""
+    log = tmp_path / "dead.mcap"
+    clock = watch_clock(probe)
+    nodes.start("recorder", "-p", f"output:={log}")
+    nodes.start("controller", "-p", "law:=fuzzy9")
+    plant = nodes.start("plant", "-p", "simulation.duration:=5.0", "-p", "wait_for_recorder:=true",
+                        "-p", f"on_controller_lost:={on_lost}")
+    assert spin_until(probe, lambda: clock[0] >= 1_000_000_000, 60)
+    nodes.procs["controller"].kill()
+    killed = time.monotonic()
+    code = plant.wait(timeout=30)
+    assert time.monotonic() - killed < 10.0, nodes.output("plant")
+    assert nodes.procs["recorder"].wait(timeout=20) == 0
+    content = read_log(log)
+    final = content.statuses[-1]
+    counters = final["counters"]
+    lost = [s for s in content.statuses if s.get("event") == "controller_lost"]
+    assert len(lost) == 1 and nodes.output("plant").count("controller lost") == 1 + (on_lost == "stop")
+    # the three waits that found the controller silent, and none after
+    assert lost[0]["missed_steps"] == 3 and lost[0]["step"] > 1000
+    if on_lost == "failsafe":
+        assert code == 0 and final["state"] == "finished" and counters["steps"] == 5000
+        assert counters["commands"] + counters["failsafe_steps"] == 5000
+        assert counters["failsafe_steps"] >= 5000 - lost[0]["step"]
+        assert len(content.samples[DAMPING_CMD]) == counters["commands"]
+    else:
+        assert code == 1 and final["state"] == "failed" and final["reason"] == "controller lost"
+        assert counters["steps"] == lost[0]["step"]
+
+
+def test_restarted_controller_resumes_lockstep(nodes, probe, tmp_path):
+    statuses = watch_status(probe)
+    clock = watch_clock(probe)
+    nodes.start("controller", "-p", "law:=fuzzy3")
+    plant = nodes.start("plant", "-p", "simulation.duration:=60.0")
+    assert spin_until(probe, lambda: clock[0] >= 300_000_000, 60)
+    nodes.procs["controller"].kill()
+    assert spin_until(probe, lambda: _event(statuses, "controller_lost") is not None, 30)
+    nodes.start("controller", "-p", "law:=fuzzy3")
+    assert spin_until(probe, lambda: _event(statuses, "controller_back") is not None, 60), nodes.output("plant")
+    back = _event(statuses, "controller_back")
+    assert spin_until(probe, lambda: clock[0] >= back["step"] * 1_000_000 + 500_000_000, 60)  # 500 steps on
+    plant.send_signal(2)
+    assert plant.wait(timeout=20) == 130
+    assert spin_until(probe, lambda: statuses[-1]["state"] == "failed", 10)
+    final = statuses[-1]
+    assert final["reason"] == "interrupted"
+    resumed = final["counters"]["commands"] - back["counters"]["commands"]
+    assert resumed >= 450 and final["counters"]["failsafe_steps"] - back["counters"]["failsafe_steps"] <= 1
+    assert final["counters"]["steps"] < 60_000  # the run was interrupted in lockstep, not raced to its end
+
+
+@pytest.mark.parametrize("law_args,failing,message", [
+    (["--law", "nonsense"], "controller", "unknown law 'nonsense'"),
+    (["--params", "/nonexistent/plant.yaml"], "plant", "cannot read (No such file or directory)"),
+])
+def test_run_distributed_fails_fast_with_the_nodes_error(ros_env, tmp_path, law_args, failing, message):
+    start = time.monotonic()
+    proc = subprocess.run(["bash", str(ROOT / "launch_scripts/run_distributed.sh"), "--duration", "60", *law_args,
+                           "--out", str(tmp_path)], env=ros_env, capture_output=True, text=True, timeout=60)
+    elapsed = time.monotonic() - start
+    assert proc.returncode == 2, proc.stderr
+    last = proc.stderr.strip().splitlines()[-1]
+    assert last.startswith(f"run_distributed.sh: {failing} exited with 2: ") and message in last, proc.stderr
+    # the node's own start-up (imports, rclpy) is a few seconds; the script adds at most its 0.1 s poll and the
+    # clean stop of the others, never the plant's 30 s start_timeout
+    node_log = (tmp_path / f"{failing}.log").stat().st_mtime
+    assert elapsed < 20 and time.time() - node_log < 6.0, elapsed
+
+
+@pytest.mark.parametrize("content,message", [
+    (None, "cannot read"),
+    (b"\x89PNG\r\n\x1a\n\x00\x00\xff\xfe", "not UTF-8 text"),
+    (b"simulation:\n  duration: 2.0\nbody:\n  m_b: 1200.0\n", "not a ROS parameter file"),
+    (b"shems_plant: [1, 2\n", "not YAML"),
+])
+def test_plant_params_file_that_rcl_refuses_exits_2(ros_env, tmp_path, content, message):
+    path = tmp_path / "p.yaml"
+    if content is not None:
+        path.write_bytes(content)
+    proc = subprocess.run([str(BIN / "shems-plant"), "--ros-args", "--params-file", str(path)], env=ros_env,
+                          capture_output=True, text=True, timeout=30)
+    assert proc.returncode == 2 and message in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
