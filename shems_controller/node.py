@@ -2,16 +2,19 @@
 
 from __future__ import annotations
 
+import json
 import sys
 
 import rclpy
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+import rclpy.parameter
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 
-from shems_msgs_py.contract import CONTROLLER_NODE, DAMPING_CMD, MOUNT_STATE
+from shems_msgs_py import cdr
+from shems_msgs_py.contract import CONTROLLER_NODE, DAMPING_CMD, MOUNT_STATE, RUN_INFO, relative_name
 from shems_msgs_py.node import RosArgumentError
 from shems_msgs_py.node import init as ros_init
-from shems_msgs_py.node import make_executor, message_class, qos_profile
+from shems_msgs_py.node import declare_typed, descriptor, make_executor, message_class, qos_profile
 from shems_msgs_py.samples import DampingCommand, MountState, SampleError
 from shems_plant.params import defaults
 
@@ -45,22 +48,29 @@ class ControllerNode(Node):
         super().__init__(CONTROLLER_NODE)
         mounts = defaults().mounts
         self.parameters = law_parameters()
-        any_type = ParameterDescriptor(dynamic_typing=True)  # `-p z_scale:=1` is a number too; laws validate
-        self.declare_parameter("law", "fuzzy9", any_type)
+        names = law_names()
+        declare_typed(self, "law", "fuzzy9", descriptor("law", "fuzzy9", "damping law", choices=tuple(names)))
         # a setting whose default the law derives is declared with the value the law derives for the
         # vehicle's damping range (e.g. c_constant: the middle of it)
         derived = {name: value for law in law_names()
                    for name, value in make_law(law, mounts.c_semi_min, mounts.c_semi_max).settings().items()}
         for name, setting in self.parameters.items():
-            self.declare_parameter(name, setting.default if setting.default is not None else derived[name], any_type)
+            value = setting.kind(setting.default if setting.default is not None else derived[name])
+            declare_typed(self, name, value, descriptor(name, value, setting.description, setting.minimum,
+                                                        setting.maximum, choices=setting.choices))
+        #: the plant's damping limits (c_semi_min, c_semi_max), N s/m, once its run_info is in
+        self.plant_limits: tuple[float, float] | None = None
         self.law = law_from(self._values())
         self.add_on_set_parameters_callback(self._on_set)
         self.rejected = 0
-        self.publisher = self.create_publisher(message_class(DAMPING_CMD), DAMPING_CMD, qos_profile(DAMPING_CMD))
+        self.publisher = self.create_publisher(message_class(DAMPING_CMD), relative_name(DAMPING_CMD),
+                                               qos_profile(DAMPING_CMD))
+        self.create_subscription(message_class(RUN_INFO), relative_name(RUN_INFO), self._on_run_info,
+                                 qos_profile(RUN_INFO), raw=True)
         # history depth 1: the controller answers the newest state. Lockstep has one state outstanding at
         # a time, so nothing is lost; in real time a controller that falls behind skips stale states
         # instead of working through a growing queue (commands would age without bound).
-        self.create_subscription(message_class(MOUNT_STATE), MOUNT_STATE, self._on_state,
+        self.create_subscription(message_class(MOUNT_STATE), relative_name(MOUNT_STATE), self._on_state,
                                  qos_profile(MOUNT_STATE, late_joiner=False, depth=1), raw=True)
         self.spinner = make_executor(self)  #: the executor that runs this node's callbacks
         self.get_logger().info(f"law {self.law.name} {self.law.settings()}")
@@ -76,11 +86,39 @@ class ControllerNode(Node):
             return SetParametersResult(successful=True)
         try:
             law = law_from(self._values(changes))
+            self._check_limits(law.c_min, law.c_max)
         except (LawError, TypeError, ValueError) as exc:
+            self.get_logger().warning(f"parameter change refused: {exc}")
             return SetParametersResult(successful=False, reason=str(exc))
         self.law = law
         self.get_logger().info(f"law now {law.name} {law.settings()}")
         return SetParametersResult(successful=True)
+
+    def _check_limits(self, c_min: float, c_max: float) -> None:
+        """Raise LawError when the damping range leaves the plant's limits (known from its run_info)."""
+        if self.plant_limits is None:
+            return
+        low, high = self.plant_limits
+        if c_min < low:
+            raise LawError(f"c_min: {c_min} N s/m below the plant's limit c_semi_min = {low} N s/m")
+        if c_max > high:
+            raise LawError(f"c_max: {c_max} N s/m above the plant's limit c_semi_max = {high} N s/m")
+
+    def _on_run_info(self, data: bytes) -> None:
+        """Learn the plant's damping limits; a law outside them is clipped to them, and says so."""
+        try:
+            mounts = json.loads(cdr.decode_string(data))["parameters"]["mounts"]
+            low, high = float(mounts["c_semi_min"]), float(mounts["c_semi_max"])
+        except (cdr.CdrError, ValueError, KeyError, TypeError) as exc:
+            self.get_logger().warning(f"run_info without the plant's damping limits ignored ({exc})")
+            return
+        self.plant_limits = (low, high)
+        c_min, c_max = max(self.law.c_min, low), min(self.law.c_max, high)
+        if (c_min, c_max) != (self.law.c_min, self.law.c_max):
+            self.get_logger().warning(f"damping range [{self.law.c_min}, {self.law.c_max}] N s/m clipped to the "
+                                      f"plant's limits: c_min {c_min}, c_max {c_max}")
+            self.set_parameters([rclpy.parameter.Parameter("c_min", value=c_min),
+                                 rclpy.parameter.Parameter("c_max", value=c_max)])
 
     def _on_state(self, data: bytes) -> None:
         try:

@@ -32,6 +32,8 @@ EXCITATION = "/shems/excitation"
 DAMPING_CMD = "/shems/damping_cmd"
 RUN_INFO = "/shems/run_info"
 STATUS = "/shems/status"
+#: The recorder's own account (written, recorded at the latest time, dropped by reason); not recorded.
+RECORDER_STATUS = "/shems/recorder_status"
 
 FLOAT64_MULTI_ARRAY = "std_msgs/msg/Float64MultiArray"
 STRING = "std_msgs/msg/String"
@@ -83,11 +85,51 @@ MESSAGE_DEFINITIONS: dict[str, str] = {
 }
 
 
+#: RIHS01 type hashes (REP-2011: SHA-256 of the type description) of the contract types on Jazzy, as the ROS graph
+#: reports them (``TopicEndpointInfo.topic_type_hash``; tests/test_ros_names.py checks them against it).
+TYPE_HASHES: dict[str, str] = {
+    FLOAT64_MULTI_ARRAY: "RIHS01_1025ddc6b9552d191f89ef1a8d2f60f3d373e28b283d8891ddcc974e8c55397f",
+    STRING: "RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18",
+    CLOCK_TYPE: "RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564",
+}
+
+
+def relative_name(topic: str) -> str:
+    """The name a node gives its endpoint of contract ``topic``: relative, so that it resolves in the node's
+    namespace (``shems/mount_state`` under ``/car1`` is ``/car1/shems/mount_state``; under ``/`` today's name)."""
+    return topic.lstrip("/")
+
+
+def contract_topic(name: str) -> str | None:
+    """The contract topic of a resolved topic name (``/car1/shems/body_accel`` -> ``/shems/body_accel``), or None."""
+    for topic in TOPICS:
+        if name == topic or name.endswith(topic):
+            return topic
+    return None
+
+
+#: rmw's infinite duration (RMW_DURATION_INFINITE) as rosbag2 writes it: what a publisher with the default
+#: deadline, lifespan and liveliness lease offers.
+_INFINITE = "{sec: 9223372036, nsec: 854775807}"
+
+
 def rosbag2_qos_yaml(qos: Qos) -> str:
-    """``offered_qos_profiles`` channel metadata in rosbag2's YAML layout (numeric enums)."""
-    zero = "{sec: 0, nsec: 0}"
+    """``offered_qos_profiles`` channel metadata as Jazzy's rosbag2 writes it (policy names as strings).
+
+    Follows ros2/rosbag2 (jazzy) ``rosbag2_storage/src/rosbag2_storage/qos.cpp``:
+    ``YAML::convert<Rosbag2QoS>::encode`` writes history, depth, reliability, durability, deadline, lifespan,
+    liveliness, liveliness_lease_duration, avoid_ros_namespace_conventions, with the policies as
+    ``rmw_qos_*_policy_to_str`` strings from storage version 9 on, and durations as ``{sec, nsec}``.
+    """
     return (
-        f"- history: 1\n  depth: {qos.depth}\n  reliability: {1 if qos.reliable else 2}\n"
-        f"  durability: {1 if qos.transient_local else 2}\n  deadline: {zero}\n  lifespan: {zero}\n"
-        f"  liveliness: 1\n  liveliness_lease_duration: {zero}\n  avoid_ros_namespace_conventions: false\n"
+        f"- history: keep_last\n  depth: {qos.depth}\n  reliability: {'reliable' if qos.reliable else 'best_effort'}\n"
+        f"  durability: {'transient_local' if qos.transient_local else 'volatile'}\n  deadline: {_INFINITE}\n"
+        f"  lifespan: {_INFINITE}\n  liveliness: automatic\n  liveliness_lease_duration: {_INFINITE}\n"
+        f"  avoid_ros_namespace_conventions: false\n"
     )
+
+
+def channel_metadata(type_name: str, qos: Qos) -> dict[str, str]:
+    """MCAP channel metadata of a topic as rosbag2's MCAP storage writes it (jazzy
+    ``rosbag2_storage_mcap/src/mcap_storage.cpp``: ``offered_qos_profiles`` and ``topic_type_hash``)."""
+    return {"offered_qos_profiles": rosbag2_qos_yaml(qos), "topic_type_hash": TYPE_HASHES[type_name]}

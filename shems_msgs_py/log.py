@@ -13,7 +13,7 @@ import struct
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import IO, Any, Iterable, Iterator
+from typing import IO, Any, Iterable, Iterator, Mapping
 
 from mcap.exceptions import McapError
 from mcap.reader import NonSeekingReader
@@ -21,7 +21,7 @@ from mcap.writer import CompressionType, Writer
 
 from . import cdr
 from .run_info import encode_json
-from .contract import MESSAGE_DEFINITIONS, RUN_INFO, STATUS, TOPICS, rosbag2_qos_yaml
+from .contract import MESSAGE_DEFINITIONS, RUN_INFO, STATUS, TOPICS, Qos, channel_metadata, contract_topic
 from .samples import BodyAccel, DampingCommand, ExcitationSample, MountState, SampleError
 
 #: Name of the MCAP metadata record holding the run information (key ``json``).
@@ -46,9 +46,12 @@ class LogWriter:
         path: output file; parent directories are created.
         chunk_size: bytes per chunk. Each chunk reaches the operating system as soon as it is full
             (the file is unbuffered), so a killed writer loses at most the open chunk.
+        topics: topic name -> (ROS type name, QoS) of the channels; the contract's names if None (the
+            recorder passes the names the topics resolved to in its namespace, remappings included).
     """
 
-    def __init__(self, path: str | Path, chunk_size: int = 256 * 1024) -> None:
+    def __init__(self, path: str | Path, chunk_size: int = 256 * 1024,
+                 topics: Mapping[str, tuple[str, Qos]] | None = None) -> None:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file = _DirectFile(self.path)
@@ -58,13 +61,13 @@ class LogWriter:
         self._sequence: dict[str, int] = {}
         self.count = 0  #: messages written
         schemas: dict[str, int] = {}
-        for topic, (type_name, qos) in TOPICS.items():
+        for topic, (type_name, qos) in (TOPICS if topics is None else topics).items():
             if type_name not in schemas:
                 schemas[type_name] = self._writer.register_schema(
                     type_name, "ros2msg", MESSAGE_DEFINITIONS[type_name].encode()
                 )
             self._channels[topic] = self._writer.register_channel(
-                topic, "cdr", schemas[type_name], {"offered_qos_profiles": rosbag2_qos_yaml(qos)}
+                topic, "cdr", schemas[type_name], channel_metadata(type_name, qos)
             )
             self._sequence[topic] = 0
         self._closed = False
@@ -81,14 +84,18 @@ class LogWriter:
         self.write(RUN_INFO, time_ns, encode_json(info))
         self.add_run_info_metadata(json.dumps(info, sort_keys=True))
 
-    def write_raw_run_info(self, time_ns: int, data: bytes) -> None:
+    def write_raw_run_info(self, time_ns: int, data: bytes, topic: str = RUN_INFO) -> None:
         """Store an already encoded run_info message (the recorder's path) and its metadata record."""
-        self.write(RUN_INFO, time_ns, data)
+        self.write(topic, time_ns, data)
         self.add_run_info_metadata(cdr.decode_string(data))
 
     def add_run_info_metadata(self, text: str) -> None:
         """The run information as the MCAP metadata record ``shems_run_info`` (key ``json``)."""
-        self._writer.add_metadata(RUN_INFO_METADATA, {"json": text})
+        self.add_metadata(RUN_INFO_METADATA, {"json": text})
+
+    def add_metadata(self, name: str, data: dict[str, str]) -> None:
+        """An MCAP metadata record ``name`` holding the string map ``data``."""
+        self._writer.add_metadata(name, data)
 
     def close(self) -> None:
         """Write the summary and index and close the file (idempotent)."""
@@ -181,7 +188,8 @@ def read_log(path: str | Path, sample_topics: Iterable[str] | None = None) -> Lo
     wanted = set(SAMPLE_TYPES if sample_topics is None else sample_topics)
     damage: list[str] = []
     problems: list[str] = []
-    for topic, _time, data in iter_raw(path, damage):
+    for name, _time, data in iter_raw(path, damage):
+        topic = contract_topic(name) or name  # a namespaced log (/car1/shems/...) reads as the contract's topics
         content.counts[topic] = content.counts.get(topic, 0) + 1
         try:
             if topic in wanted:

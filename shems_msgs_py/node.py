@@ -148,3 +148,52 @@ def init(argv: list[str] | None) -> StopRequest:
     except _rclpy.RCLError as exc:
         raise RosArgumentError(str(exc).split(", at ")[0]) from None
     return StopRequest()
+
+
+def descriptor(name: str, value: object, description: str, minimum: float | None = None,
+               maximum: float | None = None, read_only: bool = False, choices: tuple[str, ...] = ()):
+    """A parameter's own ParameterDescriptor: its description, the type of ``value``, its range, read_only."""
+    from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+
+    from rclpy.parameter import Parameter
+
+    kind = Parameter.Type.from_parameter_value(value).value
+    text = description + (f" (one of: {', '.join(choices)})" if choices else "")
+    d = ParameterDescriptor(name=name, type=kind, description=text, read_only=read_only)
+    if isinstance(value, float) and (minimum is not None or maximum is not None):
+        d.floating_point_range = [FloatingPointRange(
+            from_value=float(minimum) if minimum is not None else -sys.float_info.max,
+            to_value=float(maximum) if maximum is not None else sys.float_info.max, step=0.0)]
+    elif isinstance(value, int) and not isinstance(value, bool) and (minimum is not None or maximum is not None):
+        d.integer_range = [IntegerRange(from_value=int(minimum) if minimum is not None else -2**63,
+                                        to_value=int(maximum) if maximum is not None else 2**63 - 1, step=1)]
+    return d
+
+
+def declare_typed(node: rclpy.node.Node, name: str, value: object, d) -> object:
+    """Declare parameter ``name`` with descriptor ``d`` and return its value.
+
+    An integer given for a float parameter (``-p c_max:=3000``) is taken as that float; any other value of
+    the wrong type raises ValueError naming the parameter (rclpy would raise its own exception).
+    """
+    from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+    from rclpy.parameter import Parameter
+
+    override = node._parameter_overrides.get(name)  # rclpy keeps the --ros-args values here until declared
+    if override is not None and isinstance(value, float) and isinstance(override.value, int) \
+            and not isinstance(override.value, bool):
+        node._parameter_overrides[name] = Parameter(name, Parameter.Type.DOUBLE, float(override.value))
+    if override is not None and isinstance(value, list) and override.type_ == Parameter.Type.INTEGER_ARRAY:
+        node._parameter_overrides[name] = Parameter(name, Parameter.Type.DOUBLE_ARRAY, [float(v) for v in override.value])
+    try:
+        return node.declare_parameter(name, value, d).value
+    except InvalidParameterTypeException:
+        got = node._parameter_overrides[name].value
+        raise ValueError(f"{name}: expected {_KIND_WORDS.get(type(value), type(value).__name__)}, got {got!r}") from None
+    except InvalidParameterValueException:
+        got = node._parameter_overrides[name].value
+        bounds = (d.floating_point_range or d.integer_range)[0]
+        raise ValueError(f"{name}: {got!r} outside [{bounds.from_value}, {bounds.to_value}]") from None
+
+
+_KIND_WORDS = {float: "a number", int: "an integer", str: "a string", bool: "true or false", list: "a list of numbers"}

@@ -9,19 +9,19 @@ from __future__ import annotations
 import math
 import sys
 import time
+import uuid
 from collections import Counter
 
 import numpy as np
 import rclpy
-from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import SetParametersResult
 from rcl_interfaces.srv import GetParameters
 from rclpy.node import Node
 
 from shems_msgs_py import cdr
 from shems_msgs_py.contract import (BODY_ACCEL, CLOCK, CONTROLLER_NODE, DAMPING_CMD, EXCITATION, LAW_PARAMETER_NAMES,
-                                    MOUNT_STATE, PLANT_NODE, RUN_INFO, STATUS)
-from shems_msgs_py.node import StopRequest, make_executor, message_class, qos_profile
-from shems_msgs_py.node import RosArgumentError
+                                    MOUNT_STATE, PLANT_NODE, RUN_INFO, STATUS, relative_name)
+from shems_msgs_py.node import RosArgumentError, StopRequest, declare_typed, descriptor, make_executor, message_class, qos_profile
 from shems_msgs_py.node import init as ros_init
 from shems_msgs_py.run_info import encode_json, run_info, status
 from shems_msgs_py.samples import DampingCommand, SampleError
@@ -29,19 +29,43 @@ from shems_msgs_py.samples import DampingCommand, SampleError
 from .params import ParameterError, default_dict, flatten, from_dict, unflatten
 from .plant import Plant, check_damping
 
-NODE_PARAMETERS = {
-    "mode": "lockstep",  # lockstep | realtime
-    "command_timeout": 0.5,  # wall s: lockstep wait for a step's command; real time: oldest usable command
-    "failsafe_damping": 0.0,  # N s/m applied when no valid command comes: the mount falls back to passive
-    "start_timeout": 30.0,  # wall s to wait for the controller
-    "wait_for_recorder": False,  # also wait until a recorder subscribes to every data topic
+#: Node parameters: (default, description, minimum, maximum, changeable while running).
+NODE_PARAMETERS: dict[str, tuple] = {
+    "mode": ("lockstep", "lockstep: wait for each step's command; realtime: paced by the wall clock, latest command",
+             None, None, False),
+    "command_timeout": (0.5, "wall s: lockstep wait for a step's command; real time: oldest usable command",
+                        0.0, 3600.0, True),
+    "failsafe_damping": (0.0, "N s/m applied when no valid command comes: the mount falls back to passive",
+                         0.0, None, True),
+    "start_timeout": (30.0, "wall s to wait for the controller (and the recorder) at the start", 0.0, 86400.0, False),
+    "wait_for_recorder": (False, "also wait until a recorder subscribes to every data topic", None, None, False),
     # lockstep: consecutive steps without a command after which the controller counts as lost and the plant
     # stops waiting command_timeout per step. 3: a working controller answers within milliseconds, so three
     # timeouts in a row (1.5 s at the default command_timeout) are not a hiccup of a loaded machine, and the
     # run loses at most three waits to a dead controller
-    "controller_lost_after": 3,
-    "on_controller_lost": "failsafe",  # failsafe: go on at full speed with fail-safe damping | stop: end the run
+    "controller_lost_after": (3, "lockstep: consecutive steps without a command after which the controller is lost",
+                              1, None, True),
+    "on_controller_lost": ("failsafe", "failsafe: go on at full speed with fail-safe damping | stop: end the run",
+                           None, None, True),
 }
+NODE_CHOICES = {"mode": ("lockstep", "realtime"), "on_controller_lost": ("failsafe", "stop")}
+
+
+def _descriptions() -> dict[str, str]:
+    """``group.key`` -> the comment of its line in defaults.yaml (what it is, its unit, why that value)."""
+    from importlib import resources
+
+    out, group = {}, ""
+    for line in resources.files("shems_plant").joinpath("defaults.yaml").read_text().splitlines():
+        body, _, comment = line.partition("#")
+        if not body.strip():
+            continue
+        key = body.split(":")[0].strip()
+        if not line.startswith(" "):
+            group = key
+        else:
+            out[f"{group}.{key}"] = comment.strip()
+    return out
 
 
 class PlantNode(Node):
@@ -49,30 +73,23 @@ class PlantNode(Node):
         super().__init__(PLANT_NODE)
         self.stop = stop  #: set by SIGINT / SIGTERM
         flat = flatten(default_dict())
-        # dynamic typing: `-p simulation.duration:=10` (an integer) is fine; the parameter set validates
-        # types and values itself and names the field when one is wrong
-        any_type = ParameterDescriptor(dynamic_typing=True)
-        for name, value in {**flat, **NODE_PARAMETERS}.items():
-            self.declare_parameter(name, [float(v) for v in value] if isinstance(value, list) else value, any_type)
-        values = {name: self.get_parameter(name).value for name in flat}
-        values = {k: list(v) if not isinstance(v, (str, int, float, bool)) else v for k, v in values.items()}
+        # vehicle and scenario parameters: read-only (a change mid-run would make the run two runs); the
+        # parameter set validates their values itself and names the field when one is wrong
+        descriptions = _descriptions()
+        values = {}
+        for name, value in flat.items():
+            value = [float(v) for v in value] if isinstance(value, list) else value
+            found = declare_typed(self, name, value, descriptor(name, value, descriptions.get(name, name), read_only=True))
+            values[name] = found if isinstance(found, (str, int, float, bool)) else list(found)
+        node_values = {}
+        for name, (value, text, low, high, live) in NODE_PARAMETERS.items():
+            node_values[name] = declare_typed(self, name, value, descriptor(
+                name, value, text, low, high, read_only=not live, choices=NODE_CHOICES.get(name, ())))
         self.params = from_dict(unflatten(values))
-        self.mode = self.get_parameter("mode").value
-        if self.mode not in ("lockstep", "realtime"):
-            raise ParameterError(f"mode: must be 'lockstep' or 'realtime', got {self.mode!r}")
-        self.command_timeout = _number(self, "command_timeout")
-        self.start_timeout = _number(self, "start_timeout")
-        self.wait_for_recorder = self.get_parameter("wait_for_recorder").value
-        if not isinstance(self.wait_for_recorder, bool):
-            raise ParameterError(f"wait_for_recorder: expected true or false, got {self.wait_for_recorder!r}")
-        self.lost_after = self.get_parameter("controller_lost_after").value
-        if isinstance(self.lost_after, bool) or not isinstance(self.lost_after, int) or self.lost_after < 1:
-            raise ParameterError(f"controller_lost_after: expected an integer >= 1, got {self.lost_after!r}")
-        self.on_lost = self.get_parameter("on_controller_lost").value
-        if self.on_lost not in ("failsafe", "stop"):
-            raise ParameterError(f"on_controller_lost: must be 'failsafe' or 'stop', got {self.on_lost!r}")
-        self.failsafe = np.full(4, _number(self, "failsafe_damping"))
-        check_damping(self.failsafe, self.params.mounts.c_semi_min, self.params.mounts.c_semi_max)
+        self.mode = node_values["mode"]
+        self.start_timeout = node_values["start_timeout"]
+        self.wait_for_recorder = node_values["wait_for_recorder"]
+        self._apply(node_values)
         self.plant = Plant(self.params)
         self.counters = Counter(steps=0, commands=0, failsafe_steps=0, rejected=0)
         self.ages: Counter = Counter()
@@ -81,16 +98,47 @@ class PlantNode(Node):
         self._missed = 0  #: consecutive lockstep steps without a command
         self._lost_at: int | None = None  #: step at which the controller was declared lost (None: not lost)
         self._heard = False  #: a valid command for a step at or after _lost_at came in (the controller is back)
-        self.pub = {topic: self.create_publisher(message_class(topic), topic, qos_profile(topic))
+        self.run_id = str(uuid.uuid4())  #: identifies this run in run_info and every status
+        self._status_due = 0.0  #: wall time (monotonic, s) at which the periodic status is due
+        self.pub = {topic: self.create_publisher(message_class(topic), relative_name(topic), qos_profile(topic))
                     for topic in (CLOCK, MOUNT_STATE, BODY_ACCEL, EXCITATION, RUN_INFO, STATUS)}
         # real time holds the newest command, so older ones need not queue up (depth 1); lockstep keeps all,
         # so that no burst of bad messages can push the answer of the current step out of the history
         realtime = self.mode == "realtime"
         self.command_sub = self.create_subscription(
-            message_class(DAMPING_CMD), DAMPING_CMD, self._on_command,
+            message_class(DAMPING_CMD), relative_name(DAMPING_CMD), self._on_command,
             qos_profile(DAMPING_CMD, late_joiner=False, depth=1 if realtime else None, keep_all=not realtime), raw=True)
         self._arrivals = 0  #: command messages handled so far, good or bad
         self.spinner = make_executor(self)  #: the executor that runs this node's callbacks
+        self.add_on_set_parameters_callback(self._on_set)
+
+    # -- parameters -------------------------------------------------------------------------------
+    def _apply(self, values: dict) -> None:
+        """Check and take the node parameters (ParameterError names the field); ``values`` holds them all."""
+        for name, choices in NODE_CHOICES.items():
+            if values[name] not in choices:
+                raise ParameterError(f"{name}: must be {' or '.join(map(repr, choices))}, got {values[name]!r}")
+        failsafe = np.full(4, float(values["failsafe_damping"]))
+        check_damping(failsafe, self.params.mounts.c_semi_min, self.params.mounts.c_semi_max)
+        self.failsafe = failsafe
+        self.command_timeout = float(values["command_timeout"])
+        self.lost_after = int(values["controller_lost_after"])
+        self.on_lost = values["on_controller_lost"]
+
+    def _on_set(self, parameters) -> SetParametersResult:
+        """A live change of a changeable node parameter: checked, applied from the next step, logged with it
+        (in the node's log and as a ``parameters_changed`` status with the step it applies from)."""
+        changes = {p.name: p.value for p in parameters if p.name in NODE_PARAMETERS}
+        if not changes:
+            return SetParametersResult(successful=True)
+        try:
+            self._apply({name: self.get_parameter(name).value for name in NODE_PARAMETERS} | changes)
+        except (ParameterError, ValueError, TypeError) as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        step = self.plant.step
+        self.get_logger().info(f"from step {step}: {changes}")
+        self._status("running", event="parameters_changed", applies_from_step=step, changes=changes)
+        return SetParametersResult(successful=True)
 
     # -- commands ---------------------------------------------------------------------------------
     def _reject(self, reason: str) -> None:
@@ -118,10 +166,18 @@ class PlantNode(Node):
 
     # -- run --------------------------------------------------------------------------------------
     def _status(self, state: str, **extra) -> None:
-        self.pub[STATUS].publish(encode_json(status(state, self.plant.step, self.counters, mode=self.mode, **extra)))
+        """Publish the status (on every change of state or event, and at 1 Hz of wall time by ``_tick``)."""
+        self.pub[STATUS].publish(encode_json(status(state, self.plant.step, self.counters, mode=self.mode,
+                                                    run_id=self.run_id, **extra)))
+        self._status_due = time.monotonic() + 1.0
+
+    def _tick(self, state: str) -> None:
+        """The periodic status: the counters as they are now, once a second of wall time."""
+        if time.monotonic() >= self._status_due:
+            self._status(state)
 
     def _law_info(self) -> dict:
-        client = self.create_client(GetParameters, f"/{CONTROLLER_NODE}/get_parameters")
+        client = self.create_client(GetParameters, f"{self.controller_name()}/get_parameters")
         try:
             if not client.wait_for_service(timeout_sec=2.0):
                 return {"name": "unknown", "settings": {}}
@@ -136,6 +192,10 @@ class PlantNode(Node):
             values[name] = {1: value.bool_value, 2: value.integer_value, 3: value.double_value,
                             4: value.string_value}.get(value.type)
         return {"name": values.pop("law", "unknown"), "settings": values}
+
+    def controller_name(self) -> str:
+        """Fully qualified name of the controller this plant works with: ``shems_controller`` in its namespace."""
+        return f"{self.get_namespace().rstrip('/')}/{CONTROLLER_NODE}"
 
     def controller_in_graph(self) -> bool:
         """True when the controller node (by name, in this node's namespace) is in the ROS graph."""
@@ -159,9 +219,10 @@ class PlantNode(Node):
             controller = self.controller_connected()
             recorder = not self.wait_for_recorder or (
                 all(self.pub[t].get_subscription_count() > 0 for t in (CLOCK, BODY_ACCEL, EXCITATION, STATUS))
-                and self.count_subscribers(DAMPING_CMD) > 0)
+                and self.count_subscribers(self.command_sub.topic_name) > 0)
             if controller and recorder:
                 return True
+            self._tick("waiting")
             self.spinner.spin_once(timeout_sec=0.05)
         return False
 
@@ -169,10 +230,13 @@ class PlantNode(Node):
         if not self.wait_for_controller(self.start_timeout):
             if self.stop:
                 return 130
-            self.get_logger().error(f"no controller on {MOUNT_STATE}/{DAMPING_CMD} within {self.start_timeout} s")
+            self.get_logger().error(f"no controller {self.controller_name()} on {self.pub[MOUNT_STATE].topic_name} / "
+                                    f"{self.command_sub.topic_name} within {self.start_timeout} s")
             self._status("failed", reason="no controller")
             return 1
-        info = run_info(self.params.to_dict(), self._law_info(), self.mode, node=PLANT_NODE)
+        info = run_info(self.params.to_dict(), self._law_info(), self.mode, node=self.get_fully_qualified_name(),
+                        run_id=self.run_id, topics={t: pub.topic_name for t, pub in self.pub.items()}
+                        | {DAMPING_CMD: self.command_sub.topic_name})
         self.pub[RUN_INFO].publish(encode_json(info))
         self._status("running")
         period = self.plant.control_period
@@ -182,6 +246,7 @@ class PlantNode(Node):
                 self.get_logger().info(f"stopped at step {self.plant.step}: {dict(self.counters)}")
                 self._status("failed", reason="interrupted")
                 return 130
+            self._tick("running")
             k, t_ns = self.plant.step, self.plant.time_ns
             mount, body, excitation = self.plant.observe()
             self.pub[MOUNT_STATE].publish(mount.encode())  # first: the controller works while we publish on
@@ -286,13 +351,6 @@ class PlantNode(Node):
                 self.command_timeout / self.plant.control_period)):
             return None
         return self.latest
-
-
-def _number(node: Node, name: str) -> float:
-    value = node.get_parameter(name).value
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
-        raise ParameterError(f"{name}: expected a finite number >= 0, got {value!r}")
-    return float(value)
 
 
 def main(argv: list[str] | None = None) -> int:

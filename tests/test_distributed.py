@@ -40,12 +40,13 @@ def _assert_same_figures(log: Path, reference):
     ("plant", ["-p", "simulation.step:=0.0003"], "simulation.step: 0.0003 s does not divide"),
     ("plant", ["-p", "body.m_b:=-3.0"], "body.m_b: must be > 0"),
     ("plant", ["-p", "mode:=fast"], "mode: must be 'lockstep' or 'realtime'"),
-    ("plant", ["-p", "start_timeout:=-1"], "start_timeout: expected a finite number >= 0"),
+    ("plant", ["-p", "start_timeout:=-1"], "start_timeout: -1.0 outside [0.0, 86400.0]"),
+    ("plant", ["-p", "on_controller_lost:=retry"], "on_controller_lost: must be 'failsafe' or 'stop'"),
+    ("plant", ["-p", "controller_lost_after:=0"], "controller_lost_after: 0 outside [1, "),
     ("plant", ["-p", "wait_for_recorder:=maybe"], "wait_for_recorder: expected true or false"),
     ("controller", ["-p", "law:=fuzzy27"], "unknown law 'fuzzy27'"),
-    ("controller", ["-p", "law:=fuzzy9", "-p", "z_scale:=0"], "fuzzy9: z_scale: 0.0 outside"),
+    ("controller", ["-p", "law:=fuzzy9", "-p", "z_scale:=0"], "z_scale: 0.0 outside [1e-09, 1.0]"),
     ("recorder", ["-p", "output:=/dev/null/run.mcap"], "/dev/null"),
-    ("recorder", ["-p", "control_period:=0.0"], "control_period: expected a number of seconds > 0"),
     ("recorder", ["-p", "output:=5"], "output: expected a file path"),
 ])
 def test_bad_node_parameters_exit_2_with_the_field(ros_env, node, args, message):
