@@ -2,10 +2,12 @@
 # Start plant, controller and recorder as three ROS 2 processes on a fresh domain id, wait for the
 # plant to finish, let the recorder close, print shems-rms of the log.
 # Usage: run_distributed.sh [--law L] [--duration S] [--mode lockstep|realtime] [--out DIR] [--params FILE]
-# Uses a sourced ROS 2 install if there is one (ROS_DISTRO set), else the repository's .venv.
+#                           [--namespace NS]
+# Uses a sourced ROS 2 install if there is one (ROS_DISTRO set), else the repository's .venv. A domain it
+# picks must have no participants; in a domain given by ROS_DOMAIN_ID, no shems node may be in NS already.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-law=fuzzy9; duration=10.0; mode=lockstep; out="$root/runs/distributed"; params=""
+law=fuzzy9; duration=10.0; mode=lockstep; out="$root/runs/distributed"; params=""; namespace="/"
 while [ $# -gt 0 ]; do
   case "$1" in
     --law) law="$2"; shift 2 ;;
@@ -13,20 +15,40 @@ while [ $# -gt 0 ]; do
     --mode) mode="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
     --params) params="$2"; shift 2 ;;
-    -h|--help) sed -n 2,5p "$0"; exit 0 ;;
+    --namespace) namespace="/${2#/}"; shift 2 ;;
+    -h|--help) sed -n 2,7p "$0"; exit 0 ;;
     *) echo "run_distributed.sh: unknown option $1" >&2; exit 2 ;;
   esac
 done
 if [ -z "${ROS_DISTRO:-}" ]; then
   "$root/launch_scripts/setup.sh"
-  export PATH="$root/.venv/bin:$PATH"
+  source "$root/launch_scripts/ros_env.sh"
 fi
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
-export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( (RANDOM % 100) + 100 ))}"
+# the ROS graph of a domain as "namespace/name" lines, after 1.5 s of discovery
+graph() { python3 -c 'import sys, time, rclpy
+rclpy.init(); n = rclpy.create_node("shems_domain_probe"); end = time.monotonic() + 1.5
+while time.monotonic() < end: rclpy.spin_once(n, timeout_sec=0.1)
+print("\n".join(f"{ns.rstrip(chr(47))}/{name}" for name, ns in n.get_node_names_and_namespaces() if name != "shems_domain_probe"))
+n.destroy_node(); rclpy.try_shutdown()'; }
+if [ -z "${ROS_DOMAIN_ID:-}" ]; then
+  for _ in 1 2 3 4 5; do
+    export ROS_DOMAIN_ID=$(( (RANDOM % 100) + 100 ))
+    [ -z "$(graph)" ] && break
+    echo "run_distributed.sh: domain $ROS_DOMAIN_ID is in use, trying another" >&2; unset ROS_DOMAIN_ID
+  done
+  [ -n "${ROS_DOMAIN_ID:-}" ] || { echo "run_distributed.sh: error: no free ROS domain found" >&2; exit 2; }
+else
+  taken=$(graph | grep -x -E "${namespace%/}/shems_(plant|controller|recorder)" || true)
+  if [ -n "$taken" ]; then
+    echo "run_distributed.sh: error: domain $ROS_DOMAIN_ID already runs $(echo $taken) (another run? use --namespace)" >&2
+    exit 2
+  fi
+fi
 mkdir -p "$out"
 log="$out/${law}_${mode}.mcap"
-extra=()
-[ -n "$params" ] && extra=(--params-file "$params")
+extra=(-r "__ns:=$namespace")
+[ -n "$params" ] && extra+=(--params-file "$params")
 pids=()
 # stop what is still running: SIGINT (a clean close), after 5 s SIGTERM, after 5 s more SIGKILL
 alive() { for p in "${pids[@]}"; do kill -0 "$p" 2>/dev/null && return 0; done; return 1; }
@@ -42,9 +64,9 @@ cleanup() {
 trap 'cleanup; exit 130' INT TERM
 # the first line of a node's log that tells what went wrong (an error line, else its last line)
 first_error() { grep -m1 -E 'error|ERROR|Error|Traceback' "$1" || tail -n 1 "$1"; }
-shems-recorder --ros-args -p output:="$log" >"$out/recorder.log" 2>&1 & recorder=$!; pids+=($recorder)
-shems-controller --ros-args -p law:="$law" >"$out/controller.log" 2>&1 & controller=$!; pids+=($controller)
-echo "domain $ROS_DOMAIN_ID: plant in $mode mode, law $law, $duration s -> $log"
+shems-recorder --ros-args -r "__ns:=$namespace" -p output:="$log" >"$out/recorder.log" 2>&1 & recorder=$!; pids+=($recorder)
+shems-controller --ros-args -r "__ns:=$namespace" -p law:="$law" >"$out/controller.log" 2>&1 & controller=$!; pids+=($controller)
+echo "domain $ROS_DOMAIN_ID, namespace $namespace: plant in $mode mode, law $law, $duration s -> $log"
 shems-plant --ros-args -p wait_for_recorder:=true -p mode:="$mode" -p simulation.duration:="$duration" "${extra[@]}" \
   > >(tee "$out/plant.log") 2>&1 &
 plant=$!; pids+=("$plant")

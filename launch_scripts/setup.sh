@@ -13,3 +13,8 @@ if [ ! -f "$stamp" ] || [ "$root/pyproject.toml" -nt "$stamp" ]; then
   "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -e "$root[ros,test,plot]"
   touch "$stamp"
 fi
+# `source .venv/bin/activate` also makes the venv's ament index discoverable (see ros_env.sh)
+grep -q "shems: ament index" "$venv/bin/activate" || cat >> "$venv/bin/activate" <<'ACTIVATE'
+# shems: ament index of the venv (share/ament_index, from the ROS wheels) for `ros2 interface` / `ros2 pkg`
+export AMENT_PREFIX_PATH="$VIRTUAL_ENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
+ACTIVATE

@@ -49,11 +49,13 @@ class Nodes:
     def __init__(self, env, directory: Path):
         self.env, self.dir, self.procs = env, directory, {}
 
-    def start(self, name: str, *ros_args: str) -> subprocess.Popen:
-        out = open(self.dir / f"{name}.out", "a")
+    def start(self, name: str, *ros_args: str, key: str | None = None) -> subprocess.Popen:
+        """Start ``shems-<name>``; ``key`` (default ``name``) names it in ``procs`` and its output file."""
+        key = key or name
+        out = open(self.dir / f"{key}.out", "a")
         proc = subprocess.Popen([str(BIN / f"shems-{name}"), "--ros-args", *ros_args], env=self.env,
                                 stdout=out, stderr=subprocess.STDOUT, text=True)
-        self.procs[name] = proc
+        self.procs[key] = proc
         return proc
 
     def output(self, name: str) -> str:

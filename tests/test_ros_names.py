@@ -1,0 +1,142 @@
+"""ROS names, identity and rosbag2 conventions with real node processes: two cars in one domain, remapping
+of every topic, the recorder's timing, QoS adaptation and refusals, type hashes."""
+
+import json
+
+import numpy as np
+import pytest
+import yaml
+
+rclpy = pytest.importorskip("rclpy")
+
+from mcap.reader import make_reader  # noqa: E402
+
+from shems_controller.laws import make_law  # noqa: E402
+from shems_msgs_py import cdr  # noqa: E402
+from shems_msgs_py.contract import (BODY_ACCEL, CLOCK, DAMPING_CMD, STATUS, TOPICS, TYPE_HASHES,  # noqa: E402
+                                    rosbag2_qos_yaml)
+from shems_msgs_py.log import iter_raw, read_log  # noqa: E402
+from shems_msgs_py.samples import DampingCommand  # noqa: E402
+from shems_sim.runner import simulate  # noqa: E402
+from tests.ros_fixtures import nodes, probe, ros_env, spin_until  # noqa: E402,F401
+
+
+def _channels(path) -> dict[str, dict]:
+    with open(path, "rb") as f:
+        summary = make_reader(f).get_summary()
+    assert summary is not None and summary.chunk_indexes  # closed with its index
+    return {c.topic: c.metadata for c in summary.channels.values()}
+
+
+def test_two_cars_in_one_domain_equal_their_batch_runs(nodes, tmp_path, params):
+    laws = {"/car1": "fuzzy3", "/car2": "passive"}
+    for ns, law in laws.items():
+        car = ns.strip("/")
+        nodes.start("recorder", "-r", f"__ns:={ns}", "-p", f"output:={tmp_path / car}.mcap", key=f"{car}_recorder")
+        nodes.start("controller", "-r", f"__ns:={ns}", "-p", f"law:={law}", key=f"{car}_controller")
+        nodes.start("plant", "-r", f"__ns:={ns}", "-p", "simulation.duration:=1.0", "-p", "wait_for_recorder:=true",
+                    key=f"{car}_plant")
+    for ns, law in laws.items():
+        car = ns.strip("/")
+        assert nodes.procs[f"{car}_plant"].wait(timeout=120) == 0, nodes.output(f"{car}_plant")
+        assert nodes.procs[f"{car}_recorder"].wait(timeout=20) == 0
+        log = tmp_path / f"{car}.mcap"
+        assert set(_channels(log)) == {ns + topic for topic in TOPICS}
+        content = read_log(log)
+        assert content.run_info["law"]["name"] == law and content.run_info["node"] == f"{ns}/shems_plant"
+        assert len({s["run_id"] for s in content.statuses}) == 1 == len(
+            {content.run_info["run_id"], content.statuses[0]["run_id"]})
+        assert content.statuses[-1]["state"] == "finished" and content.statuses[-1]["counters"]["rejected"] == 0
+        batch = tmp_path / f"batch_{car}.mcap"
+        simulate(params.replace(simulation={"duration": 1.0}), make_law(law, 0.0, 2000.0), batch)
+        ordered = sorted(content.samples[BODY_ACCEL], key=lambda s: s.step)
+        np.testing.assert_array_equal([s.body for s in ordered], [s.body for s in read_log(batch).samples[BODY_ACCEL]])
+
+
+def test_every_topic_remapped_on_all_nodes(nodes, tmp_path):
+    """The run completes under remapped names, the log uses them, and its times are the plant's own (a
+    2 ms control period: log time = /clock = each message's t)."""
+    remap = {topic: f"/remapped{topic.replace('/shems', '')}_x" for topic in TOPICS}
+    args = [a for topic, name in remap.items() for a in ("-r", f"{topic}:={name}")]
+    log = tmp_path / "remapped.mcap"
+    nodes.start("recorder", *args, "-p", f"output:={log}")
+    nodes.start("controller", *args, "-p", "law:=fuzzy9")
+    plant = nodes.start("plant", *args, "-p", "simulation.duration:=0.5", "-p", "simulation.control_period:=0.002",
+                        "-p", "wait_for_recorder:=true")
+    assert plant.wait(timeout=120) == 0, nodes.output("plant")
+    assert nodes.procs["recorder"].wait(timeout=20) == 0
+    assert set(_channels(log)) == set(remap.values())
+    times: dict[str, list[int]] = {}
+    for topic, time_ns, data in iter_raw(log):
+        times.setdefault(topic, []).append(time_ns)
+        if topic == remap[CLOCK]:
+            assert time_ns == cdr.decode_clock(data)
+        elif topic == remap[DAMPING_CMD]:
+            assert time_ns == round(DampingCommand.decode(data).t * 1e9)
+    assert sorted(times[remap[CLOCK]]) == [k * 2_000_000 for k in range(250)]
+    assert sorted(times[remap[BODY_ACCEL]]) == sorted(times[remap[CLOCK]])
+    info = json.loads(cdr.decode_string(next(d for t, _, d in iter_raw(log) if t == remap["/shems/run_info"])))
+    assert info["topics"] == remap
+
+
+def test_recorder_survives_bad_messages_and_refuses_another_run(nodes, probe, tmp_path):
+    """Volatile publishers (as ``ros2 topic pub``) are recorded; non-object status JSON, times that are no
+    time and a second run id do not stop the recorder, are counted by reason, and the file closes indexed."""
+    from std_msgs.msg import Float64MultiArray, String
+
+    log = tmp_path / "bad.mcap"
+    status = probe.create_publisher(String, STATUS, 10)  # volatile, reliable: the `ros2 topic pub` default
+    run_info = probe.create_publisher(String, "/shems/run_info", 10)
+    commands = probe.create_publisher(Float64MultiArray, DAMPING_CMD, 10)
+    recorder = nodes.start("recorder", "-p", f"output:={log}")
+    assert spin_until(probe, lambda: all(p.get_subscription_count() for p in (status, run_info, commands)), 60)
+
+    def string(text):
+        return cdr.encode_string(text)
+
+    sent = [(status, string(json.dumps({"state": "running", "run_id": "A", "step": 0, "counters": {}}))),
+            (status, string("[1]")), (status, string("null")), (status, string("{not json")),
+            (run_info, string(json.dumps({"run_id": "B", "parameters": {}}))),  # another run
+            (commands, DampingCommand(5, 0.005, np.full(4, 10.0)).encode()),
+            (commands, DampingCommand.codec.encode(np.array([2e13, 2e13, 1.0, 1.0, 1.0, 1.0]))),  # t is no time
+            (commands, DampingCommand.codec.encode(np.array([1.0, np.nan, 1.0, 1.0, 1.0, 1.0]))),
+            (commands, string("not an array"))]
+    for publisher, data in sent:
+        publisher.publish(data)
+        spin_until(probe, lambda: False, 0.02)
+    spin_until(probe, lambda: False, 0.5)
+    status.publish(string(json.dumps({"state": "finished", "run_id": "A", "step": 9, "counters": {}})))
+    assert recorder.wait(timeout=20) == 0, nodes.output("recorder")
+    with open(log, "rb") as f:
+        reader = make_reader(f)
+        account = json.loads(reader.get_summary() and next(
+            m.metadata["json"] for m in reader.iter_metadata() if m.name == "shems_recorder"))
+    assert account["written"] == len(sent) - 1 + 1  # all but the other run's, plus the final status
+    assert account["run_id"] == "A" and list(account["dropped"].values()) == [1]
+    assert "another run (run id B" in next(iter(account["dropped"]))
+    untimed = account["recorded_at_latest_time"]
+    assert sum(v for k, v in untimed.items() if k.startswith("/shems/status")) == 3
+    assert sum(v for k, v in untimed.items() if k.startswith(DAMPING_CMD)) == 3
+    content = read_log(log)
+    assert content.complete and content.counts[DAMPING_CMD] == 4 and content.statuses[-1]["state"] == "finished"
+    # the valid command, and the one whose step (2e13, > 2^64 ns at 1 ms) once crashed the recorder, at the
+    # latest time; the NaN, the non-array and the broken JSON are recorded too, and read_log names them
+    assert [s.step for s in content.samples[DAMPING_CMD]] == [5, 2 * 10**13]
+    assert sum("undecodable" in w for w in content.warnings) == 3  # NaN, not an array, status "{not json"
+    assert "dropped 1" in nodes.output("recorder")
+
+
+def test_type_hashes_and_qos_metadata_as_rosbag2_writes_them(probe):
+    from std_msgs.msg import Float64MultiArray, String
+    from rosgraph_msgs.msg import Clock
+
+    for cls, type_name in ((Float64MultiArray, "std_msgs/msg/Float64MultiArray"), (String, "std_msgs/msg/String"),
+                           (Clock, "rosgraph_msgs/msg/Clock")):
+        topic = "/hash_" + cls.__name__.lower()
+        probe.create_publisher(cls, topic, 1)
+        (info,) = probe.get_publishers_info_by_topic(topic)
+        assert info.topic_type == type_name and str(info.topic_type_hash) == TYPE_HASHES[type_name]
+    (profile,) = yaml.safe_load(rosbag2_qos_yaml(TOPICS[STATUS][1]))
+    assert profile["history"] == "keep_last" and profile["reliability"] == "reliable"
+    assert profile["durability"] == "transient_local" and profile["liveliness"] == "automatic"
+    assert profile["deadline"] == {"sec": 9223372036, "nsec": 854775807}
