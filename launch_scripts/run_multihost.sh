@@ -197,20 +197,33 @@ at_ns, wall, switch, port = round(float(sys.argv[1]) * 1e9), float(sys.argv[2]),
 stop = init(None)
 node = rclpy.create_node("shems_link_cut")
 seen = []
+
+
+def on_clock(data: bytes) -> None:
+    t_ns = cdr.decode_clock(data)
+    if t_ns >= at_ns and not seen:  # cut at once: the plant runs thousands of steps per second
+        subprocess.run(["ip", "-n", switch, "link", "set", port, "down"], check=True)
+        seen.append(t_ns)
+
+
 # best effort: the plant's reliable writer never waits for this reader
-node.create_subscription(Clock, "/clock", lambda d: seen.append(cdr.decode_clock(d)) if cdr.decode_clock(d) >= at_ns else None,
-                         QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT), raw=True)
+node.create_subscription(Clock, "/clock", on_clock, QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT), raw=True)
+print("watching /clock", flush=True)  # (the harness starts the plant after this line)
 while not seen and not stop:
     rclpy.spin_once(node, timeout_sec=0.1)
-node.destroy_node()
-rclpy.try_shutdown()
 if seen:
-    subprocess.run(["ip", "-n", switch, "link", "set", port, "down"], check=True)
     print(f"link of {port} down at simulation time {seen[0] / 1e9:.3f} s for {wall} s of wall time", flush=True)
-    time.sleep(wall)
+    end = time.monotonic() + wall
+    while time.monotonic() < end and not stop:  # (a Ctrl-C of the harness ends the cut early)
+        time.sleep(0.05)
     subprocess.run(["ip", "-n", switch, "link", "set", port, "up"], check=True)
     print(f"link of {port} up again", flush=True)
+node.destroy_node()
+rclpy.try_shutdown()
 EOF
+  # start the plant once the watcher is up, so that it is discovered with the nodes, not after the cut time
+  for _ in $(seq 300); do grep -q "^watching" "$out/cut.log" 2>/dev/null && break; sleep 0.1; done
+  grep -q "^watching" "$out/cut.log" || die "the link-cut watcher did not start: $(cat "$out/cut.log")"
 fi
 echo "$me: hosts plant ${addr[plant]}, controller ${addr[controller]}, recorder ${addr[recorder]} ($discovery discovery," \
      "domain $ROS_DOMAIN_ID${delay:+, delay $delay}${jitter:+ jitter $jitter}${loss:+, loss $loss}${cut:+, cut $cut})"
@@ -225,7 +238,7 @@ wait "$plant" || status=$?   # (a background wait, so that Ctrl-C reaches the tr
 for _ in $(seq 100); do kill -0 "$recorder" 2>/dev/null || break; sleep 0.1; done
 cleanup
 trap - INT TERM
-[ ! -s "$out/cut.log" ] || sed "s/^/$me: cut: /" "$out/cut.log"
+[ ! -s "$out/cut.log" ] || grep -v "^watching" "$out/cut.log" | sed "s/^/$me: cut: /"
 grep -E "finished:|fail-safe|commands back|rejected|error" "$out/plant.log" | sed "s/^/$me: plant: /" || true
 [ "$status" -eq 0 ] || { echo "$me: plant exited with $status (its output: $out/plant.log)" >&2; exit "$status"; }
 python3 - "$log" <<'EOF'
