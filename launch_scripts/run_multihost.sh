@@ -179,12 +179,13 @@ mkdir -p "$out"
 log="$out/${law}_${mode}.mcap"
 extra=()
 [ -n "$params" ] && extra=(--params-file "$params")
-on() { local h="$1"; shift; ip netns exec "${ns[$h]}" "$@"; }   # exec: the pid is the node's own
-on recorder shems-recorder --ros-args -p output:="$log" >"$out/recorder.log" 2>&1 & pids+=($!)
+# `ip netns exec` execs the command, so $! is the node's own pid and the signals of cleanup reach it
+# (not through a shell function: a backgrounded function is a subshell that would not pass them on)
+ip netns exec "${ns[recorder]}" shems-recorder --ros-args -p output:="$log" >"$out/recorder.log" 2>&1 & pids+=($!)
 recorder=$!
-on controller shems-controller --ros-args -p law:="$law" >"$out/controller.log" 2>&1 & pids+=($!)
+ip netns exec "${ns[controller]}" shems-controller --ros-args -p law:="$law" >"$out/controller.log" 2>&1 & pids+=($!)
 if [ -n "$cut" ]; then
-  on plant python3 - "$cut_at" "$cut_for" "$sw" plant <<'EOF' >"$out/cut.log" 2>&1 & pids+=($!)
+  ip netns exec "${ns[plant]}" python3 - "$cut_at" "$cut_for" "$sw" plant <<'EOF' >"$out/cut.log" 2>&1 & pids+=($!)
 """Wait until /clock shows a simulation time >= T s, then take the switch port down for D s of wall time."""
 import subprocess, sys, time
 import rclpy
@@ -228,7 +229,7 @@ fi
 echo "$me: hosts plant ${addr[plant]}, controller ${addr[controller]}, recorder ${addr[recorder]} ($discovery discovery," \
      "domain $ROS_DOMAIN_ID${delay:+, delay $delay}${jitter:+ jitter $jitter}${loss:+, loss $loss}${cut:+, cut $cut})"
 echo "$me: plant in $mode mode, law $law, $duration s -> $log"
-on plant shems-plant --ros-args -p wait_for_recorder:=true -p mode:="$mode" -p simulation.duration:="$duration" \
+ip netns exec "${ns[plant]}" shems-plant --ros-args -p wait_for_recorder:=true -p mode:="$mode" -p simulation.duration:="$duration" \
   "${extra[@]}" >"$out/plant.log" 2>&1 &
 plant=$!
 pids+=("$plant")
