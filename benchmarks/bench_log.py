@@ -17,7 +17,7 @@ from pathlib import Path
 from mcap.writer import CompressionType, Writer
 
 from shems_controller.laws import make_law
-from shems_msgs_py.contract import MESSAGE_DEFINITIONS, TOPICS, rosbag2_qos_yaml
+from shems_msgs_py.contract import MESSAGE_DEFINITIONS, TOPICS, channel_metadata
 from shems_msgs_py.log import LogWriter, iter_raw
 from shems_plant.params import defaults
 from shems_sim.runner import simulate
@@ -50,7 +50,7 @@ def write_mcap(path: Path, messages: list[tuple[str, int, bytes]]) -> float:
                     type_name, "ros2msg", MESSAGE_DEFINITIONS[type_name].encode()
                 )
             channels[topic] = writer.register_channel(
-                topic, "cdr", schemas[type_name], {"offered_qos_profiles": rosbag2_qos_yaml(qos)}
+                topic, "cdr", schemas[type_name], channel_metadata(type_name, qos)
             )
             sequence[topic] = 0
         for topic, time_ns, data in messages:

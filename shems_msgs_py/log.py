@@ -17,11 +17,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
-from mcap.exceptions import McapError
-from mcap.reader import NonSeekingReader
+import zstandard
 
 from . import cdr
-from .contract import MESSAGE_DEFINITIONS, RUN_INFO, STATUS, TOPICS, Qos, rosbag2_qos_yaml
+from .contract import MESSAGE_DEFINITIONS, RUN_INFO, STATUS, TOPICS, Qos, channel_metadata, contract_topic
+from .mcap_scan import CHANNEL, CHUNK, DATA_END, FOOTER, HEADER, MAGIC, MESSAGE, SCHEMA, Note, scan
 from .run_info import encode_json
 from .samples import BodyAccel, DampingCommand, ExcitationSample, MountState, SampleError
 
@@ -45,7 +45,7 @@ class LogWriter:
 
     The records are the ones the ``mcap`` library's writer produces for the same calls (same chunking,
     message indexes, chunk indexes, statistics, summary and summary offsets, zstd level 3, chunk and
-    data-section CRCs), at about a tenth of its cost per message: a message is one struct pack and two
+    data-section CRCs), at about a quarter of its CPU time per message: a message is one struct pack and two
     appends to the open chunk. The schemas and channels open the first chunk and are repeated in the
     summary.
 
@@ -54,13 +54,12 @@ class LogWriter:
         chunk_size: uncompressed bytes after which a chunk is closed. Each chunk reaches the operating
             system as soon as it is closed (the file is unbuffered), so a killed writer loses at most the
             open chunk.
-        topics: the channels to register, topic -> (ROS type name, QoS); None: the contract's ``TOPICS``.
+        topics: topic name -> (ROS type name, QoS) of the channels; the contract's names if None (the
+            recorder passes the names the topics resolved to in its namespace, remappings included).
     """
 
     def __init__(self, path: str | Path, chunk_size: int = 256 * 1024,
                  topics: Mapping[str, tuple[str, Qos]] | None = None) -> None:
-        import zstandard  # only a writer needs it
-
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.count = 0  #: messages written
@@ -74,12 +73,12 @@ class LogWriter:
             if type_name not in schema_ids:
                 schema_ids[type_name] = len(schema_ids) + 1
                 definition = MESSAGE_DEFINITIONS[type_name].encode()
-                self._schemas.append(_record(_SCHEMA, _U16.pack(schema_ids[type_name]), _string(type_name),
+                self._schemas.append(_record(SCHEMA, _U16.pack(schema_ids[type_name]), _string(type_name),
                                              _string("ros2msg"), _U32.pack(len(definition)), definition))
                 registrations.append(self._schemas[-1])
             channel = _Channel(len(self._channels) + 1, _record(
-                _CHANNEL, struct.pack("<HH", len(self._channels) + 1, schema_ids[type_name]), _string(topic),
-                _string("cdr"), _string_map({"offered_qos_profiles": rosbag2_qos_yaml(qos)})))
+                CHANNEL, struct.pack("<HH", len(self._channels) + 1, schema_ids[type_name]), _string(topic),
+                _string("cdr"), _string_map(channel_metadata(type_name, qos))))
             self._channels[topic] = channel
             registrations.append(channel.record)
         self._chunk = bytearray(b"".join(registrations))
@@ -92,7 +91,7 @@ class LogWriter:
         self._crc = 0  # CRC-32 of the file so far (magic included, as the mcap readers check it)
         self._file: IO[bytes] = open(self.path, "wb", buffering=0)
         self._closed = False
-        self._emit(_MAGIC + _record(_HEADER, _string("ros2"), _string("shems")))
+        self._emit(MAGIC + _record(HEADER, _string("ros2"), _string("shems")))
 
     def write(self, topic: str, time_ns: int, data: bytes) -> None:
         """Append the CDR bytes of one message of ``topic`` at simulation time ``time_ns``."""
@@ -102,7 +101,7 @@ class LogWriter:
             raise LogError(f"{self.path}: no channel for topic {topic!r}") from None
         chunk = self._chunk
         channel.index += (time_ns, len(chunk))
-        chunk += _MESSAGE.pack(_MESSAGE_OPCODE, 22 + len(data), channel.id, channel.sequence, time_ns, time_ns)
+        chunk += _MESSAGE.pack(MESSAGE, 22 + len(data), channel.id, channel.sequence, time_ns, time_ns)
         chunk += data
         channel.sequence += 1
         self.count += 1
@@ -114,17 +113,21 @@ class LogWriter:
         self.write(RUN_INFO, time_ns, encode_json(info))
         self.add_run_info_metadata(json.dumps(info, sort_keys=True))
 
-    def write_raw_run_info(self, time_ns: int, data: bytes) -> None:
+    def write_raw_run_info(self, time_ns: int, data: bytes, topic: str = RUN_INFO) -> None:
         """Store an already encoded run_info message (the recorder's path) and its metadata record."""
-        self.write(RUN_INFO, time_ns, data)
+        self.write(topic, time_ns, data)
         self.add_run_info_metadata(cdr.decode_string(data))
 
     def add_run_info_metadata(self, text: str) -> None:
-        """The run information as the MCAP metadata record ``shems_run_info`` (key ``json``), written
-        at once (before the open chunk, as the mcap writer does)."""
-        record = _record(_METADATA, _string(RUN_INFO_METADATA), _string_map({"json": text}))
+        """The run information as the MCAP metadata record ``shems_run_info`` (key ``json``)."""
+        self.add_metadata(RUN_INFO_METADATA, {"json": text})
+
+    def add_metadata(self, name: str, data: Mapping[str, str]) -> None:
+        """An MCAP metadata record ``name`` holding the string map ``data``, written at once (before the
+        open chunk, as the mcap writer does)."""
+        record = _record(_METADATA, _string(name), _string_map(data))
         self._metadata_indexes.append(_record(_METADATA_INDEX, struct.pack("<QQ", self._offset, len(record)),
-                                              _string(RUN_INFO_METADATA)))
+                                              _string(name)))
         self._emit(record)
 
     def close(self) -> None:
@@ -134,12 +137,12 @@ class LogWriter:
         self._closed = True
         try:
             self._close_chunk()
-            self._emit(_record(_DATA_END, _U32.pack(self._crc)))
+            self._emit(_record(DATA_END, _U32.pack(self._crc)))
             counts = b"".join(struct.pack("<HQ", cid, n) for cid, n in self._message_counts.items())
             statistics = _record(_STATISTICS, struct.pack(
                 "<QHIIIIQQI", self.count, len(self._schemas), len(self._channels), 0, len(self._metadata_indexes),
                 len(self._chunk_indexes), self._start_time or 0, self._end_time, len(counts)), counts)
-            groups = [(_SCHEMA, self._schemas), (_CHANNEL, [c.record for c in self._channels.values()]),
+            groups = [(SCHEMA, self._schemas), (CHANNEL, [c.record for c in self._channels.values()]),
                       (_STATISTICS, [statistics]), (_CHUNK_INDEX, self._chunk_indexes), (_ATTACHMENT_INDEX, []),
                       (_METADATA_INDEX, self._metadata_indexes)]
             summary: list[bytes] = []
@@ -149,9 +152,9 @@ class LogWriter:
                 summary.append(b"".join(records))
                 offsets.append(_record(_SUMMARY_OFFSET, struct.pack("<BQQ", opcode, position, len(summary[-1]))))
                 position += len(summary[-1])
-            footer = _RECORD.pack(_FOOTER, 20) + struct.pack("<QQ", summary_start, position)
+            footer = _RECORD.pack(FOOTER, 20) + struct.pack("<QQ", summary_start, position)
             summary_crc = zlib.crc32(footer, zlib.crc32(b"".join(summary + offsets)))
-            self._emit(b"".join(summary + offsets) + footer + _U32.pack(summary_crc) + _MAGIC)
+            self._emit(b"".join(summary + offsets) + footer + _U32.pack(summary_crc) + MAGIC)
         finally:
             self._file.close()
 
@@ -165,7 +168,7 @@ class LogWriter:
         start = min(min(c.index[0::2]) for c in used)
         end = max(0, max(max(c.index[0::2]) for c in used))
         compressed = self._compress(chunk)
-        record = _record(_CHUNK, struct.pack("<QQQI", start, end, len(chunk), zlib.crc32(chunk)), _string("zstd"),
+        record = _record(CHUNK, struct.pack("<QQQI", start, end, len(chunk), zlib.crc32(chunk)), _string("zstd"),
                          _U64.pack(len(compressed)), compressed)
         indexes: list[bytes] = []
         position = self._offset + len(record)
@@ -215,11 +218,9 @@ class _Channel:
 
 
 # MCAP records (https://mcap.dev/spec): opcode u8, content length u64, fields little endian; strings and
-# maps prefixed by their byte length u32.
-_MAGIC = b"\x89MCAP0\r\n"
-(_HEADER, _FOOTER, _SCHEMA, _CHANNEL, _MESSAGE_OPCODE, _CHUNK, _MESSAGE_INDEX, _CHUNK_INDEX, _ATTACHMENT_INDEX,
- _STATISTICS, _METADATA, _METADATA_INDEX, _SUMMARY_OFFSET, _DATA_END) = (
-    0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x07, 0x08, 0x0A, 0x0B, 0x0C, 0x0D, 0x0E, 0x0F)
+# maps prefixed by their byte length u32. The opcodes the reader needs too come from mcap_scan.
+_MESSAGE_INDEX, _CHUNK_INDEX, _ATTACHMENT_INDEX, _STATISTICS, _METADATA, _METADATA_INDEX, _SUMMARY_OFFSET = (
+    0x07, 0x08, 0x0A, 0x0B, 0x0C, 0x0D, 0x0E)
 _RECORD = struct.Struct("<BQ")
 _MESSAGE = struct.Struct("<BQHIQQ")  # record head, channel_id, sequence, log_time, publish_time
 _U16, _U32, _U64 = struct.Struct("<H"), struct.Struct("<I"), struct.Struct("<Q")
@@ -246,11 +247,14 @@ class LogContent:
 
     Attributes:
         samples: topic -> list of typed samples in file order (the four array topics).
-        run_info: the run information of the run_info channel, or None.
-        statuses: the status messages, decoded JSON, in order.
-        counts: topic -> number of messages.
-        warnings: problems met while reading (truncation, undecodable messages).
-        complete: False when the file ended early or was corrupt.
+        run_info: the run information of the run_info channel (a JSON object; sections that are not
+            objects are dropped with a warning), or None.
+        statuses: the status messages that are JSON objects, in order.
+        counts: topic -> number of messages read (decodable or not).
+        warnings: every problem met while reading, each naming its layer (compression, CRC, record,
+            schema, CDR, JSON, sample) and where.
+        complete: False when messages may be missing (a truncated file, a skipped chunk or record); an
+            undecodable message or a damaged record that holds no message (metadata, index) leaves it True.
     """
 
     samples: dict[str, list] = field(default_factory=dict)
@@ -261,50 +265,102 @@ class LogContent:
     complete: bool = True
 
 
-def iter_raw(path: str | Path, problems: list[str] | None = None) -> Iterator[tuple[str, int, bytes]]:
+def iter_raw(path: str | Path, problems: list[Note] | None = None) -> Iterator[tuple[str, int, bytes]]:
     """Yield ``(topic, log_time_ns, data)`` of every message that can be read, in file order.
 
-    A truncated or corrupt file stops the iteration at the damage with a note appended to
-    ``problems`` (everything before it is yielded); a file that is not MCAP at all raises LogError.
+    Damage is stepped over where the format allows (see :mod:`shems_msgs_py.mcap_scan`): a chunk that
+    fails to decompress or its CRC is skipped, the reading goes on with the next intact record, and each
+    problem is appended to ``problems`` as a :class:`Note` (warned if ``problems`` is None). A file that is
+    not MCAP at all raises LogError.
     """
     path = Path(path)
     try:
-        stream = open(path, "rb")
+        data = path.read_bytes()
     except OSError as exc:
         raise LogError(f"{path}: cannot open ({exc.strerror})") from None
-    with stream:
-        if stream.read(8) != b"\x89MCAP0\r\n":
-            raise LogError(f"{path}: not an MCAP file (bad magic)")
-        stream.seek(0)
-        reader = NonSeekingReader(stream, validate_crcs=True)
-        try:
-            for _schema, channel, message in reader.iter_messages(log_time_order=False):
-                yield channel.topic, message.log_time, message.data
-        except (McapError, EOFError, ValueError, KeyError, OSError, struct.error) as exc:
-            note = f"{path}: log is truncated or corrupt after the readable part ({type(exc).__name__}: {exc})"
-            if problems is None:
-                warnings.warn(note, stacklevel=2)
-            else:
-                problems.append(note)
+    if not data.startswith(MAGIC):
+        raise LogError(f"{path}: not an MCAP file (bad magic)")
+    notes: list[Note] = [] if problems is None else problems
+    yield from scan(data, {topic: type_name for topic, (type_name, _qos) in TOPICS.items()}, notes)
+    if problems is None:
+        for note in notes:
+            warnings.warn(f"{path}: {note}", stacklevel=2)
 
 
 def read_log(path: str | Path, sample_topics: Iterable[str] | None = None) -> LogContent:
-    """Read a log (see :class:`LogContent`); decode only ``sample_topics`` of the array topics (all if None)."""
+    """Read a log (see :class:`LogContent`); decode only ``sample_topics`` of the array topics (all if None).
+
+    Raises:
+        LogError: the file cannot be opened or is not MCAP.
+    """
     content = LogContent(samples={topic: [] for topic in SAMPLE_TYPES})
     wanted = set(SAMPLE_TYPES if sample_topics is None else sample_topics)
-    damage: list[str] = []
-    problems: list[str] = []
-    for topic, _time, data in iter_raw(path, damage):
+    notes: list[Note] = []
+    bad: dict[tuple[str, str], list[str]] = {}  # (topic, layer) -> reasons, reported once per pair
+    for name, time_ns, data in iter_raw(path, notes):
+        topic = contract_topic(name) or name  # a namespaced log (/car1/shems/...) reads as the contract's topics
         content.counts[topic] = content.counts.get(topic, 0) + 1
         try:
             if topic in wanted:
                 content.samples[topic].append(SAMPLE_TYPES[topic].decode(data))
             elif topic == RUN_INFO and content.run_info is None:
-                content.run_info = json.loads(cdr.decode_string(data))
+                content.run_info = _run_info(_json_object(data, "run_info"), notes)
             elif topic == STATUS:
-                content.statuses.append(json.loads(cdr.decode_string(data)))
-        except (SampleError, cdr.CdrError, ValueError) as exc:
-            problems.append(f"{topic}: undecodable message skipped ({exc})")
-    content.warnings = damage + problems
-    content.complete = not damage
+                content.statuses.append(_json_object(data, "status"))
+        except _Undecodable as exc:
+            bad.setdefault((topic, exc.layer), []).append(f"{exc} at {time_ns / 1e9:.3f} s")
+        except SampleError as exc:
+            layer = "CDR" if str(exc).startswith("malformed") else "sample"
+            bad.setdefault((topic, layer), []).append(f"{exc} at {time_ns / 1e9:.3f} s")
+    for (topic, layer), reasons in bad.items():
+        more = f" (and {len(reasons) - 1} more)" if len(reasons) > 1 else ""
+        notes.append(Note(layer, f"{topic}: {len(reasons)} undecodable messages skipped; first: {reasons[0]}{more}",
+                          lost=False))
+    content.warnings = [str(n) for n in notes]
+    content.complete = not any(n.lost for n in notes)
     return content
+
+
+class _Undecodable(ValueError):
+    def __init__(self, layer: str, text: str) -> None:
+        super().__init__(text)
+        self.layer = layer
+
+
+def _json_object(data: bytes, what: str) -> dict[str, Any]:
+    """The JSON object in a std_msgs/String message; _Undecodable naming the layer otherwise."""
+    try:
+        text = cdr.decode_string(data)
+    except (cdr.CdrError, UnicodeDecodeError) as exc:
+        raise _Undecodable("CDR", f"{what}: malformed string ({exc})") from None
+    try:
+        obj = json.loads(text)
+    except (ValueError, RecursionError) as exc:
+        raise _Undecodable("JSON", f"{what}: not JSON ({exc})") from None
+    if not isinstance(obj, dict):
+        raise _Undecodable("JSON", f"{what}: a JSON {type(obj).__name__}, expected an object")
+    return obj
+
+
+#: Parts of the run information that are JSON objects when present: (path, key).
+_RUN_INFO_OBJECTS = ((), "parameters"), ((), "law"), (("law",), "settings")
+
+
+def _run_info(info: dict[str, Any], notes: list[Note]) -> dict[str, Any]:
+    """The run information with every part that should be an object but is not dropped (noted), as are
+    the sections of ``parameters`` that are not objects, so readers can rely on the structure."""
+    for parents, key in _RUN_INFO_OBJECTS:
+        holder = info
+        for parent in parents:
+            holder = holder.get(parent, {})
+        if key in holder and not isinstance(holder[key], dict):
+            name = ".".join((*parents, key))
+            notes.append(Note("JSON", f"run_info: {name} is a {type(holder[key]).__name__}, expected an object: "
+                                      "ignored", lost=False))
+            del holder[key]
+    for section, value in list(info.get("parameters", {}).items()):
+        if not isinstance(value, dict):
+            notes.append(Note("JSON", f"run_info: parameters.{section} is a {type(value).__name__}, expected an "
+                                      "object: ignored", lost=False))
+            del info["parameters"][section]
+    return info

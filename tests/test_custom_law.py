@@ -13,8 +13,7 @@ import pytest
 from shems_controller import laws
 from shems_msgs_py.contract import BODY_ACCEL, DAMPING_CMD, MOUNT_STATE
 from shems_msgs_py.log import read_log
-
-from .test_distributed import BIN, nodes, ros_env  # noqa: F401  (the fixtures that start and end real nodes)
+from tests.ros_fixtures import BIN, nodes, ros_env  # noqa: F401  (the fixtures that start and end real nodes)
 
 PACKAGE = Path(__file__).resolve().parents[1] / "examples" / "custom_law"
 C_GROUND = 1500.0  # N s/m
@@ -108,7 +107,7 @@ def test_batch_commands_are_the_formula_on_the_logged_state(batch):
     assert 0.2 < np.mean(got == 0.0) < 0.8 and np.mean((got > 0.0) & (got < 2000.0)) > 0.1
 
 
-def test_distributed_equals_batch(batch, nodes, tmp_path):  # noqa: F811
+def test_distributed_equals_batch(batch, nodes, tmp_path):
     _summary, reference = batch
     log = tmp_path / "dist.mcap"
     nodes.start("recorder", "-p", f"output:={log}")

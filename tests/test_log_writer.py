@@ -20,7 +20,7 @@ from shems_msgs_py.contract import (
     MESSAGE_DEFINITIONS,
     STRING,
     TOPICS,
-    rosbag2_qos_yaml,
+    channel_metadata,
 )
 from shems_msgs_py.log import RUN_INFO_METADATA, LogError, LogWriter, iter_raw
 
@@ -44,7 +44,7 @@ def mcap_library_file(path: Path, topics, calls, chunk_size: int) -> bytes:
                     type_name, "ros2msg", MESSAGE_DEFINITIONS[type_name].encode()
                 )
             channels[topic] = writer.register_channel(
-                topic, "cdr", schemas[type_name], {"offered_qos_profiles": rosbag2_qos_yaml(qos)}
+                topic, "cdr", schemas[type_name], channel_metadata(type_name, qos)
             )
             sequence[topic] = 0
         for call in calls:
@@ -100,7 +100,7 @@ def test_records_and_index_as_the_mcap_readers_see_them(tmp_path):
         for k in range(2000)
         for topic in ("/shems/body_accel", "/shems/damping_cmd")
     ]
-    calls.insert(3, ("metadata", '{"seed": 1}'))
+    calls.insert(0, ("metadata", '{"seed": 1}'))  # before the first message: before the first chunk
     ours = shems_file(tmp_path / "a.mcap", None, calls, 4096)
     assert ours == mcap_library_file(tmp_path / "b.mcap", TOPICS, calls, 4096)
     with open(tmp_path / "a.mcap", "rb") as stream:  # chunks opened, chunk and data-section CRCs checked
@@ -111,7 +111,8 @@ def test_records_and_index_as_the_mcap_readers_see_them(tmp_path):
     assert kinds[:3] == ["Header", "Metadata", "Chunk"] and kinds[-2:] == ["SummaryOffset", "Footer"]
     # schemas as first needed, in TOPICS order: Clock, Float64MultiArray (4 channels), String (2 channels)
     assert inside[2:12] == ["Schema", "Channel", "Schema"] + ["Channel"] * 4 + ["Schema", "Channel", "Channel"]
-    assert inside.count("Message") == 4000 and inside.count("MessageIndex") == 2 * kinds.count("Chunk")
+    pairs = sum(len(r.message_index_offsets) for r in records if type(r).__name__ == "ChunkIndex")
+    assert inside.count("Message") == 4000 and inside.count("MessageIndex") == pairs  # one per channel and chunk
     assert kinds.count("Chunk") > 10 and kinds.count("Chunk") == kinds.count("ChunkIndex")
     statistics = next(r for r in records if type(r).__name__ == "Statistics")
     assert statistics.message_count == 4000 and statistics.chunk_count == kinds.count("Chunk")
@@ -120,7 +121,7 @@ def test_records_and_index_as_the_mcap_readers_see_them(tmp_path):
         reader = SeekingReader(stream, validate_crcs=True)  # reads through the summary, chunk and message indexes
         indexed = [(c.topic, m.log_time, m.data, m.sequence) for _s, c, m in reader.iter_messages(log_time_order=False)]
         window = [m.log_time for _s, _c, m in reader.iter_messages(starting_at=500_000, ending_before=501_000)]
-    written = [(topic, t, data) for _kind, topic, t, data in calls[:3] + calls[4:]]
+    written = [(topic, t, data) for kind, topic, t, data in (c for c in calls if c[0] == "message")]
     assert [row[:3] for row in indexed] == written
     assert [row[3] for row in indexed if row[0] == "/shems/damping_cmd"] == list(range(2000))
     assert window == [500_000, 500_000]
@@ -145,9 +146,9 @@ def test_killed_writer_loses_at_most_the_open_chunk(tmp_path):
     path = tmp_path / "killed.mcap"
     done = subprocess.run([sys.executable, "-c", KILLED, str(path)], timeout=60)
     assert done.returncode == -signal.SIGKILL
-    problems: list[str] = []
+    problems: list = []
     read = list(iter_raw(path, problems))
-    assert problems and "truncated" in problems[0]
+    assert problems and all(note.lost for note in problems) and "truncated" in str(problems[-1])
     per_chunk = 2000 // (31 + 100) + 1  # messages in one chunk: 31 bytes of record head + 100 of data
     assert 1000 - per_chunk <= len(read) < 1000
     assert [data for _t, _time, data in read] == [k.to_bytes(4, "little") * 25 for k in range(len(read))]
