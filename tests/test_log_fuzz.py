@@ -88,17 +88,17 @@ def test_corrupt_length_resumes_at_the_next_chunk(log, tmp_path):
     assert _steps(broken)[-1] == _steps(path)[-1]
 
 
-@pytest.mark.parametrize("where,warned", [(-20, False), (1, True)])
-def test_flip_in_the_unused_metadata_record_keeps_the_whole_log(log, tmp_path, where, warned):
-    """A flip in the metadata record's JSON (-20 from its end: nothing reads it, and the writer stores no
-    data-section CRC, so nothing can tell) or in its length field (named, reading goes on at the next chunk)."""
+@pytest.mark.parametrize("where,layers", [(-20, {"CRC"}), (1, {"record", "CRC"})])
+def test_flip_in_the_unused_metadata_record_keeps_the_whole_log(log, tmp_path, where, layers):
+    """A flip in the metadata record's JSON (-20 from its end: nothing reads it, the data-section CRC tells)
+    or in its length field (named, reading goes on at the next chunk); no message is lost either way."""
     path, data, _, (offset, length) = log
     bad = bytearray(data)
     bad[offset + (length if where < 0 else 0) + where] ^= 0x40
     broken = tmp_path / "meta.mcap"
     broken.write_bytes(bad)
     content = read_log(broken, [BODY_ACCEL])
-    assert bool(content.warnings) == warned and all(w.startswith("record: byte") for w in content.warnings)
+    assert {w.split(":")[0] for w in content.warnings} == layers and content.complete == (where < 0)
     assert _steps(broken) == _steps(path)
     assert evaluate(broken).metrics["a_wb"].rms == evaluate(path).metrics["a_wb"].rms
 
