@@ -2,7 +2,10 @@
 
 The shipped defaults live in ``defaults.yaml`` beside this module, with the reason for every value.
 A user file overrides any subset of them; unknown keys, wrong types and physically invalid values
-are refused with a :class:`ParameterError` that names the field (``suspension.k_sf``).
+are refused with a :class:`ParameterError` that names the field (``suspension.k_sf``) or the file
+position (``p.yaml, line 3``). A file is checked at the edge before and while it is parsed
+(:func:`read_yaml`: size, UTF-8, nesting depth, alias expansion, duplicate keys), and a parameter set
+for physical plausibility (:mod:`shems_plant.plausibility`) before any matrix is built.
 """
 
 from __future__ import annotations
@@ -10,6 +13,8 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
+import re
+import reprlib
 from dataclasses import dataclass, fields
 from importlib import resources
 from pathlib import Path
@@ -25,6 +30,127 @@ ISO8608_CLASS_GD: dict[str, float] = {
 
 class ParameterError(ValueError):
     """An invalid parameter set; the message names the offending field."""
+
+
+#: Largest parameter file read, bytes. The shipped defaults are 4 kB and a complete parameter set with
+#: comments stays below 20 kB; 1 MiB is 50x that and bounds the parser's time and memory before it starts.
+MAX_FILE_BYTES = 1024**2
+#: Deepest nesting of a document (collections inside collections). The schema has three levels (group,
+#: field, list); 32 is far above it and far below the recursion limit that PyYAML's recursive composer
+#: hits otherwise (a RecursionError at ~1000 levels of ``[[[...]]]``).
+MAX_DEPTH = 32
+#: Most nodes of a document with every alias expanded. The defaults have ~90 nodes; 10000 admits any
+#: real file and refuses "billion laughs" documents (a few hundred bytes whose aliases expand to 1e9
+#: nodes), which would otherwise exhaust memory in any consumer that walks the data.
+MAX_NODES = 10_000
+#: Largest integer value: a ROS 2 integer parameter is int64, so every parameter set also loads into
+#: the plant node (and the seed into ``numpy.random.default_rng``, which refuses negatives).
+INT_MAX = 2**63 - 1
+
+_show = reprlib.Repr()
+_show.maxstring = _show.maxother = 60  # values quoted in messages: bounded, however large the input
+
+
+class _DocumentError(Exception):
+    """A parameter document refused while it is composed; ``mark`` is its position."""
+
+    def __init__(self, message: str, mark: yaml.Mark) -> None:
+        super().__init__(message)
+        self.mark = mark
+
+
+class _CheckedLoader(yaml.SafeLoader):
+    """SafeLoader that bounds nesting (:data:`MAX_DEPTH`) and alias expansion (:data:`MAX_NODES`) while
+    composing, and refuses duplicate mapping keys naming the key and both lines (PyYAML keeps the last)."""
+
+    def __init__(self, stream: str) -> None:
+        super().__init__(stream)
+        self._depth = 0
+        self._nodes = 0
+        self._expanded: dict[str, int] = {}  # anchor -> expanded node count of its (complete) node
+
+    def _count(self, nodes: int, mark: yaml.Mark) -> None:
+        self._nodes += nodes
+        if self._nodes > MAX_NODES:
+            raise _DocumentError(f"more than {MAX_NODES} values with aliases expanded (an alias bomb?)", mark)
+
+    def compose_node(self, parent: yaml.Node | None, index: Any) -> yaml.Node:
+        event = self.peek_event()
+        if isinstance(event, yaml.AliasEvent):
+            if event.anchor in self.anchors and event.anchor not in self._expanded:
+                raise _DocumentError(f"alias *{event.anchor} refers to a collection that contains it", event.start_mark)
+            self._count(self._expanded.get(event.anchor, 0), event.start_mark)
+            return super().compose_node(parent, index)
+        self._depth += 1
+        if self._depth > MAX_DEPTH:
+            raise _DocumentError(f"nested deeper than {MAX_DEPTH} levels", event.start_mark)
+        before = self._nodes
+        self._count(1, event.start_mark)
+        node = super().compose_node(parent, index)
+        if event.anchor is not None:
+            self._expanded[event.anchor] = self._nodes - before
+        self._depth -= 1
+        return node
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
+        seen: dict[Any, int] = {}
+        for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":
+                continue
+            key = self.construct_object(key_node, deep=True)
+            try:
+                first = seen.setdefault(key, key_node.start_mark.line)
+            except TypeError:  # unhashable: the base class names it
+                continue
+            if first != key_node.start_mark.line:
+                raise _DocumentError(f"duplicate key {_show.repr(key)} (first at line {first + 1})",
+                                     key_node.start_mark)
+        return super().construct_mapping(node, deep=deep)
+
+
+# YAML 1.1 (PyYAML) reads 1e-3 and 1.0e300 as strings: its floats need a dot and a signed exponent. Every
+# other YAML and JSON tool, and YAML 1.2, reads them as numbers; so does this loader (dot optional, sign
+# optional once there is an exponent), so that ``z_scale: 1e-3`` is a number and not a type error.
+_CheckedLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float", re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"))
+
+
+def read_yaml(path: str | Path) -> Any:
+    """The YAML document of the file ``path``, checked at the edge; ParameterError naming file and position.
+
+    Refused: a file that cannot be read or exceeds :data:`MAX_FILE_BYTES` (checked before reading), text
+    that is not UTF-8, invalid YAML, nesting beyond :data:`MAX_DEPTH`, more than :data:`MAX_NODES`
+    values with aliases expanded, duplicate mapping keys, and tags outside YAML's safe schema.
+    """
+    try:
+        with open(path, "rb") as stream:
+            data = stream.read(MAX_FILE_BYTES + 1)
+    except OSError as exc:
+        raise ParameterError(f"{path}: cannot read parameter file ({exc.strerror or exc})") from None
+    if len(data) > MAX_FILE_BYTES:
+        raise ParameterError(f"{path}: larger than the limit of {MAX_FILE_BYTES} bytes for a parameter file")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ParameterError(f"{path}: not UTF-8 text (byte {data[exc.start]:#04x} at offset {exc.start}); "
+                             f"a parameter file is YAML") from None
+    loader = _CheckedLoader(text)
+    try:
+        return loader.get_single_data()
+    except _DocumentError as exc:
+        raise ParameterError(f"{path}, line {exc.mark.line + 1}, column {exc.mark.column + 1}: {exc}") from None
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        where = f", line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        raise ParameterError(f"{path}{where}: not valid YAML ({exc.context + ', ' if exc.context else ''}"
+                             f"{exc.problem})") from None
+    except yaml.YAMLError as exc:
+        raise ParameterError(f"{path}: not valid YAML ({exc})") from None
+    except ValueError as exc:  # an integer of more than 4300 digits (Python's int conversion limit)
+        raise ParameterError(f"{path}: not a usable YAML value ({exc})") from None
+    finally:
+        loader.dispose()
 
 
 @dataclass(frozen=True)
@@ -155,32 +281,25 @@ class VehicleParameters:
         return from_dict(_merge(self.to_dict(), groups))
 
 
-_POSITIVE = {
-    "body": ("m_b", "I_by", "I_bx"),
-    "geometry": ("a", "b", "B_f", "B_r"),
-    "unsprung": ("m_f", "m_r"),
-    "suspension": ("k_sf", "k_sr"),
-    "tyre": ("k_t",),
-    "engine": ("m_e", "I_ey", "I_ex"),
-    "mounts": ("k_en",),
-    "excitation": ("m_c", "r", "lam", "rpm"),
-    "road": ("n0", "w", "n_min", "n_max", "n_harmonics", "speed_kmh"),
-    "simulation": ("control_period", "step", "duration"),
-}
-_NON_NEGATIVE = {
-    "suspension": ("c_sf", "c_sr"),
-    "tyre": ("c_t",),
-    "mounts": ("c_en", "c_semi_min"),
-}
+def _key(key: Any) -> str:
+    """A mapping key as it appears in a field name (quoted and bounded unless a short string)."""
+    return key if isinstance(key, str) and len(key) <= 60 else _show.repr(key)
 
 
-def _merge(base: dict, override: Mapping[str, Any], path: str = "") -> dict:
-    """Deep-merge ``override`` into a copy of ``base``; keys unknown to ``base`` are refused."""
+def _merge(base: dict, override: Mapping[str, Any] | None, path: str = "") -> dict:
+    """Deep-merge ``override`` into a copy of ``base``; keys unknown to ``base`` are refused.
+
+    None (an empty YAML document or a group whose lines are all commented out) overrides nothing.
+    """
     out = copy.deepcopy(base)
+    if override is None:
+        return out
     if not isinstance(override, Mapping):
-        raise ParameterError(f"{path or 'parameters'}: expected a mapping, got {type(override).__name__}")
+        what = path or "parameters: the top level"
+        raise ParameterError(f"{what}: expected a mapping (of {', '.join(base)}), got {type(override).__name__} "
+                             f"{_show.repr(override)}")
     for key, value in override.items():
-        where = f"{path}.{key}" if path else str(key)
+        where = f"{path}.{_key(key)}" if path else _key(key)
         if key not in out:
             raise ParameterError(f"{where}: unknown parameter (known: {', '.join(sorted(out))})")
         if isinstance(out[key], dict):
@@ -194,27 +313,34 @@ def _convert(group: str, name: str, annotation: str, value: Any) -> Any:
     where = f"{group}.{name}"
     if annotation == "float":
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ParameterError(f"{where}: expected a number, got {value!r}")
-        value = float(value)
+            raise ParameterError(f"{where}: expected a number, got {_show.repr(value)}")
+        try:
+            value = float(value)
+        except OverflowError:  # an integer beyond float64
+            raise ParameterError(f"{where}: {_show.repr(value)} is beyond the float64 range") from None
         if not math.isfinite(value):
             raise ParameterError(f"{where}: must be finite, got {value!r}")
         return value
     if annotation == "int":
         if isinstance(value, bool) or not isinstance(value, int):
-            raise ParameterError(f"{where}: expected an integer, got {value!r}")
+            raise ParameterError(f"{where}: expected an integer, got {_show.repr(value)}")
+        if abs(value) > INT_MAX:
+            raise ParameterError(f"{where}: {_show.repr(value)} is beyond the int64 range of a ROS parameter")
         return value
     if annotation == "str":
         if not isinstance(value, str):
-            raise ParameterError(f"{where}: expected a string, got {value!r}")
+            raise ParameterError(f"{where}: expected a string, got {_show.repr(value)}")
         return value
     # tuple[float, ...]
     if not isinstance(value, (list, tuple)):
-        raise ParameterError(f"{where}: expected a list of numbers, got {value!r}")
+        raise ParameterError(f"{where}: expected a list of numbers, got {_show.repr(value)}")
     return tuple(_convert(group, f"{name}[{i}]", "float", v) for i, v in enumerate(value))
 
 
 def from_dict(data: Mapping[str, Any]) -> VehicleParameters:
     """Build and validate a complete parameter set from a nested mapping."""
+    if not isinstance(data, Mapping):
+        raise ParameterError(f"parameters: expected a mapping of groups, got {type(data).__name__}")
     groups = {}
     for group_field in fields(VehicleParameters):
         cls = group_field.type if isinstance(group_field.type, type) else globals()[group_field.type]
@@ -228,7 +354,7 @@ def from_dict(data: Mapping[str, Any]) -> VehicleParameters:
             values[f.name] = _convert(group_field.name, f.name, str(f.type), raw[f.name])
         unknown = set(raw) - {f.name for f in fields(cls)}
         if unknown:
-            raise ParameterError(f"{group_field.name}.{sorted(unknown)[0]}: unknown parameter")
+            raise ParameterError(f"{group_field.name}.{sorted(map(_key, unknown))[0]}: unknown parameter")
         groups[group_field.name] = cls(**values)
     params = VehicleParameters(**groups)
     validate(params)
@@ -236,15 +362,17 @@ def from_dict(data: Mapping[str, Any]) -> VehicleParameters:
 
 
 def validate(p: VehicleParameters) -> None:
-    """Raise :class:`ParameterError` naming the first physically invalid field."""
-    for group, names in _POSITIVE.items():
-        for name in names:
-            if getattr(getattr(p, group), name) <= 0:
-                raise ParameterError(f"{group}.{name}: must be > 0, got {getattr(getattr(p, group), name)!r}")
-    for group, names in _NON_NEGATIVE.items():
-        for name in names:
-            if getattr(getattr(p, group), name) < 0:
-                raise ParameterError(f"{group}.{name}: must be >= 0, got {getattr(getattr(p, group), name)!r}")
+    """Raise :class:`ParameterError` naming the first invalid field.
+
+    In this order, so that no check computes with a value an earlier one would refuse: the physical
+    envelope of every value, the structure (four mounts, road class and band, damping range, seed),
+    the step count and memory of the run, whole numbers of steps, then the dynamics (positive-definite
+    matrices, engine held by its mounts, excitation resolved by the step); see
+    :mod:`shems_plant.plausibility`.
+    """
+    from . import plausibility  # imports the model, which imports this module
+
+    plausibility.check_envelope(p)
     m = p.mounts
     if len(m.x) != 4 or len(m.y) != 4:
         raise ParameterError(f"mounts.x, mounts.y: exactly four mounts are modelled, got {len(m.x)} and {len(m.y)}")
@@ -253,10 +381,15 @@ def validate(p: VehicleParameters) -> None:
             f"mounts.c_semi_max: must be >= mounts.c_semi_min ({m.c_semi_min}), got {m.c_semi_max}"
         )
     if p.road.road_class not in ISO8608_CLASS_GD:
-        raise ParameterError(f"road.road_class: unknown ISO 8608 class {p.road.road_class!r} (A..H)")
+        raise ParameterError(f"road.road_class: unknown ISO 8608 class {_show.repr(p.road.road_class)} (A..H)")
     if p.road.n_max <= p.road.n_min:
         raise ParameterError(f"road.n_max: must be > road.n_min ({p.road.n_min}), got {p.road.n_max}")
+    if p.road.n_harmonics < 1:
+        raise ParameterError(f"road.n_harmonics: must be > 0, got {p.road.n_harmonics}")
     s = p.simulation
+    if s.seed < 0:
+        raise ParameterError(f"simulation.seed: must be >= 0 (numpy's default_rng), got {s.seed}")
+    plausibility.check_resources(p)
     ratio = s.control_period / s.step
     if abs(ratio - round(ratio)) > 1e-9 * ratio:
         raise ParameterError(
@@ -266,6 +399,7 @@ def validate(p: VehicleParameters) -> None:
         raise ParameterError(
             f"simulation.duration: {s.duration} s is not a whole number of control periods ({s.control_period} s)"
         )
+    plausibility.check_dynamics(p)
 
 
 def default_dict() -> dict[str, dict[str, Any]]:
@@ -279,23 +413,14 @@ def defaults() -> VehicleParameters:
     return from_dict(default_dict())
 
 
+def from_document(document: Any, overrides: Mapping[str, Any] | None = None) -> VehicleParameters:
+    """Defaults, overridden by a parsed document (any subset of the groups, None: none) and ``overrides``."""
+    return from_dict(_merge(_merge(default_dict(), document), overrides))
+
+
 def load(path: str | Path | None = None, overrides: Mapping[str, Any] | None = None) -> VehicleParameters:
     """Defaults, overridden by a YAML file (any subset of the groups) and then by ``overrides``."""
-    data = default_dict()
-    if path is not None:
-        try:
-            text = Path(path).read_text()
-        except OSError as exc:
-            raise ParameterError(f"{path}: cannot read parameter file ({exc.strerror})") from None
-        try:
-            user = yaml.safe_load(text)
-        except yaml.YAMLError as exc:
-            raise ParameterError(f"{path}: not valid YAML ({exc})") from None
-        if user is not None:
-            data = _merge(data, user)
-    if overrides:
-        data = _merge(data, overrides)
-    return from_dict(data)
+    return from_document(read_yaml(path) if path is not None else None, overrides)
 
 
 def flatten(data: Mapping[str, Mapping[str, Any]]) -> dict[str, Any]:
