@@ -81,15 +81,16 @@ class _CheckedLoader(yaml.SafeLoader):
                 raise _DocumentError(f"alias *{event.anchor} refers to a collection that contains it", event.start_mark)
             self._count(self._expanded.get(event.anchor, 0), event.start_mark)
             return super().compose_node(parent, index)
-        self._depth += 1
+        collection = isinstance(event, yaml.CollectionStartEvent)
+        self._depth += collection
         if self._depth > MAX_DEPTH:
-            raise _DocumentError(f"nested deeper than {MAX_DEPTH} levels", event.start_mark)
+            raise _DocumentError(f"collections nested deeper than {MAX_DEPTH} levels", event.start_mark)
         before = self._nodes
         self._count(1, event.start_mark)
         node = super().compose_node(parent, index)
         if event.anchor is not None:
             self._expanded[event.anchor] = self._nodes - before
-        self._depth -= 1
+        self._depth -= collection
         return node
 
     def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:

@@ -21,12 +21,17 @@ from shems_plant.params import VehicleParameters
 from shems_plant.plausibility import check_resources
 from shems_plant.plant import Plant
 
+#: Largest magnitude of an observed quantity (SI units) before the run counts as diverged. No state of a
+#: car comes near it (accelerations of a crash are 1e3 m/s^2); below it the squares of 1e8 samples still
+#: sum to less than float64's 1.8e308, so r.m.s. figures stay finite. Beyond it the run has diverged.
+DIVERGENCE_LIMIT = 1e100
+
 #: Bytes the run keeps per control step: body accelerations (3) and commands (4), float64.
 RESULT_BYTES_PER_STEP = 7 * 8
 
 
 class DivergedError(RuntimeError):
-    """The state became non-finite: the run stopped at ``step`` (time ``t``, s) where ``quantity`` was
+    """The state became non-finite or beyond :data:`DIVERGENCE_LIMIT`: the run stopped at ``step`` (time ``t``, s) where ``quantity`` was
     ``value``; the log (if any) holds every step before it and a ``failed`` status."""
 
     def __init__(self, step: int, t: float, quantity: str, value: float) -> None:
@@ -43,17 +48,18 @@ def _observed(mount: MountState, body: BodyAccel) -> list[tuple[str, np.ndarray]
 
 
 def check_finite(mount: MountState, body: BodyAccel) -> None:
-    """DivergedError naming the first non-finite observed quantity of the step (or, if only their sum
-    overflows, the largest: beyond 1e307 no state of a car is physical).
+    """DivergedError naming the first observed quantity of the step that is non-finite or beyond
+    :data:`DIVERGENCE_LIMIT`, else nothing.
 
-    One sum per step: a non-finite value makes it non-finite, so the check costs ~5 us per control step.
+    One sum of squares per step (~3 us per control step): non-finite or too large values make it so.
     """
-    total = body.body.sum() + body.engine.sum() + mount.z_rel.sum() + mount.zdot_rel.sum() + mount.zdot_engine.sum()
-    if math.isfinite(total):
+    arrays = (body.body, body.engine, mount.z_rel, mount.zdot_rel, mount.zdot_engine)
+    if sum(float(a @ a) for a in arrays) <= DIVERGENCE_LIMIT**2:  # NaN fails the comparison
         return
-    named = _observed(mount, body)
-    bad = [(name, v) for name, v in named if not math.isfinite(v)] or [max(named, key=lambda nv: abs(nv[1]))]
-    raise DivergedError(mount.step, mount.t, bad[0][0], float(bad[0][1]))
+    for name, value in _observed(mount, body):
+        if not abs(value) <= DIVERGENCE_LIMIT:
+            raise DivergedError(mount.step, mount.t, name, float(value))
+    raise DivergedError(mount.step, mount.t, "the sum of squares of the observed state", DIVERGENCE_LIMIT**2)
 
 
 def law_for(params: VehicleParameters, name: str, settings: Mapping[str, Any]) -> DampingLaw:
