@@ -136,8 +136,9 @@ def read_yaml(path: str | Path) -> Any:
     except UnicodeDecodeError as exc:
         raise ParameterError(f"{path}: not UTF-8 text (byte {data[exc.start]:#04x} at offset {exc.start}); "
                              f"a parameter file is YAML") from None
-    loader = _CheckedLoader(text)
+    loader = None
     try:
+        loader = _CheckedLoader(text)  # its reader refuses control characters at once
         return loader.get_single_data()
     except _DocumentError as exc:
         raise ParameterError(f"{path}, line {exc.mark.line + 1}, column {exc.mark.column + 1}: {exc}") from None
@@ -151,7 +152,8 @@ def read_yaml(path: str | Path) -> Any:
     except ValueError as exc:  # an integer of more than 4300 digits (Python's int conversion limit)
         raise ParameterError(f"{path}: not a usable YAML value ({exc})") from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()
 
 
 @dataclass(frozen=True)

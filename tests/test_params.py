@@ -100,6 +100,7 @@ EDGE_CASES = [
     (b"road:\n  n_harmonics: 1.0e9\n", "road.n_harmonics: expected an integer"),
     (b"body: !!python/object:os.system {}\n", "not valid YAML"),
     (b"? [1, 2]\n: 3\n", "not valid YAML"),  # an unhashable key
+    (b"body:\n  m_b: \x00\n", "not valid YAML (unacceptable character #x0000"),
 ]
 
 
