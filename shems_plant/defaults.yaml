@@ -2,6 +2,9 @@
 # The paper's parameter source (its ref. [12], a master thesis) is not public: these values describe a
 # typical front-engined mid-size passenger car and are a documented assumption, not the paper's data.
 # Coordinates: x forward, y left, z up, from the body centre of gravity (CG).
+# A user file overrides any subset; every value must lie in the physical envelope of
+# shems_plant/plausibility.py (e.g. masses 1e-3..1e6 kg), and the step must resolve the excitation:
+# 2 rpm/60 and n_max * speed at most 1/(10 step) (200 Hz here). Numbers may be written 1e-3 (YAML 1.2).
 body:                     # sprung mass without the engine
   m_b: 1150.0             # kg; ~1.5 t kerb mass less engine (180 kg) and unsprung masses (150 kg)
   I_by: 2000.0            # kg m^2, pitch; radius of gyration ~1.3 m, ~0.5 a b m_b as usual for sedans
