@@ -50,10 +50,11 @@ def check_finite(mount: MountState, body: BodyAccel) -> None:
     """DivergedError naming the first observed quantity of the step that is non-finite or beyond
     :data:`DIVERGENCE_LIMIT`, else nothing.
 
-    One sum of squares per step (~3 us per control step): non-finite or too large values make it so.
+    One sum of squares per step (~4 us per control step, a few % of the step): non-finite or too large
+    values make it non-finite or large.
     """
-    arrays = (body.body, body.engine, mount.z_rel, mount.zdot_rel, mount.zdot_engine)
-    if sum(float(a @ a) for a in arrays) <= DIVERGENCE_LIMIT**2:  # NaN fails the comparison
+    observed = np.concatenate((body.body, body.engine, mount.z_rel, mount.zdot_rel, mount.zdot_engine))
+    if float(observed @ observed) <= DIVERGENCE_LIMIT**2:  # NaN fails the comparison
         return
     for name, value in _observed(mount, body):
         if not abs(value) <= DIVERGENCE_LIMIT:
