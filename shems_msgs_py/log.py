@@ -97,11 +97,15 @@ class LogWriter:
         """Append the CDR bytes of one message of ``topic`` at simulation time ``time_ns``."""
         try:
             channel = self._channels[topic]
+            head = _MESSAGE.pack(MESSAGE, 22 + len(data), channel.id, channel.sequence, time_ns, time_ns)
         except KeyError:
-            raise LogError(f"{self.path}: no channel for topic {topic!r}") from None
+            why = "the log is closed" if self._closed else f"no channel for topic {topic!r}"
+            raise LogError(f"{self.path}: {why}") from None
+        except struct.error:  # nothing is changed: the log stays as it was
+            raise LogError(f"{self.path}: {topic}: log time {time_ns!r} ns is not a time (0 .. 2^64 - 1)") from None
         chunk = self._chunk
         channel.index += (time_ns, len(chunk))
-        chunk += _MESSAGE.pack(MESSAGE, 22 + len(data), channel.id, channel.sequence, time_ns, time_ns)
+        chunk += head
         chunk += data
         channel.sequence += 1
         self.count += 1
@@ -135,14 +139,15 @@ class LogWriter:
         if self._closed:
             return
         self._closed = True
+        channels = self._channels
         try:
             self._close_chunk()
             self._emit(_record(DATA_END, _U32.pack(self._crc)))
             counts = b"".join(struct.pack("<HQ", cid, n) for cid, n in self._message_counts.items())
             statistics = _record(_STATISTICS, struct.pack(
-                "<QHIIIIQQI", self.count, len(self._schemas), len(self._channels), 0, len(self._metadata_indexes),
+                "<QHIIIIQQI", self.count, len(self._schemas), len(channels), 0, len(self._metadata_indexes),
                 len(self._chunk_indexes), self._start_time or 0, self._end_time, len(counts)), counts)
-            groups = [(SCHEMA, self._schemas), (CHANNEL, [c.record for c in self._channels.values()]),
+            groups = [(SCHEMA, self._schemas), (CHANNEL, [c.record for c in channels.values()]),
                       (_STATISTICS, [statistics]), (_CHUNK_INDEX, self._chunk_indexes), (_ATTACHMENT_INDEX, []),
                       (_METADATA_INDEX, self._metadata_indexes)]
             summary: list[bytes] = []
@@ -156,6 +161,7 @@ class LogWriter:
             summary_crc = zlib.crc32(footer, zlib.crc32(b"".join(summary + offsets)))
             self._emit(b"".join(summary + offsets) + footer + _U32.pack(summary_crc) + MAGIC)
         finally:
+            self._channels = {}  # later writes fail with "the log is closed"
             self._file.close()
 
     def _close_chunk(self) -> None:

@@ -153,3 +153,19 @@ def test_killed_writer_loses_at_most_the_open_chunk(tmp_path):
     assert 1000 - per_chunk <= len(read) < 1000
     assert [data for _t, _time, data in read] == [k.to_bytes(4, "little") * 25 for k in range(len(read))]
     assert os.path.getsize(path) > 0
+
+
+def test_a_time_that_is_no_time_is_refused_and_the_log_stays_whole(tmp_path):
+    path = tmp_path / "a.mcap"
+    with LogWriter(path, chunk_size=100) as writer:
+        writer.write("/shems/body_accel", 1000, b"first")
+        for bad in (-1, 2**64):
+            with pytest.raises(LogError, match=rf"/shems/body_accel: log time {bad} ns is not a time"):
+                writer.write("/shems/body_accel", bad, b"bad")
+        writer.write("/shems/body_accel", 2000, b"second")
+    with pytest.raises(LogError, match="the log is closed"):
+        writer.write("/shems/body_accel", 3000, b"late")
+    problems: list = []
+    read = list(iter_raw(path, problems))
+    assert read == [("/shems/body_accel", 1000, b"first"), ("/shems/body_accel", 2000, b"second")]
+    assert not problems
