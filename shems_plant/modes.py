@@ -5,7 +5,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 
 from .model import COORDINATES, VehicleModel
 
@@ -20,7 +19,11 @@ class Mode:
 
 def modes(model: VehicleModel) -> list[Mode]:
     """Undamped modes of ``M q'' + K q = 0``, sorted by frequency."""
-    eigenvalues, shapes = scipy.linalg.eigh(model.K, model.M)
+    # the generalized symmetric problem K phi = lam M phi by a Cholesky reduction M = L L^T (NumPy only, so
+    # a run's parameter check does not import SciPy): L^-1 K L^-T y = lam y, phi = L^-T y, phi^T M phi = I
+    L_inv = np.linalg.inv(np.linalg.cholesky(model.M))
+    eigenvalues, reduced = np.linalg.eigh(L_inv @ model.K @ L_inv.T)
+    shapes = L_inv.T @ reduced
     out = []
     for lam, phi in zip(eigenvalues, shapes.T):
         energy = np.diag(model.M) * phi**2
