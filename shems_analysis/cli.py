@@ -11,6 +11,7 @@ from typing import Any, Sequence
 
 from shems_msgs_py.log import LogError
 
+from ._cli import bounded, write_figures
 from .report import SIGNALS, Evaluation, ReportError, decrease_percent, evaluate
 
 _LABELS = {"passive": "PHEMs (passive)", "fuzzy3": "SHEMs[11] (Table 1)", "fuzzy9": "Improved SHEMs (Table 2)"}
@@ -21,26 +22,7 @@ _LABEL_WIDTH = 34
 #: Default time window of the time-history plots, s: 1 s holds about two periods of the body bounce and
 #: pitch modes (~1.3 Hz) and 60 periods of the engine line (59 Hz at 1780 rpm), so both can be read.
 DEFAULT_WINDOW = 1.0
-
-
-def _positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"must be finite and > 0, got {text}")
-    return value
-
-
-def _non_negative(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
-    if not (math.isfinite(value) and value >= 0):
-        raise argparse.ArgumentTypeError(f"must be finite and >= 0, got {text}")
-    return value
+_SECONDS, _SECONDS_FROM_ZERO = bounded(float, 0.0, strict=True, unit="seconds"), bounded(float, 0.0, unit="seconds")
 
 
 def parser() -> argparse.ArgumentParser:
@@ -50,7 +32,7 @@ def parser() -> argparse.ArgumentParser:
                "interrupted, had fail-safe steps or come from a damaged log are marked with '*' (and in the "
                "run_state / marks fields of JSON and CSV); --strict makes them an error (exit 2).")
     p.add_argument("logs", nargs="+", metavar="LOG.mcap", help="one or more logs; the first is the reference")
-    p.add_argument("--skip", type=_non_negative, default=0.0, metavar="S",
+    p.add_argument("--skip", type=_SECONDS_FROM_ZERO, default=0.0, metavar="S",
                    help="start-up seconds not evaluated (default 0)")
     out = p.add_mutually_exclusive_group()
     out.add_argument("--json", action="store_true", help="JSON records (always with the law diagnostics)")
@@ -60,7 +42,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--strict", action="store_true",
                    help="an interrupted run, fail-safe steps or a damaged log is an error (exit 2)")
     p.add_argument("--plot", metavar="DIR", help="write PNG figures (time histories, bars, weighted PSDs, diagnostics)")
-    p.add_argument("--window", type=_positive, default=DEFAULT_WINDOW, metavar="S",
+    p.add_argument("--window", type=_SECONDS, default=DEFAULT_WINDOW, metavar="S",
                    help=f"length of the time-history plot window, s (default {DEFAULT_WINDOW:g}: two body periods)")
     return p
 
@@ -181,18 +163,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"\nLaw diagnostics, {e.path}:\n" + (e.diagnostics.text() if e.diagnostics else "  none (see the warnings)"),
                   file=sys.stdout if not args.csv else sys.stderr)
     if args.plot:
-        try:
-            from .plots import write_plots
-        except ImportError as exc:
-            print(f"shems-rms: error: --plot needs matplotlib (pip install 'shems[plot]'): {exc}", file=sys.stderr)
-            return 2
-        try:
-            written = write_plots(evaluations, args.plot, args.window)
-        except OSError as exc:
-            print(f"shems-rms: error: cannot write the plots to {args.plot}: {exc}", file=sys.stderr)
-            return 2
-        for path in written:
-            print(f"shems-rms: wrote {path}", file=sys.stderr)
+        return write_figures("shems-rms", ".plots", args.plot,
+                             lambda plots: plots.write_plots(evaluations, args.plot, args.window))
     return 0
 
 

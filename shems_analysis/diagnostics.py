@@ -28,6 +28,8 @@ import numpy as np
 from shems_controller.fuzzy import RuleBase, triangles
 from shems_controller.rulebases import RULEBASES
 
+from ._values import finite
+
 #: Histogram bins of c_semi over [c_min, c_max]: 20 bins of 5 % of the range (100 N s/m with the
 #: default 0 .. 2000 N s/m), fine enough to show where a law sits, coarse enough to read.
 HISTOGRAM_BINS = 20
@@ -199,7 +201,7 @@ def diagnose(law: str, settings: dict[str, Any], z_rel: np.ndarray, zdot_rel: np
     if z_rel.ndim != 2 or z_rel.shape[0] == 0 or not z_rel.shape == zdot_rel.shape == c_semi.shape:
         raise DiagnosticsError(f"need matching (steps, 4) arrays, got {z_rel.shape}, {zdot_rel.shape}, {c_semi.shape}")
     notes: list[str] = []
-    c_min, c_max = _number(settings, "c_min"), _number(settings, "c_max")
+    c_min, c_max = finite(settings.get("c_min")), finite(settings.get("c_max"))
     if c_min is None or c_max is None or c_max < c_min:
         raise DiagnosticsError(f"{law}: no valid damping range in the law settings (c_min={settings.get('c_min')!r}, "
                                f"c_max={settings.get('c_max')!r})")
@@ -217,7 +219,7 @@ def diagnose(law: str, settings: dict[str, Any], z_rel: np.ndarray, zdot_rel: np
         force = np.sqrt(np.mean(np.square(k_en * z_rel + (c_en + c_semi) * zdot_rel), axis=0))
     rules = None
     if law in RULEBASES:
-        z_scale, v_scale = _number(settings, "z_scale"), _number(settings, "v_scale")
+        z_scale, v_scale = finite(settings.get("z_scale")), finite(settings.get("v_scale"))
         if z_scale is None or v_scale is None or z_scale <= 0 or v_scale <= 0:
             notes.append("no valid z_scale / v_scale in the law settings: rule firing not computed")
         else:
@@ -240,10 +242,3 @@ def _rules(rulebase: RuleBase, z_n: np.ndarray, zdot_n: np.ndarray) -> RuleFirin
     return RuleFiring(rulebase, share, total, beyond_z.mean(axis=0), beyond_v.mean(axis=0),
                       (beyond_z | beyond_v).mean(axis=0))
 
-
-def _number(mapping: dict[str, Any], key: str) -> float | None:
-    """``mapping[key]`` as a finite float, or None (missing, not a number, not finite)."""
-    value = mapping.get(key)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
-        return None
-    return float(value)

@@ -24,6 +24,7 @@ from shems_plant.model import assemble
 from shems_plant.modes import modes
 from shems_plant.params import ParameterError, VehicleParameters, load
 
+from ._cli import bounded, write_figures
 from .report import SIGNALS
 from .spectral import DEFAULT_POINTS, RidePrediction, band_comparison, predict_ride
 
@@ -36,6 +37,7 @@ QUANTITIES = (
     ("mount_displacement", "mount_displacement", ("mount_1", "mount_2", "mount_3", "mount_4"), "m"),
     ("mount_force", "mount_force", ("mount_1", "mount_2", "mount_3", "mount_4"), "N"),
 )
+_HERTZ, _POINTS = bounded(float, 0.0, strict=True, unit="Hz"), bounded(int, 2)
 INPUT_UNITS = {"road_fl": "m", "road_fr": "m", "road_rl": "m", "road_rr": "m", "F_ez": "N", "M_ex": "N m", "M_ey": "N m"}
 
 
@@ -53,35 +55,15 @@ def _damping_list(text: str) -> list[float]:
     return values
 
 
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"expected a finite number > 0, got {text!r}")
-    return value
-
-
-def _points(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-    if value < 2:
-        raise argparse.ArgumentTypeError(f"need at least 2 points, got {value}")
-    return value
-
-
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="shems-frf", description=__doc__.split(":", 1)[1].strip())
     p.add_argument("--c-semi", type=_damping_list, metavar="C1,C2,...",
                    help="constant semi-active damping values, N s/m (default: c_min, c_min + (c_max - c_min)/4, ..., c_max)")
     p.add_argument("--params", metavar="FILE", help="YAML overriding the shipped vehicle/scenario defaults")
     p.add_argument("--predict", action="store_true", help="spectral ride prediction instead of the FRFs")
-    p.add_argument("--f-min", type=_positive_float, help=f"FRF grid start, Hz (default {F_MIN})")
-    p.add_argument("--f-max", type=_positive_float, help=f"FRF grid end, Hz (default {F_MAX})")
-    p.add_argument("--points", type=_points, help=f"logarithmic grid points (default {FRF_POINTS} for the FRFs, "
+    p.add_argument("--f-min", type=_HERTZ, help=f"FRF grid start, Hz (default {F_MIN})")
+    p.add_argument("--f-max", type=_HERTZ, help=f"FRF grid end, Hz (default {F_MAX})")
+    p.add_argument("--points", type=_POINTS, help=f"logarithmic grid points (default {FRF_POINTS} for the FRFs, "
                                                   f"{DEFAULT_POINTS} for the prediction's integral)")
     out = p.add_mutually_exclusive_group()
     out.add_argument("--json", action="store_true", help="JSON on stdout")
@@ -237,23 +219,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         else:
             print(frf_summary(responses, params))
     if args.plot:
-        return _plot(params, values, predictions, args.plot)
-    return 0
-
-
-def _plot(params: VehicleParameters, values: Sequence[float], predictions: Sequence[RidePrediction], out: str) -> int:
-    try:
-        from .frf_plots import write_plots
-    except ImportError as exc:
-        print(f"shems-frf: error: --plot needs matplotlib (pip install 'shems[plot]'): {exc}", file=sys.stderr)
-        return 2
-    try:
-        written = write_plots(params, values, predictions, Path(out))
-    except OSError as exc:
-        print(f"shems-frf: error: --plot: cannot write the figures to {out}: {exc.strerror or exc}", file=sys.stderr)
-        return 2
-    for path in written:
-        print(f"shems-frf: wrote {path}", file=sys.stderr)
+        return write_figures("shems-frf", ".frf_plots", args.plot,
+                             lambda plots: plots.write_plots(params, values, predictions, Path(args.plot)))
     return 0
 
 

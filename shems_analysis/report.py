@@ -17,6 +17,7 @@ import numpy as np
 from shems_msgs_py.contract import BODY_ACCEL, DAMPING_CMD, MOUNT_STATE
 from shems_msgs_py.log import LogContent, read_log
 
+from ._values import finite
 from .diagnostics import DiagnosticsError, LawDiagnostics, diagnose
 from .iso2631 import weighted
 from .metrics import SignalMetrics, combined, comfort_bands, signal_metrics
@@ -115,7 +116,7 @@ class Evaluation:
         for name, m in self.metrics.items():
             out[f"{name}_vdv"] = m.vdv
             out[f"{name}_mtvv"] = m.mtvv
-            out[f"{name}_crest"] = _finite(m.crest_factor)
+            out[f"{name}_crest"] = finite(m.crest_factor)
         out["a_v"] = self.a_v
         out["comfort"] = "; ".join(self.comfort)
         # undefined for a signal that is zero throughout (ratios 0/0): no call for the additional methods
@@ -252,7 +253,7 @@ def law_diagnostics(content: LogContent, info: dict[str, Any], skip: float, warn
     mounts = info.get("parameters", {}).get("mounts", {})
     for key, fallback in (("c_min", "c_semi_min"), ("c_max", "c_semi_max")):
         settings.setdefault(key, mounts.get(fallback))
-    k_en, c_en = (_finite(mounts.get(key)) for key in ("k_en", "c_en"))
+    k_en, c_en = (finite(mounts.get(key)) for key in ("k_en", "c_en"))
     try:
         return diagnose(law.get("name", "unknown"), settings,
                         np.array([states[k].z_rel for k in steps]), np.array([states[k].zdot_rel for k in steps]),
@@ -267,9 +268,3 @@ def decrease_percent(reference: float, value: float) -> float | None:
     (positive = lower = better); None when the reference is zero."""
     return 100.0 * (reference - value) / reference if reference != 0 else None
 
-
-def _finite(value: Any) -> float | None:
-    """``value`` as a float if it is a finite number, else None."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) or not np.isfinite(value):
-        return None
-    return float(value)

@@ -1,0 +1,49 @@
+"""What the analysis commands (``shems-rms``, ``shems-frf``) share: option types and the ``--plot`` step."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import math
+import sys
+from pathlib import Path
+from types import ModuleType
+from typing import Any, Callable, Iterable
+
+
+def bounded(kind: type, minimum: float, *, strict: bool = False, unit: str = "") -> Callable[[str], Any]:
+    """An argparse ``type``: the text as a finite ``kind`` (float or int) >= ``minimum`` (> with ``strict``);
+    otherwise an error that says what was expected (argparse then exits 2 with it on stderr)."""
+    relation = ">" if strict else ">="
+    expected = f"{'an integer' if kind is int else 'a finite number'}{' of ' + unit if unit else ''} {relation} {minimum:g}"
+
+    def convert(text: str) -> Any:
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}") from None
+        if not (math.isfinite(value) and (value > minimum if strict else value >= minimum)):
+            raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}")
+        return value
+
+    return convert
+
+
+def write_figures(prog: str, module: str, out: str, write: Callable[[ModuleType], Iterable[Path]]) -> int:
+    """The ``--plot`` step: import the plotting ``module`` of this package (it needs matplotlib), call
+    ``write(module)`` and name each file written on stderr. Exit status 0, or 2 with the reason on stderr
+    (matplotlib missing, ``out`` not writable)."""
+    try:
+        plots = importlib.import_module(module, __package__)
+    except ImportError as exc:
+        print(f"{prog}: error: --plot needs matplotlib (pip install 'shems[plot]'): {exc}", file=sys.stderr)
+        return 2
+    try:
+        written = list(write(plots))
+    except OSError as exc:
+        print(f"{prog}: error: --plot: cannot write the figures to {out}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
+    for path in written:
+        print(f"{prog}: wrote {path}", file=sys.stderr)
+    return 0
+
