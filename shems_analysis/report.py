@@ -3,7 +3,16 @@ pitch and roll accelerations), with the other ISO 2631-1 metrics, the run's stat
 
 Only samples that decode, are finite and lie within :data:`BODY_LIMITS` enter the figures. The weighting
 filters need the true time base, so samples that are missing or rejected are bridged by linear
-interpolation for the filter and left out of every average (r.m.s., VDV, MTVV); their number is reported.
+interpolation for the filter; their number is reported. The figures then treat the bridged samples as
+unknown, not as zero and not as the interpolated values (a straight line has none of the 4-8 Hz content
+the weighting stresses):
+
+- r.m.s. and crest factor: over the good samples (the mean square is an average; the gaps are assumed
+  to be like the rest);
+- VDV, a dose (integral of a_w^4 over the exposure): the good samples' mean fourth power times the whole
+  evaluated duration, i.e. their sum scaled by (n_total / n_good)^(1/4), so a gap does not lower it;
+- MTVV: 1 s windows on the uniform time base (a window spanning a gap still covers 1 s of time), each
+  window's mean square over its good samples; windows less than half good are not evaluated.
 """
 
 from __future__ import annotations
@@ -175,7 +184,7 @@ def body_series(content: LogContent, path: str | Path) -> BodySeries:
         share = bridged / grid.size
         approximate = "; the figures are approximate" if share > BRIDGED_WARNING_SHARE else ""
         problems.append(f"{path}: {bridged} of {grid.size} body samples missing or rejected ({100 * share:.2f} %), "
-                        f"bridged for the weighting filter and left out of the figures{approximate}")
+                        f"bridged for the weighting filter, figures from the others{approximate}")
     return BodySeries(start + (grid - steps[0]) * period, accel, 1.0 / period, good, content.run_info or {}, problems)
 
 
@@ -217,15 +226,16 @@ def evaluate(path: str | Path, skip: float = 0.0) -> Evaluation:
     """
     content = read_log(path, [BODY_ACCEL, MOUNT_STATE, DAMPING_CMD])
     series = body_series(content, path)
-    keep = (series.t >= series.t[0] + skip) & series.good
-    if np.count_nonzero(keep) < 2:
+    evaluated = series.t >= series.t[0] + skip
+    good = series.good[evaluated]
+    if np.count_nonzero(good) < 2:
         raise ReportError(f"{path}: nothing left after skipping {skip} s")
     metrics = {}
     warnings = series.warnings
     for name, column, weighting, _unit in SIGNALS:
         a_w = weighted(series.accel[:, column], weighting, series.fs)
         with np.errstate(invalid="ignore", divide="ignore"):  # crest factor 0/0 of a zero signal -> nan
-            metrics[name] = signal_metrics(a_w[keep], series.fs)
+            metrics[name] = signal_metrics(a_w[evaluated], series.fs, good)
         if metrics[name].rms == 0.0:
             warnings.append(f"{path}: {name} is zero throughout (no body motion recorded): crest factor undefined")
     a_v = combined(metrics["a_wb"].rms, metrics["a_wtheta"].rms, metrics["a_wphi"].rms)

@@ -9,7 +9,7 @@ import pytest
 import scipy.signal
 
 from shems_analysis.iso2631 import WeightingFilter, response, sos, weighted
-from shems_analysis.metrics import comfort_bands, crest_factor, mtvv, rms, vdv
+from shems_analysis.metrics import comfort_bands, crest_factor, mtvv, rms, running_rms, signal_metrics, vdv
 from shems_analysis.report import evaluate
 
 NOMINAL = [0.5, 0.63, 0.8, 1, 1.25, 1.6, 2, 2.5, 3.15, 4, 5, 6.3, 8, 10, 12.5, 16, 20, 25, 31.5, 40, 50, 63, 80]
@@ -80,6 +80,31 @@ def test_vdv_mtvv_crest_analytic():
     impulse = np.zeros(10000)
     impulse[5000] = 1.0
     assert crest_factor(impulse) == pytest.approx(np.sqrt(10000), rel=1e-12)
+
+
+def test_gaps_are_unknown_not_zero_vdv_is_a_dose_over_the_whole_time():
+    """A 10 s sine with 0.2 s of unknown samples (zero here, as a straight bridge of a 5 Hz sine is close
+    to) inside a 1 s burst: r.m.s., VDV and MTVV are those of the gap-free signal. Dropping the gap from
+    the sum would give a VDV (0.98)^(1/4) low, and 1 s windows of the remaining samples would span 1.2 s."""
+    fs, A, f, T = 1000.0, 2.0, 5.0, 10.0
+    t = np.arange(int(T * fs)) / fs
+    sine = A * np.sin(2 * np.pi * f * t)
+    good = (t < 6.4) | (t >= 6.6)
+    gappy = np.where(good, sine, 0.0)
+    m = signal_metrics(gappy, fs, good)
+    assert m.rms == pytest.approx(A / np.sqrt(2), rel=1e-3) and m.duration == T
+    assert m.vdv == pytest.approx(vdv(sine, fs), rel=1e-3) and m.vdv == pytest.approx(A * (3 * T / 8) ** 0.25, rel=1e-3)
+    assert vdv(gappy[good], fs) < 0.996 * m.vdv  # the biased value of dropped samples, for contrast
+    burst = np.where((t >= 6) & (t < 7), sine, 0.0)
+    assert mtvv(np.where(good, burst, 0.0), fs, good=good) == pytest.approx(mtvv(burst, fs), rel=1e-3)
+    assert mtvv(burst[good], fs) < 0.95 * mtvv(burst, fs)
+    # a window less than half good is not evaluated: 0.7 s unknown leaves the windows ending inside it
+    # at 0.3 .. 0.5 s of signal
+    long_gap = (t < 5.0) | (t >= 5.7)
+    r = running_rms(np.where(long_gap, sine, 0.0), fs, good=long_gap)
+    assert np.isnan(r[5650]) and np.isfinite(r[5400]) and np.isfinite(r[4999])
+    # the evaluated windows' estimates rest on >= 0.5 s (2.5 periods) of the sine: within 2 % of its r.m.s.
+    assert np.nanmax(r) == pytest.approx(A / np.sqrt(2), rel=2e-2)
 
 
 def test_comfort_bands_overlap():

@@ -31,9 +31,9 @@ def real(params, tmp_path_factory):
     return path, read_log(path)
 
 
-def craft(path: Path, content, body=None, t=None, run_info=None, statuses=None) -> Path:
+def craft(path: Path, content, body=None, t=None, run_info=None, statuses=None, drop=()) -> Path:
     """A log with the real run's samples, optionally replacing the body values, the times, the run
-    information (any JSON value) or the statuses."""
+    information (any JSON value) or the statuses, or leaving out the body samples of the indices ``drop``."""
     states, commands = content.samples[MOUNT_STATE], content.samples[DAMPING_CMD]
     samples = content.samples[BODY_ACCEL]
     with LogWriter(path) as w:
@@ -42,7 +42,9 @@ def craft(path: Path, content, body=None, t=None, run_info=None, statuses=None) 
         for k, s in enumerate(samples):
             time_s = s.t if t is None else t[k]
             w.write(MOUNT_STATE, s.step * 1000000, states[k].encode())
-            w.write(BODY_ACCEL, s.step * 1000000, BodyAccel(s.step, time_s, s.body if body is None else body[k], s.engine).encode())
+            if k not in drop:
+                w.write(BODY_ACCEL, s.step * 1000000, BodyAccel(s.step, time_s, s.body if body is None else body[k],
+                                                                  s.engine).encode())
             w.write(DAMPING_CMD, s.step * 1000000, commands[k].encode())
         for status in content.statuses if statuses is None else statuses:
             w.write(STATUS, len(samples) * 1000000, encode_json(status))
@@ -112,6 +114,24 @@ def test_one_huge_sample_is_rejected_and_the_rest_evaluated(real, tmp_path):
     assert np.isfinite(e.metrics["a_wb"].rms) and e.row()["bridged_samples"] == 1
     assert e.metrics["a_wb"].rms == pytest.approx(clean.metrics["a_wb"].rms, rel=2e-3)
     assert any("beyond the physical limit" in w for w in e.warnings)
+
+
+def test_missing_samples_leave_the_dose_and_the_windows_of_the_gap_free_log(real, tmp_path):
+    """Every 10th body sample missing (bridged, 10 %): the figures equal the complete log's. VDV is a dose
+    over the whole duration, so summing only the samples left would make it 0.9^(1/4) = 2.6 % low; and
+    1 s MTVV windows of the samples left would span 1.1 s."""
+    path, content = real
+    n = len(content.samples[BODY_ACCEL])
+    gappy = evaluate(craft(tmp_path / "gaps.mcap", content, drop=set(range(5, n, 10))))
+    clean = evaluate(path)
+    assert gappy.row()["bridged_samples"] == n // 10 and gappy.row()["duration_s"] == clean.row()["duration_s"]
+    for name in ("a_wb", "a_wphi", "a_wtheta"):
+        g, c = gappy.metrics[name], clean.metrics[name]
+        assert g.rms == pytest.approx(c.rms, rel=2e-3)
+        assert g.vdv == pytest.approx(c.vdv, rel=2e-3), name
+        assert g.mtvv == pytest.approx(c.mtvv, rel=2e-3), name
+        assert g.vdv_ratio == pytest.approx(c.vdv_ratio, rel=3e-3)
+    assert any("figures from the others; the figures are approximate" in w for w in gappy.warnings)
 
 
 def test_all_samples_at_one_time_stamp_is_a_named_error(real, tmp_path):
