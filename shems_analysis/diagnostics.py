@@ -1,7 +1,12 @@
 """Law diagnostics from a log: what the damping law did and why, per mount.
 
-From ``/shems/mount_state`` (the law's inputs) and ``/shems/damping_cmd`` (its outputs), paired by step
-(the command answering step k is the c_semi applied from t_k on):
+From ``/shems/mount_state`` (the law's inputs) and ``/shems/damping_cmd`` (its outputs), paired by step:
+c_semi of step k is the damping *commanded* for the state of step k. It is also the damping *applied*
+from t_k on in a batch or lockstep run without fail-safe steps. In a real-time run the plant applies the
+latest command received (zero-order hold), so the command answering step k usually acts one or more
+steps later; on a fail-safe step the plant applied its fail-safe damping whatever was commanded. Then
+the figures below describe the commanded damping (the law's decisions), the force is an estimate, and
+:func:`pairing_notes` says so in :attr:`LawDiagnostics.notes`. From the log:
 
 - the distribution of c_semi (histogram over [c_min, c_max]), the time fraction at c_min and at c_max,
   the mean c_semi;
@@ -21,7 +26,7 @@ membership function and clipping (inputs clipped to [-1, 1], AND = min), not by 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
@@ -39,6 +44,8 @@ HISTOGRAM_BINS = 20
 AT_LIMIT_TOLERANCE = 1e-3
 #: A rule "acts" when it carries at least this share of the total firing strength (0.1 %).
 ACTING_SHARE = 1e-3
+#: Run modes in which the command answering step k is the damping applied from t_k on (unless fail-safe).
+LOCKSTEP_MODES = ("batch", "lockstep")
 
 
 class DiagnosticsError(ValueError):
@@ -94,7 +101,9 @@ class LawDiagnostics:
         stroke_rms, stroke_peak: r.m.s. and peak |z_rel|, m.
         force_rms: r.m.s. of the dynamic transmitted force, N (None without k_en / c_en).
         rules: rule firing of a fuzzy law (None for the others).
-        notes: what could not be computed and why.
+        notes: what could not be computed and why, and whether c_semi is only the commanded damping.
+        applied: True when c_semi is known to be the applied damping too (batch or lockstep run without
+            fail-safe steps); False when it is the commanded one only (see the notes).
     """
 
     law: str
@@ -111,6 +120,7 @@ class LawDiagnostics:
     force_rms: np.ndarray | None
     rules: RuleFiring | None
     notes: list[str] = field(default_factory=list)
+    applied: bool = True
 
     def to_json(self) -> dict[str, Any]:
         """A JSON-ready dict (lists per mount)."""
@@ -121,6 +131,7 @@ class LawDiagnostics:
             "c_semi_mean": self.c_semi_mean.tolist(), "stroke_rms": self.stroke_rms.tolist(),
             "stroke_peak": self.stroke_peak.tolist(),
             "force_rms": None if self.force_rms is None else self.force_rms.tolist(), "notes": self.notes,
+            "c_semi_applied": self.applied,
         }
         if self.rules is not None:
             r = self.rules
@@ -133,9 +144,10 @@ class LawDiagnostics:
             }
         return out
 
-    def summary(self) -> dict[str, float]:
-        """Scalar figures, averaged over the four mounts (for CSV columns)."""
-        out = {"c_semi_mean": float(self.c_semi_mean.mean()), "fraction_at_c_min": float(self.at_min.mean()),
+    def summary(self) -> dict[str, float | bool]:
+        """Scalar figures, averaged over the four mounts, and whether c_semi is the applied damping (for
+        CSV columns)."""
+        out: dict[str, float | bool] = {"c_semi_applied": self.applied, "c_semi_mean": float(self.c_semi_mean.mean()), "fraction_at_c_min": float(self.at_min.mean()),
                "fraction_at_c_max": float(self.at_max.mean()), "stroke_rms": float(self.stroke_rms.mean()),
                "stroke_peak": float(self.stroke_peak.max())}
         if self.force_rms is not None:
@@ -155,7 +167,8 @@ class LawDiagnostics:
             rows.append(("force r.m.s. (N)", self.force_rms, ".1f"))
         if self.rules is not None:
             rows += [("beyond z_scale", self.rules.beyond_z, ".3f"), ("beyond v_scale", self.rules.beyond_v, ".3f")]
-        lines = [f"{self.law}: {self.steps} steps, c_semi in [{self.c_min:g}, {self.c_max:g}] N s/m",
+        kind = "applied" if self.applied else "commanded (see the notes)"
+        lines = [f"{self.law}: {self.steps} steps, {kind} c_semi in [{self.c_min:g}, {self.c_max:g}] N s/m",
                  f"  {'mount':24s}{mounts}"]
         lines += [f"  {name:24s}" + "  ".join(f"{v:9{fmt}}" for v in values) for name, values, fmt in rows]
         if self.rules is not None:
@@ -183,16 +196,37 @@ def rule_firing(rulebase: RuleBase, z: np.ndarray, zdot: np.ndarray) -> np.ndarr
     return np.minimum(mu_v[..., :, None], mu_z[..., None, :])
 
 
+def pairing_notes(mode: str, failsafe_steps: int = 0, command_ages: Mapping[int, int] | None = None) -> list[str]:
+    """Notes on what the paired c_semi is, from the run's mode (``run_info["mode"]``), its fail-safe
+    step count and, for a real-time run, the plant's count of steps per command age (steps between the
+    state a command answers and the step it was applied at); empty when c_semi is the applied damping."""
+    notes = []
+    if mode not in LOCKSTEP_MODES:
+        how = ("the plant applied the latest command received (zero-order hold)" if mode == "realtime" else
+               f"mode {mode!r}: the plant's use of the commands is not known")
+        notes.append(f"c_semi is the damping commanded for each step's state, not the one applied from it on: {how}; "
+                     "the force r.m.s. is computed with the commanded c_semi")
+        if command_ages:
+            total = sum(command_ages.values())
+            ages = ", ".join(f"{age}: {100 * count / total:.1f} %" for age, count in sorted(command_ages.items()))
+            notes.append(f"age of the commands applied, in steps after the state they answer: {ages}")
+    if failsafe_steps > 0:
+        notes.append(f"{failsafe_steps} fail-safe steps: the plant applied its fail-safe damping there; a command "
+                     "recorded for such a step (late or rejected) is counted as commanded, steps without one are left out")
+    return notes
+
+
 def diagnose(law: str, settings: dict[str, Any], z_rel: np.ndarray, zdot_rel: np.ndarray, c_semi: np.ndarray,
-             k_en: float | None = None, c_en: float | None = None) -> LawDiagnostics:
+             k_en: float | None = None, c_en: float | None = None, pairing: Sequence[str] = ()) -> LawDiagnostics:
     """Diagnostics of a run from paired samples.
 
     Args:
         law: the law's name (fuzzy3 / fuzzy9 get the rule firing).
         settings: the law settings of the run information (c_min, c_max; z_scale, v_scale for fuzzy laws).
         z_rel, zdot_rel: (steps, 4) mount relative displacement (m, from static equilibrium) and velocity (m/s).
-        c_semi: (steps, 4) damping applied at those steps, N s/m.
+        c_semi: (steps, 4) damping commanded for those steps' states, N s/m.
         k_en, c_en: mount stiffness (N/m) and passive damping (N s/m) for the transmitted force.
+        pairing: :func:`pairing_notes` of the run; none (the default) means c_semi is the applied damping.
 
     Raises:
         DiagnosticsError: no samples, or no valid damping range in the settings.
@@ -200,7 +234,7 @@ def diagnose(law: str, settings: dict[str, Any], z_rel: np.ndarray, zdot_rel: np
     z_rel, zdot_rel, c_semi = (np.asarray(a, dtype=float) for a in (z_rel, zdot_rel, c_semi))
     if z_rel.ndim != 2 or z_rel.shape[0] == 0 or not z_rel.shape == zdot_rel.shape == c_semi.shape:
         raise DiagnosticsError(f"need matching (steps, 4) arrays, got {z_rel.shape}, {zdot_rel.shape}, {c_semi.shape}")
-    notes: list[str] = []
+    notes = list(pairing)
     c_min, c_max = finite(settings.get("c_min")), finite(settings.get("c_max"))
     if c_min is None or c_max is None or c_max < c_min:
         raise DiagnosticsError(f"{law}: no valid damping range in the law settings (c_min={settings.get('c_min')!r}, "
@@ -228,7 +262,7 @@ def diagnose(law: str, settings: dict[str, Any], z_rel: np.ndarray, zdot_rel: np
         law, c_min, c_max, steps, edges, histogram,
         np.mean(c_semi <= c_min + tolerance, axis=0), np.mean(c_semi >= c_max - tolerance, axis=0),
         c_semi.mean(axis=0), np.sqrt(np.mean(np.square(z_rel), axis=0)), np.max(np.abs(z_rel), axis=0),
-        force, rules, notes)
+        force, rules, notes, applied=not pairing)
 
 
 def _rules(rulebase: RuleBase, z_n: np.ndarray, zdot_n: np.ndarray) -> RuleFiring:

@@ -27,7 +27,7 @@ from shems_msgs_py.contract import BODY_ACCEL, DAMPING_CMD, MOUNT_STATE
 from shems_msgs_py.log import LogContent, read_log
 
 from ._values import finite
-from .diagnostics import DiagnosticsError, LawDiagnostics, diagnose
+from .diagnostics import DiagnosticsError, LawDiagnostics, diagnose, pairing_notes
 from .iso2631 import weighted
 from .metrics import SignalMetrics, combined, comfort_bands, signal_metrics
 
@@ -55,11 +55,14 @@ class RunState:
         state: 'finished', 'interrupted', 'failed' or 'unfinished' (no final status in the log).
         failsafe_steps: steps on fail-safe damping (no valid command in time).
         marks: one line per reason the run is not a clean, complete run of its law (empty when it is).
+        command_ages: of a real-time run, the plant's count of steps per command age (steps between the
+            state a command answers and the step it was applied at); empty when the log has none.
     """
 
     state: str
     failsafe_steps: int
     marks: list[str]
+    command_ages: dict[int, int] = field(default_factory=dict)
 
     @property
     def clean(self) -> bool:
@@ -215,7 +218,22 @@ def run_state(content: LogContent, series: BodySeries) -> RunState:
             marks.append(f"incomplete: {series.t.size} of {expected} steps in the log")
     if not content.complete:
         marks.append("damaged log: messages lost (see the warnings)")
-    return RunState(state, failsafe, marks)
+    return RunState(state, failsafe, marks, _command_ages(last.get("command_age_steps")))
+
+
+def _command_ages(value: Any) -> dict[int, int]:
+    """The status's ``command_age_steps`` ({age: steps}, the ages as JSON's string keys) as ints; entries
+    that are not a whole age >= 0 with a whole count > 0 are dropped (a malformed status loses only them)."""
+    out: dict[int, int] = {}
+    for age, count in (value.items() if isinstance(value, dict) else ()):
+        try:
+            age_n = int(age)
+        except (TypeError, ValueError):
+            continue
+        count_n = finite(count)
+        if age_n >= 0 and count_n is not None and count_n > 0 and count_n.is_integer():
+            out[age_n] = int(count_n)
+    return out
 
 
 def evaluate(path: str | Path, skip: float = 0.0) -> Evaluation:
@@ -239,16 +257,19 @@ def evaluate(path: str | Path, skip: float = 0.0) -> Evaluation:
         if metrics[name].rms == 0.0:
             warnings.append(f"{path}: {name} is zero throughout (no body motion recorded): crest factor undefined")
     a_v = combined(metrics["a_wb"].rms, metrics["a_wtheta"].rms, metrics["a_wphi"].rms)
-    evaluation = Evaluation(str(path), series.info, metrics, a_v, comfort_bands(a_v), warnings, series,
-                            run_state(content, series))
-    evaluation.diagnostics = law_diagnostics(content, series.info, skip, warnings, path)
+    run = run_state(content, series)
+    evaluation = Evaluation(str(path), series.info, metrics, a_v, comfort_bands(a_v), warnings, series, run)
+    evaluation.diagnostics = law_diagnostics(content, series.info, skip, warnings, path, run)
     return evaluation
 
 
 def law_diagnostics(content: LogContent, info: dict[str, Any], skip: float, warnings: list[str],
-                    path: str | Path) -> LawDiagnostics | None:
+                    path: str | Path, run: RunState) -> LawDiagnostics | None:
     """Diagnostics of the log's law (see :mod:`shems_analysis.diagnostics`) over the steps with both a
-    mount state and a damping command, after ``skip`` s; None (with a warning) when they cannot be made."""
+    mount state and a damping command, after ``skip`` s; None (with a warning) when they cannot be made.
+
+    The c_semi is the commanded damping; the run information's mode and the ``run``'s fail-safe steps
+    decide whether it is the applied one too (see :func:`shems_analysis.diagnostics.pairing_notes`)."""
     states = {s.step: s for s in content.samples[MOUNT_STATE]}
     commands = {c.step: c for c in content.samples[DAMPING_CMD]}
     steps = sorted(states.keys() & commands.keys())
@@ -264,10 +285,12 @@ def law_diagnostics(content: LogContent, info: dict[str, Any], skip: float, warn
     for key, fallback in (("c_min", "c_semi_min"), ("c_max", "c_semi_max")):
         settings.setdefault(key, mounts.get(fallback))
     k_en, c_en = (finite(mounts.get(key)) for key in ("k_en", "c_en"))
+    mode = info.get("mode")
+    pairing = pairing_notes(mode if isinstance(mode, str) else "unknown", run.failsafe_steps, run.command_ages)
     try:
         return diagnose(law.get("name", "unknown"), settings,
                         np.array([states[k].z_rel for k in steps]), np.array([states[k].zdot_rel for k in steps]),
-                        np.array([commands[k].c_semi for k in steps]), k_en, c_en)
+                        np.array([commands[k].c_semi for k in steps]), k_en, c_en, pairing)
     except DiagnosticsError as exc:
         warnings.append(f"{path}: no law diagnostics: {exc}")
         return None

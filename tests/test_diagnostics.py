@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 import scipy.integrate
 
-from shems_analysis.diagnostics import HISTOGRAM_BINS, DiagnosticsError, diagnose, rule_firing
+from shems_analysis.diagnostics import HISTOGRAM_BINS, DiagnosticsError, diagnose, pairing_notes, rule_firing
 from shems_analysis.report import evaluate
 from shems_controller.fuzzy import MamdaniEngine, triangles
 from shems_controller.laws import make_law
@@ -108,3 +108,20 @@ def test_bad_settings_are_named():
     d = diagnose("fuzzy9", {"c_min": 0, "c_max": 2000, "z_scale": -1}, np.zeros((2, 4)), np.zeros((2, 4)), np.zeros((2, 4)))
     assert d.rules is None and "rule firing not computed" in d.notes[-1]
     assert d.histogram.shape == (4, HISTOGRAM_BINS)
+
+
+def test_commanded_damping_is_named_unless_the_run_is_lockstep_without_failsafe():
+    """c_semi paired by step is the applied damping only in batch/lockstep runs without fail-safe steps."""
+    assert pairing_notes("batch") == [] and pairing_notes("lockstep", 0) == []
+    realtime = pairing_notes("realtime", 0, {1: 900, 0: 100})
+    assert "commanded" in realtime[0] and "zero-order hold" in realtime[0]
+    assert realtime[1].endswith("0: 10.0 %, 1: 90.0 %")
+    assert "not known" in pairing_notes("unknown")[0]
+    failsafe = pairing_notes("lockstep", 7)
+    assert len(failsafe) == 1 and failsafe[0].startswith("7 fail-safe steps")
+    zeros = np.zeros((3, 4))
+    d = diagnose("passive", {"c_min": 0.0, "c_max": 2000.0}, zeros, zeros, zeros, pairing=realtime)
+    assert not d.applied and d.notes[:2] == realtime
+    assert d.to_json()["c_semi_applied"] is False and d.summary()["c_semi_applied"] is False
+    assert "commanded (see the notes) c_semi" in d.text() and "zero-order hold" in d.text()
+    assert diagnose("passive", {"c_min": 0.0, "c_max": 2000.0}, zeros, zeros, zeros).applied

@@ -105,6 +105,29 @@ def test_interrupted_and_failsafe_runs_are_marked_and_strict_refuses(real, tmp_p
     assert evaluate(unfinished).run.state == "unfinished"
 
 
+def test_diagnostics_say_commanded_for_realtime_and_failsafe_runs(real, tmp_path):
+    """Only a batch/lockstep run without fail-safe steps has its c_semi called applied; a real-time run
+    (latest command held) and a run with fail-safe steps get a note in the text, JSON and CSV."""
+    path, content = real
+    assert evaluate(path).diagnostics.applied and evaluate(path).diagnostics.notes == []
+    finished = {"state": "finished", "step": 1000, "counters": {"steps": 1000, "failsafe_steps": 0},
+                "command_age_steps": {"0": 250, "1": 750}}
+    realtime = craft(tmp_path / "rt.mcap", content, run_info={**content.run_info, "mode": "realtime"},
+                     statuses=[finished])
+    d = evaluate(realtime).diagnostics
+    assert not d.applied and "zero-order hold" in d.notes[0] and d.notes[1].endswith("0: 25.0 %, 1: 75.0 %")
+    record = json.loads(rms_cli(realtime, "--json").stdout)[0]["diagnostics"]
+    assert record["c_semi_applied"] is False and record["notes"] == d.notes
+    row = next(csv.DictReader(io.StringIO(rms_cli(realtime, "--csv").stdout)))
+    assert row["diag_c_semi_applied"] == "False"
+    text = rms_cli(realtime, "--diagnostics").stdout
+    assert "commanded (see the notes) c_semi" in text and "note: c_semi is the damping commanded" in text
+    failsafe = craft(tmp_path / "fs.mcap", content, statuses=[
+        {**finished, "counters": {"steps": 1000, "failsafe_steps": 7}, "command_age_steps": None}])
+    d = evaluate(failsafe).diagnostics
+    assert not d.applied and len(d.notes) == 1 and d.notes[0].startswith("7 fail-safe steps")
+
+
 def test_one_huge_sample_is_rejected_and_the_rest_evaluated(real, tmp_path):
     path, content = real
     body = np.array([s.body for s in content.samples[BODY_ACCEL]])
