@@ -158,7 +158,7 @@ def _diagnostics(d: LawDiagnostics, label: str, path: Path) -> Path:
     axes[0].set_xlim(d.bin_edges[0], d.bin_edges[-1])
     axes[0].set_xlabel("c_semi (N s/m)")
     axes[0].set_ylabel("time share (%)")
-    axes[0].set_title("c_semi distribution")
+    axes[0].set_title("c_semi distribution" + ("" if d.applied else " (commanded, see the notes)"))
     axes[0].legend(fontsize=7)
     axes[0].grid(alpha=0.3)
     groups = {"at c_min": d.at_min, "at c_max": d.at_max}
