@@ -1,14 +1,17 @@
-"""What the analysis commands (``shems-rms``, ``shems-frf``) share: option types and the ``--plot`` step."""
+"""What the analysis commands (``shems-rms``, ``shems-frf``) share: option types, the ``--plot`` step and
+the quiet exit when the reader of stdout goes away."""
 
 from __future__ import annotations
 
 import argparse
+import functools
 import importlib
 import math
+import os
 import sys
 from pathlib import Path
 from types import ModuleType
-from typing import Any, Callable, Iterable
+from typing import Any, Callable, Iterable, Sequence
 
 
 def bounded(kind: type, minimum: float, *, strict: bool = False, unit: str = "") -> Callable[[str], Any]:
@@ -47,3 +50,21 @@ def write_figures(prog: str, module: str, out: str, write: Callable[[ModuleType]
         print(f"{prog}: wrote {path}", file=sys.stderr)
     return 0
 
+
+def quiet_on_closed_pipe(main: Callable[[Sequence[str] | None], int]) -> Callable[[Sequence[str] | None], int]:
+    """``main`` that ends quietly with status 1 when its reader closes stdout early (``| head``), the way
+    the Python documentation (signal module, "Note on SIGPIPE") recommends: stdout is pointed at devnull
+    so that the interpreter's final flush does not raise again."""
+
+    @functools.wraps(main)
+    def wrapper(argv: Sequence[str] | None = None) -> int:
+        try:
+            status = main(argv)
+            sys.stdout.flush()  # a pipe is block-buffered: the last write happens here
+            return status
+        except BrokenPipeError:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+            return 1
+
+    return wrapper

@@ -11,7 +11,7 @@ from typing import Any, Sequence
 
 from shems_msgs_py.log import LogError
 
-from ._cli import bounded, write_figures
+from ._cli import bounded, quiet_on_closed_pipe, write_figures
 from .report import SIGNALS, Evaluation, ReportError, decrease_percent, evaluate
 
 _LABELS = {"passive": "PHEMs (passive)", "fuzzy3": "SHEMs[11] (Table 1)", "fuzzy9": "Improved SHEMs (Table 2)"}
@@ -127,6 +127,7 @@ def _json_ready(value: Any) -> Any:
     return value
 
 
+@quiet_on_closed_pipe
 def main(argv: Sequence[str] | None = None) -> int:
     args = parser().parse_args(argv)
     evaluations: list[Evaluation] = []

@@ -24,7 +24,7 @@ from shems_plant.model import assemble
 from shems_plant.modes import modes
 from shems_plant.params import ParameterError, VehicleParameters, load
 
-from ._cli import bounded, write_figures
+from ._cli import bounded, quiet_on_closed_pipe, write_figures
 from .report import SIGNALS
 from .spectral import DEFAULT_POINTS, RidePrediction, band_comparison, predict_ride
 
@@ -177,6 +177,7 @@ def prediction_table(record: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+@quiet_on_closed_pipe
 def main(argv: Sequence[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
@@ -185,6 +186,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.predict and (args.f_min is not None or args.f_max is not None):
             raise UsageError("--f-min/--f-max: the prediction integrates over the road band of the parameters; "
                              "these options set the FRF grid only")
+        if args.predict and args.csv:
+            raise UsageError("--csv: the prediction is written as --json or a table")
         f = None if args.predict else frf_grid(args)
     except (ParameterError, UsageError) as exc:
         print(f"shems-frf: error: {exc}", file=sys.stderr)
@@ -196,9 +199,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         record = prediction_record(params, predictions, simulated)
         if args.json:
             print(json.dumps(record, indent=2))
-        elif args.csv:
-            print("shems-frf: error: --csv: the prediction is written as --json or a table", file=sys.stderr)
-            return 2
         else:
             print(prediction_table(record))
     else:
@@ -213,6 +213,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 else:
                     with open(args.csv, "w", newline="") as stream:
                         write_frf_csv(responses, stream)
+            except BrokenPipeError:
+                raise  # the reader of stdout went away: main's wrapper ends quietly
             except OSError as exc:
                 print(f"shems-frf: error: --csv: cannot write {args.csv}: {exc.strerror}", file=sys.stderr)
                 return 2

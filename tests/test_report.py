@@ -188,6 +188,21 @@ def test_run_info_of_the_wrong_shape_is_named_and_the_log_evaluated(real, tmp_pa
     assert record["a_wb"] == pytest.approx(evaluate(path).metrics["a_wb"].rms, rel=1e-12)
 
 
+@pytest.mark.parametrize("module, args", [("shems_analysis.cli", ["--json"]),
+                                          ("shems_analysis.frf_cli", ["--c-semi", "0,1000", "--points", "50", "--csv", "-"])])
+def test_a_closed_pipe_ends_quietly(real, module, args):
+    """``| head``: the reader goes away before the output is written (the read end closed at once, so
+    every write fails): exit 1 as Python does on EPIPE, nothing on stderr, no traceback."""
+    argv = [str(real[0]), *args] if module.endswith(".cli") else args
+    proc = subprocess.Popen([sys.executable, "-m", module, *argv], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.close()
+    try:
+        _, err = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
+    assert proc.returncode == 1 and err == b"", err.decode()
+
+
 def test_options_are_checked():
     for args in (["--window", "0"], ["--window", "abc"], ["--skip", "-1"], ["--skip", "nan"]):
         with pytest.raises(SystemExit) as exc:

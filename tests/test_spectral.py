@@ -165,6 +165,17 @@ def test_cli_frf_csv_and_json_agree(tmp_path, capsys):
     assert float(row["re"]) == pytest.approx(record["responses"][0]["mount_force"]["mount_2"]["F_ez"]["re"][-1], rel=1e-8)
 
 
+def test_cli_refuses_predict_csv_before_predicting(monkeypatch, capsys):
+    from shems_analysis import frf_cli
+
+    def no_prediction(*args, **kwargs):
+        raise AssertionError("predict_ride called before the usage check")
+
+    monkeypatch.setattr(frf_cli, "predict_ride", no_prediction)
+    assert frf_cli.main(["--predict", "--csv", "x.csv"]) == 2
+    assert "--csv: the prediction is written as --json or a table" in capsys.readouterr().err
+
+
 @pytest.mark.parametrize("argv, option", [
     (["--c-semi", "0,abc"], "--c-semi"), (["--c-semi", "0,9000"], "--c-semi"), (["--c-semi", "nan"], "--c-semi"),
     (["--f-min", "10", "--f-max", "5"], "--f-max"), (["--f-min", "-1"], "--f-min"), (["--points", "1"], "--points"),
