@@ -17,29 +17,46 @@ from shems_analysis.spectral import engine_phasors, predict_ride
 from shems_controller.laws import make_law
 from shems_sim.runner import simulate
 
-#: Seed-averaged runs: 32 seeds x 5 s per damping (~12 s of CPU for the three dampings). The first
+#: Seed-averaged runs. The road of eq. (12) is N harmonics at the centres of uniform intervals dn, so the
+#: differences of their frequencies are multiples of dn v: over a window of one period of that grid,
+#: T_grid = N / ((n_max - n_min) v) (6.67 s by default), the cross terms between different harmonics
+#: integrate to zero and a run's mean square varies from seed to seed only by the left/right phase terms
+#: of each harmonic. A longer window adds nothing (the road repeats), a shorter one keeps cross terms: per
+#: CPU second this window gives 1.6 (a_wb) to 2.2 (a_wtheta) times the information of the 4 s windows of
+#: 32 x 5 s runs used before; 16 seeds x (SKIP + T_grid) give the same interval half-widths (a_wb 6 %,
+#: a_wphi 11 %, a_wtheta 16 % of the mean, against 6, 11, 19 %; of the paired a_wb change 20-22 % against
+#: 20-23 %) from 77 % of the simulated time (123 s per damping instead of 160 s). The first
 #: SKIP seconds are weighted but not evaluated (as ``shems-rms --skip``): the run starts from the static
 #: equilibrium and the weighting filters from rest, and the slowest of their transients is the 0.4 Hz
 #: Butterworth high-pass of Wk/We (decay rate 2 pi 0.4 / sqrt 2 = 1.8 1/s; the plant's slowest mode decays
-#: faster): after 1 s its amplitude is e^-1.8 = 0.17 of the start, so what is left of its energy in the 4 s
-#: window is ~0.2 % of a signal's mean square, well inside the confidence intervals (5-15 %).
-SEEDS, DURATION, SKIP = 32, 5.0, 1.0
+#: faster): after 1 s its amplitude is e^-1.8 = 0.17 of the start, so what is left of its energy in the
+#: window is ~0.1 % of a signal's mean square, well inside the confidence intervals.
+SEEDS, SKIP = 16, 1.0
 DAMPINGS = (0.0, 1000.0, 2000.0)  # N s/m: the passive law and two constants
+
+
+def grid_period(params) -> float:
+    """T_grid = N / ((n_max - n_min) v), s: the period of the road harmonics' frequency grid."""
+    r = params.road
+    return r.n_harmonics / ((r.n_max - r.n_min) * r.speed)
 
 
 @pytest.fixture(scope="module")
 def seed_runs(params):
-    """Weighted mean squares (seeds, 3) per damping, by the path of ``shems_analysis.report.evaluate``."""
+    """Weighted mean squares (seeds, 3) per damping over one T_grid after SKIP, by the path of
+    ``shems_analysis.report.evaluate``."""
     c_min, c_max = params.mounts.c_semi_min, params.mounts.c_semi_max
+    period = params.simulation.control_period
+    duration = (round(SKIP / period) + round(grid_period(params) / period)) * period  # whole control periods
     out = {}
     for c in DAMPINGS:
         law = make_law("passive", c_min, c_max) if c == c_min else make_law("constant", c_min, c_max, c_constant=c)
         rows = []
         for seed in range(SEEDS):
-            p = params.replace(simulation={"duration": DURATION, "seed": seed})
+            p = params.replace(simulation={"duration": duration, "seed": seed})
             run = simulate(p, law)
-            fs = 1.0 / p.simulation.control_period
-            keep = np.arange(run.steps) / fs >= SKIP
+            fs = 1.0 / period
+            keep = np.arange(run.steps) >= round(SKIP * fs)
             rows.append([signal_metrics(weighted(run.body_accel[:, column], w, fs)[keep], fs).rms ** 2
                          for _, column, w, _ in SIGNALS])
         out[c] = np.array(rows)
