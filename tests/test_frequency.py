@@ -1,5 +1,7 @@
 """Frequency responses of the 10-DOF model against closed forms and against the Newmark plant in time."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -14,7 +16,9 @@ def test_engine_on_mounts_of_a_rigid_body_is_three_single_dof_systems(params):
     """A body of 1e9 kg (and kg m^2) is ground for the engine above 2 Hz (its motion is ~k_en / (m_b omega^2)
     < 1e-5 of the engine's); the symmetric mounts (sum x = sum y = sum x y = 0) decouple bounce, pitch and
     roll, each a single-DOF system with the closed form ``1 / (k - I omega^2 + j omega c)``."""
-    p = params.replace(body={"m_b": 1e9, "I_by": 1e9, "I_bx": 1e9})
+    # a limit case beyond the physical envelope that ``params.replace`` enforces (m_b <= 1e6 kg), so the
+    # frozen group is replaced directly
+    p = dataclasses.replace(params, body=dataclasses.replace(params.body, m_b=1e9, I_by=1e9, I_bx=1e9))
     c_semi = 700.0
     frf = frequency_response(p, c_semi, F_GRID)
     mt, e = p.mounts, p.engine
@@ -45,7 +49,9 @@ def test_symmetric_car_under_in_phase_road_is_the_two_dof_quarter_car(params):
     k_t, c_t (tyre damping on, to test the road-rate path). Closed form by Cramer's rule."""
     p = params.replace(geometry={"a": 1.3, "b": 1.3, "B_f": 1.5, "B_r": 1.5}, unsprung={"m_r": params.unsprung.m_f},
                        suspension={"k_sr": params.suspension.k_sf, "c_sr": params.suspension.c_sf},
-                       tyre={"c_t": 150.0}, engine={"m_e": 1e-6, "I_ey": 1e-6, "I_ex": 1e-6, "x": 0.0})
+                       tyre={"c_t": 150.0}, engine={"x": 0.0})
+    # the negligible engine is beyond the physical envelope of ``replace`` (m_e >= 1e-3 kg): set directly
+    p = dataclasses.replace(p, engine=dataclasses.replace(p.engine, m_e=1e-6, I_ey=1e-6, I_ex=1e-6))
     frf = frequency_response(p, 1000.0, F_GRID)
     in_phase = frf.displacement[:, :, :4].sum(axis=2)  # per m of road height under every wheel
     m_s, m_u = p.body.m_b / 4, p.unsprung.m_f
