@@ -3,11 +3,17 @@
 AND = min, implication = min, aggregation = max, centroid defuzzification. Input sets are uniform
 triangles over [-1, 1]; inputs are clipped to the universe first, so the outermost sets act as
 shoulders (an input beyond the universe keeps full membership of the outer set). Output sets are
-triangles on the output universe, evaluated on a grid; the centroid integral uses the trapezoidal
-rule on that grid (default 401 points, rounded up to the same count on every interval between output
-centres). The error, a few 1e-5 of the universe width, is checked against two independent libraries
-in the tests. If no rule fires (possible only with an incomplete table), the output is the centre
-of the output universe.
+triangles forming a uniform partition of the output universe (half-width = spacing of the centres).
+
+Centroid: by default exact. On the interval between two output centres only those two sets have
+membership (1 - u and u, u in [0, 1]), so the aggregate there is ``max(min(s_i, 1 - u), min(s_i+1, u))``
+with the set strengths s; it is piecewise linear and its area and first moment have a closed form per
+interval (see ``MamdaniEngine._exact_integrals``), so the centroid is the exact Mamdani centroid with no grid,
+evaluated on (inputs, intervals) arrays. With a ``resolution`` the aggregate is instead sampled on a grid
+of that many points (rounded up to the same count on every interval) and integrated by the trapezoidal
+rule, as fuzzy libraries do; it converges to the exact centroid as the resolution grows (error a few
+1e-5 of the universe width at 401 points). If no rule fires (possible only with an incomplete table),
+the output is the centre of the output universe.
 """
 
 from __future__ import annotations
@@ -61,26 +67,25 @@ class MamdaniEngine:
 
     Args:
         rules: the rule base.
-        resolution: number of points of the output grid (>= 201).
+        resolution: None (default) for the exact centroid; else the number of points (>= 201) of the
+            output grid of the trapezoidal centroid.
     """
 
-    def __init__(self, rules: RuleBase, resolution: int = 401) -> None:
-        if resolution < 201:
-            raise ValueError("resolution must be >= 201")
+    def __init__(self, rules: RuleBase, resolution: int | None = None) -> None:
+        if resolution is not None and resolution < 201:
+            raise ValueError("resolution must be >= 201 (or None for the exact centroid)")
         self.rules = rules
+        self.resolution = resolution
         n = len(rules.input_labels)
         self._in_centres = np.linspace(-1.0, 1.0, n)
         self._in_half = 2.0 / (n - 1)
         lo, hi = rules.output_range
         centres = np.asarray(rules.output_centres)
         intervals = centres.size - 1
-        # The output triangles are a uniform partition (half-width = spacing): on the interval between two
-        # centres only those two sets have membership, 1 - u and u. The grid puts the same P points on every
-        # interval (resolution rounded up to 1 + P * intervals), so the aggregate is a (B, intervals, P) array.
-        per_interval = -(-(resolution - 1) // intervals)
-        self.grid = np.linspace(lo, hi, per_interval * intervals + 1)
-        u = np.arange(per_interval) / per_interval
-        self._mu_left, self._mu_right = 1.0 - u, u
+        self._spacing = (hi - lo) / intervals  # d
+        self._set_weights = np.r_[1.0, np.full(intervals - 1, 2.0), 1.0]  # halves of each set on the universe
+        self._set_moment_weights = self._set_weights * centres
+        self._midpoints = centres[:-1] + 0.5 * self._spacing
         # rules (i = zdot set, j = z set, flattened i * n + j) grouped by the output set they conclude,
         # so that the strength of each output set is one max-reduction over its group
         conclusion = np.array([rules.output_labels.index(c) for row in rules.table for c in row])
@@ -89,24 +94,25 @@ class MamdaniEngine:
         self._used = np.unique(conclusion)  # output sets that some rule concludes
         self._group_starts = np.searchsorted(conclusion[order], self._used)
         self._n_out = centres.size
-        # trapezoid weights of the grid, so the integrals are dot products
-        w = np.full(self.grid.size, self.grid[1] - self.grid[0])
-        w[[0, -1]] *= 0.5
-        weights = np.column_stack([w, w * self.grid])  # (G, 2): area and moment
-        self._weights, self._weights_last = weights[:-1], weights[-1]
         self._centre = 0.5 * (lo + hi)
+        self.grid: np.ndarray | None = None  #: output grid of the trapezoidal centroid (None: exact)
+        if resolution is not None:
+            # the grid puts the same P points on every interval (resolution rounded up to 1 + P * intervals),
+            # so the aggregate is a (B, intervals, P) array
+            per_interval = -(-(resolution - 1) // intervals)
+            self.grid = np.linspace(lo, hi, per_interval * intervals + 1)
+            u = np.arange(per_interval) / per_interval
+            self._mu_left, self._mu_right = 1.0 - u, u
+            # trapezoid weights of the grid, so the integrals are dot products
+            w = np.full(self.grid.size, self.grid[1] - self.grid[0])
+            w[[0, -1]] *= 0.5
+            weights = np.column_stack([w, w * self.grid])  # (G, 2): area and moment
+            self._weights, self._weights_last = weights[:-1], weights[-1]
 
-    def evaluate(self, z: np.ndarray, zdot: np.ndarray) -> np.ndarray:
-        """Crisp outputs for normalised inputs ``z`` and ``zdot`` (same shape; clipped to [-1, 1]).
-
-        Raises:
-            ValueError: if any input is NaN or infinite.
-        """
-        z, zdot = np.asarray(z, dtype=float), np.asarray(zdot, dtype=float)
-        if z.shape != zdot.shape:
-            z, zdot = np.broadcast_arrays(z, zdot)
-        shape, count = z.shape, z.size
-        both = np.concatenate([zdot.ravel(), z.ravel()])
+    def strengths(self, z: np.ndarray, zdot: np.ndarray) -> np.ndarray:
+        """Strength (B, n_out) of every output set for flat inputs ``z``, ``zdot`` (B,), clipped to [-1, 1]."""
+        count = z.size
+        both = np.concatenate([zdot, z])
         if not np.isfinite(both).all():
             raise ValueError("fuzzy inputs must be finite (got NaN or inf)")
         mu = triangles(np.minimum(np.maximum(both, -1.0), 1.0), self._in_centres, self._in_half)  # (2B, n)
@@ -118,10 +124,52 @@ class MamdaniEngine:
             full = np.zeros((count, self._n_out))
             full[:, self._used] = strength
             strength = full
-        aggregate = np.maximum(np.minimum(strength[:, :-1, None], self._mu_left),
-                               np.minimum(strength[:, 1:, None], self._mu_right))  # (B, intervals, P)
-        # the last grid point is the centre of the last set: membership = its strength
-        area, moment = (aggregate.reshape(count, -1) @ self._weights + strength[:, -1:] * self._weights_last).T
+        return strength
+
+    def _exact_integrals(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Area and first moment (B,) of the aggregate of set strengths ``s`` (B, n_out), divided by the spacing d.
+
+        With u in [0, 1] across the interval k between centres c_k and c_k+1, the aggregate is
+        ``f = g1 + g2 - min(g1, g2)``, ``g1 = min(s_k, 1 - u)``, ``g2 = min(s_k+1, u)`` and
+        ``min(g1, g2) = min(L_k, u, 1 - u)``, ``L_k = min(s_k, s_k+1, 1/2)``. Per set the clipped triangle
+        has area ``d P(s)`` per half, ``P(s) = s - s^2/2``, and a full (interior) one has its moment at its
+        centre; an end set's half triangle has the moment ``d (c P(s) +- d M(s))``, ``M(s) = int u min(s, 1 - u)
+        du = s/2 - s^2/2 + s^3/6``; the tent ``min(L, u, 1 - u)`` has area ``L - L^2`` and its moment at the
+        interval's midpoint m_k. Hence ``area/d = sum_i w_i P(s_i) - sum_k T_k`` and ``moment/d = sum_i w_i
+        c_i P(s_i) - sum_k m_k T_k + d (M(s_0) - M(s_last))`` with w = 1 for the two end sets, 2 inside, and
+        ``T_k = L_k - L_k^2``. Sums are per row (no BLAS), so each row is independent of the others.
+        """
+        P = s - 0.5 * s * s
+        L = np.minimum(np.minimum(s[:, :-1], s[:, 1:]), 0.5)
+        T = L - L * L
+        first, last = s[:, 0], s[:, -1]
+        ends = (0.5 * first - 0.5 * first**2 + first**3 / 6.0) - (0.5 * last - 0.5 * last**2 + last**3 / 6.0)
+        area = (P * self._set_weights).sum(axis=1) - T.sum(axis=1)
+        moment = (P * self._set_moment_weights).sum(axis=1) - (T * self._midpoints).sum(axis=1) + self._spacing * ends
+        return area, moment
+
+    def evaluate(self, z: np.ndarray, zdot: np.ndarray) -> np.ndarray:
+        """Crisp outputs for normalised inputs ``z`` and ``zdot`` (same shape; clipped to [-1, 1]).
+
+        Each output depends on its own input pair only (element-wise arithmetic and per-row sums, no
+        BLAS on the exact path), so it is the same whatever else is in the batch.
+
+        Raises:
+            ValueError: if any input is NaN or infinite.
+        """
+        z, zdot = np.asarray(z, dtype=float), np.asarray(zdot, dtype=float)
+        if z.shape != zdot.shape:
+            z, zdot = np.broadcast_arrays(z, zdot)
+        shape, count = z.shape, z.size
+        strength = self.strengths(z.ravel(), zdot.ravel())
+        if self.grid is None:
+            area, moment = self._exact_integrals(strength)
+        else:
+            aggregate = np.maximum(np.minimum(strength[:, :-1, None], self._mu_left),
+                                   np.minimum(strength[:, 1:, None], self._mu_right))  # (B, intervals, P)
+            # the last grid point is the centre of the last set: membership = its strength
+            area, moment = (aggregate.reshape(count, -1) @ self._weights
+                            + strength[:, -1:] * self._weights_last).T
         out = np.full(count, self._centre)
         np.divide(moment, area, out=out, where=area > 0.0)
         return out.reshape(shape)

@@ -6,22 +6,53 @@ which matters because the road reaches 60 Hz and the engine orders 59 Hz at the 
 a damping set c_semi held over the control period (zero-order hold) one integration step is the
 linear map ``s_{j+1} = T(c_semi) [s_j; F_{j+1}]`` on the state ``s = [q, q', q'']``; T is rebuilt
 only when c_semi changes.
+
+:class:`BatchPlant` advances N scenarios together (each with its own parameters, road, engine speed
+and damping); :class:`Plant` is its N = 1 case with per-scenario samples. Every operation of a batch
+step is per scenario (stacked matrix products, per-item LAPACK solves, element-wise arithmetic), so
+a scenario's numbers do not depend on which other scenarios share its batch.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import Sequence
 
 import numpy as np
 
 from shems_msgs_py.samples import BodyAccel, ExcitationSample, MountState
 
 from .excitation import EngineExcitation, RoadProfile
-from .model import BODY, ENGINE, N_DOF, VehicleModel, assemble
+from .model import BODY, COORDINATES, ENGINE, N_DOF, VehicleModel, assemble
 from .params import VehicleParameters
 
-#: Integration steps of input computed at once (road harmonics are summed block-wise).
+#: Integration steps of input computed at once (road harmonics are summed block-wise). Memory of a
+#: batch's inputs is _CHUNK * N * 17 * 8 bytes (1.1 MB per scenario); the chunk length is the same for
+#: every batch size, so the road samples of a scenario do not depend on its batch.
 _CHUNK = 8192
+
+
+class DivergenceError(ArithmeticError):
+    """The state of a scenario became NaN or infinite (an unstable or absurd parameter set).
+
+    Attributes:
+        scenario: index of the scenario in its batch (0 for :class:`Plant`).
+        step: control step k whose state is non-finite.
+        coordinate: name of the first non-finite generalised coordinate (``model.COORDINATES``).
+        quantity: 'q', "q'" or "q''" (displacement, velocity or acceleration).
+    """
+
+    def __init__(self, scenario: int, step: int, coordinate: str, quantity: str) -> None:
+        super().__init__(f"scenario {scenario} diverged at step {step}: {quantity} of {coordinate} is not finite")
+        self.scenario = scenario
+        self.step = step
+        self.coordinate = coordinate
+        self.quantity = quantity
+
+
+def _stack(models: Sequence[VehicleModel], name: str) -> np.ndarray:
+    return np.stack([getattr(m, name) for m in models])
 
 
 class NewmarkMap:
@@ -36,78 +67,152 @@ class NewmarkMap:
     4 x 4 inverse instead of a 10 x 10 factorisation (the controller changes c_semi every period).
 
     Args:
-        model: assembled vehicle model.
+        model: assembled vehicle model, or a sequence of N models (one per scenario).
         h: integration step, s.
     """
 
-    def __init__(self, model: VehicleModel, h: float) -> None:
-        n, G = N_DOF, model.G_mount
-        M, C0, eye, zero = model.M, model.C_passive, np.eye(n), np.zeros_like(G)
-        S0 = model.K + (2.0 / h) * C0 + (4.0 / h**2) * M
-        R0 = np.hstack([(4.0 / h**2) * M + (2.0 / h) * C0, (4.0 / h) * M + C0, M, eye])
-        E = np.hstack([(2.0 / h) * G, G, zero, zero])
-        solved = np.linalg.solve(S0, np.hstack([R0, G.T]))
-        PR0, PG = solved[:, : 4 * n], solved[:, 4 * n :]  # P R0 (10 x 40), P G^T (10 x 4)
+    def __init__(self, model: VehicleModel | Sequence[VehicleModel], h: float) -> None:
+        self._single = isinstance(model, VehicleModel)
+        models = [model] if isinstance(model, VehicleModel) else list(model)
+        n, G = N_DOF, _stack(models, "G_mount")  # G (N, 4, 10)
+        M, C0, K = _stack(models, "M"), _stack(models, "C_passive"), _stack(models, "K")
+        eye, zero = np.broadcast_to(np.eye(n), M.shape), np.zeros_like(G)
+        Gt = G.transpose(0, 2, 1)
+        S0 = K + (2.0 / h) * C0 + (4.0 / h**2) * M
+        R0 = np.concatenate([(4.0 / h**2) * M + (2.0 / h) * C0, (4.0 / h) * M + C0, M, eye], axis=2)
+        E = np.concatenate([(2.0 / h) * G, G, zero, zero], axis=2)
+        solved = np.linalg.solve(S0, np.concatenate([R0, Gt], axis=2))
+        PR0, PG = solved[..., : 4 * n], solved[..., 4 * n :]  # P R0 (N, 10, 40), P G^T (N, 10, 4)
         self._H = (2.0 / h) * G @ PG
         self._E_corrected = E - (2.0 / h) * G @ PR0
         # v_{j+1} and a_{j+1} are affine in q_{j+1}: T = coef * q_row + offset, block by block; T(0) and the
         # rank-4 factor P G^T scaled alike
-        a_offset = np.hstack([-(4.0 / h**2) * eye, -(4.0 / h) * eye, -eye, np.zeros((n, n))])
-        v_offset = 0.5 * h * a_offset + np.hstack([np.zeros((n, n)), eye, 0.5 * h * eye, np.zeros((n, n))])
+        eye1, zero1 = np.eye(n), np.zeros((n, n))
+        a_offset = np.hstack([-(4.0 / h**2) * eye1, -(4.0 / h) * eye1, -eye1, zero1])
+        v_offset = 0.5 * h * a_offset + np.hstack([zero1, eye1, 0.5 * h * eye1, zero1])
         coef = np.repeat([1.0, 2.0 / h, 4.0 / h**2], n)[:, None]
-        self._T_zero = coef * np.vstack([PR0, PR0, PR0]) + np.vstack([np.zeros((n, 4 * n)), v_offset, a_offset])
-        self._coef_PG = coef * np.vstack([PG, PG, PG])
+        offset = np.vstack([np.zeros((n, 4 * n)), v_offset, a_offset])
+        self._T_zero = coef * np.concatenate([PR0, PR0, PR0], axis=1) + offset
+        self._coef_PG = coef * np.concatenate([PG, PG, PG], axis=1)
         self._eye4 = np.eye(4)
 
-    def __call__(self, c_semi: np.ndarray) -> np.ndarray:
-        """T for the semi-active damping ``c_semi`` (4,) >= 0, N s/m."""
-        W = np.linalg.inv(self._eye4 + self._H * c_semi)  # I + H D is invertible for D >= 0
-        return self._T_zero + (self._coef_PG @ (c_semi[:, None] * W)) @ self._E_corrected
+    def __call__(self, c_semi: np.ndarray, rows: np.ndarray | slice = slice(None)) -> np.ndarray:
+        """T for the semi-active damping ``c_semi`` >= 0, N s/m.
+
+        Single model: ``c_semi`` (4,) -> T (30, 40). Sequence of models: ``c_semi`` (R, 4) for the
+        scenarios ``rows`` (all by default) -> T (R, 30, 40).
+        """
+        c = np.asarray(c_semi, dtype=float)
+        if self._single:
+            return self._maps(c[None], slice(None))[0]
+        return self._maps(c, rows)
+
+    def _maps(self, c: np.ndarray, rows: np.ndarray | slice) -> np.ndarray:
+        W = np.linalg.inv(self._eye4 + self._H[rows] * c[:, None, :])  # I + H D is invertible for D >= 0
+        return self._T_zero[rows] + (self._coef_PG[rows] @ (c[:, :, None] * W)) @ self._E_corrected[rows]
 
 
 def generalised_force(model: VehicleModel, road: np.ndarray, road_rate: np.ndarray,
                       engine: np.ndarray) -> np.ndarray:
     """Generalised input forces (n, 10) from road heights/rates (n, 4) and engine F_ez, M_ex, M_ey (n, 3)."""
-    force = road @ model.B_road.T + road_rate @ model.B_road_rate.T
-    force[:, 3] += engine[:, 0]  # F_ez on z_e
-    force[:, 4] += engine[:, 2]  # M_ey (pitch) on phi_e
-    force[:, 5] += engine[:, 1]  # M_ex (roll) on theta_e
+    return _generalised_force(model.B_road, model.B_road_rate, road, road_rate, engine)
+
+
+def _generalised_force(B_road: np.ndarray, B_road_rate: np.ndarray, road: np.ndarray, road_rate: np.ndarray,
+                       engine: np.ndarray) -> np.ndarray:
+    """:func:`generalised_force` for stacked scenarios: B (..., 10, 4), inputs (..., n, 4|3) -> (..., n, 10)."""
+    force = road @ np.swapaxes(B_road, -1, -2) + road_rate @ np.swapaxes(B_road_rate, -1, -2)
+    force[..., 3] += engine[..., 0]  # F_ez on z_e
+    force[..., 4] += engine[..., 2]  # M_ey (pitch) on phi_e
+    force[..., 5] += engine[..., 1]  # M_ex (roll) on theta_e
     return force
 
 
-class Plant:
-    """The vehicle plant advanced in control periods.
+@dataclass(frozen=True)
+class BatchObservation:
+    """Samples of the current step k of all N scenarios (arrays (N, ...), SI units).
 
-    ``observe()`` gives the samples of the current step k; ``advance(c_semi)`` integrates from
-    ``t_k`` to ``t_{k+1}`` with c_semi held. The run has ``n_steps`` control periods; it starts at
-    the static equilibrium of the inputs at t = 0 with the mean engine torque (zero velocities), and
-    the published mount displacements are deviations from that equilibrium.
+    Attributes:
+        step: control step k. t: its simulation time, s.
+        z_rel: (N, 4) mount relative displacements, engine side minus body side, from static, m.
+        zdot_rel: (N, 4) mount relative velocities, m/s.
+        zdot_engine: (N, 4) absolute vertical velocities of the engine-side mount points, m/s.
+        body: (N, 3) body z_b'' (m/s^2), phi'' and theta'' (rad/s^2).
+        engine_accel: (N, 3) engine z_e'' (m/s^2), phi_e'' and theta_e'' (rad/s^2).
+        road: (N, 4) road heights at FL, FR, RL, RR, m.
+        engine_load: (N, 3) engine F_ez (N), M_ex (roll), M_ey (pitch) (N m).
     """
 
-    def __init__(self, params: VehicleParameters) -> None:
-        self.params = params
-        self.model = assemble(params)
-        sim = params.simulation
+    step: int
+    t: float
+    z_rel: np.ndarray
+    zdot_rel: np.ndarray
+    zdot_engine: np.ndarray
+    body: np.ndarray
+    engine_accel: np.ndarray
+    road: np.ndarray
+    engine_load: np.ndarray
+
+
+class BatchPlant:
+    """N vehicle plants advanced together in control periods, one NumPy step for all.
+
+    ``observe()`` gives the samples of the current step k of every scenario; ``advance(c_semi)``
+    integrates all from ``t_k`` to ``t_{k+1}`` with each scenario's c_semi (N, 4) held. Each run starts
+    at the static equilibrium of its inputs at t = 0 with the mean engine torque (zero velocities), and
+    the mount displacements are deviations from that equilibrium. Scenarios may differ in any vehicle,
+    road, excitation parameter or seed, but must share ``simulation.step``, ``simulation.control_period``
+    and ``simulation.duration`` (group scenarios by these three before batching; ValueError otherwise).
+    A non-finite state raises :class:`DivergenceError` naming the scenario, step and coordinate.
+
+    Memory: the input chunk takes about 1.1 MB per scenario (see ``_CHUNK``); batch accordingly.
+
+    Args:
+        params: the N >= 1 scenarios' parameter sets.
+    """
+
+    def __init__(self, params: Sequence[VehicleParameters]) -> None:
+        self.params = list(params)
+        if not self.params:
+            raise ValueError("a batch needs at least one scenario")
+        sim = self.params[0].simulation
+        for i, p in enumerate(self.params):
+            for name in ("step", "control_period", "duration"):
+                if getattr(p.simulation, name) != getattr(sim, name):
+                    raise ValueError(f"scenario {i}: simulation.{name} {getattr(p.simulation, name)} differs from "
+                                     f"scenario 0's {getattr(sim, name)}; batch only scenarios that share it")
+        self.n_scenarios = len(self.params)
+        self.models = [assemble(p) for p in self.params]
         self.h = sim.step  #: integration step, s
         self.substeps = sim.substeps
         self.control_period = sim.control_period
         self.period_ns = round(sim.control_period * 1e9)
         self.n_steps = sim.n_steps
-        self.road = RoadProfile(params.road, params.geometry.a + params.geometry.b, sim.seed)
-        self.engine = EngineExcitation(params.excitation)
+        self.roads = [RoadProfile(p.road, p.geometry.a + p.geometry.b, p.simulation.seed) for p in self.params]
+        self.engines = [EngineExcitation(p.excitation) for p in self.params]
+        self.c_semi_min = np.array([m.c_semi_min for m in self.models])  #: (N,) N s/m
+        self.c_semi_max = np.array([m.c_semi_max for m in self.models])  #: (N,) N s/m
+        self._B_road, self._B_road_rate = _stack(self.models, "B_road"), _stack(self.models, "B_road_rate")
+        G, G_e = _stack(self.models, "G_mount"), _stack(self.models, "G_engine_point")
+        self._G_mount = G
+        self._G_engine_point = G_e
         self.step = 0  #: current control step k
         self._chunk_start = 0
         self._chunk = self._inputs(0, _CHUNK)
-        force0, road0 = self._chunk[0][0], self._chunk[1][:1]
-        mean_engine = np.array([[0.0, params.excitation.M_e, 0.0]])
-        static_load = generalised_force(self.model, road0, np.zeros_like(road0), mean_engine)[0]
-        self.q_static = np.linalg.solve(self.model.K, static_load)  #: static equilibrium at t = 0
-        a0 = np.linalg.solve(self.model.M, force0 - self.model.K @ self.q_static)
-        self._x = np.zeros(4 * N_DOF)  # [q, v, a, F_next]
-        self._x[:N_DOF] = self.q_static
-        self._x[2 * N_DOF : 3 * N_DOF] = a0
-        self._newmark = NewmarkMap(self.model, self.h)
-        self._c_semi: list[float] | None = None  # the damping the step map was built for
+        force0, road0 = self._chunk[0][:, 0], self._chunk[1][:, :1]
+        mean_engine = np.zeros((self.n_scenarios, 1, 3))
+        mean_engine[:, 0, 1] = [p.excitation.M_e for p in self.params]
+        static_load = _generalised_force(self._B_road, self._B_road_rate, road0, np.zeros_like(road0), mean_engine)
+        K, M = _stack(self.models, "K"), _stack(self.models, "M")
+        #: (N, 10) static equilibrium at t = 0
+        self.q_static = np.linalg.solve(K, static_load.transpose(0, 2, 1))[..., 0]
+        a0 = np.linalg.solve(M, (force0 - (K @ self.q_static[..., None])[..., 0])[..., None])[..., 0]
+        self._x = np.zeros((self.n_scenarios, 4 * N_DOF))  # [q, v, a, F_next] per scenario
+        self._x[:, :N_DOF] = self.q_static
+        self._x[:, 2 * N_DOF : 3 * N_DOF] = a0
+        self._newmark = NewmarkMap(self.models, self.h)
+        self._map = np.empty((self.n_scenarios, 3 * N_DOF, 4 * N_DOF))
+        self._c_semi = np.full((self.n_scenarios, 4), np.nan)  # the damping each step map was built for
 
     @property
     def t(self) -> float:
@@ -125,31 +230,128 @@ class Plant:
         return self.step >= self.n_steps
 
     def _inputs(self, j0: int, count: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Generalised forces, road heights and engine loads at integration steps j0..j0+count-1."""
-        road, rate = self.road.sample(j0 * self.h, self.h, count)
-        engine = self.engine.sample((j0 + np.arange(count)) * self.h)
-        return generalised_force(self.model, road, rate, engine), road, engine
+        """Generalised forces (N, count, 10), road heights (N, count, 4) and engine loads (N, count, 3)
+        at integration steps j0..j0+count-1."""
+        times = (j0 + np.arange(count)) * self.h
+        sampled = [road.sample(j0 * self.h, self.h, count) for road in self.roads]
+        road = np.stack([height for height, _ in sampled])
+        rate = np.stack([rate for _, rate in sampled])
+        engine = np.stack([e.sample(times) for e in self.engines])
+        return _generalised_force(self._B_road, self._B_road_rate, road, rate, engine), road, engine
 
     def _input_at(self, j: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         if not (0 <= j - self._chunk_start < _CHUNK):
+            self._chunk = ()  # free the old chunk before the new one is computed
             self._chunk_start = j
             self._chunk = self._inputs(j, _CHUNK)
         i = j - self._chunk_start
         force, road, engine = self._chunk
-        return force[i], road[i], engine[i]
+        return force[:, i], road[:, i], engine[:, i]
+
+    def observe(self) -> BatchObservation:
+        """Samples of the current step k of every scenario."""
+        n, x = N_DOF, self._x
+        q, v, a = x[:, :n], x[:, n : 2 * n], x[:, 2 * n : 3 * n]
+        _, road, engine = self._input_at(self.step * self.substeps)
+        z_rel = (self._G_mount @ (q - self.q_static)[..., None])[..., 0]
+        zdot_rel = (self._G_mount @ v[..., None])[..., 0]
+        zdot_engine = (self._G_engine_point @ v[..., None])[..., 0]
+        return BatchObservation(self.step, self.t, z_rel, zdot_rel, zdot_engine, a[:, BODY].copy(),
+                                a[:, ENGINE].copy(), road.copy(), engine.copy())
+
+    def advance(self, c_semi: np.ndarray) -> None:
+        """Integrate one control period with the semi-active damping ``c_semi`` (N, 4), N s/m.
+
+        Raises:
+            ValueError: wrong shape, non-finite, or outside a scenario's [c_semi_min, c_semi_max].
+            RuntimeError: the run is already finished.
+            DivergenceError: a scenario's state became non-finite.
+        """
+        c_semi = np.asarray(c_semi, dtype=float)
+        self.check_damping(c_semi)
+        if self.finished:
+            raise RuntimeError("the run is finished")
+        changed = np.flatnonzero((c_semi != self._c_semi).any(axis=1))
+        if changed.size == self.n_scenarios:
+            self._map[:] = self._newmark(c_semi)
+            self._c_semi[:] = c_semi
+        elif changed.size:
+            self._map[changed] = self._newmark(c_semi[changed], changed)
+            self._c_semi[changed] = c_semi[changed]
+        x, n = self._x, N_DOF
+        j0 = self.step * self.substeps
+        for j in range(j0 + 1, j0 + self.substeps + 1):
+            x[:, 3 * n :] = self._input_at(j)[0]
+            x[:, : 3 * n] = (self._map @ x[..., None])[..., 0]
+        self.step += 1
+        if not np.isfinite(x[:, : 3 * n]).all():
+            scenario, index = np.argwhere(~np.isfinite(x[:, : 3 * n]))[0]
+            raise DivergenceError(int(scenario), self.step, COORDINATES[index % n], ("q", "q'", "q''")[index // n])
+
+    def check_damping(self, c_semi: np.ndarray) -> None:
+        """ValueError naming the scenario unless ``c_semi`` is (N, 4) finite values within each range."""
+        if c_semi.shape != (self.n_scenarios, 4):
+            raise ValueError(f"c_semi: expected shape ({self.n_scenarios}, 4), got {c_semi.shape}")
+        ok = (c_semi >= self.c_semi_min[:, None]) & (c_semi <= self.c_semi_max[:, None])  # NaN fails both
+        if not ok.all():
+            i = int(np.flatnonzero(~ok.all(axis=1))[0])
+            check_damping(c_semi[i], self.c_semi_min[i], self.c_semi_max[i], f"scenario {i}: ")
+
+    @property
+    def state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Copies of (q, q', q'') (N, 10) each at the current step (SI units, see :mod:`shems_plant.model`)."""
+        n = N_DOF
+        return self._x[:, :n].copy(), self._x[:, n : 2 * n].copy(), self._x[:, 2 * n : 3 * n].copy()
+
+
+class Plant:
+    """The vehicle plant of one scenario advanced in control periods: the N = 1 case of :class:`BatchPlant`.
+
+    ``observe()`` gives the samples of the current step k; ``advance(c_semi)`` integrates from
+    ``t_k`` to ``t_{k+1}`` with c_semi held. The run has ``n_steps`` control periods; it starts at
+    the static equilibrium of the inputs at t = 0 with the mean engine torque (zero velocities), and
+    the published mount displacements are deviations from that equilibrium.
+    """
+
+    def __init__(self, params: VehicleParameters) -> None:
+        self.params = params
+        self._batch = BatchPlant([params])
+        self.model = self._batch.models[0]
+        self.h = self._batch.h  #: integration step, s
+        self.substeps = self._batch.substeps
+        self.control_period = self._batch.control_period
+        self.period_ns = self._batch.period_ns
+        self.n_steps = self._batch.n_steps
+        self.road = self._batch.roads[0]
+        self.engine = self._batch.engines[0]
+        self.q_static = self._batch.q_static[0]  #: static equilibrium at t = 0
+
+    @property
+    def step(self) -> int:
+        """Current control step k."""
+        return self._batch.step
+
+    @property
+    def t(self) -> float:
+        """Simulation time of the current step, s."""
+        return self._batch.t
+
+    @property
+    def time_ns(self) -> int:
+        """Simulation time of the current step, ns (exact)."""
+        return self._batch.time_ns
+
+    @property
+    def finished(self) -> bool:
+        """True once all control periods have been integrated."""
+        return self._batch.finished
 
     def observe(self) -> tuple[MountState, BodyAccel, ExcitationSample]:
         """Samples of the current step k."""
-        n = N_DOF
-        q, v, a = self._x[:n], self._x[n : 2 * n], self._x[2 * n : 3 * n]
-        g = self.model.G_mount
-        _, road, engine = self._input_at(self.step * self.substeps)
-        k, t = self.step, self.t
-        return (
-            MountState(k, t, g @ (q - self.q_static), g @ v, self.model.G_engine_point @ v),
-            BodyAccel(k, t, a[BODY].copy(), a[ENGINE].copy()),
-            ExcitationSample(k, t, road.copy(), engine.copy()),
-        )
+        o = self._batch.observe()
+        return (MountState(o.step, o.t, o.z_rel[0], o.zdot_rel[0], o.zdot_engine[0]),
+                BodyAccel(o.step, o.t, o.body[0], o.engine_accel[0]),
+                ExcitationSample(o.step, o.t, o.road[0], o.engine_load[0]))
 
     def advance(self, c_semi: np.ndarray) -> None:
         """Integrate one control period with the semi-active damping ``c_semi`` (4,), N s/m.
@@ -157,35 +359,26 @@ class Plant:
         Raises:
             ValueError: wrong shape, non-finite, or outside [c_semi_min, c_semi_max].
             RuntimeError: the run is already finished.
+            DivergenceError: the state became non-finite.
         """
         c_semi = np.asarray(c_semi, dtype=float)
-        key = check_damping(c_semi, self.model.c_semi_min, self.model.c_semi_max)
-        if self.finished:
-            raise RuntimeError("the run is finished")
-        if key != self._c_semi:
-            self._map = self._newmark(c_semi)
-            self._c_semi = key
-        x, n = self._x, N_DOF
-        j0 = self.step * self.substeps
-        for j in range(j0 + 1, j0 + self.substeps + 1):
-            x[3 * n :] = self._input_at(j)[0]
-            x[: 3 * n] = self._map @ x
-        self.step += 1
+        check_damping(c_semi, self.model.c_semi_min, self.model.c_semi_max)
+        self._batch.advance(c_semi[None])
 
     @property
     def state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Copies of (q, q', q'') at the current step (SI units, see :mod:`shems_plant.model`)."""
-        n = N_DOF
-        return self._x[:n].copy(), self._x[n : 2 * n].copy(), self._x[2 * n : 3 * n].copy()
+        q, v, a = self._batch.state
+        return q[0], v[0], a[0]
 
 
-def check_damping(c_semi: np.ndarray, c_min: float, c_max: float) -> list[float]:
+def check_damping(c_semi: np.ndarray, c_min: float, c_max: float, where: str = "") -> list[float]:
     """``c_semi`` as a list; ValueError naming the problem unless it is 4 finite values in [c_min, c_max]."""
     if c_semi.shape != (4,):
-        raise ValueError(f"c_semi: expected 4 values, got shape {c_semi.shape}")
+        raise ValueError(f"{where}c_semi: expected 4 values, got shape {c_semi.shape}")
     values = c_semi.tolist()
     if not all(c_min <= c <= c_max for c in values):  # NaN fails every comparison
         if not all(math.isfinite(c) for c in values):
-            raise ValueError(f"c_semi: non-finite value in {values}")
-        raise ValueError(f"c_semi: {values} outside [{c_min}, {c_max}] N s/m")
+            raise ValueError(f"{where}c_semi: non-finite value in {values}")
+        raise ValueError(f"{where}c_semi: {values} outside [{c_min}, {c_max}] N s/m")
     return values
