@@ -1,0 +1,191 @@
+"""The study engine: many cases (parameter set + law) simulated together, one metrics row per case.
+
+Cases are grouped by ``simulation.step``, ``simulation.control_period`` and ``simulation.duration``
+(a :class:`~shems_plant.plant.BatchPlant` needs them shared), each group is cut into batches of at most
+``batch_size`` cases in input order, and every batch is advanced as one :class:`BatchPlant` under one
+:func:`~shems_controller.laws.stack_laws` evaluation per control step, with the metrics of
+:class:`~shems_analysis.streaming.RunMetrics` accumulated as the steps come (memory independent of the
+duration; about 1.2 MB per case of a batch, so ~150 MB at the default batch size).
+
+Guarantees:
+
+- a case's row does not depend on the other cases of the call, the batch size or the order of the
+  cases: every batched operation is per scenario (tested bit for bit, a case alone and in a mixed
+  batch); the study may chunk cases over processes or hosts freely;
+- its body figures equal ``shems-rms`` (:func:`shems_analysis.report.evaluate`, no skip) on the case's
+  log to 1e-9, and its states the single-scenario ``shems-sim`` run's to 1e-12 (relative).
+
+Rows: ``{**case.labels, "law": case.law, "seed": <simulation.seed>, <METRIC_COLUMNS>}`` (labels first,
+in their order; floats and ints only in the metric columns). A case whose state diverges stops the call
+with :class:`~shems_plant.plant.DivergenceError` whose ``scenario`` is the case's index in ``cases``.
+A law setting or damping limit that is invalid raises :class:`~shems_controller.laws.LawError` (a
+ValueError) before anything runs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Mapping, Sequence
+
+import numpy as np
+
+from shems_analysis.streaming import COLUMNS, RunMetrics
+from shems_controller.laws import DampingLaw, make_law, stack_laws
+from shems_msgs_py import cdr
+from shems_msgs_py.contract import BODY_ACCEL, CLOCK, DAMPING_CMD, EXCITATION, MOUNT_STATE, STATUS
+from shems_msgs_py.log import LogWriter
+from shems_msgs_py.run_info import encode_json, run_info, status
+from shems_msgs_py.samples import BodyAccel, DampingCommand, ExcitationSample, MountState
+from shems_plant.params import VehicleParameters
+from shems_plant.plant import BatchObservation, BatchPlant, DivergenceError
+
+#: Metric columns of every row, units in the names: ``_m_s2`` m/s^2, ``_rad_s2`` rad/s^2, ``_s1_75``
+#: s^1.75 (VDV), ``_m`` m, ``_N`` N, ``_N_s_m`` N s/m; crest factors and fractions are dimensionless;
+#: b / phi / theta = body vertical (ISO 2631-1 Wk), pitch and roll (We); mounts 1..4 as in the contract.
+#: See :class:`shems_analysis.streaming.RunMetrics` for each definition.
+METRIC_COLUMNS: tuple[str, ...] = COLUMNS
+
+#: Default most cases advanced together (input memory ~1.1 MB per case; wider batches gain little).
+BATCH_SIZE = 128
+
+#: Control steps buffered between metric updates and progress calls.
+_FLUSH = 1024
+
+
+@dataclass(frozen=True)
+class Case:
+    """One simulation of a study.
+
+    Attributes:
+        params: the full validated parameter set (its ``simulation.seed`` seeds the road).
+        law: law name (see :func:`shems_controller.laws.law_names`).
+        law_settings: settings passed to ``make_law``; ``c_min`` / ``c_max`` among them set the law's
+            damping range (default: ``params.mounts.c_semi_min`` / ``c_semi_max``; the plant refuses
+            commands outside the mounts' range).
+        labels: the varied keys and their values, copied to the front of the case's row.
+        name: file stem of the case's log under ``keep_logs`` (default ``case-<index in cases>``).
+    """
+
+    params: VehicleParameters
+    law: str
+    law_settings: Mapping[str, Any] = field(default_factory=dict)
+    labels: Mapping[str, Any] = field(default_factory=dict)
+    name: str = ""
+
+
+def make_case_law(case: Case) -> DampingLaw:
+    """The case's law with its damping range; LawError when a setting is invalid."""
+    settings = dict(case.law_settings)
+    c_min = settings.pop("c_min", case.params.mounts.c_semi_min)
+    c_max = settings.pop("c_max", case.params.mounts.c_semi_max)
+    return make_law(case.law, c_min, c_max, **settings)
+
+
+def run_cases(cases: Sequence[Case], keep_logs: Path | None = None,
+              progress: Callable[[int], None] | None = None, batch_size: int = BATCH_SIZE) -> list[dict[str, Any]]:
+    """Simulate ``cases`` and return one row per case, in input order (see the module docstring).
+
+    Args:
+        cases: the cases.
+        keep_logs: directory for each case's MCAP log (``<name>.mcap``, the format of ``shems-sim``;
+            slower: every sample is encoded); None writes nothing.
+        progress: called now and then with the number of case control steps completed since its previous
+            call (a batch of 64 cases advanced by 1024 steps reports 65536); the total is
+            ``sum(case.params.simulation.n_steps)``.
+        batch_size: most cases advanced together (does not change any row).
+
+    Raises:
+        LawError: an invalid law or setting. DivergenceError: a case's state became non-finite
+        (``scenario`` = its index in ``cases``). ValueError: batch_size < 1.
+    """
+    if batch_size < 1:
+        raise ValueError(f"batch_size must be >= 1, got {batch_size}")
+    laws = [make_case_law(case) for case in cases]  # every setting checked before anything runs
+    if keep_logs is not None:
+        keep_logs = Path(keep_logs)
+        keep_logs.mkdir(parents=True, exist_ok=True)
+    groups: dict[tuple[float, float, float], list[int]] = {}
+    for i, case in enumerate(cases):
+        s = case.params.simulation
+        groups.setdefault((s.step, s.control_period, s.duration), []).append(i)
+    rows: list[dict[str, Any]] = [{} for _ in cases]
+    for indices in groups.values():
+        for start in range(0, len(indices), batch_size):
+            batch = indices[start : start + batch_size]
+            paths = None
+            if keep_logs is not None:
+                paths = [keep_logs / f"{cases[i].name or f'case-{i}'}.mcap" for i in batch]
+            try:
+                metrics = _run_batch([cases[i] for i in batch], [laws[i] for i in batch], paths, progress)
+            except DivergenceError as exc:
+                raise DivergenceError(batch[exc.scenario], exc.step, exc.coordinate, exc.quantity) from None
+            for i, values in zip(batch, metrics):
+                case = cases[i]
+                rows[i] = {**case.labels, "law": case.law, "seed": case.params.simulation.seed, **values}
+    return rows
+
+
+def _run_batch(cases: Sequence[Case], laws: Sequence[DampingLaw], log_paths: Sequence[Path] | None,
+               progress: Callable[[int], None] | None) -> list[dict[str, Any]]:
+    """Metrics of one batch of cases that share step, control period and duration."""
+    plant = BatchPlant([case.params for case in cases])
+    law = stack_laws(laws)
+    n = plant.n_scenarios
+    mounts = [case.params.mounts for case in cases]
+    metrics = RunMetrics(1.0 / plant.control_period, np.array([m.k_en for m in mounts]),
+                         np.array([m.c_en for m in mounts]), np.array([w.c_min for w in laws]),
+                         np.array([w.c_max for w in laws]))
+    logs = _BatchLogs(cases, laws, log_paths) if log_paths is not None else None
+    body = np.empty((_FLUSH, n, 3))
+    z_rel, zdot_rel, c_semi = (np.empty((_FLUSH, n, 4)) for _ in range(3))
+    try:
+        while not plant.finished:
+            i = plant.step % _FLUSH
+            obs = plant.observe()
+            command = law(obs.z_rel, obs.zdot_rel, obs.zdot_engine)
+            if logs:
+                logs.write(plant.time_ns, obs, command)
+            plant.advance(command)
+            body[i], z_rel[i], zdot_rel[i], c_semi[i] = obs.body, obs.z_rel, obs.zdot_rel, command
+            if i == _FLUSH - 1 or plant.finished:
+                metrics.update(body[: i + 1], z_rel[: i + 1], zdot_rel[: i + 1], c_semi[: i + 1])
+                if progress:
+                    progress((i + 1) * n)
+        if logs:
+            logs.finish(plant.time_ns, plant.n_steps)
+    finally:
+        if logs:
+            logs.close()
+    return metrics.rows()
+
+
+class _BatchLogs:
+    """One MCAP log per case of a batch, written sample by sample as :func:`shems_sim.runner.simulate` does."""
+
+    def __init__(self, cases: Sequence[Case], laws: Sequence[DampingLaw], paths: Sequence[Path]) -> None:
+        self.writers: list[LogWriter] = []
+        for case, law, path in zip(cases, laws, paths):
+            writer = LogWriter(path)
+            self.writers.append(writer)
+            info = run_info(case.params.to_dict(), {"name": law.name, "settings": law.settings()}, "study")
+            writer.write_run_info(0, info)
+            writer.write(STATUS, 0, encode_json(status("running", 0, {})))
+
+    def write(self, t_ns: int, obs: BatchObservation, command: np.ndarray) -> None:
+        clock = cdr.encode_clock(t_ns)
+        for i, writer in enumerate(self.writers):
+            writer.write(CLOCK, t_ns, clock)
+            writer.write(MOUNT_STATE, t_ns, MountState(obs.step, obs.t, obs.z_rel[i], obs.zdot_rel[i],
+                                                       obs.zdot_engine[i]).encode())
+            writer.write(BODY_ACCEL, t_ns, BodyAccel(obs.step, obs.t, obs.body[i], obs.engine_accel[i]).encode())
+            writer.write(EXCITATION, t_ns, ExcitationSample(obs.step, obs.t, obs.road[i], obs.engine_load[i]).encode())
+            writer.write(DAMPING_CMD, t_ns, DampingCommand(obs.step, obs.t, command[i]).encode())
+
+    def finish(self, t_ns: int, steps: int) -> None:
+        for writer in self.writers:
+            writer.write(STATUS, t_ns, encode_json(status("finished", steps, {"steps": steps})))
+
+    def close(self) -> None:
+        for writer in self.writers:
+            writer.close()
