@@ -10,6 +10,6 @@ if [ ! -x "$venv/bin/python" ]; then
 fi
 if [ ! -f "$stamp" ] || [ "$root/pyproject.toml" -nt "$stamp" ]; then
   "$venv/bin/python" -m pip install --quiet --disable-pip-version-check --upgrade pip
-  "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -e "$root[ros,test,plot]"
+  "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -e "$root[ros,test,plot,study-dask]"
   touch "$stamp"
 fi

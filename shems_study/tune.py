@@ -1,0 +1,247 @@
+"""``shems-study tune``: a law's float settings tuned on training seeds, reported on held-out test seeds.
+
+The objective is the mean over the training cases (each training seed on each condition of ``--grid``,
+default the single scenario of the parameters) of one metric column (``a_wb``) or a weighted sum of
+metric columns (``a_wb+0.5*a_wphi``). ``scipy.optimize.differential_evolution`` minimizes it with
+``vectorized=True``: each generation's population x training cases is ONE
+:func:`~shems_study.engine.run_cases` batch (the engine stacks one law with differing float settings in
+one evaluation). The optimizer has a fixed seed, so a run is reproducible; it is not polished (a
+polish evaluates one point at a time and would refine the training seeds' noise, not the law).
+
+Reported: the best settings, their training objective (re-evaluated), and their metrics on the test
+seeds (disjoint from the training seeds) against passive and the default fuzzy3 and fuzzy9 on the
+same test cases. Written: ``DIR/tuned.yaml`` (a top-level ``law:`` mapping ``{name: ..., SETTING: ...}``
+for ``shems-sim --params``), ``DIR/tuned_ros.yaml`` (the controller node's ``--params-file``) and
+``DIR/tune.json`` (everything: settings, objective per generation, train and test rows).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import sys
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+import yaml
+from scipy.optimize import differential_evolution
+
+from shems_controller.laws import LawError, law_settings
+from shems_msgs_py.run_info import versions
+
+from .engine import BATCH_SIZE, METRIC_COLUMNS, Case, make_case_law, run_cases
+from .spec import LAW_COLUMN, LAW_PREFIX, SpecError, StudyCase, StudySpec, expand, parse_axis, parse_laws, parse_seeds
+from .summary import condition_table, conditions, metric_column
+
+#: Label of the tuned law's rows in the test report.
+TUNED_SUFFIX = " (tuned)"
+
+
+@dataclass(frozen=True)
+class Variable:
+    """One tuned setting and its search interval."""
+
+    name: str  #: setting name (without ``law.``)
+    lo: float
+    hi: float
+
+
+def parse_vary(text: str, law: str, c_semi_min: float, c_semi_max: float) -> Variable:
+    """``law.NAME=LO:HI`` -> Variable; SpecError naming the key unless NAME is a float setting of ``law``
+    and LO < HI lie within its range (``c_min`` / ``c_max`` within the vehicle's c_semi range)."""
+    key, sep, interval = text.partition("=")
+    key = key.strip()
+    if not sep or not key.startswith(LAW_PREFIX):
+        raise SpecError(f"{key or text}: expected --vary law.NAME=LO:HI (e.g. law.z_scale=2e-4:5e-3)")
+    name = key[len(LAW_PREFIX):]
+    settings = {s.name: s for s in law_settings(law)}
+    if name not in settings:
+        raise SpecError(f"{key}: {law} has no setting {name!r} (settings: {', '.join(settings)})")
+    setting = settings[name]
+    if setting.kind is not float:
+        raise SpecError(f"{key}: {law}'s {name} is a {setting.kind.__name__} setting; only float settings are tuned")
+    lo_text, colon, hi_text = interval.partition(":")
+    try:
+        lo, hi = float(lo_text), float(hi_text)
+    except ValueError:
+        raise SpecError(f"{key}: expected LO:HI numbers, got {interval!r}") from None
+    if not colon or not (np.isfinite(lo) and np.isfinite(hi)) or lo >= hi:
+        raise SpecError(f"{key}: expected finite LO:HI with LO < HI, got {interval!r}")
+    for value in (lo, hi):
+        try:
+            setting.check(law, value)
+        except LawError as exc:
+            raise SpecError(f"{key}: {exc}") from None
+    if name in ("c_min", "c_max") and (lo < c_semi_min or hi > c_semi_max):
+        raise SpecError(f"{key}: {lo}:{hi} outside the vehicle's damping range mounts.c_semi_min..c_semi_max = "
+                        f"{c_semi_min}..{c_semi_max} N s/m")
+    return Variable(name, lo, hi)
+
+
+def parse_objective(text: str) -> list[tuple[float, str]]:
+    """``a_wb`` or ``a_wb+0.5*a_wphi`` -> [(weight, metric column)]; SpecError naming an unknown metric."""
+    terms = []
+    for term in text.replace(" ", "").split("+"):
+        match = re.fullmatch(r"(?:([0-9.eE+-]+)\*)?([A-Za-z_][A-Za-z0-9_]*)", term)
+        if not match:
+            raise SpecError(f"--objective: {term!r} is not METRIC or WEIGHT*METRIC")
+        weight = float(match.group(1)) if match.group(1) else 1.0
+        try:
+            column = metric_column(match.group(2), METRIC_COLUMNS)
+        except KeyError:
+            raise SpecError(f"--objective: unknown metric {match.group(2)!r} "
+                            f"(metrics: {', '.join(METRIC_COLUMNS)})") from None
+        terms.append((weight, column))
+    return terms
+
+
+def objective_of(rows: Sequence[dict], terms: Sequence[tuple[float, str]]) -> np.ndarray:
+    """The objective of each row."""
+    return np.array([sum(w * r[c] for w, c in terms) for r in rows])
+
+
+class Problem:
+    """The training cases and the objective; evaluates a population in one engine batch."""
+
+    def __init__(self, law: str, variables: Sequence[Variable], train: Sequence[StudyCase],
+                 terms: Sequence[tuple[float, str]]) -> None:
+        self.law, self.variables, self.train, self.terms = law, list(variables), list(train), list(terms)
+        self.history: list[dict[str, Any]] = []
+
+    def cases(self, x: np.ndarray) -> list[Case]:
+        """Training cases of each column of ``x`` (D, S), member by member."""
+        out = []
+        for member in x.T:
+            chosen = {v.name: float(value) for v, value in zip(self.variables, member)}
+            for c in self.train:
+                out.append(replace(c.case, law_settings={**c.case.law_settings, **chosen}, name=""))
+        return out
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        """Objective of each member of the population ``x`` (D, S) -> (S,), one run_cases batch."""
+        x = np.atleast_2d(np.asarray(x, dtype=float).T).T  # (D,) -> (D, 1)
+        cases = self.cases(x)
+        rows = run_cases(cases, batch_size=max(BATCH_SIZE, len(cases)))
+        values = objective_of(rows, self.terms).reshape(x.shape[1], len(self.train)).mean(axis=1)
+        best = int(np.argmin(values))
+        self.history.append({"members": x.shape[1], "best": float(values[best]),
+                             "best_settings": dict(zip((v.name for v in self.variables), map(float, x[:, best])))})
+        return values
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The tune command's own options."""
+    p.add_argument("--law", required=True, help="law to tune (e.g. fuzzy9)")
+    p.add_argument("--vary", action="append", default=[], required=True, metavar="law.NAME=LO:HI",
+                   help="a float setting and its search interval; repeat for each")
+    p.add_argument("--objective", default="a_wb", help="metric column or weighted sum, e.g. a_wb or "
+                   "a_wb+0.4*a_wphi+0.63*a_wtheta (default a_wb); the mean over the training cases is minimized")
+    p.add_argument("--train-seeds", default="1-4", metavar="SEEDS", help="training road seeds (default 1-4)")
+    p.add_argument("--test-seeds", default="5-12", metavar="SEEDS", help="held-out test seeds (default 5-12)")
+    p.add_argument("--grid", action="append", default=[], metavar="KEY=V1,V2",
+                   help="conditions of the training and test cases (vehicle parameters only)")
+    p.add_argument("--maxiter", type=int, default=20, help="generations of differential evolution (default 20)")
+    p.add_argument("--popsize", type=int, default=10,
+                   help="population per tuned setting, as scipy's popsize (default 10)")
+    p.add_argument("--optimizer-seed", type=int, default=1, help="seed of the optimizer (default 1)")
+    p.add_argument("--out", required=True, metavar="DIR", help="directory for tuned.yaml, tuned_ros.yaml, tune.json")
+
+
+def _cases(law: str, grid: dict, seeds: tuple[int, ...], base: dict, params: str | None) -> list[StudyCase]:
+    return expand(StudySpec(grid, (), (law,), seeds, base, params))
+
+
+def run_tune(args: argparse.Namespace) -> int:
+    """The tune command (SpecError for invalid arguments, exit 2)."""
+    law = parse_laws([args.law], "--law")[0]
+    train_seeds = parse_seeds(args.train_seeds, "--train-seeds")
+    test_seeds = parse_seeds(args.test_seeds, "--test-seeds")
+    shared = sorted(set(train_seeds) & set(test_seeds))
+    if shared:
+        raise SpecError(f"--test-seeds: must be disjoint from --train-seeds (both have {shared})")
+    if args.maxiter < 1 or args.popsize < 1:
+        raise SpecError(f"--{'maxiter' if args.maxiter < 1 else 'popsize'}: must be >= 1")
+    grid: dict[str, tuple] = {}
+    for text in args.grid:
+        key, values = parse_axis(text)
+        if key.startswith(LAW_PREFIX):
+            raise SpecError(f"{key}: tune varies law settings with --vary, not --grid")
+        grid[key] = tuple(values)
+    base = {"simulation.duration": args.duration} if args.duration is not None else {}
+    train = _cases(law, grid, train_seeds, base, args.params)
+    mounts = train[0].case.params.mounts
+    variables = [parse_vary(text, law, mounts.c_semi_min, mounts.c_semi_max) for text in args.vary]
+    names = [v.name for v in variables]
+    if len(set(names)) != len(names):
+        raise SpecError(f"--vary: law.{next(n for n in names if names.count(n) > 1)} is given twice")
+    for corner in ("lo", "hi"):  # settings valid alone may not be together (c_constant outside [c_min, c_max])
+        try:
+            make_case_law(replace(train[0].case, law_settings={**train[0].case.law_settings,
+                                                                **{v.name: getattr(v, corner) for v in variables}}))
+        except LawError as exc:
+            raise SpecError(f"--vary: the {corner} corner of the intervals is not a valid {law} law: {exc}") from None
+    terms = parse_objective(args.objective)
+    out = Path(args.out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise SpecError(f"--out: cannot create {out} ({exc.strerror})") from None
+
+    problem = Problem(law, variables, train, terms)
+    started = time.perf_counter()
+
+    def report(intermediate) -> None:
+        if not args.quiet:
+            print(f"  generation {len(problem.history) - 1}: best objective {intermediate.fun:.6g} "
+                  f"({time.perf_counter() - started:.0f} s)", file=sys.stderr)
+
+    result = differential_evolution(
+        problem, [(v.lo, v.hi) for v in variables], maxiter=args.maxiter, popsize=args.popsize,
+        rng=args.optimizer_seed, vectorized=True, updating="deferred", polish=False, callback=report)
+    best = {v.name: float(x) for v, x in zip(variables, np.atleast_1d(result.x))}
+    train_value = float(problem(np.array(list(best.values()))[:, None])[0])
+
+    test = _cases(law, grid, test_seeds, base, args.params)
+    rows = _test_rows(law, best, test, grid, test_seeds, base, args.params)
+    column_names = [metric_column(m, METRIC_COLUMNS) for m in ("a_wb", "a_wphi", "a_wtheta", "a_v")]
+    tuned_label = law + TUNED_SUFFIX
+    comparisons = [(f"Decrease (%) tuned vs {ref}", ref, tuned_label) for ref in ("passive", "fuzzy3", "fuzzy9")]
+    axes = list(grid)
+    print(f"{law} tuned on seeds {args.train_seeds} ({len(train)} training cases, {result.nfev} evaluations of the "
+          f"population mean, {len(problem.history)} batches): objective {args.objective} = {train_value:.6g}")
+    print("  best settings: " + ", ".join(f"{k} = {v:.6g}" for k, v in best.items()))
+    print(f"on the held-out test seeds {args.test_seeds}:")
+    for condition, members in conditions(rows, axes):
+        print(condition_table(condition, members, column_names, comparisons))
+    tuned = {"name": law, **best}
+    header = (f"# {law} tuned by shems-study tune: objective {args.objective} on seeds {args.train_seeds}, "
+              f"tested on seeds {args.test_seeds}\n")
+    (out / "tuned.yaml").write_text(header + yaml.safe_dump({"law": tuned}, sort_keys=False))
+    (out / "tuned_ros.yaml").write_text(header + yaml.safe_dump(
+        {"shems_controller": {"ros__parameters": {"law": law, **best}}}, sort_keys=False))
+    record = {"law": law, "vary": [vars(v) for v in variables], "objective": args.objective,
+              "train_seeds": list(train_seeds), "test_seeds": list(test_seeds), "grid": {k: list(v) for k, v in grid.items()},
+              "base": base, "params": args.params, "optimizer": {"maxiter": args.maxiter, "popsize": args.popsize,
+              "seed": args.optimizer_seed, "nfev": int(result.nfev), "nit": int(result.nit), "message": result.message},
+              "best": best, "train_objective": train_value, "history": problem.history, "test_rows": rows,
+              "versions": versions(), "wall_s": round(time.perf_counter() - started, 2)}
+    (out / "tune.json").write_text(json.dumps(record, indent=2) + "\n")
+    print(f"  written: {out / 'tuned.yaml'} (shems-sim --params), {out / 'tuned_ros.yaml'} "
+          f"(shems-controller --ros-args --params-file)", file=sys.stderr)
+    return 0
+
+
+def _test_rows(law: str, best: dict[str, float], test: Sequence[StudyCase], grid: dict, seeds: tuple[int, ...],
+               base: dict, params: str | None) -> list[dict[str, Any]]:
+    """Rows of the tuned law and of passive, fuzzy3 and fuzzy9 with their defaults on the test cases (one batch)."""
+    references = expand(StudySpec(grid, (), ("passive", "fuzzy3", "fuzzy9"), seeds, base, params))
+    tuned = [replace(c.case, law_settings={**c.case.law_settings, **best}, name="") for c in test]
+    cases = [c.case for c in references] + tuned
+    rows = run_cases(cases, batch_size=max(BATCH_SIZE, len(cases)))
+    for row in rows[len(references):]:
+        row[LAW_COLUMN] = law + TUNED_SUFFIX
+    return rows
