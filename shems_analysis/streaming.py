@@ -8,6 +8,10 @@ r.m.s., tau = 1 s, as :func:`shems_analysis.metrics.running_rms` defines it) and
 chunks (``scipy.signal.sosfilt`` along the time axis, so each channel sees exactly the recursion of a
 single-channel :class:`~shems_analysis.iso2631.WeightingFilter`). Memory: the filter states, running
 sums and a 1-s ring of squared weighted samples per channel.
+
+Layout: time is the last axis of every chunk, so each channel's sums are reductions over its own
+contiguous row (NumPy's pairwise summation): a run's figures do not depend on how many other runs are
+fed with it.
 """
 
 from __future__ import annotations
@@ -37,9 +41,9 @@ class StreamingWeighted:
     def __init__(self, weighting: str, fs: float, channels: int) -> None:
         self.fs = fs
         self.sos = sos(weighting, fs)
-        self._zi = np.zeros((self.sos.shape[0], 2, channels))  # sosfilt along axis 0: (sections, 2, C)
+        self._zi = np.zeros((self.sos.shape[0], channels, 2))
         self._window = max(1, round(MTVV_TAU * fs))  # samples of the running r.m.s. (metrics.running_rms)
-        self._tail = np.zeros((0, channels))  # squared weighted samples of the last window - 1 steps
+        self._tail = np.zeros((channels, 0))  # squared weighted samples of the last window - 1 steps
         self.count = 0
         self._sum2 = np.zeros(channels)
         self._sum4 = np.zeros(channels)
@@ -47,23 +51,23 @@ class StreamingWeighted:
         self._mtvv2 = np.zeros(channels)  # maximum of the running mean square
 
     def update(self, x: np.ndarray) -> None:
-        """Feed the next samples ``x`` (steps, C) of the unweighted signal."""
-        if x.shape[0] == 0:
+        """Feed the next samples ``x`` (C, steps) of the unweighted signal."""
+        if x.shape[1] == 0:
             return
-        a_w, self._zi = scipy.signal.sosfilt(self.sos, x, axis=0, zi=self._zi)
+        a_w, self._zi = scipy.signal.sosfilt(self.sos, x, axis=-1, zi=self._zi)
         square = a_w * a_w
-        self.count += x.shape[0]
-        self._sum2 += square.sum(axis=0)
-        self._sum4 += (square * square).sum(axis=0)
-        np.maximum(self._peak, np.abs(a_w).max(axis=0), out=self._peak)
+        self.count += x.shape[1]
+        self._sum2 += square.sum(axis=-1)
+        self._sum4 += (square * square).sum(axis=-1)
+        np.maximum(self._peak, np.abs(a_w).max(axis=-1), out=self._peak)
         # running mean square over the last `window` samples (fewer at the start, still divided by window)
-        joined = np.concatenate([self._tail, square])
-        energy = np.concatenate([np.zeros((1, joined.shape[1])), np.cumsum(joined, axis=0)])
-        upper = np.arange(self._tail.shape[0] + 1, joined.shape[0] + 1)
+        joined = np.concatenate([self._tail, square], axis=1)
+        energy = np.concatenate([np.zeros((joined.shape[0], 1)), np.cumsum(joined, axis=1)], axis=1)
+        upper = np.arange(self._tail.shape[1] + 1, joined.shape[1] + 1)
         lower = np.maximum(upper - self._window, 0)
-        running = (energy[upper] - energy[lower]) / self._window
-        np.maximum(self._mtvv2, running.max(axis=0), out=self._mtvv2)
-        self._tail = joined[max(0, joined.shape[0] - (self._window - 1)):]
+        running = (energy[:, upper] - energy[:, lower]) / self._window
+        np.maximum(self._mtvv2, running.max(axis=-1), out=self._mtvv2)
+        self._tail = joined[:, max(0, joined.shape[1] - (self._window - 1)):]
 
     def rms(self) -> np.ndarray:
         """Weighted r.m.s. (C,), eq. (16)."""
@@ -83,7 +87,7 @@ class StreamingWeighted:
 
 
 class _RunningMoments:
-    """r.m.s. and peak |x| of (steps, N, 4) chunks per run and mount."""
+    """r.m.s. and peak |x| of (N, 4, steps) chunks per run and mount."""
 
     def __init__(self, shape: tuple[int, ...]) -> None:
         self.count = 0
@@ -91,9 +95,9 @@ class _RunningMoments:
         self._peak = np.zeros(shape)
 
     def update(self, x: np.ndarray) -> None:
-        self.count += x.shape[0]
-        self._sum2 += (x * x).sum(axis=0)
-        np.maximum(self._peak, np.abs(x).max(axis=0), out=self._peak)
+        self.count += x.shape[-1]
+        self._sum2 += (x * x).sum(axis=-1)
+        np.maximum(self._peak, np.abs(x).max(axis=-1), out=self._peak)
 
     def rms(self) -> np.ndarray:
         return np.sqrt(self._sum2 / self.count)
@@ -137,10 +141,10 @@ class RunMetrics:
 
     def __init__(self, fs: float, k_en: np.ndarray, c_en: np.ndarray, c_min: np.ndarray, c_max: np.ndarray) -> None:
         n = len(k_en)
-        self._k_en = np.asarray(k_en, dtype=float)[:, None]
-        self._c_en = np.asarray(c_en, dtype=float)[:, None]
-        self._c_min = np.asarray(c_min, dtype=float)[:, None]
-        self._c_max = np.asarray(c_max, dtype=float)[:, None]
+        self._k_en = np.asarray(k_en, dtype=float)[:, None, None]
+        self._c_en = np.asarray(c_en, dtype=float)[:, None, None]
+        self._c_min = np.asarray(c_min, dtype=float)[:, None, None]
+        self._c_max = np.asarray(c_max, dtype=float)[:, None, None]
         self._body = {name: StreamingWeighted(weighting, fs, n) for name, _, weighting, _ in SIGNALS}
         self._columns = {name: column for name, column, _, _ in SIGNALS}
         self._stroke = _RunningMoments((n, 4))
@@ -152,16 +156,16 @@ class RunMetrics:
 
     def update(self, body: np.ndarray, z_rel: np.ndarray, zdot_rel: np.ndarray, c_semi: np.ndarray,
                fail_safe: np.ndarray | None = None) -> None:
-        """Feed the next steps: body (steps, N, 3) z_b'' (m/s^2), phi'', theta'' (rad/s^2); z_rel (m),
-        zdot_rel (m/s) and the applied c_semi (N s/m), each (steps, N, 4); ``fail_safe`` (N,) steps of
-        this chunk that had the fail-safe damping."""
+        """Feed the next steps, time the last axis: body (N, 3, steps) z_b'' (m/s^2), phi'', theta''
+        (rad/s^2); z_rel (m), zdot_rel (m/s) and the applied c_semi (N s/m), each (N, 4, steps);
+        ``fail_safe`` (N,) steps of this chunk that had the fail-safe damping."""
         for name, meter in self._body.items():
-            meter.update(body[:, :, self._columns[name]])
+            meter.update(body[:, self._columns[name]])
         self._stroke.update(z_rel)
         self._force.update(self._k_en * z_rel + (self._c_en + c_semi) * zdot_rel)
-        self._c_sum += c_semi.sum(axis=(0, 2))
-        self._at_min += (c_semi <= self._c_min).sum(axis=(0, 2))
-        self._at_max += (c_semi >= self._c_max).sum(axis=(0, 2))
+        self._c_sum += c_semi.sum(axis=-1).sum(axis=-1)  # over steps (pairwise, per row), then the 4 mounts
+        self._at_min += (c_semi <= self._c_min).sum(axis=(1, 2))
+        self._at_max += (c_semi >= self._c_max).sum(axis=(1, 2))
         if fail_safe is not None:
             self.fail_safe += fail_safe
 

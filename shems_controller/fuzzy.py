@@ -152,7 +152,7 @@ class MamdaniEngine:
         """Crisp outputs for normalised inputs ``z`` and ``zdot`` (same shape; clipped to [-1, 1]).
 
         Each output depends on its own input pair only (element-wise arithmetic and per-row sums, no
-        BLAS on the exact path), so it is the same whatever else is in the batch.
+        BLAS), so it is the same whatever else is in the batch.
 
         Raises:
             ValueError: if any input is NaN or infinite.
@@ -167,9 +167,11 @@ class MamdaniEngine:
         else:
             aggregate = np.maximum(np.minimum(strength[:, :-1, None], self._mu_left),
                                    np.minimum(strength[:, 1:, None], self._mu_right))  # (B, intervals, P)
-            # the last grid point is the centre of the last set: membership = its strength
-            area, moment = (aggregate.reshape(count, -1) @ self._weights
-                            + strength[:, -1:] * self._weights_last).T
+            # the last grid point is the centre of the last set: membership = its strength; sums per row
+            # (not a BLAS product, whose rounding may depend on the number of rows)
+            flat = aggregate.reshape(count, -1)
+            area = (flat * self._weights[:, 0]).sum(axis=1) + strength[:, -1] * self._weights_last[0]
+            moment = (flat * self._weights[:, 1]).sum(axis=1) + strength[:, -1] * self._weights_last[1]
         out = np.full(count, self._centre)
         np.divide(moment, area, out=out, where=area > 0.0)
         return out.reshape(shape)

@@ -137,8 +137,8 @@ def _run_batch(cases: Sequence[Case], laws: Sequence[DampingLaw], log_paths: Seq
                          np.array([m.c_en for m in mounts]), np.array([w.c_min for w in laws]),
                          np.array([w.c_max for w in laws]))
     logs = _BatchLogs(cases, laws, log_paths) if log_paths is not None else None
-    body = np.empty((_FLUSH, n, 3))
-    z_rel, zdot_rel, c_semi = (np.empty((_FLUSH, n, 4)) for _ in range(3))
+    body = np.empty((n, 3, _FLUSH))  # time last: see shems_analysis.streaming
+    z_rel, zdot_rel, c_semi = (np.empty((n, 4, _FLUSH)) for _ in range(3))
     try:
         while not plant.finished:
             i = plant.step % _FLUSH
@@ -147,9 +147,9 @@ def _run_batch(cases: Sequence[Case], laws: Sequence[DampingLaw], log_paths: Seq
             if logs:
                 logs.write(plant.time_ns, obs, command)
             plant.advance(command)
-            body[i], z_rel[i], zdot_rel[i], c_semi[i] = obs.body, obs.z_rel, obs.zdot_rel, command
+            body[..., i], z_rel[..., i], zdot_rel[..., i], c_semi[..., i] = obs.body, obs.z_rel, obs.zdot_rel, command
             if i == _FLUSH - 1 or plant.finished:
-                metrics.update(body[: i + 1], z_rel[: i + 1], zdot_rel[: i + 1], c_semi[: i + 1])
+                metrics.update(body[..., : i + 1], z_rel[..., : i + 1], zdot_rel[..., : i + 1], c_semi[..., : i + 1])
                 if progress:
                     progress((i + 1) * n)
         if logs:
