@@ -117,10 +117,11 @@ def _stop(pool: ProcessPoolExecutor) -> None:
     ProcessPoolExecutor has no public way to end running tasks before Python 3.14
     (``terminate_workers``); its worker processes are in ``_processes``.
     """
+    processes = list((getattr(pool, "_processes", None) or {}).values())  # shutdown() drops the mapping
     pool.shutdown(wait=False, cancel_futures=True)
-    for process in list(getattr(pool, "_processes", {}).values()):
+    for process in processes:
         process.terminate()
-    for process in list(getattr(pool, "_processes", {}).values()):
+    for process in processes:
         process.join(5.0)
 
 
