@@ -194,9 +194,9 @@ def run_tune(args: argparse.Namespace) -> int:
     problem = Problem(law, variables, train, terms)
     started = time.perf_counter()
 
-    def report(intermediate) -> None:
+    def report(intermediate_result) -> None:  # scipy passes an OptimizeResult to a parameter of this name
         if not args.quiet:
-            print(f"  generation {len(problem.history) - 1}: best objective {intermediate.fun:.6g} "
+            print(f"  generation {len(problem.history) - 1}: best objective {intermediate_result.fun:.6g} "
                   f"({time.perf_counter() - started:.0f} s)", file=sys.stderr)
 
     result = differential_evolution(
