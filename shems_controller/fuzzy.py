@@ -9,9 +9,9 @@ Centroid: by default exact. On the interval between two output centres only thos
 membership (1 - u and u, u in [0, 1]), so the aggregate there is ``max(min(s_i, 1 - u), min(s_i+1, u))``
 with the set strengths s; it is piecewise linear and its area and first moment have a closed form per
 interval (see ``MamdaniEngine._exact_integrals``), so the centroid is the exact Mamdani centroid with no grid,
-evaluated on (inputs, intervals) arrays. With a ``resolution`` the aggregate is instead sampled on a grid
-of that many points (rounded up to the same count on every interval) and integrated by the trapezoidal
-rule, as fuzzy libraries do; it converges to the exact centroid as the resolution grows (error a few
+evaluated on (inputs, intervals) arrays. With a ``resolution`` the centroid is instead the trapezoidal
+rule on a grid of that many points (rounded up to the same count on every interval), as fuzzy libraries
+compute it, with the grid sums also in closed form (``MamdaniEngine._grid_integrals``); it converges to the exact centroid as the resolution grows (error a few
 1e-5 of the universe width at 401 points). If no rule fires (possible only with an incomplete table),
 the output is the centre of the output universe.
 """
@@ -86,44 +86,42 @@ class MamdaniEngine:
         self._set_weights = np.r_[1.0, np.full(intervals - 1, 2.0), 1.0]  # halves of each set on the universe
         self._set_moment_weights = self._set_weights * centres
         self._midpoints = centres[:-1] + 0.5 * self._spacing
-        # rules (i = zdot set, j = z set, flattened i * n + j) grouped by the output set they conclude,
-        # so that the strength of each output set is one max-reduction over its group
-        conclusion = np.array([rules.output_labels.index(c) for row in rules.table for c in row])
-        order = np.argsort(conclusion, kind="stable")
-        self._rule_zdot, self._rule_z = np.divmod(order, n)  # input sets of each rule, in that order
-        self._used = np.unique(conclusion)  # output sets that some rule concludes
-        self._group_starts = np.searchsorted(conclusion[order], self._used)
+        # conclusion (output set index) of every rule, i = zdot set, j = z set, flattened i * n + j
+        self._conclusion = np.array([rules.output_labels.index(c) for row in rules.table for c in row])
+        self._n_in = n
         self._n_out = centres.size
         self._centre = 0.5 * (lo + hi)
         self.grid: np.ndarray | None = None  #: output grid of the trapezoidal centroid (None: exact)
         if resolution is not None:
-            # the grid puts the same P points on every interval (resolution rounded up to 1 + P * intervals),
-            # so the aggregate is a (B, intervals, P) array
-            per_interval = -(-(resolution - 1) // intervals)
-            self.grid = np.linspace(lo, hi, per_interval * intervals + 1)
-            u = np.arange(per_interval) / per_interval
-            self._mu_left, self._mu_right = 1.0 - u, u
-            # trapezoid weights of the grid, so the integrals are dot products
-            w = np.full(self.grid.size, self.grid[1] - self.grid[0])
-            w[[0, -1]] *= 0.5
-            weights = np.column_stack([w, w * self.grid])  # (G, 2): area and moment
-            self._weights, self._weights_last = weights[:-1], weights[-1]
+            # the grid puts the same P points on every interval (resolution rounded up to 1 + P * intervals)
+            self._per_interval = -(-(resolution - 1) // intervals)
+            self.grid = np.linspace(lo, hi, self._per_interval * intervals + 1)
+        self._centres = centres
 
     def strengths(self, z: np.ndarray, zdot: np.ndarray) -> np.ndarray:
-        """Strength (B, n_out) of every output set for flat inputs ``z``, ``zdot`` (B,), clipped to [-1, 1]."""
-        count = z.size
+        """Strength (B, n_out) of every output set for flat inputs ``z``, ``zdot`` (B,), clipped to [-1, 1].
+
+        The input sets are a uniform partition, so an input has membership ``1 - f`` in the set i below it
+        and ``f`` in the set i + 1 above (none elsewhere): at most four rules fire, (i, j), (i, j+1),
+        (i+1, j) and (i+1, j+1) with strengths min(zdot membership, z membership), and each output set
+        takes the max over the rules that conclude it (AND = min, aggregation = max).
+        """
+        count, n = z.size, self._n_in
         both = np.concatenate([zdot, z])
         if not np.isfinite(both).all():
             raise ValueError("fuzzy inputs must be finite (got NaN or inf)")
-        mu = triangles(np.minimum(np.maximum(both, -1.0), 1.0), self._in_centres, self._in_half)  # (2B, n)
-        # firing strength of every rule, already in the order of its conclusion
-        firing = np.minimum(mu[:count, self._rule_zdot], mu[count:, self._rule_z])  # (B, n*n)
-        # strength of each output set: max over the rules that conclude it (0 if none does)
-        strength = np.maximum.reduceat(firing, self._group_starts, axis=1)
-        if strength.shape[1] != self._n_out:
-            full = np.zeros((count, self._n_out))
-            full[:, self._used] = strength
-            strength = full
+        position = (np.minimum(np.maximum(both, -1.0), 1.0) + 1.0) / self._in_half  # in [0, n - 1]
+        lower = np.minimum(position.astype(np.intp), n - 2)
+        upper_mu = position - lower
+        lower_mu = 1.0 - upper_mu
+        rule = lower[:count] * n + lower[count:]  # the (lower zdot set, lower z set) rule
+        strength = np.zeros((count, self._n_out))
+        flat = strength.reshape(-1)
+        row_start = np.arange(count) * self._n_out
+        v_lo, v_hi, z_lo, z_hi = lower_mu[:count], upper_mu[:count], lower_mu[count:], upper_mu[count:]
+        for offset, mu_v, mu_z in ((0, v_lo, z_lo), (1, v_lo, z_hi), (n, v_hi, z_lo), (n + 1, v_hi, z_hi)):
+            index = row_start + self._conclusion[rule + offset]
+            flat[index] = np.maximum(flat[index], np.minimum(mu_v, mu_z))
         return strength
 
     def _exact_integrals(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -148,6 +146,40 @@ class MamdaniEngine:
         moment = (P * self._set_moment_weights).sum(axis=1) - (T * self._midpoints).sum(axis=1) + self._spacing * ends
         return area, moment
 
+    def _grid_integrals(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Trapezoidal-rule area and first moment (B,) of the aggregate on the grid, divided by its step.
+
+        The aggregate sampled at the P grid points ``u_p = p / P`` (p < P) of interval k is
+        ``g1 + g2 - min(L_k, u, 1 - u)`` as in :meth:`_exact_integrals`; each term sampled on a uniform grid
+        has sums ``sum_p F(u_p)`` and ``sum_p u_p F(u_p)`` in closed form by counting the points below its
+        kink (``floor(a P)``), so the grid result costs no grid (equal to summing the sampled aggregate,
+        to rounding). The first and the last grid points (the end centres) have half weight.
+        """
+        P = float(self._per_interval)
+        a, b = s[:, :-1], s[:, 1:]
+        L = np.minimum(np.minimum(a, b), 0.5)
+        # g1 = min(a, 1 - u) at u = 1 - q/P, q = 1..P: Q points with q/P <= a
+        Q = np.floor(a * P)
+        tri_Q = Q * (Q + 1.0) / (2.0 * P)
+        g1 = tri_Q + (P - Q) * a
+        g1_u = g1 - (Q * (Q + 1.0) * (2.0 * Q + 1.0) / (6.0 * P * P) + a * (P * (P + 1.0) - Q * (Q + 1.0)) / (2.0 * P))
+        # g2 = min(b, u) at u = p/P, p = 0..P-1: p <= R below the kink
+        R = np.minimum(np.floor(b * P), P - 1.0)
+        g2 = R * (R + 1.0) / (2.0 * P) + (P - 1.0 - R) * b
+        g2_u = R * (R + 1.0) * (2.0 * R + 1.0) / (6.0 * P * P) + b * (P * (P - 1.0) - R * (R + 1.0)) / (2.0 * P)
+        # min(L, u, 1 - u): rising on p = 0..J, falling on q = P - p = 1..J, L between (P - 2J - 1 points; -1
+        # when L = 1/2 on an even grid, which removes the point counted by both sides)
+        J = np.floor(L * P)
+        tri_J = J * (J + 1.0) / (2.0 * P)
+        tent = 2.0 * tri_J + (P - 2.0 * J - 1.0) * L
+        tent_u = tri_J + L * ((P - J - 1.0) * (P - J) - J * (J + 1.0)) / (2.0 * P)
+        sum0, sum1 = g1 + g2 - tent, g1_u + g2_u - tent_u  # (B, intervals)
+        first, last = s[:, 0], s[:, -1]
+        c, d = self._centres, self._spacing
+        area = sum0.sum(axis=1) + 0.5 * (last - first)
+        moment = (c[:-1] * sum0 + d * sum1).sum(axis=1) + 0.5 * (c[-1] * last - c[0] * first)
+        return area, moment
+
     def evaluate(self, z: np.ndarray, zdot: np.ndarray) -> np.ndarray:
         """Crisp outputs for normalised inputs ``z`` and ``zdot`` (same shape; clipped to [-1, 1]).
 
@@ -165,13 +197,7 @@ class MamdaniEngine:
         if self.grid is None:
             area, moment = self._exact_integrals(strength)
         else:
-            aggregate = np.maximum(np.minimum(strength[:, :-1, None], self._mu_left),
-                                   np.minimum(strength[:, 1:, None], self._mu_right))  # (B, intervals, P)
-            # the last grid point is the centre of the last set: membership = its strength; sums per row
-            # (not a BLAS product, whose rounding may depend on the number of rows)
-            flat = aggregate.reshape(count, -1)
-            area = (flat * self._weights[:, 0]).sum(axis=1) + strength[:, -1] * self._weights_last[0]
-            moment = (flat * self._weights[:, 1]).sum(axis=1) + strength[:, -1] * self._weights_last[1]
+            area, moment = self._grid_integrals(strength)
         out = np.full(count, self._centre)
         np.divide(moment, area, out=out, where=area > 0.0)
         return out.reshape(shape)

@@ -50,25 +50,34 @@ class RoadProfile:
         self.delay = np.array([0.0, 0.0, 1.0, 1.0]) * wheelbase / road.speed  #: s, per wheel
         self.omega = 2.0 * np.pi * self.n * road.speed  #: temporal angular frequencies, rad/s
 
-    def sample(self, t0: float, h: float, count: int) -> tuple[np.ndarray, np.ndarray]:
+    def sample(self, t0: float, h: float, count: int, rates: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """Heights (m) and rates (m/s) at ``t_j = t0 + j h``, j < count, shapes (count, 4).
 
-        The angle ``omega (t0 + h (B b + i)) + phase`` is split into a block part and an offset part,
-        so the sum over the harmonics is one complex matrix product instead of ``count * 4 * N``
-        cosines; the result equals the direct sum to rounding.
+        The time is split into block starts ``s_b = t0 + h B b`` and offsets ``h i``, so that
+        ``cos(omega (s_b + h i) + psi) = cos(omega h i) cos(omega s_b + psi) - sin(omega h i) sin(omega s_b + psi)``:
+        the sum over the harmonics is one real matrix product of the (block x 2N) offset basis with the
+        (2N x blocks) coefficients instead of ``count * 4 * N`` cosines; the result equals the direct sum
+        to rounding. ``rates=False`` skips the rates (returned as zeros; half the work), for a model
+        without tyre damping.
         """
         block = max(1, int(math.isqrt(count)))
         n_blocks = -(-count // block)
-        offsets = np.exp(1j * np.outer(np.arange(block) * h, self.omega))  # (block, N)
+        offset_angle = np.outer(np.arange(block) * h, self.omega)  # (block, N)
+        basis = np.hstack([np.cos(offset_angle), np.sin(offset_angle)])  # (block, 2N)
         starts = t0 + h * block * np.arange(n_blocks)  # (n_blocks,)
         angle = (self.omega[None, :, None] * (starts[None, None, :] - self.delay[:, None, None])
                  + self.phase[:, :, None])  # (4, N, n_blocks)
-        coeff = self.amplitude[None, :, None] * np.exp(1j * angle)
-        coeff = np.concatenate([coeff, 1j * self.omega[None, :, None] * coeff], axis=0)  # (8, N, nb)
-        n = self.omega.size
-        total = (offsets @ coeff.transpose(1, 0, 2).reshape(n, 8 * n_blocks)).real  # (block, 8 nb)
-        total = total.reshape(block, 8, n_blocks).transpose(1, 2, 0).reshape(8, -1)[:, :count].T
-        return total[:, :4].copy(), total[:, 4:].copy()
+        a_cos, a_sin = self.amplitude[None, :, None] * np.cos(angle), self.amplitude[None, :, None] * np.sin(angle)
+        coeff = [np.concatenate([a_cos, -a_sin], axis=1)]  # heights: (4, 2N, nb)
+        if rates:
+            w = self.omega[None, :, None]
+            coeff.append(np.concatenate([-w * a_sin, -w * a_cos], axis=1))  # d/dt of the heights
+        coeff = np.concatenate(coeff, axis=0)  # (4 or 8, 2N, nb)
+        signals = coeff.shape[0]
+        total = basis @ coeff.transpose(1, 0, 2).reshape(2 * self.omega.size, signals * n_blocks)  # (block, s nb)
+        total = total.reshape(block, signals, n_blocks).transpose(1, 2, 0).reshape(signals, -1)[:, :count].T
+        heights = total[:, :4].copy()
+        return heights, total[:, 4:].copy() if rates else np.zeros_like(heights)
 
 
 class EngineExcitation:

@@ -65,6 +65,12 @@ class NewmarkMap:
     side is ``(R0 + G^T D E) x``. With P = S0^-1, H = 2/h G P G^T and W = (I + H D)^-1, the Woodbury
     identity gives ``S^-1 (R0 + G^T D E) = P R0 + P G^T D W (E - 2/h G P R0)``: a new damping costs a
     4 x 4 inverse instead of a 10 x 10 factorisation (the controller changes c_semi every period).
+    The plant applies T in factored form, ``T x = T(0) x + B(c_semi) (E' x)`` with ``E' = E - 2/h G P R0``
+    (4 x 40) and ``B = coef P G^T D W`` (30 x 4): one (34 x 40) product with the fixed ``[T(0); E']`` per
+    integration step and a (30 x 4) one, instead of rebuilding the 30 x 40 T every control period.
+    ``D W = D^1/2 (I + D^1/2 H D^1/2)^-1 D^1/2``: the matrix inverted is symmetric positive definite with
+    eigenvalues >= 1 (H is), so Gauss-Jordan without pivoting is stable; it runs element-wise over the
+    scenarios, so a scenario's map does not depend on the others.
 
     Args:
         model: assembled vehicle model, or a sequence of N models (one per scenario).
@@ -92,24 +98,39 @@ class NewmarkMap:
         v_offset = 0.5 * h * a_offset + np.hstack([zero1, eye1, 0.5 * h * eye1, zero1])
         coef = np.repeat([1.0, 2.0 / h, 4.0 / h**2], n)[:, None]
         offset = np.vstack([np.zeros((n, 4 * n)), v_offset, a_offset])
-        self._T_zero = coef * np.concatenate([PR0, PR0, PR0], axis=1) + offset
+        T_zero = coef * np.concatenate([PR0, PR0, PR0], axis=1) + offset
+        #: (N, 34, 40): T(0) over E', the fixed part of every step
+        self.fixed = np.ascontiguousarray(np.concatenate([T_zero, self._E_corrected], axis=1))
         self._coef_PG = coef * np.concatenate([PG, PG, PG], axis=1)
-        self._eye4 = np.eye(4)
+        self._H = 0.5 * (self._H + self._H.transpose(0, 2, 1))  # symmetric to rounding: make it exactly so
 
-    def __call__(self, c_semi: np.ndarray, rows: np.ndarray | slice = slice(None)) -> np.ndarray:
-        """T for the semi-active damping ``c_semi`` >= 0, N s/m.
-
-        Single model: ``c_semi`` (4,) -> T (30, 40). Sequence of models: ``c_semi`` (R, 4) for the
-        scenarios ``rows`` (all by default) -> T (R, 30, 40).
-        """
+    def __call__(self, c_semi: np.ndarray) -> np.ndarray:
+        """T for the semi-active damping ``c_semi`` >= 0, N s/m: (4,) -> (30, 40) for a single model,
+        (N, 4) -> (N, 30, 40) for a sequence."""
         c = np.asarray(c_semi, dtype=float)
-        if self._single:
-            return self._maps(c[None], slice(None))[0]
-        return self._maps(c, rows)
+        c2 = c[None] if self._single else c
+        T = self.fixed[:, : 3 * N_DOF] + self.damping_factor(c2) @ self._E_corrected
+        return T[0] if self._single else T
 
-    def _maps(self, c: np.ndarray, rows: np.ndarray | slice) -> np.ndarray:
-        W = np.linalg.inv(self._eye4 + self._H[rows] * c[:, None, :])  # I + H D is invertible for D >= 0
-        return self._T_zero[rows] + (self._coef_PG[rows] @ (c[:, :, None] * W)) @ self._E_corrected[rows]
+    def damping_factor(self, c_semi: np.ndarray) -> np.ndarray:
+        """B = coef P G^T D W (N, 30, 4) for ``c_semi`` (N, 4) >= 0, N s/m."""
+        root = np.sqrt(c_semi)
+        outer = root[:, :, None] * root[:, None, :]  # D^1/2 (.) D^1/2 as an element-wise factor
+        A = self._H * outer
+        A.reshape(-1, 16)[:, ::5] += 1.0  # + I
+        return self._coef_PG @ (_spd_inverse(A) * outer)
+
+
+def _spd_inverse(A: np.ndarray) -> np.ndarray:
+    """Inverses of the symmetric positive definite matrices A (N, k, k): Gauss-Jordan, no pivoting,
+    element-wise over N (no LAPACK call per matrix)."""
+    k = A.shape[1]
+    work = np.concatenate([A, np.broadcast_to(np.eye(k), A.shape)], axis=2)
+    for i in range(k):
+        pivot_row = work[:, i, :] / work[:, i, i, None]
+        work -= work[:, :, i, None] * pivot_row[:, None, :]  # row i becomes 0 ...
+        work[:, i, :] = pivot_row  # ... and then the pivot row
+    return work[:, :, k:]
 
 
 def generalised_force(model: VehicleModel, road: np.ndarray, road_rate: np.ndarray,
@@ -121,7 +142,8 @@ def generalised_force(model: VehicleModel, road: np.ndarray, road_rate: np.ndarr
 def _generalised_force(B_road: np.ndarray, B_road_rate: np.ndarray, road: np.ndarray, road_rate: np.ndarray,
                        engine: np.ndarray) -> np.ndarray:
     """:func:`generalised_force` for stacked scenarios: B (..., 10, 4), inputs (..., n, 4|3) -> (..., n, 10)."""
-    force = road @ np.swapaxes(B_road, -1, -2) + road_rate @ np.swapaxes(B_road_rate, -1, -2)
+    force = (road @ np.ascontiguousarray(np.swapaxes(B_road, -1, -2))
+             + road_rate @ np.ascontiguousarray(np.swapaxes(B_road_rate, -1, -2)))
     force[..., 3] += engine[..., 0]  # F_ez on z_e
     force[..., 4] += engine[..., 2]  # M_ey (pitch) on phi_e
     force[..., 5] += engine[..., 1]  # M_ex (roll) on theta_e
@@ -193,12 +215,13 @@ class BatchPlant:
         self.c_semi_min = np.array([m.c_semi_min for m in self.models])  #: (N,) N s/m
         self.c_semi_max = np.array([m.c_semi_max for m in self.models])  #: (N,) N s/m
         self._B_road, self._B_road_rate = _stack(self.models, "B_road"), _stack(self.models, "B_road_rate")
+        self._road_rates = [bool(m.B_road_rate.any()) for m in self.models]  # rates only with tyre damping
         G, G_e = _stack(self.models, "G_mount"), _stack(self.models, "G_engine_point")
         self._G_mount = G
         self._G_engine_point = G_e
         self.step = 0  #: current control step k
         self._chunk_start = 0
-        self._chunk = self._inputs(0, _CHUNK)
+        self._chunk = self._inputs(0, self._chunk_length(0))
         force0, road0 = self._chunk[0][:, 0], self._chunk[1][:, :1]
         mean_engine = np.zeros((self.n_scenarios, 1, 3))
         mean_engine[:, 0, 1] = [p.excitation.M_e for p in self.params]
@@ -211,8 +234,8 @@ class BatchPlant:
         self._x[:, :N_DOF] = self.q_static
         self._x[:, 2 * N_DOF : 3 * N_DOF] = a0
         self._newmark = NewmarkMap(self.models, self.h)
-        self._map = np.empty((self.n_scenarios, 3 * N_DOF, 4 * N_DOF))
-        self._c_semi = np.full((self.n_scenarios, 4), np.nan)  # the damping each step map was built for
+        self._factor = np.empty((self.n_scenarios, 3 * N_DOF, 4))  # B(c_semi) of the step map
+        self._c_semi = np.full((self.n_scenarios, 4), np.nan)  # the damping B was built for
 
     @property
     def t(self) -> float:
@@ -229,21 +252,25 @@ class BatchPlant:
         """True once all control periods have been integrated."""
         return self.step >= self.n_steps
 
+    def _chunk_length(self, j0: int) -> int:
+        """Input steps to compute from integration step j0: a chunk, or what is left of the run."""
+        return min(_CHUNK, self.n_steps * self.substeps + 1 - j0)
+
     def _inputs(self, j0: int, count: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Generalised forces (N, count, 10), road heights (N, count, 4) and engine loads (N, count, 3)
         at integration steps j0..j0+count-1."""
         times = (j0 + np.arange(count)) * self.h
-        sampled = [road.sample(j0 * self.h, self.h, count) for road in self.roads]
+        sampled = [road.sample(j0 * self.h, self.h, count, rates) for road, rates in zip(self.roads, self._road_rates)]
         road = np.stack([height for height, _ in sampled])
         rate = np.stack([rate for _, rate in sampled])
         engine = np.stack([e.sample(times) for e in self.engines])
         return _generalised_force(self._B_road, self._B_road_rate, road, rate, engine), road, engine
 
     def _input_at(self, j: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        if not (0 <= j - self._chunk_start < _CHUNK):
+        if not (0 <= j - self._chunk_start < self._chunk[0].shape[1]):
             self._chunk = ()  # free the old chunk before the new one is computed
             self._chunk_start = j
-            self._chunk = self._inputs(j, _CHUNK)
+            self._chunk = self._inputs(j, self._chunk_length(j))
         i = j - self._chunk_start
         force, road, engine = self._chunk
         return force[:, i], road[:, i], engine[:, i]
@@ -271,18 +298,15 @@ class BatchPlant:
         self.check_damping(c_semi)
         if self.finished:
             raise RuntimeError("the run is finished")
-        changed = np.flatnonzero((c_semi != self._c_semi).any(axis=1))
-        if changed.size == self.n_scenarios:
-            self._map[:] = self._newmark(c_semi)
-            self._c_semi[:] = c_semi
-        elif changed.size:
-            self._map[changed] = self._newmark(c_semi[changed], changed)
-            self._c_semi[changed] = c_semi[changed]
-        x, n = self._x, N_DOF
+        if not np.array_equal(c_semi, self._c_semi):  # rebuilt for all: per-row arithmetic, same values
+            self._factor = self._newmark.damping_factor(c_semi)
+            self._c_semi = c_semi.copy()
+        x, n, fixed = self._x, N_DOF, self._newmark.fixed
         j0 = self.step * self.substeps
         for j in range(j0 + 1, j0 + self.substeps + 1):
             x[:, 3 * n :] = self._input_at(j)[0]
-            x[:, : 3 * n] = (self._map @ x[..., None])[..., 0]
+            y = (fixed @ x[..., None])[..., 0]  # [T(0) x; E' x]
+            x[:, : 3 * n] = y[:, : 3 * n] + (self._factor @ y[:, 3 * n :, None])[..., 0]
         self.step += 1
         if not np.isfinite(x[:, : 3 * n]).all():
             scenario, index = np.argwhere(~np.isfinite(x[:, : 3 * n]))[0]
