@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from shems_controller.fuzzy import MamdaniEngine
+from shems_controller.fuzzy import MamdaniEngine, triangles
 from shems_controller.laws import make_law
 from shems_controller.rulebases import FUZZY3, FUZZY9
 
@@ -86,3 +86,34 @@ def test_vectorised_over_many_pairs_equals_one_by_one():
     batch = engine.evaluate(pairs[:, 0], pairs[:, 1])
     single = [float(engine.evaluate(np.array([z]), np.array([zd]))[0]) for z, zd in pairs]
     np.testing.assert_allclose(batch, single, rtol=0, atol=1e-12)  # BLAS rounding differs with batch size
+
+
+def _sampled_grid_centroid(rb, resolution, z, zdot):
+    """The trapezoidal centroid on the engine's grid, the aggregate sampled point by point (the reference)."""
+    engine = MamdaniEngine(rb, resolution)
+    strength = engine.strengths(np.ravel(z), np.ravel(zdot))  # (B, n_out)
+    spacing = rb.output_centres[1] - rb.output_centres[0]
+    membership = triangles(engine.grid, np.asarray(rb.output_centres), spacing)  # (G, n_out)
+    aggregate = np.max(np.minimum(strength[:, None, :], membership[None]), axis=2)  # (B, G)
+    return np.trapz(aggregate * engine.grid, engine.grid, axis=1) / np.trapz(aggregate, engine.grid, axis=1)
+
+
+@pytest.mark.parametrize("rb", [FUZZY3, FUZZY9], ids=lambda r: r.name)
+def test_grid_centroid_in_closed_form_equals_the_sampled_grid(rb):
+    pairs = _inputs(300, seed=11)
+    pairs[4:40] = np.round(pairs[4:40] * 4) / 4  # inputs on set centres and edges: ties of the kinks with grid points
+    for resolution in (201, 402, 1001):
+        ours = MamdaniEngine(rb, resolution).evaluate(pairs[:, 0], pairs[:, 1])
+        np.testing.assert_allclose(ours, _sampled_grid_centroid(rb, resolution, pairs[:, 0], pairs[:, 1]),
+                                   rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("rb", [FUZZY3, FUZZY9], ids=lambda r: r.name)
+def test_exact_centroid_is_the_limit_of_the_grid(rb):
+    pairs = _inputs(400, seed=12)
+    exact = MamdaniEngine(rb).evaluate(pairs[:, 0], pairs[:, 1])
+    errors = [np.abs(MamdaniEngine(rb, r).evaluate(pairs[:, 0], pairs[:, 1]) - exact).max()
+              for r in (201, 801, 3201, 12801)]
+    # the trapezoidal rule on a piecewise-linear aggregate with kinks between grid points: O(step^2)
+    assert all(later < earlier / 8 for earlier, later in zip(errors, errors[1:])), errors
+    assert errors[-1] < 1e-6 * (rb.output_range[1] - rb.output_range[0])
