@@ -201,7 +201,10 @@ def run_tune(args: argparse.Namespace) -> int:
 
     result = differential_evolution(
         problem, [(v.lo, v.hi) for v in variables], maxiter=args.maxiter, popsize=args.popsize,
-        rng=args.optimizer_seed, vectorized=True, updating="deferred", polish=False, callback=report)
+        rng=args.optimizer_seed, vectorized=True, updating="deferred", polish=False, callback=report,
+        # tol=0: run every generation. The objective varies by a few % over the settings, so scipy's
+        # default stop (population spread <= 1 % of its mean) would end after the first generation.
+        tol=0.0)
     best = {v.name: float(x) for v, x in zip(variables, np.atleast_1d(result.x))}
     train_value = float(problem(np.array(list(best.values()))[:, None])[0])
 
@@ -211,8 +214,8 @@ def run_tune(args: argparse.Namespace) -> int:
     tuned_label = law + TUNED_SUFFIX
     comparisons = [(f"Decrease (%) tuned vs {ref}", ref, tuned_label) for ref in ("passive", "fuzzy3", "fuzzy9")]
     axes = list(grid)
-    print(f"{law} tuned on seeds {args.train_seeds} ({len(train)} training cases, {result.nfev} evaluations of the "
-          f"population mean, {len(problem.history)} batches): objective {args.objective} = {train_value:.6g}")
+    print(f"{law} tuned on seeds {args.train_seeds} ({len(train)} training cases, {result.nfev} settings "
+          f"evaluated in {len(problem.history)} batches): objective {args.objective} = {train_value:.6g}")
     print("  best settings: " + ", ".join(f"{k} = {v:.6g}" for k, v in best.items()))
     print(f"on the held-out test seeds {args.test_seeds}:")
     for condition, members in conditions(rows, axes):
