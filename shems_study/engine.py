@@ -31,7 +31,7 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 
 from shems_analysis.streaming import COLUMNS, RunMetrics
-from shems_controller.laws import DampingLaw, make_law, stack_laws
+from shems_controller.laws import DampingLaw, LawError, make_law, stack_laws
 from shems_msgs_py import cdr
 from shems_msgs_py.contract import BODY_ACCEL, CLOCK, DAMPING_CMD, EXCITATION, MOUNT_STATE, STATUS
 from shems_msgs_py.log import LogWriter
@@ -64,7 +64,8 @@ class Case:
             damping range (default: ``params.mounts.c_semi_min`` / ``c_semi_max``; the plant refuses
             commands outside the mounts' range).
         labels: the varied keys and their values, copied to the front of the case's row.
-        name: file stem of the case's log under ``keep_logs`` (default ``case-<index in cases>``).
+        name: file stem of the case's log under ``keep_logs`` (default ``case-<index in cases>``; names
+            must be unique within a call, a log of the same name is overwritten).
     """
 
     params: VehicleParameters
@@ -75,11 +76,16 @@ class Case:
 
 
 def make_case_law(case: Case) -> DampingLaw:
-    """The case's law with its damping range; LawError when a setting is invalid."""
+    """The case's law with its damping range; LawError when a setting is invalid or the range exceeds
+    the mounts' (the plant would refuse the commands)."""
     settings = dict(case.law_settings)
-    c_min = settings.pop("c_min", case.params.mounts.c_semi_min)
-    c_max = settings.pop("c_max", case.params.mounts.c_semi_max)
-    return make_law(case.law, c_min, c_max, **settings)
+    mounts = case.params.mounts
+    law = make_law(case.law, settings.pop("c_min", mounts.c_semi_min), settings.pop("c_max", mounts.c_semi_max),
+                   **settings)
+    if law.c_min < mounts.c_semi_min or law.c_max > mounts.c_semi_max:
+        raise LawError(f"{case.law}: damping range [{law.c_min}, {law.c_max}] N s/m outside the mounts' "
+                       f"[mounts.c_semi_min, mounts.c_semi_max] = [{mounts.c_semi_min}, {mounts.c_semi_max}]")
+    return law
 
 
 def run_cases(cases: Sequence[Case], keep_logs: Path | None = None,

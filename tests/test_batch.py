@@ -154,3 +154,14 @@ def test_memory_of_1000_cases_is_bounded_and_flat_in_duration():
     print(f"peak RSS of 1000 cases: {short_peak / 2**20:.0f} MiB (0.3 s), {long_peak / 2**20:.0f} MiB (0.9 s)")
     assert long_peak < 512 * 2**20
     assert long_peak < 1.1 * short_peak + 8 * 2**20
+
+
+def test_bad_law_settings_are_refused_before_anything_runs(short, tmp_path):
+    from shems_controller.laws import LawError
+
+    good = _cases(short)[0]
+    for settings, message in (({"c_max": 2500.0}, r"outside the mounts' .*c_semi_max.* = \[0.0, 2000.0\]"),
+                              ({"z_scale": -1.0}, "z_scale")):
+        with pytest.raises(LawError, match=message):
+            run_cases([good, Case(short, "fuzzy9", settings)], keep_logs=tmp_path)
+    assert not list(tmp_path.iterdir())  # no log started
