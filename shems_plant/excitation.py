@@ -65,16 +65,22 @@ class RoadProfile:
         offset_angle = np.outer(np.arange(block) * h, self.omega)  # (block, N)
         basis = np.hstack([np.cos(offset_angle), np.sin(offset_angle)])  # (block, 2N)
         starts = t0 + h * block * np.arange(n_blocks)  # (n_blocks,)
-        angle = (self.omega[None, :, None] * (starts[None, None, :] - self.delay[:, None, None])
-                 + self.phase[:, :, None])  # (4, N, n_blocks)
-        a_cos, a_sin = self.amplitude[None, :, None] * np.cos(angle), self.amplitude[None, :, None] * np.sin(angle)
-        coeff = [np.concatenate([a_cos, -a_sin], axis=1)]  # heights: (4, 2N, nb)
-        if rates:
-            w = self.omega[None, :, None]
-            coeff.append(np.concatenate([-w * a_sin, -w * a_cos], axis=1))  # d/dt of the heights
-        coeff = np.concatenate(coeff, axis=0)  # (4 or 8, 2N, nb)
-        signals = coeff.shape[0]
-        total = basis @ coeff.transpose(1, 0, 2).reshape(2 * self.omega.size, signals * n_blocks)  # (block, s nb)
+        # block angles omega s_b + psi_w, psi_w = phase - omega delay_w, by the same angle addition: the
+        # cosines of omega s_b are shared by the four wheels
+        start_angle = np.outer(self.omega, starts)[:, None, :]  # (N, 1, n_blocks)
+        cos_s, sin_s = np.cos(start_angle), np.sin(start_angle)
+        psi = (self.phase - self.omega[None, :] * self.delay[:, None]).T[:, :, None]  # (N, 4, 1)
+        cos_p, sin_p = np.cos(psi), np.sin(psi)
+        amplitude = self.amplitude[:, None, None]
+        a_cos = amplitude * (cos_s * cos_p - sin_s * sin_p)  # A cos(omega s_b + psi), (N, 4, n_blocks)
+        a_sin = amplitude * (sin_s * cos_p + cos_s * sin_p)
+        n, signals = self.omega.size, 8 if rates else 4
+        coeff = np.empty((2 * n, signals, n_blocks))  # rows: cos then sin offsets; columns: signal, block
+        coeff[:n, :4], coeff[n:, :4] = a_cos, -a_sin  # heights
+        if rates:  # d/dt of the heights
+            w = self.omega[:, None, None]
+            coeff[:n, 4:], coeff[n:, 4:] = -w * a_sin, -w * a_cos
+        total = basis @ coeff.reshape(2 * n, signals * n_blocks)  # (block, signals * n_blocks)
         total = total.reshape(block, signals, n_blocks).transpose(1, 2, 0).reshape(signals, -1)[:, :count].T
         heights = total[:, :4].copy()
         return heights, total[:, 4:].copy() if rates else np.zeros_like(heights)
