@@ -214,8 +214,8 @@ def run_tune(args: argparse.Namespace) -> int:
     tuned_label = law + TUNED_SUFFIX
     comparisons = [(f"Decrease (%) tuned vs {ref}", ref, tuned_label) for ref in ("passive", "fuzzy3", "fuzzy9")]
     axes = list(grid)
-    print(f"{law} tuned on seeds {args.train_seeds} ({len(train)} training cases, {result.nfev} settings "
-          f"evaluated in {len(problem.history)} batches): objective {args.objective} = {train_value:.6g}")
+    print(f"{law} tuned on seeds {args.train_seeds} ({len(train)} training cases, "
+          f"{sum(h['members'] for h in problem.history)} settings evaluated in {len(problem.history)} batches): objective {args.objective} = {train_value:.6g}")
     print("  best settings: " + ", ".join(f"{k} = {v:.6g}" for k, v in best.items()))
     print(f"on the held-out test seeds {args.test_seeds}:")
     for condition, members in conditions(rows, axes):
