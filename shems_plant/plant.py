@@ -260,11 +260,13 @@ class BatchPlant:
         """Generalised forces (N, count, 10), road heights (N, count, 4) and engine loads (N, count, 3)
         at integration steps j0..j0+count-1."""
         times = (j0 + np.arange(count)) * self.h
-        sampled = [road.sample(j0 * self.h, self.h, count, rates) for road, rates in zip(self.roads, self._road_rates)]
-        road = np.stack([height for height, _ in sampled])
-        rate = np.stack([rate for _, rate in sampled])
-        engine = np.stack([e.sample(times) for e in self.engines])
-        return _generalised_force(self._B_road, self._B_road_rate, road, rate, engine), road, engine
+        n = self.n_scenarios
+        force, road, engine = np.empty((n, count, N_DOF)), np.empty((n, count, 4)), np.empty((n, count, 3))
+        for i, (profile, excitation, rates) in enumerate(zip(self.roads, self.engines, self._road_rates)):
+            road[i], rate = profile.sample(j0 * self.h, self.h, count, rates)  # filled one scenario at a time:
+            engine[i] = excitation.sample(times)  # no second copy of the batch's inputs
+            force[i] = _generalised_force(self._B_road[i], self._B_road_rate[i], road[i], rate, engine[i])
+        return force, road, engine
 
     def _input_at(self, j: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         if not (0 <= j - self._chunk_start < self._chunk[0].shape[1]):

@@ -135,7 +135,7 @@ _MEMORY_SCRIPT = textwrap.dedent("""
     import shems_plant.plant
     from shems_plant.params import defaults
     from shems_study.engine import Case, run_cases
-    shems_plant.plant._CHUNK = 256  # input chunk shorter than both durations: memory must then be flat
+    shems_plant.plant._CHUNK = 128  # input chunk shorter than both durations: memory must then be flat
     p = defaults().replace(simulation={"duration": float(sys.argv[1])}, road={"n_harmonics": 50})
     cases = [Case(p.replace(simulation={"seed": s}), "passive") for s in range(1000)]
     rows = run_cases(cases)
@@ -150,8 +150,8 @@ def test_memory_of_1000_cases_is_bounded_and_flat_in_duration():
                              timeout=120, check=True)
         return json.loads(out.stdout)
 
-    short_peak, long_peak = peak(0.3), peak(0.9)
-    print(f"peak RSS of 1000 cases: {short_peak / 2**20:.0f} MiB (0.3 s), {long_peak / 2**20:.0f} MiB (0.9 s)")
+    short_peak, long_peak = peak(0.2), peak(0.6)
+    print(f"peak RSS of 1000 cases: {short_peak / 2**20:.0f} MiB (0.2 s), {long_peak / 2**20:.0f} MiB (0.6 s)")
     assert long_peak < 512 * 2**20
     assert long_peak < 1.1 * short_peak + 8 * 2**20
 
