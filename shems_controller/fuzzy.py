@@ -11,8 +11,9 @@ with the set strengths s; it is piecewise linear and its area and first moment h
 interval (see ``MamdaniEngine._exact_integrals``), so the centroid is the exact Mamdani centroid with no grid,
 evaluated on (inputs, intervals) arrays. With a ``resolution`` the centroid is instead the trapezoidal
 rule on a grid of that many points (rounded up to the same count on every interval), as fuzzy libraries
-compute it, with the grid sums also in closed form (``MamdaniEngine._grid_integrals``); it converges to the exact centroid as the resolution grows (error a few
-1e-5 of the universe width at 401 points). If no rule fires (possible only with an incomplete table),
+compute it, with the grid sums also in closed form (``MamdaniEngine._grid_integrals``); it converges to
+the exact centroid as O(step^2) (at 401 points within 1.6e-4 of the output universe's width for
+Table 2, 6e-6 for Table 1). If no rule fires (possible only with an incomplete table),
 the output is the centre of the output universe.
 """
 
@@ -77,7 +78,6 @@ class MamdaniEngine:
         self.rules = rules
         self.resolution = resolution
         n = len(rules.input_labels)
-        self._in_centres = np.linspace(-1.0, 1.0, n)
         self._in_half = 2.0 / (n - 1)
         lo, hi = rules.output_range
         centres = np.asarray(rules.output_centres)
