@@ -89,6 +89,9 @@ class MamdaniEngine:
         # conclusion (output set index) of every rule, i = zdot set, j = z set, flattened i * n + j
         self._conclusion = np.array([rules.output_labels.index(c) for row in rules.table for c in row])
         self._n_in = n
+        # the four rules around an input pair: (lower, upper) set of zdot and of z, offset in the flat table
+        self._zdot_side, self._z_side = np.array([0, 0, 1, 1]), np.array([0, 1, 0, 1])
+        self._rule_offsets = (self._zdot_side * n + self._z_side)[:, None]
         self._n_out = centres.size
         self._centre = 0.5 * (lo + hi)
         self.grid: np.ndarray | None = None  #: output grid of the trapezoidal centroid (None: exact)
@@ -112,16 +115,13 @@ class MamdaniEngine:
             raise ValueError("fuzzy inputs must be finite (got NaN or inf)")
         position = (np.minimum(np.maximum(both, -1.0), 1.0) + 1.0) / self._in_half  # in [0, n - 1]
         lower = np.minimum(position.astype(np.intp), n - 2)
-        upper_mu = position - lower
-        lower_mu = 1.0 - upper_mu
+        upper_mu = position - lower  # membership of the set above; 1 - upper_mu of the set below
         rule = lower[:count] * n + lower[count:]  # the (lower zdot set, lower z set) rule
+        mu = np.stack([1.0 - upper_mu, upper_mu])  # (lower, upper set) x (zdot inputs, z inputs)
+        firing = np.minimum(mu[self._zdot_side, :count], mu[self._z_side, count:])  # (4, B)
+        index = np.arange(0, count * self._n_out, self._n_out) + self._conclusion[rule + self._rule_offsets]
         strength = np.zeros((count, self._n_out))
-        flat = strength.reshape(-1)
-        row_start = np.arange(count) * self._n_out
-        v_lo, v_hi, z_lo, z_hi = lower_mu[:count], upper_mu[:count], lower_mu[count:], upper_mu[count:]
-        for offset, mu_v, mu_z in ((0, v_lo, z_lo), (1, v_lo, z_hi), (n, v_hi, z_lo), (n + 1, v_hi, z_hi)):
-            index = row_start + self._conclusion[rule + offset]
-            flat[index] = np.maximum(flat[index], np.minimum(mu_v, mu_z))
+        np.maximum.at(strength.reshape(-1), index.ravel(), firing.ravel())
         return strength
 
     def _exact_integrals(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -137,13 +137,21 @@ class MamdaniEngine:
         c_i P(s_i) - sum_k m_k T_k + d (M(s_0) - M(s_last))`` with w = 1 for the two end sets, 2 inside, and
         ``T_k = L_k - L_k^2``. Sums are per row (no BLAS), so each row is independent of the others.
         """
+        n = s.shape[1]
         P = s - 0.5 * s * s
-        L = np.minimum(np.minimum(s[:, :-1], s[:, 1:]), 0.5)
-        T = L - L * L
+        T = np.minimum(s[:, :-1], s[:, 1:])
+        np.minimum(T, 0.5, out=T)  # L
+        T -= T * T
+        # both sums in one reduction over contiguous rows: [w P, -T] and [w c P, -m T]
+        parts = np.empty((2, s.shape[0], 2 * n - 1))
+        np.multiply(P, self._set_weights, out=parts[0, :, :n])
+        np.negative(T, out=parts[0, :, n:])
+        np.multiply(P, self._set_moment_weights, out=parts[1, :, :n])
+        np.multiply(T, -self._midpoints, out=parts[1, :, n:])
+        area, moment = parts.sum(axis=-1)
         first, last = s[:, 0], s[:, -1]
-        ends = (0.5 * first - 0.5 * first**2 + first**3 / 6.0) - (0.5 * last - 0.5 * last**2 + last**3 / 6.0)
-        area = (P * self._set_weights).sum(axis=1) - T.sum(axis=1)
-        moment = (P * self._set_moment_weights).sum(axis=1) - (T * self._midpoints).sum(axis=1) + self._spacing * ends
+        moment += self._spacing * ((first * (0.5 - first * (0.5 - first / 6.0)))
+                                   - (last * (0.5 - last * (0.5 - last / 6.0))))
         return area, moment
 
     def _grid_integrals(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -156,28 +164,36 @@ class MamdaniEngine:
         to rounding). The first and the last grid points (the end centres) have half weight.
         """
         P = float(self._per_interval)
-        a, b = s[:, :-1], s[:, 1:]
-        L = np.minimum(np.minimum(a, b), 0.5)
-        # g1 = min(a, 1 - u) at u = 1 - q/P, q = 1..P: Q points with q/P <= a
-        Q = np.floor(a * P)
-        tri_Q = Q * (Q + 1.0) / (2.0 * P)
-        g1 = tri_Q + (P - Q) * a
-        g1_u = g1 - (Q * (Q + 1.0) * (2.0 * Q + 1.0) / (6.0 * P * P) + a * (P * (P + 1.0) - Q * (Q + 1.0)) / (2.0 * P))
-        # g2 = min(b, u) at u = p/P, p = 0..P-1: p <= R below the kink
-        R = np.minimum(np.floor(b * P), P - 1.0)
-        g2 = R * (R + 1.0) / (2.0 * P) + (P - 1.0 - R) * b
-        g2_u = R * (R + 1.0) * (2.0 * R + 1.0) / (6.0 * P * P) + b * (P * (P - 1.0) - R * (R + 1.0)) / (2.0 * P)
-        # min(L, u, 1 - u): rising on p = 0..J, falling on q = P - p = 1..J, L between (P - 2J - 1 points; -1
-        # when L = 1/2 on an even grid, which removes the point counted by both sides)
-        J = np.floor(L * P)
-        tri_J = J * (J + 1.0) / (2.0 * P)
-        tent = 2.0 * tri_J + (P - 2.0 * J - 1.0) * L
-        tent_u = tri_J + L * ((P - J - 1.0) * (P - J) - J * (J + 1.0)) / (2.0 * P)
-        sum0, sum1 = g1 + g2 - tent, g1_u + g2_u - tent_u  # (B, intervals)
+        X = np.empty((3, s.shape[0], s.shape[1] - 1))  # a, b, L, contiguous
+        X[0], X[1] = s[:, :-1], s[:, 1:]
+        np.minimum(X[0], X[1], out=X[2])
+        np.minimum(X[2], 0.5, out=X[2])
+        a, b, L = X
+        # kink counts of the three terms at once: g1 = min(a, 1 - u) at u = 1 - q/P, q = 1..P (Q points with
+        # q/P <= a); g2 = min(b, u) at u = p/P, p = 0..P-1 (p <= R below the kink); min(L, u, 1 - u) rising
+        # on p = 0..J, falling on q = P - p = 1..J, L between (P - 2J - 1 points; -1 when L = 1/2 on an even
+        # grid, which removes the point counted by both sides)
+        K = np.floor(X * P)  # Q, R, J
+        np.minimum(K[1], P - 1.0, out=K[1])
+        KK = K * (K + 1.0)
+        tri = KK / (2.0 * P)  # sum_{k <= K} k / P
+        squares = KK * (2.0 * K + 1.0) / (6.0 * P * P)  # sum_{k <= K} (k / P)^2
+        Q, R, J = K
+        g1 = tri[0] + (P - Q) * a
+        g1_u = g1 - squares[0] - a * (P * (P + 1.0) - KK[0]) / (2.0 * P)
+        g2 = tri[1] + (P - 1.0 - R) * b
+        g2_u = squares[1] + b * (P * (P - 1.0) - KK[1]) / (2.0 * P)
+        tent = 2.0 * tri[2] + (P - 2.0 * J - 1.0) * L
+        tent_u = tri[2] + L * ((P - J - 1.0) * (P - J) - KK[2]) / (2.0 * P)
+        parts = np.empty((2,) + a.shape)  # per interval: sum of f, sum of x f / d; one reduction for both
+        np.subtract(g1 + g2, tent, out=parts[0])
+        np.multiply(parts[0], self._centres[:-1], out=parts[1])
+        parts[1] += self._spacing * (g1_u + g2_u - tent_u)
+        area, moment = parts.sum(axis=-1)
         first, last = s[:, 0], s[:, -1]
-        c, d = self._centres, self._spacing
-        area = sum0.sum(axis=1) + 0.5 * (last - first)
-        moment = (c[:-1] * sum0 + d * sum1).sum(axis=1) + 0.5 * (c[-1] * last - c[0] * first)
+        c = self._centres
+        area += 0.5 * (last - first)
+        moment += 0.5 * (c[-1] * last - c[0] * first)
         return area, moment
 
     def evaluate(self, z: np.ndarray, zdot: np.ndarray) -> np.ndarray:
