@@ -99,6 +99,11 @@ class MamdaniEngine:
             # the grid puts the same P points on every interval (resolution rounded up to 1 + P * intervals)
             self._per_interval = -(-(resolution - 1) // intervals)
             self.grid = np.linspace(lo, hi, self._per_interval * intervals + 1)
+            P = float(self._per_interval)
+            # coefficients of the g1, g2 and tent sums ``alpha tri_K + (beta - gamma K) x`` (_grid_integrals)
+            self._grid_coefficients = (np.array([1.0, 1.0, 2.0])[:, None, None],
+                                       np.array([P, P - 1.0, P - 1.0])[:, None, None],
+                                       np.array([1.0, 1.0, 2.0])[:, None, None])
         self._centres = centres
 
     def strengths(self, z: np.ndarray, zdot: np.ndarray) -> np.ndarray:
@@ -175,20 +180,25 @@ class MamdaniEngine:
         # grid, which removes the point counted by both sides)
         K = np.floor(X * P)  # Q, R, J
         np.minimum(K[1], P - 1.0, out=K[1])
-        KK = K * (K + 1.0)
-        tri = KK / (2.0 * P)  # sum_{k <= K} k / P
-        squares = KK * (2.0 * K + 1.0) / (6.0 * P * P)  # sum_{k <= K} (k / P)^2
-        Q, R, J = K
-        g1 = tri[0] + (P - Q) * a
-        g1_u = g1 - squares[0] - a * (P * (P + 1.0) - KK[0]) / (2.0 * P)
-        g2 = tri[1] + (P - 1.0 - R) * b
-        g2_u = squares[1] + b * (P * (P - 1.0) - KK[1]) / (2.0 * P)
-        tent = 2.0 * tri[2] + (P - 2.0 * J - 1.0) * L
-        tent_u = tri[2] + L * ((P - J - 1.0) * (P - J) - KK[2]) / (2.0 * P)
-        parts = np.empty((2,) + a.shape)  # per interval: sum of f, sum of x f / d; one reduction for both
-        np.subtract(g1 + g2, tent, out=parts[0])
+        tri = K * (K + 1.0) / (2.0 * P)  # sum_{k <= K} k / P
+        # sums of the terms: g1 = tri_Q + (P - Q) a, g2 = tri_R + (P - 1 - R) b, tent = 2 tri_J + (P - 1 - 2 J) L;
+        # with u: g1_u = g1 - sq_Q - a ((P + 1)/2 - tri_Q), g2_u = sq_R + b ((P - 1)/2 - tri_R),
+        # tent_u = tri_J + L ((P - 1)/2 - J), sq_K = sum_{k <= K} (k / P)^2 = tri_K (2 K + 1) / (3 P)
+        alpha, beta, gamma = self._grid_coefficients
+        sums = alpha * tri + (beta - gamma * K) * X  # g1, g2, tent: (3, B, intervals)
+        squares = tri[:2] * (2.0 * K[:2] + 1.0) / (3.0 * P)
+        moments = np.empty_like(X)
+        np.subtract(sums[0], squares[0], out=moments[0])
+        moments[1], moments[2] = squares[1], tri[2]
+        slope = np.empty_like(X)
+        np.subtract(tri[0], 0.5 * (P + 1.0), out=slope[0])
+        np.subtract(0.5 * (P - 1.0), tri[1], out=slope[1])
+        np.subtract(0.5 * (P - 1.0), K[2], out=slope[2])
+        moments += slope * X
+        parts = np.empty((2,) + X.shape[1:])  # per interval: sum of f, sum of x f / d; one reduction for both
+        np.subtract(sums[0] + sums[1], sums[2], out=parts[0])
         np.multiply(parts[0], self._centres[:-1], out=parts[1])
-        parts[1] += self._spacing * (g1_u + g2_u - tent_u)
+        parts[1] += self._spacing * (moments[0] + moments[1] - moments[2])
         area, moment = parts.sum(axis=-1)
         first, last = s[:, 0], s[:, -1]
         c = self._centres
