@@ -11,9 +11,12 @@ Guarantees:
 
 - a case's row does not depend on the other cases of the call, the batch size or the order of the
   cases: every batched operation is per scenario (tested bit for bit, a case alone and in a mixed
-  batch); the study may chunk cases over processes or hosts freely;
+  batch); the study may chunk cases over processes freely, and over hosts that share the NumPy/BLAS
+  build and CPU type (another BLAS kernel may round a scenario's own products differently, ~1e-16);
 - its body figures equal ``shems-rms`` (:func:`shems_analysis.report.evaluate`, no skip) on the case's
   log to 1e-9, and its states the single-scenario ``shems-sim`` run's to 1e-12 (relative).
+
+Logs (``keep_logs``) hold every contract topic as ``shems-sim`` writes them, run_info mode ``"study"``.
 
 Rows: ``{**case.labels, "law": case.law, "seed": <simulation.seed>, <METRIC_COLUMNS>}`` (labels first,
 in their order; floats and ints only in the metric columns). A case whose state diverges stops the call
