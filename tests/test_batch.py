@@ -8,10 +8,10 @@ import textwrap
 import numpy as np
 import pytest
 
-from shems_controller.laws import make_law, stack_laws
+from shems_controller.laws import stack_laws
 from shems_plant.model import COORDINATES
 from shems_plant.plant import BatchPlant, DivergenceError, Plant
-from shems_study.engine import METRIC_COLUMNS, Case, run_cases
+from shems_study.engine import METRIC_COLUMNS, Case, make_case_law, run_cases
 
 #: (overrides, law, law settings): roads (seeds, classes), speeds, rpm, vehicle parameters and laws all differ
 SCENARIOS = [
@@ -34,14 +34,8 @@ def _cases(short):
     return [Case(short.replace(**over), law, settings, {"i": i}) for i, (over, law, settings) in enumerate(SCENARIOS)]
 
 
-def _law(case):
-    settings = dict(case.law_settings)
-    c_min = settings.pop("c_min", case.params.mounts.c_semi_min)
-    return make_law(case.law, c_min, settings.pop("c_max", case.params.mounts.c_semi_max), **settings)
-
-
 def _single_states(case):
-    plant, law = Plant(case.params), _law(case)
+    plant, law = Plant(case.params), make_case_law(case)
     states = []
     while not plant.finished:
         plant.advance(law(plant.observe()[0]))
@@ -52,7 +46,7 @@ def _single_states(case):
 def test_batch_equals_separate_single_runs(short):
     cases = _cases(short)
     plant = BatchPlant([c.params for c in cases])
-    law = stack_laws([_law(c) for c in cases])
+    law = stack_laws([make_case_law(c) for c in cases])
     states = []
     while not plant.finished:
         o = plant.observe()
@@ -87,7 +81,7 @@ def test_engine_states_equal_the_single_plant_through_run_cases(short, tmp_path)
     run_cases(cases, keep_logs=tmp_path)
     for i, case in enumerate(cases):
         logged = np.array([s.body for s in read_log(tmp_path / f"case-{i}.mcap", [BODY_ACCEL]).samples[BODY_ACCEL]])
-        plant, law, body = Plant(case.params), _law(case), []
+        plant, law, body = Plant(case.params), make_case_law(case), []
         while not plant.finished:
             mount, accel, _ = plant.observe()
             body.append(accel.body)
