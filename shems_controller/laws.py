@@ -77,6 +77,8 @@ class Setting:
                 if not math.isfinite(value):
                     raise LawError(f"{where}: must be finite, got {value!r}")
             if (self.minimum is not None and value < self.minimum) or (self.maximum is not None and value > self.maximum):
+                if self.maximum is None:
+                    raise LawError(f"{where}: must be >= {self.minimum}, got {value!r}")
                 raise LawError(f"{where}: {value!r} outside [{self.minimum}, {self.maximum}]")
             return value
         if not isinstance(value, self.kind):
@@ -208,15 +210,19 @@ class FuzzyLaw(DampingLaw):
                 1e-9, 1.0),
         Setting("v_scale", float, V_SCALE_DEFAULT, "relative velocity at which the input saturates, m/s",
                 1e-9, 100.0),
-        # 201 points: a few 1e-4 of the output universe; 100001: far below any physical effect
-        Setting("resolution", int, 401, "output grid points of the centroid", 201, 100001),
+        # unset: the exact centroid of the aggregate (closed form); a grid of 201 points is off by a few 1e-4
+        # of the output universe, 100001 far below any physical effect (the grid is the classic textbook
+        # discretisation, kept for comparisons with other fuzzy libraries)
+        Setting("resolution", int, None, "output grid points of a trapezoidal centroid (default: exact centroid)",
+                201, 100001),
     )
 
     def setup(self) -> None:
         self.engine = MamdaniEngine(self.RULEBASE, self.resolution)
 
     def settings(self) -> dict[str, Any]:
-        return {**super().settings(), "resolution": self.engine.grid.size}
+        grid = self.engine.grid
+        return {**super().settings(), "resolution": None if grid is None else grid.size}
 
     def damping_batch(self, z_rel: np.ndarray, zdot_rel: np.ndarray, zdot_engine: np.ndarray) -> np.ndarray:
         u = self.engine.evaluate(z_rel / self.z_scale, zdot_rel / self.v_scale)

@@ -33,18 +33,26 @@ from .params import VehicleParameters
 _CHUNK = 8192
 
 
+#: Largest magnitude of a state value (SI units) before the run counts as diverged. No state of a car comes
+#: near it (accelerations of a crash are 1e3 m/s^2); below it the squares of 1e8 samples still sum to less
+#: than float64's 1.8e308, so r.m.s. figures of the run stay finite.
+DIVERGENCE_LIMIT = 1e100
+
+
 class DivergenceError(ArithmeticError):
-    """The state of a scenario became NaN or infinite (an unstable or absurd parameter set).
+    """The state of a scenario became NaN, infinite or beyond :data:`DIVERGENCE_LIMIT` (an unstable or
+    absurd parameter set).
 
     Attributes:
         scenario: index of the scenario in its batch (0 for :class:`Plant`).
-        step: control step k whose state is non-finite.
-        coordinate: name of the first non-finite generalised coordinate (``model.COORDINATES``).
+        step: control step k whose state diverged.
+        coordinate: name of the first such generalised coordinate (``model.COORDINATES``).
         quantity: 'q', "q'" or "q''" (displacement, velocity or acceleration).
     """
 
     def __init__(self, scenario: int, step: int, coordinate: str, quantity: str) -> None:
-        super().__init__(f"scenario {scenario} diverged at step {step}: {quantity} of {coordinate} is not finite")
+        super().__init__(f"scenario {scenario} diverged at step {step}: {quantity} of {coordinate} is not finite "
+                         f"or beyond {DIVERGENCE_LIMIT:g}")
         self.scenario = scenario
         self.step = step
         self.coordinate = coordinate
@@ -310,8 +318,9 @@ class BatchPlant:
             y = (fixed @ x[..., None])[..., 0]  # [T(0) x; E' x]
             x[:, : 3 * n] = y[:, : 3 * n] + (self._factor @ y[:, 3 * n :, None])[..., 0]
         self.step += 1
-        if not np.isfinite(x[:, : 3 * n]).all():
-            scenario, index = np.argwhere(~np.isfinite(x[:, : 3 * n]))[0]
+        bounded = np.abs(x[:, : 3 * n]) <= DIVERGENCE_LIMIT  # NaN fails the comparison
+        if not bounded.all():
+            scenario, index = np.argwhere(~bounded)[0]
             raise DivergenceError(int(scenario), self.step, COORDINATES[index % n], ("q", "q'", "q''")[index // n])
 
     def check_damping(self, c_semi: np.ndarray) -> None:
@@ -385,7 +394,7 @@ class Plant:
         Raises:
             ValueError: wrong shape, non-finite, or outside [c_semi_min, c_semi_max].
             RuntimeError: the run is already finished.
-            DivergenceError: the state became non-finite.
+            DivergenceError: the state became non-finite or beyond :data:`DIVERGENCE_LIMIT`.
         """
         c_semi = np.asarray(c_semi, dtype=float)
         check_damping(c_semi, self.model.c_semi_min, self.model.c_semi_max)

@@ -132,7 +132,9 @@ def run(params: VehicleParameters, law: DampingLaw, out: str | None = None, as_j
         quiet: bool = False) -> int:
     """Simulate, print the summary and return the exit status (0, 2 for a log that cannot be written or a
     run beyond the limits, 3 for a run that diverged)."""
-    from .runner import DivergedError, simulate
+    from shems_plant.plant import DivergenceError
+
+    from .runner import simulate
 
     def progress(k: int, n: int) -> None:
         print(f"\r  step {k}/{n} ({100 * k / n:.0f} %)", end="", file=sys.stderr, flush=True)
@@ -147,7 +149,7 @@ def run(params: VehicleParameters, law: DampingLaw, out: str | None = None, as_j
     except OSError as exc:
         print(f"\nshems-sim: error: cannot write the log {out}: {exc}", file=sys.stderr)
         return 2
-    except DivergedError as exc:
+    except DivergenceError as exc:
         kept = f"; the log {out} keeps steps 0..{exc.step - 1} and a failed status" if out else ""
         print(f"\nshems-sim: error: {exc}{kept}", file=sys.stderr)
         return EXIT_DIVERGED

@@ -14,52 +14,13 @@ from shems_msgs_py import cdr
 from shems_msgs_py.contract import BODY_ACCEL, CLOCK, DAMPING_CMD, EXCITATION, MOUNT_STATE, STATUS
 from shems_msgs_py.log import LogWriter
 from shems_msgs_py.run_info import encode_json, run_info, status
-from shems_msgs_py.samples import BodyAccel, DampingCommand, MountState
-from shems_plant.model import BODY, COORDINATES, ENGINE
+from shems_msgs_py.samples import DampingCommand
 from shems_plant.params import VehicleParameters
 from shems_plant.plausibility import check_resources
-from shems_plant.plant import Plant
-
-#: Largest magnitude of an observed quantity (SI units) before the run counts as diverged. No state of a
-#: car comes near it (accelerations of a crash are 1e3 m/s^2); below it the squares of 1e8 samples still
-#: sum to less than float64's 1.8e308, so r.m.s. figures stay finite. Beyond it the run has diverged.
-DIVERGENCE_LIMIT = 1e100
+from shems_plant.plant import DivergenceError, Plant
 
 #: Bytes the run keeps per control step: body accelerations (3) and commands (4), float64.
 RESULT_BYTES_PER_STEP = 7 * 8
-
-
-class DivergedError(RuntimeError):
-    """The state became non-finite or beyond :data:`DIVERGENCE_LIMIT`: the run stopped at ``step`` (time ``t``, s) where ``quantity`` was
-    ``value``; the log (if any) holds every step before it and a ``failed`` status."""
-
-    def __init__(self, step: int, t: float, quantity: str, value: float) -> None:
-        super().__init__(f"the run diverged at step {step} (t = {t:g} s): {quantity} = {value!r}")
-        self.step, self.t, self.quantity, self.value = step, t, quantity, value
-
-
-def _observed(mount: MountState, body: BodyAccel) -> list[tuple[str, np.ndarray]]:
-    """The observed quantities with their names: accelerations by coordinate, mount states by mount."""
-    return [*((f"{c}'' (acceleration)", body.body[i]) for i, c in enumerate(COORDINATES[BODY])),
-            *((f"{c}'' (acceleration)", body.engine[i]) for i, c in enumerate(COORDINATES[ENGINE])),
-            *((f"mount {i + 1} {name}", getattr(mount, name)[i]) for name in ("z_rel", "zdot_rel", "zdot_engine")
-              for i in range(4))]
-
-
-def check_finite(mount: MountState, body: BodyAccel) -> None:
-    """DivergedError naming the first observed quantity of the step that is non-finite or beyond
-    :data:`DIVERGENCE_LIMIT`, else nothing.
-
-    One sum of squares per step (~4 us per control step, a few % of the step): non-finite or too large
-    values make it non-finite or large.
-    """
-    observed = np.concatenate((body.body, body.engine, mount.z_rel, mount.zdot_rel, mount.zdot_engine))
-    if float(observed @ observed) <= DIVERGENCE_LIMIT**2:  # NaN fails the comparison
-        return
-    for name, value in _observed(mount, body):
-        if not abs(value) <= DIVERGENCE_LIMIT:
-            raise DivergedError(mount.step, mount.t, name, float(value))
-    raise DivergedError(mount.step, mount.t, "the sum of squares of the observed state", DIVERGENCE_LIMIT**2)
 
 
 def law_for(params: VehicleParameters, name: str, settings: Mapping[str, Any]) -> DampingLaw:
@@ -113,7 +74,7 @@ def simulate(params: VehicleParameters, law: DampingLaw, out: str | Path | None 
 
     Raises:
         ParameterError: the run would exceed the step or memory limit (before anything is allocated).
-        DivergedError: the state became non-finite; the log holds the steps before and a failed status.
+        DivergenceError: the state diverged; the log holds every step before and a failed status.
         OSError: the log cannot be written.
     """
     check_resources(params, RESULT_BYTES_PER_STEP)
@@ -132,12 +93,6 @@ def simulate(params: VehicleParameters, law: DampingLaw, out: str | Path | None 
         while not plant.finished:
             k, t_ns = plant.step, plant.time_ns
             mount, body, excitation = plant.observe()
-            try:
-                check_finite(mount, body)
-            except DivergedError as exc:
-                if writer:
-                    writer.write(STATUS, t_ns, encode_json(status("failed", k, {"steps": k}, reason=str(exc))))
-                raise
             c_semi = law(mount)
             if writer:
                 writer.write(CLOCK, t_ns, cdr.encode_clock(t_ns))
@@ -145,7 +100,12 @@ def simulate(params: VehicleParameters, law: DampingLaw, out: str | Path | None 
                 writer.write(BODY_ACCEL, t_ns, body.encode())
                 writer.write(EXCITATION, t_ns, excitation.encode())
                 writer.write(DAMPING_CMD, t_ns, DampingCommand(k, mount.t, c_semi).encode())
-            plant.advance(c_semi)
+            try:
+                plant.advance(c_semi)
+            except DivergenceError as exc:
+                if writer:
+                    writer.write(STATUS, t_ns, encode_json(status("failed", k, {"steps": k}, reason=str(exc))))
+                raise
             accel[k] = body.body
             commands[k] = c_semi
             if progress and (k + 1) % every == 0:

@@ -1,5 +1,6 @@
 """The batched plant and the study engine against the single-scenario plant, batch independence, errors, memory."""
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -91,7 +92,8 @@ def test_engine_states_equal_the_single_plant_through_run_cases(short, tmp_path)
 
 def test_divergence_names_case_step_and_coordinate(short):
     cases = _cases(short)[:3]
-    bad = Case(short.replace(mounts={"k_en": 1e305}), "passive", {}, {})  # stiffness overflows the step map
+    # stiffness that overflows the step map; built without validation (the physical envelope refuses it)
+    bad = Case(dataclasses.replace(short, mounts=dataclasses.replace(short.mounts, k_en=1e305)), "passive", {}, {})
     with pytest.raises(DivergenceError) as info:
         run_cases([cases[0], cases[1], bad], batch_size=2)
     err = info.value

@@ -20,7 +20,8 @@ from shems_msgs_py.log import read_log
 from shems_msgs_py.samples import BodyAccel, MountState
 from shems_plant.params import defaults
 from shems_sim import cli
-from shems_sim.runner import DIVERGENCE_LIMIT, DivergedError, check_finite, simulate
+from shems_plant.plant import DIVERGENCE_LIMIT, DivergenceError, Plant
+from shems_sim.runner import simulate
 
 
 def run_cli(argv: Sequence[str]) -> tuple[int, str, str]:
@@ -60,7 +61,7 @@ BAD_SETTINGS = [
     ("skyhook", "c_sky=abc", "skyhook: c_sky: expected a number, got 'abc'"),
     ("skyhook", "skyhook_mode=sometimes", "skyhook: skyhook_mode: must be one of continuous, on-off"),
     ("passive", "z_scale=1e-3", "passive: unknown setting 'z_scale'"),
-    ("fuzzy9", "c_min=-5", "fuzzy9: c_min: -5"),
+    ("fuzzy9", "c_min=-5", "fuzzy9: c_min: must be >= 0.0, got -5"),
     ("fuzzy9", "c_min=abc", "fuzzy9: c_min: expected a number"),
     ("fuzzy9", "c_max=5000", "the law's range [0, 5000] N s/m must lie within the vehicle's "
                              "[mounts.c_semi_min, mounts.c_semi_max] = [0, 2000] N s/m"),
@@ -143,18 +144,13 @@ def test_law_block_of_the_params_file(tmp_path):
         assert_refused(["--params", str(path), *SHORT], message)
 
 
-def test_check_finite_names_the_step_and_dof():
-    zeros = np.zeros(4)
-    fine = MountState(7, 0.007, zeros, zeros, zeros)
-    check_finite(fine, BodyAccel(7, 0.007, np.zeros(3), np.zeros(3)))
-    with pytest.raises(DivergedError, match=r"step 7 \(t = 0.007 s\): phi_e'' \(acceleration\) = nan") as err:
-        check_finite(fine, BodyAccel(7, 0.007, np.zeros(3), np.array([0.0, np.nan, np.inf])))
-    assert err.value.step == 7 and err.value.quantity.startswith("phi_e")
-    with pytest.raises(DivergedError, match="mount 3 zdot_rel = -inf"):
-        check_finite(MountState(2, 0.002, zeros, np.array([0.0, 0.0, -np.inf, 0.0]), zeros),
-                     BodyAccel(2, 0.002, np.zeros(3), np.zeros(3)))
-    with pytest.raises(DivergedError, match="z_b'' .* = 1e"):  # finite, but its square overflows r.m.s. sums
-        check_finite(fine, BodyAccel(7, 0.007, np.array([10 * DIVERGENCE_LIMIT, 0, 0]), np.zeros(3)))
+def test_a_finite_state_beyond_the_limit_counts_as_diverged():
+    """A state whose squares would overflow r.m.s. sums diverges although it is finite."""
+    p = defaults().replace(simulation={"duration": 0.01})
+    plant = Plant(p)
+    plant._batch._x[0, 3] = 10 * DIVERGENCE_LIMIT  # z_e: far beyond any car, but finite
+    with pytest.raises(DivergenceError, match="diverged at step 1: .* of .* is not finite or beyond 1e"):
+        plant.advance(np.zeros(4))
 
 
 def test_a_run_that_slips_through_the_checks_and_diverges_exits_3_and_keeps_its_log(tmp_path):
@@ -169,28 +165,13 @@ def test_a_run_that_slips_through_the_checks_and_diverges_exits_3_and_keeps_its_
     with contextlib.redirect_stderr(err), np.errstate(all="ignore"):
         code = cli.run(bad, law, str(log), quiet=True)
     assert code == cli.EXIT_DIVERGED == 3
-    assert "shems-sim: error: the run diverged at step 0 (t = 0 s): z_b'' (acceleration)" in err.getvalue()
+    assert "shems-sim: error: scenario 0 diverged at step 1: " in err.getvalue()
     content = read_log(log)
     assert content.complete and content.statuses[-1]["state"] == "failed"
-    assert "diverged at step 0" in content.statuses[-1]["reason"] and content.samples[BODY_ACCEL] == []
-    with pytest.raises(DivergedError):  # the same through the runner's API
+    assert "diverged at step 1" in content.statuses[-1]["reason"] and len(content.samples[BODY_ACCEL]) == 1
+    with pytest.raises(DivergenceError):  # the same through the runner's API
         with np.errstate(all="ignore"):
             simulate(bad, law)
-
-
-def test_valid_run_is_unchanged_by_the_finiteness_check():
-    """The check only observes: a default run gives the same accelerations as the plant alone."""
-    from shems_plant.plant import Plant
-
-    p = defaults().replace(simulation={"duration": 0.2})
-    law = make_law("fuzzy9", 0.0, 2000.0)
-    result = simulate(p, law)
-    plant, accel = Plant(p), []
-    while not plant.finished:
-        mount, body, _ = plant.observe()
-        accel.append(body.body)
-        plant.advance(law(mount))
-    np.testing.assert_array_equal(result.body_accel, np.array(accel))
 
 
 def test_real_process_exit_codes(tmp_path):
