@@ -41,8 +41,9 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from shems_analysis.report import SIGNALS, Evaluation, decrease_percent, evaluate
-from shems_analysis.spectral import RidePrediction, band_comparison, predict_ride
+from shems_analysis.spectral import RidePrediction, band_comparison, predict_ride, track_responses
 from shems_controller.laws import V_SCALE_DEFAULT, Z_SCALE_DEFAULT, make_law
+from shems_plant.frequency import frequency_response
 from shems_plant.model import assemble
 from shems_plant.modes import Mode, modes
 from shems_plant.params import ParameterError, VehicleParameters, load
@@ -238,8 +239,8 @@ def band_section(params: VehicleParameters, predictions: Sequence[RidePrediction
         "rest_change_percent": float(change.sum() - change[listed].sum()),
         "hurt_change_percent": float(change[change > 0].sum()),
         "help_change_percent": float(change[change < 0].sum()),
-        "hurt_bands_hz": [rows[i]["centre_hz"] for i in np.flatnonzero(change > 0)],
-        "help_bands_hz": [rows[i]["centre_hz"] for i in np.flatnonzero(change < 0)],
+        "hurt_bands_hz": [rows[i]["centre_hz"] for i in np.flatnonzero(change >= BAND_LISTED)],
+        "help_bands_hz": [rows[i]["centre_hz"] for i in np.flatnonzero(change <= -BAND_LISTED)],
         "largest_hurt_hz": rows[int(np.argmax(change))]["centre_hz"],
         "largest_help_hz": rows[int(np.argmin(change))]["centre_hz"],
         "engine_mode_hz": [min(engine_modes), max(engine_modes)],
@@ -255,6 +256,27 @@ def band_section(params: VehicleParameters, predictions: Sequence[RidePrediction
         "below_engine_band_share_percent": float(share[min(engine_bands) - 1]) if engine_bands and min(engine_bands) > 0 else 0.0,
         "below_engine_band_change_percent": float(change[min(engine_bands) - 1]) if engine_bands and min(engine_bands) > 0 else 0.0,
     }
+
+
+def absorber(params: VehicleParameters, c_lo: float, c_hi: float) -> dict[str, float]:
+    """The engine on its mounts as a vibration absorber of the body.
+
+    ``f_engine``: uncoupled engine bounce frequency sqrt(4 k_en / m_e) / 2 pi (Hz), where an undamped
+    absorber pins the body (a notch of the body's response); ``f_notch``: the frequency of the lowest body
+    response between the body modes' band and the coupled engine modes (within 0.7 .. 1.1 f_engine) at
+    c_lo; the body's vertical acceleration per m of one track's profile (z_b'', m/s^2 per m, FL with RL
+    delayed) at f_notch for c_lo and c_hi, and the engine's (z_e'').
+    """
+    f_engine = math.sqrt(4 * params.mounts.k_en / params.engine.m_e) / (2 * math.pi)
+    f = np.geomspace(0.7 * f_engine, 1.1 * f_engine, 201)
+    body, engine = [], []
+    for c in (c_lo, c_hi):
+        h = track_responses(params, frequency_response(params, c, f))[:, :, 0]  # left track
+        body.append(np.abs(h[:, 0]))
+        engine.append(np.abs(h[:, 3]))
+    i = int(np.argmin(body[0]))
+    return {"f_engine_hz": f_engine, "f_notch_hz": float(f[i]), "body_lo": float(body[0][i]), "body_hi": float(body[1][i]),
+            "engine_lo": float(engine[0][i]), "engine_hi": float(engine[1][i]), "c_lo": c_lo, "c_hi": c_hi}
 
 
 def mean_damping_check(params: VehicleParameters, runs: Mapping[str, Evaluation]) -> list[dict[str, Any]]:
@@ -357,44 +379,54 @@ def study_summary(params: VehicleParameters, rows: Sequence[Mapping[str, Any]],
 # the main finding
 
 
-def _raises(decrease: float) -> str:
-    return "lowers" if decrease > 0 else "raises"
+def _verb(decrease: float, plural: bool = False) -> str:
+    """'lowers' for a positive decrease, 'raises' otherwise (without the s for a plural subject)."""
+    word = "lowers" if decrease > 0 else "raises"
+    return word[:-1] if plural else word
 
 
 def main_finding(numbers: Mapping[str, Any]) -> str:
     """Two sentences from the computed numbers; the signs of the effects choose the words.
 
-    Sentence 1: the Table 2 vs Table 1 result on the default scenario against the paper's, and both
-    fuzzy laws against passive. Sentence 2: the frequency-domain reason, i.e. how a_wb moves with
-    constant mount damping, the bands that carry the change, and which law's mean damping that favours.
+    Sentence 1: Table 2 vs Table 1 on the default scenario against the paper's decrease, and both fuzzy
+    laws against passive. Sentence 2: the frequency-domain reason: how a_wb moves with a constant mount
+    damping, the bands around the engine modes that carry that change, and whether the laws' mean
+    dampings explain which law wins (the constant runs at the two means against the fuzzy runs).
     """
-    t3, bands, check = numbers["table3"], numbers["bands"], numbers["mean_damping"]
-    spectral_rows = numbers["spectral"]
+    s, t3, bands, check = numbers["scenario"], numbers["table3"], numbers["bands"], numbers["mean_damping"]
     d21, d1p, d2p = t3["decrease_t2_vs_t1"][0], t3["decrease_t1_vs_passive"][0], t3["decrease_t2_vs_passive"][0]
     if (d1p > 0) == (d2p > 0):
-        versus = f"both fuzzy laws {_raises(d1p)} it against passive mounts ({abs(d1p):.1f} % and {abs(d2p):.1f} %)"
+        versus = f"both fuzzy laws {_verb(d1p, True)} it against passive mounts (by {abs(d1p):.1f} % and {abs(d2p):.1f} %)"
     else:
-        versus = (f"against passive mounts Table 1 {_raises(d1p)} it by {abs(d1p):.1f} % and Table 2 "
-                  f"{_raises(d2p)} it by {abs(d2p):.1f} %")
-    first = (f"On the default scenario (our assumed vehicle, class {numbers['scenario']['road_class']} road, "
-             f"{numbers['scenario']['speed_kmh']:g} km/h, {numbers['scenario']['rpm']:g} rpm) the Table 2 law "
-             f"{_raises(d21)} a_wb by {abs(d21):.1f} % against Table 1 (the paper: {PAPER_DECREASE[0]:.2f} % lower), "
-             f"and {versus}.")
-    lo, hi = spectral_rows[0], spectral_rows[-1]
+        versus = (f"against passive mounts Table 1 {_verb(d1p)} it by {abs(d1p):.1f} % and Table 2 "
+                  f"{_verb(d2p)} it by {abs(d2p):.1f} %")
+    first = (f"On the default scenario (our assumed vehicle data; class {s['road_class']} road, {s['speed_kmh']:g} km/h, "
+             f"{s['rpm']:g} rpm) the improved law of Table 2 {_verb(d21)} a_wb by {abs(d21):.1f} % against Table 1, "
+             f"where the paper reports {PAPER_DECREASE[0]:.2f} % lower, and {versus}.")
+    lo, hi = numbers["spectral"][0], numbers["spectral"][-1]
     rises = hi["a_wb"] > lo["a_wb"]
-    c3, c9 = (next(c for c in check if c["law"] == law)["c_semi_mean"] for law in FUZZY)
-    favoured = "fuzzy9" if (c9 < c3) == rises else "fuzzy3"  # the law whose mean damping the trend favours
-    better = "fuzzy9" if d21 > 0 else "fuzzy3"
-    where = (f"the {' and '.join(f'{c:g}' for c in _band_pair(bands))} Hz bands, around the engine bounce/pitch/roll "
-             f"modes at {bands['engine_mode_hz'][0]:.1f}-{bands['engine_mode_hz'][1]:.1f} Hz that the road excites, "
-             f"carry {bands['engine_bands_share_percent'] + bands['below_engine_band_share_percent']:.0f} % of a_wb's "
-             f"mean square and damping {'adds' if bands['engine_bands_change_percent'] + bands['below_engine_band_change_percent'] > 0 else 'removes'} there")
-    agreement = ("which is why" if favoured == better else "which does not explain why")
-    second = (f"The frequency-domain prediction says why: with a constant mount damping a_wb "
+    near = bands["engine_bands_change_percent"] + bands["below_engine_band_change_percent"]
+    c3, c9 = (next(c for c in check if c["law"] == law) for law in FUZZY)
+    better, other = (c9, c3) if d21 > 0 else (c3, c9)
+    # the trend of a_wb with damping favours the law with the lower mean c_semi when a_wb rises with it
+    explained = (better["c_semi_mean"] < other["c_semi_mean"]) == rises
+    d_const = decrease_percent(c3["constant"][0], c9["constant"][0])
+    how = "less" if better["c_semi_mean"] < other["c_semi_mean"] else "more"
+    if explained:
+        tail = (f"so {LAW_LABELS[better['law']].split(' (')[0]} ({better['law']}) comes out ahead because it damps {how} "
+                f"on average (constant dampings at the two means: {d_const:.2f} % of the {d21:.2f} %)")
+    else:
+        tail = (f"which would favour {other['law']}, yet {better['law']} comes out ahead: the laws' timing, not their "
+                f"mean damping, decides here (constant dampings at the two means: {d_const:.2f} %)")
+    second = (f"The frequency domain says why: with a constant mount damping the expected a_wb "
               f"{'rises' if rises else 'falls'} from {lo['a_wb']:.3f} (c_semi = {lo['c_semi']:g}) to {hi['a_wb']:.3f} m/s^2 "
-              f"(c_semi = {hi['c_semi']:g} N s/m), because {where}, and a fuzzy law acts almost like a constant damping "
-              f"at its mean c_semi ({c3:.0f} N s/m for Table 1, {c9:.0f} N s/m for Table 2), "
-              f"{agreement} {better} comes out ahead.")
+              f"({hi['c_semi']:g} N s/m), because the engine on its mounts is a vibration absorber for the body "
+              f"(engine modes {bands['engine_mode_hz'][0]:.1f}-{bands['engine_mode_hz'][1]:.1f} Hz), the "
+              f"{' and '.join(f'{nominal(c):g}' for c in _band_pair(bands))} Hz bands carry "
+              f"{bands['engine_bands_share_percent'] + bands['below_engine_band_share_percent']:.0f} % of a_wb's mean square "
+              f"and damping {'spoils the absorber there' if near > 0 else 'helps there'}; a fuzzy law acts almost like a "
+              f"constant damping at its mean c_semi ({c3['c_semi_mean']:.0f} N s/m for Table 1, {c9['c_semi_mean']:.0f} "
+              f"for Table 2), {tail}.")
     return first + " " + second
 
 
@@ -474,7 +506,7 @@ def _sweep_figure(plt, params: VehicleParameters, numbers: Mapping[str, Any], pa
 def _band_figure(plt, bands: Mapping[str, Any], path: Path) -> Path:
     rows = bands["bands"]
     centres = [r["centre_hz"] for r in rows]
-    labels = [f"{c:g}" for c in centres]
+    labels = [f"{nominal(c):g}" for c in centres]
     x = np.arange(len(rows))
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(10, 6.5), sharex=True)
     top.bar(x, [r["share_percent"][0] for r in rows], color="0.6")
@@ -545,7 +577,7 @@ def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
 
 def markdown(numbers: Mapping[str, Any], config: ReportConfig, figure_names: Sequence[str]) -> str:
     """FINDINGS.md from the computed numbers."""
-    s, t3, bands = numbers["scenario"], numbers["table3"], numbers["bands"]
+    s, t3, bands, a = numbers["scenario"], numbers["table3"], numbers["bands"], numbers["absorber"]
     paper = t3["paper"]
     lines = ["# Findings: fuzzy-controlled semi-active engine mounts and ride comfort", "",
              f"Generated by `shems-report{' --quick' if numbers['quick'] else ''}` in {numbers['wall_time_s']:.0f} s; "
@@ -616,18 +648,18 @@ def markdown(numbers: Mapping[str, Any], config: ReportConfig, figure_names: Seq
               "and the change at each higher damping, in % of that total (positive = the damping adds to a_wb there); "
               f"bands below {BAND_LISTED:g} % in both are summed in the last line. Undamped modes in each band.", ""]
     head = ["band (Hz)", f"share at {bands['c_semi'][0]:g} (%)", *(f"change at {c:g} (%)" for c in bands["c_semi"][1:]), "modes"]
-    rows = [[f"{r['centre_hz']:g}", _f(r["share_percent"][0], 2), *(_f(v, 2) for v in r["change_percent"][1:]),
+    rows = [[f"{nominal(r['centre_hz']):g}", _f(r["share_percent"][0], 2), *(_f(v, 2) for v in r["change_percent"][1:]),
              ", ".join(r["modes"])] for r in bands["bands"]]
     rows.append(["other bands", _f(bands["rest_share_percent"], 2), *([""] * (len(bands["c_semi"]) - 2)),
                  _f(bands["rest_change_percent"], 2), ""])
     lines += _table(head, rows)
     lines += ["", f"- From c_semi = {bands['c_semi'][0]:g} to {bands['c_semi'][-1]:g} N s/m the damping adds "
-              f"{bands['hurt_change_percent']:.2f} % of a_wb's mean square in the bands {_hz(bands['hurt_bands_hz'])} "
-              f"(most at {bands['largest_hurt_hz']:g} Hz) and removes {-bands['help_change_percent']:.2f} % in "
-              f"{_hz(bands['help_bands_hz'])} (most at {bands['largest_help_hz']:g} Hz).",
+              f"{bands['hurt_change_percent']:.2f} % of a_wb's mean square, mainly in the bands {_hz(bands['hurt_bands_hz'])} "
+              f"(most at {nominal(bands['largest_hurt_hz']):g} Hz) and removes {-bands['help_change_percent']:.2f} % in "
+              f"mainly {_hz(bands['help_bands_hz'])} (bands changing by >= {BAND_LISTED:g} %; most at {nominal(bands['largest_help_hz']):g} Hz).",
               f"- The engine bounce/pitch/roll modes ({bands['engine_mode_hz'][0]:.2f}-{bands['engine_mode_hz'][1]:.2f} Hz) "
               f"lie in the {_hz(bands['engine_bands_hz'])} band(s): {bands['engine_bands_share_percent']:.1f} % of a_wb's "
-              f"mean square (with the band below, {bands['below_engine_band_hz']:g} Hz: "
+              f"mean square (with the band below, {nominal(bands['below_engine_band_hz']):g} Hz: "
               f"{bands['engine_bands_share_percent'] + bands['below_engine_band_share_percent']:.1f} %), change at the "
               f"highest damping {bands['engine_bands_change_percent'] + bands['below_engine_band_change_percent']:+.2f} %.",
               f"- Wheel hop ({bands['wheel_hop_hz'][0]:.2f}-{bands['wheel_hop_hz'][1]:.2f} Hz) lies in the "
@@ -636,12 +668,15 @@ def markdown(numbers: Mapping[str, Any], config: ReportConfig, figure_names: Seq
               f"- The engine line ({numbers['engine_line_hz']:.1f} Hz) carries "
               f"{numbers['spectral'][0]['engine_share_percent']:.3f} % of a_wb's mean square at c_semi = "
               f"{numbers['spectral'][0]['c_semi']:g}: at {s['rpm']:g} rpm the ride figures are a road response.", "",
-              "Why: the engine is a 10-11 Hz oscillator on its mounts, excited by the road through the body. Below "
-              "its modes the mount is stiff and the engine moves with the body; at and above them the engine's "
-              "inertia force goes through the mount to the body. A damper in parallel with the mount spring adds "
-              "a force c_semi zdot_rel that grows with frequency, so above the engine modes it transmits more of the "
-              "engine's motion to the body instead of isolating it. The wheel-hop bands, where the engine mass acts "
-              "as a vibration absorber, are where damping removes.", "",
+              f"Why: the engine ({numbers['engine_mass_kg']:g} kg on four mounts of {numbers['k_en_n_m'] / 1e3:g} kN/m) is a "
+              f"vibration absorber for the body. Uncoupled it bounces at {a['f_engine_hz']:.2f} Hz; near there an undamped "
+              f"absorber holds the body still (a notch of the body's response, here at {a['f_notch_hz']:.2f} Hz: z_b'' "
+              f"{a['body_lo']:.0f} m/s^2 per m of one track's profile at c_semi = {a['c_lo']:g}, while the engine moves "
+              f"with {a['engine_lo']:.0f}). Mount damping couples the engine to the body and fills the notch: at "
+              f"c_semi = {a['c_hi']:g} N s/m the body sees {a['body_hi']:.0f} ({100 * (a['body_hi'] / a['body_lo'] - 1):+.0f} %) "
+              f"and the engine {a['engine_hi']:.0f}. This is where Wk weights most, and the road supplies energy there. "
+              "Above the engine modes, around wheel hop, the same damping takes energy out of the coupled motion, "
+              "which is where it helps.", "",
               "![band contributions](band_change.png)", "",
               "![cumulative weighted r.m.s.](cumulative_rms.png)", "",
               "## Law diagnostics, default runs", ""]
@@ -679,10 +714,19 @@ def markdown(numbers: Mapping[str, Any], config: ReportConfig, figure_names: Seq
     verdicts = [e["t2_vs_t1_verdict"][0] for e in numbers["study"]]
     passive_better = sum(e["t2_vs_passive"][0]["mean"] + e["t2_vs_passive"][0]["half_width"] < 0 for e in numbers["study"]
                          if math.isfinite(e["t2_vs_passive"][0]["half_width"]))
+    best = max(numbers["study"], key=lambda e: e["t2_vs_t1"][0]["mean"])
+    paper_basis = paper["decrease_over_table1"][0]
+    reach = [e["condition"] for e in numbers["study"]
+             if abs(e["t2_vs_t1"][0]["mean"] - paper_basis) <= e["t2_vs_t1"][0]["half_width"]]
+    beyond = [abs(e["t2_vs_constant"][0]["mean"]) for e in numbers["study"]]
     lines += ["", f"On a_wb, Table 2 beats Table 1 (interval above zero) in {verdicts.count('holds')} of "
               f"{len(verdicts)} conditions, loses in {verdicts.count('fails')}, undecided in {verdicts.count('open')}; "
               f"Table 2 is worse than passive mounts (interval below zero) in {passive_better} of {len(verdicts)}. "
-              "No condition reaches the paper's 8.69 % unless listed above with a mean near it.", "",
+              f"The largest Table 2 vs Table 1 decrease is {best['t2_vs_t1'][0]['mean']:.2f} % ({best['condition']}); "
+              f"the paper's {paper_basis:.2f} % (Table 1 basis; {PAPER_DECREASE[0]:.2f} % as printed) lies within the "
+              f"interval of {len(reach)} condition(s){': ' + ', '.join(reach) if reach else ''}. "
+              f"A fuzzy law differs from the constant damping at its own mean c_semi by at most "
+              f"{max(beyond):.2f} % (mean over seeds) across the conditions.", "",
               "![study decreases](study_decrease.png)", "",
               "## Limits", "",
               "- The vehicle and mount data are our assumptions (`shems_plant/defaults.yaml`), not the paper's "
@@ -706,8 +750,20 @@ def markdown(numbers: Mapping[str, Any], config: ReportConfig, figure_names: Seq
     return "\n".join(lines) + "\n"
 
 
+#: Preferred mantissas of the 1/3-octave band labels (IEC 61260 nominal centres: 1, 1.25, 1.6, ... 8).
+NOMINAL = (1.0, 1.25, 1.6, 2.0, 2.5, 3.15, 4.0, 5.0, 6.3, 8.0)
+
+
+def nominal(centre: float) -> float:
+    """The nominal label of a 1/3-octave band with exact centre ``centre`` (Hz): 7.943 -> 8, 12.59 -> 12.5."""
+    decade = math.floor(math.log10(centre) + 1e-9)
+    mantissa = centre / 10.0**decade
+    best = min(NOMINAL + (10.0,), key=lambda m: abs(math.log(m / mantissa)))
+    return round(best * 10.0**decade, 6)
+
+
 def _hz(values: Sequence[float]) -> str:
-    return ", ".join(f"{v:g}" for v in values) + " Hz" if values else "no"
+    return ", ".join(f"{nominal(v):g}" for v in values) + " Hz" if values else "no"
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -726,10 +782,12 @@ def compute(params: VehicleParameters, config: ReportConfig, out: Path) -> tuple
                      "rpm": params.excitation.rpm, "seed": params.simulation.seed, "duration_s": config.duration,
                      "c_min": params.mounts.c_semi_min, "c_max": params.mounts.c_semi_max},
         "engine_line_hz": predictions[0].engine_frequency,
+        "engine_mass_kg": params.engine.m_e, "k_en_n_m": params.mounts.k_en,
         "table3": table3(runs),
         "spectral": [prediction_row(p, predictions[0]) for p in predictions],
         "mean_damping": mean_damping_check(params, runs),
         "bands": band_section(params, predictions),
+        "absorber": absorber(params, float(predictions[0].c_semi[0]), float(predictions[-1].c_semi[0])),
         "diagnostics": diagnostics_section(runs),
         "study": study_summary(params, rows, config.conditions),
         "study_config": {"duration_s": config.study_duration, "seeds": list(config.seeds),
