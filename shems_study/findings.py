@@ -202,7 +202,7 @@ def spectral(params: VehicleParameters, dampings: Sequence[float]) -> list[RideP
 def prediction_row(p: RidePrediction, reference: RidePrediction) -> dict[str, Any]:
     """Figures of one prediction, the change of a_wb against ``reference`` and the engine line's share."""
     return {"c_semi": float(p.c_semi[0]), **p.rms, "a_v": p.a_v,
-            "a_wb_change_percent": -decrease_percent(reference.rms["a_wb"], p.rms["a_wb"]),
+            "a_wb_change_percent": 100 * (p.rms["a_wb"] - reference.rms["a_wb"]) / reference.rms["a_wb"],
             "engine_share_percent": 100 * float(p.engine_mean_square[0] / p.mean_square[0])}
 
 

@@ -1,0 +1,190 @@
+"""The findings report (``shems-report --quick``): every number in FINDINGS.md's tables is re-computed
+here from the public APIs (batch runs evaluated from their logs, the spectral prediction, the band
+comparison, a Student-t interval over seeds computed with scipy), the main finding follows the signs of
+the computed effects, the figures are real PNGs, and bad input exits 2 with a message."""
+
+from __future__ import annotations
+
+import json
+import struct
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from shems_analysis.report import decrease_percent, evaluate
+from shems_analysis.spectral import band_comparison, predict_ride
+from shems_controller.laws import make_law
+from shems_sim.runner import simulate
+from shems_study.findings import NAMES, ReportConfig, damping_values, main_finding, nominal
+
+#: Wall-clock bound of the quick report: it needs ~12 s of CPU (about 15 s on an idle 2-core machine);
+#: the bound leaves room for a machine shared with other jobs.
+QUICK_TIMEOUT = 120
+
+
+def run_report(*argv: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "shems_study.findings", *argv], capture_output=True, text=True,
+                          timeout=QUICK_TIMEOUT)
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    """The quick report: (output directory, FINDINGS.md text, findings.json content, stdout)."""
+    out = tmp_path_factory.mktemp("findings")
+    run = run_report("--quick", "--out", str(out))
+    assert run.returncode == 0, run.stderr
+    return out, (out / "FINDINGS.md").read_text(), json.loads((out / "findings.json").read_text()), run.stdout
+
+
+def table(markdown: str, header_start: str) -> list[list[str]]:
+    """Body rows (cells) of the markdown table whose header's first cell starts with ``header_start``."""
+    lines = markdown.splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith(f"| {header_start}"))
+    rows = []
+    for line in lines[start + 2:]:
+        if not line.startswith("|"):
+            break
+        rows.append([cell.strip() for cell in line.strip().strip("|").split("|")])
+    return rows
+
+
+def by_label(rows: list[list[str]]) -> dict[str, list[str]]:
+    return {row[0]: row[1:] for row in rows}
+
+
+@pytest.fixture(scope="module")
+def fresh(params, tmp_path_factory):
+    """Fresh batch runs of the default scenario for the quick duration, evaluated from their logs."""
+    out = tmp_path_factory.mktemp("fresh")
+    p = params.replace(simulation={"duration": ReportConfig.quick().duration})
+    lo, hi = p.mounts.c_semi_min, p.mounts.c_semi_max
+    runs = {}
+    for law in ("passive", "fuzzy3", "fuzzy9"):
+        simulate(p, make_law(law, lo, hi), out / f"{law}.mcap")
+        runs[law] = evaluate(out / f"{law}.mcap")
+    return {law: [e.metrics[n].rms for n in NAMES] for law, e in runs.items()}
+
+
+def test_table3_equals_fresh_batch_runs(report, fresh):
+    rows = by_label(table(report[1], "Change control law"))
+    for label, law in (("SHEMs[11] (Table 1)", "fuzzy3"), ("Improved SHEMs (Table 2)", "fuzzy9"), ("PHEMs (passive)", "passive")):
+        assert rows[label][:3] == [f"{v:.4f}" for v in fresh[law]]
+    t1, t2, passive = fresh["fuzzy3"], fresh["fuzzy9"], fresh["passive"]
+    assert rows["Decrease (%)"][:3] == [f"{decrease_percent(a, b):.2f}" for a, b in zip(t1, t2)]
+    assert rows["Decrease vs passive, Table 1 (%)"][:3] == [f"{decrease_percent(p, a):.2f}" for p, a in zip(passive, t1)]
+    assert rows["Decrease vs passive, Table 2 (%)"][:3] == [f"{decrease_percent(p, b):.2f}" for p, b in zip(passive, t2)]
+
+
+def test_spectral_rows_equal_predict_ride(report, params):
+    rows = table(report[1], "c_semi (N s/m)")
+    dampings = damping_values(params, ReportConfig.quick().dampings)
+    assert [float(r[0]) for r in rows] == dampings
+    reference = predict_ride(params, dampings[0])
+    for row, c in zip(rows, dampings):
+        p = predict_ride(params, c)
+        share = 100 * p.engine_mean_square[0] / p.mean_square[0]
+        change = 100 * (p.rms["a_wb"] - reference.rms["a_wb"]) / reference.rms["a_wb"]
+        expected = [*(f"{p.rms[n]:.4f}" for n in NAMES), f"{p.a_v:.4f}", f"{change:.2f}", f"{share:.3f}"]
+        assert row[1:] == expected
+
+
+def test_band_rows_equal_band_comparison(report, params):
+    rows = table(report[1], "band (Hz)")
+    dampings = damping_values(params, ReportConfig.quick().dampings)
+    bands = {nominal(b["centre_hz"]): b for b in band_comparison([predict_ride(params, c) for c in dampings], "a_wb")}
+    listed = [r for r in rows if r[0] != "other bands"]
+    assert listed, "no band listed"
+    for row in listed:
+        band = bands[float(row[0])]
+        assert row[1] == f"{band['share_percent'][0]:.2f}"
+        assert row[2:2 + len(dampings) - 1] == [f"{v:.2f}" for v in band["change_percent"][1:]]
+    # the listed bands and the rest add up to the whole mean square at c_min
+    other = by_label(rows)["other bands"]
+    assert sum(float(r[1]) for r in listed) + float(other[0]) == pytest.approx(100.0, abs=0.01 * len(rows))
+
+
+def test_study_cells_equal_runs_over_seeds(report, params, tmp_path):
+    """The default condition's Table 2 vs Table 1 cell: paired per-seed decreases of fresh batch runs,
+    mean and Student-t 95 % half-width (scipy), and the verdict from the interval's sign."""
+    config = ReportConfig.quick()
+    decreases = []
+    for seed in config.seeds:
+        p = params.replace(simulation={"duration": config.study_duration, "seed": seed})
+        a_wb = []
+        for law in ("fuzzy3", "fuzzy9"):
+            path = tmp_path / f"{law}_{seed}.mcap"
+            simulate(p, make_law(law, p.mounts.c_semi_min, p.mounts.c_semi_max), path)
+            a_wb.append(evaluate(path).metrics["a_wb"].rms)
+        decreases.append(100 * (a_wb[0] - a_wb[1]) / a_wb[0])
+    x = np.array(decreases)
+    half = stats.t.ppf(0.975, x.size - 1) * x.std(ddof=1) / np.sqrt(x.size)
+    row = by_label(table(report[1], "condition"))["default"]
+    assert row[1] == f"{x.mean():.2f} ± {half:.2f}"
+    assert row[2] == ("holds" if x.mean() - half > 0 else "fails" if x.mean() + half < 0 else "open")
+
+
+def test_constant_runs_use_the_fuzzy_runs_mean_damping(report):
+    """study.csv: each constant@fuzzy row runs at the mean c_semi its fuzzy row measured (same road)."""
+    import csv
+
+    with open(report[0] / "study.csv") as f:
+        rows = list(csv.DictReader(f))
+    for law in ("fuzzy3", "fuzzy9"):
+        fuzzy = {(r["condition"], r["seed"]): float(r["c_semi_mean_N_s_m"]) for r in rows if r["law"] == law}
+        constant = {(r["condition"], r["seed"]): float(r["c_semi_mean_N_s_m"]) for r in rows if r["law"] == f"constant@{law}"}
+        assert fuzzy and fuzzy.keys() == constant.keys()
+        for key, c in fuzzy.items():
+            assert constant[key] == pytest.approx(c, rel=1e-12)
+            assert 0.0 < c < 2000.0  # a fuzzy law's centroid never sits on a limit
+
+
+def test_main_finding_follows_the_signs(report, fresh):
+    out, markdown, numbers, stdout = report
+    sentence = numbers["main_finding"]
+    assert sentence in markdown and sentence == stdout.strip()
+    assert sentence.count(". ") == 1 and sentence.endswith(".")  # two sentences
+    d21 = decrease_percent(fresh["fuzzy3"][0], fresh["fuzzy9"][0])
+    assert (f"Table 2 lowers a_wb by {abs(d21):.1f} %" in sentence) == (d21 > 0)
+    assert (f"Table 2 raises a_wb by {abs(d21):.1f} %" in sentence) == (d21 <= 0)
+    rises = numbers["spectral"][-1]["a_wb"] > numbers["spectral"][0]["a_wb"]
+    assert ("expected a_wb rises" in sentence) == rises
+    # the same numbers with the effects' signs flipped give the opposite words
+    flipped = json.loads(json.dumps(numbers))
+    t3 = flipped["table3"]
+    t3["fuzzy3"], t3["fuzzy9"] = t3["fuzzy9"], t3["fuzzy3"]
+    t3["decrease_t2_vs_t1"] = [-v for v in t3["decrease_t2_vs_t1"]]
+    flipped["spectral"] = flipped["spectral"][::-1]
+    other = main_finding(flipped)
+    assert ("Table 2 lowers a_wb" in other) == (d21 <= 0)
+    assert ("expected a_wb rises" in other) == (not rises)
+
+
+def png_size(path: Path) -> tuple[int, int]:
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n", f"{path.name} is not a PNG"
+    assert data[12:16] == b"IHDR"
+    return struct.unpack(">II", data[16:24])
+
+
+def test_figures_exist_and_are_pngs(report):
+    out, markdown, numbers, _ = report
+    assert numbers["figures"]
+    for name in numbers["figures"]:
+        assert f"`{name}`" in markdown
+        width, height = png_size(out / name)
+        assert width > 100 and height > 100 and (out / name).stat().st_size > 5000
+    for link in ("decrease_vs_paper.png", "damping_sweep.png", "band_change.png", "study_decrease.png"):
+        assert f"]({link})" in markdown and link in numbers["figures"]
+
+
+@pytest.mark.parametrize("argv, names", [(["--params", "/nonexistent/vehicle.yaml"], "--params"),
+                                         (["--bogus"], "--bogus")])
+def test_bad_input_exits_2_with_a_message(argv, names, tmp_path):
+    run = run_report(*argv, "--out", str(tmp_path / "out"))
+    assert run.returncode == 2
+    assert names in run.stderr and "Traceback" not in run.stderr
+    assert not (tmp_path / "out" / "FINDINGS.md").exists()
