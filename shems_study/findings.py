@@ -41,7 +41,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from shems_analysis.report import SIGNALS, Evaluation, decrease_percent, evaluate
-from shems_analysis.spectral import RidePrediction, band_comparison, predict_ride, track_responses
+from shems_analysis.spectral import RidePrediction, band_comparison, predict_ride, track_responses, weighting_response
 from shems_controller.laws import V_SCALE_DEFAULT, Z_SCALE_DEFAULT, make_law
 from shems_plant.frequency import frequency_response
 from shems_plant.model import assemble
@@ -73,7 +73,11 @@ WHEEL_COORDINATES = ("z_fl", "z_fr", "z_rl", "z_rr")
 #: A band is listed in the band table when it carries or changes at least this share of a_wb's mean
 #: square at c_min (0.5 %: the rest together stays a few %, listed as one line).
 BAND_LISTED = 0.5
-#: A decrease counts as shown (the claim holds / fails) when its 95 % interval excludes zero.
+#: A fuzzy law "acts like its mean damping" when its a_wb is within this many % of the constant law's at its
+#: mean c_semi on the same road: 0.5 % is half the Table 2 vs Table 1 difference of the default scenario, so
+#: a larger gap would be as large as the effect it is meant to explain.
+MEAN_DAMPING_TOLERANCE = 0.5
+#: A difference counts as shown (lower / higher) when its 95 % interval excludes zero.
 CONFIDENCE = "95 %"
 
 
@@ -258,25 +262,38 @@ def band_section(params: VehicleParameters, predictions: Sequence[RidePrediction
     }
 
 
-def absorber(params: VehicleParameters, c_lo: float, c_hi: float) -> dict[str, float]:
+def absorber(params: VehicleParameters, c_lo: float, c_hi: float) -> dict[str, Any]:
     """The engine on its mounts as a vibration absorber of the body.
 
-    ``f_engine``: uncoupled engine bounce frequency sqrt(4 k_en / m_e) / 2 pi (Hz), where an undamped
-    absorber pins the body (a notch of the body's response); ``f_notch``: the frequency of the lowest body
-    response between the body modes' band and the coupled engine modes (within 0.7 .. 1.1 f_engine) at
-    c_lo; the body's vertical acceleration per m of one track's profile (z_b'', m/s^2 per m, FL with RL
-    delayed) at f_notch for c_lo and c_hi, and the engine's (z_e'').
+    ``f_engine``: uncoupled engine bounce frequency sqrt(4 k_en / m_e) / 2 pi (Hz), near which an undamped
+    absorber holds its host still (a notch of the host's response). ``f_notch``: the local minimum of the
+    body's response at c_lo nearest f_engine within 0.5 .. 1.5 f_engine (None when there is none, and the
+    figures are then taken at f_engine). The body's (z_b'') and engine's (z_e'') vertical accelerations per
+    m of one track's profile (FL with RL delayed), m/s^2 per m, there at c_lo and c_hi, and the Wk gain there
+    against its peak.
     """
     f_engine = math.sqrt(4 * params.mounts.k_en / params.engine.m_e) / (2 * math.pi)
-    f = np.geomspace(0.7 * f_engine, 1.1 * f_engine, 201)
+    f = np.geomspace(0.5 * f_engine, 1.5 * f_engine, 401)
     body, engine = [], []
     for c in (c_lo, c_hi):
         h = track_responses(params, frequency_response(params, c, f))[:, :, 0]  # left track
         body.append(np.abs(h[:, 0]))
         engine.append(np.abs(h[:, 3]))
-    i = int(np.argmin(body[0]))
-    return {"f_engine_hz": f_engine, "f_notch_hz": float(f[i]), "body_lo": float(body[0][i]), "body_hi": float(body[1][i]),
-            "engine_lo": float(engine[0][i]), "engine_hi": float(engine[1][i]), "c_lo": c_lo, "c_hi": c_hi}
+    b = body[0]
+    minima = np.flatnonzero((b[1:-1] < b[:-2]) & (b[1:-1] < b[2:])) + 1
+    i = int(minima[np.argmin(np.abs(np.log(f[minima] / f_engine)))]) if minima.size else int(np.argmin(np.abs(f - f_engine)))
+    wk = np.abs(weighting_response("Wk", np.geomspace(0.5, 80.0, 2000)))
+    return {"f_engine_hz": f_engine, "f_notch_hz": float(f[i]) if minima.size else None, "f_hz": float(f[i]),
+            "body_lo": float(body[0][i]), "body_hi": float(body[1][i]), "engine_lo": float(engine[0][i]),
+            "engine_hi": float(engine[1][i]), "c_lo": c_lo, "c_hi": c_hi,
+            "wk_relative": float(np.abs(weighting_response("Wk", np.array([f[i]])))[0] / wk.max())}
+
+
+def wheelbase_nulls(params: VehicleParameters, f_max: float = 20.0) -> list[float]:
+    """Frequencies (Hz, up to f_max) where the rear wheel's input is in antiphase with the front's:
+    (k + 1/2) v / (a + b), where a track's bounce input (front + delayed rear) is weakest."""
+    tau = (params.geometry.a + params.geometry.b) / params.road.speed
+    return [(k + 0.5) / tau for k in range(int(f_max * tau + 0.5)) if (k + 0.5) / tau <= f_max]
 
 
 def mean_damping_check(params: VehicleParameters, runs: Mapping[str, Evaluation]) -> list[dict[str, Any]]:
@@ -340,13 +357,14 @@ def _estimate_dict(e: Estimate) -> dict[str, float]:
 
 
 def verdict(e: Estimate) -> str:
-    """'holds' when the decrease's interval lies above zero, 'fails' below, 'open' when it spans zero."""
+    """'lower' when the decrease's interval lies above zero, 'higher' below, 'open' when it spans zero
+    (or one seed gives no interval)."""
     if e.n < 2 or not math.isfinite(e.half_width):
         return "open"
     if e.mean - e.half_width > 0:
-        return "holds"
+        return "lower"
     if e.mean + e.half_width < 0:
-        return "fails"
+        return "higher"
     return "open"
 
 
@@ -371,6 +389,9 @@ def study_summary(params: VehicleParameters, rows: Sequence[Mapping[str, Any]],
             entry[key] = [_estimate_dict(e) for e in estimates]
             entry[f"{key}_verdict"] = [verdict(e) for e in estimates]
         entry["t2_vs_t1_spectral"] = [decrease_percent(expected["fuzzy3"][n], expected["fuzzy9"][n]) for n in NAMES]
+        lo, hi = (predict_ride(p, c).rms["a_wb"] for c in (p.mounts.c_semi_min, p.mounts.c_semi_max))
+        entry["damping_effect_spectral"] = 100 * (hi - lo) / lo  # a_wb change from c_min to c_max, %
+        entry["wheelbase_nulls_hz"] = wheelbase_nulls(p)
         out.append(entry)
     return out
 
@@ -414,10 +435,10 @@ def main_finding(numbers: Mapping[str, Any]) -> str:
     how = "less" if better["c_semi_mean"] < other["c_semi_mean"] else "more"
     if explained:
         tail = (f"so {LAW_LABELS[better['law']].split(' (')[0]} ({better['law']}) comes out ahead because it damps {how} "
-                f"on average (constant dampings at the two means: {d_const:.2f} % of the {d21:.2f} %)")
+                f"on average (constant dampings at the two means differ by {d_const:.2f} %, the fuzzy laws by {d21:.2f} %)")
     else:
         tail = (f"which would favour {other['law']}, yet {better['law']} comes out ahead: the laws' timing, not their "
-                f"mean damping, decides here (constant dampings at the two means: {d_const:.2f} %)")
+                f"mean damping, decides here (constant dampings at the two means differ by {d_const:.2f} %)")
     second = (f"The frequency domain says why: with a constant mount damping the expected a_wb "
               f"{'rises' if rises else 'falls'} from {lo['a_wb']:.3f} (c_semi = {lo['c_semi']:g}) to {hi['a_wb']:.3f} m/s^2 "
               f"({hi['c_semi']:g} N s/m), because the engine on its mounts is a vibration absorber for the body "
@@ -498,8 +519,9 @@ def _sweep_figure(plt, params: VehicleParameters, numbers: Mapping[str, Any], pa
         ax.set_ylabel(f"{name} ({unit})")
         ax.grid(True, lw=0.3)
     axes[0].legend(fontsize=7)
-    fig.suptitle(f"weighted r.m.s. against mount damping (runs: seed {params.simulation.seed}, "
-                 f"{params.simulation.duration:g} s; the line is the expectation over roads)", fontsize=10)
+    s = numbers["scenario"]
+    fig.suptitle(f"weighted r.m.s. against mount damping (runs: seed {s['seed']}, {s['duration_s']:g} s; "
+                 "the line is the expectation over roads)", fontsize=10)
     return _save(plt, fig, path)
 
 
@@ -529,7 +551,7 @@ def _band_figure(plt, bands: Mapping[str, Any], path: Path) -> Path:
 
 
 def _study_figure(plt, study: Sequence[Mapping[str, Any]], path: Path) -> Path:
-    fig, ax = plt.subplots(figsize=(10, 4.5))
+    fig, ax = plt.subplots(figsize=(10, 2.0 + 0.55 * len(study)))
     y = np.arange(len(study))
     series = (("t2_vs_t1", "Table 2 vs Table 1"), ("t1_vs_passive", "Table 1 vs passive"),
               ("t2_vs_passive", "Table 2 vs passive"), ("t2_vs_constant", "Table 2 vs constant at its mean"))
@@ -545,13 +567,13 @@ def _study_figure(plt, study: Sequence[Mapping[str, Any]], path: Path) -> Path:
     ax.invert_yaxis()
     ax.set_xlabel(f"decrease of a_wb (%), mean and {CONFIDENCE} interval over seeds (positive = better)")
     ax.grid(True, axis="x", lw=0.3)
-    ax.legend(fontsize=7, loc="best")
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=3)
     return _save(plt, fig, path)
 
 
 def _save(plt, fig, path: Path) -> Path:
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, bbox_inches="tight")  # keeps a legend placed below the axes
     plt.close(fig)
     return path
 
@@ -573,6 +595,64 @@ def _ci(e: Mapping[str, float], decimals: int = 2) -> str:
 def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
     lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
     return lines + ["| " + " | ".join(row) + " |" for row in rows]
+
+
+def _why(numbers: Mapping[str, Any]) -> list[str]:
+    """The frequency-domain explanation, with the absorber's numbers."""
+    a = numbers["absorber"]
+    where = (f"here a notch at {a['f_notch_hz']:.2f} Hz" if a["f_notch_hz"] is not None
+             else f"here no notch, figures at {a['f_hz']:.2f} Hz")
+    change = 100 * (a["body_hi"] / a["body_lo"] - 1)
+    return [f"Why: the engine ({numbers['engine_mass_kg']:g} kg on four mounts of {numbers['k_en_n_m'] / 1e3:g} kN/m) is a "
+            f"vibration absorber for the body. Uncoupled it bounces at {a['f_engine_hz']:.2f} Hz; near there an undamped "
+            f"absorber holds its host still ({where}: the body's z_b'' is {a['body_lo']:.0f} m/s^2 per m of one track's "
+            f"profile at c_semi = {a['c_lo']:g}, the engine's {a['engine_lo']:.0f}). Mount damping couples the engine to "
+            f"the body and {'fills' if change > 0 else 'deepens'} the notch: at c_semi = {a['c_hi']:g} N s/m the body "
+            f"sees {a['body_hi']:.0f} ({change:+.0f} %) and the engine {a['engine_hi']:.0f}. Wk passes "
+            f"{a['wk_relative']:.2f} of its peak gain there. Above the engine modes, around wheel hop, the same damping "
+            "takes energy out of the coupled resonances, which is where it helps. Which of the two wins depends on "
+            "how much road input reaches each band, and that depends on the speed: on each track the rear wheel "
+            "repeats the front's input after (a + b) / v, so the bounce input is weakest where the two are in "
+            "antiphase (the wheelbase nulls listed with the study)."]
+
+
+def _study_text(numbers: Mapping[str, Any], paper_basis: float) -> list[str]:
+    """The study's reading, counted from its table."""
+    study = numbers["study"]
+    verdicts = [e["t2_vs_t1_verdict"][0] for e in study]
+    worse_than_passive = [e["condition"] for e in study if verdict(_estimate(e["t2_vs_passive"][0])) == "higher"]
+    better_than_passive = [e["condition"] for e in study if verdict(_estimate(e["t2_vs_passive"][0])) == "lower"]
+    best = max(study, key=lambda e: e["t2_vs_t1"][0]["mean"])
+    reach = [e["condition"] for e in study if abs(e["t2_vs_t1"][0]["mean"] - paper_basis) <= e["t2_vs_t1"][0]["half_width"]]
+    beyond = max(study, key=lambda e: abs(e["t2_vs_constant"][0]["mean"]))
+    timing = [e["condition"] for e in study
+              if max(abs(e[k][0]["mean"]) for k in ("t1_vs_constant", "t2_vs_constant")) > MEAN_DAMPING_TOLERANCE]
+    # the spectral constant-damping effect predicts the sign of the fuzzy laws' effect against passive
+    agree = sum((e["damping_effect_spectral"] > 0) == (e["t1_vs_passive"][0]["mean"] < 0) for e in study)
+    pitch_roll = max(abs(e["t2_vs_t1"][k]["mean"]) for e in study for k in (1, 2))
+    nulls = "; ".join(f"{e['condition']}: {', '.join(f'{f:.1f}' for f in e['wheelbase_nulls_hz'])} Hz"
+                      for e in study if e["condition"] in ("default",) or "km/h" in e["condition"])
+    return [f"- On a_wb Table 2 is lower than Table 1 in {verdicts.count('lower')} of {len(verdicts)} conditions, higher in "
+            f"{verdicts.count('higher')}, open in {verdicts.count('open')}. The largest decrease is "
+            f"{best['t2_vs_t1'][0]['mean']:.2f} % ({best['condition']}); the paper's {paper_basis:.2f} % (Table 1 basis; "
+            f"{PAPER_DECREASE[0]:.2f} % as printed) lies within the interval of {len(reach)} condition(s)"
+            f"{': ' + ', '.join(reach) if reach else ''}. On pitch and roll the two tables differ by at most "
+            f"{pitch_roll:.2f} % (mean over seeds).",
+            f"- Against passive mounts Table 2 is worse in {len(worse_than_passive)} condition(s)"
+            f"{' (' + ', '.join(worse_than_passive) + ')' if worse_than_passive else ''} and better in "
+            f"{len(better_than_passive)}{' (' + ', '.join(better_than_passive) + ')' if better_than_passive else ''}. "
+            f"The sign of the spectral constant-damping effect matches the sign of Table 1's effect against passive in "
+            f"{agree} of {len(study)} conditions: whether semi-active damping helps at all is decided by the linear "
+            f"model's band balance, before any rule table. Wheelbase nulls of the bounce input: {nulls}.",
+            f"- Both fuzzy laws stay within {MEAN_DAMPING_TOLERANCE:g} % of the constant damping at their own mean c_semi "
+            f"in {len(study) - len(timing)} of {len(study)} conditions: there Table 2 vs Table 1 is the difference of their "
+            "mean dampings (compare 'Table 2 vs Table 1' with 'spectral T2 vs T1'). "
+            + (f"Where not ({', '.join(timing)}; largest {beyond['t2_vs_constant'][0]['mean']:+.2f} % for Table 2 at "
+               f"{beyond['condition']}), the rules' timing matters." if timing else "")]
+
+
+def _estimate(e: Mapping[str, float]) -> Estimate:
+    return Estimate(e["mean"], e["half_width"], e["n"])
 
 
 def markdown(numbers: Mapping[str, Any], config: ReportConfig, figure_names: Sequence[str]) -> str:
@@ -668,15 +748,7 @@ def markdown(numbers: Mapping[str, Any], config: ReportConfig, figure_names: Seq
               f"- The engine line ({numbers['engine_line_hz']:.1f} Hz) carries "
               f"{numbers['spectral'][0]['engine_share_percent']:.3f} % of a_wb's mean square at c_semi = "
               f"{numbers['spectral'][0]['c_semi']:g}: at {s['rpm']:g} rpm the ride figures are a road response.", "",
-              f"Why: the engine ({numbers['engine_mass_kg']:g} kg on four mounts of {numbers['k_en_n_m'] / 1e3:g} kN/m) is a "
-              f"vibration absorber for the body. Uncoupled it bounces at {a['f_engine_hz']:.2f} Hz; near there an undamped "
-              f"absorber holds the body still (a notch of the body's response, here at {a['f_notch_hz']:.2f} Hz: z_b'' "
-              f"{a['body_lo']:.0f} m/s^2 per m of one track's profile at c_semi = {a['c_lo']:g}, while the engine moves "
-              f"with {a['engine_lo']:.0f}). Mount damping couples the engine to the body and fills the notch: at "
-              f"c_semi = {a['c_hi']:g} N s/m the body sees {a['body_hi']:.0f} ({100 * (a['body_hi'] / a['body_lo'] - 1):+.0f} %) "
-              f"and the engine {a['engine_hi']:.0f}. This is where Wk weights most, and the road supplies energy there. "
-              "Above the engine modes, around wheel hop, the same damping takes energy out of the coupled motion, "
-              "which is where it helps.", "",
+              *_why(numbers), "",
               "![band contributions](band_change.png)", "",
               "![cumulative weighted r.m.s.](cumulative_rms.png)", "",
               "## Law diagnostics, default runs", ""]
@@ -696,37 +768,25 @@ def markdown(numbers: Mapping[str, Any], config: ReportConfig, figure_names: Seq
               + ", ".join(f"`{n}`" for n in figure_names if n.startswith("diagnostics_")) + "; "
               "time histories, bars and weighted PSDs: `time_histories.png`, `rms_bars.png`, `weighted_psd.png`.", "",
               "## Where the paper's claim holds: the study", "",
-              f"Decrease of a_wb (%), mean ± {CONFIDENCE} interval over {len(config.seeds)} seeds; 'holds' / 'fails' "
-              "when the interval of Table 2 vs Table 1 lies above / below zero, 'open' when it spans zero. "
-              "'vs constant' compares each fuzzy law with the constant law at its own mean c_semi; "
-              "'spectral' is the Table 2 vs Table 1 decrease the spectral prediction expects from the two mean "
-              "dampings alone.", ""]
-    lines += _table(["condition", "mean c_semi fuzzy3 / fuzzy9 (N s/m)", "Table 2 vs Table 1", "claim", "spectral",
-                     "Table 1 vs passive", "Table 2 vs passive", "Table 1 vs constant", "Table 2 vs constant"],
+              f"Decrease (%), mean ± {CONFIDENCE} interval over {len(config.seeds)} seeds (positive = lower = better). "
+              "'Table 2 is' says whether Table 2's a_wb is lower or higher than Table 1's with that confidence, 'open' "
+              "when the interval spans zero. 'vs constant': each fuzzy law against the constant law at its own mean "
+              "c_semi on the same road. 'spectral T2 vs T1': the decrease the spectral prediction expects from the two "
+              "mean dampings alone; 'spectral damping effect': the expected a_wb change from c_min to c_max with a "
+              "constant damping (> 0: damping hurts).", ""]
+    lines += _table(["condition", "mean c_semi fuzzy3 / fuzzy9 (N s/m)", "Table 2 vs Table 1", "Table 2 is",
+                     "spectral T2 vs T1", "Table 1 vs passive", "Table 2 vs passive", "Table 1 vs constant",
+                     "Table 2 vs constant", "spectral damping effect (%)"],
                     [[e["condition"], f"{e['c_semi_mean']['fuzzy3']['mean']:.0f} / {e['c_semi_mean']['fuzzy9']['mean']:.0f}",
                       _ci(e["t2_vs_t1"][0]), e["t2_vs_t1_verdict"][0], _f(e["t2_vs_t1_spectral"][0], 2),
                       _ci(e["t1_vs_passive"][0]), _ci(e["t2_vs_passive"][0]), _ci(e["t1_vs_constant"][0]),
-                      _ci(e["t2_vs_constant"][0])] for e in numbers["study"]])
+                      _ci(e["t2_vs_constant"][0]), _f(e["damping_effect_spectral"], 2)] for e in numbers["study"]])
     lines += ["", "Table 2 vs Table 1 on the pitch and roll figures:", ""]
-    lines += _table(["condition", "a_wphi decrease (%)", "claim", "a_wtheta decrease (%)", "claim"],
+    lines += _table(["condition", "a_wphi decrease (%)", "Table 2 is", "a_wtheta decrease (%)", "Table 2 is"],
                     [[e["condition"], _ci(e["t2_vs_t1"][1]), e["t2_vs_t1_verdict"][1], _ci(e["t2_vs_t1"][2]),
                       e["t2_vs_t1_verdict"][2]] for e in numbers["study"]])
-    verdicts = [e["t2_vs_t1_verdict"][0] for e in numbers["study"]]
-    passive_better = sum(e["t2_vs_passive"][0]["mean"] + e["t2_vs_passive"][0]["half_width"] < 0 for e in numbers["study"]
-                         if math.isfinite(e["t2_vs_passive"][0]["half_width"]))
-    best = max(numbers["study"], key=lambda e: e["t2_vs_t1"][0]["mean"])
-    paper_basis = paper["decrease_over_table1"][0]
-    reach = [e["condition"] for e in numbers["study"]
-             if abs(e["t2_vs_t1"][0]["mean"] - paper_basis) <= e["t2_vs_t1"][0]["half_width"]]
-    beyond = [abs(e["t2_vs_constant"][0]["mean"]) for e in numbers["study"]]
-    lines += ["", f"On a_wb, Table 2 beats Table 1 (interval above zero) in {verdicts.count('holds')} of "
-              f"{len(verdicts)} conditions, loses in {verdicts.count('fails')}, undecided in {verdicts.count('open')}; "
-              f"Table 2 is worse than passive mounts (interval below zero) in {passive_better} of {len(verdicts)}. "
-              f"The largest Table 2 vs Table 1 decrease is {best['t2_vs_t1'][0]['mean']:.2f} % ({best['condition']}); "
-              f"the paper's {paper_basis:.2f} % (Table 1 basis; {PAPER_DECREASE[0]:.2f} % as printed) lies within the "
-              f"interval of {len(reach)} condition(s){': ' + ', '.join(reach) if reach else ''}. "
-              f"A fuzzy law differs from the constant damping at its own mean c_semi by at most "
-              f"{max(beyond):.2f} % (mean over seeds) across the conditions.", "",
+    lines += ["", *_study_text(numbers, paper["decrease_over_table1"][0]), ""]
+    lines += [
               "![study decreases](study_decrease.png)", "",
               "## Limits", "",
               "- The vehicle and mount data are our assumptions (`shems_plant/defaults.yaml`), not the paper's "

@@ -124,7 +124,7 @@ def test_study_cells_equal_runs_over_seeds(report, params, tmp_path):
     half = stats.t.ppf(0.975, x.size - 1) * x.std(ddof=1) / np.sqrt(x.size)
     row = by_label(table(report[1], "condition"))["default"]
     assert row[1] == f"{x.mean():.2f} ± {half:.2f}"
-    assert row[2] == ("holds" if x.mean() - half > 0 else "fails" if x.mean() + half < 0 else "open")
+    assert row[2] == ("lower" if x.mean() - half > 0 else "higher" if x.mean() + half < 0 else "open")
 
 
 def test_constant_runs_use_the_fuzzy_runs_mean_damping(report):
