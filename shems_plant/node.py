@@ -9,18 +9,19 @@ from __future__ import annotations
 import math
 import sys
 import time
+import uuid
 from collections import Counter
 
 import numpy as np
 import rclpy
-from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import SetParametersResult
 from rcl_interfaces.srv import GetParameters
 from rclpy.node import Node
 
 from shems_msgs_py import cdr
 from shems_msgs_py.contract import (BODY_ACCEL, CLOCK, CONTROLLER_NODE, DAMPING_CMD, EXCITATION, LAW_PARAMETER_NAMES,
-                                    MOUNT_STATE, PLANT_NODE, RUN_INFO, STATUS)
-from shems_msgs_py.node import StopRequest, make_executor, message_class, qos_profile
+                                    MOUNT_STATE, PLANT_NODE, RUN_INFO, STATUS, relative_name)
+from shems_msgs_py.node import RosArgumentError, StopRequest, declare_typed, descriptor, make_executor, message_class, qos_profile
 from shems_msgs_py.node import init as ros_init
 from shems_msgs_py.run_info import encode_json, run_info, status
 from shems_msgs_py.samples import DampingCommand, SampleError
@@ -28,13 +29,43 @@ from shems_msgs_py.samples import DampingCommand, SampleError
 from .params import ParameterError, default_dict, flatten, from_dict, unflatten
 from .plant import Plant, check_damping
 
-NODE_PARAMETERS = {
-    "mode": "lockstep",  # lockstep | realtime
-    "command_timeout": 0.5,  # wall s: lockstep wait for a step's command; real time: oldest usable command
-    "failsafe_damping": 0.0,  # N s/m applied when no valid command comes: the mount falls back to passive
-    "start_timeout": 30.0,  # wall s to wait for the controller
-    "wait_for_recorder": False,  # also wait until a recorder subscribes to every data topic
+#: Node parameters: (default, description, minimum, maximum, changeable while running).
+NODE_PARAMETERS: dict[str, tuple] = {
+    "mode": ("lockstep", "lockstep: wait for each step's command; realtime: paced by the wall clock, latest command",
+             None, None, False),
+    "command_timeout": (0.5, "wall s: lockstep wait for a step's command; real time: oldest usable command",
+                        0.0, 3600.0, True),
+    "failsafe_damping": (0.0, "N s/m applied when no valid command comes: the mount falls back to passive",
+                         0.0, None, True),
+    "start_timeout": (30.0, "wall s to wait for the controller (and the recorder) at the start", 0.0, 86400.0, False),
+    "wait_for_recorder": (False, "also wait until a recorder subscribes to every data topic", None, None, False),
+    # lockstep: consecutive steps without a command after which the controller counts as lost and the plant
+    # stops waiting command_timeout per step. 3: a working controller answers within milliseconds, so three
+    # timeouts in a row (1.5 s at the default command_timeout) are not a hiccup of a loaded machine, and the
+    # run loses at most three waits to a dead controller
+    "controller_lost_after": (3, "lockstep: consecutive steps without a command after which the controller is lost",
+                              1, None, True),
+    "on_controller_lost": ("failsafe", "failsafe: go on at full speed with fail-safe damping | stop: end the run",
+                           None, None, True),
 }
+NODE_CHOICES = {"mode": ("lockstep", "realtime"), "on_controller_lost": ("failsafe", "stop")}
+
+
+def _descriptions() -> dict[str, str]:
+    """``group.key`` -> the comment of its line in defaults.yaml (what it is, its unit, why that value)."""
+    from importlib import resources
+
+    out, group = {}, ""
+    for line in resources.files("shems_plant").joinpath("defaults.yaml").read_text().splitlines():
+        body, _, comment = line.partition("#")
+        if not body.strip():
+            continue
+        key = body.split(":")[0].strip()
+        if not line.startswith(" "):
+            group = key
+        else:
+            out[f"{group}.{key}"] = comment.strip()
+    return out
 
 
 class PlantNode(Node):
@@ -42,37 +73,72 @@ class PlantNode(Node):
         super().__init__(PLANT_NODE)
         self.stop = stop  #: set by SIGINT / SIGTERM
         flat = flatten(default_dict())
-        # dynamic typing: `-p simulation.duration:=10` (an integer) is fine; the parameter set validates
-        # types and values itself and names the field when one is wrong
-        any_type = ParameterDescriptor(dynamic_typing=True)
-        for name, value in {**flat, **NODE_PARAMETERS}.items():
-            self.declare_parameter(name, [float(v) for v in value] if isinstance(value, list) else value, any_type)
-        values = {name: self.get_parameter(name).value for name in flat}
-        values = {k: list(v) if not isinstance(v, (str, int, float, bool)) else v for k, v in values.items()}
+        # vehicle and scenario parameters: read-only (a change mid-run would make the run two runs); the
+        # parameter set validates their values itself and names the field when one is wrong
+        descriptions = _descriptions()
+        values = {}
+        for name, value in flat.items():
+            value = [float(v) for v in value] if isinstance(value, list) else value
+            found = declare_typed(self, name, value, descriptor(name, value, descriptions.get(name, name), read_only=True))
+            values[name] = found if isinstance(found, (str, int, float, bool)) else list(found)
+        node_values = {}
+        for name, (value, text, low, high, live) in NODE_PARAMETERS.items():
+            node_values[name] = declare_typed(self, name, value, descriptor(
+                name, value, text, low, high, read_only=not live, choices=NODE_CHOICES.get(name, ())))
         self.params = from_dict(unflatten(values))
-        self.mode = self.get_parameter("mode").value
-        if self.mode not in ("lockstep", "realtime"):
-            raise ParameterError(f"mode: must be 'lockstep' or 'realtime', got {self.mode!r}")
-        self.command_timeout = _number(self, "command_timeout")
-        self.start_timeout = _number(self, "start_timeout")
-        self.wait_for_recorder = self.get_parameter("wait_for_recorder").value
-        if not isinstance(self.wait_for_recorder, bool):
-            raise ParameterError(f"wait_for_recorder: expected true or false, got {self.wait_for_recorder!r}")
-        self.failsafe = np.full(4, _number(self, "failsafe_damping"))
-        check_damping(self.failsafe, self.params.mounts.c_semi_min, self.params.mounts.c_semi_max)
+        self.mode = node_values["mode"]
+        self.start_timeout = node_values["start_timeout"]
+        self.wait_for_recorder = node_values["wait_for_recorder"]
+        self._apply(node_values)
         self.plant = Plant(self.params)
         self.counters = Counter(steps=0, commands=0, failsafe_steps=0, rejected=0)
         self.ages: Counter = Counter()
         self.latest: DampingCommand | None = None  #: newest valid command received
         self._in_failsafe = False
-        self.pub = {topic: self.create_publisher(message_class(topic), topic, qos_profile(topic))
+        self._missed = 0  #: consecutive lockstep steps without a command
+        self._lost_at: int | None = None  #: step at which the controller was declared lost (None: not lost)
+        self._heard = False  #: a valid command for a step at or after _lost_at came in (the controller is back)
+        self.run_id = str(uuid.uuid4())  #: identifies this run in run_info and every status
+        self._status_due = 0.0  #: wall time (monotonic, s) at which the periodic status is due
+        self.pub = {topic: self.create_publisher(message_class(topic), relative_name(topic), qos_profile(topic))
                     for topic in (CLOCK, MOUNT_STATE, BODY_ACCEL, EXCITATION, RUN_INFO, STATUS)}
-        # real time holds the newest command, so older ones need not queue up (depth 1); lockstep keeps the
-        # full depth so that a burst of bad messages cannot push the answer of the current step out
-        depth = 1 if self.mode == "realtime" else None
-        self.command_sub = self.create_subscription(message_class(DAMPING_CMD), DAMPING_CMD, self._on_command,
-                                                    qos_profile(DAMPING_CMD, late_joiner=False, depth=depth), raw=True)
+        # real time holds the newest command, so older ones need not queue up (depth 1); lockstep keeps all,
+        # so that no burst of bad messages can push the answer of the current step out of the history
+        realtime = self.mode == "realtime"
+        self.command_sub = self.create_subscription(
+            message_class(DAMPING_CMD), relative_name(DAMPING_CMD), self._on_command,
+            qos_profile(DAMPING_CMD, late_joiner=False, depth=1 if realtime else None, keep_all=not realtime), raw=True)
+        self._arrivals = 0  #: command messages handled so far, good or bad
         self.spinner = make_executor(self)  #: the executor that runs this node's callbacks
+        self.add_on_set_parameters_callback(self._on_set)
+
+    # -- parameters -------------------------------------------------------------------------------
+    def _apply(self, values: dict) -> None:
+        """Check and take the node parameters (ParameterError names the field); ``values`` holds them all."""
+        for name, choices in NODE_CHOICES.items():
+            if values[name] not in choices:
+                raise ParameterError(f"{name}: must be {' or '.join(map(repr, choices))}, got {values[name]!r}")
+        failsafe = np.full(4, float(values["failsafe_damping"]))
+        check_damping(failsafe, self.params.mounts.c_semi_min, self.params.mounts.c_semi_max)
+        self.failsafe = failsafe
+        self.command_timeout = float(values["command_timeout"])
+        self.lost_after = int(values["controller_lost_after"])
+        self.on_lost = values["on_controller_lost"]
+
+    def _on_set(self, parameters) -> SetParametersResult:
+        """A live change of a changeable node parameter: checked, applied from the next step, logged with it
+        (in the node's log and as a ``parameters_changed`` status with the step it applies from)."""
+        changes = {p.name: p.value for p in parameters if p.name in NODE_PARAMETERS}
+        if not changes:
+            return SetParametersResult(successful=True)
+        try:
+            self._apply({name: self.get_parameter(name).value for name in NODE_PARAMETERS} | changes)
+        except (ParameterError, ValueError, TypeError) as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        step = self.plant.step
+        self.get_logger().info(f"from step {step}: {changes}")
+        self._status("running", event="parameters_changed", applies_from_step=step, changes=changes)
+        return SetParametersResult(successful=True)
 
     # -- commands ---------------------------------------------------------------------------------
     def _reject(self, reason: str) -> None:
@@ -81,6 +147,7 @@ class PlantNode(Node):
                                   throttle_duration_sec=1.0)
 
     def _on_command(self, data: bytes) -> None:
+        self._arrivals += 1
         try:
             command = DampingCommand.decode(data)
             check_damping(command.c_semi, self.params.mounts.c_semi_min, self.params.mounts.c_semi_max)
@@ -90,16 +157,27 @@ class PlantNode(Node):
         if command.step > k:
             return self._reject(f"step {command.step} is from the future (plant at {k})")
         if self.mode == "lockstep" and command.step < k:
+            if self._lost_at is not None and command.step >= self._lost_at:
+                self._heard = True  # a late answer to a state published while lost: proof of life, not an error
+                return None
             return self._reject(f"step {command.step} is from the past (plant at {k})")
         if self.latest is None or command.step >= self.latest.step:
             self.latest = command
 
     # -- run --------------------------------------------------------------------------------------
     def _status(self, state: str, **extra) -> None:
-        self.pub[STATUS].publish(encode_json(status(state, self.plant.step, self.counters, mode=self.mode, **extra)))
+        """Publish the status (on every change of state or event, and at 1 Hz of wall time by ``_tick``)."""
+        self.pub[STATUS].publish(encode_json(status(state, self.plant.step, self.counters, mode=self.mode,
+                                                    run_id=self.run_id, **extra)))
+        self._status_due = time.monotonic() + 1.0
+
+    def _tick(self, state: str) -> None:
+        """The periodic status: the counters as they are now, once a second of wall time."""
+        if time.monotonic() >= self._status_due:
+            self._status(state)
 
     def _law_info(self) -> dict:
-        client = self.create_client(GetParameters, f"/{CONTROLLER_NODE}/get_parameters")
+        client = self.create_client(GetParameters, f"{self.controller_name()}/get_parameters")
         try:
             if not client.wait_for_service(timeout_sec=2.0):
                 return {"name": "unknown", "settings": {}}
@@ -115,15 +193,36 @@ class PlantNode(Node):
                             4: value.string_value}.get(value.type)
         return {"name": values.pop("law", "unknown"), "settings": values}
 
+    def controller_name(self) -> str:
+        """Fully qualified name of the controller this plant works with: ``shems_controller`` in its namespace."""
+        return f"{self.get_namespace().rstrip('/')}/{CONTROLLER_NODE}"
+
+    def controller_in_graph(self) -> bool:
+        """True when the controller node (by name, in this node's namespace) is in the ROS graph."""
+        return (CONTROLLER_NODE, self.get_namespace()) in self.get_node_names_and_namespaces()
+
+    def controller_connected(self) -> bool:
+        """True when the controller node subscribes to the mount state and publishes damping commands, and both
+        endpoints are matched with this node's (not merely any node on those topics)."""
+        def of_controller(infos) -> bool:
+            return any(i.node_name == CONTROLLER_NODE and i.node_namespace == self.get_namespace() for i in infos)
+
+        readers = self.get_subscriptions_info_by_topic(self.pub[MOUNT_STATE].topic_name)
+        writers = self.get_publishers_info_by_topic(self.command_sub.topic_name)
+        # every listed reader of the mount state matched with our writer, so the controller's is among them
+        return (of_controller(readers) and self.pub[MOUNT_STATE].get_subscription_count() >= len(readers)
+                and of_controller(writers) and self.command_sub.get_publisher_count() >= len(writers))
+
     def wait_for_controller(self, timeout: float) -> bool:
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline and not self.stop:
-            controller = self.pub[MOUNT_STATE].get_subscription_count() > 0 and self.count_publishers(DAMPING_CMD) > 0
+            controller = self.controller_connected()
             recorder = not self.wait_for_recorder or (
                 all(self.pub[t].get_subscription_count() > 0 for t in (CLOCK, BODY_ACCEL, EXCITATION, STATUS))
-                and self.count_subscribers(DAMPING_CMD) > 0)
+                and self.count_subscribers(self.command_sub.topic_name) > 0)
             if controller and recorder:
                 return True
+            self._tick("waiting")
             self.spinner.spin_once(timeout_sec=0.05)
         return False
 
@@ -131,10 +230,13 @@ class PlantNode(Node):
         if not self.wait_for_controller(self.start_timeout):
             if self.stop:
                 return 130
-            self.get_logger().error(f"no controller on {MOUNT_STATE}/{DAMPING_CMD} within {self.start_timeout} s")
+            self.get_logger().error(f"no controller {self.controller_name()} on {self.pub[MOUNT_STATE].topic_name} / "
+                                    f"{self.command_sub.topic_name} within {self.start_timeout} s")
             self._status("failed", reason="no controller")
             return 1
-        info = run_info(self.params.to_dict(), self._law_info(), self.mode, node=PLANT_NODE)
+        info = run_info(self.params.to_dict(), self._law_info(), self.mode, node=self.get_fully_qualified_name(),
+                        run_id=self.run_id, topics={t: pub.topic_name for t, pub in self.pub.items()}
+                        | {DAMPING_CMD: self.command_sub.topic_name})
         self.pub[RUN_INFO].publish(encode_json(info))
         self._status("running")
         period = self.plant.control_period
@@ -144,6 +246,7 @@ class PlantNode(Node):
                 self.get_logger().info(f"stopped at step {self.plant.step}: {dict(self.counters)}")
                 self._status("failed", reason="interrupted")
                 return 130
+            self._tick("running")
             k, t_ns = self.plant.step, self.plant.time_ns
             mount, body, excitation = self.plant.observe()
             self.pub[MOUNT_STATE].publish(mount.encode())  # first: the controller works while we publish on
@@ -156,9 +259,15 @@ class PlantNode(Node):
                 command = self._await_command(0, self.start_timeout)
                 wall_start = time.monotonic() - period
             elif self.mode == "lockstep":
-                command = self._await_command(k, self.command_timeout)
+                command = self._lockstep_command(k)
+                if command is None and self._lost_at is not None and self.on_lost == "stop":
+                    self._status("failed", reason="controller lost")
+                    self.get_logger().error(f"stopped at step {k}: controller lost ({dict(self.counters)})")
+                    return 1
             else:
                 command = self._latest_command(wall_start + (k + 1) * period)
+            if self.stop:
+                continue  # an interrupted wait is no fail-safe step: the loop's top ends the run
             self.plant.advance(self._damping(k, command))
             self.counters["steps"] += 1
         extra = {"command_age_steps": dict(sorted(self.ages.items()))} if self.mode == "realtime" else {}
@@ -183,14 +292,51 @@ class PlantNode(Node):
             self.get_logger().info(f"step {k}: commands back")
             self._status("running", event="failsafe_end")
         self._in_failsafe = False
+        self._missed = 0  #: consecutive lockstep steps without a command
+        self._lost_at: int | None = None  #: step at which the controller was declared lost (None: not lost)
+        self._heard = False  #: a valid command for a step at or after _lost_at came in (the controller is back)
         return command.c_semi
 
+    def _lockstep_command(self, k: int) -> DampingCommand | None:
+        """The command answering step k in lockstep: waited for while the controller answers; once it has
+        missed ``controller_lost_after`` steps in a row, not waited for until it answers again."""
+        if self._lost_at is None:
+            command = self._await_command(k, self.command_timeout)
+            self._missed = 0 if command is not None else self._missed + 1
+            if self._missed >= self.lost_after:
+                self._controller_lost(k)
+            return command
+        self.spinner.spin_once(timeout_sec=0.0)
+        if self._heard or (self.latest is not None and self.latest.step == k):
+            self.get_logger().info(f"step {k}: controller back, lockstep resumed")
+            self._status("running", event="controller_back")
+            self._lost_at, self._heard, self._missed = None, False, 0
+            return self.latest if self.latest is not None and self.latest.step == k else None
+        return None
+
+    def _controller_lost(self, k: int) -> None:
+        in_graph = self.controller_in_graph()
+        # a killed process stays in the graph until its DDS participant lease ends (20 s with Fast DDS), so
+        # its absence is reported, not waited for
+        where = ("gone from the ROS graph" if not in_graph else
+                 "still listed in the ROS graph (a killed process stays listed until its discovery lease ends)")
+        action = "stopping" if self.on_lost == "stop" else "fail-safe damping without waiting per step"
+        self.get_logger().error(f"step {k}: controller lost: no command for {self._missed} steps, {where}; {action}")
+        self._status("running", event="controller_lost", controller_in_graph=in_graph, missed_steps=self._missed)
+        self._lost_at = k - self._missed + 1  # an answer to any missed step shows the controller is back
+
     def _await_command(self, k: int, timeout: float) -> DampingCommand | None:
-        deadline = time.monotonic() + timeout
+        """The command answering step k, waited for until ``timeout`` s pass with no message coming in: a
+        burst of bad commands queued before the answer is worked through first, up to 4 x ``timeout``."""
+        start = time.monotonic()
+        deadline, arrivals = start + timeout, self._arrivals
         while True:
             if self.latest is not None and self.latest.step == k:
                 return self.latest
-            remaining = deadline - time.monotonic()
+            now = time.monotonic()
+            if self._arrivals != arrivals:  # busy with messages, not waiting for a silent controller
+                deadline, arrivals = min(now + timeout, start + 4 * timeout), self._arrivals
+            remaining = deadline - now
             if remaining <= 0 or self.stop:
                 return None
             self.spinner.spin_once(timeout_sec=min(remaining, 0.05))
@@ -207,20 +353,17 @@ class PlantNode(Node):
         return self.latest
 
 
-def _number(node: Node, name: str) -> float:
-    value = node.get_parameter(name).value
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
-        raise ParameterError(f"{name}: expected a finite number >= 0, got {value!r}")
-    return float(value)
-
-
 def main(argv: list[str] | None = None) -> int:
     if argv is None and any(a in ("-h", "--help") for a in sys.argv[1:]):
         print("shems-plant [--ros-args -p mode:=lockstep|realtime -p simulation.duration:=10.0 "
               "--params-file FILE]\nROS 2 node shems_plant: the 10-DOF vehicle; parameters are those of "
               "defaults.yaml as group.key,\nplus " + ", ".join(NODE_PARAMETERS) + ".")
         return 0
-    stop = ros_init(argv)
+    try:
+        stop = ros_init(argv)
+    except RosArgumentError as exc:
+        print(f"shems-plant: error: {exc}", file=sys.stderr)
+        return 2
     try:
         node = PlantNode(stop)
     except (ParameterError, ValueError) as exc:
