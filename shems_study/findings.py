@@ -21,9 +21,9 @@ the default runs' MCAP logs under ``logs/`` and the figures as PNGs) into the ou
 The main finding (two sentences, its wording chosen by the signs of the computed effects) is printed
 on stdout and written at the top of the report and as ``main_finding`` in the JSON.
 
-Run time of the full report: a few minutes on two cores (10 s default runs; the study at 5 s per case,
-4 seeds). ``--quick`` (1 s runs, 2 seeds, two study conditions, three dampings) takes seconds and is what
-the tests run.
+Run time of the full report: a few minutes on two cores (10 s default runs; the study: 11 conditions x
+6 seeds x 5 laws of 10 s). ``--quick`` (1 s runs, 2 seeds, two study conditions, three dampings) takes
+seconds and is what the tests run.
 """
 
 from __future__ import annotations
@@ -96,9 +96,10 @@ def one_at_a_time(quick: bool) -> tuple[Condition, ...]:
     One factor at a time rather than the full product: each line of the table then answers one
     question (does the paper's claim hold on a smoother/rougher road, at another speed, another engine
     order, with other input scales) at a cost that fits a few minutes on two cores. The values bracket
-    the default: road classes B and D (half and twice the class C amplitude), 40 and 110 km/h (the road
-    band shifts by the speed), 900 and 3000 rpm (engine line at 30 and 100 Hz instead of 59 Hz), and the
-    fuzzy input scales halved and doubled (more / less saturation).
+    the default: road classes B and D (half and twice the class C amplitude), 40, 60, 90 and 110 km/h, 900 and 3000 rpm (engine line at 30 and 100 Hz instead of 59 Hz), and the
+    fuzzy input scales halved and doubled (more / less saturation). Speed gets four values, because it
+    moves the wheelbase filter (the rear wheel repeats the front's input (a + b) / v later) across the
+    engine-mode and wheel-hop bands, which decides the sign of the damping effect.
     """
     default = Condition("default")
     road_d = Condition("road class D", {"road": {"road_class": "D"}})
@@ -107,7 +108,7 @@ def one_at_a_time(quick: bool) -> tuple[Condition, ...]:
     half = {"z_scale": 0.5 * Z_SCALE_DEFAULT, "v_scale": 0.5 * V_SCALE_DEFAULT}
     double = {"z_scale": 2.0 * Z_SCALE_DEFAULT, "v_scale": 2.0 * V_SCALE_DEFAULT}
     return (default, Condition("road class B", {"road": {"road_class": "B"}}), road_d,
-            Condition("40 km/h", {"road": {"speed_kmh": 40.0}}), Condition("110 km/h", {"road": {"speed_kmh": 110.0}}),
+            *(Condition(f"{v:g} km/h", {"road": {"speed_kmh": v}}) for v in (40.0, 60.0, 90.0, 110.0)),
             Condition("900 rpm", {"excitation": {"rpm": 900.0}}), Condition("3000 rpm", {"excitation": {"rpm": 3000.0}}),
             Condition("fuzzy scales x 0.5", fuzzy_settings=half), Condition("fuzzy scales x 2", fuzzy_settings=double))
 
@@ -132,10 +133,10 @@ class ReportConfig:
 
     @classmethod
     def full(cls) -> "ReportConfig":
-        # 10 s default runs as the paper's scenario; 5 s x 4 seeds per study case keeps the study near
-        # two minutes on two cores, and pairing by seed makes the decreases' intervals far narrower
-        # than the seed-to-seed spread of the figures themselves.
-        return cls(10.0, 5.0, (1, 2, 3, 4), (0, 1, 2, 3, 4), one_at_a_time(False))
+        # 10 s runs as the paper's scenario, 6 seeds per study case: ~2 min of CPU on two cores for the
+        # 330 study cases; pairing by seed makes the decreases' intervals far narrower than the
+        # seed-to-seed spread of the figures themselves.
+        return cls(10.0, 10.0, (1, 2, 3, 4, 5, 6), (0, 1, 2, 3, 4), one_at_a_time(False))
 
     @classmethod
     def quick(cls) -> "ReportConfig":
@@ -391,6 +392,7 @@ def study_summary(params: VehicleParameters, rows: Sequence[Mapping[str, Any]],
         entry["t2_vs_t1_spectral"] = [decrease_percent(expected["fuzzy3"][n], expected["fuzzy9"][n]) for n in NAMES]
         lo, hi = (predict_ride(p, c).rms["a_wb"] for c in (p.mounts.c_semi_min, p.mounts.c_semi_max))
         entry["damping_effect_spectral"] = 100 * (hi - lo) / lo  # a_wb change from c_min to c_max, %
+        entry["t1_vs_passive_spectral"] = decrease_percent(lo, expected["fuzzy3"]["a_wb"])
         entry["wheelbase_nulls_hz"] = wheelbase_nulls(p)
         out.append(entry)
     return out
@@ -409,21 +411,30 @@ def _verb(decrease: float, plural: bool = False) -> str:
 def main_finding(numbers: Mapping[str, Any]) -> str:
     """Two sentences from the computed numbers; the signs of the effects choose the words.
 
-    Sentence 1: Table 2 vs Table 1 on the default scenario against the paper's decrease, and both fuzzy
-    laws against passive. Sentence 2: the frequency-domain reason: how a_wb moves with a constant mount
-    damping, the bands around the engine modes that carry that change, and whether the laws' mean
-    dampings explain which law wins (the constant runs at the two means against the fuzzy runs).
+    Sentence 1: Table 2 vs Table 1 on the default scenario against the paper's decrease, both fuzzy laws
+    against passive there, and in how many study conditions Table 2 beats passive. Sentence 2: the
+    frequency-domain reason: the fuzzy laws act like their mean damping, the constant-damping trend of the
+    expected a_wb and the bands that carry it, the conditions where the trend turns, how often the spectral
+    trend gives the sign of the effect against passive, and whether the mean dampings explain the winner.
     """
     s, t3, bands, check = numbers["scenario"], numbers["table3"], numbers["bands"], numbers["mean_damping"]
+    study = numbers["study"]
     d21, d1p, d2p = t3["decrease_t2_vs_t1"][0], t3["decrease_t1_vs_passive"][0], t3["decrease_t2_vs_passive"][0]
     if (d1p > 0) == (d2p > 0):
         versus = f"both fuzzy laws {_verb(d1p, True)} it against passive mounts (by {abs(d1p):.1f} % and {abs(d2p):.1f} %)"
     else:
         versus = (f"against passive mounts Table 1 {_verb(d1p)} it by {abs(d1p):.1f} % and Table 2 "
                   f"{_verb(d2p)} it by {abs(d2p):.1f} %")
+    beats = [e for e in study if verdict(_estimate(e["t2_vs_passive"][0])) == "lower"]
+    if beats:
+        best = max(beats, key=lambda e: e["t2_vs_passive"][0]["mean"])
+        over = (f"over the study Table 2 beats passive in {len(beats)} of {len(study)} conditions "
+                f"({', '.join(e['condition'] for e in beats)}), by up to {best['t2_vs_passive'][0]['mean']:.1f} %")
+    else:
+        over = f"over the study Table 2 beats passive in none of the {len(study)} conditions"
     first = (f"On the default scenario (our assumed vehicle data; class {s['road_class']} road, {s['speed_kmh']:g} km/h, "
              f"{s['rpm']:g} rpm) the improved law of Table 2 {_verb(d21)} a_wb by {abs(d21):.1f} % against Table 1, "
-             f"where the paper reports {PAPER_DECREASE[0]:.2f} % lower, and {versus}.")
+             f"where the paper reports {PAPER_DECREASE[0]:.2f} % lower, and {versus}; {over}.")
     lo, hi = numbers["spectral"][0], numbers["spectral"][-1]
     rises = hi["a_wb"] > lo["a_wb"]
     near = bands["engine_bands_change_percent"] + bands["below_engine_band_change_percent"]
@@ -434,20 +445,24 @@ def main_finding(numbers: Mapping[str, Any]) -> str:
     d_const = decrease_percent(c3["constant"][0], c9["constant"][0])
     how = "less" if better["c_semi_mean"] < other["c_semi_mean"] else "more"
     if explained:
-        tail = (f"so {LAW_LABELS[better['law']].split(' (')[0]} ({better['law']}) comes out ahead because it damps {how} "
-                f"on average (constant dampings at the two means differ by {d_const:.2f} %, the fuzzy laws by {d21:.2f} %)")
+        tail = (f"so at the default {better['law']} comes out ahead because it damps {how} on average (constant "
+                f"dampings at the two means differ by {d_const:.2f} %, the fuzzy laws by {d21:.2f} %)")
     else:
-        tail = (f"which would favour {other['law']}, yet {better['law']} comes out ahead: the laws' timing, not their "
-                f"mean damping, decides here (constant dampings at the two means differ by {d_const:.2f} %)")
-    second = (f"The frequency domain says why: with a constant mount damping the expected a_wb "
-              f"{'rises' if rises else 'falls'} from {lo['a_wb']:.3f} (c_semi = {lo['c_semi']:g}) to {hi['a_wb']:.3f} m/s^2 "
-              f"({hi['c_semi']:g} N s/m), because the engine on its mounts is a vibration absorber for the body "
-              f"(engine modes {bands['engine_mode_hz'][0]:.1f}-{bands['engine_mode_hz'][1]:.1f} Hz), the "
-              f"{' and '.join(f'{nominal(c):g}' for c in _band_pair(bands))} Hz bands carry "
-              f"{bands['engine_bands_share_percent'] + bands['below_engine_band_share_percent']:.0f} % of a_wb's mean square "
-              f"and damping {'spoils the absorber there' if near > 0 else 'helps there'}; a fuzzy law acts almost like a "
-              f"constant damping at its mean c_semi ({c3['c_semi_mean']:.0f} N s/m for Table 1, {c9['c_semi_mean']:.0f} "
-              f"for Table 2), {tail}.")
+        tail = (f"which would favour {other['law']} at the default, yet {better['law']} comes out ahead: the laws' "
+                f"timing, not their mean damping, decides there (constant dampings at the two means differ by {d_const:.2f} %)")
+    turned = [e for e in study if (e["damping_effect_spectral"] > 0) != rises]
+    turn = (f", while at {', '.join(e['condition'] for e in turned)} the wheelbase filter shifts the road input between "
+            f"these bands and the trend turns ({min(e['damping_effect_spectral'] for e in turned):+.1f} to "
+            f"{max(e['damping_effect_spectral'] for e in turned):+.1f} %)" if turned else "")
+    agree = sum((e["damping_effect_spectral"] > 0) == (e["t1_vs_passive"][0]["mean"] < 0) for e in study)
+    second = (f"The frequency domain says why: a fuzzy law acts almost like a constant damping at its mean c_semi "
+              f"({c3['c_semi_mean']:.0f} N s/m for Table 1, {c9['c_semi_mean']:.0f} for Table 2), and with a constant "
+              f"damping the expected a_wb {'rises' if rises else 'falls'} from {lo['a_wb']:.3f} (c_semi = {lo['c_semi']:g}) "
+              f"to {hi['a_wb']:.3f} m/s^2 ({hi['c_semi']:g} N s/m) at the default speed, because the engine on its mounts "
+              f"is a vibration absorber for the body and the {' and '.join(f'{nominal(c):g}' for c in _band_pair(bands))} Hz "
+              f"bands around its modes carry {bands['engine_bands_share_percent'] + bands['below_engine_band_share_percent']:.0f} % "
+              f"of a_wb's mean square, where damping {'spoils the absorber' if near > 0 else 'helps'}{turn}; this trend "
+              f"gives the sign of the fuzzy laws' effect against passive in {agree} of {len(study)} conditions, {tail}.")
     return first + " " + second
 
 
@@ -551,7 +566,7 @@ def _band_figure(plt, bands: Mapping[str, Any], path: Path) -> Path:
 
 
 def _study_figure(plt, study: Sequence[Mapping[str, Any]], path: Path) -> Path:
-    fig, ax = plt.subplots(figsize=(10, 2.0 + 0.55 * len(study)))
+    fig, ax = plt.subplots(figsize=(9, max(3.5, 1.5 + 0.6 * len(study))))
     y = np.arange(len(study))
     series = (("t2_vs_t1", "Table 2 vs Table 1"), ("t1_vs_passive", "Table 1 vs passive"),
               ("t2_vs_passive", "Table 2 vs passive"), ("t2_vs_constant", "Table 2 vs constant at its mean"))
@@ -567,7 +582,7 @@ def _study_figure(plt, study: Sequence[Mapping[str, Any]], path: Path) -> Path:
     ax.invert_yaxis()
     ax.set_xlabel(f"decrease of a_wb (%), mean and {CONFIDENCE} interval over seeds (positive = better)")
     ax.grid(True, axis="x", lw=0.3)
-    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=3)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return _save(plt, fig, path)
 
 
@@ -642,8 +657,12 @@ def _study_text(numbers: Mapping[str, Any], paper_basis: float) -> list[str]:
             f"{' (' + ', '.join(worse_than_passive) + ')' if worse_than_passive else ''} and better in "
             f"{len(better_than_passive)}{' (' + ', '.join(better_than_passive) + ')' if better_than_passive else ''}. "
             f"The sign of the spectral constant-damping effect matches the sign of Table 1's effect against passive in "
-            f"{agree} of {len(study)} conditions: whether semi-active damping helps at all is decided by the linear "
-            f"model's band balance, before any rule table. Wheelbase nulls of the bounce input: {nulls}.",
+            f"{agree} of {len(study)} conditions"
+            + (": whether semi-active damping helps at all is decided by the linear model's band balance, before any "
+               "rule table." if agree == len(study) else "; where it does not, the rules' timing outweighs the mean damping.")
+            + f" Wheelbase nulls of the bounce input: {nulls}. The road's temporal PSD Gd(f / v) / v = Gd(n0) n0^w "
+            "v^(w-1) f^-w (eq. 12) has the same shape in f at every speed, only its level changes: within the road band "
+            "the wheelbase delay is what reshapes the input with speed.",
             f"- Both fuzzy laws stay within {MEAN_DAMPING_TOLERANCE:g} % of the constant damping at their own mean c_semi "
             f"in {len(study) - len(timing)} of {len(study)} conditions: there Table 2 vs Table 1 is the difference of their "
             "mean dampings (compare 'Table 2 vs Table 1' with 'spectral T2 vs T1'). "
@@ -772,14 +791,15 @@ def markdown(numbers: Mapping[str, Any], config: ReportConfig, figure_names: Seq
               "'Table 2 is' says whether Table 2's a_wb is lower or higher than Table 1's with that confidence, 'open' "
               "when the interval spans zero. 'vs constant': each fuzzy law against the constant law at its own mean "
               "c_semi on the same road. 'spectral T2 vs T1': the decrease the spectral prediction expects from the two "
-              "mean dampings alone; 'spectral damping effect': the expected a_wb change from c_min to c_max with a "
+              "mean dampings alone, 'spectral T1 vs passive' likewise for Table 1 against c_min; 'spectral damping effect': the expected a_wb change from c_min to c_max with a "
               "constant damping (> 0: damping hurts).", ""]
     lines += _table(["condition", "mean c_semi fuzzy3 / fuzzy9 (N s/m)", "Table 2 vs Table 1", "Table 2 is",
-                     "spectral T2 vs T1", "Table 1 vs passive", "Table 2 vs passive", "Table 1 vs constant",
+                     "spectral T2 vs T1", "Table 1 vs passive", "spectral T1 vs passive", "Table 2 vs passive", "Table 1 vs constant",
                      "Table 2 vs constant", "spectral damping effect (%)"],
                     [[e["condition"], f"{e['c_semi_mean']['fuzzy3']['mean']:.0f} / {e['c_semi_mean']['fuzzy9']['mean']:.0f}",
                       _ci(e["t2_vs_t1"][0]), e["t2_vs_t1_verdict"][0], _f(e["t2_vs_t1_spectral"][0], 2),
-                      _ci(e["t1_vs_passive"][0]), _ci(e["t2_vs_passive"][0]), _ci(e["t1_vs_constant"][0]),
+                      _ci(e["t1_vs_passive"][0]), _f(e["t1_vs_passive_spectral"], 2), _ci(e["t2_vs_passive"][0]),
+                      _ci(e["t1_vs_constant"][0]),
                       _ci(e["t2_vs_constant"][0]), _f(e["damping_effect_spectral"], 2)] for e in numbers["study"]])
     lines += ["", "Table 2 vs Table 1 on the pitch and roll figures:", ""]
     lines += _table(["condition", "a_wphi decrease (%)", "Table 2 is", "a_wtheta decrease (%)", "Table 2 is"],
