@@ -913,6 +913,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     config = ReportConfig.quick() if args.quick else ReportConfig.full()
     out = Path(args.out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        print(f"shems-report: --out: cannot create the output directory: {exc}", file=sys.stderr)
+        return 2
     numbers = write_report(out, params, config, args.quick)
     print(numbers["main_finding"])
     print(f"shems-report: wrote {out / 'FINDINGS.md'} ({len(numbers['figures'])} figures) in "

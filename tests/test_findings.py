@@ -182,9 +182,11 @@ def test_figures_exist_and_are_pngs(report):
 
 
 @pytest.mark.parametrize("argv, names", [(["--params", "/nonexistent/vehicle.yaml"], "--params"),
-                                         (["--bogus"], "--bogus")])
+                                         (["--bogus"], "--bogus"), (["--out", "{file}/out"], "--out")])
 def test_bad_input_exits_2_with_a_message(argv, names, tmp_path):
-    run = run_report(*argv, "--out", str(tmp_path / "out"))
+    (tmp_path / "file").write_text("a file, not a directory")
+    argv = [a.format(file=tmp_path / "file") for a in argv]
+    run = run_report(*argv, *([] if "--out" in argv else ["--out", str(tmp_path / "out")]))
     assert run.returncode == 2
     assert names in run.stderr and "Traceback" not in run.stderr
     assert not (tmp_path / "out" / "FINDINGS.md").exists()
