@@ -492,7 +492,8 @@ def write_figures(out: Path, params: VehicleParameters, numbers: Mapping[str, An
     paths = [_decrease_figure(plt, numbers["table3"], out / "decrease_vs_paper.png"),
              _sweep_figure(plt, params, numbers, out / "damping_sweep.png"),
              _band_figure(plt, numbers["bands"], out / "band_change.png"),
-             _study_figure(plt, numbers["study"], out / "study_decrease.png")]
+             _study_figure(plt, numbers["study"], numbers["table3"]["paper"]["decrease_over_table1"][0],
+                           out / "study_decrease.png")]
     paths += frf_plots(params, [float(p.c_semi[0]) for p in predictions], predictions, out)
     paths += rms_plots([runs[k] for k in ("passive", *FUZZY)], out)
     return paths
@@ -565,8 +566,9 @@ def _band_figure(plt, bands: Mapping[str, Any], path: Path) -> Path:
     return _save(plt, fig, path)
 
 
-def _study_figure(plt, study: Sequence[Mapping[str, Any]], path: Path) -> Path:
-    fig, ax = plt.subplots(figsize=(9, max(3.5, 1.5 + 0.6 * len(study))))
+def _study_figure(plt, study: Sequence[Mapping[str, Any]], paper: float, path: Path) -> Path:
+    """Decreases of a_wb per condition with their intervals; ``paper``: the paper's decrease on the same basis."""
+    fig, ax = plt.subplots(figsize=(13, max(3.5, 1.5 + 0.6 * len(study))))
     y = np.arange(len(study))
     series = (("t2_vs_t1", "Table 2 vs Table 1"), ("t1_vs_passive", "Table 1 vs passive"),
               ("t2_vs_passive", "Table 2 vs passive"), ("t2_vs_constant", "Table 2 vs constant at its mean"))
@@ -577,7 +579,8 @@ def _study_figure(plt, study: Sequence[Mapping[str, Any]], path: Path) -> Path:
     ax.plot([s["t2_vs_t1_spectral"][0] for s in study], y - 1.5 * 0.18, "k+", ms=8,
             label="Table 2 vs Table 1 expected from the mean dampings (spectral)")
     ax.axvline(0, color="k", lw=0.6)
-    ax.axvline(PAPER_DECREASE[0], color="C3", lw=0.8, ls="--", label="paper: Table 2 vs Table 1")
+    ax.axvline(paper, color="C3", lw=0.8, ls="--",
+               label=f"paper: Table 2 vs Table 1, {paper:.2f} % ({PAPER_DECREASE[0]:.2f} % as printed, see Table 3)")
     ax.set_yticks(y, [s["condition"] for s in study])
     ax.invert_yaxis()
     ax.set_xlabel(f"decrease of a_wb (%), mean and {CONFIDENCE} interval over seeds (positive = better)")
