@@ -34,9 +34,10 @@ import json
 import math
 import sys
 import time
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -52,14 +53,17 @@ from shems_sim.runner import simulate
 from .engine import Case, run_cases
 from .summary import Estimate, estimate, paired_decrease
 
-#: The paper's Table 3 (reference data, quoted from /work/shared/seed/fuzzy-shems-paper.txt, Table 3):
+#: The paper's Table 3 (reference data, quoted from N. D. Tan, L. V. Quynh, V. T. Hien, "Fuzzy control for a
+#: semi-active hydraulic engine mounting system of a passenger car", Table 3):
 #: a_wb (m/s^2), a_wphi, a_wtheta (rad/s^2) with SHEMs[11] (Table 1) and improved SHEMs (Table 2), and
 #: its printed "Decrease (%)".
 PAPER_TABLE1 = (0.4525, 0.6816, 0.6013)
 PAPER_TABLE2 = (0.4163, 0.6339, 0.5592)
 PAPER_DECREASE = (8.69, 7.52, 7.54)
-PAPER_CITATION = ("the paper's Table 3 (a_wb, a_wphi, a_wtheta with SHEMs[11] and improved SHEMs, "
-                  "10-DOF model under class C road at 76.6 km/h and 1780 rpm)")
+PAPER_CITATION = (
+    'Table 3 of N. D. Tan, L. V. Quynh, V. T. Hien, "Fuzzy control for a semi-active hydraulic engine mounting '
+    'system of a passenger car" (a_wb, a_wphi, a_wtheta with SHEMs[11] and improved SHEMs, 1780 rpm, 76.6 km/h)'
+)
 
 NAMES = tuple(name for name, *_ in SIGNALS)  # a_wb, a_wphi, a_wtheta
 UNITS = tuple(unit for *_, unit in SIGNALS)
@@ -96,7 +100,8 @@ def one_at_a_time(quick: bool) -> tuple[Condition, ...]:
     One factor at a time rather than the full product: each line of the table then answers one
     question (does the paper's claim hold on a smoother/rougher road, at another speed, another engine
     order, with other input scales) at a cost that fits a few minutes on two cores. The values bracket
-    the default: road classes B and D (half and twice the class C amplitude), 40, 60, 90 and 110 km/h, 900 and 3000 rpm (engine line at 30 and 100 Hz instead of 59 Hz), and the
+    the default: road classes B and D (half and twice the class C amplitude), 40, 60, 90 and 110 km/h,
+    900 and 3000 rpm (engine line at 30 and 100 Hz instead of 59 Hz), and the
     fuzzy input scales halved and doubled (more / less saturation). Speed gets four values, because it
     moves the wheelbase filter (the rear wheel repeats the front's input (a + b) / v later) across the
     engine-mode and wheel-hop bands, which decides the sign of the damping effect.
@@ -107,10 +112,16 @@ def one_at_a_time(quick: bool) -> tuple[Condition, ...]:
         return default, road_d
     half = {"z_scale": 0.5 * Z_SCALE_DEFAULT, "v_scale": 0.5 * V_SCALE_DEFAULT}
     double = {"z_scale": 2.0 * Z_SCALE_DEFAULT, "v_scale": 2.0 * V_SCALE_DEFAULT}
-    return (default, Condition("road class B", {"road": {"road_class": "B"}}), road_d,
-            *(Condition(f"{v:g} km/h", {"road": {"speed_kmh": v}}) for v in (40.0, 60.0, 90.0, 110.0)),
-            Condition("900 rpm", {"excitation": {"rpm": 900.0}}), Condition("3000 rpm", {"excitation": {"rpm": 3000.0}}),
-            Condition("fuzzy scales x 0.5", fuzzy_settings=half), Condition("fuzzy scales x 2", fuzzy_settings=double))
+    return (
+        default,
+        Condition("road class B", {"road": {"road_class": "B"}}),
+        road_d,
+        *(Condition(f"{v:g} km/h", {"road": {"speed_kmh": v}}) for v in (40.0, 60.0, 90.0, 110.0)),
+        Condition("900 rpm", {"excitation": {"rpm": 900.0}}),
+        Condition("3000 rpm", {"excitation": {"rpm": 3000.0}}),
+        Condition("fuzzy scales x 0.5", fuzzy_settings=half),
+        Condition("fuzzy scales x 2", fuzzy_settings=double),
+    )
 
 
 @dataclass(frozen=True)
@@ -132,14 +143,14 @@ class ReportConfig:
     conditions: tuple[Condition, ...]
 
     @classmethod
-    def full(cls) -> "ReportConfig":
+    def full(cls) -> ReportConfig:
         # 10 s runs as the paper's scenario, 6 seeds per study case: ~2 min of CPU on two cores for the
         # 330 study cases; pairing by seed makes the decreases' intervals far narrower than the
         # seed-to-seed spread of the figures themselves.
         return cls(10.0, 10.0, (1, 2, 3, 4, 5, 6), (0, 1, 2, 3, 4), one_at_a_time(False))
 
     @classmethod
-    def quick(cls) -> "ReportConfig":
+    def quick(cls) -> ReportConfig:
         return cls(1.0, 1.0, (1, 2), (0, 2, 4), one_at_a_time(True))
 
 
@@ -188,14 +199,20 @@ def table3(runs: Mapping[str, Evaluation]) -> dict[str, Any]:
     """The paper's Table 3 layout of the default runs, with the paper's values and decreases."""
     t1, t2, passive = (figures(runs[k]) for k in ("fuzzy3", "fuzzy9", "passive"))
     return {
-        "fuzzy3": t1, "fuzzy9": t2, "passive": passive,
+        "fuzzy3": t1,
+        "fuzzy9": t2,
+        "passive": passive,
         "decrease_t2_vs_t1": [decrease_percent(a, b) for a, b in zip(t1, t2)],
         "decrease_t1_vs_passive": [decrease_percent(p, a) for p, a in zip(passive, t1)],
         "decrease_t2_vs_passive": [decrease_percent(p, b) for p, b in zip(passive, t2)],
-        "paper": {"table1": list(PAPER_TABLE1), "table2": list(PAPER_TABLE2), "decrease": list(PAPER_DECREASE),
-                  # the paper's printed decrease is (Table 1 - Table 2) / Table 2 of its own values
-                  "decrease_over_table1": [decrease_percent(a, b) for a, b in zip(PAPER_TABLE1, PAPER_TABLE2)],
-                  "decrease_over_table2": [100 * (a - b) / b for a, b in zip(PAPER_TABLE1, PAPER_TABLE2)]},
+        "paper": {
+            "table1": list(PAPER_TABLE1),
+            "table2": list(PAPER_TABLE2),
+            "decrease": list(PAPER_DECREASE),
+            # the paper's printed decrease is (Table 1 - Table 2) / Table 2 of its own values
+            "decrease_over_table1": [decrease_percent(a, b) for a, b in zip(PAPER_TABLE1, PAPER_TABLE2)],
+            "decrease_over_table2": [100 * (a - b) / b for a, b in zip(PAPER_TABLE1, PAPER_TABLE2)],
+        },
     }
 
 
@@ -206,9 +223,13 @@ def spectral(params: VehicleParameters, dampings: Sequence[float]) -> list[RideP
 
 def prediction_row(p: RidePrediction, reference: RidePrediction) -> dict[str, Any]:
     """Figures of one prediction, the change of a_wb against ``reference`` and the engine line's share."""
-    return {"c_semi": float(p.c_semi[0]), **p.rms, "a_v": p.a_v,
-            "a_wb_change_percent": 100 * (p.rms["a_wb"] - reference.rms["a_wb"]) / reference.rms["a_wb"],
-            "engine_share_percent": 100 * float(p.engine_mean_square[0] / p.mean_square[0])}
+    return {
+        "c_semi": float(p.c_semi[0]),
+        **p.rms,
+        "a_v": p.a_v,
+        "a_wb_change_percent": 100 * (p.rms["a_wb"] - reference.rms["a_wb"]) / reference.rms["a_wb"],
+        "engine_share_percent": 100 * float(p.engine_mean_square[0] / p.mean_square[0]),
+    }
 
 
 def mode_bands(params: VehicleParameters, bands: Sequence[Mapping[str, Any]]) -> dict[float, list[Mode]]:
@@ -231,15 +252,19 @@ def band_section(params: VehicleParameters, predictions: Sequence[RidePrediction
     listed = [i for i, r in enumerate(rows) if share[i] >= BAND_LISTED or abs(change[i]) >= BAND_LISTED]
 
     def holding(coordinates: Sequence[str]) -> list[int]:
-        return [i for i, r in enumerate(rows) if any(m.dominant in coordinates for m in in_band.get(r["centre_hz"], []))]
+        return [
+            i for i, r in enumerate(rows) if any(m.dominant in coordinates for m in in_band.get(r["centre_hz"], []))
+        ]
 
     engine_bands, wheel_bands = holding(ENGINE_COORDINATES), holding(WHEEL_COORDINATES)
     engine_modes = [m.frequency for m in modes(assemble(params)) if m.dominant in ENGINE_COORDINATES]
     wheel_modes = [m.frequency for m in modes(assemble(params)) if m.dominant in WHEEL_COORDINATES]
     return {
         "c_semi": [float(p.c_semi[0]) for p in predictions],
-        "bands": [{**rows[i], "modes": [f"{m.dominant} {m.frequency:.2f} Hz" for m in in_band.get(rows[i]["centre_hz"], [])]}
-                  for i in listed],
+        "bands": [
+            {**rows[i], "modes": [f"{m.dominant} {m.frequency:.2f} Hz" for m in in_band.get(rows[i]["centre_hz"], [])]}
+            for i in listed
+        ],
         "rest_share_percent": float(share.sum() - share[listed].sum()),
         "rest_change_percent": float(change.sum() - change[listed].sum()),
         "hurt_change_percent": float(change[change > 0].sum()),
@@ -257,9 +282,15 @@ def band_section(params: VehicleParameters, predictions: Sequence[RidePrediction
         "wheel_bands_share_percent": float(share[wheel_bands].sum()),
         "wheel_bands_change_percent": float(change[wheel_bands].sum()),
         # the band just below the engine modes (the road's content on their flank)
-        "below_engine_band_hz": rows[min(engine_bands) - 1]["centre_hz"] if engine_bands and min(engine_bands) > 0 else None,
-        "below_engine_band_share_percent": float(share[min(engine_bands) - 1]) if engine_bands and min(engine_bands) > 0 else 0.0,
-        "below_engine_band_change_percent": float(change[min(engine_bands) - 1]) if engine_bands and min(engine_bands) > 0 else 0.0,
+        "below_engine_band_hz": rows[min(engine_bands) - 1]["centre_hz"]
+        if engine_bands and min(engine_bands) > 0
+        else None,
+        "below_engine_band_share_percent": float(share[min(engine_bands) - 1])
+        if engine_bands and min(engine_bands) > 0
+        else 0.0,
+        "below_engine_band_change_percent": float(change[min(engine_bands) - 1])
+        if engine_bands and min(engine_bands) > 0
+        else 0.0,
     }
 
 
@@ -282,12 +313,24 @@ def absorber(params: VehicleParameters, c_lo: float, c_hi: float) -> dict[str, A
         engine.append(np.abs(h[:, 3]))
     b = body[0]
     minima = np.flatnonzero((b[1:-1] < b[:-2]) & (b[1:-1] < b[2:])) + 1
-    i = int(minima[np.argmin(np.abs(np.log(f[minima] / f_engine)))]) if minima.size else int(np.argmin(np.abs(f - f_engine)))
+    i = (
+        int(minima[np.argmin(np.abs(np.log(f[minima] / f_engine)))])
+        if minima.size
+        else int(np.argmin(np.abs(f - f_engine)))
+    )
     wk = np.abs(weighting_response("Wk", np.geomspace(0.5, 80.0, 2000)))
-    return {"f_engine_hz": f_engine, "f_notch_hz": float(f[i]) if minima.size else None, "f_hz": float(f[i]),
-            "body_lo": float(body[0][i]), "body_hi": float(body[1][i]), "engine_lo": float(engine[0][i]),
-            "engine_hi": float(engine[1][i]), "c_lo": c_lo, "c_hi": c_hi,
-            "wk_relative": float(np.abs(weighting_response("Wk", np.array([f[i]])))[0] / wk.max())}
+    return {
+        "f_engine_hz": f_engine,
+        "f_notch_hz": float(f[i]) if minima.size else None,
+        "f_hz": float(f[i]),
+        "body_lo": float(body[0][i]),
+        "body_hi": float(body[1][i]),
+        "engine_lo": float(engine[0][i]),
+        "engine_hi": float(engine[1][i]),
+        "c_lo": c_lo,
+        "c_hi": c_hi,
+        "wk_relative": float(np.abs(weighting_response("Wk", np.array([f[i]])))[0] / wk.max()),
+    }
 
 
 def wheelbase_nulls(params: VehicleParameters, f_max: float = 20.0) -> list[float]:
@@ -305,9 +348,16 @@ def mean_damping_check(params: VehicleParameters, runs: Mapping[str, Evaluation]
         c = mean_c_semi(runs[law])
         fuzzy, constant = figures(runs[law]), figures(runs[f"constant@{law}"])
         expected = predict_ride(params, c).rms
-        out.append({"law": law, "c_semi_mean": c, "fuzzy": fuzzy, "constant": constant,
-                    "difference_percent": [100 * (f - k) / k for f, k in zip(fuzzy, constant)],
-                    "spectral": [expected[n] for n in NAMES]})
+        out.append(
+            {
+                "law": law,
+                "c_semi_mean": c,
+                "fuzzy": fuzzy,
+                "constant": constant,
+                "difference_percent": [100 * (f - k) / k for f, k in zip(fuzzy, constant)],
+                "spectral": [expected[n] for n in NAMES],
+            }
+        )
     return out
 
 
@@ -318,8 +368,13 @@ def diagnostics_section(runs: Mapping[str, Evaluation]) -> list[dict[str, Any]]:
         d = runs[law].diagnostics
         if d is None:
             raise RuntimeError(f"{runs[law].path}: no law diagnostics")
-        entry = {"law": law, **d.summary(), "fraction_at_c_min_per_mount": d.at_min.tolist(),
-                 "fraction_at_c_max_per_mount": d.at_max.tolist(), "c_semi_mean_per_mount": d.c_semi_mean.tolist()}
+        entry = {
+            "law": law,
+            **d.summary(),
+            "fraction_at_c_min_per_mount": d.at_min.tolist(),
+            "fraction_at_c_max_per_mount": d.at_max.tolist(),
+            "c_semi_mean_per_mount": d.c_semi_mean.tolist(),
+        }
         if d.rules is not None:
             entry["rules_total"] = len(d.rules.rulebase.input_labels) ** 2
             entry["top_rules"] = [{"rule": name, "share": share} for name, share in d.rules.acting()[:5]]
@@ -332,8 +387,9 @@ def study_cases(params: VehicleParameters, config: ReportConfig) -> list[Case]:
     cases = []
     for condition in config.conditions:
         for seed in config.seeds:
-            p = params.replace(**{**condition.overrides,
-                                  "simulation": {"duration": config.study_duration, "seed": seed}})
+            p = params.replace(
+                **{**condition.overrides, "simulation": {"duration": config.study_duration, "seed": seed}}
+            )
             for law in ("passive", *FUZZY):
                 settings = condition.fuzzy_settings if law in FUZZY else {}
                 cases.append(Case(p, law, dict(settings), {"condition": condition.name}))
@@ -345,8 +401,11 @@ def run_study(params: VehicleParameters, config: ReportConfig) -> list[dict[str,
     c_semi on the same road (law ``constant@fuzzy3`` / ``constant@fuzzy9``)."""
     cases = study_cases(params, config)
     rows = run_cases(cases)
-    constants = [Case(case.params, "constant", {"c_constant": row["c_semi_mean_N_s_m"]},
-                      {"condition": row["condition"]}) for case, row in zip(cases, rows) if case.law in FUZZY]
+    constants = [
+        Case(case.params, "constant", {"c_constant": row["c_semi_mean_N_s_m"]}, {"condition": row["condition"]})
+        for case, row in zip(cases, rows)
+        if case.law in FUZZY
+    ]
     sources = [case.law for case in cases if case.law in FUZZY]
     for row, law in zip(run_cases(constants), sources):
         rows.append({**row, "law": f"constant@{law}"})
@@ -369,8 +428,9 @@ def verdict(e: Estimate) -> str:
     return "open"
 
 
-def study_summary(params: VehicleParameters, rows: Sequence[Mapping[str, Any]],
-                  conditions: Sequence[Condition]) -> list[dict[str, Any]]:
+def study_summary(
+    params: VehicleParameters, rows: Sequence[Mapping[str, Any]], conditions: Sequence[Condition]
+) -> list[dict[str, Any]]:
     """Per condition: mean c_semi of the fuzzy laws, the paired decreases (mean and 95 % interval over
     seeds) of Table 2 vs Table 1, each fuzzy law vs passive and vs the constant at its mean c_semi, and
     the Table 2 vs Table 1 decrease that the spectral prediction expects from the mean dampings alone."""
@@ -380,12 +440,18 @@ def study_summary(params: VehicleParameters, rows: Sequence[Mapping[str, Any]],
         means = {law: estimate([r["c_semi_mean_N_s_m"] for r in members if r["law"] == law]) for law in FUZZY}
         p = params.replace(**condition.overrides)
         expected = {law: predict_ride(p, means[law].mean).rms for law in FUZZY}
-        entry: dict[str, Any] = {"condition": condition.name, "seeds": len({r["seed"] for r in members}),
-                                 "c_semi_mean": {law: _estimate_dict(means[law]) for law in FUZZY}}
-        for key, reference, law in (("t2_vs_t1", "fuzzy3", "fuzzy9"), ("t1_vs_passive", "passive", "fuzzy3"),
-                                    ("t2_vs_passive", "passive", "fuzzy9"),
-                                    ("t1_vs_constant", "constant@fuzzy3", "fuzzy3"),
-                                    ("t2_vs_constant", "constant@fuzzy9", "fuzzy9")):
+        entry: dict[str, Any] = {
+            "condition": condition.name,
+            "seeds": len({r["seed"] for r in members}),
+            "c_semi_mean": {law: _estimate_dict(means[law]) for law in FUZZY},
+        }
+        for key, reference, law in (
+            ("t2_vs_t1", "fuzzy3", "fuzzy9"),
+            ("t1_vs_passive", "passive", "fuzzy3"),
+            ("t2_vs_passive", "passive", "fuzzy9"),
+            ("t1_vs_constant", "constant@fuzzy3", "fuzzy3"),
+            ("t2_vs_constant", "constant@fuzzy9", "fuzzy9"),
+        ):
             estimates = [paired_decrease(members, reference, law, column) for column in STUDY_COLUMNS]
             entry[key] = [_estimate_dict(e) for e in estimates]
             entry[f"{key}_verdict"] = [verdict(e) for e in estimates]
@@ -421,20 +487,28 @@ def main_finding(numbers: Mapping[str, Any]) -> str:
     study = numbers["study"]
     d21, d1p, d2p = t3["decrease_t2_vs_t1"][0], t3["decrease_t1_vs_passive"][0], t3["decrease_t2_vs_passive"][0]
     if (d1p > 0) == (d2p > 0):
-        versus = f"both fuzzy laws {_verb(d1p, True)} it against passive mounts (by {abs(d1p):.1f} % and {abs(d2p):.1f} %)"
+        versus = (
+            f"both fuzzy laws {_verb(d1p, True)} it against passive mounts (by {abs(d1p):.1f} % and {abs(d2p):.1f} %)"
+        )
     else:
-        versus = (f"against passive mounts Table 1 {_verb(d1p)} it by {abs(d1p):.1f} % and Table 2 "
-                  f"{_verb(d2p)} it by {abs(d2p):.1f} %")
+        versus = (
+            f"against passive mounts Table 1 {_verb(d1p)} it by {abs(d1p):.1f} % and Table 2 "
+            f"{_verb(d2p)} it by {abs(d2p):.1f} %"
+        )
     beats = [e for e in study if verdict(_estimate(e["t2_vs_passive"][0])) == "lower"]
     if beats:
         best = max(beats, key=lambda e: e["t2_vs_passive"][0]["mean"])
-        over = (f"over the study Table 2 beats passive in {len(beats)} of {len(study)} conditions "
-                f"({', '.join(e['condition'] for e in beats)}), by up to {best['t2_vs_passive'][0]['mean']:.1f} %")
+        over = (
+            f"over the study Table 2 beats passive in {len(beats)} of {len(study)} conditions "
+            f"({', '.join(e['condition'] for e in beats)}), by up to {best['t2_vs_passive'][0]['mean']:.1f} %"
+        )
     else:
         over = f"over the study Table 2 beats passive in none of the {len(study)} conditions"
-    first = (f"On the default scenario (our assumed vehicle data; class {s['road_class']} road, {s['speed_kmh']:g} km/h, "
-             f"{s['rpm']:g} rpm) the improved law of Table 2 {_verb(d21)} a_wb by {abs(d21):.1f} % against Table 1, "
-             f"where the paper reports {PAPER_DECREASE[0]:.2f} % lower, and {versus}; {over}.")
+    first = (
+        f"On the default scenario (our assumed vehicle data; class {s['road_class']} road, {s['speed_kmh']:g} km/h, "
+        f"{s['rpm']:g} rpm) the improved law of Table 2 {_verb(d21)} a_wb by {abs(d21):.1f} % against Table 1, "
+        f"where the paper reports {PAPER_DECREASE[0]:.2f} % lower, and {versus}; {over}."
+    )
     lo, hi = numbers["spectral"][0], numbers["spectral"][-1]
     rises = hi["a_wb"] > lo["a_wb"]
     near = bands["engine_bands_change_percent"] + bands["below_engine_band_change_percent"]
@@ -445,24 +519,36 @@ def main_finding(numbers: Mapping[str, Any]) -> str:
     d_const = decrease_percent(c3["constant"][0], c9["constant"][0])
     how = "less" if better["c_semi_mean"] < other["c_semi_mean"] else "more"
     if explained:
-        tail = (f"so at the default {better['law']} comes out ahead because it damps {how} on average (constant "
-                f"dampings at the two means differ by {d_const:.2f} %, the fuzzy laws by {d21:.2f} %)")
+        tail = (
+            f"so at the default {better['law']} comes out ahead because it damps {how} on average (constant "
+            f"dampings at the two means differ by {d_const:.2f} %, the fuzzy laws by {d21:.2f} %)"
+        )
     else:
-        tail = (f"which would favour {other['law']} at the default, yet {better['law']} comes out ahead: the laws' "
-                f"timing, not their mean damping, decides there (constant dampings at the two means differ by {d_const:.2f} %)")
+        tail = (
+            f"which would favour {other['law']} at the default, yet {better['law']} comes out ahead: the laws' "
+            f"timing, not their mean damping, decides there (constant dampings at the two means differ by "
+            f"{d_const:.2f} %)"
+        )
     turned = [e for e in study if (e["damping_effect_spectral"] > 0) != rises]
-    turn = (f", while at {', '.join(e['condition'] for e in turned)} the wheelbase filter shifts the road input between "
-            f"these bands and the trend turns ({min(e['damping_effect_spectral'] for e in turned):+.1f} to "
-            f"{max(e['damping_effect_spectral'] for e in turned):+.1f} %)" if turned else "")
+    turn = (
+        f", while at {', '.join(e['condition'] for e in turned)} the wheelbase filter shifts the road input between "
+        f"these bands and the trend turns ({min(e['damping_effect_spectral'] for e in turned):+.1f} to "
+        f"{max(e['damping_effect_spectral'] for e in turned):+.1f} %)"
+        if turned
+        else ""
+    )
     agree = sum((e["damping_effect_spectral"] > 0) == (e["t1_vs_passive"][0]["mean"] < 0) for e in study)
-    second = (f"The frequency domain says why: a fuzzy law acts almost like a constant damping at its mean c_semi "
-              f"({c3['c_semi_mean']:.0f} N s/m for Table 1, {c9['c_semi_mean']:.0f} for Table 2), and with a constant "
-              f"damping the expected a_wb {'rises' if rises else 'falls'} from {lo['a_wb']:.3f} (c_semi = {lo['c_semi']:g}) "
-              f"to {hi['a_wb']:.3f} m/s^2 ({hi['c_semi']:g} N s/m) at the default speed, because the engine on its mounts "
-              f"is a vibration absorber for the body and the {' and '.join(f'{nominal(c):g}' for c in _band_pair(bands))} Hz "
-              f"bands around its modes carry {bands['engine_bands_share_percent'] + bands['below_engine_band_share_percent']:.0f} % "
-              f"of a_wb's mean square, where damping {'spoils the absorber' if near > 0 else 'helps'}{turn}; this trend "
-              f"gives the sign of the fuzzy laws' effect against passive in {agree} of {len(study)} conditions, {tail}.")
+    second = (
+        f"The frequency domain says why: a fuzzy law acts almost like a constant damping at its mean c_semi "
+        f"({c3['c_semi_mean']:.0f} N s/m for Table 1, {c9['c_semi_mean']:.0f} for Table 2), and with a constant "
+        f"damping the expected a_wb {'rises' if rises else 'falls'} from {lo['a_wb']:.3f} (c_semi = {lo['c_semi']:g}) "
+        f"to {hi['a_wb']:.3f} m/s^2 ({hi['c_semi']:g} N s/m) at the default speed, because the engine on its mounts "
+        f"is a vibration absorber for the body and the {' and '.join(f'{nominal(c):g}' for c in _band_pair(bands))} Hz "
+        f"bands around its modes carry "
+        f"{bands['engine_bands_share_percent'] + bands['below_engine_band_share_percent']:.0f} % "
+        f"of a_wb's mean square, where damping {'spoils the absorber' if near > 0 else 'helps'}{turn}; this trend "
+        f"gives the sign of the fuzzy laws' effect against passive in {agree} of {len(study)} conditions, {tail}."
+    )
     return first + " " + second
 
 
@@ -476,8 +562,13 @@ def _band_pair(bands: Mapping[str, Any]) -> list[float]:
 # figures
 
 
-def write_figures(out: Path, params: VehicleParameters, numbers: Mapping[str, Any],
-                  predictions: Sequence[RidePrediction], runs: Mapping[str, Evaluation]) -> list[Path]:
+def write_figures(
+    out: Path,
+    params: VehicleParameters,
+    numbers: Mapping[str, Any],
+    predictions: Sequence[RidePrediction],
+    runs: Mapping[str, Evaluation],
+) -> list[Path]:
     """All figures of the report into ``out``: the report's own (decrease_vs_paper, damping_sweep,
     band_change, study_decrease), shems-frf's (frf_road, frf_engine, cumulative_rms) and shems-rms's
     (time histories, bars, weighted PSDs, diagnostics per law)."""
@@ -489,11 +580,14 @@ def write_figures(out: Path, params: VehicleParameters, numbers: Mapping[str, An
     from shems_analysis.frf_plots import write_plots as frf_plots
     from shems_analysis.plots import write_plots as rms_plots
 
-    paths = [_decrease_figure(plt, numbers["table3"], out / "decrease_vs_paper.png"),
-             _sweep_figure(plt, params, numbers, out / "damping_sweep.png"),
-             _band_figure(plt, numbers["bands"], out / "band_change.png"),
-             _study_figure(plt, numbers["study"], numbers["table3"]["paper"]["decrease_over_table1"][0],
-                           out / "study_decrease.png")]
+    paths = [
+        _decrease_figure(plt, numbers["table3"], out / "decrease_vs_paper.png"),
+        _sweep_figure(plt, params, numbers, out / "damping_sweep.png"),
+        _band_figure(plt, numbers["bands"], out / "band_change.png"),
+        _study_figure(
+            plt, numbers["study"], numbers["table3"]["paper"]["decrease_over_table1"][0], out / "study_decrease.png"
+        ),
+    ]
     paths += frf_plots(params, [float(p.c_semi[0]) for p in predictions], predictions, out)
     paths += rms_plots([runs[k] for k in ("passive", *FUZZY)], out)
     return paths
@@ -502,10 +596,12 @@ def write_figures(out: Path, params: VehicleParameters, numbers: Mapping[str, An
 def _decrease_figure(plt, t3: Mapping[str, Any], path: Path) -> Path:
     fig, ax = plt.subplots(figsize=(7.5, 4))
     x = np.arange(len(NAMES))
-    series = (("this model: Table 2 vs Table 1", t3["decrease_t2_vs_t1"]),
-              ("this model: Table 1 vs passive", t3["decrease_t1_vs_passive"]),
-              ("this model: Table 2 vs passive", t3["decrease_t2_vs_passive"]),
-              ("paper: Table 2 vs Table 1 (printed)", t3["paper"]["decrease"]))
+    series = (
+        ("this model: Table 2 vs Table 1", t3["decrease_t2_vs_t1"]),
+        ("this model: Table 1 vs passive", t3["decrease_t1_vs_passive"]),
+        ("this model: Table 2 vs passive", t3["decrease_t2_vs_passive"]),
+        ("paper: Table 2 vs Table 1 (printed)", t3["paper"]["decrease"]),
+    )
     width = 0.8 / len(series)
     for k, (label, values) in enumerate(series):
         bars = ax.bar(x + (k - 1.5) * width, values, width, label=label)
@@ -526,9 +622,21 @@ def _sweep_figure(plt, params: VehicleParameters, numbers: Mapping[str, Any], pa
     for k, (ax, name, unit) in enumerate(zip(axes, NAMES, UNITS)):
         ax.plot(grid, curves[:, k], color="0.3", label="spectral expectation, constant c_semi")
         for check, colour in zip(numbers["mean_damping"], ("C1", "C2")):
-            ax.plot(check["c_semi_mean"], check["fuzzy"][k], "o", color=colour, label=f"{check['law']} run, at its mean c_semi")
-            ax.plot(check["c_semi_mean"], check["constant"][k], "x", color=colour, ms=8,
-                    label=f"constant run at {check['law']}'s mean")
+            ax.plot(
+                check["c_semi_mean"],
+                check["fuzzy"][k],
+                "o",
+                color=colour,
+                label=f"{check['law']} run, at its mean c_semi",
+            )
+            ax.plot(
+                check["c_semi_mean"],
+                check["constant"][k],
+                "x",
+                color=colour,
+                ms=8,
+                label=f"constant run at {check['law']}'s mean",
+            )
         passive = numbers["table3"]["passive"][k]
         ax.plot(lo, passive, "s", color="C0", label="passive run (c_semi = c_min)")
         ax.set_xlabel("c_semi (N s/m)")
@@ -536,8 +644,11 @@ def _sweep_figure(plt, params: VehicleParameters, numbers: Mapping[str, Any], pa
         ax.grid(True, lw=0.3)
     axes[0].legend(fontsize=7)
     s = numbers["scenario"]
-    fig.suptitle(f"weighted r.m.s. against mount damping (runs: seed {s['seed']}, {s['duration_s']:g} s; "
-                 "the line is the expectation over roads)", fontsize=10)
+    fig.suptitle(
+        f"weighted r.m.s. against mount damping (runs: seed {s['seed']}, {s['duration_s']:g} s; "
+        "the line is the expectation over roads)",
+        fontsize=10,
+    )
     return _save(plt, fig, path)
 
 
@@ -551,12 +662,21 @@ def _band_figure(plt, bands: Mapping[str, Any], path: Path) -> Path:
     top.set_ylabel(f"share of a_wb^2 at c_semi = {bands['c_semi'][0]:g} (%)")
     for i, r in enumerate(rows):
         if r["modes"]:
-            top.annotate("\n".join(m.split()[0] for m in r["modes"]), (i, r["share_percent"][0]), fontsize=6,
-                         ha="center", va="bottom")
+            top.annotate(
+                "\n".join(m.split()[0] for m in r["modes"]),
+                (i, r["share_percent"][0]),
+                fontsize=6,
+                ha="center",
+                va="bottom",
+            )
     width = 0.8 / (len(bands["c_semi"]) - 1)
     for k, c in enumerate(bands["c_semi"][1:], 1):
-        bottom.bar(x + (k - 0.5 - (len(bands["c_semi"]) - 1) / 2) * width, [r["change_percent"][k] for r in rows],
-                   width, label=f"c_semi = {c:g} N s/m")
+        bottom.bar(
+            x + (k - 0.5 - (len(bands["c_semi"]) - 1) / 2) * width,
+            [r["change_percent"][k] for r in rows],
+            width,
+            label=f"c_semi = {c:g} N s/m",
+        )
     bottom.axhline(0, color="k", lw=0.6)
     bottom.set_ylabel("change of a_wb^2 against c_min\n(% of its total; > 0: damping hurts)")
     bottom.set_xticks(x, labels, rotation=60, fontsize=7)
@@ -570,17 +690,31 @@ def _study_figure(plt, study: Sequence[Mapping[str, Any]], paper: float, path: P
     """Decreases of a_wb per condition with their intervals; ``paper``: the paper's decrease on the same basis."""
     fig, ax = plt.subplots(figsize=(13, max(3.5, 1.5 + 0.6 * len(study))))
     y = np.arange(len(study))
-    series = (("t2_vs_t1", "Table 2 vs Table 1"), ("t1_vs_passive", "Table 1 vs passive"),
-              ("t2_vs_passive", "Table 2 vs passive"), ("t2_vs_constant", "Table 2 vs constant at its mean"))
+    series = (
+        ("t2_vs_t1", "Table 2 vs Table 1"),
+        ("t1_vs_passive", "Table 1 vs passive"),
+        ("t2_vs_passive", "Table 2 vs passive"),
+        ("t2_vs_constant", "Table 2 vs constant at its mean"),
+    )
     for k, (key, label) in enumerate(series):
         means = [s[key][0]["mean"] for s in study]
         half = [s[key][0]["half_width"] if math.isfinite(s[key][0]["half_width"]) else 0.0 for s in study]
         ax.errorbar(means, y + (k - 1.5) * 0.18, xerr=half, fmt="o", ms=4, capsize=2, label=label)
-    ax.plot([s["t2_vs_t1_spectral"][0] for s in study], y - 1.5 * 0.18, "k+", ms=8,
-            label="Table 2 vs Table 1 expected from the mean dampings (spectral)")
+    ax.plot(
+        [s["t2_vs_t1_spectral"][0] for s in study],
+        y - 1.5 * 0.18,
+        "k+",
+        ms=8,
+        label="Table 2 vs Table 1 expected from the mean dampings (spectral)",
+    )
     ax.axvline(0, color="k", lw=0.6)
-    ax.axvline(paper, color="C3", lw=0.8, ls="--",
-               label=f"paper: Table 2 vs Table 1, {paper:.2f} % ({PAPER_DECREASE[0]:.2f} % as printed, see Table 3)")
+    ax.axvline(
+        paper,
+        color="C3",
+        lw=0.8,
+        ls="--",
+        label=f"paper: Table 2 vs Table 1, {paper:.2f} % ({PAPER_DECREASE[0]:.2f} % as printed, see Table 3)",
+    )
     ax.set_yticks(y, [s["condition"] for s in study])
     ax.invert_yaxis()
     ax.set_xlabel(f"decrease of a_wb (%), mean and {CONFIDENCE} interval over seeds (positive = better)")
@@ -618,20 +752,25 @@ def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
 def _why(numbers: Mapping[str, Any]) -> list[str]:
     """The frequency-domain explanation, with the absorber's numbers."""
     a = numbers["absorber"]
-    where = (f"here a notch at {a['f_notch_hz']:.2f} Hz" if a["f_notch_hz"] is not None
-             else f"here no notch, figures at {a['f_hz']:.2f} Hz")
+    where = (
+        f"here a notch at {a['f_notch_hz']:.2f} Hz"
+        if a["f_notch_hz"] is not None
+        else f"here no notch, figures at {a['f_hz']:.2f} Hz"
+    )
     change = 100 * (a["body_hi"] / a["body_lo"] - 1)
-    return [f"Why: the engine ({numbers['engine_mass_kg']:g} kg on four mounts of {numbers['k_en_n_m'] / 1e3:g} kN/m) is a "
-            f"vibration absorber for the body. Uncoupled it bounces at {a['f_engine_hz']:.2f} Hz; near there an undamped "
-            f"absorber holds its host still ({where}: the body's z_b'' is {a['body_lo']:.0f} m/s^2 per m of one track's "
-            f"profile at c_semi = {a['c_lo']:g}, the engine's {a['engine_lo']:.0f}). Mount damping couples the engine to "
-            f"the body and {'fills' if change > 0 else 'deepens'} the notch: at c_semi = {a['c_hi']:g} N s/m the body "
-            f"sees {a['body_hi']:.0f} ({change:+.0f} %) and the engine {a['engine_hi']:.0f}. Wk passes "
-            f"{a['wk_relative']:.2f} of its peak gain there. Above the engine modes, around wheel hop, the same damping "
-            "takes energy out of the coupled resonances, which is where it helps. Which of the two wins depends on "
-            "how much road input reaches each band, and that depends on the speed: on each track the rear wheel "
-            "repeats the front's input after (a + b) / v, so the bounce input is weakest where the two are in "
-            "antiphase (the wheelbase nulls listed with the study)."]
+    return [
+        f"Why: the engine ({numbers['engine_mass_kg']:g} kg on four mounts of {numbers['k_en_n_m'] / 1e3:g} kN/m) is a "
+        f"vibration absorber for the body. Uncoupled it bounces at {a['f_engine_hz']:.2f} Hz; near there an undamped "
+        f"absorber holds its host still ({where}: the body's z_b'' is {a['body_lo']:.0f} m/s^2 per m of one track's "
+        f"profile at c_semi = {a['c_lo']:g}, the engine's {a['engine_lo']:.0f}). Mount damping couples the engine to "
+        f"the body and {'fills' if change > 0 else 'deepens'} the notch: at c_semi = {a['c_hi']:g} N s/m the body "
+        f"sees {a['body_hi']:.0f} ({change:+.0f} %) and the engine {a['engine_hi']:.0f}. Wk passes "
+        f"{a['wk_relative']:.2f} of its peak gain there. Above the engine modes, around wheel hop, the same damping "
+        "takes energy out of the coupled resonances, which is where it helps. Which of the two wins depends on "
+        "how much road input reaches each band, and that depends on the speed: on each track the rear wheel "
+        "repeats the front's input after (a + b) / v, so the bounce input is weakest where the two are in "
+        "antiphase (the wheelbase nulls listed with the study)."
+    ]
 
 
 def _study_text(numbers: Mapping[str, Any], paper_basis: float) -> list[str]:
@@ -641,195 +780,395 @@ def _study_text(numbers: Mapping[str, Any], paper_basis: float) -> list[str]:
     worse_than_passive = [e["condition"] for e in study if verdict(_estimate(e["t2_vs_passive"][0])) == "higher"]
     better_than_passive = [e["condition"] for e in study if verdict(_estimate(e["t2_vs_passive"][0])) == "lower"]
     best = max(study, key=lambda e: e["t2_vs_t1"][0]["mean"])
-    reach = [e["condition"] for e in study if abs(e["t2_vs_t1"][0]["mean"] - paper_basis) <= e["t2_vs_t1"][0]["half_width"]]
+    reach = [
+        e["condition"] for e in study if abs(e["t2_vs_t1"][0]["mean"] - paper_basis) <= e["t2_vs_t1"][0]["half_width"]
+    ]
     beyond = max(study, key=lambda e: abs(e["t2_vs_constant"][0]["mean"]))
-    timing = [e["condition"] for e in study
-              if max(abs(e[k][0]["mean"]) for k in ("t1_vs_constant", "t2_vs_constant")) > MEAN_DAMPING_TOLERANCE]
+    timing = [
+        e["condition"]
+        for e in study
+        if max(abs(e[k][0]["mean"]) for k in ("t1_vs_constant", "t2_vs_constant")) > MEAN_DAMPING_TOLERANCE
+    ]
     # the spectral constant-damping effect predicts the sign of the fuzzy laws' effect against passive
     agree = sum((e["damping_effect_spectral"] > 0) == (e["t1_vs_passive"][0]["mean"] < 0) for e in study)
     pitch_roll = max(abs(e["t2_vs_t1"][k]["mean"]) for e in study for k in (1, 2))
-    nulls = "; ".join(f"{e['condition']}: {', '.join(f'{f:.1f}' for f in e['wheelbase_nulls_hz'])} Hz"
-                      for e in study if e["condition"] in ("default",) or "km/h" in e["condition"])
-    return [f"- On a_wb Table 2 is lower than Table 1 in {verdicts.count('lower')} of {len(verdicts)} conditions, higher in "
-            f"{verdicts.count('higher')}, open in {verdicts.count('open')}. The largest decrease is "
-            f"{best['t2_vs_t1'][0]['mean']:.2f} % ({best['condition']}); the paper's {paper_basis:.2f} % (Table 1 basis; "
-            f"{PAPER_DECREASE[0]:.2f} % as printed) lies within the interval of {len(reach)} condition(s)"
-            f"{': ' + ', '.join(reach) if reach else ''}. On pitch and roll the two tables differ by at most "
-            f"{pitch_roll:.2f} % (mean over seeds).",
-            f"- Against passive mounts Table 2 is worse in {len(worse_than_passive)} condition(s)"
-            f"{' (' + ', '.join(worse_than_passive) + ')' if worse_than_passive else ''} and better in "
-            f"{len(better_than_passive)}{' (' + ', '.join(better_than_passive) + ')' if better_than_passive else ''}. "
-            f"The sign of the spectral constant-damping effect matches the sign of Table 1's effect against passive in "
-            f"{agree} of {len(study)} conditions"
-            + (": whether semi-active damping helps at all is decided by the linear model's band balance, before any "
-               "rule table." if agree == len(study) else "; where it does not, the rules' timing outweighs the mean damping.")
-            + f" Wheelbase nulls of the bounce input: {nulls}. The road's temporal PSD Gd(f / v) / v = Gd(n0) n0^w "
-            "v^(w-1) f^-w (eq. 12) has the same shape in f at every speed, only its level changes: within the road band "
-            "the wheelbase delay is what reshapes the input with speed.",
-            f"- Both fuzzy laws stay within {MEAN_DAMPING_TOLERANCE:g} % of the constant damping at their own mean c_semi "
-            f"in {len(study) - len(timing)} of {len(study)} conditions: there Table 2 vs Table 1 is the difference of their "
-            "mean dampings (compare 'Table 2 vs Table 1' with 'spectral T2 vs T1'). "
-            + (f"Where not ({', '.join(timing)}; largest {beyond['t2_vs_constant'][0]['mean']:+.2f} % for Table 2 at "
-               f"{beyond['condition']}), the rules' timing matters." if timing else "")]
+    nulls = "; ".join(
+        f"{e['condition']}: {', '.join(f'{f:.1f}' for f in e['wheelbase_nulls_hz'])} Hz"
+        for e in study
+        if e["condition"] in ("default",) or "km/h" in e["condition"]
+    )
+    return [
+        f"- On a_wb Table 2 is lower than Table 1 in {verdicts.count('lower')} of {len(verdicts)} conditions, "
+        f"higher in "
+        f"{verdicts.count('higher')}, open in {verdicts.count('open')}. The largest decrease is "
+        f"{best['t2_vs_t1'][0]['mean']:.2f} % ({best['condition']}); the paper's {paper_basis:.2f} % (Table 1 basis; "
+        f"{PAPER_DECREASE[0]:.2f} % as printed) lies within the interval of {len(reach)} condition(s)"
+        f"{': ' + ', '.join(reach) if reach else ''}. On pitch and roll the two tables differ by at most "
+        f"{pitch_roll:.2f} % (mean over seeds).",
+        f"- Against passive mounts Table 2 is worse in {len(worse_than_passive)} condition(s)"
+        f"{' (' + ', '.join(worse_than_passive) + ')' if worse_than_passive else ''} and better in "
+        f"{len(better_than_passive)}{' (' + ', '.join(better_than_passive) + ')' if better_than_passive else ''}. "
+        f"The sign of the spectral constant-damping effect matches the sign of Table 1's effect against passive in "
+        f"{agree} of {len(study)} conditions"
+        + (
+            ": whether semi-active damping helps at all is decided by the linear model's band balance, before any "
+            "rule table."
+            if agree == len(study)
+            else "; where it does not, the rules' timing outweighs the mean damping."
+        )
+        + f" Wheelbase nulls of the bounce input: {nulls}. The road's temporal PSD Gd(f / v) / v = Gd(n0) n0^w "
+        "v^(w-1) f^-w (eq. 12) has the same shape in f at every speed, only its level changes: within the road band "
+        "the wheelbase delay is what reshapes the input with speed.",
+        f"- Both fuzzy laws stay within {MEAN_DAMPING_TOLERANCE:g} % of the constant damping at their own mean c_semi "
+        f"in {len(study) - len(timing)} of {len(study)} conditions: there Table 2 vs Table 1 is the difference "
+        f"of their "
+        "mean dampings (compare 'Table 2 vs Table 1' with 'spectral T2 vs T1'). "
+        + (
+            f"Where not ({', '.join(timing)}; largest {beyond['t2_vs_constant'][0]['mean']:+.2f} % for Table 2 at "
+            f"{beyond['condition']}), the rules' timing matters."
+            if timing
+            else ""
+        ),
+    ]
 
 
 def _estimate(e: Mapping[str, float]) -> Estimate:
-    return Estimate(e["mean"], e["half_width"], e["n"])
+    return Estimate(e["mean"], e["half_width"], int(e["n"]))
 
 
 def markdown(numbers: Mapping[str, Any], config: ReportConfig, figure_names: Sequence[str]) -> str:
     """FINDINGS.md from the computed numbers."""
-    s, t3, bands, a = numbers["scenario"], numbers["table3"], numbers["bands"], numbers["absorber"]
+    s, t3, bands = numbers["scenario"], numbers["table3"], numbers["bands"]
     paper = t3["paper"]
-    lines = ["# Findings: fuzzy-controlled semi-active engine mounts and ride comfort", "",
-             f"Generated by `shems-report{' --quick' if numbers['quick'] else ''}` in {numbers['wall_time_s']:.0f} s; "
-             "every number below is computed by that command (the paper's values are quoted from "
-             f"{PAPER_CITATION}). Machine-readable: `findings.json`, study rows: `study.csv`.", "",
-             "## Main finding", "", numbers["main_finding"], "",
-             "## What we did", "",
-             f"- Model: the paper's 10-DOF vehicle (eqs. 1-11) with **our assumed vehicle data** "
-             "(`shems_plant/defaults.yaml`: the paper's parameter source is not public), ISO 8608 class "
-             f"{s['road_class']} road at {s['speed_kmh']:g} km/h (eq. 12), engine excitation at {s['rpm']:g} rpm "
-             f"(eqs. 13-15, second order at {numbers['engine_line_hz']:.1f} Hz), mount damping c_semi in "
-             f"[{s['c_min']:g}, {s['c_max']:g}] N s/m.",
-             f"- Default runs: passive, Table 1 (fuzzy3), Table 2 (fuzzy9), {config.duration:g} s, seed "
-             f"{s['seed']}, batch simulator, evaluated from their MCAP logs (`logs/`) as `shems-rms` does "
-             "(ISO 2631-1 Wk on z_b'', We on pitch and roll, eq. 16).",
-             "- Spectral prediction: for a constant c_semi the model is linear, so its frequency responses times "
-             "the ISO 8608 PSD and the ISO 2631-1 weightings give the expected weighted r.m.s. without a time "
-             "simulation (`shems-frf --predict`).",
-             f"- Study: {len(config.conditions)} conditions (one factor varied at a time around the default), "
-             f"{len(config.seeds)} road seeds, {config.study_duration:g} s per case, laws passive, fuzzy3, fuzzy9 and "
-             "the constant law at each fuzzy run's own mean c_semi on the same road; decreases paired by seed, "
-             f"mean ± half-width of the {CONFIDENCE} Student-t interval over the seeds."
-             + (" (Shorter than the 10 s default runs to keep the report to a few minutes on two cores.)"
-                if config.study_duration < config.duration else ""), "",
-             "## Table 3, default scenario", "",
-             "Decrease (%) = (Table 1 - Table 2) / Table 1 x 100; against passive (passive - law) / passive x 100; "
-             "positive = lower = better.", ""]
-    head = ["Change control law", "a_wb (m/s^2)", "a_wphi (rad/s^2)", "a_wtheta (rad/s^2)",
-            "paper a_wb", "paper a_wphi", "paper a_wtheta"]
-    lines += _table(head, [
-        [LAW_LABELS["fuzzy3"], *(_f(v, 4) for v in t3["fuzzy3"]), *(_f(v, 4) for v in paper["table1"])],
-        [LAW_LABELS["fuzzy9"], *(_f(v, 4) for v in t3["fuzzy9"]), *(_f(v, 4) for v in paper["table2"])],
-        ["Decrease (%)", *(_f(v, 2) for v in t3["decrease_t2_vs_t1"]), *(_f(v, 2) for v in paper["decrease"])],
-        [LAW_LABELS["passive"], *(_f(v, 4) for v in t3["passive"]), "-", "-", "-"],
-        ["Decrease vs passive, Table 1 (%)", *(_f(v, 2) for v in t3["decrease_t1_vs_passive"]), "-", "-", "-"],
-        ["Decrease vs passive, Table 2 (%)", *(_f(v, 2) for v in t3["decrease_t2_vs_passive"]), "-", "-", "-"],
-    ])
-    lines += ["", "The paper's printed decreases are (Table 1 - Table 2) / Table 2 of its own values "
-              f"({', '.join(_f(v, 2) for v in paper['decrease_over_table2'])} %); on the Table 1 basis it defines "
-              f"they are {', '.join(_f(v, 2) for v in paper['decrease_over_table1'])} %. Our a_wphi is far below "
-              "the paper's while a_wb and a_wtheta are of its order: the pitch inertia and wheelbase are our "
-              "assumptions, so absolute values are not comparable, only the signs and sizes of the decreases.", "",
-              "![decreases against the paper](decrease_vs_paper.png)", "",
-              "## Spectral prediction per constant damping", "",
-              "Expected weighted r.m.s. over the ISO 8608 road (continuous spectrum) plus the engine line; "
-              "change of a_wb against c_min; the engine line's share of a_wb's mean square.", ""]
-    lines += _table(["c_semi (N s/m)", "a_wb (m/s^2)", "a_wphi (rad/s^2)", "a_wtheta (rad/s^2)", "a_v (m/s^2)",
-                     "a_wb change (%)", "engine line share of a_wb^2 (%)"],
-                    [[f"{r['c_semi']:g}", *(_f(r[n], 4) for n in NAMES), _f(r["a_v"], 4),
-                      _f(r["a_wb_change_percent"], 2), _f(r["engine_share_percent"], 3)] for r in numbers["spectral"]])
-    lines += ["", "Does a fuzzy law act like a constant damping at its mean c_semi? The constant law at the fuzzy "
-              "run's mean c_semi, on the same road (seed), and the spectral expectation at that damping:", ""]
+    lines = [
+        "# Findings: fuzzy-controlled semi-active engine mounts and ride comfort",
+        "",
+        f"Generated by `shems-report{' --quick' if numbers['quick'] else ''}` in {numbers['wall_time_s']:.0f} s; "
+        "every number below is computed by that command (the paper's values are quoted from "
+        f"{PAPER_CITATION}). Machine-readable: `findings.json`, study rows: `study.csv`.",
+        "",
+        "## Main finding",
+        "",
+        numbers["main_finding"],
+        "",
+        "## What we did",
+        "",
+        f"- Model: the paper's 10-DOF vehicle (eqs. 1-11) with **our assumed vehicle data** "
+        "(`shems_plant/defaults.yaml`: the paper's parameter source is not public), ISO 8608 class "
+        f"{s['road_class']} road at {s['speed_kmh']:g} km/h (eq. 12), engine excitation at {s['rpm']:g} rpm "
+        f"(eqs. 13-15, second order at {numbers['engine_line_hz']:.1f} Hz), mount damping c_semi in "
+        f"[{s['c_min']:g}, {s['c_max']:g}] N s/m.",
+        f"- Default runs: passive, Table 1 (fuzzy3), Table 2 (fuzzy9), {config.duration:g} s, seed "
+        f"{s['seed']}, batch simulator, evaluated from their MCAP logs (`logs/`) as `shems-rms` does "
+        "(ISO 2631-1 Wk on z_b'', We on pitch and roll, eq. 16).",
+        "- Spectral prediction: for a constant c_semi the model is linear, so its frequency responses times "
+        "the ISO 8608 PSD and the ISO 2631-1 weightings give the expected weighted r.m.s. without a time "
+        "simulation (`shems-frf --predict`).",
+        f"- Study: {len(config.conditions)} conditions (one factor varied at a time around the default), "
+        f"{len(config.seeds)} road seeds, {config.study_duration:g} s per case, laws passive, fuzzy3, fuzzy9 and "
+        "the constant law at each fuzzy run's own mean c_semi on the same road; decreases paired by seed, "
+        f"mean ± half-width of the {CONFIDENCE} Student-t interval over the seeds."
+        + (
+            " (Shorter than the 10 s default runs to keep the report to a few minutes on two cores.)"
+            if config.study_duration < config.duration
+            else ""
+        ),
+        "",
+        "## Table 3, default scenario",
+        "",
+        "Decrease (%) = (Table 1 - Table 2) / Table 1 x 100; against passive (passive - law) / passive x 100; "
+        "positive = lower = better.",
+        "",
+    ]
+    head = [
+        "Change control law",
+        "a_wb (m/s^2)",
+        "a_wphi (rad/s^2)",
+        "a_wtheta (rad/s^2)",
+        "paper a_wb",
+        "paper a_wphi",
+        "paper a_wtheta",
+    ]
+    lines += _table(
+        head,
+        [
+            [LAW_LABELS["fuzzy3"], *(_f(v, 4) for v in t3["fuzzy3"]), *(_f(v, 4) for v in paper["table1"])],
+            [LAW_LABELS["fuzzy9"], *(_f(v, 4) for v in t3["fuzzy9"]), *(_f(v, 4) for v in paper["table2"])],
+            ["Decrease (%)", *(_f(v, 2) for v in t3["decrease_t2_vs_t1"]), *(_f(v, 2) for v in paper["decrease"])],
+            [LAW_LABELS["passive"], *(_f(v, 4) for v in t3["passive"]), "-", "-", "-"],
+            ["Decrease vs passive, Table 1 (%)", *(_f(v, 2) for v in t3["decrease_t1_vs_passive"]), "-", "-", "-"],
+            ["Decrease vs passive, Table 2 (%)", *(_f(v, 2) for v in t3["decrease_t2_vs_passive"]), "-", "-", "-"],
+        ],
+    )
+    lines += [
+        "",
+        "The paper's printed decreases are (Table 1 - Table 2) / Table 2 of its own values "
+        f"({', '.join(_f(v, 2) for v in paper['decrease_over_table2'])} %); on the Table 1 basis it defines "
+        f"they are {', '.join(_f(v, 2) for v in paper['decrease_over_table1'])} %. Our a_wphi is far below "
+        "the paper's while a_wb and a_wtheta are of its order: the pitch inertia and wheelbase are our "
+        "assumptions, so absolute values are not comparable, only the signs and sizes of the decreases.",
+        "",
+        "![decreases against the paper](decrease_vs_paper.png)",
+        "",
+        "## Spectral prediction per constant damping",
+        "",
+        "Expected weighted r.m.s. over the ISO 8608 road (continuous spectrum) plus the engine line; "
+        "change of a_wb against c_min; the engine line's share of a_wb's mean square.",
+        "",
+    ]
+    lines += _table(
+        [
+            "c_semi (N s/m)",
+            "a_wb (m/s^2)",
+            "a_wphi (rad/s^2)",
+            "a_wtheta (rad/s^2)",
+            "a_v (m/s^2)",
+            "a_wb change (%)",
+            "engine line share of a_wb^2 (%)",
+        ],
+        [
+            [
+                f"{r['c_semi']:g}",
+                *(_f(r[n], 4) for n in NAMES),
+                _f(r["a_v"], 4),
+                _f(r["a_wb_change_percent"], 2),
+                _f(r["engine_share_percent"], 3),
+            ]
+            for r in numbers["spectral"]
+        ],
+    )
+    lines += [
+        "",
+        "Does a fuzzy law act like a constant damping at its mean c_semi? The constant law at the fuzzy "
+        "run's mean c_semi, on the same road (seed), and the spectral expectation at that damping:",
+        "",
+    ]
     rows = []
     for c in numbers["mean_damping"]:
         for k, n in enumerate(NAMES):
-            rows.append([c["law"] if k == 0 else "", _f(c["c_semi_mean"], 1) if k == 0 else "", n, _f(c["fuzzy"][k], 4),
-                         _f(c["constant"][k], 4), _f(c["difference_percent"][k], 2), _f(c["spectral"][k], 4)])
-    lines += _table(["law", "mean c_semi (N s/m)", "figure", "fuzzy run", "constant at its mean", "fuzzy - constant (%)",
-                     "spectral at that c_semi"], rows)
+            rows.append(
+                [
+                    c["law"] if k == 0 else "",
+                    _f(c["c_semi_mean"], 1) if k == 0 else "",
+                    n,
+                    _f(c["fuzzy"][k], 4),
+                    _f(c["constant"][k], 4),
+                    _f(c["difference_percent"][k], 2),
+                    _f(c["spectral"][k], 4),
+                ]
+            )
+    lines += _table(
+        [
+            "law",
+            "mean c_semi (N s/m)",
+            "figure",
+            "fuzzy run",
+            "constant at its mean",
+            "fuzzy - constant (%)",
+            "spectral at that c_semi",
+        ],
+        rows,
+    )
     d_fuzzy = numbers["table3"]["decrease_t2_vs_t1"][0]
     c3, c9 = numbers["mean_damping"]
     d_const = decrease_percent(c3["constant"][0], c9["constant"][0])
-    lines += ["", f"Table 2 vs Table 1 on a_wb: {d_fuzzy:.2f} % between the fuzzy runs, {d_const:.2f} % between the "
-              "constant runs at their mean dampings.", "",
-              "![weighted r.m.s. against damping](damping_sweep.png)", "",
-              "## Where in frequency mount damping helps or hurts", "",
-              f"1/3-octave bands of a_wb (spectral prediction): share of a_wb's mean square at c_semi = {bands['c_semi'][0]:g} "
-              "and the change at each higher damping, in % of that total (positive = the damping adds to a_wb there); "
-              f"bands below {BAND_LISTED:g} % in both are summed in the last line. Undamped modes in each band.", ""]
-    head = ["band (Hz)", f"share at {bands['c_semi'][0]:g} (%)", *(f"change at {c:g} (%)" for c in bands["c_semi"][1:]), "modes"]
-    rows = [[f"{nominal(r['centre_hz']):g}", _f(r["share_percent"][0], 2), *(_f(v, 2) for v in r["change_percent"][1:]),
-             ", ".join(r["modes"])] for r in bands["bands"]]
-    rows.append(["other bands", _f(bands["rest_share_percent"], 2), *([""] * (len(bands["c_semi"]) - 2)),
-                 _f(bands["rest_change_percent"], 2), ""])
+    lines += [
+        "",
+        f"Table 2 vs Table 1 on a_wb: {d_fuzzy:.2f} % between the fuzzy runs, {d_const:.2f} % between the "
+        "constant runs at their mean dampings.",
+        "",
+        "![weighted r.m.s. against damping](damping_sweep.png)",
+        "",
+        "## Where in frequency mount damping helps or hurts",
+        "",
+        f"1/3-octave bands of a_wb (spectral prediction): share of a_wb's mean square at c_semi = "
+        f"{bands['c_semi'][0]:g} "
+        "and the change at each higher damping, in % of that total (positive = the damping adds to a_wb there); "
+        f"bands below {BAND_LISTED:g} % in both are summed in the last line. Undamped modes in each band.",
+        "",
+    ]
+    head = [
+        "band (Hz)",
+        f"share at {bands['c_semi'][0]:g} (%)",
+        *(f"change at {c:g} (%)" for c in bands["c_semi"][1:]),
+        "modes",
+    ]
+    rows = [
+        [
+            f"{nominal(r['centre_hz']):g}",
+            _f(r["share_percent"][0], 2),
+            *(_f(v, 2) for v in r["change_percent"][1:]),
+            ", ".join(r["modes"]),
+        ]
+        for r in bands["bands"]
+    ]
+    rows.append(
+        [
+            "other bands",
+            _f(bands["rest_share_percent"], 2),
+            *([""] * (len(bands["c_semi"]) - 2)),
+            _f(bands["rest_change_percent"], 2),
+            "",
+        ]
+    )
     lines += _table(head, rows)
-    lines += ["", f"- From c_semi = {bands['c_semi'][0]:g} to {bands['c_semi'][-1]:g} N s/m the damping adds "
-              f"{bands['hurt_change_percent']:.2f} % of a_wb's mean square, mainly in the bands {_hz(bands['hurt_bands_hz'])} "
-              f"(most at {nominal(bands['largest_hurt_hz']):g} Hz) and removes {-bands['help_change_percent']:.2f} % in "
-              f"mainly {_hz(bands['help_bands_hz'])} (bands changing by >= {BAND_LISTED:g} %; most at {nominal(bands['largest_help_hz']):g} Hz).",
-              f"- The engine bounce/pitch/roll modes ({bands['engine_mode_hz'][0]:.2f}-{bands['engine_mode_hz'][1]:.2f} Hz) "
-              f"lie in the {_hz(bands['engine_bands_hz'])} band(s): {bands['engine_bands_share_percent']:.1f} % of a_wb's "
-              f"mean square (with the band below, {nominal(bands['below_engine_band_hz']):g} Hz: "
-              f"{bands['engine_bands_share_percent'] + bands['below_engine_band_share_percent']:.1f} %), change at the "
-              f"highest damping {bands['engine_bands_change_percent'] + bands['below_engine_band_change_percent']:+.2f} %.",
-              f"- Wheel hop ({bands['wheel_hop_hz'][0]:.2f}-{bands['wheel_hop_hz'][1]:.2f} Hz) lies in the "
-              f"{_hz(bands['wheel_bands_hz'])} band(s): {bands['wheel_bands_share_percent']:.1f} %, change "
-              f"{bands['wheel_bands_change_percent']:+.2f} %.",
-              f"- The engine line ({numbers['engine_line_hz']:.1f} Hz) carries "
-              f"{numbers['spectral'][0]['engine_share_percent']:.3f} % of a_wb's mean square at c_semi = "
-              f"{numbers['spectral'][0]['c_semi']:g}: at {s['rpm']:g} rpm the ride figures are a road response.", "",
-              *_why(numbers), "",
-              "![band contributions](band_change.png)", "",
-              "![cumulative weighted r.m.s.](cumulative_rms.png)", "",
-              "## Law diagnostics, default runs", ""]
+    lines += [
+        "",
+        f"- From c_semi = {bands['c_semi'][0]:g} to {bands['c_semi'][-1]:g} N s/m the damping adds "
+        f"{bands['hurt_change_percent']:.2f} % of a_wb's mean square, mainly in the bands "
+        f"{_hz(bands['hurt_bands_hz'])} "
+        f"(most at {nominal(bands['largest_hurt_hz']):g} Hz) and removes {-bands['help_change_percent']:.2f} % in "
+        f"mainly {_hz(bands['help_bands_hz'])} (bands changing by >= {BAND_LISTED:g} %; most at "
+        f"{nominal(bands['largest_help_hz']):g} Hz).",
+        f"- The engine bounce/pitch/roll modes ({bands['engine_mode_hz'][0]:.2f}-{bands['engine_mode_hz'][1]:.2f} Hz) "
+        f"lie in the {_hz(bands['engine_bands_hz'])} band(s): {bands['engine_bands_share_percent']:.1f} % of a_wb's "
+        f"mean square (with the band below, {nominal(bands['below_engine_band_hz']):g} Hz: "
+        f"{bands['engine_bands_share_percent'] + bands['below_engine_band_share_percent']:.1f} %), change at the "
+        f"highest damping {bands['engine_bands_change_percent'] + bands['below_engine_band_change_percent']:+.2f} %.",
+        f"- Wheel hop ({bands['wheel_hop_hz'][0]:.2f}-{bands['wheel_hop_hz'][1]:.2f} Hz) lies in the "
+        f"{_hz(bands['wheel_bands_hz'])} band(s): {bands['wheel_bands_share_percent']:.1f} %, change "
+        f"{bands['wheel_bands_change_percent']:+.2f} %.",
+        f"- The engine line ({numbers['engine_line_hz']:.1f} Hz) carries "
+        f"{numbers['spectral'][0]['engine_share_percent']:.3f} % of a_wb's mean square at c_semi = "
+        f"{numbers['spectral'][0]['c_semi']:g}: at {s['rpm']:g} rpm the ride figures are a road response.",
+        "",
+        *_why(numbers),
+        "",
+        "![band contributions](band_change.png)",
+        "",
+        "![cumulative weighted r.m.s.](cumulative_rms.png)",
+        "",
+        "## Law diagnostics, default runs",
+        "",
+    ]
     diag = numbers["diagnostics"]
-    lines += _table(["law", "mean c_semi (N s/m)", "time at c_min", "time at c_max", "stroke r.m.s. (mm)",
-                     "stroke peak (mm)", "force r.m.s. (N)", "rules acting", "inputs beyond the scales"],
-                    [[d["law"], _f(d["c_semi_mean"], 1), _f(d["fraction_at_c_min"], 3), _f(d["fraction_at_c_max"], 3),
-                      _f(1e3 * d["stroke_rms"], 4), _f(1e3 * d["stroke_peak"], 4), _f(d.get("force_rms", float("nan")), 1),
-                      f"{d['rules_acting']} of {d['rules_total']}" if "rules_acting" in d else "-",
-                      _f(d["fraction_beyond_either"], 3) if "fraction_beyond_either" in d else "-"] for d in diag])
+    lines += _table(
+        [
+            "law",
+            "mean c_semi (N s/m)",
+            "time at c_min",
+            "time at c_max",
+            "stroke r.m.s. (mm)",
+            "stroke peak (mm)",
+            "force r.m.s. (N)",
+            "rules acting",
+            "inputs beyond the scales",
+        ],
+        [
+            [
+                d["law"],
+                _f(d["c_semi_mean"], 1),
+                _f(d["fraction_at_c_min"], 3),
+                _f(d["fraction_at_c_max"], 3),
+                _f(1e3 * d["stroke_rms"], 4),
+                _f(1e3 * d["stroke_peak"], 4),
+                _f(d.get("force_rms", float("nan")), 1),
+                f"{d['rules_acting']} of {d['rules_total']}" if "rules_acting" in d else "-",
+                _f(d["fraction_beyond_either"], 3) if "fraction_beyond_either" in d else "-",
+            ]
+            for d in diag
+        ],
+    )
     for d in diag:
         if "top_rules" in d:
-            lines += ["", f"{d['law']}: rules with the largest share of the firing strength: "
-                      + "; ".join(f"{r['rule']} ({100 * r['share']:.1f} %)" for r in d["top_rules"]) + "."]
-    lines += ["", "Averages over the four mounts (time fractions at a limit within 0.1 % of the range; "
-              "the fuzzy output sets never reach the limits exactly). Figures per law: "
-              + ", ".join(f"`{n}`" for n in figure_names if n.startswith("diagnostics_")) + "; "
-              "time histories, bars and weighted PSDs: `time_histories.png`, `rms_bars.png`, `weighted_psd.png`.", "",
-              "## Where the paper's claim holds: the study", "",
-              f"Decrease (%), mean ± {CONFIDENCE} interval over {len(config.seeds)} seeds (positive = lower = better). "
-              "'Table 2 is' says whether Table 2's a_wb is lower or higher than Table 1's with that confidence, 'open' "
-              "when the interval spans zero. 'vs constant': each fuzzy law against the constant law at its own mean "
-              "c_semi on the same road. 'spectral T2 vs T1': the decrease the spectral prediction expects from the two "
-              "mean dampings alone, 'spectral T1 vs passive' likewise for Table 1 against c_min; 'spectral damping effect': the expected a_wb change from c_min to c_max with a "
-              "constant damping (> 0: damping hurts).", ""]
-    lines += _table(["condition", "mean c_semi fuzzy3 / fuzzy9 (N s/m)", "Table 2 vs Table 1", "Table 2 is",
-                     "spectral T2 vs T1", "Table 1 vs passive", "spectral T1 vs passive", "Table 2 vs passive", "Table 1 vs constant",
-                     "Table 2 vs constant", "spectral damping effect (%)"],
-                    [[e["condition"], f"{e['c_semi_mean']['fuzzy3']['mean']:.0f} / {e['c_semi_mean']['fuzzy9']['mean']:.0f}",
-                      _ci(e["t2_vs_t1"][0]), e["t2_vs_t1_verdict"][0], _f(e["t2_vs_t1_spectral"][0], 2),
-                      _ci(e["t1_vs_passive"][0]), _f(e["t1_vs_passive_spectral"], 2), _ci(e["t2_vs_passive"][0]),
-                      _ci(e["t1_vs_constant"][0]),
-                      _ci(e["t2_vs_constant"][0]), _f(e["damping_effect_spectral"], 2)] for e in numbers["study"]])
+            lines += [
+                "",
+                f"{d['law']}: rules with the largest share of the firing strength: "
+                + "; ".join(f"{r['rule']} ({100 * r['share']:.1f} %)" for r in d["top_rules"])
+                + ".",
+            ]
+    lines += [
+        "",
+        "Averages over the four mounts (time fractions at a limit within 0.1 % of the range; "
+        "the fuzzy output sets never reach the limits exactly). Figures per law: "
+        + ", ".join(f"`{n}`" for n in figure_names if n.startswith("diagnostics_"))
+        + "; "
+        "time histories, bars and weighted PSDs: `time_histories.png`, `rms_bars.png`, `weighted_psd.png`.",
+        "",
+        "## Where the paper's claim holds: the study",
+        "",
+        f"Decrease (%), mean ± {CONFIDENCE} interval over {len(config.seeds)} seeds (positive = lower = better). "
+        "'Table 2 is' says whether Table 2's a_wb is lower or higher than Table 1's with that confidence, 'open' "
+        "when the interval spans zero. 'vs constant': each fuzzy law against the constant law at its own mean "
+        "c_semi on the same road. 'spectral T2 vs T1': the decrease the spectral prediction expects from the two "
+        "mean dampings alone, 'spectral T1 vs passive' likewise for Table 1 against c_min; 'spectral damping "
+        "effect': the expected a_wb change from c_min to c_max with a "
+        "constant damping (> 0: damping hurts).",
+        "",
+    ]
+    lines += _table(
+        [
+            "condition",
+            "mean c_semi fuzzy3 / fuzzy9 (N s/m)",
+            "Table 2 vs Table 1",
+            "Table 2 is",
+            "spectral T2 vs T1",
+            "Table 1 vs passive",
+            "spectral T1 vs passive",
+            "Table 2 vs passive",
+            "Table 1 vs constant",
+            "Table 2 vs constant",
+            "spectral damping effect (%)",
+        ],
+        [
+            [
+                e["condition"],
+                f"{e['c_semi_mean']['fuzzy3']['mean']:.0f} / {e['c_semi_mean']['fuzzy9']['mean']:.0f}",
+                _ci(e["t2_vs_t1"][0]),
+                e["t2_vs_t1_verdict"][0],
+                _f(e["t2_vs_t1_spectral"][0], 2),
+                _ci(e["t1_vs_passive"][0]),
+                _f(e["t1_vs_passive_spectral"], 2),
+                _ci(e["t2_vs_passive"][0]),
+                _ci(e["t1_vs_constant"][0]),
+                _ci(e["t2_vs_constant"][0]),
+                _f(e["damping_effect_spectral"], 2),
+            ]
+            for e in numbers["study"]
+        ],
+    )
     lines += ["", "Table 2 vs Table 1 on the pitch and roll figures:", ""]
-    lines += _table(["condition", "a_wphi decrease (%)", "Table 2 is", "a_wtheta decrease (%)", "Table 2 is"],
-                    [[e["condition"], _ci(e["t2_vs_t1"][1]), e["t2_vs_t1_verdict"][1], _ci(e["t2_vs_t1"][2]),
-                      e["t2_vs_t1_verdict"][2]] for e in numbers["study"]])
+    lines += _table(
+        ["condition", "a_wphi decrease (%)", "Table 2 is", "a_wtheta decrease (%)", "Table 2 is"],
+        [
+            [
+                e["condition"],
+                _ci(e["t2_vs_t1"][1]),
+                e["t2_vs_t1_verdict"][1],
+                _ci(e["t2_vs_t1"][2]),
+                e["t2_vs_t1_verdict"][2],
+            ]
+            for e in numbers["study"]
+        ],
+    )
     lines += ["", *_study_text(numbers, paper["decrease_over_table1"][0]), ""]
     lines += [
-              "![study decreases](study_decrease.png)", "",
-              "## Limits", "",
-              "- The vehicle and mount data are our assumptions (`shems_plant/defaults.yaml`), not the paper's "
-              "(its ref. [12] is not public). The mechanism above depends on where the engine modes sit relative to "
-              "the road's energy and the wheel hop: another engine mass, mount stiffness or tyre moves the bands.",
-              "- The fuzzy input scales (z_scale, v_scale) are ours (3 x the passive r.m.s.); the paper gives none. "
-              "The study's 'fuzzy scales' lines show how much they matter.",
-              f"- Single runs are {config.duration:g} s on one road seed: a single run's a_wb differs from the expectation "
-              "by a few % (compare the runs with the spectral line in the sweep figure); the decreases between laws on "
-              "the same road are much more precise than that, since the road is shared.",
-              "- The spectral prediction holds for constant damping only; for the fuzzy laws it is used through their "
-              "mean c_semi, which the 'vs constant' columns test.", "",
-              "## What to try next", "",
-              "- `shems-frf --predict --c-semi 0,500,1000,2000 --params my_car.yaml`: with your vehicle data, whether "
-              "damping hurts or helps depends on the band table above; a band where it helps is where a law should damp.",
-              "- A law that damps only when the mount's motion is in the wheel-hop band (or the skyhook law, "
-              "`shems-sim --law skyhook`) instead of the rule tables, and `shems-study tune` to search the scales.",
-              "- `shems-study run` with a full grid (road class x speed x rpm) and more seeds where this one-at-a-time "
-              "study leaves a verdict open.", "",
-              "Figures: " + ", ".join(f"`{n}`" for n in figure_names) + "."]
+        "![study decreases](study_decrease.png)",
+        "",
+        "## Limits",
+        "",
+        "- The vehicle and mount data are our assumptions (`shems_plant/defaults.yaml`), not the paper's "
+        "(its ref. [12] is not public). The mechanism above depends on where the engine modes sit relative to "
+        "the road's energy and the wheel hop: another engine mass, mount stiffness or tyre moves the bands.",
+        "- The fuzzy input scales (z_scale, v_scale) are ours (3 x the passive r.m.s.); the paper gives none. "
+        "The study's 'fuzzy scales' lines show how much they matter.",
+        f"- Single runs are {config.duration:g} s on one road seed: a single run's a_wb differs from the expectation "
+        "by a few % (compare the runs with the spectral line in the sweep figure); the decreases between laws on "
+        "the same road are much more precise than that, since the road is shared.",
+        "- The spectral prediction holds for constant damping only; for the fuzzy laws it is used through their "
+        "mean c_semi, which the 'vs constant' columns test.",
+        "",
+        "## What to try next",
+        "",
+        "- `shems-frf --predict --c-semi 0,500,1000,2000 --params my_car.yaml`: with your vehicle data, whether "
+        "damping hurts or helps depends on the band table above; a band where it helps is where a law should damp.",
+        "- A law that damps only when the mount's motion is in the wheel-hop band (or the skyhook law, "
+        "`shems-sim --law skyhook`) instead of the rule tables, and `shems-study tune` to search the scales.",
+        "- `shems-study run` with a full grid (road class x speed x rpm) and more seeds where this one-at-a-time "
+        "study leaves a verdict open.",
+        "",
+        "Figures: " + ", ".join(f"`{n}`" for n in figure_names) + ".",
+    ]
     return "\n".join(lines) + "\n"
 
 
@@ -853,19 +1192,27 @@ def _hz(values: Sequence[float]) -> str:
 # command
 
 
-def compute(params: VehicleParameters, config: ReportConfig, out: Path) -> tuple[dict[str, Any], list[RidePrediction],
-                                                                                 dict[str, Evaluation], list[dict[str, Any]]]:
+def compute(
+    params: VehicleParameters, config: ReportConfig, out: Path
+) -> tuple[dict[str, Any], list[RidePrediction], dict[str, Evaluation], list[dict[str, Any]]]:
     """Every number of the report (the JSON content without the main finding and wall time)."""
     runs = default_runs(params.replace(simulation={"duration": config.duration}), out / "logs")
     predictions = spectral(params, damping_values(params, config.dampings))
     rows = run_study(params, config)
     numbers = {
         "quick": False,
-        "scenario": {"road_class": params.road.road_class, "speed_kmh": params.road.speed_kmh,
-                     "rpm": params.excitation.rpm, "seed": params.simulation.seed, "duration_s": config.duration,
-                     "c_min": params.mounts.c_semi_min, "c_max": params.mounts.c_semi_max},
+        "scenario": {
+            "road_class": params.road.road_class,
+            "speed_kmh": params.road.speed_kmh,
+            "rpm": params.excitation.rpm,
+            "seed": params.simulation.seed,
+            "duration_s": config.duration,
+            "c_min": params.mounts.c_semi_min,
+            "c_max": params.mounts.c_semi_max,
+        },
         "engine_line_hz": predictions[0].engine_frequency,
-        "engine_mass_kg": params.engine.m_e, "k_en_n_m": params.mounts.k_en,
+        "engine_mass_kg": params.engine.m_e,
+        "k_en_n_m": params.mounts.k_en,
         "table3": table3(runs),
         "spectral": [prediction_row(p, predictions[0]) for p in predictions],
         "mean_damping": mean_damping_check(params, runs),
@@ -873,8 +1220,11 @@ def compute(params: VehicleParameters, config: ReportConfig, out: Path) -> tuple
         "absorber": absorber(params, float(predictions[0].c_semi[0]), float(predictions[-1].c_semi[0])),
         "diagnostics": diagnostics_section(runs),
         "study": study_summary(params, rows, config.conditions),
-        "study_config": {"duration_s": config.study_duration, "seeds": list(config.seeds),
-                         "conditions": [c.name for c in config.conditions]},
+        "study_config": {
+            "duration_s": config.study_duration,
+            "seeds": list(config.seeds),
+            "conditions": [c.name for c in config.conditions],
+        },
     }
     return numbers, predictions, runs, rows
 
@@ -899,8 +1249,11 @@ def write_report(out: Path, params: VehicleParameters, config: ReportConfig, qui
 
 
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="shems-report", description="Write the findings report FINDINGS.md "
-                                "(default runs, spectral prediction, bands, law diagnostics, study) with its figures.")
+    p = argparse.ArgumentParser(
+        prog="shems-report",
+        description="Write the findings report FINDINGS.md "
+        "(default runs, spectral prediction, bands, law diagnostics, study) with its figures.",
+    )
     p.add_argument("--out", default="runs/findings", help="output directory (default: runs/findings)")
     p.add_argument("--params", metavar="FILE", help="YAML overriding the shipped vehicle/scenario defaults")
     p.add_argument("--quick", action="store_true", help="short version: 1 s runs, 2 seeds, 2 study conditions")
@@ -923,8 +1276,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     numbers = write_report(out, params, config, args.quick)
     print(numbers["main_finding"])
-    print(f"shems-report: wrote {out / 'FINDINGS.md'} ({len(numbers['figures'])} figures) in "
-          f"{numbers['wall_time_s']:.0f} s", file=sys.stderr)
+    print(
+        f"shems-report: wrote {out / 'FINDINGS.md'} ({len(numbers['figures'])} figures) in "
+        f"{numbers['wall_time_s']:.0f} s",
+        file=sys.stderr,
+    )
     return 0
 
 

@@ -27,8 +27,9 @@ QUICK_TIMEOUT = 120
 
 
 def run_report(*argv: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "shems_study.findings", *argv], capture_output=True, text=True,
-                          timeout=QUICK_TIMEOUT)
+    return subprocess.run(
+        [sys.executable, "-m", "shems_study.findings", *argv], capture_output=True, text=True, timeout=QUICK_TIMEOUT
+    )
 
 
 @pytest.fixture(scope="module")
@@ -45,7 +46,7 @@ def table(markdown: str, header_start: str) -> list[list[str]]:
     lines = markdown.splitlines()
     start = next(i for i, line in enumerate(lines) if line.startswith(f"| {header_start}"))
     rows = []
-    for line in lines[start + 2:]:
+    for line in lines[start + 2 :]:
         if not line.startswith("|"):
             break
         rows.append([cell.strip() for cell in line.strip().strip("|").split("|")])
@@ -71,12 +72,20 @@ def fresh(params, tmp_path_factory):
 
 def test_table3_equals_fresh_batch_runs(report, fresh):
     rows = by_label(table(report[1], "Change control law"))
-    for label, law in (("SHEMs[11] (Table 1)", "fuzzy3"), ("Improved SHEMs (Table 2)", "fuzzy9"), ("PHEMs (passive)", "passive")):
+    for label, law in (
+        ("SHEMs[11] (Table 1)", "fuzzy3"),
+        ("Improved SHEMs (Table 2)", "fuzzy9"),
+        ("PHEMs (passive)", "passive"),
+    ):
         assert rows[label][:3] == [f"{v:.4f}" for v in fresh[law]]
     t1, t2, passive = fresh["fuzzy3"], fresh["fuzzy9"], fresh["passive"]
     assert rows["Decrease (%)"][:3] == [f"{decrease_percent(a, b):.2f}" for a, b in zip(t1, t2)]
-    assert rows["Decrease vs passive, Table 1 (%)"][:3] == [f"{decrease_percent(p, a):.2f}" for p, a in zip(passive, t1)]
-    assert rows["Decrease vs passive, Table 2 (%)"][:3] == [f"{decrease_percent(p, b):.2f}" for p, b in zip(passive, t2)]
+    assert rows["Decrease vs passive, Table 1 (%)"][:3] == [
+        f"{decrease_percent(p, a):.2f}" for p, a in zip(passive, t1)
+    ]
+    assert rows["Decrease vs passive, Table 2 (%)"][:3] == [
+        f"{decrease_percent(p, b):.2f}" for p, b in zip(passive, t2)
+    ]
 
 
 def test_spectral_rows_equal_predict_ride(report, params):
@@ -101,7 +110,7 @@ def test_band_rows_equal_band_comparison(report, params):
     for row in listed:
         band = bands[float(row[0])]
         assert row[1] == f"{band['share_percent'][0]:.2f}"
-        assert row[2:2 + len(dampings) - 1] == [f"{v:.2f}" for v in band["change_percent"][1:]]
+        assert row[2 : 2 + len(dampings) - 1] == [f"{v:.2f}" for v in band["change_percent"][1:]]
     # the listed bands and the rest add up to the whole mean square at c_min
     other = by_label(rows)["other bands"]
     assert sum(float(r[1]) for r in listed) + float(other[0]) == pytest.approx(100.0, abs=0.01 * len(rows))
@@ -135,7 +144,9 @@ def test_constant_runs_use_the_fuzzy_runs_mean_damping(report):
         rows = list(csv.DictReader(f))
     for law in ("fuzzy3", "fuzzy9"):
         fuzzy = {(r["condition"], r["seed"]): float(r["c_semi_mean_N_s_m"]) for r in rows if r["law"] == law}
-        constant = {(r["condition"], r["seed"]): float(r["c_semi_mean_N_s_m"]) for r in rows if r["law"] == f"constant@{law}"}
+        constant = {
+            (r["condition"], r["seed"]): float(r["c_semi_mean_N_s_m"]) for r in rows if r["law"] == f"constant@{law}"
+        }
         assert fuzzy and fuzzy.keys() == constant.keys()
         for key, c in fuzzy.items():
             assert constant[key] == pytest.approx(c, rel=1e-12)
@@ -143,7 +154,7 @@ def test_constant_runs_use_the_fuzzy_runs_mean_damping(report):
 
 
 def test_main_finding_follows_the_signs(report, fresh):
-    out, markdown, numbers, stdout = report
+    _, markdown, numbers, stdout = report
     sentence = numbers["main_finding"]
     assert sentence in markdown and sentence == stdout.strip()
     assert sentence.count(". ") == 1 and sentence.endswith(".")  # two sentences
@@ -181,8 +192,14 @@ def test_figures_exist_and_are_pngs(report):
         assert f"]({link})" in markdown and link in numbers["figures"]
 
 
-@pytest.mark.parametrize("argv, names", [(["--params", "/nonexistent/vehicle.yaml"], "--params"),
-                                         (["--bogus"], "--bogus"), (["--out", "{file}/out"], "--out")])
+@pytest.mark.parametrize(
+    "argv, names",
+    [
+        (["--params", "/nonexistent/vehicle.yaml"], "--params"),
+        (["--bogus"], "--bogus"),
+        (["--out", "{file}/out"], "--out"),
+    ],
+)
 def test_bad_input_exits_2_with_a_message(argv, names, tmp_path):
     (tmp_path / "file").write_text("a file, not a directory")
     argv = [a.format(file=tmp_path / "file") for a in argv]
