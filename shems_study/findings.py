@@ -904,9 +904,10 @@ def markdown(numbers: Mapping[str, Any], config: ReportConfig, figure_names: Seq
         "",
         "The paper's printed decreases are (Table 1 - Table 2) / Table 2 of its own values "
         f"({', '.join(_f(v, 2) for v in paper['decrease_over_table2'])} %); on the Table 1 basis it defines "
-        f"they are {', '.join(_f(v, 2) for v in paper['decrease_over_table1'])} %. Our a_wphi is far below "
-        "the paper's while a_wb and a_wtheta are of its order: the pitch inertia and wheelbase are our "
-        "assumptions, so absolute values are not comparable, only the signs and sizes of the decreases.",
+        f"they are {', '.join(_f(v, 2) for v in paper['decrease_over_table1'])} %. Our Table 1 figures are "
+        + ", ".join(f"{ours / theirs:.2f}" for ours, theirs in zip(t3["fuzzy3"], paper["table1"]))
+        + " times the paper's (a_wb, a_wphi, a_wtheta): the vehicle data are our assumptions, so absolute values "
+        "are not comparable, only the signs and sizes of the decreases.",
         "",
         "![decreases against the paper](decrease_vs_paper.png)",
         "",
@@ -1152,9 +1153,11 @@ def markdown(numbers: Mapping[str, Any], config: ReportConfig, figure_names: Seq
         "the road's energy and the wheel hop: another engine mass, mount stiffness or tyre moves the bands.",
         "- The fuzzy input scales (z_scale, v_scale) are ours (3 x the passive r.m.s.); the paper gives none. "
         "The study's 'fuzzy scales' lines show how much they matter.",
-        f"- Single runs are {config.duration:g} s on one road seed: a single run's a_wb differs from the expectation "
-        "by a few % (compare the runs with the spectral line in the sweep figure); the decreases between laws on "
-        "the same road are much more precise than that, since the road is shared.",
+        f"- Single runs are {config.duration:g} s on one road seed: the passive run's a_wb differs from the "
+        f"expectation at c_min by {100 * (t3['passive'][0] / numbers['spectral'][0]['a_wb'] - 1):+.1f} % "
+        "(see the sweep "
+        "figure); the decreases between laws on the same road are much more precise than that, since the road is "
+        "shared (the study's intervals).",
         "- The spectral prediction holds for constant damping only; for the fuzzy laws it is used through their "
         "mean c_semi, which the 'vs constant' columns test.",
         "",
@@ -1162,8 +1165,10 @@ def markdown(numbers: Mapping[str, Any], config: ReportConfig, figure_names: Seq
         "",
         "- `shems-frf --predict --c-semi 0,500,1000,2000 --params my_car.yaml`: with your vehicle data, whether "
         "damping hurts or helps depends on the band table above; a band where it helps is where a law should damp.",
-        "- A law that damps only when the mount's motion is in the wheel-hop band (or the skyhook law, "
-        "`shems-sim --law skyhook`) instead of the rule tables, and `shems-study tune` to search the scales.",
+        "- Since a fuzzy law acts like its mean damping, its mean c_semi is the first thing to set: schedule it on "
+        "the speed (the 'spectral damping effect' column gives its sign per condition), or let a law damp only the "
+        "mount motion in the bands where damping helps (wheel hop) rather than by the rule tables; the skyhook "
+        "law (`shems-sim --law skyhook`) is a baseline, `shems-study tune` searches a law's settings.",
         "- `shems-study run` with a full grid (road class x speed x rpm) and more seeds where this one-at-a-time "
         "study leaves a verdict open.",
         "",
