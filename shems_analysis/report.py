@@ -3,7 +3,16 @@ pitch and roll accelerations), with the other ISO 2631-1 metrics, the run's stat
 
 Only samples that decode, are finite and lie within :data:`BODY_LIMITS` enter the figures. The weighting
 filters need the true time base, so samples that are missing or rejected are bridged by linear
-interpolation for the filter and left out of every average (r.m.s., VDV, MTVV); their number is reported.
+interpolation for the filter; their number is reported. The figures then treat the bridged samples as
+unknown, not as zero and not as the interpolated values (a straight line has none of the 4-8 Hz content
+the weighting stresses):
+
+- r.m.s. and crest factor: over the good samples (the mean square is an average; the gaps are assumed
+  to be like the rest);
+- VDV, a dose (integral of a_w^4 over the exposure): the good samples' mean fourth power times the whole
+  evaluated duration, i.e. their sum scaled by (n_total / n_good)^(1/4), so a gap does not lower it;
+- MTVV: 1 s windows on the uniform time base (a window spanning a gap still covers 1 s of time), each
+  window's mean square over its good samples; windows less than half good are not evaluated.
 """
 
 from __future__ import annotations
@@ -17,7 +26,8 @@ import numpy as np
 from shems_msgs_py.contract import BODY_ACCEL, DAMPING_CMD, MOUNT_STATE
 from shems_msgs_py.log import LogContent, read_log
 
-from .diagnostics import DiagnosticsError, LawDiagnostics, diagnose
+from ._values import finite
+from .diagnostics import DiagnosticsError, LawDiagnostics, diagnose, pairing_notes
 from .iso2631 import weighted
 from .metrics import SignalMetrics, combined, comfort_bands, signal_metrics
 
@@ -45,11 +55,14 @@ class RunState:
         state: 'finished', 'interrupted', 'failed' or 'unfinished' (no final status in the log).
         failsafe_steps: steps on fail-safe damping (no valid command in time).
         marks: one line per reason the run is not a clean, complete run of its law (empty when it is).
+        command_ages: of a real-time run, the plant's count of steps per command age (steps between the
+            state a command answers and the step it was applied at); empty when the log has none.
     """
 
     state: str
     failsafe_steps: int
     marks: list[str]
+    command_ages: dict[int, int] = field(default_factory=dict)
 
     @property
     def clean(self) -> bool:
@@ -115,7 +128,7 @@ class Evaluation:
         for name, m in self.metrics.items():
             out[f"{name}_vdv"] = m.vdv
             out[f"{name}_mtvv"] = m.mtvv
-            out[f"{name}_crest"] = _finite(m.crest_factor)
+            out[f"{name}_crest"] = finite(m.crest_factor)
         out["a_v"] = self.a_v
         out["comfort"] = "; ".join(self.comfort)
         # undefined for a signal that is zero throughout (ratios 0/0): no call for the additional methods
@@ -174,7 +187,7 @@ def body_series(content: LogContent, path: str | Path) -> BodySeries:
         share = bridged / grid.size
         approximate = "; the figures are approximate" if share > BRIDGED_WARNING_SHARE else ""
         problems.append(f"{path}: {bridged} of {grid.size} body samples missing or rejected ({100 * share:.2f} %), "
-                        f"bridged for the weighting filter and left out of the figures{approximate}")
+                        f"bridged for the weighting filter, figures from the others{approximate}")
     return BodySeries(start + (grid - steps[0]) * period, accel, 1.0 / period, good, content.run_info or {}, problems)
 
 
@@ -205,7 +218,22 @@ def run_state(content: LogContent, series: BodySeries) -> RunState:
             marks.append(f"incomplete: {series.t.size} of {expected} steps in the log")
     if not content.complete:
         marks.append("damaged log: messages lost (see the warnings)")
-    return RunState(state, failsafe, marks)
+    return RunState(state, failsafe, marks, _command_ages(last.get("command_age_steps")))
+
+
+def _command_ages(value: Any) -> dict[int, int]:
+    """The status's ``command_age_steps`` ({age: steps}, the ages as JSON's string keys) as ints; entries
+    that are not a whole age >= 0 with a whole count > 0 are dropped (a malformed status loses only them)."""
+    out: dict[int, int] = {}
+    for age, count in (value.items() if isinstance(value, dict) else ()):
+        try:
+            age_n = int(age)
+        except (TypeError, ValueError):
+            continue
+        count_n = finite(count)
+        if age_n >= 0 and count_n is not None and count_n > 0 and count_n.is_integer():
+            out[age_n] = int(count_n)
+    return out
 
 
 def evaluate(path: str | Path, skip: float = 0.0) -> Evaluation:
@@ -216,28 +244,32 @@ def evaluate(path: str | Path, skip: float = 0.0) -> Evaluation:
     """
     content = read_log(path, [BODY_ACCEL, MOUNT_STATE, DAMPING_CMD])
     series = body_series(content, path)
-    keep = (series.t >= series.t[0] + skip) & series.good
-    if np.count_nonzero(keep) < 2:
+    evaluated = series.t >= series.t[0] + skip
+    good = series.good[evaluated]
+    if np.count_nonzero(good) < 2:
         raise ReportError(f"{path}: nothing left after skipping {skip} s")
     metrics = {}
     warnings = series.warnings
     for name, column, weighting, _unit in SIGNALS:
         a_w = weighted(series.accel[:, column], weighting, series.fs)
         with np.errstate(invalid="ignore", divide="ignore"):  # crest factor 0/0 of a zero signal -> nan
-            metrics[name] = signal_metrics(a_w[keep], series.fs)
+            metrics[name] = signal_metrics(a_w[evaluated], series.fs, good)
         if metrics[name].rms == 0.0:
             warnings.append(f"{path}: {name} is zero throughout (no body motion recorded): crest factor undefined")
     a_v = combined(metrics["a_wb"].rms, metrics["a_wtheta"].rms, metrics["a_wphi"].rms)
-    evaluation = Evaluation(str(path), series.info, metrics, a_v, comfort_bands(a_v), warnings, series,
-                            run_state(content, series))
-    evaluation.diagnostics = law_diagnostics(content, series.info, skip, warnings, path)
+    run = run_state(content, series)
+    evaluation = Evaluation(str(path), series.info, metrics, a_v, comfort_bands(a_v), warnings, series, run)
+    evaluation.diagnostics = law_diagnostics(content, series.info, skip, warnings, path, run)
     return evaluation
 
 
 def law_diagnostics(content: LogContent, info: dict[str, Any], skip: float, warnings: list[str],
-                    path: str | Path) -> LawDiagnostics | None:
+                    path: str | Path, run: RunState) -> LawDiagnostics | None:
     """Diagnostics of the log's law (see :mod:`shems_analysis.diagnostics`) over the steps with both a
-    mount state and a damping command, after ``skip`` s; None (with a warning) when they cannot be made."""
+    mount state and a damping command, after ``skip`` s; None (with a warning) when they cannot be made.
+
+    The c_semi is the commanded damping; the run information's mode and the ``run``'s fail-safe steps
+    decide whether it is the applied one too (see :func:`shems_analysis.diagnostics.pairing_notes`)."""
     states = {s.step: s for s in content.samples[MOUNT_STATE]}
     commands = {c.step: c for c in content.samples[DAMPING_CMD]}
     steps = sorted(states.keys() & commands.keys())
@@ -252,11 +284,13 @@ def law_diagnostics(content: LogContent, info: dict[str, Any], skip: float, warn
     mounts = info.get("parameters", {}).get("mounts", {})
     for key, fallback in (("c_min", "c_semi_min"), ("c_max", "c_semi_max")):
         settings.setdefault(key, mounts.get(fallback))
-    k_en, c_en = (_finite(mounts.get(key)) for key in ("k_en", "c_en"))
+    k_en, c_en = (finite(mounts.get(key)) for key in ("k_en", "c_en"))
+    mode = info.get("mode")
+    pairing = pairing_notes(mode if isinstance(mode, str) else "unknown", run.failsafe_steps, run.command_ages)
     try:
         return diagnose(law.get("name", "unknown"), settings,
                         np.array([states[k].z_rel for k in steps]), np.array([states[k].zdot_rel for k in steps]),
-                        np.array([commands[k].c_semi for k in steps]), k_en, c_en)
+                        np.array([commands[k].c_semi for k in steps]), k_en, c_en, pairing)
     except DiagnosticsError as exc:
         warnings.append(f"{path}: no law diagnostics: {exc}")
         return None
@@ -267,9 +301,3 @@ def decrease_percent(reference: float, value: float) -> float | None:
     (positive = lower = better); None when the reference is zero."""
     return 100.0 * (reference - value) / reference if reference != 0 else None
 
-
-def _finite(value: Any) -> float | None:
-    """``value`` as a float if it is a finite number, else None."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) or not np.isfinite(value):
-        return None
-    return float(value)

@@ -31,9 +31,9 @@ def real(params, tmp_path_factory):
     return path, read_log(path)
 
 
-def craft(path: Path, content, body=None, t=None, run_info=None, statuses=None) -> Path:
+def craft(path: Path, content, body=None, t=None, run_info=None, statuses=None, drop=()) -> Path:
     """A log with the real run's samples, optionally replacing the body values, the times, the run
-    information (any JSON value) or the statuses."""
+    information (any JSON value) or the statuses, or leaving out the body samples of the indices ``drop``."""
     states, commands = content.samples[MOUNT_STATE], content.samples[DAMPING_CMD]
     samples = content.samples[BODY_ACCEL]
     with LogWriter(path) as w:
@@ -42,7 +42,9 @@ def craft(path: Path, content, body=None, t=None, run_info=None, statuses=None) 
         for k, s in enumerate(samples):
             time_s = s.t if t is None else t[k]
             w.write(MOUNT_STATE, s.step * 1000000, states[k].encode())
-            w.write(BODY_ACCEL, s.step * 1000000, BodyAccel(s.step, time_s, s.body if body is None else body[k], s.engine).encode())
+            if k not in drop:
+                w.write(BODY_ACCEL, s.step * 1000000, BodyAccel(s.step, time_s, s.body if body is None else body[k],
+                                                                  s.engine).encode())
             w.write(DAMPING_CMD, s.step * 1000000, commands[k].encode())
         for status in content.statuses if statuses is None else statuses:
             w.write(STATUS, len(samples) * 1000000, encode_json(status))
@@ -103,6 +105,29 @@ def test_interrupted_and_failsafe_runs_are_marked_and_strict_refuses(real, tmp_p
     assert evaluate(unfinished).run.state == "unfinished"
 
 
+def test_diagnostics_say_commanded_for_realtime_and_failsafe_runs(real, tmp_path):
+    """Only a batch/lockstep run without fail-safe steps has its c_semi called applied; a real-time run
+    (latest command held) and a run with fail-safe steps get a note in the text, JSON and CSV."""
+    path, content = real
+    assert evaluate(path).diagnostics.applied and evaluate(path).diagnostics.notes == []
+    finished = {"state": "finished", "step": 1000, "counters": {"steps": 1000, "failsafe_steps": 0},
+                "command_age_steps": {"0": 250, "1": 750}}
+    realtime = craft(tmp_path / "rt.mcap", content, run_info={**content.run_info, "mode": "realtime"},
+                     statuses=[finished])
+    d = evaluate(realtime).diagnostics
+    assert not d.applied and "zero-order hold" in d.notes[0] and d.notes[1].endswith("0: 25.0 %, 1: 75.0 %")
+    record = json.loads(rms_cli(realtime, "--json").stdout)[0]["diagnostics"]
+    assert record["c_semi_applied"] is False and record["notes"] == d.notes
+    row = next(csv.DictReader(io.StringIO(rms_cli(realtime, "--csv").stdout)))
+    assert row["diag_c_semi_applied"] == "False"
+    text = rms_cli(realtime, "--diagnostics").stdout
+    assert "commanded (see the notes) c_semi" in text and "note: c_semi is the damping commanded" in text
+    failsafe = craft(tmp_path / "fs.mcap", content, statuses=[
+        {**finished, "counters": {"steps": 1000, "failsafe_steps": 7}, "command_age_steps": None}])
+    d = evaluate(failsafe).diagnostics
+    assert not d.applied and len(d.notes) == 1 and d.notes[0].startswith("7 fail-safe steps")
+
+
 def test_one_huge_sample_is_rejected_and_the_rest_evaluated(real, tmp_path):
     path, content = real
     body = np.array([s.body for s in content.samples[BODY_ACCEL]])
@@ -112,6 +137,24 @@ def test_one_huge_sample_is_rejected_and_the_rest_evaluated(real, tmp_path):
     assert np.isfinite(e.metrics["a_wb"].rms) and e.row()["bridged_samples"] == 1
     assert e.metrics["a_wb"].rms == pytest.approx(clean.metrics["a_wb"].rms, rel=2e-3)
     assert any("beyond the physical limit" in w for w in e.warnings)
+
+
+def test_missing_samples_leave_the_dose_and_the_windows_of_the_gap_free_log(real, tmp_path):
+    """Every 10th body sample missing (bridged, 10 %): the figures equal the complete log's. VDV is a dose
+    over the whole duration, so summing only the samples left would make it 0.9^(1/4) = 2.6 % low; and
+    1 s MTVV windows of the samples left would span 1.1 s."""
+    path, content = real
+    n = len(content.samples[BODY_ACCEL])
+    gappy = evaluate(craft(tmp_path / "gaps.mcap", content, drop=set(range(5, n, 10))))
+    clean = evaluate(path)
+    assert gappy.row()["bridged_samples"] == n // 10 and gappy.row()["duration_s"] == clean.row()["duration_s"]
+    for name in ("a_wb", "a_wphi", "a_wtheta"):
+        g, c = gappy.metrics[name], clean.metrics[name]
+        assert g.rms == pytest.approx(c.rms, rel=2e-3)
+        assert g.vdv == pytest.approx(c.vdv, rel=2e-3), name
+        assert g.mtvv == pytest.approx(c.mtvv, rel=2e-3), name
+        assert g.vdv_ratio == pytest.approx(c.vdv_ratio, rel=3e-3)
+    assert any("figures from the others; the figures are approximate" in w for w in gappy.warnings)
 
 
 def test_all_samples_at_one_time_stamp_is_a_named_error(real, tmp_path):
@@ -143,6 +186,21 @@ def test_run_info_of_the_wrong_shape_is_named_and_the_log_evaluated(real, tmp_pa
     assert proc.returncode == 0 and message in proc.stderr and "Traceback" not in proc.stderr
     record = json.loads(proc.stdout)[0]
     assert record["a_wb"] == pytest.approx(evaluate(path).metrics["a_wb"].rms, rel=1e-12)
+
+
+@pytest.mark.parametrize("module, args", [("shems_analysis.cli", ["--json"]),
+                                          ("shems_analysis.frf_cli", ["--c-semi", "0,1000", "--points", "50", "--csv", "-"])])
+def test_a_closed_pipe_ends_quietly(real, module, args):
+    """``| head``: the reader goes away before the output is written (the read end closed at once, so
+    every write fails): exit 1 as Python does on EPIPE, nothing on stderr, no traceback."""
+    argv = [str(real[0]), *args] if module.endswith(".cli") else args
+    proc = subprocess.Popen([sys.executable, "-m", module, *argv], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.close()
+    try:
+        _, err = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
+    assert proc.returncode == 1 and err == b"", err.decode()
 
 
 def test_options_are_checked():
