@@ -9,10 +9,11 @@ Centroid: by default exact. On the interval between two output centres only thos
 membership (1 - u and u, u in [0, 1]), so the aggregate there is ``max(min(s_i, 1 - u), min(s_i+1, u))``
 with the set strengths s; it is piecewise linear and its area and first moment have a closed form per
 interval (see ``MamdaniEngine._exact_integrals``), so the centroid is the exact Mamdani centroid with no grid,
-evaluated on (inputs, intervals) arrays. With a ``resolution`` the aggregate is instead sampled on a grid
-of that many points (rounded up to the same count on every interval) and integrated by the trapezoidal
-rule, as fuzzy libraries do; it converges to the exact centroid as the resolution grows (error a few
-1e-5 of the universe width at 401 points). If no rule fires (possible only with an incomplete table),
+evaluated on (inputs, intervals) arrays. With a ``resolution`` the centroid is instead the trapezoidal
+rule on a grid of that many points (rounded up to the same count on every interval), as fuzzy libraries
+compute it, with the grid sums also in closed form (``MamdaniEngine._grid_integrals``); it converges to
+the exact centroid as O(step^2) (at 401 points within 1.6e-4 of the output universe's width for
+Table 2, 6e-6 for Table 1). If no rule fires (possible only with an incomplete table),
 the output is the centre of the output universe.
 """
 
@@ -77,7 +78,6 @@ class MamdaniEngine:
         self.rules = rules
         self.resolution = resolution
         n = len(rules.input_labels)
-        self._in_centres = np.linspace(-1.0, 1.0, n)
         self._in_half = 2.0 / (n - 1)
         lo, hi = rules.output_range
         centres = np.asarray(rules.output_centres)
@@ -86,44 +86,47 @@ class MamdaniEngine:
         self._set_weights = np.r_[1.0, np.full(intervals - 1, 2.0), 1.0]  # halves of each set on the universe
         self._set_moment_weights = self._set_weights * centres
         self._midpoints = centres[:-1] + 0.5 * self._spacing
-        # rules (i = zdot set, j = z set, flattened i * n + j) grouped by the output set they conclude,
-        # so that the strength of each output set is one max-reduction over its group
-        conclusion = np.array([rules.output_labels.index(c) for row in rules.table for c in row])
-        order = np.argsort(conclusion, kind="stable")
-        self._rule_zdot, self._rule_z = np.divmod(order, n)  # input sets of each rule, in that order
-        self._used = np.unique(conclusion)  # output sets that some rule concludes
-        self._group_starts = np.searchsorted(conclusion[order], self._used)
+        # conclusion (output set index) of every rule, i = zdot set, j = z set, flattened i * n + j
+        self._conclusion = np.array([rules.output_labels.index(c) for row in rules.table for c in row])
+        self._n_in = n
+        # the four rules around an input pair: (lower, upper) set of zdot and of z, offset in the flat table
+        self._zdot_side, self._z_side = np.array([0, 0, 1, 1]), np.array([0, 1, 0, 1])
+        self._rule_offsets = (self._zdot_side * n + self._z_side)[:, None]
         self._n_out = centres.size
         self._centre = 0.5 * (lo + hi)
         self.grid: np.ndarray | None = None  #: output grid of the trapezoidal centroid (None: exact)
         if resolution is not None:
-            # the grid puts the same P points on every interval (resolution rounded up to 1 + P * intervals),
-            # so the aggregate is a (B, intervals, P) array
-            per_interval = -(-(resolution - 1) // intervals)
-            self.grid = np.linspace(lo, hi, per_interval * intervals + 1)
-            u = np.arange(per_interval) / per_interval
-            self._mu_left, self._mu_right = 1.0 - u, u
-            # trapezoid weights of the grid, so the integrals are dot products
-            w = np.full(self.grid.size, self.grid[1] - self.grid[0])
-            w[[0, -1]] *= 0.5
-            weights = np.column_stack([w, w * self.grid])  # (G, 2): area and moment
-            self._weights, self._weights_last = weights[:-1], weights[-1]
+            # the grid puts the same P points on every interval (resolution rounded up to 1 + P * intervals)
+            self._per_interval = -(-(resolution - 1) // intervals)
+            self.grid = np.linspace(lo, hi, self._per_interval * intervals + 1)
+            P = float(self._per_interval)
+            # coefficients of the g1, g2 and tent sums ``alpha tri_K + (beta - gamma K) x`` (_grid_integrals)
+            self._grid_coefficients = (np.array([1.0, 1.0, 2.0])[:, None, None],
+                                       np.array([P, P - 1.0, P - 1.0])[:, None, None],
+                                       np.array([1.0, 1.0, 2.0])[:, None, None])
+        self._centres = centres
 
     def strengths(self, z: np.ndarray, zdot: np.ndarray) -> np.ndarray:
-        """Strength (B, n_out) of every output set for flat inputs ``z``, ``zdot`` (B,), clipped to [-1, 1]."""
-        count = z.size
+        """Strength (B, n_out) of every output set for flat inputs ``z``, ``zdot`` (B,), clipped to [-1, 1].
+
+        The input sets are a uniform partition, so an input has membership ``1 - f`` in the set i below it
+        and ``f`` in the set i + 1 above (none elsewhere): at most four rules fire, (i, j), (i, j+1),
+        (i+1, j) and (i+1, j+1) with strengths min(zdot membership, z membership), and each output set
+        takes the max over the rules that conclude it (AND = min, aggregation = max).
+        """
+        count, n = z.size, self._n_in
         both = np.concatenate([zdot, z])
         if not np.isfinite(both).all():
             raise ValueError("fuzzy inputs must be finite (got NaN or inf)")
-        mu = triangles(np.minimum(np.maximum(both, -1.0), 1.0), self._in_centres, self._in_half)  # (2B, n)
-        # firing strength of every rule, already in the order of its conclusion
-        firing = np.minimum(mu[:count, self._rule_zdot], mu[count:, self._rule_z])  # (B, n*n)
-        # strength of each output set: max over the rules that conclude it (0 if none does)
-        strength = np.maximum.reduceat(firing, self._group_starts, axis=1)
-        if strength.shape[1] != self._n_out:
-            full = np.zeros((count, self._n_out))
-            full[:, self._used] = strength
-            strength = full
+        position = (np.minimum(np.maximum(both, -1.0), 1.0) + 1.0) / self._in_half  # in [0, n - 1]
+        lower = np.minimum(position.astype(np.intp), n - 2)
+        upper_mu = position - lower  # membership of the set above; 1 - upper_mu of the set below
+        rule = lower[:count] * n + lower[count:]  # the (lower zdot set, lower z set) rule
+        mu = np.stack([1.0 - upper_mu, upper_mu])  # (lower, upper set) x (zdot inputs, z inputs)
+        firing = np.minimum(mu[self._zdot_side, :count], mu[self._z_side, count:])  # (4, B)
+        index = np.arange(0, count * self._n_out, self._n_out) + self._conclusion[rule + self._rule_offsets]
+        strength = np.zeros((count, self._n_out))
+        np.maximum.at(strength.reshape(-1), index.ravel(), firing.ravel())
         return strength
 
     def _exact_integrals(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -139,13 +142,68 @@ class MamdaniEngine:
         c_i P(s_i) - sum_k m_k T_k + d (M(s_0) - M(s_last))`` with w = 1 for the two end sets, 2 inside, and
         ``T_k = L_k - L_k^2``. Sums are per row (no BLAS), so each row is independent of the others.
         """
+        n = s.shape[1]
         P = s - 0.5 * s * s
-        L = np.minimum(np.minimum(s[:, :-1], s[:, 1:]), 0.5)
-        T = L - L * L
+        T = np.minimum(s[:, :-1], s[:, 1:])
+        np.minimum(T, 0.5, out=T)  # L
+        T -= T * T
+        # both sums in one reduction over contiguous rows: [w P, -T] and [w c P, -m T]
+        parts = np.empty((2, s.shape[0], 2 * n - 1))
+        np.multiply(P, self._set_weights, out=parts[0, :, :n])
+        np.negative(T, out=parts[0, :, n:])
+        np.multiply(P, self._set_moment_weights, out=parts[1, :, :n])
+        np.multiply(T, -self._midpoints, out=parts[1, :, n:])
+        area, moment = parts.sum(axis=-1)
         first, last = s[:, 0], s[:, -1]
-        ends = (0.5 * first - 0.5 * first**2 + first**3 / 6.0) - (0.5 * last - 0.5 * last**2 + last**3 / 6.0)
-        area = (P * self._set_weights).sum(axis=1) - T.sum(axis=1)
-        moment = (P * self._set_moment_weights).sum(axis=1) - (T * self._midpoints).sum(axis=1) + self._spacing * ends
+        moment += self._spacing * ((first * (0.5 - first * (0.5 - first / 6.0)))
+                                   - (last * (0.5 - last * (0.5 - last / 6.0))))
+        return area, moment
+
+    def _grid_integrals(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Trapezoidal-rule area and first moment (B,) of the aggregate on the grid, divided by its step.
+
+        The aggregate sampled at the P grid points ``u_p = p / P`` (p < P) of interval k is
+        ``g1 + g2 - min(L_k, u, 1 - u)`` as in :meth:`_exact_integrals`; each term sampled on a uniform grid
+        has sums ``sum_p F(u_p)`` and ``sum_p u_p F(u_p)`` in closed form by counting the points below its
+        kink (``floor(a P)``), so the grid result costs no grid (equal to summing the sampled aggregate,
+        to rounding). The first and the last grid points (the end centres) have half weight.
+        """
+        P = float(self._per_interval)
+        X = np.empty((3, s.shape[0], s.shape[1] - 1))  # a, b, L, contiguous
+        X[0], X[1] = s[:, :-1], s[:, 1:]
+        np.minimum(X[0], X[1], out=X[2])
+        np.minimum(X[2], 0.5, out=X[2])
+        a, b, L = X
+        # kink counts of the three terms at once: g1 = min(a, 1 - u) at u = 1 - q/P, q = 1..P (Q points with
+        # q/P <= a); g2 = min(b, u) at u = p/P, p = 0..P-1 (p <= R below the kink); min(L, u, 1 - u) rising
+        # on p = 0..J, falling on q = P - p = 1..J, L between (P - 2J - 1 points; -1 when L = 1/2 on an even
+        # grid, which removes the point counted by both sides)
+        K = np.floor(X * P)  # Q, R, J
+        np.minimum(K[1], P - 1.0, out=K[1])
+        tri = K * (K + 1.0) / (2.0 * P)  # sum_{k <= K} k / P
+        # sums of the terms: g1 = tri_Q + (P - Q) a, g2 = tri_R + (P - 1 - R) b, tent = 2 tri_J + (P - 1 - 2 J) L;
+        # with u: g1_u = g1 - sq_Q - a ((P + 1)/2 - tri_Q), g2_u = sq_R + b ((P - 1)/2 - tri_R),
+        # tent_u = tri_J + L ((P - 1)/2 - J), sq_K = sum_{k <= K} (k / P)^2 = tri_K (2 K + 1) / (3 P)
+        alpha, beta, gamma = self._grid_coefficients
+        sums = alpha * tri + (beta - gamma * K) * X  # g1, g2, tent: (3, B, intervals)
+        squares = tri[:2] * (2.0 * K[:2] + 1.0) / (3.0 * P)
+        moments = np.empty_like(X)
+        np.subtract(sums[0], squares[0], out=moments[0])
+        moments[1], moments[2] = squares[1], tri[2]
+        slope = np.empty_like(X)
+        np.subtract(tri[0], 0.5 * (P + 1.0), out=slope[0])
+        np.subtract(0.5 * (P - 1.0), tri[1], out=slope[1])
+        np.subtract(0.5 * (P - 1.0), K[2], out=slope[2])
+        moments += slope * X
+        parts = np.empty((2,) + X.shape[1:])  # per interval: sum of f, sum of x f / d; one reduction for both
+        np.subtract(sums[0] + sums[1], sums[2], out=parts[0])
+        np.multiply(parts[0], self._centres[:-1], out=parts[1])
+        parts[1] += self._spacing * (moments[0] + moments[1] - moments[2])
+        area, moment = parts.sum(axis=-1)
+        first, last = s[:, 0], s[:, -1]
+        c = self._centres
+        area += 0.5 * (last - first)
+        moment += 0.5 * (c[-1] * last - c[0] * first)
         return area, moment
 
     def evaluate(self, z: np.ndarray, zdot: np.ndarray) -> np.ndarray:
@@ -165,13 +223,7 @@ class MamdaniEngine:
         if self.grid is None:
             area, moment = self._exact_integrals(strength)
         else:
-            aggregate = np.maximum(np.minimum(strength[:, :-1, None], self._mu_left),
-                                   np.minimum(strength[:, 1:, None], self._mu_right))  # (B, intervals, P)
-            # the last grid point is the centre of the last set: membership = its strength; sums per row
-            # (not a BLAS product, whose rounding may depend on the number of rows)
-            flat = aggregate.reshape(count, -1)
-            area = (flat * self._weights[:, 0]).sum(axis=1) + strength[:, -1] * self._weights_last[0]
-            moment = (flat * self._weights[:, 1]).sum(axis=1) + strength[:, -1] * self._weights_last[1]
+            area, moment = self._grid_integrals(strength)
         out = np.full(count, self._centre)
         np.divide(moment, area, out=out, where=area > 0.0)
         return out.reshape(shape)

@@ -8,10 +8,10 @@ import textwrap
 import numpy as np
 import pytest
 
-from shems_controller.laws import make_law, stack_laws
+from shems_controller.laws import stack_laws
 from shems_plant.model import COORDINATES
 from shems_plant.plant import BatchPlant, DivergenceError, Plant
-from shems_study.engine import METRIC_COLUMNS, Case, run_cases
+from shems_study.engine import METRIC_COLUMNS, Case, make_case_law, run_cases
 
 #: (overrides, law, law settings): roads (seeds, classes), speeds, rpm, vehicle parameters and laws all differ
 SCENARIOS = [
@@ -34,14 +34,8 @@ def _cases(short):
     return [Case(short.replace(**over), law, settings, {"i": i}) for i, (over, law, settings) in enumerate(SCENARIOS)]
 
 
-def _law(case):
-    settings = dict(case.law_settings)
-    c_min = settings.pop("c_min", case.params.mounts.c_semi_min)
-    return make_law(case.law, c_min, settings.pop("c_max", case.params.mounts.c_semi_max), **settings)
-
-
 def _single_states(case):
-    plant, law = Plant(case.params), _law(case)
+    plant, law = Plant(case.params), make_case_law(case)
     states = []
     while not plant.finished:
         plant.advance(law(plant.observe()[0]))
@@ -52,7 +46,7 @@ def _single_states(case):
 def test_batch_equals_separate_single_runs(short):
     cases = _cases(short)
     plant = BatchPlant([c.params for c in cases])
-    law = stack_laws([_law(c) for c in cases])
+    law = stack_laws([make_case_law(c) for c in cases])
     states = []
     while not plant.finished:
         o = plant.observe()
@@ -87,7 +81,7 @@ def test_engine_states_equal_the_single_plant_through_run_cases(short, tmp_path)
     run_cases(cases, keep_logs=tmp_path)
     for i, case in enumerate(cases):
         logged = np.array([s.body for s in read_log(tmp_path / f"case-{i}.mcap", [BODY_ACCEL]).samples[BODY_ACCEL]])
-        plant, law, body = Plant(case.params), _law(case), []
+        plant, law, body = Plant(case.params), make_case_law(case), []
         while not plant.finished:
             mount, accel, _ = plant.observe()
             body.append(accel.body)
@@ -135,7 +129,7 @@ _MEMORY_SCRIPT = textwrap.dedent("""
     import shems_plant.plant
     from shems_plant.params import defaults
     from shems_study.engine import Case, run_cases
-    shems_plant.plant._CHUNK = 256  # input chunk shorter than both durations: memory must then be flat
+    shems_plant.plant._CHUNK = 128  # input chunk shorter than both durations: memory must then be flat
     p = defaults().replace(simulation={"duration": float(sys.argv[1])}, road={"n_harmonics": 50})
     cases = [Case(p.replace(simulation={"seed": s}), "passive") for s in range(1000)]
     rows = run_cases(cases)
@@ -150,7 +144,18 @@ def test_memory_of_1000_cases_is_bounded_and_flat_in_duration():
                              timeout=120, check=True)
         return json.loads(out.stdout)
 
-    short_peak, long_peak = peak(0.3), peak(0.9)
-    print(f"peak RSS of 1000 cases: {short_peak / 2**20:.0f} MiB (0.3 s), {long_peak / 2**20:.0f} MiB (0.9 s)")
+    short_peak, long_peak = peak(0.2), peak(0.6)
+    print(f"peak RSS of 1000 cases: {short_peak / 2**20:.0f} MiB (0.2 s), {long_peak / 2**20:.0f} MiB (0.6 s)")
     assert long_peak < 512 * 2**20
     assert long_peak < 1.1 * short_peak + 8 * 2**20
+
+
+def test_bad_law_settings_are_refused_before_anything_runs(short, tmp_path):
+    from shems_controller.laws import LawError
+
+    good = _cases(short)[0]
+    for settings, message in (({"c_max": 2500.0}, r"outside the mounts' .*c_semi_max.* = \[0.0, 2000.0\]"),
+                              ({"z_scale": -1.0}, "z_scale")):
+        with pytest.raises(LawError, match=message):
+            run_cases([good, Case(short, "fuzzy9", settings)], keep_logs=tmp_path)
+    assert not list(tmp_path.iterdir())  # no log started
