@@ -7,9 +7,9 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from shems_controller.fuzzy import MamdaniEngine  # noqa: E402
-from shems_controller.rulebases import FUZZY9  # noqa: E402
-from tests.oracles import pyfuzzylite_engine, skfuzzy_simulation  # noqa: E402
+from shems_controller.fuzzy import MamdaniEngine
+from shems_controller.rulebases import FUZZY9
+from tests.oracles import pyfuzzylite_engine, skfuzzy_simulation
 
 
 def per_call(fn, calls: int, repeats: int = 5) -> float:
@@ -27,7 +27,10 @@ def main() -> None:
     rng = np.random.default_rng(0)
     pool = rng.uniform(-1.2, 1.2, size=(4096, 4, 2))  # fresh inputs on every call, for every contender
     counter = iter(range(10**9))
-    next_pairs = lambda: pool[next(counter) % len(pool)]
+
+    def next_pairs() -> np.ndarray:
+        return pool[next(counter) % len(pool)]
+
     ours = MamdaniEngine(FUZZY9)
 
     def ours_call():
@@ -41,9 +44,14 @@ def main() -> None:
     t_fl = per_call(lambda: [fl(z, zd) for z, zd in next_pairs()], 20) / 4
     pairs = pool[:64].reshape(-1, 2)
     worst = max(abs(float(ours.evaluate(np.array([z]), np.array([zd]))[0]) - fl(z, zd)) for z, zd in pairs)
-    print(f"per mount evaluation, 81 rules, 401-point output universe: shems {t_ours * 1e6:.1f} us, "
-          f"scikit-fuzzy {t_sk * 1e3:.2f} ms, pyfuzzylite {t_fl * 1e3:.2f} ms")
-    print(f"ratios: {t_sk / t_ours:.0f}x scikit-fuzzy, {t_fl / t_ours:.0f}x pyfuzzylite (max |diff| vs pyfuzzylite {worst:.1e})")
+    print(
+        f"per mount evaluation, 81 rules, 401-point output universe: shems {t_ours * 1e6:.1f} us, "
+        f"scikit-fuzzy {t_sk * 1e3:.2f} ms, pyfuzzylite {t_fl * 1e3:.2f} ms"
+    )
+    print(
+        f"ratios: {t_sk / t_ours:.0f}x scikit-fuzzy, {t_fl / t_ours:.0f}x pyfuzzylite "
+        f"(max |diff| vs pyfuzzylite {worst:.1e})"
+    )
 
 
 if __name__ == "__main__":

@@ -74,8 +74,9 @@ def ping_rate(kind: str, rounds: int) -> float:
     contract = kind == "contract"
     decode = DampingCommand.decode if contract else len
     publisher = node.create_publisher(Float64MultiArray, f"/bench/{kind}/ping", QOS)
-    node.create_subscription(Float64MultiArray, f"/bench/{kind}/pong", lambda data: got.append(decode(data)),
-                             SUB_QOS, raw=True)
+    node.create_subscription(
+        Float64MultiArray, f"/bench/{kind}/pong", lambda data: got.append(decode(data)), SUB_QOS, raw=True
+    )
     # the three other per-step publishers exist in both kinds (the same entities); only the contract uses them
     clock = node.create_publisher(Clock, f"/bench/{kind}/clock", QOS)
     body = node.create_publisher(Float64MultiArray, f"/bench/{kind}/body_accel", QOS)
@@ -104,15 +105,22 @@ def ping_rate(kind: str, rounds: int) -> float:
 
 def plant_run(env: dict, mode: str, duration: float, law: str = "fuzzy9") -> dict:
     """Final status of a plant run against a controller with ``law`` (no recorder)."""
-    controller = subprocess.Popen([str(BIN / "shems-controller"), "--ros-args", "-p", f"law:={law}"], env=env,
-                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    controller = subprocess.Popen(
+        [str(BIN / "shems-controller"), "--ros-args", "-p", f"law:={law}"],
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     try:
         node = rclpy.create_node("bench_status")
         statuses = []
         node.create_subscription(String, STATUS, lambda m: statuses.append(json.loads(m.data)), qos_profile(STATUS))
-        plant = subprocess.Popen([str(BIN / "shems-plant"), "--ros-args", "-p", f"mode:={mode}",
-                                  "-p", f"simulation.duration:={duration}"], env=env,
-                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        plant = subprocess.Popen(
+            [str(BIN / "shems-plant"), "--ros-args", "-p", f"mode:={mode}", "-p", f"simulation.duration:={duration}"],
+            env=env,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
         while plant.poll() is None or not statuses or statuses[-1]["state"] != "finished":
             rclpy.spin_once(node, timeout_sec=0.05)
             if plant.poll() not in (None, 0):
@@ -148,20 +156,27 @@ def main() -> None:
         echo.wait()
     median = {name: float(np.median(values)) for name, values in rates.items()}
     probe = rclpy.create_node("bench_probe")
-    print(f"executor {type(make_executor(probe)).__name__}; medians of {ROUNDS} alternating rounds; "
-          f"messages of {len(_state(0).encode())} and {len(DampingCommand(0, 0.0, np.zeros(4)).encode())} bytes")
+    print(
+        f"executor {type(make_executor(probe)).__name__}; medians of {ROUNDS} alternating rounds; "
+        f"messages of {len(_state(0).encode())} and {len(DampingCommand(0, 0.0, np.zeros(4)).encode())} bytes"
+    )
     base = median["raw ping-pong"]
     for name in names:
         rounds = ", ".join(f"{r:.0f}" for r in rates[name])
-        print(f"{name:19s} {median[name]:6.0f} per s  {1e6 / median[name]:5.0f} us  {100 * median[name] / base:4.0f} % "
-              f"of raw ping-pong   (rounds: {rounds})")
+        print(
+            f"{name:19s} {median[name]:6.0f} per s  {1e6 / median[name]:5.0f} us  {100 * median[name] / base:4.0f} % "
+            f"of raw ping-pong   (rounds: {rounds})"
+        )
     realtime = plant_run(env, "realtime", 5.0)
     ages = {int(k): v for k, v in realtime["command_age_steps"].items()}
     sample = np.repeat(list(ages), list(ages.values()))
     p50, p90, p99 = np.percentile(sample, [50, 90, 99])
-    print(f"real-time mode at 1 kHz, 5 s: command age (steps of 1 ms) 0: {100 * np.mean(sample == 0):.1f} %, "
-          f"<= 1: {100 * np.mean(sample <= 1):.1f} %, median {p50:.0f}, p90 {p90:.0f}, p99 {p99:.0f}, max {sample.max()}; "
-          f"fail-safe steps {realtime['counters']['failsafe_steps']}, wall {realtime['wall_s']:.2f} s")
+    print(
+        f"real-time mode at 1 kHz, 5 s: command age (steps of 1 ms) 0: {100 * np.mean(sample == 0):.1f} %, "
+        f"<= 1: {100 * np.mean(sample <= 1):.1f} %, median {p50:.0f}, p90 {p90:.0f}, p99 {p99:.0f}, "
+        f"max {sample.max()}; "
+        f"fail-safe steps {realtime['counters']['failsafe_steps']}, wall {realtime['wall_s']:.2f} s"
+    )
     rclpy.shutdown()
 
 

@@ -35,9 +35,25 @@ def run(script: str, mode: str, duration: float, *extra: str) -> dict:
     """The plant's final status of one run of a launch script (fuzzy9)."""
     with tempfile.TemporaryDirectory() as out:
         env = dict(os.environ, PATH=f"{BIN}:{os.environ['PATH']}", ROS_DOMAIN_ID=str(random.randint(191, 215)))
-        proc = subprocess.run(["bash", str(ROOT / "launch_scripts" / script), "--law", "fuzzy9", "--mode", mode,
-                               "--duration", str(duration), "--out", out, *extra], env=env, capture_output=True,
-                              text=True, timeout=300)
+        proc = subprocess.run(
+            [
+                "bash",
+                str(ROOT / "launch_scripts" / script),
+                "--law",
+                "fuzzy9",
+                "--mode",
+                mode,
+                "--duration",
+                str(duration),
+                "--out",
+                out,
+                *extra,
+            ],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
         if proc.returncode:
             raise RuntimeError(f"{script} {extra} exited with {proc.returncode}: {proc.stderr.strip()}")
         return read_log(Path(out) / f"fuzzy9_{mode}.mcap", []).statuses[-1]
@@ -59,9 +75,22 @@ def ages(status: dict) -> str:
 
 def netem_unavailable() -> str | None:
     """Why run_multihost.sh refuses --delay here, or None when it accepts it."""
-    proc = subprocess.run(["bash", str(ROOT / "launch_scripts/run_multihost.sh"), "--delay", "1ms", "--duration", "0.01",
-                           "--out", tempfile.mkdtemp()], capture_output=True, text=True, timeout=120,
-                          env=dict(os.environ, PATH=f"{BIN}:{os.environ['PATH']}", ROS_DOMAIN_ID="215"))
+    proc = subprocess.run(
+        [
+            "bash",
+            str(ROOT / "launch_scripts/run_multihost.sh"),
+            "--delay",
+            "1ms",
+            "--duration",
+            "0.01",
+            "--out",
+            tempfile.mkdtemp(),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=dict(os.environ, PATH=f"{BIN}:{os.environ['PATH']}", ROS_DOMAIN_ID="215"),
+    )
     return proc.stderr.strip() if proc.returncode == 2 else None
 
 
@@ -82,8 +111,10 @@ def main() -> None:
     print(f"lockstep fuzzy9, {LOCKSTEP_S} s simulated, medians of {ROUNDS} alternating rounds")
     for name, values in rates.items():
         median = float(np.median(values))
-        print(f"  {name:32s} {median:6.0f} steps/s  {1e6 / median:5.0f} us/step  {100 * median / base:4.0f} % of one host"
-              f"   (rounds: {', '.join(f'{v:.0f}' for v in values)})")
+        print(
+            f"  {name:32s} {median:6.0f} steps/s  {1e6 / median:5.0f} us/step  {100 * median / base:4.0f} % of one host"
+            f"   (rounds: {', '.join(f'{v:.0f}' for v in values)})"
+        )
     print(f"real time at 1 kHz, fuzzy9, {REALTIME_S} s simulated, each round (command ages in control periods of 1 ms)")
     for name, statuses in realtime.items():
         print(f"  {name:32s} " + " | ".join(ages(status) for status in statuses))

@@ -6,8 +6,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from shems_controller.laws import make_law
-from shems_plant.plant import Plant, generalised_force
 from shems_plant.params import defaults
+from shems_plant.plant import Plant, generalised_force
 from shems_sim.runner import simulate
 
 
@@ -40,12 +40,18 @@ def main() -> None:
     with_log = simulate(params, law, "/tmp/bench_plant.mcap")
     without = simulate(params, law)
     ref_1s = reference_seconds(params, 1.0)
-    print(f"batch, 10 s default scenario, passive law, MCAP log written: {with_log.wall_time:.3f} s wall, "
-          f"{with_log.real_time_factor:.1f}x real time")
-    print(f"batch, same, no log:                                         {without.wall_time:.3f} s wall, "
-          f"{without.real_time_factor:.1f}x real time")
-    print(f"solve_ivp reference per control period: {ref_1s:.2f} s per simulated s "
-          f"-> shems (with log) is {ref_1s * 10 / with_log.wall_time:.0f}x faster")
+    print(
+        f"batch, 10 s default scenario, passive law, MCAP log written: {with_log.wall_time:.3f} s wall, "
+        f"{with_log.real_time_factor:.1f}x real time"
+    )
+    print(
+        f"batch, same, no log:                                         {without.wall_time:.3f} s wall, "
+        f"{without.real_time_factor:.1f}x real time"
+    )
+    print(
+        f"solve_ivp reference per control period: {ref_1s:.2f} s per simulated s "
+        f"-> shems (with log) is {ref_1s * 10 / with_log.wall_time:.0f}x faster"
+    )
 
 
 if __name__ == "__main__":

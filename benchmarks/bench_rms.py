@@ -28,8 +28,10 @@ def main() -> None:
         start = time.perf_counter()
         evaluate(path)
         t_eval.append(time.perf_counter() - start)
-    print(f"60 s log ({path.stat().st_size / 1e6:.1f} MB): rosbags read+deserialize {t_read:.2f} s, "
-          f"shems evaluation {min(t_eval):.2f} s -> ratio {min(t_eval) / t_read:.2f}")
+    print(
+        f"60 s log ({path.stat().st_size / 1e6:.1f} MB): rosbags read+deserialize {t_read:.2f} s, "
+        f"shems evaluation {min(t_eval):.2f} s -> ratio {min(t_eval) / t_read:.2f}"
+    )
 
 
 if __name__ == "__main__":

@@ -37,10 +37,14 @@ def main() -> None:
     t_solve = best(lambda: np.linalg.solve(a, b))
     print(f"prediction, one damping, continuous ({DEFAULT_POINTS} points): {1e3 * t_predict:7.2f} ms  (goal <= 200 ms)")
     print(f"prediction, one damping, simulated expectation (400 lines): {1e3 * t_simulated:7.2f} ms")
-    print(f"peer: 1 s batch simulation of the default scenario:     {1e3 * t_run:7.2f} ms -> prediction is "
-          f"{t_run / t_predict:.1f}x faster than 1 simulated second")
-    print(f"peer: numpy solve of {n} complex 10x10 systems, 7 RHS:  {1e3 * t_solve:7.2f} ms -> prediction costs "
-          f"{t_predict / t_solve:.1f}x the bare solve")
+    print(
+        f"peer: 1 s batch simulation of the default scenario:     {1e3 * t_run:7.2f} ms -> prediction is "
+        f"{t_run / t_predict:.1f}x faster than 1 simulated second"
+    )
+    print(
+        f"peer: numpy solve of {n} complex 10x10 systems, 7 RHS:  {1e3 * t_solve:7.2f} ms -> prediction costs "
+        f"{t_predict / t_solve:.1f}x the bare solve"
+    )
 
 
 if __name__ == "__main__":

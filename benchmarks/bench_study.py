@@ -19,17 +19,17 @@ import os
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-import argparse  # noqa: E402
-import json  # noqa: E402
-import subprocess  # noqa: E402
-import sys  # noqa: E402
-import time  # noqa: E402
-from concurrent.futures import ProcessPoolExecutor  # noqa: E402
+import argparse
+import json
+import subprocess
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
 
-from shems_controller.laws import make_law  # noqa: E402
-from shems_plant.params import defaults  # noqa: E402
-from shems_sim.runner import simulate  # noqa: E402
-from shems_study.engine import Case, run_cases  # noqa: E402
+from shems_controller.laws import make_law
+from shems_plant.params import defaults
+from shems_sim.runner import simulate
+from shems_study.engine import Case, run_cases
 
 LAW = "fuzzy9"
 
@@ -102,10 +102,15 @@ def main() -> None:
         if n >= 64:
             rates2[n] = engine_rate(n, args.duration, processes=2)
         two = f", 2 processes {rates2[n]:7.1f} ({rates2[n] / single[-1]:5.1f}x)" if n in rates2 else ""
-        print(f"N = {n:4d}: {rates[n]:7.1f} sim s per wall s ({rates[n] / single[-1]:5.1f}x the single-scenario "
-              f"batch, {single[-1]:.1f} sim s per wall s){two}", flush=True)
+        print(
+            f"N = {n:4d}: {rates[n]:7.1f} sim s per wall s ({rates[n] / single[-1]:5.1f}x the single-scenario "
+            f"batch, {single[-1]:.1f} sim s per wall s){two}",
+            flush=True,
+        )
     peer = sorted(single)[len(single) // 2]
-    print(f"single-scenario batch (shems-sim core, no log), median of {len(single)} rounds: {peer:.1f} sim s per wall s")
+    print(
+        f"single-scenario batch (shems-sim core, no log), median of {len(single)} rounds: {peer:.1f} sim s per wall s"
+    )
     if args.rss_cases:
         rss = peak_rss(args.rss_cases, args.rss_duration)
         print(f"peak RSS, {args.rss_cases} cases x {args.rss_duration:g} s: {rss / 2**20:.0f} MiB (goal <= 1024 MiB)")

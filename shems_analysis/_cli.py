@@ -9,16 +9,19 @@ import importlib
 import math
 import os
 import sys
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from types import ModuleType
-from typing import Any, Callable, Iterable, Sequence
+from typing import Any
 
 
 def bounded(kind: type, minimum: float, *, strict: bool = False, unit: str = "") -> Callable[[str], Any]:
     """An argparse ``type``: the text as a finite ``kind`` (float or int) >= ``minimum`` (> with ``strict``);
     otherwise an error that says what was expected (argparse then exits 2 with it on stderr)."""
     relation = ">" if strict else ">="
-    expected = f"{'an integer' if kind is int else 'a finite number'}{' of ' + unit if unit else ''} {relation} {minimum:g}"
+    expected = (
+        f"{'an integer' if kind is int else 'a finite number'}{' of ' + unit if unit else ''} {relation} {minimum:g}"
+    )
 
     def convert(text: str) -> Any:
         try:

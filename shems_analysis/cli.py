@@ -7,7 +7,8 @@ import csv
 import json
 import math
 import sys
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 from shems_msgs_py.log import LogError
 
@@ -27,23 +28,37 @@ _SECONDS, _SECONDS_FROM_ZERO = bounded(float, 0.0, strict=True, unit="seconds"),
 
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
-        prog="shems-rms", description=__doc__.split(":", 1)[1].strip(),
+        prog="shems-rms",
+        description=__doc__.split(":", 1)[1].strip(),
         epilog="With logs of fuzzy3 and fuzzy9 the table takes the paper's Table 3 layout. Runs that were "
-               "interrupted, had fail-safe steps or come from a damaged log are marked with '*' (and in the "
-               "run_state / marks fields of JSON and CSV); --strict makes them an error (exit 2).")
+        "interrupted, had fail-safe steps or come from a damaged log are marked with '*' (and in the "
+        "run_state / marks fields of JSON and CSV); --strict makes them an error (exit 2).",
+    )
     p.add_argument("logs", nargs="+", metavar="LOG.mcap", help="one or more logs; the first is the reference")
-    p.add_argument("--skip", type=_SECONDS_FROM_ZERO, default=0.0, metavar="S",
-                   help="start-up seconds not evaluated (default 0)")
+    p.add_argument(
+        "--skip", type=_SECONDS_FROM_ZERO, default=0.0, metavar="S", help="start-up seconds not evaluated (default 0)"
+    )
     out = p.add_mutually_exclusive_group()
     out.add_argument("--json", action="store_true", help="JSON records (always with the law diagnostics)")
     out.add_argument("--csv", action="store_true", help="CSV records (with the diagnostics' mount averages)")
-    p.add_argument("--diagnostics", action="store_true",
-                   help="print the law diagnostics per log (c_semi distribution, limits, stroke, force, rules)")
-    p.add_argument("--strict", action="store_true",
-                   help="an interrupted run, fail-safe steps or a damaged log is an error (exit 2)")
+    p.add_argument(
+        "--diagnostics",
+        action="store_true",
+        help="print the law diagnostics per log (c_semi distribution, limits, stroke, force, rules)",
+    )
+    p.add_argument(
+        "--strict",
+        action="store_true",
+        help="an interrupted run, fail-safe steps or a damaged log is an error (exit 2)",
+    )
     p.add_argument("--plot", metavar="DIR", help="write PNG figures (time histories, bars, weighted PSDs, diagnostics)")
-    p.add_argument("--window", type=_SECONDS, default=DEFAULT_WINDOW, metavar="S",
-                   help=f"length of the time-history plot window, s (default {DEFAULT_WINDOW:g}: two body periods)")
+    p.add_argument(
+        "--window",
+        type=_SECONDS,
+        default=DEFAULT_WINDOW,
+        metavar="S",
+        help=f"length of the time-history plot window, s (default {DEFAULT_WINDOW:g}: two body periods)",
+    )
     return p
 
 
@@ -90,28 +105,45 @@ def paper_table(rows: list[dict[str, Any]]) -> str:
     t1, t2, passive = first["fuzzy3"], first["fuzzy9"], first.get("passive")
     others = [r for r in rows if r is not t1 and r is not t2 and r is not passive]
     head = f"{'Change control law':{_LABEL_WIDTH}s} " + " ".join(f"{h:>{w}s}" for h, w in zip(_HEAD, _WIDTHS))
-    lines = [head, "-" * len(head), _line(_label(t1), [t1[n] for n in _NAMES], 4),
-             _line(_label(t2), [t2[n] for n in _NAMES], 4),
-             _line("Decrease (%)", [decrease_percent(t1[n], t2[n]) for n in _NAMES], 2)]
+    lines = [
+        head,
+        "-" * len(head),
+        _line(_label(t1), [t1[n] for n in _NAMES], 4),
+        _line(_label(t2), [t2[n] for n in _NAMES], 4),
+        _line("Decrease (%)", [decrease_percent(t1[n], t2[n]) for n in _NAMES], 2),
+    ]
     if passive is not None:
         lines.append(_line(_label(passive), [passive[n] for n in _NAMES], 4))
-        lines.append(_line("Decrease vs passive, Table 1 (%)", [decrease_percent(passive[n], t1[n]) for n in _NAMES], 2))
-        lines.append(_line("Decrease vs passive, Table 2 (%)", [decrease_percent(passive[n], t2[n]) for n in _NAMES], 2))
+        lines.append(
+            _line("Decrease vs passive, Table 1 (%)", [decrease_percent(passive[n], t1[n]) for n in _NAMES], 2)
+        )
+        lines.append(
+            _line("Decrease vs passive, Table 2 (%)", [decrease_percent(passive[n], t2[n]) for n in _NAMES], 2)
+        )
     reference = passive or t1
     for r in others:
         lines.append(_line(_label(r), [r[n] for n in _NAMES], 4))
-        lines.append(_line(f"Decrease vs {reference['law']}, {r['law']} (%)",
-                           [decrease_percent(reference[n], r[n]) for n in _NAMES], 2))
+        lines.append(
+            _line(
+                f"Decrease vs {reference['law']}, {r['law']} (%)",
+                [decrease_percent(reference[n], r[n]) for n in _NAMES],
+                2,
+            )
+        )
     paper_basis = ", ".join("n/a" if t2[n] == 0 else f"{100 * (t1[n] - t2[n]) / t2[n]:.2f}" for n in _NAMES[:3])
-    lines.append("(Decrease (%) = (Table 1 - Table 2) / Table 1 x 100; against passive: (passive - law) / passive x 100."
-                 f"\n The paper's printed decreases 8.69, 7.52, 7.54 are (Table 1 - Table 2) / Table 2 x 100 of its "
-                 f"values; on that basis this run gives {paper_basis}.)")
+    lines.append(
+        "(Decrease (%) = (Table 1 - Table 2) / Table 1 x 100; against passive: (passive - law) / passive x 100."
+        f"\n The paper's printed decreases 8.69, 7.52, 7.54 are (Table 1 - Table 2) / Table 2 x 100 of its "
+        f"values; on that basis this run gives {paper_basis}.)"
+    )
     return "\n".join(lines + _footer(rows, reference))
 
 
 def _footer(rows: list[dict[str, Any]], ref: dict[str, Any]) -> list[str]:
-    lines = [f"(ISO 2631-1 Wk / We weighted r.m.s.; class {ref['road_class']} road, {ref['speed_kmh']} km/h, "
-             f"{ref['rpm']} rpm, {ref['duration_s']} s; comfort of {ref['law']} (a_v): {ref['comfort']})"]
+    lines = [
+        f"(ISO 2631-1 Wk / We weighted r.m.s.; class {ref['road_class']} road, {ref['speed_kmh']} km/h, "
+        f"{ref['rpm']} rpm, {ref['duration_s']} s; comfort of {ref['law']} (a_v): {ref['comfort']})"
+    ]
     lines += [f"* {r['law']} ({r['log']}): {r['marks']}" for r in rows if r.get("marks")]
     return lines
 
@@ -141,19 +173,26 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"shems-rms: warning: {w}", file=sys.stderr)
     marked = [e for e in evaluations if not e.run.clean]
     for e in marked:
-        print(f"shems-rms: {'error' if args.strict else 'warning'}: {e.path}: {e.law} run marked: "
-              f"{'; '.join(e.run.marks)}", file=sys.stderr)
+        print(
+            f"shems-rms: {'error' if args.strict else 'warning'}: {e.path}: {e.law} run marked: "
+            f"{'; '.join(e.run.marks)}",
+            file=sys.stderr,
+        )
     if args.strict and marked:
         print("shems-rms: error: --strict: marked runs are not evaluated", file=sys.stderr)
         return 2
     rows = [e.row() for e in evaluations]
     if args.json:
-        records = [{**row, "diagnostics": None if e.diagnostics is None else e.diagnostics.to_json()}
-                   for row, e in zip(rows, evaluations)]
+        records = [
+            {**row, "diagnostics": None if e.diagnostics is None else e.diagnostics.to_json()}
+            for row, e in zip(rows, evaluations)
+        ]
         print(json.dumps(_json_ready(records), indent=2, allow_nan=False))
     elif args.csv:
-        records = [{**row, **{f"diag_{k}": v for k, v in (e.diagnostics.summary() if e.diagnostics else {}).items()}}
-                   for row, e in zip(rows, evaluations)]
+        records = [
+            {**row, **{f"diag_{k}": v for k, v in (e.diagnostics.summary() if e.diagnostics else {}).items()}}
+            for row, e in zip(rows, evaluations)
+        ]
         writer = csv.DictWriter(sys.stdout, fieldnames=list(dict.fromkeys(k for r in records for k in r)))
         writer.writeheader()
         writer.writerows(records)
@@ -161,11 +200,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(table(rows))
     if args.diagnostics and not args.json:
         for e in evaluations:
-            print(f"\nLaw diagnostics, {e.path}:\n" + (e.diagnostics.text() if e.diagnostics else "  none (see the warnings)"),
-                  file=sys.stdout if not args.csv else sys.stderr)
+            print(
+                f"\nLaw diagnostics, {e.path}:\n"
+                + (e.diagnostics.text() if e.diagnostics else "  none (see the warnings)"),
+                file=sys.stdout if not args.csv else sys.stderr,
+            )
     if args.plot:
-        return write_figures("shems-rms", ".plots", args.plot,
-                             lambda plots: plots.write_plots(evaluations, args.plot, args.window))
+        return write_figures(
+            "shems-rms", ".plots", args.plot, lambda plots: plots.write_plots(evaluations, args.plot, args.window)
+        )
     return 0
 
 

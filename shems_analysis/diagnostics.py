@@ -25,8 +25,9 @@ membership function and clipping (inputs clipped to [-1, 1], AND = min), not by 
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -125,21 +126,31 @@ class LawDiagnostics:
     def to_json(self) -> dict[str, Any]:
         """A JSON-ready dict (lists per mount)."""
         out: dict[str, Any] = {
-            "law": self.law, "c_min": self.c_min, "c_max": self.c_max, "steps": self.steps,
-            "c_semi_bin_edges": self.bin_edges.tolist(), "c_semi_histogram": self.histogram.tolist(),
-            "fraction_at_c_min": self.at_min.tolist(), "fraction_at_c_max": self.at_max.tolist(),
-            "c_semi_mean": self.c_semi_mean.tolist(), "stroke_rms": self.stroke_rms.tolist(),
+            "law": self.law,
+            "c_min": self.c_min,
+            "c_max": self.c_max,
+            "steps": self.steps,
+            "c_semi_bin_edges": self.bin_edges.tolist(),
+            "c_semi_histogram": self.histogram.tolist(),
+            "fraction_at_c_min": self.at_min.tolist(),
+            "fraction_at_c_max": self.at_max.tolist(),
+            "c_semi_mean": self.c_semi_mean.tolist(),
+            "stroke_rms": self.stroke_rms.tolist(),
             "stroke_peak": self.stroke_peak.tolist(),
-            "force_rms": None if self.force_rms is None else self.force_rms.tolist(), "notes": self.notes,
+            "force_rms": None if self.force_rms is None else self.force_rms.tolist(),
+            "notes": self.notes,
             "c_semi_applied": self.applied,
         }
         if self.rules is not None:
             r = self.rules
             out["rules"] = {
-                "zdot_sets": list(r.rulebase.input_labels), "z_sets": list(r.rulebase.input_labels),
-                "share_total": r.total.tolist(), "share_per_mount": r.share.tolist(),
+                "zdot_sets": list(r.rulebase.input_labels),
+                "z_sets": list(r.rulebase.input_labels),
+                "share_total": r.total.tolist(),
+                "share_per_mount": r.share.tolist(),
                 "acting": [{"rule": name, "share": share} for name, share in r.acting()],
-                "fraction_beyond_z_scale": r.beyond_z.tolist(), "fraction_beyond_v_scale": r.beyond_v.tolist(),
+                "fraction_beyond_z_scale": r.beyond_z.tolist(),
+                "fraction_beyond_v_scale": r.beyond_v.tolist(),
                 "fraction_beyond_either": r.beyond_any.tolist(),
             }
         return out
@@ -147,9 +158,14 @@ class LawDiagnostics:
     def summary(self) -> dict[str, float | bool]:
         """Scalar figures, averaged over the four mounts, and whether c_semi is the applied damping (for
         CSV columns)."""
-        out: dict[str, float | bool] = {"c_semi_applied": self.applied, "c_semi_mean": float(self.c_semi_mean.mean()), "fraction_at_c_min": float(self.at_min.mean()),
-               "fraction_at_c_max": float(self.at_max.mean()), "stroke_rms": float(self.stroke_rms.mean()),
-               "stroke_peak": float(self.stroke_peak.max())}
+        out: dict[str, float | bool] = {
+            "c_semi_applied": self.applied,
+            "c_semi_mean": float(self.c_semi_mean.mean()),
+            "fraction_at_c_min": float(self.at_min.mean()),
+            "fraction_at_c_max": float(self.at_max.mean()),
+            "stroke_rms": float(self.stroke_rms.mean()),
+            "stroke_peak": float(self.stroke_peak.max()),
+        }
         if self.force_rms is not None:
             out["force_rms"] = float(self.force_rms.mean())
         if self.rules is not None:
@@ -160,16 +176,22 @@ class LawDiagnostics:
     def text(self) -> str:
         """A readable block for the terminal."""
         mounts = "  ".join(f"{m:>9d}" for m in range(1, 5))
-        rows = [("mean c_semi (N s/m)", self.c_semi_mean, ".1f"), ("time at c_min", self.at_min, ".3f"),
-                ("time at c_max", self.at_max, ".3f"), ("stroke r.m.s. (mm)", 1e3 * self.stroke_rms, ".4f"),
-                ("stroke peak (mm)", 1e3 * self.stroke_peak, ".4f")]
+        rows = [
+            ("mean c_semi (N s/m)", self.c_semi_mean, ".1f"),
+            ("time at c_min", self.at_min, ".3f"),
+            ("time at c_max", self.at_max, ".3f"),
+            ("stroke r.m.s. (mm)", 1e3 * self.stroke_rms, ".4f"),
+            ("stroke peak (mm)", 1e3 * self.stroke_peak, ".4f"),
+        ]
         if self.force_rms is not None:
             rows.append(("force r.m.s. (N)", self.force_rms, ".1f"))
         if self.rules is not None:
             rows += [("beyond z_scale", self.rules.beyond_z, ".3f"), ("beyond v_scale", self.rules.beyond_v, ".3f")]
         kind = "applied" if self.applied else "commanded (see the notes)"
-        lines = [f"{self.law}: {self.steps} steps, {kind} c_semi in [{self.c_min:g}, {self.c_max:g}] N s/m",
-                 f"  {'mount':24s}{mounts}"]
+        lines = [
+            f"{self.law}: {self.steps} steps, {kind} c_semi in [{self.c_min:g}, {self.c_max:g}] N s/m",
+            f"  {'mount':24s}{mounts}",
+        ]
         lines += [f"  {name:24s}" + "  ".join(f"{v:9{fmt}}" for v in values) for name, values, fmt in rows]
         if self.rules is not None:
             acting = self.rules.acting()
@@ -202,22 +224,37 @@ def pairing_notes(mode: str, failsafe_steps: int = 0, command_ages: Mapping[int,
     state a command answers and the step it was applied at); empty when c_semi is the applied damping."""
     notes = []
     if mode not in LOCKSTEP_MODES:
-        how = ("the plant applied the latest command received (zero-order hold)" if mode == "realtime" else
-               f"mode {mode!r}: the plant's use of the commands is not known")
-        notes.append(f"c_semi is the damping commanded for each step's state, not the one applied from it on: {how}; "
-                     "the force r.m.s. is computed with the commanded c_semi")
+        how = (
+            "the plant applied the latest command received (zero-order hold)"
+            if mode == "realtime"
+            else f"mode {mode!r}: the plant's use of the commands is not known"
+        )
+        notes.append(
+            f"c_semi is the damping commanded for each step's state, not the one applied from it on: {how}; "
+            "the force r.m.s. is computed with the commanded c_semi"
+        )
         if command_ages:
             total = sum(command_ages.values())
             ages = ", ".join(f"{age}: {100 * count / total:.1f} %" for age, count in sorted(command_ages.items()))
             notes.append(f"age of the commands applied, in steps after the state they answer: {ages}")
     if failsafe_steps > 0:
-        notes.append(f"{failsafe_steps} fail-safe steps: the plant applied its fail-safe damping there; a command "
-                     "recorded for such a step (late or rejected) is counted as commanded, steps without one are left out")
+        notes.append(
+            f"{failsafe_steps} fail-safe steps: the plant applied its fail-safe damping there; a command "
+            "recorded for such a step (late or rejected) is counted as commanded, steps without one are left out"
+        )
     return notes
 
 
-def diagnose(law: str, settings: dict[str, Any], z_rel: np.ndarray, zdot_rel: np.ndarray, c_semi: np.ndarray,
-             k_en: float | None = None, c_en: float | None = None, pairing: Sequence[str] = ()) -> LawDiagnostics:
+def diagnose(
+    law: str,
+    settings: dict[str, Any],
+    z_rel: np.ndarray,
+    zdot_rel: np.ndarray,
+    c_semi: np.ndarray,
+    k_en: float | None = None,
+    c_en: float | None = None,
+    pairing: Sequence[str] = (),
+) -> LawDiagnostics:
     """Diagnostics of a run from paired samples.
 
     Args:
@@ -237,8 +274,10 @@ def diagnose(law: str, settings: dict[str, Any], z_rel: np.ndarray, zdot_rel: np
     notes = list(pairing)
     c_min, c_max = finite(settings.get("c_min")), finite(settings.get("c_max"))
     if c_min is None or c_max is None or c_max < c_min:
-        raise DiagnosticsError(f"{law}: no valid damping range in the law settings (c_min={settings.get('c_min')!r}, "
-                               f"c_max={settings.get('c_max')!r})")
+        raise DiagnosticsError(
+            f"{law}: no valid damping range in the law settings (c_min={settings.get('c_min')!r}, "
+            f"c_max={settings.get('c_max')!r})"
+        )
     steps = z_rel.shape[0]
     width = max(c_max - c_min, 1e-12)  # a zero range (c_min = c_max) still gets one bin of finite width
     edges = np.linspace(c_min, c_min + width, HISTOGRAM_BINS + 1)
@@ -259,10 +298,22 @@ def diagnose(law: str, settings: dict[str, Any], z_rel: np.ndarray, zdot_rel: np
         else:
             rules = _rules(RULEBASES[law], z_rel / z_scale, zdot_rel / v_scale)
     return LawDiagnostics(
-        law, c_min, c_max, steps, edges, histogram,
-        np.mean(c_semi <= c_min + tolerance, axis=0), np.mean(c_semi >= c_max - tolerance, axis=0),
-        c_semi.mean(axis=0), np.sqrt(np.mean(np.square(z_rel), axis=0)), np.max(np.abs(z_rel), axis=0),
-        force, rules, notes, applied=not pairing)
+        law,
+        c_min,
+        c_max,
+        steps,
+        edges,
+        histogram,
+        np.mean(c_semi <= c_min + tolerance, axis=0),
+        np.mean(c_semi >= c_max - tolerance, axis=0),
+        c_semi.mean(axis=0),
+        np.sqrt(np.mean(np.square(z_rel), axis=0)),
+        np.max(np.abs(z_rel), axis=0),
+        force,
+        rules,
+        notes,
+        applied=not pairing,
+    )
 
 
 def _rules(rulebase: RuleBase, z_n: np.ndarray, zdot_n: np.ndarray) -> RuleFiring:
@@ -273,6 +324,6 @@ def _rules(rulebase: RuleBase, z_n: np.ndarray, zdot_n: np.ndarray) -> RuleFirin
     share = firing / firing.sum(axis=(1, 2), keepdims=True)
     total = firing.sum(axis=0) / firing.sum()
     beyond_z, beyond_v = np.abs(z_n) > 1.0, np.abs(zdot_n) > 1.0
-    return RuleFiring(rulebase, share, total, beyond_z.mean(axis=0), beyond_v.mean(axis=0),
-                      (beyond_z | beyond_v).mean(axis=0))
-
+    return RuleFiring(
+        rulebase, share, total, beyond_z.mean(axis=0), beyond_v.mean(axis=0), (beyond_z | beyond_v).mean(axis=0)
+    )

@@ -14,8 +14,9 @@ import csv
 import json
 import math
 import sys
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -38,7 +39,15 @@ QUANTITIES = (
     ("mount_force", "mount_force", ("mount_1", "mount_2", "mount_3", "mount_4"), "N"),
 )
 _HERTZ, _POINTS = bounded(float, 0.0, strict=True, unit="Hz"), bounded(int, 2)
-INPUT_UNITS = {"road_fl": "m", "road_fr": "m", "road_rl": "m", "road_rr": "m", "F_ez": "N", "M_ex": "N m", "M_ey": "N m"}
+INPUT_UNITS = {
+    "road_fl": "m",
+    "road_fr": "m",
+    "road_rl": "m",
+    "road_rr": "m",
+    "F_ez": "N",
+    "M_ex": "N m",
+    "M_ey": "N m",
+}
 
 
 class UsageError(ValueError):
@@ -57,18 +66,28 @@ def _damping_list(text: str) -> list[float]:
 
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="shems-frf", description=__doc__.split(":", 1)[1].strip())
-    p.add_argument("--c-semi", type=_damping_list, metavar="C1,C2,...",
-                   help="constant semi-active damping values, N s/m (default: c_min, c_min + (c_max - c_min)/4, ..., c_max)")
+    p.add_argument(
+        "--c-semi",
+        type=_damping_list,
+        metavar="C1,C2,...",
+        help="constant semi-active damping values, N s/m (default: c_min, c_min + (c_max - c_min)/4, ..., c_max)",
+    )
     p.add_argument("--params", metavar="FILE", help="YAML overriding the shipped vehicle/scenario defaults")
     p.add_argument("--predict", action="store_true", help="spectral ride prediction instead of the FRFs")
     p.add_argument("--f-min", type=_HERTZ, help=f"FRF grid start, Hz (default {F_MIN})")
     p.add_argument("--f-max", type=_HERTZ, help=f"FRF grid end, Hz (default {F_MAX})")
-    p.add_argument("--points", type=_POINTS, help=f"logarithmic grid points (default {FRF_POINTS} for the FRFs, "
-                                                  f"{DEFAULT_POINTS} for the prediction's integral)")
+    p.add_argument(
+        "--points",
+        type=_POINTS,
+        help=f"logarithmic grid points (default {FRF_POINTS} for the FRFs, "
+        f"{DEFAULT_POINTS} for the prediction's integral)",
+    )
     out = p.add_mutually_exclusive_group()
     out.add_argument("--json", action="store_true", help="JSON on stdout")
     out.add_argument("--csv", metavar="FILE", help="CSV records to FILE ('-' for stdout)")
-    p.add_argument("--plot", metavar="DIR", help="write PNG figures (|H| of body accelerations, cumulative weighted r.m.s.)")
+    p.add_argument(
+        "--plot", metavar="DIR", help="write PNG figures (|H| of body accelerations, cumulative weighted r.m.s.)"
+    )
     return p
 
 
@@ -95,7 +114,9 @@ def frf_grid(args: argparse.Namespace) -> np.ndarray:
 def frf_record(responses: Sequence[FrequencyResponse], params: VehicleParameters) -> dict[str, Any]:
     """JSON-ready FRFs: per damping, quantity, output and input the real and imaginary parts."""
     out: dict[str, Any] = {
-        "f_hz": responses[0].f.tolist(), "inputs": list(INPUTS), "input_units": INPUT_UNITS,
+        "f_hz": responses[0].f.tolist(),
+        "inputs": list(INPUTS),
+        "input_units": INPUT_UNITS,
         "output_units": {name: unit for name, _, _, unit in QUANTITIES},
         "modes": [{"frequency_hz": m.frequency, "dominant": m.dominant} for m in modes(assemble(params))],
         "responses": [],
@@ -104,8 +125,13 @@ def frf_record(responses: Sequence[FrequencyResponse], params: VehicleParameters
         entry: dict[str, Any] = {"c_semi": r.c_semi.tolist()}
         for name, attribute, outputs, _ in QUANTITIES:
             values = getattr(r, attribute)
-            entry[name] = {o: {i: {"re": values[:, k, n].real.tolist(), "im": values[:, k, n].imag.tolist()}
-                               for n, i in enumerate(INPUTS)} for k, o in enumerate(outputs)}
+            entry[name] = {
+                o: {
+                    i: {"re": values[:, k, n].real.tolist(), "im": values[:, k, n].imag.tolist()}
+                    for n, i in enumerate(INPUTS)
+                }
+                for k, o in enumerate(outputs)
+            }
         out["responses"].append(entry)
     return out
 
@@ -122,33 +148,54 @@ def write_frf_csv(responses: Sequence[FrequencyResponse], stream) -> None:
                 for k, o in enumerate(outputs):
                     for n, i in enumerate(INPUTS):
                         v = values[j, k, n]
-                        writer.writerow([c, f"{f:.6g}", name, o, i, f"{v.real:.9g}", f"{v.imag:.9g}",
-                                         f"{abs(v):.9g}", f"{np.degrees(np.angle(v)):.4f}"])
+                        writer.writerow(
+                            [
+                                c,
+                                f"{f:.6g}",
+                                name,
+                                o,
+                                i,
+                                f"{v.real:.9g}",
+                                f"{v.imag:.9g}",
+                                f"{abs(v):.9g}",
+                                f"{np.degrees(np.angle(v)):.4f}",
+                            ]
+                        )
 
 
 def frf_summary(responses: Sequence[FrequencyResponse], params: VehicleParameters) -> str:
     """Modes and, per damping, the peak |H| of the body bounce acceleration per input."""
-    lines = ["undamped modes (Hz, dominant coordinate): "
-             + ", ".join(f"{m.frequency:.2f} {m.dominant}" for m in modes(assemble(params))),
-             "peak |z_b''| per unit input ((m/s^2)/m for the road, (m/s^2)/N, (m/s^2)/(N m) for the engine) at Hz:",
-             f"{'c_semi (N s/m)':>15s} " + " ".join(f"{i:>18s}" for i in INPUTS)]
+    lines = [
+        "undamped modes (Hz, dominant coordinate): "
+        + ", ".join(f"{m.frequency:.2f} {m.dominant}" for m in modes(assemble(params))),
+        "peak |z_b''| per unit input ((m/s^2)/m for the road, (m/s^2)/N, (m/s^2)/(N m) for the engine) at Hz:",
+        f"{'c_semi (N s/m)':>15s} " + " ".join(f"{i:>18s}" for i in INPUTS),
+    ]
     for r in responses:
         mag = np.abs(r.acceleration[:, 0, :])
         peaks = np.argmax(mag, axis=0)
-        lines.append(f"{r.c_semi[0]:15g} " + " ".join(f"{mag[j, n]:9.3g} @{r.f[j]:6.2f} Hz" for n, j in enumerate(peaks)))
+        lines.append(
+            f"{r.c_semi[0]:15g} " + " ".join(f"{mag[j, n]:9.3g} @{r.f[j]:6.2f} Hz" for n, j in enumerate(peaks))
+        )
     return "\n".join(lines)
 
 
-def prediction_record(params: VehicleParameters, main: Sequence[RidePrediction],
-                      simulated: Sequence[RidePrediction]) -> dict[str, Any]:
+def prediction_record(
+    params: VehicleParameters, main: Sequence[RidePrediction], simulated: Sequence[RidePrediction]
+) -> dict[str, Any]:
     """JSON-ready predictions per damping (continuous figure with bands, and the expectation of a simulated
     run) and the a_wb band comparison against the first damping."""
     r = params.road
     return {
-        "scenario": {"road_class": r.road_class, "speed_kmh": r.speed_kmh, "rpm": params.excitation.rpm,
-                     "band_hz": [r.n_min * r.speed, r.n_max * r.speed]},
-        "predictions": [{**m.to_dict(), "simulated_expectation": {**s.rms, "a_v": s.a_v}}
-                        for m, s in zip(main, simulated)],
+        "scenario": {
+            "road_class": r.road_class,
+            "speed_kmh": r.speed_kmh,
+            "rpm": params.excitation.rpm,
+            "band_hz": [r.n_min * r.speed, r.n_max * r.speed],
+        },
+        "predictions": [
+            {**m.to_dict(), "simulated_expectation": {**s.rms, "a_v": s.a_v}} for m, s in zip(main, simulated)
+        ],
         "a_wb_bands": band_comparison(main, "a_wb"),
     }
 
@@ -158,21 +205,28 @@ def prediction_table(record: dict[str, Any]) -> str:
     preds = record["predictions"]
     names = [name for name, *_ in SIGNALS] + ["a_v"]
     s = record["scenario"]
-    lines = [f"expected ISO 2631-1 weighted r.m.s. (class {s['road_class']} road, {s['speed_kmh']} km/h, "
-             f"{s['rpm']:g} rpm; continuous ISO 8608 PSD + engine line; 'sim.' = expectation of a simulated run)",
-             f"{'c_semi (N s/m)':>15s} {'a_wb (m/s^2)':>13s} {'a_wphi (rad/s^2)':>17s} {'a_wtheta (rad/s^2)':>19s} "
-             f"{'a_v':>7s} {'a_wb sim.':>10s} {'a_wb peak band':>15s} {'engine %':>9s}"]
+    lines = [
+        f"expected ISO 2631-1 weighted r.m.s. (class {s['road_class']} road, {s['speed_kmh']} km/h, "
+        f"{s['rpm']:g} rpm; continuous ISO 8608 PSD + engine line; 'sim.' = expectation of a simulated run)",
+        f"{'c_semi (N s/m)':>15s} {'a_wb (m/s^2)':>13s} {'a_wphi (rad/s^2)':>17s} {'a_wtheta (rad/s^2)':>19s} "
+        f"{'a_v':>7s} {'a_wb sim.':>10s} {'a_wb peak band':>15s} {'engine %':>9s}",
+    ]
     for p in preds:
-        lines.append(f"{p['c_semi'][0]:15g} " + " ".join(f"{p[n]:{w}.4f}" for n, w in zip(names, (13, 17, 19, 7)))
-                     + f" {p['simulated_expectation']['a_wb']:10.4f} {p['dominant_band_hz']['a_wb']:12.3g} Hz"
-                     + f" {100 * p['engine_share']['a_wb']:9.3f}")
+        lines.append(
+            f"{p['c_semi'][0]:15g} "
+            + " ".join(f"{p[n]:{w}.4f}" for n, w in zip(names, (13, 17, 19, 7)))
+            + f" {p['simulated_expectation']['a_wb']:10.4f} {p['dominant_band_hz']['a_wb']:12.3g} Hz"
+            + f" {100 * p['engine_share']['a_wb']:9.3f}"
+        )
     lines.append("a_wb mean square per 1/3-octave band, % of the first damping's total (change against it):")
     lines.append(f"{'band (Hz)':>10s} " + " ".join(f"{'c=' + format(p['c_semi'][0], 'g'):>16s}" for p in preds))
     for row in record["a_wb_bands"]:
         if max(row["share_percent"]) < 0.05:
             continue
-        cells = [f"{v:6.2f}" + (f" ({d:+6.2f})" if k else " " * 9) for k, (v, d) in
-                 enumerate(zip(row["share_percent"], row["change_percent"]))]
+        cells = [
+            f"{v:6.2f}" + (f" ({d:+6.2f})" if k else " " * 9)
+            for k, (v, d) in enumerate(zip(row["share_percent"], row["change_percent"]))
+        ]
         lines.append(f"{row['centre_hz']:10.3g} " + " ".join(f"{c:>16s}" for c in cells))
     return "\n".join(lines)
 
@@ -184,8 +238,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         params = load(args.params)
         values = damping_values(args, params)
         if args.predict and (args.f_min is not None or args.f_max is not None):
-            raise UsageError("--f-min/--f-max: the prediction integrates over the road band of the parameters; "
-                             "these options set the FRF grid only")
+            raise UsageError(
+                "--f-min/--f-max: the prediction integrates over the road band of the parameters; "
+                "these options set the FRF grid only"
+            )
         if args.predict and args.csv:
             raise UsageError("--csv: the prediction is written as --json or a table")
         f = None if args.predict else frf_grid(args)
@@ -221,8 +277,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         else:
             print(frf_summary(responses, params))
     if args.plot:
-        return write_figures("shems-frf", ".frf_plots", args.plot,
-                             lambda plots: plots.write_plots(params, values, predictions, Path(args.plot)))
+        return write_figures(
+            "shems-frf",
+            ".frf_plots",
+            args.plot,
+            lambda plots: plots.write_plots(params, values, predictions, Path(args.plot)),
+        )
     return 0
 
 

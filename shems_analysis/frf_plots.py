@@ -3,22 +3,22 @@ with the undamped modes marked, and the cumulative weighted r.m.s. against frequ
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from shems_plant.frequency import INPUTS, frequency_response  # noqa: E402
-from shems_plant.model import assemble  # noqa: E402
-from shems_plant.modes import modes  # noqa: E402
-from shems_plant.params import VehicleParameters  # noqa: E402
+from shems_plant.frequency import INPUTS, frequency_response
+from shems_plant.model import assemble
+from shems_plant.modes import modes
+from shems_plant.params import VehicleParameters
 
-from .report import SIGNALS  # noqa: E402
-from .spectral import RidePrediction, track_responses  # noqa: E402
+from .report import SIGNALS
+from .spectral import RidePrediction, track_responses
 
 #: FRF plot grid, Hz: the road band and engine line with margin, 600 logarithmic points.
 F_PLOT = np.geomspace(0.1, 100.0, 600)
@@ -29,12 +29,22 @@ def _mark_modes(ax, params: VehicleParameters, label: bool) -> None:
     for m in modes(assemble(params)):
         ax.axvline(m.frequency, color="0.6", lw=0.6, ls=":")
         if label:
-            ax.text(m.frequency, 1.0, m.dominant, rotation=90, va="top", ha="right", fontsize=6,
-                    transform=ax.get_xaxis_transform(), color="0.4")
+            ax.text(
+                m.frequency,
+                1.0,
+                m.dominant,
+                rotation=90,
+                va="top",
+                ha="right",
+                fontsize=6,
+                transform=ax.get_xaxis_transform(),
+                color="0.4",
+            )
 
 
-def _frf_figure(params: VehicleParameters, values: Sequence[float], columns: Sequence[tuple[str, str]],
-                curves, path: Path) -> Path:
+def _frf_figure(
+    params: VehicleParameters, values: Sequence[float], columns: Sequence[tuple[str, str]], curves, path: Path
+) -> Path:
     """curves[c][:, row, column]: complex body accelerations per unit input of ``columns`` (title, unit)."""
     fig, axes = plt.subplots(3, len(columns), figsize=(4.2 * len(columns), 8.5), sharex=True, squeeze=False)
     colours = plt.cm.viridis(np.linspace(0, 0.9, len(values)))
@@ -80,17 +90,26 @@ def _cumulative_figure(predictions: Sequence[RidePrediction], path: Path) -> Pat
     return path
 
 
-def write_plots(params: VehicleParameters, values: Sequence[float], predictions: Sequence[RidePrediction],
-                out: Path) -> list[Path]:
+def write_plots(
+    params: VehicleParameters, values: Sequence[float], predictions: Sequence[RidePrediction], out: Path
+) -> list[Path]:
     """Write frf_road.png, frf_engine.png and cumulative_rms.png into ``out`` (created); their paths."""
     out.mkdir(parents=True, exist_ok=True)
     responses = [frequency_response(params, c, F_PLOT) for c in values]
     v = params.road.speed_kmh
-    road = _frf_figure(params, values, [(f"left track (FL + RL delayed, {v:g} km/h)", "m"),
-                                        (f"right track (FR + RR delayed, {v:g} km/h)", "m")],
-                       [track_responses(params, r) for r in responses], out / "frf_road.png")
+    road = _frf_figure(
+        params,
+        values,
+        [(f"left track (FL + RL delayed, {v:g} km/h)", "m"), (f"right track (FR + RR delayed, {v:g} km/h)", "m")],
+        [track_responses(params, r) for r in responses],
+        out / "frf_road.png",
+    )
     engine_inputs = [INPUTS.index(n) for n in ("F_ez", "M_ex", "M_ey")]
-    engine = _frf_figure(params, values, [("engine force F_ez", "N"), ("engine roll moment M_ex", "N m"),
-                                          ("engine pitch moment M_ey", "N m")],
-                         [r.acceleration[:, :, engine_inputs] for r in responses], out / "frf_engine.png")
+    engine = _frf_figure(
+        params,
+        values,
+        [("engine force F_ez", "N"), ("engine roll moment M_ex", "N m"), ("engine pitch moment M_ey", "N m")],
+        [r.acceleration[:, :, engine_inputs] for r in responses],
+        out / "frf_engine.png",
+    )
     return [road, engine, _cumulative_figure(predictions, out / "cumulative_rms.png")]

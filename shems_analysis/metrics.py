@@ -122,8 +122,9 @@ def signal_metrics(a_w: np.ndarray, fs: float, good: np.ndarray | None = None) -
     mask = _good(a_w, good)
     if not mask.any():
         raise ValueError("signal_metrics: no good sample to evaluate")
-    return SignalMetrics(rms(a_w, mask), mtvv(a_w, fs, good=mask), vdv(a_w, fs, mask), crest_factor(a_w, mask),
-                         a_w.size / fs)
+    return SignalMetrics(
+        rms(a_w, mask), mtvv(a_w, fs, good=mask), vdv(a_w, fs, mask), crest_factor(a_w, mask), a_w.size / fs
+    )
 
 
 def combined(a_z: float, a_roll: float, a_pitch: float) -> float:

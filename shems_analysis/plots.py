@@ -19,13 +19,13 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import scipy.signal  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+import scipy.signal
 
-from .diagnostics import LawDiagnostics  # noqa: E402
-from .iso2631 import weighted  # noqa: E402
-from .report import SIGNALS, Evaluation, decrease_percent  # noqa: E402
+from .diagnostics import LawDiagnostics
+from .iso2631 import weighted
+from .report import SIGNALS, Evaluation, decrease_percent
 
 _TITLES = ("vertical z_b'' (m/s^2)", "pitch phi'' (rad/s^2)", "roll theta'' (rad/s^2)")
 #: Frequency band of the PSD plot, Hz: the band of the ISO 2631-1 Wk / We weightings (0.5 .. 80 Hz).
@@ -50,9 +50,11 @@ def write_plots(evaluations: list[Evaluation], directory: str | Path, window: fl
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
     labels = _labels(evaluations)
-    paths = [_time_histories(evaluations, labels, window, out / "time_histories.png"),
-             _bars(evaluations, labels, out / "rms_bars.png"),
-             _psds(evaluations, labels, out / "weighted_psd.png")]
+    paths = [
+        _time_histories(evaluations, labels, window, out / "time_histories.png"),
+        _bars(evaluations, labels, out / "rms_bars.png"),
+        _psds(evaluations, labels, out / "weighted_psd.png"),
+    ]
     for n, (e, label) in enumerate(zip(evaluations, labels), 1):
         if e.diagnostics is not None:
             paths.append(_diagnostics(e.diagnostics, label, out / f"diagnostics_{n}_{e.law}.png"))
@@ -73,8 +75,9 @@ def _time_histories(evaluations: list[Evaluation], labels: list[str], window: fl
             axes[row, 0].plot(s.t[inside], s.accel[inside, row], lw=0.9, color=f"C{i}", label=label)
             if i:
                 other = np.interp(ref.t[in_ref], s.t, s.accel[:, row])
-                axes[row, 1].plot(ref.t[in_ref], other - ref.accel[in_ref, row], lw=0.9, color=f"C{i}",
-                                  label=f"{label} - {labels[0]}")
+                axes[row, 1].plot(
+                    ref.t[in_ref], other - ref.accel[in_ref, row], lw=0.9, color=f"C{i}", label=f"{label} - {labels[0]}"
+                )
     for row, title in enumerate(_TITLES):
         axes[row, 0].set_ylabel(title)
         for col in range(2):
@@ -110,8 +113,15 @@ def _bars(evaluations: list[Evaluation], labels: list[str], path: Path) -> Path:
         for i, (bar, value) in enumerate(zip(bars, values)):
             change = decrease_percent(values[0], value)
             text = f"{value:.4f}" if i == 0 or change is None else f"{value:.4f}\n{change:+.2f} %"
-            ax.annotate(text, (bar.get_x() + bar.get_width() / 2, value), ha="center", va="bottom",
-                        fontsize=8, xytext=(0, 2), textcoords="offset points")
+            ax.annotate(
+                text,
+                (bar.get_x() + bar.get_width() / 2, value),
+                ha="center",
+                va="bottom",
+                fontsize=8,
+                xytext=(0, 2),
+                textcoords="offset points",
+            )
         ax.grid(alpha=0.3, axis="y")
     fig.suptitle(f"ISO 2631-1 weighted r.m.s. accelerations; % = decrease against {labels[0]} (positive = lower)")
     return _save(fig, path)
@@ -125,27 +135,35 @@ def _psds(evaluations: list[Evaluation], labels: list[str], path: Path) -> Path:
         rpm = e.info.get("parameters", {}).get("excitation", {}).get("rpm")
         if isinstance(rpm, (int, float)) and np.isfinite(rpm) and rpm > 0:
             engine_lines.add(2.0 * rpm / 60.0)
-        for row, (name, column, weighting, _u) in enumerate(SIGNALS):
+        for row, (_name, column, weighting, _u) in enumerate(SIGNALS):
             a_w = weighted(e.series.accel[:, column], weighting, e.series.fs)
             f, psd = scipy.signal.welch(a_w, fs=e.series.fs, nperseg=min(round(PSD_SEGMENT * e.series.fs), a_w.size))
             band = (f >= PSD_BAND[0]) & (f <= PSD_BAND[1])
             axes[row].loglog(f[band], psd[band], lw=0.9, color=f"C{i}", label=label)
             if band.any():
                 tops[row] = max(tops[row], float(psd[band].max()))
-    for row, (ax, (name, _c, weighting, unit)) in enumerate(zip(axes, SIGNALS)):
+    for row, (ax, (name, _c, _weighting, unit)) in enumerate(zip(axes, SIGNALS)):
         ax.set_ylabel(f"PSD of {name}\n({unit})^2/Hz")
         ax.set_xlim(*PSD_BAND)
         if tops[row] > 0:
-            ax.set_ylim(tops[row] * 10 ** -PSD_DECADES, tops[row] * 2.0)
+            ax.set_ylim(tops[row] * 10**-PSD_DECADES, tops[row] * 2.0)
         for f_engine in sorted(engine_lines):
             ax.axvline(f_engine, color="k", ls="--", lw=0.8)
-            ax.annotate(f"engine 2nd order {f_engine:.1f} Hz", (f_engine, 1.0), xycoords=("data", "axes fraction"),
-                        xytext=(-3, -12), textcoords="offset points", fontsize=8, ha="right")
+            ax.annotate(
+                f"engine 2nd order {f_engine:.1f} Hz",
+                (f_engine, 1.0),
+                xycoords=("data", "axes fraction"),
+                xytext=(-3, -12),
+                textcoords="offset points",
+                fontsize=8,
+                ha="right",
+            )
         ax.grid(alpha=0.3, which="both")
     axes[0].legend(loc="lower left", fontsize=8)
     axes[-1].set_xlabel("frequency (Hz)")
-    fig.suptitle(f"Weighted acceleration PSDs (Welch, {PSD_SEGMENT:g} s segments), "
-                 f"{PSD_DECADES:g} decades below the band's peak")
+    fig.suptitle(
+        f"Weighted acceleration PSDs (Welch, {PSD_SEGMENT:g} s segments), {PSD_DECADES:g} decades below the band's peak"
+    )
     return _save(fig, path)
 
 
@@ -154,7 +172,9 @@ def _diagnostics(d: LawDiagnostics, label: str, path: Path) -> Path:
     fig, axes = plt.subplots(1, panels, figsize=(5.2 * panels, 4.6))
     centres = 0.5 * (d.bin_edges[:-1] + d.bin_edges[1:])
     for m in range(4):
-        axes[0].step(centres, 100 * d.histogram[m], where="mid", lw=1.2, label=f"mount {m + 1}, mean {d.c_semi_mean[m]:.0f}")
+        axes[0].step(
+            centres, 100 * d.histogram[m], where="mid", lw=1.2, label=f"mount {m + 1}, mean {d.c_semi_mean[m]:.0f}"
+        )
     axes[0].set_xlim(d.bin_edges[0], d.bin_edges[-1])
     axes[0].set_xlabel("c_semi (N s/m)")
     axes[0].set_ylabel("time share (%)")
@@ -169,8 +189,16 @@ def _diagnostics(d: LawDiagnostics, label: str, path: Path) -> Path:
     for m in range(4):
         bars = axes[1].bar(x + (m - 1.5) * 0.2, shares[m], width=0.2, label=f"mount {m + 1}")
         for bar, value in zip(bars, shares[m]):
-            axes[1].annotate(f"{value:.1f}", (bar.get_x() + bar.get_width() / 2, value), ha="center", va="bottom",
-                             fontsize=6, rotation=90, xytext=(0, 2), textcoords="offset points")
+            axes[1].annotate(
+                f"{value:.1f}",
+                (bar.get_x() + bar.get_width() / 2, value),
+                ha="center",
+                va="bottom",
+                fontsize=6,
+                rotation=90,
+                xytext=(0, 2),
+                textcoords="offset points",
+            )
     axes[1].set_xticks(x, list(groups), rotation=20, fontsize=8)
     axes[1].set_ylabel("time share (%)")
     axes[1].set_ylim(0, max(5.0, 1.25 * float(shares.max())))
@@ -188,8 +216,15 @@ def _diagnostics(d: LawDiagnostics, label: str, path: Path) -> Path:
         for i in range(len(sets)):
             for j in range(len(sets)):
                 if r.total[i, j] >= 0.01 or len(sets) <= 3:
-                    axes[2].text(j, i, f"{100 * r.total[i, j]:.0f}\n{r.rulebase.table[i][j]}", ha="center",
-                                 va="center", fontsize=6 if len(sets) > 3 else 9, color="w")
+                    axes[2].text(
+                        j,
+                        i,
+                        f"{100 * r.total[i, j]:.0f}\n{r.rulebase.table[i][j]}",
+                        ha="center",
+                        va="center",
+                        fontsize=6 if len(sets) > 3 else 9,
+                        color="w",
+                    )
         axes[2].set_title(f"firing share per rule (%), {len(r.acting())} of {len(sets) ** 2} act")
         fig.colorbar(image, ax=axes[2], fraction=0.046)
     fig.suptitle(f"Law diagnostics: {label} ({d.steps} steps)")

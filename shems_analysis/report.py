@@ -159,8 +159,10 @@ def body_series(content: LogContent, path: str | Path) -> BodySeries:
         problems.append(f"{path}: {len(samples) - len(by_step)} duplicate body samples ignored")
     within = {k: s for k, s in by_step.items() if np.all(np.abs(s.body) <= BODY_LIMITS)}
     if len(within) != len(by_step):
-        problems.append(f"{path}: {len(by_step) - len(within)} body samples beyond the physical limit "
-                        f"(|z_b''| <= {BODY_LIMITS[0]:g} m/s^2, |phi''|, |theta''| <= {BODY_LIMITS[1]:g} rad/s^2) rejected")
+        problems.append(
+            f"{path}: {len(by_step) - len(within)} body samples beyond the physical limit "
+            f"(|z_b''| <= {BODY_LIMITS[0]:g} m/s^2, |phi''|, |theta''| <= {BODY_LIMITS[1]:g} rad/s^2) rejected"
+        )
     steps = np.array(sorted(within), dtype=np.int64)
     if steps.size < 2:
         raise ReportError(f"{path}: only {steps.size} usable body sample, cannot evaluate{damage}")
@@ -168,8 +170,10 @@ def body_series(content: LogContent, path: str | Path) -> BodySeries:
     rates = np.diff(t) / np.diff(steps)
     period = float(np.median(rates))
     if not (np.isfinite(period) and period > 0):
-        raise ReportError(f"{path}: the body samples' time does not increase with the step "
-                          f"(t from {t.min():g} to {t.max():g} s over steps {steps[0]}..{steps[-1]})")
+        raise ReportError(
+            f"{path}: the body samples' time does not increase with the step "
+            f"(t from {t.min():g} to {t.max():g} s over steps {steps[0]}..{steps[-1]})"
+        )
     # time of each sample against the step's time on the median period: off by half a period = rejected
     start = float(np.median(t - (steps - steps[0]) * period))
     fits = np.abs(t - start - (steps - steps[0]) * period) <= 0.5 * period
@@ -186,8 +190,10 @@ def body_series(content: LogContent, path: str | Path) -> BodySeries:
     if bridged:
         share = bridged / grid.size
         approximate = "; the figures are approximate" if share > BRIDGED_WARNING_SHARE else ""
-        problems.append(f"{path}: {bridged} of {grid.size} body samples missing or rejected ({100 * share:.2f} %), "
-                        f"bridged for the weighting filter, figures from the others{approximate}")
+        problems.append(
+            f"{path}: {bridged} of {grid.size} body samples missing or rejected ({100 * share:.2f} %), "
+            f"bridged for the weighting filter, figures from the others{approximate}"
+        )
     return BodySeries(start + (grid - steps[0]) * period, accel, 1.0 / period, good, content.run_info or {}, problems)
 
 
@@ -225,7 +231,7 @@ def _command_ages(value: Any) -> dict[int, int]:
     """The status's ``command_age_steps`` ({age: steps}, the ages as JSON's string keys) as ints; entries
     that are not a whole age >= 0 with a whole count > 0 are dropped (a malformed status loses only them)."""
     out: dict[int, int] = {}
-    for age, count in (value.items() if isinstance(value, dict) else ()):
+    for age, count in value.items() if isinstance(value, dict) else ():
         try:
             age_n = int(age)
         except (TypeError, ValueError):
@@ -263,8 +269,9 @@ def evaluate(path: str | Path, skip: float = 0.0) -> Evaluation:
     return evaluation
 
 
-def law_diagnostics(content: LogContent, info: dict[str, Any], skip: float, warnings: list[str],
-                    path: str | Path, run: RunState) -> LawDiagnostics | None:
+def law_diagnostics(
+    content: LogContent, info: dict[str, Any], skip: float, warnings: list[str], path: str | Path, run: RunState
+) -> LawDiagnostics | None:
     """Diagnostics of the log's law (see :mod:`shems_analysis.diagnostics`) over the steps with both a
     mount state and a damping command, after ``skip`` s; None (with a warning) when they cannot be made.
 
@@ -288,9 +295,16 @@ def law_diagnostics(content: LogContent, info: dict[str, Any], skip: float, warn
     mode = info.get("mode")
     pairing = pairing_notes(mode if isinstance(mode, str) else "unknown", run.failsafe_steps, run.command_ages)
     try:
-        return diagnose(law.get("name", "unknown"), settings,
-                        np.array([states[k].z_rel for k in steps]), np.array([states[k].zdot_rel for k in steps]),
-                        np.array([commands[k].c_semi for k in steps]), k_en, c_en, pairing)
+        return diagnose(
+            law.get("name", "unknown"),
+            settings,
+            np.array([states[k].z_rel for k in steps]),
+            np.array([states[k].zdot_rel for k in steps]),
+            np.array([commands[k].c_semi for k in steps]),
+            k_en,
+            c_en,
+            pairing,
+        )
     except DiagnosticsError as exc:
         warnings.append(f"{path}: no law diagnostics: {exc}")
         return None
@@ -300,4 +314,3 @@ def decrease_percent(reference: float, value: float) -> float | None:
     """Decrease of ``value`` against ``reference`` in %: (reference - value) / reference x 100
     (positive = lower = better); None when the reference is zero."""
     return 100.0 * (reference - value) / reference if reference != 0 else None
-

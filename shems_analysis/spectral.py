@@ -37,8 +37,9 @@ band dominates and where the mount damping adds or removes.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Literal, Sequence
+from typing import Any, Literal
 
 import numpy as np
 import scipy.integrate
@@ -150,8 +151,10 @@ class RidePrediction:
         centres, edges = third_octave_edges(self.f[0], max(self.f[-1], self.engine_frequency))
         below = self.cumulative(edges - 1e-12 * edges)  # content strictly below each edge
         below[-1] = self.mean_square
-        return [Band(float(c), float(lo), float(hi), below[i + 1] - below[i])
-                for i, (c, lo, hi) in enumerate(zip(centres, edges[:-1], edges[1:]))]
+        return [
+            Band(float(c), float(lo), float(hi), below[i + 1] - below[i])
+            for i, (c, lo, hi) in enumerate(zip(centres, edges[:-1], edges[1:]))
+        ]
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready record: figures, engine share, and per band mean squares and cumulative r.m.s."""
@@ -160,12 +163,22 @@ class RidePrediction:
         bands = []
         for band in self.bands():
             cumulative = cumulative + band.mean_square
-            bands.append({"centre_hz": round(band.centre, 4), "lo_hz": band.lo, "hi_hz": band.hi,
-                          **{f"{n}_ms": float(v) for n, v in zip(names, band.mean_square)},
-                          **{f"{n}_cumulative_rms": float(np.sqrt(v)) for n, v in zip(names, cumulative)}})
+            bands.append(
+                {
+                    "centre_hz": round(band.centre, 4),
+                    "lo_hz": band.lo,
+                    "hi_hz": band.hi,
+                    **{f"{n}_ms": float(v) for n, v in zip(names, band.mean_square)},
+                    **{f"{n}_cumulative_rms": float(np.sqrt(v)) for n, v in zip(names, cumulative)},
+                }
+            )
         return {
-            "c_semi": self.c_semi.tolist(), "spectrum": self.spectrum, "as_simulated": self.as_simulated,
-            **self.rms, "a_v": self.a_v, "engine_line_hz": self.engine_frequency,
+            "c_semi": self.c_semi.tolist(),
+            "spectrum": self.spectrum,
+            "as_simulated": self.as_simulated,
+            **self.rms,
+            "a_v": self.a_v,
+            "engine_line_hz": self.engine_frequency,
             "engine_share": {n: float(e / t) for n, e, t in zip(names, self.engine_mean_square, self.mean_square)},
             "dominant_band_hz": {n: bands[int(np.argmax([b[f"{n}_ms"] for b in bands]))]["centre_hz"] for n in names},
             "bands": bands,
@@ -177,8 +190,10 @@ def track_responses(params: VehicleParameters, frf: FrequencyResponse) -> np.nda
     ``H_front + H_rear e^{-j omega tau}`` with the rear wheels' delays of :class:`RoadProfile`."""
     delay = RoadProfile(params.road, params.geometry.a + params.geometry.b, seed=0).delay  # (4,), s
     shift = np.exp(-2j * np.pi * frf.f[:, None] * delay[None, :])  # (n, 4)
-    return np.stack([np.einsum("nsw,nw->ns", frf.acceleration[:, :, list(wheels)], shift[:, list(wheels)])
-                     for wheels in TRACKS], axis=2)
+    return np.stack(
+        [np.einsum("nsw,nw->ns", frf.acceleration[:, :, list(wheels)], shift[:, list(wheels)]) for wheels in TRACKS],
+        axis=2,
+    )
 
 
 def band_comparison(predictions: Sequence[RidePrediction], signal: str = "a_wb") -> list[dict[str, Any]]:
@@ -190,9 +205,16 @@ def band_comparison(predictions: Sequence[RidePrediction], signal: str = "a_wb")
     rows = []
     for i, band in enumerate(per[0]):
         values = [bands[i].mean_square[column] for bands in per]
-        rows.append({"centre_hz": round(band.centre, 4), "lo_hz": band.lo, "hi_hz": band.hi,
-                     "mean_square": values, "share_percent": [100 * v / total for v in values],
-                     "change_percent": [100 * (v - values[0]) / total for v in values]})
+        rows.append(
+            {
+                "centre_hz": round(band.centre, 4),
+                "lo_hz": band.lo,
+                "hi_hz": band.hi,
+                "mean_square": values,
+                "share_percent": [100 * v / total for v in values],
+                "change_percent": [100 * (v - values[0]) / total for v in values],
+            }
+        )
     return rows
 
 
@@ -210,9 +232,14 @@ def engine_phasors(params: VehicleParameters) -> tuple[float, np.ndarray]:
     return omega / (2.0 * np.pi), phasors
 
 
-def predict_ride(params: VehicleParameters, c_semi: float | Sequence[float], *,
-                 spectrum: Spectrum = "continuous", as_simulated: bool = False,
-                 points: int = DEFAULT_POINTS) -> RidePrediction:
+def predict_ride(
+    params: VehicleParameters,
+    c_semi: float | Sequence[float],
+    *,
+    spectrum: Spectrum = "continuous",
+    as_simulated: bool = False,
+    points: int = DEFAULT_POINTS,
+) -> RidePrediction:
     """Expected ISO 2631-1 weighted figures of the scenario of ``params`` with constant ``c_semi`` (N s/m).
 
     Args:
@@ -253,5 +280,4 @@ def predict_ride(params: VehicleParameters, c_semi: float | Sequence[float], *,
     else:
         cumulative = np.cumsum((0.5 * road.amplitude**2)[:, None] * power, axis=0)  # P_k = amplitude^2 / 2
     engine_ms = 0.5 * np.abs(W[-1] * (engine_h[:, ENGINE_INPUTS] @ engine_u)) ** 2
-    return RidePrediction(as_damping(c_semi), spectrum, as_simulated, f, cumulative,
-                          f_engine, engine_ms)
+    return RidePrediction(as_damping(c_semi), spectrum, as_simulated, f, cumulative, f_engine, engine_ms)

@@ -67,7 +67,7 @@ class StreamingWeighted:
         lower = np.maximum(upper - self._window, 0)
         running = (energy[:, upper] - energy[:, lower]) / self._window
         np.maximum(self._mtvv2, running.max(axis=-1), out=self._mtvv2)
-        self._tail = joined[:, max(0, joined.shape[1] - (self._window - 1)):]
+        self._tail = joined[:, max(0, joined.shape[1] - (self._window - 1)) :]
 
     def rms(self) -> np.ndarray:
         """Weighted r.m.s. (C,), eq. (16)."""
@@ -109,13 +109,23 @@ class _RunningMoments:
 #: Metric columns of :meth:`RunMetrics.rows`, units in the names (``_m_s2`` = m/s^2, ``_s1_75`` = s^1.75,
 #: mount n = 1..4 as in the contract). Body: b = vertical z_b (Wk), phi = pitch, theta = roll (We).
 BODY_COLUMNS = (
-    "a_wb_m_s2", "a_wphi_rad_s2", "a_wtheta_rad_s2", "a_v_m_s2",
-    "vdv_b_m_s1_75", "vdv_phi_rad_s1_75", "vdv_theta_rad_s1_75",
-    "mtvv_b_m_s2", "mtvv_phi_rad_s2", "mtvv_theta_rad_s2",
-    "crest_b", "crest_phi", "crest_theta",
+    "a_wb_m_s2",
+    "a_wphi_rad_s2",
+    "a_wtheta_rad_s2",
+    "a_v_m_s2",
+    "vdv_b_m_s1_75",
+    "vdv_phi_rad_s1_75",
+    "vdv_theta_rad_s1_75",
+    "mtvv_b_m_s2",
+    "mtvv_phi_rad_s2",
+    "mtvv_theta_rad_s2",
+    "crest_b",
+    "crest_phi",
+    "crest_theta",
 )
 MOUNT_COLUMNS = tuple(
-    [f"stroke_rms_{n}_m" for n in range(1, 5)] + [f"stroke_peak_{n}_m" for n in range(1, 5)]
+    [f"stroke_rms_{n}_m" for n in range(1, 5)]
+    + [f"stroke_peak_{n}_m" for n in range(1, 5)]
     + [f"force_rms_{n}_N" for n in range(1, 5)]
 )
 DAMPING_COLUMNS = ("c_semi_mean_N_s_m", "c_min_fraction", "c_max_fraction", "fail_safe_steps")
@@ -154,8 +164,14 @@ class RunMetrics:
         self._at_max = np.zeros(n, dtype=np.int64)
         self.fail_safe = np.zeros(n, dtype=np.int64)
 
-    def update(self, body: np.ndarray, z_rel: np.ndarray, zdot_rel: np.ndarray, c_semi: np.ndarray,
-               fail_safe: np.ndarray | None = None) -> None:
+    def update(
+        self,
+        body: np.ndarray,
+        z_rel: np.ndarray,
+        zdot_rel: np.ndarray,
+        c_semi: np.ndarray,
+        fail_safe: np.ndarray | None = None,
+    ) -> None:
         """Feed the next steps, time the last axis: body (N, 3, steps) z_b'' (m/s^2), phi'', theta''
         (rad/s^2); z_rel (m), zdot_rel (m/s) and the applied c_semi (N s/m), each (N, 4, steps);
         ``fail_safe`` (N,) steps of this chunk that had the fail-safe damping."""
@@ -173,10 +189,24 @@ class RunMetrics:
         """One dict per run with the :data:`COLUMNS` (Python floats and ints)."""
         b, phi, theta = (self._body[name] for name, *_ in SIGNALS)
         rms = {name: meter.rms() for name, meter in self._body.items()}
-        a_v = np.sqrt((K_VERTICAL * rms["a_wb"]) ** 2 + (K_ROLL * rms["a_wtheta"]) ** 2
-                      + (K_PITCH * rms["a_wphi"]) ** 2)  # metrics.combined, vectorised
-        values = [rms["a_wb"], rms["a_wphi"], rms["a_wtheta"], a_v, b.vdv(), phi.vdv(), theta.vdv(),
-                  b.mtvv(), phi.mtvv(), theta.mtvv(), b.crest_factor(), phi.crest_factor(), theta.crest_factor()]
+        a_v = np.sqrt(
+            (K_VERTICAL * rms["a_wb"]) ** 2 + (K_ROLL * rms["a_wtheta"]) ** 2 + (K_PITCH * rms["a_wphi"]) ** 2
+        )  # metrics.combined, vectorised
+        values = [
+            rms["a_wb"],
+            rms["a_wphi"],
+            rms["a_wtheta"],
+            a_v,
+            b.vdv(),
+            phi.vdv(),
+            theta.vdv(),
+            b.mtvv(),
+            phi.mtvv(),
+            theta.mtvv(),
+            b.crest_factor(),
+            phi.crest_factor(),
+            theta.crest_factor(),
+        ]
         values += list(self._stroke.rms().T) + list(self._stroke.peak().T) + list(self._force.rms().T)
         samples = 4 * self._stroke.count
         values += [self._c_sum / samples, self._at_min / samples, self._at_max / samples]

@@ -19,8 +19,8 @@ the output is the centre of the output universe.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 
@@ -101,9 +101,11 @@ class MamdaniEngine:
             self.grid = np.linspace(lo, hi, self._per_interval * intervals + 1)
             P = float(self._per_interval)
             # coefficients of the g1, g2 and tent sums ``alpha tri_K + (beta - gamma K) x`` (_grid_integrals)
-            self._grid_coefficients = (np.array([1.0, 1.0, 2.0])[:, None, None],
-                                       np.array([P, P - 1.0, P - 1.0])[:, None, None],
-                                       np.array([1.0, 1.0, 2.0])[:, None, None])
+            self._grid_coefficients = (
+                np.array([1.0, 1.0, 2.0])[:, None, None],
+                np.array([P, P - 1.0, P - 1.0])[:, None, None],
+                np.array([1.0, 1.0, 2.0])[:, None, None],
+            )
         self._centres = centres
 
     def strengths(self, z: np.ndarray, zdot: np.ndarray) -> np.ndarray:
@@ -155,8 +157,9 @@ class MamdaniEngine:
         np.multiply(T, -self._midpoints, out=parts[1, :, n:])
         area, moment = parts.sum(axis=-1)
         first, last = s[:, 0], s[:, -1]
-        moment += self._spacing * ((first * (0.5 - first * (0.5 - first / 6.0)))
-                                   - (last * (0.5 - last * (0.5 - last / 6.0))))
+        moment += self._spacing * (
+            (first * (0.5 - first * (0.5 - first / 6.0))) - (last * (0.5 - last * (0.5 - last / 6.0)))
+        )
         return area, moment
 
     def _grid_integrals(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -173,7 +176,6 @@ class MamdaniEngine:
         X[0], X[1] = s[:, :-1], s[:, 1:]
         np.minimum(X[0], X[1], out=X[2])
         np.minimum(X[2], 0.5, out=X[2])
-        a, b, L = X
         # kink counts of the three terms at once: g1 = min(a, 1 - u) at u = 1 - q/P, q = 1..P (Q points with
         # q/P <= a); g2 = min(b, u) at u = p/P, p = 0..P-1 (p <= R below the kink); min(L, u, 1 - u) rising
         # on p = 0..J, falling on q = P - p = 1..J, L between (P - 2J - 1 points; -1 when L = 1/2 on an even
@@ -234,9 +236,19 @@ def uniform_centres(count: int, low: float, high: float) -> tuple[float, ...]:
     return tuple(float(c) for c in np.linspace(low, high, count))
 
 
-def make_rulebase(name: str, input_labels: Sequence[str], output_labels: Sequence[str],
-                  output_range: tuple[float, float], table: Sequence[Sequence[str]]) -> RuleBase:
+def make_rulebase(
+    name: str,
+    input_labels: Sequence[str],
+    output_labels: Sequence[str],
+    output_range: tuple[float, float],
+    table: Sequence[Sequence[str]],
+) -> RuleBase:
     """A rule base whose output centres are spread uniformly over the output range."""
-    return RuleBase(name, tuple(input_labels), tuple(output_labels),
-                    uniform_centres(len(output_labels), *output_range), output_range,
-                    tuple(tuple(row) for row in table))
+    return RuleBase(
+        name,
+        tuple(input_labels),
+        tuple(output_labels),
+        uniform_centres(len(output_labels), *output_range),
+        output_range,
+        tuple(tuple(row) for row in table),
+    )

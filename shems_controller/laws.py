@@ -15,10 +15,11 @@ from __future__ import annotations
 
 import copy
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from functools import cache
 from importlib import metadata
-from typing import Any, ClassVar, Mapping, Sequence
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -76,7 +77,9 @@ class Setting:
                 value = float(value)
                 if not math.isfinite(value):
                     raise LawError(f"{where}: must be finite, got {value!r}")
-            if (self.minimum is not None and value < self.minimum) or (self.maximum is not None and value > self.maximum):
+            if (self.minimum is not None and value < self.minimum) or (
+                self.maximum is not None and value > self.maximum
+            ):
                 if self.maximum is None:
                     raise LawError(f"{where}: must be >= {self.minimum}, got {value!r}")
                 raise LawError(f"{where}: {value!r} outside [{self.minimum}, {self.maximum}]")
@@ -120,7 +123,9 @@ class DampingLaw:
         known = {s.name for s in self.SETTINGS}
         unknown = sorted(set(settings) - known)
         if unknown:
-            raise LawError(f"{self.name}: unknown setting {unknown[0]!r} (settings: {', '.join(sorted(known)) or 'none'})")
+            raise LawError(
+                f"{self.name}: unknown setting {unknown[0]!r} (settings: {', '.join(sorted(known)) or 'none'})"
+            )
         for s in self.SETTINGS:
             value = settings.get(s.name, s.default)
             setattr(self, s.name, None if value is None else s.check(self.name, value))
@@ -179,8 +184,13 @@ class SkyhookLaw(DampingLaw):
 
     name = "skyhook"
     SETTINGS = (
-        Setting("skyhook_mode", str, "continuous", "continuous (c_sky zdot_engine / zdot_rel, clipped) or on-off",
-                choices=("continuous", "on-off")),
+        Setting(
+            "skyhook_mode",
+            str,
+            "continuous",
+            "continuous (c_sky zdot_engine / zdot_rel, clipped) or on-off",
+            choices=("continuous", "on-off"),
+        ),
         Setting("c_sky", float, None, "skyhook damping, N s/m (default: c_max)", 0.0),
     )
 
@@ -206,15 +216,19 @@ class FuzzyLaw(DampingLaw):
 
     RULEBASE: ClassVar[RuleBase]
     SETTINGS = (
-        Setting("z_scale", float, Z_SCALE_DEFAULT, "relative displacement at which the input saturates, m",
-                1e-9, 1.0),
-        Setting("v_scale", float, V_SCALE_DEFAULT, "relative velocity at which the input saturates, m/s",
-                1e-9, 100.0),
+        Setting("z_scale", float, Z_SCALE_DEFAULT, "relative displacement at which the input saturates, m", 1e-9, 1.0),
+        Setting("v_scale", float, V_SCALE_DEFAULT, "relative velocity at which the input saturates, m/s", 1e-9, 100.0),
         # unset: the exact centroid of the aggregate (closed form); a grid of 201 points is off by a few 1e-4
         # of the output universe, 100001 far below any physical effect (the grid is the classic textbook
         # discretisation, kept for comparisons with other fuzzy libraries)
-        Setting("resolution", int, None, "output grid points of a trapezoidal centroid (default: exact centroid)",
-                201, 100001),
+        Setting(
+            "resolution",
+            int,
+            None,
+            "output grid points of a trapezoidal centroid (default: exact centroid)",
+            201,
+            100001,
+        ),
     )
 
     def setup(self) -> None:
@@ -261,7 +275,10 @@ def registry() -> dict[str, type[DampingLaw]]:
     """
     laws = dict(BUILTIN_LAWS)
     for entry in metadata.entry_points(group=ENTRY_POINT_GROUP):
-        if laws.get(entry.name) is not None and entry.value == f"{laws[entry.name].__module__}:{laws[entry.name].__qualname__}":
+        if (
+            laws.get(entry.name) is not None
+            and entry.value == f"{laws[entry.name].__module__}:{laws[entry.name].__qualname__}"
+        ):
             continue
         try:
             cls = entry.load()

@@ -58,8 +58,9 @@ class LogWriter:
             recorder passes the names the topics resolved to in its namespace, remappings included).
     """
 
-    def __init__(self, path: str | Path, chunk_size: int = 256 * 1024,
-                 topics: Mapping[str, tuple[str, Qos]] | None = None) -> None:
+    def __init__(
+        self, path: str | Path, chunk_size: int = 256 * 1024, topics: Mapping[str, tuple[str, Qos]] | None = None
+    ) -> None:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.count = 0  #: messages written
@@ -73,12 +74,27 @@ class LogWriter:
             if type_name not in schema_ids:
                 schema_ids[type_name] = len(schema_ids) + 1
                 definition = MESSAGE_DEFINITIONS[type_name].encode()
-                self._schemas.append(_record(SCHEMA, _U16.pack(schema_ids[type_name]), _string(type_name),
-                                             _string("ros2msg"), _U32.pack(len(definition)), definition))
+                self._schemas.append(
+                    _record(
+                        SCHEMA,
+                        _U16.pack(schema_ids[type_name]),
+                        _string(type_name),
+                        _string("ros2msg"),
+                        _U32.pack(len(definition)),
+                        definition,
+                    )
+                )
                 registrations.append(self._schemas[-1])
-            channel = _Channel(len(self._channels) + 1, _record(
-                CHANNEL, struct.pack("<HH", len(self._channels) + 1, schema_ids[type_name]), _string(topic),
-                _string("cdr"), _string_map(channel_metadata(type_name, qos))))
+            channel = _Channel(
+                len(self._channels) + 1,
+                _record(
+                    CHANNEL,
+                    struct.pack("<HH", len(self._channels) + 1, schema_ids[type_name]),
+                    _string(topic),
+                    _string("cdr"),
+                    _string_map(channel_metadata(type_name, qos)),
+                ),
+            )
             self._channels[topic] = channel
             registrations.append(channel.record)
         self._chunk = bytearray(b"".join(registrations))
@@ -130,8 +146,9 @@ class LogWriter:
         """An MCAP metadata record ``name`` holding the string map ``data``, written at once (before the
         open chunk, as the mcap writer does)."""
         record = _record(_METADATA, _string(name), _string_map(data))
-        self._metadata_indexes.append(_record(_METADATA_INDEX, struct.pack("<QQ", self._offset, len(record)),
-                                              _string(name)))
+        self._metadata_indexes.append(
+            _record(_METADATA_INDEX, struct.pack("<QQ", self._offset, len(record)), _string(name))
+        )
         self._emit(record)
 
     def close(self) -> None:
@@ -144,12 +161,30 @@ class LogWriter:
             self._close_chunk()
             self._emit(_record(DATA_END, _U32.pack(self._crc)))
             counts = b"".join(struct.pack("<HQ", cid, n) for cid, n in self._message_counts.items())
-            statistics = _record(_STATISTICS, struct.pack(
-                "<QHIIIIQQI", self.count, len(self._schemas), len(channels), 0, len(self._metadata_indexes),
-                len(self._chunk_indexes), self._start_time or 0, self._end_time, len(counts)), counts)
-            groups = [(SCHEMA, self._schemas), (CHANNEL, [c.record for c in channels.values()]),
-                      (_STATISTICS, [statistics]), (_CHUNK_INDEX, self._chunk_indexes), (_ATTACHMENT_INDEX, []),
-                      (_METADATA_INDEX, self._metadata_indexes)]
+            statistics = _record(
+                _STATISTICS,
+                struct.pack(
+                    "<QHIIIIQQI",
+                    self.count,
+                    len(self._schemas),
+                    len(channels),
+                    0,
+                    len(self._metadata_indexes),
+                    len(self._chunk_indexes),
+                    self._start_time or 0,
+                    self._end_time,
+                    len(counts),
+                ),
+                counts,
+            )
+            groups = [
+                (SCHEMA, self._schemas),
+                (CHANNEL, [c.record for c in channels.values()]),
+                (_STATISTICS, [statistics]),
+                (_CHUNK_INDEX, self._chunk_indexes),
+                (_ATTACHMENT_INDEX, []),
+                (_METADATA_INDEX, self._metadata_indexes),
+            ]
             summary: list[bytes] = []
             offsets: list[bytes] = []
             position = summary_start = self._offset
@@ -174,23 +209,38 @@ class LogWriter:
         start = min(min(c.index[0::2]) for c in used)
         end = max(0, max(max(c.index[0::2]) for c in used))
         compressed = self._compress(chunk)
-        record = _record(CHUNK, struct.pack("<QQQI", start, end, len(chunk), zlib.crc32(chunk)), _string("zstd"),
-                         _U64.pack(len(compressed)), compressed)
+        record = _record(
+            CHUNK,
+            struct.pack("<QQQI", start, end, len(chunk), zlib.crc32(chunk)),
+            _string("zstd"),
+            _U64.pack(len(compressed)),
+            compressed,
+        )
         indexes: list[bytes] = []
         position = self._offset + len(record)
         offsets = bytearray()
         for channel in used:
             offsets += struct.pack("<HQ", channel.id, position)
-            indexes.append(_record(_MESSAGE_INDEX, struct.pack(f"<HI{len(channel.index)}Q", channel.id,
-                                                              8 * len(channel.index), *channel.index)))
+            indexes.append(
+                _record(
+                    _MESSAGE_INDEX,
+                    struct.pack(f"<HI{len(channel.index)}Q", channel.id, 8 * len(channel.index), *channel.index),
+                )
+            )
             position += len(indexes[-1])
             self._message_counts.setdefault(channel.id, 0)
             self._message_counts[channel.id] += len(channel.index) // 2
             channel.index = []
-        self._chunk_indexes.append(_record(
-            _CHUNK_INDEX, struct.pack("<QQQQI", start, end, self._offset, len(record), len(offsets)), offsets,
-            _U64.pack(position - self._offset - len(record)), _string("zstd"),
-            struct.pack("<QQ", len(compressed), len(chunk))))
+        self._chunk_indexes.append(
+            _record(
+                _CHUNK_INDEX,
+                struct.pack("<QQQQI", start, end, self._offset, len(record), len(offsets)),
+                offsets,
+                _U64.pack(position - self._offset - len(record)),
+                _string("zstd"),
+                struct.pack("<QQ", len(compressed), len(chunk)),
+            )
+        )
         self._start_time = start if self._start_time is None else min(start, self._start_time)
         self._end_time = max(end, self._end_time)
         self._chunk = bytearray()
@@ -202,7 +252,7 @@ class LogWriter:
         self._offset += len(data)
         view = memoryview(data)
         while view:
-            view = view[self._file.write(view):]
+            view = view[self._file.write(view) :]
 
     def __enter__(self) -> LogWriter:
         return self
@@ -226,7 +276,14 @@ class _Channel:
 # MCAP records (https://mcap.dev/spec): opcode u8, content length u64, fields little endian; strings and
 # maps prefixed by their byte length u32. The opcodes the reader needs too come from mcap_scan.
 _MESSAGE_INDEX, _CHUNK_INDEX, _ATTACHMENT_INDEX, _STATISTICS, _METADATA, _METADATA_INDEX, _SUMMARY_OFFSET = (
-    0x07, 0x08, 0x0A, 0x0B, 0x0C, 0x0D, 0x0E)
+    0x07,
+    0x08,
+    0x0A,
+    0x0B,
+    0x0C,
+    0x0D,
+    0x0E,
+)
 _RECORD = struct.Struct("<BQ")
 _MESSAGE = struct.Struct("<BQHIQQ")  # record head, channel_id, sequence, log_time, publish_time
 _U16, _U32, _U64 = struct.Struct("<H"), struct.Struct("<I"), struct.Struct("<Q")
@@ -320,8 +377,9 @@ def read_log(path: str | Path, sample_topics: Iterable[str] | None = None) -> Lo
             bad.setdefault((topic, layer), []).append(f"{exc} at {time_ns / 1e9:.3f} s")
     for (topic, layer), reasons in bad.items():
         more = f" (and {len(reasons) - 1} more)" if len(reasons) > 1 else ""
-        notes.append(Note(layer, f"{topic}: {len(reasons)} undecodable messages skipped; first: {reasons[0]}{more}",
-                          lost=False))
+        notes.append(
+            Note(layer, f"{topic}: {len(reasons)} undecodable messages skipped; first: {reasons[0]}{more}", lost=False)
+        )
     content.warnings = [str(n) for n in notes]
     content.complete = not any(n.lost for n in notes)
     return content
@@ -361,12 +419,22 @@ def _run_info(info: dict[str, Any], notes: list[Note]) -> dict[str, Any]:
             holder = holder.get(parent, {})
         if key in holder and not isinstance(holder[key], dict):
             name = ".".join((*parents, key))
-            notes.append(Note("JSON", f"run_info: {name} is a {type(holder[key]).__name__}, expected an object: "
-                                      "ignored", lost=False))
+            notes.append(
+                Note(
+                    "JSON",
+                    f"run_info: {name} is a {type(holder[key]).__name__}, expected an object: ignored",
+                    lost=False,
+                )
+            )
             del holder[key]
     for section, value in list(info.get("parameters", {}).items()):
         if not isinstance(value, dict):
-            notes.append(Note("JSON", f"run_info: parameters.{section} is a {type(value).__name__}, expected an "
-                                      "object: ignored", lost=False))
+            notes.append(
+                Note(
+                    "JSON",
+                    f"run_info: parameters.{section} is a {type(value).__name__}, expected an object: ignored",
+                    lost=False,
+                )
+            )
             del info["parameters"][section]
     return info

@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import struct
 import zlib
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
-from typing import Callable, Iterator
 
 import zstandard
 
@@ -77,7 +77,7 @@ class _Body:
     def take(self, n: int) -> memoryview:
         if n < 0 or self.pos + n > len(self.data):
             raise RecordError(f"field of {n} bytes runs past the end of the record")
-        part = self.data[self.pos:self.pos + n]
+        part = self.data[self.pos : self.pos + n]
         self.pos += n
         return part
 
@@ -107,8 +107,9 @@ def _schema(body: memoryview) -> tuple[int, str]:
     return schema_id, b.string()
 
 
-def _records(data: memoryview, start: int, where: Callable[[int], str],
-             notes: list[Note]) -> Iterator[tuple[int, int, memoryview]]:
+def _records(
+    data: memoryview, start: int, where: Callable[[int], str], notes: list[Note]
+) -> Iterator[tuple[int, int, memoryview]]:
     """``(opcode, offset, body)`` of the records of ``data`` from ``start``; a corrupt length is noted and
     the scan goes on at the next record that parses as a chunk with a valid CRC (none: the scan ends).
 
@@ -129,13 +130,17 @@ def _records(data: memoryview, start: int, where: Callable[[int], str],
                 what = f"invalid record (opcode 0x{opcode:02x}, length {length})"
             resume = _next_chunk(data, previous + 1)
             if resume is None:
-                notes.append(Note("record", f"{where(pos)}: {what}: the log is truncated or corrupt from here "
-                                            "(no intact chunk follows)"))
+                notes.append(
+                    Note(
+                        "record",
+                        f"{where(pos)}: {what}: the log is truncated or corrupt from here (no intact chunk follows)",
+                    )
+                )
                 return
             notes.append(Note("record", f"{where(pos)}: {what}: reading on at the chunk at byte {resume}"))
             pos = previous = resume
             continue
-        yield opcode, pos, data[pos + _RECORD_HEAD.size:body_end]
+        yield opcode, pos, data[pos + _RECORD_HEAD.size : body_end]
         previous, pos = pos, body_end
 
 
@@ -149,7 +154,7 @@ def _next_chunk(data: memoryview, pos: int) -> int | None:
         _opcode, length = _RECORD_HEAD.unpack_from(raw, pos)
         if pos + _RECORD_HEAD.size + length <= len(raw):
             try:
-                _chunk_records(data[pos + _RECORD_HEAD.size:pos + _RECORD_HEAD.size + length])
+                _chunk_records(data[pos + _RECORD_HEAD.size : pos + _RECORD_HEAD.size + length])
                 return pos
             except (RecordError, _ChunkError):
                 pass
@@ -181,6 +186,7 @@ def _chunk_records(body: memoryview) -> tuple[int, int, bytes]:
     elif compression == "lz4":
         try:
             import lz4.frame
+
             records = lz4.frame.decompress(payload)
         except ImportError:
             raise _ChunkError("compression", "lz4 chunk, but the lz4 package is not installed") from None
@@ -200,7 +206,7 @@ def _chunk_records(body: memoryview) -> tuple[int, int, bytes]:
 def _summary_channels(data: memoryview) -> dict[int, Channel]:
     """Channels of the summary section, found through the footer; {} when there is none or it is damaged."""
     footer_at = len(data) - len(MAGIC) - _RECORD_HEAD.size - 20
-    if footer_at < len(MAGIC) or bytes(data[-len(MAGIC):]) != MAGIC:
+    if footer_at < len(MAGIC) or bytes(data[-len(MAGIC) :]) != MAGIC:
         return {}
     opcode, length = _RECORD_HEAD.unpack_from(data, footer_at)
     summary_start = _U64.unpack_from(data, footer_at + _RECORD_HEAD.size)[0]
@@ -246,9 +252,14 @@ def scan(data: bytes, expected_schemas: dict[str, str], notes: list[Note]) -> It
         schema = schemas.get(channel.schema_id)
         if wanted is not None and (channel.message_encoding != "cdr" or (schema is not None and schema != wanted)):
             refused.add(channel.id)
-            notes.append(Note("schema", f"channel {channel.topic} has schema {schema!r} and encoding "
-                                        f"{channel.message_encoding!r}, expected {wanted!r} in 'cdr': its messages "
-                                        "are skipped"))
+            notes.append(
+                Note(
+                    "schema",
+                    f"channel {channel.topic} has schema {schema!r} and encoding "
+                    f"{channel.message_encoding!r}, expected {wanted!r} in 'cdr': its messages "
+                    "are skipped",
+                )
+            )
 
     def messages(records: Iterator[tuple[int, int, memoryview]], context: str) -> Iterator[tuple[str, int, bytes]]:
         for opcode, pos, body in records:
@@ -260,7 +271,7 @@ def scan(data: bytes, expected_schemas: dict[str, str], notes: list[Note]) -> It
                     add_channel(_channel(body))
                 elif opcode == MESSAGE:
                     channel_id, _seq, log_time, _pub = _MESSAGE_HEAD.unpack_from(body)
-                    payload = bytes(body[_MESSAGE_HEAD.size:])
+                    payload = bytes(body[_MESSAGE_HEAD.size :])
                     if channel_id in channels:
                         if channel_id not in refused:
                             yield channels[channel_id].topic, log_time, payload
@@ -290,24 +301,42 @@ def scan(data: bytes, expected_schemas: dict[str, str], notes: list[Note]) -> It
             data_end_seen = True
             (stored,) = _U32.unpack_from(body) if len(body) >= 4 else (0,)
             if stored != 0 and zlib.crc32(view[:pos]) != stored:
-                notes.append(Note("CRC", "data section CRC mismatch: damage outside the chunks (e.g. in a metadata "
-                                         "or index record); the chunks' own CRCs passed", lost=False))
+                notes.append(
+                    Note(
+                        "CRC",
+                        "data section CRC mismatch: damage outside the chunks (e.g. in a metadata "
+                        "or index record); the chunks' own CRCs passed",
+                        lost=False,
+                    )
+                )
             break
     if not data_end_seen and not any(n.lost for n in notes):
-        notes.append(Note("record", "the log is truncated: it ends without its data-end record (the writer did not close it)"))
+        notes.append(
+            Note("record", "the log is truncated: it ends without its data-end record (the writer did not close it)")
+        )
     if unknown:
         summary = _summary_channels(view)
         for channel_id, pending in unknown.items():
             channel = summary.get(channel_id)
             if channel is None:
-                notes.append(Note("record", f"{len(pending)} messages on channel {channel_id}, which no intact "
-                                            "channel record defines: skipped"))
+                notes.append(
+                    Note(
+                        "record",
+                        f"{len(pending)} messages on channel {channel_id}, which no intact "
+                        "channel record defines: skipped",
+                    )
+                )
                 continue
             add_channel(channel)
             if channel_id not in refused:
-                notes.append(Note("record", f"{len(pending)} messages of {channel.topic} read with the channel "
-                                            "record of the summary (the chunk that defined it is damaged)",
-                                  lost=False))
+                notes.append(
+                    Note(
+                        "record",
+                        f"{len(pending)} messages of {channel.topic} read with the channel "
+                        "record of the summary (the chunk that defined it is damaged)",
+                        lost=False,
+                    )
+                )
                 for log_time, payload in pending:
                     yield channel.topic, log_time, payload
 

@@ -60,7 +60,7 @@ class RoadProfile:
         to rounding. ``rates=False`` skips the rates (returned as zeros; half the work), for a model
         without tyre damping.
         """
-        block = max(1, int(math.isqrt(count)))
+        block = max(1, math.isqrt(count))
         n_blocks = -(-count // block)
         offset_angle = np.outer(np.arange(block) * h, self.omega)  # (block, N)
         basis = np.hstack([np.cos(offset_angle), np.sin(offset_angle)])  # (block, 2N)

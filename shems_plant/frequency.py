@@ -98,12 +98,14 @@ class FrequencyResponse:
     step: float | None
 
 
-def frequency_response(params: VehicleParameters, c_semi: float | np.ndarray, f: np.ndarray,
-                       step: float | None = None) -> FrequencyResponse:
+def frequency_response(
+    params: VehicleParameters, c_semi: float | np.ndarray, f: np.ndarray, step: float | None = None
+) -> FrequencyResponse:
     """Responses of the model of ``params`` with constant damping ``c_semi`` (N s/m) at frequencies ``f`` (Hz).
 
     The matrices come from :func:`shems_plant.model.assemble`; the mount stiffness k_en and passive
-    damping c_en for the transmitted force from ``params.mounts``. One batched solve of the 10 x 10 dynamic stiffness for all frequencies. With ``step`` (s) the
+    damping c_en for the transmitted force from ``params.mounts``. One batched solve of the 10 x 10 dynamic
+    stiffness for all frequencies. With ``step`` (s) the
     responses are those of the Newmark integrator with that step (see the module docstring); every
     frequency must then lie below the integration Nyquist frequency ``1 / (2 step)``.
 
@@ -125,12 +127,19 @@ def frequency_response(params: VehicleParameters, c_semi: float | np.ndarray, f:
             raise ValueError(f"f: {f.max():g} Hz at or above the integration Nyquist frequency {0.5 / step:g} Hz")
         s = 1j * (2.0 / step) * np.tan(0.5 * omega * step)  # bilinear (trapezoidal) warping
     B0, B1 = input_matrices(model)
-    dynamic = (model.K[None] + s[:, None, None] * model.damping(c)[None]
-               + (s**2)[:, None, None] * model.M[None])  # (n, 10, 10)
+    dynamic = (
+        model.K[None] + s[:, None, None] * model.damping(c)[None] + (s**2)[:, None, None] * model.M[None]
+    )  # (n, 10, 10)
     inputs = B0[None] + (1j * omega)[:, None, None] * B1[None]  # exact road rate j omega in both cases
     X = np.linalg.solve(dynamic, inputs)  # (n, 10, 7)
     mount = model.G_mount @ X  # (n, 4, 7)
     mount_impedance = params.mounts.k_en + s[:, None] * (params.mounts.c_en + c)[None]  # (n, 4)
-    return FrequencyResponse(f=f, c_semi=c, displacement=X, acceleration=(s**2)[:, None, None] * X[:, RIGID],
-                             mount_displacement=mount, mount_force=mount_impedance[:, :, None] * mount,
-                             step=step)
+    return FrequencyResponse(
+        f=f,
+        c_semi=c,
+        displacement=X,
+        acceleration=(s**2)[:, None, None] * X[:, RIGID],
+        mount_displacement=mount,
+        mount_force=mount_impedance[:, :, None] * mount,
+        step=step,
+    )

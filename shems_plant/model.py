@@ -92,8 +92,18 @@ class VehicleModel:
 def assemble(p: VehicleParameters) -> VehicleModel:
     """Build the matrices of the 10-DOF model from the parameter set."""
     g, e, m = p.geometry, p.engine, p.mounts
-    masses = [p.body.m_b, p.body.I_by, p.body.I_bx, e.m_e, e.I_ey, e.I_ex,
-              p.unsprung.m_f, p.unsprung.m_f, p.unsprung.m_r, p.unsprung.m_r]
+    masses = [
+        p.body.m_b,
+        p.body.I_by,
+        p.body.I_bx,
+        e.m_e,
+        e.I_ey,
+        e.I_ex,
+        p.unsprung.m_f,
+        p.unsprung.m_f,
+        p.unsprung.m_r,
+        p.unsprung.m_r,
+    ]
     M = np.diag(masses)
     K = np.zeros((N_DOF, N_DOF))
     C = np.zeros((N_DOF, N_DOF))
@@ -121,6 +131,15 @@ def assemble(p: VehicleParameters) -> VehicleModel:
     G_mount = engine_rows - body_rows
     for row in G_mount:
         connect(row, m.k_en, m.c_en)
-    return VehicleModel(M=M, K=K, C_passive=C, G_mount=G_mount, G_engine_point=engine_rows,
-                        B_road=B_road, B_road_rate=B_road_rate, wheel_x=wheel_x,
-                        c_semi_min=m.c_semi_min, c_semi_max=m.c_semi_max)
+    return VehicleModel(
+        M=M,
+        K=K,
+        C_passive=C,
+        G_mount=G_mount,
+        G_engine_point=engine_rows,
+        B_road=B_road,
+        B_road_rate=B_road_rate,
+        wheel_x=wheel_x,
+        c_semi_min=m.c_semi_min,
+        c_semi_max=m.c_semi_max,
+    )

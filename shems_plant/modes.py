@@ -28,6 +28,7 @@ def modes(model: VehicleModel) -> list[Mode]:
     for lam, phi in zip(eigenvalues, shapes.T):
         energy = np.diag(model.M) * phi**2
         i = int(np.argmax(energy))
-        out.append(Mode(float(np.sqrt(max(lam, 0.0)) / (2 * np.pi)), COORDINATES[i],
-                        float(energy[i] / energy.sum()), phi))
+        out.append(
+            Mode(float(np.sqrt(max(lam, 0.0)) / (2 * np.pi)), COORDINATES[i], float(energy[i] / energy.sum()), phi)
+        )
     return out

@@ -15,17 +15,16 @@ import dataclasses
 import math
 import re
 import reprlib
+from collections.abc import Mapping
 from dataclasses import dataclass, fields
 from importlib import resources
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import yaml
 
 #: Geometric mean of the ISO 8608 displacement PSD Gd(n0) per road class, m^3 (n0 = 0.1 cycle/m).
-ISO8608_CLASS_GD: dict[str, float] = {
-    c: 16e-6 * 4**i for i, c in enumerate("ABCDEFGH")
-}
+ISO8608_CLASS_GD: dict[str, float] = {c: 16e-6 * 4**i for i, c in enumerate("ABCDEFGH")}
 
 
 class ParameterError(ValueError):
@@ -104,8 +103,9 @@ class _CheckedLoader(yaml.SafeLoader):
             except TypeError:  # unhashable: the base class names it
                 continue
             if first != key_node.start_mark.line:
-                raise _DocumentError(f"duplicate key {_show.repr(key)} (first at line {first + 1})",
-                                     key_node.start_mark)
+                raise _DocumentError(
+                    f"duplicate key {_show.repr(key)} (first at line {first + 1})", key_node.start_mark
+                )
         return super().construct_mapping(node, deep=deep)
 
 
@@ -113,8 +113,8 @@ class _CheckedLoader(yaml.SafeLoader):
 # other YAML and JSON tool, and YAML 1.2, reads them as numbers; so does this loader (dot optional, sign
 # optional once there is an exponent), so that ``z_scale: 1e-3`` is a number and not a type error.
 _CheckedLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:float", re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
-    list("-+0123456789"))
+    "tag:yaml.org,2002:float", re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"), list("-+0123456789")
+)
 
 
 def read_yaml(path: str | Path) -> Any:
@@ -134,8 +134,9 @@ def read_yaml(path: str | Path) -> Any:
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise ParameterError(f"{path}: not UTF-8 text (byte {data[exc.start]:#04x} at offset {exc.start}); "
-                             f"a parameter file is YAML") from None
+        raise ParameterError(
+            f"{path}: not UTF-8 text (byte {data[exc.start]:#04x} at offset {exc.start}); a parameter file is YAML"
+        ) from None
     loader = None
     try:
         loader = _CheckedLoader(text)  # its reader refuses control characters at once
@@ -145,8 +146,9 @@ def read_yaml(path: str | Path) -> Any:
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         where = f", line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        raise ParameterError(f"{path}{where}: not valid YAML ({exc.context + ', ' if exc.context else ''}"
-                             f"{exc.problem})") from None
+        raise ParameterError(
+            f"{path}{where}: not valid YAML ({exc.context + ', ' if exc.context else ''}{exc.problem})"
+        ) from None
     except yaml.YAMLError as exc:
         raise ParameterError(f"{path}: not valid YAML ({exc})") from None
     except ValueError as exc:  # an integer of more than 4300 digits (Python's int conversion limit)
@@ -215,7 +217,7 @@ class Excitation:
     m_c: float  #: kg, reciprocating mass per piston
     r: float  #: m, crank radius
     lam: float  #: crank radius over connecting-rod length
-    l: float  #: m, engine CG to the centre line of cylinders 2 and 3
+    l: float  # noqa: E741 (the paper's symbol)  #: m, engine CG to the centre line of cylinders 2 and 3
     M_e: float  #: N m, mean torque
     rpm: float  #: 1/min, crank speed
 
@@ -279,7 +281,7 @@ class VehicleParameters:
         out["mounts"]["y"] = list(out["mounts"]["y"])
         return out
 
-    def replace(self, **groups: Mapping[str, Any]) -> "VehicleParameters":
+    def replace(self, **groups: Mapping[str, Any]) -> VehicleParameters:
         """A validated copy with some values changed: ``p.replace(simulation={"duration": 2.0})``."""
         return from_dict(_merge(self.to_dict(), groups))
 
@@ -299,8 +301,9 @@ def _merge(base: dict, override: Mapping[str, Any] | None, path: str = "") -> di
         return out
     if not isinstance(override, Mapping):
         what = path or "parameters: the top level"
-        raise ParameterError(f"{what}: expected a mapping (of {', '.join(base)}), got {type(override).__name__} "
-                             f"{_show.repr(override)}")
+        raise ParameterError(
+            f"{what}: expected a mapping (of {', '.join(base)}), got {type(override).__name__} {_show.repr(override)}"
+        )
     for key, value in override.items():
         where = f"{path}.{_key(key)}" if path else _key(key)
         if key not in out:
@@ -380,9 +383,7 @@ def validate(p: VehicleParameters) -> None:
     if len(m.x) != 4 or len(m.y) != 4:
         raise ParameterError(f"mounts.x, mounts.y: exactly four mounts are modelled, got {len(m.x)} and {len(m.y)}")
     if m.c_semi_max < m.c_semi_min:
-        raise ParameterError(
-            f"mounts.c_semi_max: must be >= mounts.c_semi_min ({m.c_semi_min}), got {m.c_semi_max}"
-        )
+        raise ParameterError(f"mounts.c_semi_max: must be >= mounts.c_semi_min ({m.c_semi_min}), got {m.c_semi_max}")
     if p.road.road_class not in ISO8608_CLASS_GD:
         raise ParameterError(f"road.road_class: unknown ISO 8608 class {_show.repr(p.road.road_class)} (A..H)")
     if p.road.n_max <= p.road.n_min:

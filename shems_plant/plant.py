@@ -16,8 +16,8 @@ a scenario's numbers do not depend on which other scenarios share its batch.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 
@@ -51,8 +51,10 @@ class DivergenceError(ArithmeticError):
     """
 
     def __init__(self, scenario: int, step: int, coordinate: str, quantity: str) -> None:
-        super().__init__(f"scenario {scenario} diverged at step {step}: {quantity} of {coordinate} is not finite "
-                         f"or beyond {DIVERGENCE_LIMIT:g}")
+        super().__init__(
+            f"scenario {scenario} diverged at step {step}: {quantity} of {coordinate} is not finite "
+            f"or beyond {DIVERGENCE_LIMIT:g}"
+        )
         self.scenario = scenario
         self.step = step
         self.coordinate = coordinate
@@ -141,17 +143,18 @@ def _spd_inverse(A: np.ndarray) -> np.ndarray:
     return work[:, :, k:]
 
 
-def generalised_force(model: VehicleModel, road: np.ndarray, road_rate: np.ndarray,
-                      engine: np.ndarray) -> np.ndarray:
+def generalised_force(model: VehicleModel, road: np.ndarray, road_rate: np.ndarray, engine: np.ndarray) -> np.ndarray:
     """Generalised input forces (n, 10) from road heights/rates (n, 4) and engine F_ez, M_ex, M_ey (n, 3)."""
     return _generalised_force(model.B_road, model.B_road_rate, road, road_rate, engine)
 
 
-def _generalised_force(B_road: np.ndarray, B_road_rate: np.ndarray, road: np.ndarray, road_rate: np.ndarray,
-                       engine: np.ndarray) -> np.ndarray:
+def _generalised_force(
+    B_road: np.ndarray, B_road_rate: np.ndarray, road: np.ndarray, road_rate: np.ndarray, engine: np.ndarray
+) -> np.ndarray:
     """:func:`generalised_force` for stacked scenarios: B (..., 10, 4), inputs (..., n, 4|3) -> (..., n, 10)."""
-    force = (road @ np.ascontiguousarray(np.swapaxes(B_road, -1, -2))
-             + road_rate @ np.ascontiguousarray(np.swapaxes(B_road_rate, -1, -2)))
+    force = road @ np.ascontiguousarray(np.swapaxes(B_road, -1, -2)) + road_rate @ np.ascontiguousarray(
+        np.swapaxes(B_road_rate, -1, -2)
+    )
     force[..., 3] += engine[..., 0]  # F_ez on z_e
     force[..., 4] += engine[..., 2]  # M_ey (pitch) on phi_e
     force[..., 5] += engine[..., 1]  # M_ex (roll) on theta_e
@@ -209,8 +212,10 @@ class BatchPlant:
         for i, p in enumerate(self.params):
             for name in ("step", "control_period", "duration"):
                 if getattr(p.simulation, name) != getattr(sim, name):
-                    raise ValueError(f"scenario {i}: simulation.{name} {getattr(p.simulation, name)} differs from "
-                                     f"scenario 0's {getattr(sim, name)}; batch only scenarios that share it")
+                    raise ValueError(
+                        f"scenario {i}: simulation.{name} {getattr(p.simulation, name)} differs from "
+                        f"scenario 0's {getattr(sim, name)}; batch only scenarios that share it"
+                    )
         self.n_scenarios = len(self.params)
         self.models = [assemble(p) for p in self.params]
         self.h = sim.step  #: integration step, s
@@ -293,8 +298,17 @@ class BatchPlant:
         z_rel = (self._G_mount @ (q - self.q_static)[..., None])[..., 0]
         zdot_rel = (self._G_mount @ v[..., None])[..., 0]
         zdot_engine = (self._G_engine_point @ v[..., None])[..., 0]
-        return BatchObservation(self.step, self.t, z_rel, zdot_rel, zdot_engine, a[:, BODY].copy(),
-                                a[:, ENGINE].copy(), road.copy(), engine.copy())
+        return BatchObservation(
+            self.step,
+            self.t,
+            z_rel,
+            zdot_rel,
+            zdot_engine,
+            a[:, BODY].copy(),
+            a[:, ENGINE].copy(),
+            road.copy(),
+            engine.copy(),
+        )
 
     def advance(self, c_semi: np.ndarray) -> None:
         """Integrate one control period with the semi-active damping ``c_semi`` (N, 4), N s/m.
@@ -384,9 +398,11 @@ class Plant:
     def observe(self) -> tuple[MountState, BodyAccel, ExcitationSample]:
         """Samples of the current step k."""
         o = self._batch.observe()
-        return (MountState(o.step, o.t, o.z_rel[0], o.zdot_rel[0], o.zdot_engine[0]),
-                BodyAccel(o.step, o.t, o.body[0], o.engine_accel[0]),
-                ExcitationSample(o.step, o.t, o.road[0], o.engine_load[0]))
+        return (
+            MountState(o.step, o.t, o.z_rel[0], o.zdot_rel[0], o.zdot_engine[0]),
+            BodyAccel(o.step, o.t, o.body[0], o.engine_accel[0]),
+            ExcitationSample(o.step, o.t, o.road[0], o.engine_load[0]),
+        )
 
     def advance(self, c_semi: np.ndarray) -> None:
         """Integrate one control period with the semi-active damping ``c_semi`` (4,), N s/m.

@@ -58,12 +58,22 @@ ENVELOPES: dict[str, dict[str, Envelope]] = {
     "suspension": {"k_sf": STIFFNESS, "k_sr": STIFFNESS, "c_sf": DAMPING, "c_sr": DAMPING},
     "tyre": {"k_t": STIFFNESS, "c_t": DAMPING},
     "engine": {"m_e": MASS, "I_ey": INERTIA, "I_ex": INERTIA, "x": POSITION, "y": POSITION},
-    "mounts": {"x": POSITION, "y": POSITION, "k_en": STIFFNESS, "c_en": DAMPING,
-               "c_semi_min": DAMPING, "c_semi_max": DAMPING},
-    "excitation": {"m_c": MASS, "r": LENGTH, "lam": CRANK_RATIO, "l": POSITION, "M_e": TORQUE,
-                   "rpm": SPEED_RPM},
-    "road": {"n0": SPATIAL_FREQUENCY, "w": WAVINESS, "n_min": SPATIAL_FREQUENCY,
-             "n_max": SPATIAL_FREQUENCY, "speed_kmh": SPEED_KMH},
+    "mounts": {
+        "x": POSITION,
+        "y": POSITION,
+        "k_en": STIFFNESS,
+        "c_en": DAMPING,
+        "c_semi_min": DAMPING,
+        "c_semi_max": DAMPING,
+    },
+    "excitation": {"m_c": MASS, "r": LENGTH, "lam": CRANK_RATIO, "l": POSITION, "M_e": TORQUE, "rpm": SPEED_RPM},
+    "road": {
+        "n0": SPATIAL_FREQUENCY,
+        "w": WAVINESS,
+        "n_min": SPATIAL_FREQUENCY,
+        "n_max": SPATIAL_FREQUENCY,
+        "speed_kmh": SPEED_KMH,
+    },
     "simulation": {"control_period": PERIOD, "step": PERIOD, "duration": Envelope(1e-9, math.inf, "s")},
 }
 
@@ -105,8 +115,9 @@ def check_envelope(p: VehicleParameters) -> None:
                     raise ParameterError(f"{where}: must be >= 0, got {v!r}")
                 if not env.low <= v <= env.high:
                     unit = f" {env.unit}" if env.unit else ""
-                    raise ParameterError(f"{where}: {v!r}{unit} is outside the physical envelope "
-                                         f"[{env.low:g}, {env.high:g}]{unit}")
+                    raise ParameterError(
+                        f"{where}: {v!r}{unit} is outside the physical envelope [{env.low:g}, {env.high:g}]{unit}"
+                    )
 
 
 def integration_steps(p: VehicleParameters) -> float:
@@ -136,13 +147,15 @@ def check_resources(p: VehicleParameters, bytes_per_control_step: int = 0) -> No
     if steps > MAX_INTEGRATION_STEPS:
         raise ParameterError(
             f"simulation.duration, simulation.step: {s.duration:g} s at {s.step:g} s is {steps:.3g} integration "
-            f"steps, above the limit of {MAX_INTEGRATION_STEPS:.0e}")
+            f"steps, above the limit of {MAX_INTEGRATION_STEPS:.0e}"
+        )
     need = memory_estimate(p, bytes_per_control_step)
     if need > MEMORY_LIMIT:
         fields = "road.n_harmonics" + (", simulation.duration" if bytes_per_control_step else "")
         raise ParameterError(
             f"{fields}: {p.road.n_harmonics} road harmonics over {s.duration:g} s need about {need / 1e9:.3g} GB, "
-            f"above the limit of {MEMORY_LIMIT / 1e9:.3g} GB")
+            f"above the limit of {MEMORY_LIMIT / 1e9:.3g} GB"
+        )
 
 
 def _rotation_name(coordinate: str) -> str:
@@ -164,22 +177,26 @@ def check_dynamics(p: VehicleParameters) -> None:
         raise ParameterError(
             f"mounts.x, mounts.y: the four mounts do not hold the engine in {held} (natural frequency "
             f"{min(m.frequency for m in loose):.3g} Hz, below {LOWEST_FREQUENCY} Hz; the mounts lie on one "
-            f"line or point: the stiffness matrix is singular)")
+            f"line or point: the stiffness matrix is singular)"
+        )
     if loose:
         m = loose[0]
         raise ParameterError(
             f"suspension.k_sf, suspension.k_sr, tyre.k_t: the car is not held on its springs: the lowest "
-            f"natural frequency is {m.frequency:.3g} Hz ({m.dominant}), below {LOWEST_FREQUENCY} Hz")
+            f"natural frequency is {m.frequency:.3g} Hz ({m.dominant}), below {LOWEST_FREQUENCY} Hz"
+        )
     limit = 1.0 / (STEPS_PER_PERIOD * p.simulation.step)
     engine_order = 2.0 * p.excitation.rpm / 60.0  # the second engine order of eqs. (13)-(15)
     if engine_order > limit:
         raise ParameterError(
             f"excitation.rpm, simulation.step: the 2nd engine order at {p.excitation.rpm:g} rpm is "
             f"{engine_order:.4g} Hz, above 1/({STEPS_PER_PERIOD} simulation.step) = {limit:.4g} Hz "
-            f"(Nyquist {limit * STEPS_PER_PERIOD / 2:.4g} Hz): the step does not resolve it")
+            f"(Nyquist {limit * STEPS_PER_PERIOD / 2:.4g} Hz): the step does not resolve it"
+        )
     road = p.road.n_max * p.road.speed  # highest temporal frequency of the road, eq. (12)
     if road > limit:
         raise ParameterError(
             f"road.n_max, road.speed_kmh, simulation.step: the road's highest frequency n_max v = "
             f"{road:.4g} Hz is above 1/({STEPS_PER_PERIOD} simulation.step) = {limit:.4g} Hz "
-            f"(Nyquist {limit * STEPS_PER_PERIOD / 2:.4g} Hz): the step does not resolve it")
+            f"(Nyquist {limit * STEPS_PER_PERIOD / 2:.4g} Hz): the step does not resolve it"
+        )

@@ -12,7 +12,8 @@ import json
 import math
 import reprlib
 import sys
-from typing import Any, Mapping, Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -72,11 +73,14 @@ def _file_law(document: Any, path: str) -> tuple[Any, str | None, dict[str, Any]
     rest = {k: v for k, v in document.items() if k != "law"}
     law = document["law"]
     if not isinstance(law, Mapping):
-        raise ParameterError(f"{path}: law: expected a mapping {{name: LAW, SETTING: VALUE, ...}}, "
-                             f"got {type(law).__name__}")
+        raise ParameterError(
+            f"{path}: law: expected a mapping {{name: LAW, SETTING: VALUE, ...}}, got {type(law).__name__}"
+        )
     name = law.get("name")
     if not isinstance(name, str):
-        raise ParameterError(f"{path}: law.name: expected a law name ({', '.join(law_names())}), got {reprlib.repr(name)}")
+        raise ParameterError(
+            f"{path}: law.name: expected a law name ({', '.join(law_names())}), got {reprlib.repr(name)}"
+        )
     settings = {k: v for k, v in law.items() if k != "name"}
     bad = [k for k in settings if not isinstance(k, str)]
     if bad:
@@ -86,15 +90,28 @@ def _file_law(document: Any, path: str) -> tuple[Any, str | None, dict[str, Any]
 
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="shems-sim", description=__doc__.split(":", 1)[1].strip())
-    p.add_argument("--law", choices=law_names(),
-                   help="damping law (default: the --params file's law.name, else passive); replaces the file's "
-                        "law and its settings")
-    p.add_argument("--set", dest="settings", type=_setting, action="append", default=[], metavar="KEY=VALUE",
-                   help="law setting, e.g. --set z_scale=1.8e-3 --set c_constant=800; c_min/c_max narrow the "
-                        "damping range within mounts.c_semi_min..c_semi_max; over the file's law settings")
-    p.add_argument("--params", metavar="FILE",
-                   help="YAML overriding the shipped vehicle/scenario defaults, with an optional top-level "
-                        "law: {name: LAW, SETTING: VALUE, ...}")
+    p.add_argument(
+        "--law",
+        choices=law_names(),
+        help="damping law (default: the --params file's law.name, else passive); replaces the file's "
+        "law and its settings",
+    )
+    p.add_argument(
+        "--set",
+        dest="settings",
+        type=_setting,
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="law setting, e.g. --set z_scale=1.8e-3 --set c_constant=800; c_min/c_max narrow the "
+        "damping range within mounts.c_semi_min..c_semi_max; over the file's law settings",
+    )
+    p.add_argument(
+        "--params",
+        metavar="FILE",
+        help="YAML overriding the shipped vehicle/scenario defaults, with an optional top-level "
+        "law: {name: LAW, SETTING: VALUE, ...}",
+    )
     p.add_argument("--duration", type=_duration, help="simulated time, s (default from the parameters: 10)")
     p.add_argument("--seed", type=_seed, help="road seed, >= 0 (default from the parameters: 1)")
     p.add_argument("--out", metavar="FILE.mcap", help="write the MCAP log here")
@@ -128,8 +145,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     return run(params, law, args.out, args.json, args.quiet)
 
 
-def run(params: VehicleParameters, law: DampingLaw, out: str | None = None, as_json: bool = False,
-        quiet: bool = False) -> int:
+def run(
+    params: VehicleParameters, law: DampingLaw, out: str | None = None, as_json: bool = False, quiet: bool = False
+) -> int:
     """Simulate, print the summary and return the exit status (0, 2 for a log that cannot be written or a
     run beyond the limits, 3 for a run that diverged)."""
     from shems_plant.plant import DivergenceError
@@ -157,22 +175,33 @@ def run(params: VehicleParameters, law: DampingLaw, out: str | None = None, as_j
         print(file=sys.stderr)
     rms = np.sqrt(np.mean(result.body_accel**2, axis=0))
     summary = {
-        "law": law.name, "settings": law.settings(), "steps": result.steps, "simulated_s": result.simulated,
-        "wall_s": round(result.wall_time, 3), "real_time_factor": round(result.real_time_factor, 1),
+        "law": law.name,
+        "settings": law.settings(),
+        "steps": result.steps,
+        "simulated_s": result.simulated,
+        "wall_s": round(result.wall_time, 3),
+        "real_time_factor": round(result.real_time_factor, 1),
         "body_accel_rms": {"z_b_m_s2": rms[0], "phi_rad_s2": rms[1], "theta_rad_s2": rms[2]},
-        "c_semi_mean": float(result.c_semi.mean()), "c_semi_std": float(result.c_semi.std()),
+        "c_semi_mean": float(result.c_semi.mean()),
+        "c_semi_std": float(result.c_semi.std()),
         "log": str(result.log) if result.log else None,
     }
     if as_json:
         print(json.dumps(summary, indent=2))
     else:
         r, s = params.road, params.simulation
-        print(f"shems-sim: {law.name} law, ISO 8608 class {r.road_class} at {r.speed_kmh} km/h, "
-              f"{params.excitation.rpm:.0f} rpm, seed {s.seed}")
-        print(f"  {result.steps} steps ({result.simulated:g} s) in {result.wall_time:.2f} s wall, "
-              f"{result.real_time_factor:.1f}x real time")
-        print(f"  unweighted r.m.s. body accel: z_b'' {rms[0]:.4f} m/s^2, phi'' {rms[1]:.4f} rad/s^2, "
-              f"theta'' {rms[2]:.4f} rad/s^2")
+        print(
+            f"shems-sim: {law.name} law, ISO 8608 class {r.road_class} at {r.speed_kmh} km/h, "
+            f"{params.excitation.rpm:.0f} rpm, seed {s.seed}"
+        )
+        print(
+            f"  {result.steps} steps ({result.simulated:g} s) in {result.wall_time:.2f} s wall, "
+            f"{result.real_time_factor:.1f}x real time"
+        )
+        print(
+            f"  unweighted r.m.s. body accel: z_b'' {rms[0]:.4f} m/s^2, phi'' {rms[1]:.4f} rad/s^2, "
+            f"theta'' {rms[2]:.4f} rad/s^2"
+        )
         print(f"  c_semi: mean {summary['c_semi_mean']:.1f} N s/m, std {summary['c_semi_std']:.1f} N s/m")
         if result.log:
             print(f"  log: {result.log}  (ISO 2631-1 figures: shems-rms {result.log})")
@@ -182,7 +211,11 @@ def run(params: VehicleParameters, law: DampingLaw, out: str | None = None, as_j
 def _print_modes(params, as_json: bool) -> int:
     found = modes(assemble(params))
     if as_json:
-        print(json.dumps([{"frequency_hz": m.frequency, "dominant": m.dominant, "share": m.share} for m in found], indent=2))
+        print(
+            json.dumps(
+                [{"frequency_hz": m.frequency, "dominant": m.dominant, "share": m.share} for m in found], indent=2
+            )
+        )
     else:
         print("undamped modes (Hz, dominant coordinate, share of modal kinetic energy)")
         for m in found:

@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -16,8 +17,8 @@ from shems_msgs_py.log import LogWriter
 from shems_msgs_py.run_info import encode_json, run_info, status
 from shems_msgs_py.samples import DampingCommand
 from shems_plant.params import VehicleParameters
-from shems_plant.plausibility import check_resources
 from shems_plant.plant import DivergenceError, Plant
+from shems_plant.plausibility import check_resources
 
 #: Bytes the run keeps per control step: body accelerations (3) and commands (4), float64.
 RESULT_BYTES_PER_STEP = 7 * 8
@@ -35,8 +36,10 @@ def law_for(params: VehicleParameters, name: str, settings: Mapping[str, Any]) -
     c_min, c_max = rest.pop("c_min", None), rest.pop("c_max", None)
     law = make_law(name, lo if c_min is None else c_min, hi if c_max is None else c_max, **rest)
     if law.c_min < lo or law.c_max > hi:
-        raise LawError(f"{name}: c_min, c_max: the law's range [{law.c_min:g}, {law.c_max:g}] N s/m must lie within "
-                       f"the vehicle's [mounts.c_semi_min, mounts.c_semi_max] = [{lo:g}, {hi:g}] N s/m")
+        raise LawError(
+            f"{name}: c_min, c_max: the law's range [{law.c_min:g}, {law.c_max:g}] N s/m must lie within "
+            f"the vehicle's [mounts.c_semi_min, mounts.c_semi_max] = [{lo:g}, {hi:g}] N s/m"
+        )
     return law
 
 
@@ -66,8 +69,12 @@ class RunResult:
         return self.simulated / self.wall_time
 
 
-def simulate(params: VehicleParameters, law: DampingLaw, out: str | Path | None = None,
-             progress: Callable[[int, int], None] | None = None) -> RunResult:
+def simulate(
+    params: VehicleParameters,
+    law: DampingLaw,
+    out: str | Path | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> RunResult:
     """Run the scenario of ``params`` under ``law``; write the log to ``out`` if given.
 
     ``progress(k, n)`` is called about once per simulated second, at least every 1 % of the run.

@@ -15,13 +15,25 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 from .engine import METRIC_COLUMNS
 from .execute import ExecutionError, local_workers, run_study
-from .results import (RESULTS_FILE, STUDY_FILE, ResultsWriter, columns, finalize, prepare_resume, read_results,
-                      read_study, row_of, study_info, write_study)
+from .results import (
+    RESULTS_FILE,
+    STUDY_FILE,
+    ResultsWriter,
+    columns,
+    finalize,
+    prepare_resume,
+    read_results,
+    read_study,
+    row_of,
+    study_info,
+    write_study,
+)
 from .spec import SpecError, StudySpec, expand, from_mapping, load_spec, parse_axis, parse_laws, parse_seeds
 from .summary import summary
 
@@ -49,30 +61,54 @@ def _scenario_options(p: argparse.ArgumentParser) -> None:
 
 
 def _execution_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--workers", type=_positive_int, default=None, metavar="N",
-                   help="local worker processes (default: every core of this machine; 1 runs in this process)")
+    p.add_argument(
+        "--workers",
+        type=_positive_int,
+        default=None,
+        metavar="N",
+        help="local worker processes (default: every core of this machine; 1 runs in this process)",
+    )
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on this Dask distributed scheduler instead")
-    p.add_argument("--chunk-size", type=_positive_int, metavar="N",
-                   help="cases per task (default: at most 48, fewer so that every worker gets work)")
+    p.add_argument(
+        "--chunk-size",
+        type=_positive_int,
+        metavar="N",
+        help="cases per task (default: at most 48, fewer so that every worker gets work)",
+    )
 
 
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog=PROG, description=__doc__.split(":", 1)[1].split("Commands:")[0].strip(),
-                                formatter_class=argparse.RawDescriptionHelpFormatter,
-                                epilog="Commands:" + __doc__.split("Commands:", 1)[1])
+    p = argparse.ArgumentParser(
+        prog=PROG,
+        description=__doc__.split(":", 1)[1].split("Commands:")[0].strip(),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="Commands:" + __doc__.split("Commands:", 1)[1],
+    )
     sub = p.add_subparsers(dest="command", required=True)
 
-    run = sub.add_parser("run", help="run a study", description="Run a study: the full grid of the axes x laws x "
-                         "seeds plus the study file's explicit cases; one results row per case.")
+    run = sub.add_parser(
+        "run",
+        help="run a study",
+        description="Run a study: the full grid of the axes x laws x "
+        "seeds plus the study file's explicit cases; one results row per case.",
+    )
     run.add_argument("spec", nargs="?", metavar="SPEC.yaml", help="study file (grid, cases, laws, seeds, base, params)")
-    run.add_argument("--grid", action="append", default=[], metavar="KEY=V1,V2,...",
-                     help="an axis: a dotted parameter of defaults.yaml (road.speed_kmh=40,60) or a law setting "
-                          "(law.z_scale=1e-3,2e-3; applies to the laws that have it); repeat for a grid")
+    run.add_argument(
+        "--grid",
+        action="append",
+        default=[],
+        metavar="KEY=V1,V2,...",
+        help="an axis: a dotted parameter of defaults.yaml (road.speed_kmh=40,60) or a law setting "
+        "(law.z_scale=1e-3,2e-3; applies to the laws that have it); repeat for a grid",
+    )
     run.add_argument("--laws", metavar="L1,L2", help="laws (default passive,fuzzy3,fuzzy9)")
     run.add_argument("--seeds", metavar="SEEDS", help="road seeds, e.g. 1-8 or 1,3,5 (default 1)")
     run.add_argument("--out", required=True, metavar="DIR", help="study directory (results.csv, study.json, plots/)")
-    run.add_argument("--resume", action="store_true",
-                     help="run only the cases not yet in DIR/results.csv (the study is DIR/study.json's if none given)")
+    run.add_argument(
+        "--resume",
+        action="store_true",
+        help="run only the cases not yet in DIR/results.csv (the study is DIR/study.json's if none given)",
+    )
     run.add_argument("--plot", action="store_true", help="write PNG figures to DIR/plots/")
     run.add_argument("--keep-logs", action="store_true", help="write each case's MCAP log to DIR/logs/<case_id>.mcap")
     _scenario_options(run)
@@ -83,8 +119,13 @@ def parser() -> argparse.ArgumentParser:
     show.add_argument("--plot", action="store_true", help="write PNG figures to DIR/plots/")
 
     from .tune import add_arguments
-    tune = sub.add_parser("tune", help="tune a law's settings", description="Tune a law's float settings "
-                          "with scipy's differential evolution on training seeds; report on test seeds.")
+
+    tune = sub.add_parser(
+        "tune",
+        help="tune a law's settings",
+        description="Tune a law's float settings "
+        "with scipy's differential evolution on training seeds; report on test seeds.",
+    )
     add_arguments(tune)
     _scenario_options(tune)
     return p
@@ -103,8 +144,14 @@ def _spec_of(args: argparse.Namespace) -> StudySpec | None:
     base = dict(spec.base)
     if args.duration is not None:
         base["simulation.duration"] = args.duration
-    return StudySpec(grid, spec.cases, parse_laws(args.laws) if args.laws else spec.laws,
-                     parse_seeds(args.seeds) if args.seeds else spec.seeds, base, args.params or spec.params_file)
+    return StudySpec(
+        grid,
+        spec.cases,
+        parse_laws(args.laws) if args.laws else spec.laws,
+        parse_seeds(args.seeds) if args.seeds else spec.seeds,
+        base,
+        args.params or spec.params_file,
+    )
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -116,8 +163,10 @@ def _run(args: argparse.Namespace) -> int:
             raise UsageError("SPEC.yaml: give a study file or --grid/--laws/--seeds (or --resume an existing --out)")
         spec = from_mapping(read_study(record)["spec"], str(record))
     elif args.resume and record.exists() and read_study(record)["spec"] != spec.to_dict():
-        raise SpecError(f"{record}: --resume with another study than the one in {out}; give the same study "
-                        "(or none, to take it from study.json) or another --out")
+        raise SpecError(
+            f"{record}: --resume with another study than the one in {out}; give the same study "
+            "(or none, to take it from study.json) or another --out"
+        )
     cases = expand(spec)
     header = columns(spec.axes, METRIC_COLUMNS)
     if not args.resume and results.exists() and results.stat().st_size > 0:
@@ -140,13 +189,22 @@ def _run(args: argparse.Namespace) -> int:
     status = 0
     try:
         if todo:
-            executor = run_study(todo, on_rows, workers=args.workers or local_workers(), scheduler=args.scheduler,
-                                 chunk=args.chunk_size, keep_logs=str(out / "logs") if args.keep_logs else None,
-                                 quiet=args.quiet)
+            executor = run_study(
+                todo,
+                on_rows,
+                workers=args.workers or local_workers(),
+                scheduler=args.scheduler,
+                chunk=args.chunk_size,
+                keep_logs=str(out / "logs") if args.keep_logs else None,
+                quiet=args.quiet,
+            )
     except KeyboardInterrupt:
         status = 130
-        print(f"\n{PROG}: interrupted: {len(writer.written)} of {len(cases)} cases are in {results}; "
-              f"complete them with: {PROG} run --resume --out {out}", file=sys.stderr)
+        print(
+            f"\n{PROG}: interrupted: {len(writer.written)} of {len(cases)} cases are in {results}; "
+            f"complete them with: {PROG} run --resume --out {out}",
+            file=sys.stderr,
+        )
     except ExecutionError as exc:
         status = 1
         print(f"{PROG}: error: {exc}", file=sys.stderr)
@@ -170,6 +228,7 @@ def _show(out: Path, plot: bool) -> int:
     print(summary(header, rows, metrics))
     if plot:
         from .plots import plot_study
+
         for path in plot_study(header, rows, metrics, out / "plots"):
             print(f"  figure: {path}", file=sys.stderr)
     return 0
@@ -183,6 +242,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command == "summary":
             return _show(Path(args.out), args.plot)
         from .tune import run_tune
+
         return run_tune(args)
     except SpecError as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)

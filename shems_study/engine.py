@@ -27,9 +27,10 @@ ValueError) before anything runs.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -83,16 +84,23 @@ def make_case_law(case: Case) -> DampingLaw:
     the mounts' (the plant would refuse the commands)."""
     settings = dict(case.law_settings)
     mounts = case.params.mounts
-    law = make_law(case.law, settings.pop("c_min", mounts.c_semi_min), settings.pop("c_max", mounts.c_semi_max),
-                   **settings)
+    law = make_law(
+        case.law, settings.pop("c_min", mounts.c_semi_min), settings.pop("c_max", mounts.c_semi_max), **settings
+    )
     if law.c_min < mounts.c_semi_min or law.c_max > mounts.c_semi_max:
-        raise LawError(f"{case.law}: damping range [{law.c_min}, {law.c_max}] N s/m outside the mounts' "
-                       f"[mounts.c_semi_min, mounts.c_semi_max] = [{mounts.c_semi_min}, {mounts.c_semi_max}]")
+        raise LawError(
+            f"{case.law}: damping range [{law.c_min}, {law.c_max}] N s/m outside the mounts' "
+            f"[mounts.c_semi_min, mounts.c_semi_max] = [{mounts.c_semi_min}, {mounts.c_semi_max}]"
+        )
     return law
 
 
-def run_cases(cases: Sequence[Case], keep_logs: Path | None = None,
-              progress: Callable[[int], None] | None = None, batch_size: int = BATCH_SIZE) -> list[dict[str, Any]]:
+def run_cases(
+    cases: Sequence[Case],
+    keep_logs: Path | None = None,
+    progress: Callable[[int], None] | None = None,
+    batch_size: int = BATCH_SIZE,
+) -> list[dict[str, Any]]:
     """Simulate ``cases`` and return one row per case, in input order (see the module docstring).
 
     Args:
@@ -135,16 +143,24 @@ def run_cases(cases: Sequence[Case], keep_logs: Path | None = None,
     return rows
 
 
-def _run_batch(cases: Sequence[Case], laws: Sequence[DampingLaw], log_paths: Sequence[Path] | None,
-               progress: Callable[[int], None] | None) -> list[dict[str, Any]]:
+def _run_batch(
+    cases: Sequence[Case],
+    laws: Sequence[DampingLaw],
+    log_paths: Sequence[Path] | None,
+    progress: Callable[[int], None] | None,
+) -> list[dict[str, Any]]:
     """Metrics of one batch of cases that share step, control period and duration."""
     plant = BatchPlant([case.params for case in cases])
     law = stack_laws(laws)
     n = plant.n_scenarios
     mounts = [case.params.mounts for case in cases]
-    metrics = RunMetrics(1.0 / plant.control_period, np.array([m.k_en for m in mounts]),
-                         np.array([m.c_en for m in mounts]), np.array([w.c_min for w in laws]),
-                         np.array([w.c_max for w in laws]))
+    metrics = RunMetrics(
+        1.0 / plant.control_period,
+        np.array([m.k_en for m in mounts]),
+        np.array([m.c_en for m in mounts]),
+        np.array([w.c_min for w in laws]),
+        np.array([w.c_max for w in laws]),
+    )
     logs = _BatchLogs(cases, laws, log_paths) if log_paths is not None else None
     body = np.empty((n, 3, _FLUSH))  # time last: see shems_analysis.streaming
     z_rel, zdot_rel, c_semi = (np.empty((n, 4, _FLUSH)) for _ in range(3))
@@ -185,8 +201,11 @@ class _BatchLogs:
         clock = cdr.encode_clock(t_ns)
         for i, writer in enumerate(self.writers):
             writer.write(CLOCK, t_ns, clock)
-            writer.write(MOUNT_STATE, t_ns, MountState(obs.step, obs.t, obs.z_rel[i], obs.zdot_rel[i],
-                                                       obs.zdot_engine[i]).encode())
+            writer.write(
+                MOUNT_STATE,
+                t_ns,
+                MountState(obs.step, obs.t, obs.z_rel[i], obs.zdot_rel[i], obs.zdot_engine[i]).encode(),
+            )
             writer.write(BODY_ACCEL, t_ns, BodyAccel(obs.step, obs.t, obs.body[i], obs.engine_accel[i]).encode())
             writer.write(EXCITATION, t_ns, ExcitationSample(obs.step, obs.t, obs.road[i], obs.engine_load[i]).encode())
             writer.write(DAMPING_CMD, t_ns, DampingCommand(obs.step, obs.t, command[i]).encode())

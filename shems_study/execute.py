@@ -19,9 +19,10 @@ import os
 import signal
 import sys
 import time
+from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any
 
 from .engine import Case, run_cases
 from .spec import StudyCase
@@ -54,7 +55,7 @@ def make_chunks(cases: Sequence[StudyCase], size: int) -> list[list[StudyCase]]:
     for c in cases:
         s = c.case.params.simulation
         groups.setdefault((s.step, s.control_period, s.duration), []).append(c)
-    return [group[i:i + size] for group in groups.values() for i in range(0, len(group), size)]
+    return [group[i : i + size] for group in groups.values() for i in range(0, len(group), size)]
 
 
 def run_chunk(cases: Sequence[Case], keep_logs: str | None = None) -> list[dict]:
@@ -75,8 +76,9 @@ def local_workers() -> int:
         return os.cpu_count() or 1
 
 
-def run_local(chunks: Sequence[Sequence[StudyCase]], on_rows: RowsCallback, workers: int,
-              keep_logs: str | None = None) -> None:
+def run_local(
+    chunks: Sequence[Sequence[StudyCase]], on_rows: RowsCallback, workers: int, keep_logs: str | None = None
+) -> None:
     """Run the chunks on ``workers`` processes of this machine (``workers == 1``: in this process).
 
     KeyboardInterrupt: pending chunks are cancelled, running ones stopped, then the interrupt goes on.
@@ -106,9 +108,11 @@ def _result(future: Any, chunk: Sequence[StudyCase]) -> list[dict]:
     try:
         return future.result()
     except Exception as exc:
-        raise ExecutionError(f"a chunk of {len(chunk)} cases (first case {chunk[0].case_id}, "
-                             f"{chunk[0].case.law}, labels {dict(chunk[0].case.labels)}) failed: "
-                             f"{type(exc).__name__}: {exc}") from exc
+        raise ExecutionError(
+            f"a chunk of {len(chunk)} cases (first case {chunk[0].case_id}, "
+            f"{chunk[0].case.law}, labels {dict(chunk[0].case.labels)}) failed: "
+            f"{type(exc).__name__}: {exc}"
+        ) from exc
 
 
 def _stop(pool: ProcessPoolExecutor) -> None:
@@ -125,8 +129,14 @@ def _stop(pool: ProcessPoolExecutor) -> None:
         process.join(5.0)
 
 
-def run_dask(cases: Sequence[StudyCase], on_rows: RowsCallback, scheduler: str, chunk: int | None = None,
-             keep_logs: str | None = None, timeout: float = 30.0) -> dict[str, Any]:
+def run_dask(
+    cases: Sequence[StudyCase],
+    on_rows: RowsCallback,
+    scheduler: str,
+    chunk: int | None = None,
+    keep_logs: str | None = None,
+    timeout: float = 30.0,
+) -> dict[str, Any]:
     """Run the cases in chunks as tasks on the Dask cluster at ``scheduler`` (``tcp://HOST:PORT``).
 
     Without ``chunk`` the chunk size is chosen for the cluster's thread count. Dask re-runs the tasks of
@@ -151,14 +161,25 @@ def run_dask(cases: Sequence[StudyCase], on_rows: RowsCallback, scheduler: str, 
         by_key = {}
         for i, part in enumerate(chunks):
             # the key names the chunk's content, so that two studies on one cluster never share a task
-            future = client.submit(run_chunk, [c.case for c in part], keep_logs, pure=False,
-                                   key=f"shems-chunk-{part[0].case_id}-{len(part)}-{i}")
+            future = client.submit(
+                run_chunk,
+                [c.case for c in part],
+                keep_logs,
+                pure=False,
+                key=f"shems-chunk-{part[0].case_id}-{len(part)}-{i}",
+            )
             by_key[future.key] = part
             futures.append(future)
         for future in as_completed(futures):
             on_rows(by_key[future.key], _result(future, by_key[future.key]))
-        return {"kind": "dask", "scheduler": scheduler, "workers": len(workers), "threads": threads,
-                "chunk_size": size, "chunks": len(chunks)}
+        return {
+            "kind": "dask",
+            "scheduler": scheduler,
+            "workers": len(workers),
+            "threads": threads,
+            "chunk_size": size,
+            "chunks": len(chunks),
+        }
     except BaseException:
         client.cancel(futures)
         raise
@@ -166,8 +187,16 @@ def run_dask(cases: Sequence[StudyCase], on_rows: RowsCallback, scheduler: str, 
         client.close()
 
 
-def run_study(cases: Sequence[StudyCase], on_rows: RowsCallback, *, workers: int, scheduler: str | None = None,
-              chunk: int | None = None, keep_logs: str | None = None, quiet: bool = False) -> dict[str, Any]:
+def run_study(
+    cases: Sequence[StudyCase],
+    on_rows: RowsCallback,
+    *,
+    workers: int,
+    scheduler: str | None = None,
+    chunk: int | None = None,
+    keep_logs: str | None = None,
+    quiet: bool = False,
+) -> dict[str, Any]:
     """Run ``cases`` in chunks with a progress bar on stderr (cases done, simulated s per wall s, ETA;
     drawn only on a terminal, as tqdm decides, and never with ``quiet``). Returns the executor's
     description for study.json."""
@@ -188,8 +217,12 @@ def run_study(cases: Sequence[StudyCase], on_rows: RowsCallback, *, workers: int
         if scheduler is None:
             size = chunk or chunk_size(len(cases), workers)
             chunks = make_chunks(cases, size)
-            info = {"kind": "local process pool" if workers > 1 else "in process", "workers": workers,
-                    "chunk_size": size, "chunks": len(chunks)}
+            info = {
+                "kind": "local process pool" if workers > 1 else "in process",
+                "workers": workers,
+                "chunk_size": size,
+                "chunks": len(chunks),
+            }
             run_local(chunks, collect, workers, keep_logs)
         else:
             info = run_dask(cases, collect, scheduler, chunk, keep_logs)

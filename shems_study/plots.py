@@ -9,22 +9,40 @@ from __future__ import annotations
 
 import itertools
 import re
+from collections.abc import Mapping, Sequence
 from importlib import resources
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
 from shems_controller.laws import law_names, law_settings
 
 from .spec import LAW_PREFIX
-from .summary import LAW_LABELS, PAPER_METRICS, condition_axes, conditions, estimate, laws_in, metric_column, paired_decrease, per_seed
+from .summary import (
+    LAW_LABELS,
+    PAPER_METRICS,
+    condition_axes,
+    conditions,
+    estimate,
+    laws_in,
+    metric_column,
+    paired_decrease,
+    per_seed,
+)
 
 #: Metrics drawn against the axes: the paper's, then the mount's stroke, force and damping.
 PLOT_METRICS = PAPER_METRICS + ("vdv_b", "stroke_rms_1", "force_rms_1", "c_semi_mean")
 #: Unit suffixes of the metric columns (shems_study.engine.METRIC_COLUMNS) and how they read.
-_UNITS = (("_m_s1_75", "m/s$^{1.75}$"), ("_rad_s1_75", "rad/s$^{1.75}$"), ("_m_s2", "m/s$^2$"),
-          ("_rad_s2", "rad/s$^2$"), ("_N_s_m", "N s/m"), ("_m", "m"), ("_N", "N"))
+_UNITS = (
+    ("_m_s1_75", "m/s$^{1.75}$"),
+    ("_rad_s1_75", "rad/s$^{1.75}$"),
+    ("_m_s2", "m/s$^2$"),
+    ("_rad_s2", "rad/s$^2$"),
+    ("_N_s_m", "N s/m"),
+    ("_m", "m"),
+    ("_N", "N"),
+)
 
 
 def metric_label(column: str) -> str:
@@ -42,7 +60,7 @@ def _parameter_units() -> dict[str, str]:
         match = re.match(r"^(\s*)(\w+):\s*([^#]*?)\s*(?:#\s*(.*))?$", line)
         if not match:
             continue
-        indent, key, value, comment = match.groups()
+        indent, key, _value, comment = match.groups()
         if not indent:
             group = key
             continue
@@ -55,7 +73,7 @@ def _parameter_units() -> dict[str, str]:
 def axis_label(key: str) -> str:
     """An axis key with its unit: ``road.speed_kmh (km/h)``, ``law.z_scale (m)``."""
     if key.startswith(LAW_PREFIX):
-        name = key[len(LAW_PREFIX):]
+        name = key[len(LAW_PREFIX) :]
         for law in law_names():
             for s in law_settings(law):
                 if s.name == name and s.kind in (int, float):
@@ -75,8 +93,9 @@ def _slug(condition: Mapping[str, Any]) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]", "", text) or "all"
 
 
-def plot_study(header: Sequence[str], rows: Sequence[Mapping[str, Any]], metrics: Sequence[str],
-               out: Path) -> list[Path]:
+def plot_study(
+    header: Sequence[str], rows: Sequence[Mapping[str, Any]], metrics: Sequence[str], out: Path
+) -> list[Path]:
     """Write the study's figures to ``out`` (created); returns their paths."""
     import matplotlib
 
@@ -94,15 +113,23 @@ def plot_study(header: Sequence[str], rows: Sequence[Mapping[str, Any]], metrics
         for fixed in itertools.product(*(values[a] for a in others)):
             condition = dict(zip(others, fixed))
             subset = [r for r in rows if all(r.get(a) in (v, None) for a, v in condition.items())]
-            fig, grid = plt.subplots(2, (len(shown) + 1) // 2, figsize=(4.2 * ((len(shown) + 1) // 2), 7.5),
-                                     squeeze=False, constrained_layout=True)
+            fig, grid = plt.subplots(
+                2,
+                (len(shown) + 1) // 2,
+                figsize=(4.2 * ((len(shown) + 1) // 2), 7.5),
+                squeeze=False,
+                constrained_layout=True,
+            )
             for ax, column in zip(grid.flat, shown):
                 _metric_panel(ax, subset, x_axis, sorted(values[x_axis]), column)
-            for ax in list(grid.flat)[len(shown):]:
+            for ax in list(grid.flat)[len(shown) :]:
                 ax.set_visible(False)
             grid.flat[0].legend(fontsize=8)
-            fig.suptitle(f"against {x_axis}" + (f" at {', '.join(f'{k}={v}' for k, v in condition.items())}"
-                                                 if condition else "") + " (mean over seeds, 95 % band)")
+            fig.suptitle(
+                f"against {x_axis}"
+                + (f" at {', '.join(f'{k}={v}' for k, v in condition.items())}" if condition else "")
+                + " (mean over seeds, 95 % band)"
+            )
             path = out / f"metrics_vs_{x_axis.split('.')[-1]}{'_' + _slug(condition) if condition else ''}.png"
             fig.savefig(path, dpi=90)
             plt.close(fig)
@@ -125,7 +152,7 @@ def _metric_panel(ax, rows: Sequence[Mapping[str, Any]], x_axis: str, xs: list, 
                 lows.append(e.mean - half)
                 highs.append(e.mean + half)
         if used:
-            line, = ax.plot(used, means, marker="o", ms=3, label=LAW_LABELS.get(law, law))
+            (line,) = ax.plot(used, means, marker="o", ms=3, label=LAW_LABELS.get(law, law))
             ax.fill_between(used, lows, highs, color=line.get_color(), alpha=0.2, lw=0)
     ax.set_xlabel(axis_label(x_axis))
     ax.set_ylabel(metric_label(column))
@@ -140,8 +167,9 @@ def _heatmaps(plt, rows, axes, varied, values, metrics, out: Path) -> list[Path]
     written = []
     for fixed in itertools.product(*(values[a] for a in others)):
         condition = dict(zip(others, fixed))
-        fig, panels = plt.subplots(1, len(columns), figsize=(4.6 * len(columns), 4.2), squeeze=False,
-                                   constrained_layout=True)
+        fig, panels = plt.subplots(
+            1, len(columns), figsize=(4.6 * len(columns), 4.2), squeeze=False, constrained_layout=True
+        )
         ys, xs = values[y_axis], values[x_axis]
         for ax, column in zip(panels[0], columns):
             table = np.full((len(ys), len(xs)), np.nan)
@@ -161,9 +189,11 @@ def _heatmaps(plt, rows, axes, varied, values, metrics, out: Path) -> list[Path]
             ax.set_ylabel(axis_label(y_axis))
             ax.set_title(f"{column.split('_')[0]}_{column.split('_')[1]}: Table 2 vs Table 1")
             fig.colorbar(image, ax=ax, label="decrease (%)")
-        fig.suptitle("Decrease (%) of Table 2 (fuzzy9) against Table 1 (fuzzy3), paired per seed, mean over seeds;"
-                     " positive: Table 2 lower"
-                     + (f" at {', '.join(f'{k}={v}' for k, v in condition.items())}" if condition else ""))
+        fig.suptitle(
+            "Decrease (%) of Table 2 (fuzzy9) against Table 1 (fuzzy3), paired per seed, mean over seeds;"
+            " positive: Table 2 lower"
+            + (f" at {', '.join(f'{k}={v}' for k, v in condition.items())}" if condition else "")
+        )
         path = out / f"decrease_t2_vs_t1{'_' + _slug(condition) if condition else ''}.png"
         fig.savefig(path, dpi=90)
         plt.close(fig)

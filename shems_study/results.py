@@ -21,8 +21,9 @@ import json
 import os
 import socket
 import time
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Any
 
 from shems_msgs_py.run_info import versions
 
@@ -41,8 +42,13 @@ def columns(axes: Sequence[str], metrics: Sequence[str]) -> list[str]:
 def row_of(case: StudyCase, metrics_row: Mapping[str, Any], metrics: Sequence[str]) -> dict[str, Any]:
     """The results row of ``case`` from the engine's row (only its metric columns are taken)."""
     c = case.case
-    return {ID_COLUMN: case.case_id, **c.labels, LAW_COLUMN: c.law, SEED_COLUMN: c.params.simulation.seed,
-            **{m: metrics_row[m] for m in metrics}}
+    return {
+        ID_COLUMN: case.case_id,
+        **c.labels,
+        LAW_COLUMN: c.law,
+        SEED_COLUMN: c.params.simulation.seed,
+        **{m: metrics_row[m] for m in metrics},
+    }
 
 
 def _cell(value: Any) -> str:
@@ -123,8 +129,10 @@ def prepare_resume(path: Path, header: Sequence[str]) -> set[str]:
         path.write_bytes(data)
     found, rows = read_results(path)
     if found and found != list(header):
-        raise SpecError(f"{path}: its columns are not this study's ({', '.join(found[:6])}, ...); "
-                        "resume with the same study or choose another --out")
+        raise SpecError(
+            f"{path}: its columns are not this study's ({', '.join(found[:6])}, ...); "
+            "resume with the same study or choose another --out"
+        )
     return {r[ID_COLUMN] for r in rows}
 
 
@@ -142,12 +150,24 @@ def finalize(path: Path, order: Sequence[str]) -> int:
     return len(ordered)
 
 
-def study_info(spec: Mapping[str, Any], n_cases: int, executor: Mapping[str, Any], started: float,
-               finished: float | None, done: int) -> dict[str, Any]:
+def study_info(
+    spec: Mapping[str, Any],
+    n_cases: int,
+    executor: Mapping[str, Any],
+    started: float,
+    finished: float | None,
+    done: int,
+) -> dict[str, Any]:
     """The content of ``study.json``."""
     return {
-        "spec": dict(spec), "cases": n_cases, "done": done, "versions": versions(), "host": socket.gethostname(),
-        "executor": dict(executor), "started": _iso(started), "finished": _iso(finished) if finished else None,
+        "spec": dict(spec),
+        "cases": n_cases,
+        "done": done,
+        "versions": versions(),
+        "host": socket.gethostname(),
+        "executor": dict(executor),
+        "started": _iso(started),
+        "finished": _iso(finished) if finished else None,
         "complete": done == n_cases,
     }
 

@@ -38,9 +38,10 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import yaml
 
@@ -91,9 +92,14 @@ class StudySpec:
 
     def to_dict(self) -> dict[str, Any]:
         """A plain mapping that :func:`from_mapping` reads back (for study.json)."""
-        return {"params": self.params_file, "base": dict(self.base), "laws": list(self.laws),
-                "seeds": list(self.seeds), "grid": {k: list(v) for k, v in self.grid.items()},
-                "cases": [dict(c) for c in self.cases]}
+        return {
+            "params": self.params_file,
+            "base": dict(self.base),
+            "laws": list(self.laws),
+            "seeds": list(self.seeds),
+            "grid": {k: list(v) for k, v in self.grid.items()},
+            "cases": [dict(c) for c in self.cases],
+        }
 
     @property
     def axes(self) -> tuple[str, ...]:
@@ -162,7 +168,7 @@ def _known_parameters() -> dict[str, Any]:
 
 def law_setting(key: str, laws: Sequence[str]) -> Setting:
     """The setting ``law.NAME`` of the first of ``laws`` that has it; SpecError if none has it."""
-    name = key[len(LAW_PREFIX):]
+    name = key[len(LAW_PREFIX) :]
     for law in laws:
         for s in law_settings(law):
             if s.name == name:
@@ -183,8 +189,10 @@ def coerce(key: str, value: Any, laws: Sequence[str]) -> Any:
         if key == SEED_KEY:
             raise SpecError(f"{key}: the seed is its own axis: use seeds (--seeds 1-8), not {key}")
         if key not in known:
-            raise SpecError(f"{key}: unknown parameter (a dotted name of shems_plant/defaults.yaml, "
-                            f"e.g. road.speed_kmh, or a law setting law.NAME)")
+            raise SpecError(
+                f"{key}: unknown parameter (a dotted name of shems_plant/defaults.yaml, "
+                f"e.g. road.speed_kmh, or a law setting law.NAME)"
+            )
         kind = type(known[key])
     if isinstance(value, str) and kind in (int, float):
         try:
@@ -271,8 +279,9 @@ def load_spec(path: str | Path) -> StudySpec:
         raise SpecError(f"{path}: not valid YAML ({exc})") from None
     spec = from_mapping(data, str(path))
     if spec.params_file is not None and not Path(spec.params_file).is_absolute():
-        spec = StudySpec(spec.grid, spec.cases, spec.laws, spec.seeds, spec.base,
-                         str(Path(path).parent / spec.params_file))
+        spec = StudySpec(
+            spec.grid, spec.cases, spec.laws, spec.seeds, spec.base, str(Path(path).parent / spec.params_file)
+        )
     return spec
 
 
@@ -282,11 +291,12 @@ def case_id(params: VehicleParameters, law: DampingLaw) -> str:
     return hashlib.sha256(json.dumps(content, sort_keys=True).encode()).hexdigest()[:16]
 
 
-def _build(spec: StudySpec, values: Mapping[str, Any], law_name: str, seed: int,
-           base_data: dict[str, Any]) -> tuple[VehicleParameters, DampingLaw]:
+def _build(
+    spec: StudySpec, values: Mapping[str, Any], law_name: str, seed: int, base_data: dict[str, Any]
+) -> tuple[VehicleParameters, DampingLaw]:
     """Parameters and law of one case; SpecError naming the key of an invalid value."""
     flat = {**spec.base, **{k: v for k, v in values.items() if not k.startswith(LAW_PREFIX)}, SEED_KEY: seed}
-    settings = {k[len(LAW_PREFIX):]: v for k, v in values.items() if k.startswith(LAW_PREFIX)}
+    settings = {k[len(LAW_PREFIX) :]: v for k, v in values.items() if k.startswith(LAW_PREFIX)}
     applicable = {s.name: s for s in law_settings(law_name)}
     settings = {k: v for k, v in settings.items() if k in applicable}
     try:
@@ -297,8 +307,10 @@ def _build(spec: StudySpec, values: Mapping[str, Any], law_name: str, seed: int,
     for name, bound, ok in (("c_min", m.c_semi_min, lambda v, b: v >= b), ("c_max", m.c_semi_max, lambda v, b: v <= b)):
         value = settings.get(name)
         if value is not None and isinstance(value, (int, float)) and not ok(value, bound):
-            raise SpecError(f"law.{name}: {value} outside the vehicle's damping range "
-                            f"mounts.c_semi_min..c_semi_max = {m.c_semi_min}..{m.c_semi_max} N s/m")
+            raise SpecError(
+                f"law.{name}: {value} outside the vehicle's damping range "
+                f"mounts.c_semi_min..c_semi_max = {m.c_semi_min}..{m.c_semi_max} N s/m"
+            )
     for name, value in settings.items():
         try:
             applicable[name].check(law_name, value)
@@ -343,7 +355,9 @@ def expand(spec: StudySpec) -> list[StudyCase]:
             raise SpecError(f"{key}: empty axis")
     base = {k: coerce(k, v, laws) for k, v in spec.base.items()}
     if any(k.startswith(LAW_PREFIX) for k in base):
-        raise SpecError(f"{next(k for k in base if k.startswith(LAW_PREFIX))}: law settings go on an axis or in a case, not in base")
+        raise SpecError(
+            f"{next(k for k in base if k.startswith(LAW_PREFIX))}: law settings go on an axis or in a case, not in base"
+        )
     spec = StudySpec(grid, spec.cases, laws, spec.seeds, base, spec.params_file)
     try:
         base_data = load(spec.params_file).to_dict() if spec.params_file else default_dict()
@@ -374,7 +388,7 @@ def expand(spec: StudySpec) -> list[StudyCase]:
         labels = {}
         for key in axes:
             if key.startswith(LAW_PREFIX):
-                labels[key] = resolved.get(key[len(LAW_PREFIX):])
+                labels[key] = resolved.get(key[len(LAW_PREFIX) :])
             else:
                 labels[key] = flat[key]
         out.append(StudyCase(cid, Case(params, law_name, resolved, labels, name=cid)))

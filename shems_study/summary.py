@@ -15,8 +15,9 @@ seed-to-seed spread, which a decrease of the means would keep.
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 from scipy import stats
@@ -73,7 +74,9 @@ def condition_axes(header: Sequence[str], metrics: Sequence[str]) -> list[str]:
     return [c for c in header if c not in (ID_COLUMN, LAW_COLUMN, SEED_COLUMN) and c not in metrics]
 
 
-def conditions(rows: Sequence[Mapping[str, Any]], axes: Sequence[str]) -> list[tuple[dict[str, Any], list[Mapping[str, Any]]]]:
+def conditions(
+    rows: Sequence[Mapping[str, Any]], axes: Sequence[str]
+) -> list[tuple[dict[str, Any], list[Mapping[str, Any]]]]:
     """(condition, its rows) in the order of first appearance; a row with an empty ``law.*`` label joins
     every condition that agrees on its other labels."""
     keys: list[tuple] = []
@@ -107,7 +110,7 @@ def paired_decrease(rows: Sequence[Mapping[str, Any]], reference: str, law: str,
 def laws_in(rows: Sequence[Mapping[str, Any]]) -> list[str]:
     """The laws of ``rows``: the paper's first, then the others in order of appearance."""
     present = list(dict.fromkeys(r[LAW_COLUMN] for r in rows))
-    return [l for l in PAPER_LAWS if l in present] + [l for l in present if l not in PAPER_LAWS]
+    return [law for law in PAPER_LAWS if law in present] + [law for law in present if law not in PAPER_LAWS]
 
 
 def paper_comparisons(laws: Sequence[str]) -> list[tuple[str, str, str]]:
@@ -117,12 +120,16 @@ def paper_comparisons(laws: Sequence[str]) -> list[tuple[str, str, str]]:
     if "fuzzy3" in laws and "fuzzy9" in laws:
         out.append(("Decrease (%) Table 2 vs Table 1", "fuzzy3", "fuzzy9"))
     if "passive" in laws:
-        out += [(f"Decrease (%) {names.get(l, l)} vs passive", "passive", l) for l in laws if l != "passive"]
+        out += [(f"Decrease (%) {names.get(law, law)} vs passive", "passive", law) for law in laws if law != "passive"]
     return out
 
 
-def condition_table(condition: Mapping[str, Any], rows: Sequence[Mapping[str, Any]], columns: Sequence[str],
-                    comparisons: Sequence[tuple[str, str, str]] | None = None) -> str:
+def condition_table(
+    condition: Mapping[str, Any],
+    rows: Sequence[Mapping[str, Any]],
+    columns: Sequence[str],
+    comparisons: Sequence[tuple[str, str, str]] | None = None,
+) -> str:
     """The paper's table for one condition: a row per law, then the paired decreases ``comparisons``
     ((label, reference law, law); default :func:`paper_comparisons`) of the metric ``columns``."""
     title = ", ".join(f"{k}={v}" for k, v in condition.items() if v is not None) or "all cases"
@@ -134,7 +141,7 @@ def condition_table(condition: Mapping[str, Any], rows: Sequence[Mapping[str, An
     for law in laws:
         cells = [estimate(list(per_seed(rows, law, c).values())).format(4) for c in columns]  # as the paper
         lines.append(f"{LAW_LABELS.get(law, law):34s} " + " ".join(f"{s:>{w}s}" for s, w in zip(cells, widths)))
-    for label, ref, law in (paper_comparisons(laws) if comparisons is None else comparisons):
+    for label, ref, law in paper_comparisons(laws) if comparisons is None else comparisons:
         cells = [paired_decrease(rows, ref, law, c).format(2) for c in columns]
         lines.append(f"{label:34s} " + " ".join(f"{s:>{w}s}" for s, w in zip(cells, widths)))
     return "\n".join(lines)
@@ -145,6 +152,8 @@ def summary(header: Sequence[str], rows: Sequence[Mapping[str, Any]], metrics: S
     shown = [metric_column(m, metrics) for m in PAPER_METRICS if any(c == m or c.startswith(m + "_") for c in metrics)]
     axes = condition_axes(header, metrics)
     blocks = [condition_table(cond, members, shown) for cond, members in conditions(rows, axes)]
-    note = ("mean ± half-width of the 95 % confidence interval over the seeds (Student t); Decrease (%) = "
-            "100 (reference - law) / reference per seed, paired by seed, positive = lower = better")
+    note = (
+        "mean ± half-width of the 95 % confidence interval over the seeds (Student t); Decrease (%) = "
+        "100 (reference - law) / reference per seed, paired by seed, positive = lower = better"
+    )
     return "\n\n".join(blocks + [note])

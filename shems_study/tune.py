@@ -22,9 +22,10 @@ import json
 import re
 import sys
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 import yaml
@@ -57,7 +58,7 @@ def parse_vary(text: str, law: str, c_semi_min: float, c_semi_max: float) -> Var
     key = key.strip()
     if not sep or not key.startswith(LAW_PREFIX):
         raise SpecError(f"{key or text}: expected --vary law.NAME=LO:HI (e.g. law.z_scale=2e-4:5e-3)")
-    name = key[len(LAW_PREFIX):]
+    name = key[len(LAW_PREFIX) :]
     settings = {s.name: s for s in law_settings(law)}
     if name not in settings:
         raise SpecError(f"{key}: {law} has no setting {name!r} (settings: {', '.join(settings)})")
@@ -77,8 +78,10 @@ def parse_vary(text: str, law: str, c_semi_min: float, c_semi_max: float) -> Var
         except LawError as exc:
             raise SpecError(f"{key}: {exc}") from None
     if name in ("c_min", "c_max") and (lo < c_semi_min or hi > c_semi_max):
-        raise SpecError(f"{key}: {lo}:{hi} outside the vehicle's damping range mounts.c_semi_min..c_semi_max = "
-                        f"{c_semi_min}..{c_semi_max} N s/m")
+        raise SpecError(
+            f"{key}: {lo}:{hi} outside the vehicle's damping range mounts.c_semi_min..c_semi_max = "
+            f"{c_semi_min}..{c_semi_max} N s/m"
+        )
     return Variable(name, lo, hi)
 
 
@@ -93,8 +96,9 @@ def parse_objective(text: str) -> list[tuple[float, str]]:
         try:
             column = metric_column(match.group(2), METRIC_COLUMNS)
         except KeyError:
-            raise SpecError(f"--objective: unknown metric {match.group(2)!r} "
-                            f"(metrics: {', '.join(METRIC_COLUMNS)})") from None
+            raise SpecError(
+                f"--objective: unknown metric {match.group(2)!r} (metrics: {', '.join(METRIC_COLUMNS)})"
+            ) from None
         terms.append((weight, column))
     return terms
 
@@ -107,8 +111,9 @@ def objective_of(rows: Sequence[dict], terms: Sequence[tuple[float, str]]) -> np
 class Problem:
     """The training cases and the objective; evaluates a population in one engine batch."""
 
-    def __init__(self, law: str, variables: Sequence[Variable], train: Sequence[StudyCase],
-                 terms: Sequence[tuple[float, str]]) -> None:
+    def __init__(
+        self, law: str, variables: Sequence[Variable], train: Sequence[StudyCase], terms: Sequence[tuple[float, str]]
+    ) -> None:
         self.law, self.variables, self.train, self.terms = law, list(variables), list(train), list(terms)
         self.history: list[dict[str, Any]] = []
 
@@ -128,25 +133,46 @@ class Problem:
         rows = run_cases(cases, batch_size=max(BATCH_SIZE, len(cases)))
         values = objective_of(rows, self.terms).reshape(x.shape[1], len(self.train)).mean(axis=1)
         best = int(np.argmin(values))
-        self.history.append({"members": x.shape[1], "best": float(values[best]),
-                             "best_settings": dict(zip((v.name for v in self.variables), map(float, x[:, best])))})
+        self.history.append(
+            {
+                "members": x.shape[1],
+                "best": float(values[best]),
+                "best_settings": dict(zip((v.name for v in self.variables), map(float, x[:, best]))),
+            }
+        )
         return values
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The tune command's own options."""
     p.add_argument("--law", required=True, help="law to tune (e.g. fuzzy9)")
-    p.add_argument("--vary", action="append", default=[], required=True, metavar="law.NAME=LO:HI",
-                   help="a float setting and its search interval; repeat for each")
-    p.add_argument("--objective", default="a_wb", help="metric column or weighted sum, e.g. a_wb or "
-                   "a_wb+0.4*a_wphi+0.63*a_wtheta (default a_wb); the mean over the training cases is minimized")
+    p.add_argument(
+        "--vary",
+        action="append",
+        default=[],
+        required=True,
+        metavar="law.NAME=LO:HI",
+        help="a float setting and its search interval; repeat for each",
+    )
+    p.add_argument(
+        "--objective",
+        default="a_wb",
+        help="metric column or weighted sum, e.g. a_wb or "
+        "a_wb+0.4*a_wphi+0.63*a_wtheta (default a_wb); the mean over the training cases is minimized",
+    )
     p.add_argument("--train-seeds", default="1-4", metavar="SEEDS", help="training road seeds (default 1-4)")
     p.add_argument("--test-seeds", default="5-12", metavar="SEEDS", help="held-out test seeds (default 5-12)")
-    p.add_argument("--grid", action="append", default=[], metavar="KEY=V1,V2",
-                   help="conditions of the training and test cases (vehicle parameters only)")
+    p.add_argument(
+        "--grid",
+        action="append",
+        default=[],
+        metavar="KEY=V1,V2",
+        help="conditions of the training and test cases (vehicle parameters only)",
+    )
     p.add_argument("--maxiter", type=int, default=20, help="generations of differential evolution (default 20)")
-    p.add_argument("--popsize", type=int, default=10,
-                   help="population per tuned setting, as scipy's popsize (default 10)")
+    p.add_argument(
+        "--popsize", type=int, default=10, help="population per tuned setting, as scipy's popsize (default 10)"
+    )
     p.add_argument("--optimizer-seed", type=int, default=1, help="seed of the optimizer (default 1)")
     p.add_argument("--out", required=True, metavar="DIR", help="directory for tuned.yaml, tuned_ros.yaml, tune.json")
 
@@ -180,8 +206,12 @@ def run_tune(args: argparse.Namespace) -> int:
         raise SpecError(f"--vary: law.{next(n for n in names if names.count(n) > 1)} is given twice")
     for corner in ("lo", "hi"):  # settings valid alone may not be together (c_constant outside [c_min, c_max])
         try:
-            make_case_law(replace(train[0].case, law_settings={**train[0].case.law_settings,
-                                                                **{v.name: getattr(v, corner) for v in variables}}))
+            make_case_law(
+                replace(
+                    train[0].case,
+                    law_settings={**train[0].case.law_settings, **{v.name: getattr(v, corner) for v in variables}},
+                )
+            )
         except LawError as exc:
             raise SpecError(f"--vary: the {corner} corner of the intervals is not a valid {law} law: {exc}") from None
     terms = parse_objective(args.objective)
@@ -196,15 +226,26 @@ def run_tune(args: argparse.Namespace) -> int:
 
     def report(intermediate_result) -> None:  # scipy passes an OptimizeResult to a parameter of this name
         if not args.quiet:
-            print(f"  generation {len(problem.history) - 1}: best objective {intermediate_result.fun:.6g} "
-                  f"({time.perf_counter() - started:.0f} s)", file=sys.stderr)
+            print(
+                f"  generation {len(problem.history) - 1}: best objective {intermediate_result.fun:.6g} "
+                f"({time.perf_counter() - started:.0f} s)",
+                file=sys.stderr,
+            )
 
     result = differential_evolution(
-        problem, [(v.lo, v.hi) for v in variables], maxiter=args.maxiter, popsize=args.popsize,
-        rng=args.optimizer_seed, vectorized=True, updating="deferred", polish=False, callback=report,
+        problem,
+        [(v.lo, v.hi) for v in variables],
+        maxiter=args.maxiter,
+        popsize=args.popsize,
+        rng=args.optimizer_seed,
+        vectorized=True,
+        updating="deferred",
+        polish=False,
+        callback=report,
         # tol=0: run every generation. The objective varies by a few % over the settings, so scipy's
         # default stop (population spread <= 1 % of its mean) would end after the first generation.
-        tol=0.0)
+        tol=0.0,
+    )
     best = {v.name: float(x) for v, x in zip(variables, np.atleast_1d(result.x))}
     train_value = float(problem(np.array(list(best.values()))[:, None])[0])
 
@@ -214,37 +255,71 @@ def run_tune(args: argparse.Namespace) -> int:
     tuned_label = law + TUNED_SUFFIX
     comparisons = [(f"Decrease (%) tuned vs {ref}", ref, tuned_label) for ref in ("passive", "fuzzy3", "fuzzy9")]
     axes = list(grid)
-    print(f"{law} tuned on seeds {args.train_seeds} ({len(train)} training cases, "
-          f"{sum(h['members'] for h in problem.history)} settings evaluated in {len(problem.history)} batches): objective {args.objective} = {train_value:.6g}")
+    print(
+        f"{law} tuned on seeds {args.train_seeds} ({len(train)} training cases, "
+        f"{sum(h['members'] for h in problem.history)} settings evaluated in {len(problem.history)} batches): "
+        f"objective {args.objective} = {train_value:.6g}"
+    )
     print("  best settings: " + ", ".join(f"{k} = {v:.6g}" for k, v in best.items()))
     print(f"on the held-out test seeds {args.test_seeds}:")
     for condition, members in conditions(rows, axes):
         print(condition_table(condition, members, column_names, comparisons))
     tuned = {"name": law, **best}
-    header = (f"# {law} tuned by shems-study tune: objective {args.objective} on seeds {args.train_seeds}, "
-              f"tested on seeds {args.test_seeds}\n")
+    header = (
+        f"# {law} tuned by shems-study tune: objective {args.objective} on seeds {args.train_seeds}, "
+        f"tested on seeds {args.test_seeds}\n"
+    )
     (out / "tuned.yaml").write_text(header + yaml.safe_dump({"law": tuned}, sort_keys=False))
-    (out / "tuned_ros.yaml").write_text(header + yaml.safe_dump(
-        {"shems_controller": {"ros__parameters": {"law": law, **best}}}, sort_keys=False))
-    record = {"law": law, "vary": [vars(v) for v in variables], "objective": args.objective,
-              "train_seeds": list(train_seeds), "test_seeds": list(test_seeds), "grid": {k: list(v) for k, v in grid.items()},
-              "base": base, "params": args.params, "optimizer": {"maxiter": args.maxiter, "popsize": args.popsize,
-              "seed": args.optimizer_seed, "nfev": int(result.nfev), "nit": int(result.nit), "message": result.message},
-              "best": best, "train_objective": train_value, "history": problem.history, "test_rows": rows,
-              "versions": versions(), "wall_s": round(time.perf_counter() - started, 2)}
+    (out / "tuned_ros.yaml").write_text(
+        header + yaml.safe_dump({"shems_controller": {"ros__parameters": {"law": law, **best}}}, sort_keys=False)
+    )
+    record = {
+        "law": law,
+        "vary": [vars(v) for v in variables],
+        "objective": args.objective,
+        "train_seeds": list(train_seeds),
+        "test_seeds": list(test_seeds),
+        "grid": {k: list(v) for k, v in grid.items()},
+        "base": base,
+        "params": args.params,
+        "optimizer": {
+            "maxiter": args.maxiter,
+            "popsize": args.popsize,
+            "seed": args.optimizer_seed,
+            "nfev": int(result.nfev),
+            "nit": int(result.nit),
+            "message": result.message,
+        },
+        "best": best,
+        "train_objective": train_value,
+        "history": problem.history,
+        "test_rows": rows,
+        "versions": versions(),
+        "wall_s": round(time.perf_counter() - started, 2),
+    }
     (out / "tune.json").write_text(json.dumps(record, indent=2) + "\n")
-    print(f"  written: {out / 'tuned.yaml'} (shems-sim --params), {out / 'tuned_ros.yaml'} "
-          f"(shems-controller --ros-args --params-file)", file=sys.stderr)
+    print(
+        f"  written: {out / 'tuned.yaml'} (shems-sim --params), {out / 'tuned_ros.yaml'} "
+        f"(shems-controller --ros-args --params-file)",
+        file=sys.stderr,
+    )
     return 0
 
 
-def _test_rows(law: str, best: dict[str, float], test: Sequence[StudyCase], grid: dict, seeds: tuple[int, ...],
-               base: dict, params: str | None) -> list[dict[str, Any]]:
+def _test_rows(
+    law: str,
+    best: dict[str, float],
+    test: Sequence[StudyCase],
+    grid: dict,
+    seeds: tuple[int, ...],
+    base: dict,
+    params: str | None,
+) -> list[dict[str, Any]]:
     """Rows of the tuned law and of passive, fuzzy3 and fuzzy9 with their defaults on the test cases (one batch)."""
     references = expand(StudySpec(grid, (), ("passive", "fuzzy3", "fuzzy9"), seeds, base, params))
     tuned = [replace(c.case, law_settings={**c.case.law_settings, **best}, name="") for c in test]
     cases = [c.case for c in references] + tuned
     rows = run_cases(cases, batch_size=max(BATCH_SIZE, len(cases)))
-    for row in rows[len(references):]:
+    for row in rows[len(references) :]:
         row[LAW_COLUMN] = law + TUNED_SUFFIX
     return rows

@@ -27,18 +27,39 @@ def pyfuzzylite_engine(rb: RuleBase, resolution: int = 2001):
     oh = oc[1] - oc[0]
     engine = fl.Engine(
         name=rb.name,
-        input_variables=[fl.InputVariable(name="z", minimum=-1, maximum=1, lock_range=False, terms=terms()),
-                         fl.InputVariable(name="zd", minimum=-1, maximum=1, lock_range=False, terms=terms())],
-        output_variables=[fl.OutputVariable(
-            name="u", minimum=rb.output_range[0], maximum=rb.output_range[1], lock_range=False,
-            lock_previous=False, default_value=fl.nan, aggregation=fl.Maximum(),
-            defuzzifier=fl.Centroid(resolution=resolution),
-            terms=[fl.Triangle(label, x - oh, x, x + oh) for label, x in zip(rb.output_labels, oc)])],
+        input_variables=[
+            fl.InputVariable(name="z", minimum=-1, maximum=1, lock_range=False, terms=terms()),
+            fl.InputVariable(name="zd", minimum=-1, maximum=1, lock_range=False, terms=terms()),
+        ],
+        output_variables=[
+            fl.OutputVariable(
+                name="u",
+                minimum=rb.output_range[0],
+                maximum=rb.output_range[1],
+                lock_range=False,
+                lock_previous=False,
+                default_value=fl.nan,
+                aggregation=fl.Maximum(),
+                defuzzifier=fl.Centroid(resolution=resolution),
+                terms=[fl.Triangle(label, x - oh, x, x + oh) for label, x in zip(rb.output_labels, oc)],
+            )
+        ],
     )
-    rules = [fl.Rule.create(f"if zd is {a} and z is {b} then u is {rb.rule(a, b)}")
-             for a in rb.input_labels for b in rb.input_labels]
-    engine.rule_blocks = [fl.RuleBlock(name="rules", conjunction=fl.Minimum(), disjunction=fl.Maximum(),
-                                       implication=fl.Minimum(), activation=fl.General(), rules=rules)]
+    rules = [
+        fl.Rule.create(f"if zd is {a} and z is {b} then u is {rb.rule(a, b)}")
+        for a in rb.input_labels
+        for b in rb.input_labels
+    ]
+    engine.rule_blocks = [
+        fl.RuleBlock(
+            name="rules",
+            conjunction=fl.Minimum(),
+            disjunction=fl.Maximum(),
+            implication=fl.Minimum(),
+            activation=fl.General(),
+            rules=rules,
+        )
+    ]
     for rule in rules:
         rule.load(engine)
 

@@ -19,8 +19,11 @@ SCENARIOS = [
     ({"simulation": {"seed": 1}}, "fuzzy9", {}),
     ({"simulation": {"seed": 2}, "road": {"road_class": "D", "speed_kmh": 40.0}}, "fuzzy3", {}),
     ({"simulation": {"seed": 3}, "excitation": {"rpm": 3000.0}, "body": {"m_b": 1400.0}}, "skyhook", {}),
-    ({"simulation": {"seed": 4}, "road": {"road_class": "A", "speed_kmh": 100.0}, "mounts": {"k_en": 2.5e5}},
-     "constant", {"c_constant": 700.0}),
+    (
+        {"simulation": {"seed": 4}, "road": {"road_class": "A", "speed_kmh": 100.0}, "mounts": {"k_en": 2.5e5}},
+        "constant",
+        {"c_constant": 700.0},
+    ),
     ({"simulation": {"seed": 5}, "mounts": {"c_en": 150.0}}, "fuzzy9", {"z_scale": 9e-4, "c_max": 1500.0}),
     ({"simulation": {"seed": 6}}, "passive", {}),
 ]
@@ -142,8 +145,13 @@ _MEMORY_SCRIPT = textwrap.dedent("""
 
 def test_memory_of_1000_cases_is_bounded_and_flat_in_duration():
     def peak(duration):
-        out = subprocess.run([sys.executable, "-c", _MEMORY_SCRIPT, str(duration)], capture_output=True, text=True,
-                             timeout=120, check=True)
+        out = subprocess.run(
+            [sys.executable, "-c", _MEMORY_SCRIPT, str(duration)],
+            capture_output=True,
+            text=True,
+            timeout=120,
+            check=True,
+        )
         return json.loads(out.stdout)
 
     short_peak, long_peak = peak(0.2), peak(0.6)
@@ -156,8 +164,10 @@ def test_bad_law_settings_are_refused_before_anything_runs(short, tmp_path):
     from shems_controller.laws import LawError
 
     good = _cases(short)[0]
-    for settings, message in (({"c_max": 2500.0}, r"outside the mounts' .*c_semi_max.* = \[0.0, 2000.0\]"),
-                              ({"z_scale": -1.0}, "z_scale")):
+    for settings, message in (
+        ({"c_max": 2500.0}, r"outside the mounts' .*c_semi_max.* = \[0.0, 2000.0\]"),
+        ({"z_scale": -1.0}, "z_scale"),
+    ):
         with pytest.raises(LawError, match=message):
             run_cases([good, Case(short, "fuzzy9", settings)], keep_logs=tmp_path)
     assert not list(tmp_path.iterdir())  # no log started

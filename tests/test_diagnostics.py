@@ -18,9 +18,12 @@ def logs(params, tmp_path_factory):
     """0.5 s runs of a constant law (mid-range and at c_max), passive and fuzzy9."""
     short = params.replace(simulation={"duration": 0.5})
     out = {}
-    for name, law in (("constant", make_law("constant", 0, 2000, c_constant=700.0)),
-                      ("at_max", make_law("constant", 0, 2000, c_constant=2000.0)),
-                      ("passive", make_law("passive", 0, 2000)), ("fuzzy9", make_law("fuzzy9", 0, 2000))):
+    for name, law in (
+        ("constant", make_law("constant", 0, 2000, c_constant=700.0)),
+        ("at_max", make_law("constant", 0, 2000, c_constant=2000.0)),
+        ("passive", make_law("passive", 0, 2000)),
+        ("fuzzy9", make_law("fuzzy9", 0, 2000)),
+    ):
         path = tmp_path_factory.mktemp("diag") / f"{name}.mcap"
         simulate(short, law, path)
         out[name] = evaluate(path).diagnostics
@@ -55,7 +58,7 @@ def test_fuzzy_rule_shares_sum_to_one(logs):
     assert r.total.sum() == pytest.approx(1.0, abs=1e-12)
     np.testing.assert_allclose(r.share.sum(axis=(1, 2)), 1.0, atol=1e-12)
     assert sum(share for _name, share in r.acting(0.0)) == pytest.approx(1.0, abs=1e-12)
-    assert np.all((0 <= r.beyond_any) & (r.beyond_any <= 1)) and np.all(r.beyond_any >= r.beyond_z)
+    assert np.all((r.beyond_any >= 0) & (r.beyond_any <= 1)) and np.all(r.beyond_any >= r.beyond_z)
 
 
 def test_hand_checked_pair_fires_the_expected_rules():
@@ -64,8 +67,13 @@ def test_hand_checked_pair_fires_the_expected_rules():
     expected = np.zeros((3, 3))
     expected[0, 1], expected[0, 2], expected[1, 1], expected[1, 2] = 0.25, 0.25, 0.5, 0.5
     np.testing.assert_allclose(f, expected)
-    d = diagnose("fuzzy3", {"c_min": 0.0, "c_max": 2000.0, "z_scale": 2.0, "v_scale": 4.0},
-                 np.full((1, 4), 1.0), np.full((1, 4), -1.0), np.full((1, 4), 1000.0))
+    d = diagnose(
+        "fuzzy3",
+        {"c_min": 0.0, "c_max": 2000.0, "z_scale": 2.0, "v_scale": 4.0},
+        np.full((1, 4), 1.0),
+        np.full((1, 4), -1.0),
+        np.full((1, 4), 1000.0),
+    )
     np.testing.assert_allclose(d.rules.total, expected / 1.5)  # 1/6, 1/6, 1/3, 1/3
     # fuzzy9: z_n = 0.25 is PS, zdot_n = 0.5 is PM, each with full membership: one rule, 'then PM'
     f9 = rule_firing(FUZZY9, np.array(0.25), np.array(0.5))
@@ -81,13 +89,17 @@ def test_firing_rebuilds_the_engines_output(rulebase):
     z, zdot = rng.uniform(-1.4, 1.4, 200), rng.uniform(-1.4, 1.4, 200)
     firing = rule_firing(rulebase, z, zdot).reshape(200, -1)
     conclusion = np.array([rulebase.output_labels.index(c) for row in rulebase.table for c in row])
-    strength = np.stack([np.max(np.where(conclusion == o, firing, 0.0), axis=1) for o in range(len(rulebase.output_labels))], 1)
+    strength = np.stack(
+        [np.max(np.where(conclusion == o, firing, 0.0), axis=1) for o in range(len(rulebase.output_labels))], 1
+    )
     lo, hi = rulebase.output_range
     grid = np.linspace(lo, hi, 4001)
     spacing = (hi - lo) / (len(rulebase.output_labels) - 1)
     mu = triangles(grid, np.array(rulebase.output_centres), spacing)  # (G, n_out)
     aggregate = np.max(np.minimum(strength[:, None, :], mu[None]), axis=2)
-    ours = scipy.integrate.trapezoid(aggregate * grid, grid, axis=1) / scipy.integrate.trapezoid(aggregate, grid, axis=1)
+    ours = scipy.integrate.trapezoid(aggregate * grid, grid, axis=1) / scipy.integrate.trapezoid(
+        aggregate, grid, axis=1
+    )
     np.testing.assert_allclose(ours, MamdaniEngine(rulebase).evaluate(z, zdot), atol=2e-4 * (hi - lo))
 
 
@@ -95,8 +107,15 @@ def test_transmitted_force_against_closed_form():
     """z_rel = A sin(w t): F = k z + c zdot has r.m.s. A sqrt(k^2 + (c w)^2) / sqrt(2)."""
     A, w, k, c_en, c = 1e-3, 2 * np.pi * 12.0, 150000.0, 400.0, 600.0
     t = np.arange(0, 1.0, 1e-4)[:, None] * np.ones(4)
-    d = diagnose("constant", {"c_min": 0.0, "c_max": 2000.0}, A * np.sin(w * t), A * w * np.cos(w * t),
-                 np.full(t.shape, c), k, c_en)
+    d = diagnose(
+        "constant",
+        {"c_min": 0.0, "c_max": 2000.0},
+        A * np.sin(w * t),
+        A * w * np.cos(w * t),
+        np.full(t.shape, c),
+        k,
+        c_en,
+    )
     np.testing.assert_allclose(d.force_rms, A * np.hypot(k, (c_en + c) * w) / np.sqrt(2), rtol=1e-3)
     np.testing.assert_allclose(d.stroke_rms, A / np.sqrt(2), rtol=1e-3)
     assert diagnose("constant", {"c_min": 0.0, "c_max": 2000.0}, t, t, t).force_rms is None
@@ -105,7 +124,9 @@ def test_transmitted_force_against_closed_form():
 def test_bad_settings_are_named():
     with pytest.raises(DiagnosticsError, match="no valid damping range"):
         diagnose("passive", {"c_min": "abc"}, np.zeros((2, 4)), np.zeros((2, 4)), np.zeros((2, 4)))
-    d = diagnose("fuzzy9", {"c_min": 0, "c_max": 2000, "z_scale": -1}, np.zeros((2, 4)), np.zeros((2, 4)), np.zeros((2, 4)))
+    d = diagnose(
+        "fuzzy9", {"c_min": 0, "c_max": 2000, "z_scale": -1}, np.zeros((2, 4)), np.zeros((2, 4)), np.zeros((2, 4))
+    )
     assert d.rules is None and "rule firing not computed" in d.notes[-1]
     assert d.histogram.shape == (4, HISTOGRAM_BINS)
 

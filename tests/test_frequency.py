@@ -7,7 +7,7 @@ import pytest
 
 from shems_plant.frequency import INPUTS, RIGID, frequency_response, input_matrices
 from shems_plant.model import N_DOF, assemble
-from shems_plant.plant import NewmarkMap, generalised_force
+from shems_plant.plant import NewmarkMap
 
 F_GRID = np.geomspace(2.0, 100.0, 60)  # Hz
 
@@ -47,9 +47,13 @@ def test_symmetric_car_under_in_phase_road_is_the_two_dof_quarter_car(params):
     """A car symmetric front/rear and left/right, with a negligible engine (1e-6 kg), under the same road
     height at all four wheels moves only in bounce: four quarter cars of m_b / 4 on k_s, c_s over m_u on
     k_t, c_t (tyre damping on, to test the road-rate path). Closed form by Cramer's rule."""
-    p = params.replace(geometry={"a": 1.3, "b": 1.3, "B_f": 1.5, "B_r": 1.5}, unsprung={"m_r": params.unsprung.m_f},
-                       suspension={"k_sr": params.suspension.k_sf, "c_sr": params.suspension.c_sf},
-                       tyre={"c_t": 150.0}, engine={"x": 0.0})
+    p = params.replace(
+        geometry={"a": 1.3, "b": 1.3, "B_f": 1.5, "B_r": 1.5},
+        unsprung={"m_r": params.unsprung.m_f},
+        suspension={"k_sr": params.suspension.k_sf, "c_sr": params.suspension.c_sf},
+        tyre={"c_t": 150.0},
+        engine={"x": 0.0},
+    )
     # the negligible engine is beyond the physical envelope of ``replace`` (m_e >= 1e-3 kg): set directly
     p = dataclasses.replace(p, engine=dataclasses.replace(p.engine, m_e=1e-6, I_ey=1e-6, I_ex=1e-6))
     frf = frequency_response(p, 1000.0, F_GRID)
@@ -77,14 +81,18 @@ def _newmark_steady_state(params, c_semi, f, periods=4):
     samples = round(1 / (f * h))
     assert abs(samples * f * h - 1) < 1e-12, "choose f with an integer number of steps per period"
     # slowest decay rate of the damped model: eigenvalues of the first-order system
-    A = np.block([[np.zeros((N_DOF, N_DOF)), np.eye(N_DOF)],
-                  [-np.linalg.solve(model.M, model.K), -np.linalg.solve(model.M, model.damping(c_semi))]])
+    A = np.block(
+        [
+            [np.zeros((N_DOF, N_DOF)), np.eye(N_DOF)],
+            [-np.linalg.solve(model.M, model.K), -np.linalg.solve(model.M, model.damping(c_semi))],
+        ]
+    )
     sigma = -np.linalg.eigvals(A).real.max()
     settle = int(np.ceil(np.log(1e9) / sigma / h / samples)) * samples
     n = settle + periods * samples
     t = np.arange(n + 1) * h
     B0, B1 = input_matrices(model)
-    forces = (np.cos(w * t)[:, None, None] * B0[None] - (w * np.sin(w * t))[:, None, None] * B1[None])  # (n+1, 10, 7)
+    forces = np.cos(w * t)[:, None, None] * B0[None] - (w * np.sin(w * t))[:, None, None] * B1[None]  # (n+1, 10, 7)
     T = NewmarkMap(model, h)(c_semi)
     x = np.zeros((4 * N_DOF, len(INPUTS)))
     x[2 * N_DOF : 3 * N_DOF] = np.linalg.solve(model.M, forces[0])  # at rest, a0 = M^-1 F(0)

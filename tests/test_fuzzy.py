@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from scipy.integrate import trapezoid
 
 from shems_controller.fuzzy import MamdaniEngine, triangles
 from shems_controller.laws import make_law
@@ -44,17 +45,39 @@ def test_agrees_with_scikit_fuzzy(rb):
 
 def test_table2_transcription_cell_by_cell():
     # (zdot, z) -> c as printed in Table 2 of the paper
-    for zdot, z, expected in [("NVB", "NVB", "ZE"), ("NVB", "NB", "PVB"), ("NB", "NM", "PB"), ("NM", "NS", "PM"),
-                              ("NS", "PM", "NB"), ("ZE", "PVB", "NVB"), ("ZE", "ZE", "ZE"), ("PS", "PM", "NVB"),
-                              ("PM", "PS", "PM"), ("PB", "PM", "PB"), ("PB", "NS", "NS"), ("PVB", "PB", "NVB"),
-                              ("PVB", "PVB", "ZE"), ("NB", "PVB", "NM"), ("PVB", "NM", "NS")]:
+    for zdot, z, expected in [
+        ("NVB", "NVB", "ZE"),
+        ("NVB", "NB", "PVB"),
+        ("NB", "NM", "PB"),
+        ("NM", "NS", "PM"),
+        ("NS", "PM", "NB"),
+        ("ZE", "PVB", "NVB"),
+        ("ZE", "ZE", "ZE"),
+        ("PS", "PM", "NVB"),
+        ("PM", "PS", "PM"),
+        ("PB", "PM", "PB"),
+        ("PB", "NS", "NS"),
+        ("PVB", "PB", "NVB"),
+        ("PVB", "PVB", "ZE"),
+        ("NB", "PVB", "NM"),
+        ("PVB", "NM", "NS"),
+    ]:
         assert FUZZY9.rule(zdot, z) == expected, (zdot, z)
     assert [FUZZY9.rule(a, "ZE") for a in FUZZY9.input_labels] == ["ZE"] * 9  # the ZE column
 
 
 def test_table1_transcription():
-    expected = {("N", "N"): "S", ("N", "Z"): "M", ("N", "P"): "L", ("Z", "N"): "M", ("Z", "Z"): "M",
-                ("Z", "P"): "M", ("P", "N"): "L", ("P", "Z"): "M", ("P", "P"): "S"}
+    expected = {
+        ("N", "N"): "S",
+        ("N", "Z"): "M",
+        ("N", "P"): "L",
+        ("Z", "N"): "M",
+        ("Z", "Z"): "M",
+        ("Z", "P"): "M",
+        ("P", "N"): "L",
+        ("P", "Z"): "M",
+        ("P", "P"): "S",
+    }
     assert {(a, b): FUZZY3.rule(a, b) for a, b in expected} == expected
 
 
@@ -95,7 +118,7 @@ def _sampled_grid_centroid(rb, resolution, z, zdot):
     spacing = rb.output_centres[1] - rb.output_centres[0]
     membership = triangles(engine.grid, np.asarray(rb.output_centres), spacing)  # (G, n_out)
     aggregate = np.max(np.minimum(strength[:, None, :], membership[None]), axis=2)  # (B, G)
-    return np.trapz(aggregate * engine.grid, engine.grid, axis=1) / np.trapz(aggregate, engine.grid, axis=1)
+    return trapezoid(aggregate * engine.grid, engine.grid, axis=1) / trapezoid(aggregate, engine.grid, axis=1)
 
 
 @pytest.mark.parametrize("rb", [FUZZY3, FUZZY9], ids=lambda r: r.name)
@@ -104,16 +127,18 @@ def test_grid_centroid_in_closed_form_equals_the_sampled_grid(rb):
     pairs[4:40] = np.round(pairs[4:40] * 4) / 4  # inputs on set centres and edges: ties of the kinks with grid points
     for resolution in (201, 402, 1001):
         ours = MamdaniEngine(rb, resolution).evaluate(pairs[:, 0], pairs[:, 1])
-        np.testing.assert_allclose(ours, _sampled_grid_centroid(rb, resolution, pairs[:, 0], pairs[:, 1]),
-                                   rtol=0, atol=1e-12)
+        np.testing.assert_allclose(
+            ours, _sampled_grid_centroid(rb, resolution, pairs[:, 0], pairs[:, 1]), rtol=0, atol=1e-12
+        )
 
 
 @pytest.mark.parametrize("rb", [FUZZY3, FUZZY9], ids=lambda r: r.name)
 def test_exact_centroid_is_the_limit_of_the_grid(rb):
     pairs = _inputs(400, seed=12)
     exact = MamdaniEngine(rb).evaluate(pairs[:, 0], pairs[:, 1])
-    errors = [np.abs(MamdaniEngine(rb, r).evaluate(pairs[:, 0], pairs[:, 1]) - exact).max()
-              for r in (201, 801, 3201, 12801)]
+    errors = [
+        np.abs(MamdaniEngine(rb, r).evaluate(pairs[:, 0], pairs[:, 1]) - exact).max() for r in (201, 801, 3201, 12801)
+    ]
     # the trapezoidal rule on a piecewise-linear aggregate with kinks between grid points: O(step^2)
     assert all(later < earlier / 8 for earlier, later in zip(errors, errors[1:])), errors
     assert errors[-1] < 1e-6 * (rb.output_range[1] - rb.output_range[0])

@@ -15,10 +15,56 @@ from shems_analysis.report import evaluate
 NOMINAL = [0.5, 0.63, 0.8, 1, 1.25, 1.6, 2, 2.5, 3.15, 4, 5, 6.3, 8, 10, 12.5, 16, 20, 25, 31.5, 40, 50, 63, 80]
 # ISO 2631-1:1997 Table 3, weighting factors x 1000 at the nominal one-third-octave frequencies
 TABLE = {
-    "Wk": [418, 459, 477, 482, 484, 494, 531, 631, 804, 967, 1039, 1054, 1036, 988, 902, 768, 636, 513, 405,
-           314, 246, 186, 132],
-    "Wd": [853, 944, 992, 1011, 1008, 968, 890, 776, 642, 512, 409, 323, 253, 202, 161, 125, 100, 80.0, 63.2,
-           49.4, 38.8, 29.5, 21.1],
+    "Wk": [
+        418,
+        459,
+        477,
+        482,
+        484,
+        494,
+        531,
+        631,
+        804,
+        967,
+        1039,
+        1054,
+        1036,
+        988,
+        902,
+        768,
+        636,
+        513,
+        405,
+        314,
+        246,
+        186,
+        132,
+    ],
+    "Wd": [
+        853,
+        944,
+        992,
+        1011,
+        1008,
+        968,
+        890,
+        776,
+        642,
+        512,
+        409,
+        323,
+        253,
+        202,
+        161,
+        125,
+        100,
+        80.0,
+        63.2,
+        49.4,
+        38.8,
+        29.5,
+        21.1,
+    ],
 }
 WE_POINTS = {1.0: 0.880, 4.0: 0.253}  # the standard's We values quoted in the issue
 
@@ -48,7 +94,7 @@ def test_steady_sine_weighted_rms(f):
     fs, A = 1000.0, 0.7
     t = np.arange(int(40 * fs)) / fs
     y = weighted(A * np.sin(2 * np.pi * f * t), "Wk", fs)
-    steady = y[int(20 * fs):]
+    steady = y[int(20 * fs) :]
     assert rms(steady) == pytest.approx(abs(response("Wk", np.array([f]))[0]) * A / np.sqrt(2), rel=0.01)
 
 
@@ -56,7 +102,7 @@ def test_parseval_time_filter_equals_weighted_spectrum():
     fs = 1000.0
     rng = np.random.default_rng(5)
     x = rng.normal(size=2**17)
-    y = weighted(x, "Wk", fs)[2**14:]  # after the filter's start-up
+    y = weighted(x, "Wk", fs)[2**14 :]  # after the filter's start-up
     spectrum = np.fft.rfft(x)
     freqs = np.fft.rfftfreq(x.size, 1 / fs)
     weighted_power = np.sum(np.abs(spectrum * np.abs(response("Wk", freqs))) ** 2) * 2 / x.size**2
@@ -127,13 +173,17 @@ def test_log_replay_equals_in_process(batch_log):
     path, result = batch_log
     e = evaluate(path)
     for name, column, weighting in (("a_wb", 0, "Wk"), ("a_wphi", 1, "We"), ("a_wtheta", 2, "We")):
-        assert e.metrics[name].rms == pytest.approx(rms(weighted(result.body_accel[:, column], weighting, 1000.0)), rel=1e-12)
+        assert e.metrics[name].rms == pytest.approx(
+            rms(weighted(result.body_accel[:, column], weighting, 1000.0)), rel=1e-12
+        )
     assert e.row()["law"] == "fuzzy9" and e.row()["road_class"] == "C"
 
 
 def test_shems_rms_cli_table_json_and_corrupt_file(batch_log, tmp_path):
     path, _ = batch_log
-    run = lambda *a: subprocess.run([sys.executable, "-m", "shems_analysis.cli", *map(str, a)], capture_output=True, text=True)
+    run = lambda *a: subprocess.run(
+        [sys.executable, "-m", "shems_analysis.cli", *map(str, a)], capture_output=True, text=True
+    )
     proc = run(path, path)
     assert proc.returncode == 0 and "a_wb" in proc.stdout and "decrease (%)" in proc.stdout
     cut = tmp_path / "cut.mcap"

@@ -20,8 +20,8 @@ def test_default_scales_are_three_times_passive_rms(params):
         plant.advance(law(state))
     z_rms = np.sqrt(np.mean(np.square(z)))
     v_rms = np.sqrt(np.mean(np.square(v)))
-    assert Z_SCALE_DEFAULT == pytest.approx(3 * z_rms, rel=0.15)
-    assert V_SCALE_DEFAULT == pytest.approx(3 * v_rms, rel=0.15)
+    assert pytest.approx(3 * z_rms, rel=0.15) == Z_SCALE_DEFAULT
+    assert pytest.approx(3 * v_rms, rel=0.15) == V_SCALE_DEFAULT
 
 
 @pytest.mark.parametrize("name", ["passive", "fuzzy3", "fuzzy9", "skyhook"])

@@ -9,7 +9,7 @@ import pytest
 
 from shems_controller.laws import make_law
 from shems_msgs_py import cdr
-from shems_msgs_py.contract import BODY_ACCEL, CLOCK, DAMPING_CMD, MOUNT_STATE, RUN_INFO, TOPICS
+from shems_msgs_py.contract import BODY_ACCEL, CLOCK, DAMPING_CMD, MOUNT_STATE, TOPICS
 from shems_msgs_py.log import LogError, read_log
 from shems_msgs_py.samples import BodyAccel, DampingCommand, MountState, SampleError
 from shems_sim.runner import simulate
@@ -35,7 +35,10 @@ def test_reader_returns_what_was_written(run_log):
     assert [s.step for s in body] == list(range(result.steps))
     np.testing.assert_array_equal(np.array([s.body for s in body]), result.body_accel)
     np.testing.assert_array_equal(np.array([s.c_semi for s in content.samples[DAMPING_CMD]]), result.c_semi)
-    assert content.run_info["law"] == {"name": "constant", "settings": {"c_min": 0.0, "c_max": 2000.0, "c_constant": 700.0}}
+    assert content.run_info["law"] == {
+        "name": "constant",
+        "settings": {"c_min": 0.0, "c_max": 2000.0, "c_constant": 700.0},
+    }
     assert content.run_info["parameters"]["simulation"]["duration"] == 0.5
     assert content.statuses[-1]["state"] == "finished"
 
@@ -121,7 +124,7 @@ def test_codec_reads_any_valid_encoding_of_its_layout():
     values = np.array([5.0, 0.005, 10.0, 20.0, 30.0, 40.0])
     codec = DampingCommand.codec
     layout = cdr.encode_layout(codec.dims, data_offset=7)
-    other = layout + cdr.float64_array_prefix(codec.dims, codec.size)[len(layout):] + values.astype("<f8").tobytes()
+    other = layout + cdr.float64_array_prefix(codec.dims, codec.size)[len(layout) :] + values.astype("<f8").tobytes()
     own = DampingCommand(5, 0.005, values[2:]).encode()
     assert other != own and len(other) == len(own)
     np.testing.assert_array_equal(codec.decode(other), values)
@@ -137,14 +140,16 @@ def test_cdr_bytes_match_rclpy_serialisation():
 
     sample = BodyAccel(12, 0.012, np.array([0.1, -0.2, 0.3]), np.array([1.0, 2.0, 3.0]))
     msg = Float64MultiArray()
-    msg.layout.dim = [MultiArrayDimension(label=label, size=size, stride=size) for label, size in BodyAccel.codec.fields]
+    msg.layout.dim = [
+        MultiArrayDimension(label=label, size=size, stride=size) for label, size in BodyAccel.codec.fields
+    ]
     msg.data = sample.values().tolist()
     theirs = rclpy_serialization.serialize_message(msg)
     # same length and layout; Fast CDR leaves its alignment padding uninitialised, so compare decodes
     assert len(theirs) == len(sample.encode())
     assert rclpy_serialization.deserialize_message(sample.encode(), Float64MultiArray) == msg
     np.testing.assert_array_equal(BodyAccel.decode(theirs).values(), sample.values())
-    assert rclpy_serialization.serialize_message(String(data="{\"a\": 1}")) == cdr.encode_string("{\"a\": 1}")
+    assert rclpy_serialization.serialize_message(String(data='{"a": 1}')) == cdr.encode_string('{"a": 1}')
     clock = Clock()
     clock.clock.sec, clock.clock.nanosec = 3, 500
     assert rclpy_serialization.serialize_message(clock) == cdr.encode_clock(3_000_000_500)

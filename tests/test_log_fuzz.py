@@ -8,8 +8,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings, strategies as st
-
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from mcap.reader import make_reader
 
 from shems_analysis.report import ReportError, evaluate
@@ -65,22 +65,24 @@ def test_flip_in_a_chunk_fails_its_crc_and_the_rest_is_read(log, tmp_path):
     path, data, chunks, _ = log
     offset, length = chunks[0]  # the chunk that holds the channel records
     bad = bytearray(data)
-    record = bytes(bad[offset + CHUNK_PAYLOAD:offset + length])
+    record = bytes(bad[offset + CHUNK_PAYLOAD : offset + length])
     # recompress-free damage: change the stored CRC, so the content is (by its own check) wrong
-    bad[offset + 9 + 24:offset + 9 + 28] = struct.pack("<I", zlib.crc32(record) ^ 1)
+    bad[offset + 9 + 24 : offset + 9 + 28] = struct.pack("<I", zlib.crc32(record) ^ 1)
     broken = tmp_path / "crc.mcap"
     broken.write_bytes(bad)
     content = read_log(broken, [BODY_ACCEL])
     assert any(w.startswith("CRC: chunk at byte") for w in content.warnings)
     assert any("read with the channel record of the summary" in w for w in content.warnings)
-    assert len(content.samples[BODY_ACCEL]) > 0.5 * len(_steps(path)) and content.run_info is None  # run_info was in chunk 0
+    assert (
+        len(content.samples[BODY_ACCEL]) > 0.5 * len(_steps(path)) and content.run_info is None
+    )  # run_info was in chunk 0
 
 
 def test_corrupt_length_resumes_at_the_next_chunk(log, tmp_path):
     path, data, chunks, _ = log
     offset, _length = chunks[1]
     bad = bytearray(data)
-    bad[offset + 1:offset + 9] = struct.pack("<Q", 7)  # a length that lands mid-chunk
+    bad[offset + 1 : offset + 9] = struct.pack("<Q", 7)  # a length that lands mid-chunk
     broken = tmp_path / "length.mcap"
     broken.write_bytes(bad)
     content = read_log(broken, [BODY_ACCEL])
@@ -107,7 +109,7 @@ def test_log_cut_before_the_first_chunk_ends_says_it_is_damaged(log, tmp_path):
     _, data, chunks, _ = log
     offset, length = chunks[0]
     cut = tmp_path / "cut.mcap"
-    cut.write_bytes(data[:offset + length // 2])
+    cut.write_bytes(data[: offset + length // 2])
     content = read_log(cut)
     assert not content.complete and "truncated" in content.warnings[0]
     with pytest.raises(ReportError, match="the log is damaged: record: .*truncated"):
@@ -129,8 +131,12 @@ def _check(path: Path, clean_steps: int) -> None:
 
 #: Examples per fuzz test: 25 keep the normal run to a few seconds; SHEMS_FUZZ_EXAMPLES=300 searches deeper.
 FUZZ_EXAMPLES = int(os.environ.get("SHEMS_FUZZ_EXAMPLES", "25"))
-FUZZ = settings(max_examples=FUZZ_EXAMPLES, deadline=None, derandomize=True,
-                suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+FUZZ = settings(
+    max_examples=FUZZ_EXAMPLES,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
 
 
 @FUZZ
@@ -150,13 +156,17 @@ def test_fuzz_byte_flips(log, tmp_path, flips):
 def test_fuzz_cuts(log, tmp_path, keep):
     path, data, _, _ = log
     target = tmp_path / "cut.mcap"
-    target.write_bytes(data[:int(keep * len(data))])
+    target.write_bytes(data[: int(keep * len(data))])
     _check(target, len(_steps(path)))
 
 
 @FUZZ
-@given(at=st.integers(0, 10**9), opcode=st.integers(0, 255), length=st.one_of(st.integers(0, 64), st.integers(0, 2**64 - 1)),
-       body=st.binary(max_size=64))
+@given(
+    at=st.integers(0, 10**9),
+    opcode=st.integers(0, 255),
+    length=st.one_of(st.integers(0, 64), st.integers(0, 2**64 - 1)),
+    body=st.binary(max_size=64),
+)
 def test_fuzz_crafted_records(log, tmp_path, at, opcode, length, body):
     """A record with any opcode, length field and body, inserted at a record boundary."""
     path, data, chunks, (meta_offset, _) = log

@@ -30,7 +30,12 @@ def test_forces_reproduce_balance_equations(params):
         dv = (zd_e - xe * phid_e + ye * thetad_e) - (zd_b - xb * phid + yb * thetad)
         F_e.append(mt.k_en * dz + (mt.c_en + c_semi[n]) * dv)
     F_e1, F_e2, F_e3, F_e4 = F_e
-    corners = {"1l": (g.a, g.B_f / 2, 6), "1r": (g.a, -g.B_f / 2, 7), "2l": (-g.b, g.B_r / 2, 8), "2r": (-g.b, -g.B_r / 2, 9)}
+    corners = {
+        "1l": (g.a, g.B_f / 2, 6),
+        "1r": (g.a, -g.B_f / 2, 7),
+        "2l": (-g.b, g.B_r / 2, 8),
+        "2r": (-g.b, -g.B_r / 2, 9),
+    }
     s = params.suspension
     F, FT = {}, {}
     for name, (x, y, i) in corners.items():
@@ -45,12 +50,19 @@ def test_forces_reproduce_balance_equations(params):
         (F_e1 + F_e2 + F_e3 + F_e4) - sum(F.values()),  # (4)
         (F["1r"] + F["1l"]) * g.a - (F["2r"] + F["2l"]) * g.b - sum(Fe * xi for Fe, xi in zip(F_e, x)),  # (5)
         # (6) with the front-axle signs corrected (see shems_plant.model): theta lifts the left side
-        F["1r"] * B_l / 2 + F["2r"] * B_s / 2 - F["1l"] * B_l / 2 - F["2l"] * B_s / 2
-        + (F_e1 * y[0] + F_e2 * y[1]) - (F_e3 * y[2] + F_e4 * y[3]),
+        F["1r"] * B_l / 2
+        + F["2r"] * B_s / 2
+        - F["1l"] * B_l / 2
+        - F["2l"] * B_s / 2
+        + (F_e1 * y[0] + F_e2 * y[1])
+        - (F_e3 * y[2] + F_e4 * y[3]),
         F_ez - (F_e1 + F_e2 + F_e3 + F_e4),  # (1)
         M_ey + F_e1 * xe[0] + F_e4 * xe[3] - F_e2 * xe[1] - F_e3 * xe[2],  # (2)
         M_ex + F_e3 * y[2] + F_e4 * y[3] - F_e1 * y[0] - F_e2 * y[1],  # (3)
-        F["1l"] - FT["1l"], F["1r"] - FT["1r"], F["2l"] - FT["2l"], F["2r"] - FT["2r"],  # (8), (7), (10), (9)
+        F["1l"] - FT["1l"],
+        F["1r"] - FT["1r"],
+        F["2l"] - FT["2l"],
+        F["2r"] - FT["2r"],  # (8), (7), (10), (9)
     ]
     np.testing.assert_allclose(generalised, paper, rtol=1e-12, atol=1e-9)
 
@@ -79,8 +91,9 @@ def _potential_hessian(params):
     def energy(q):
         z_b, phi, theta, z_e, phi_e, theta_e = q[:6]
         total = 0.0
-        for i, (x, y, k) in enumerate([(g.a, g.B_f / 2, s.k_sf), (g.a, -g.B_f / 2, s.k_sf),
-                                       (-g.b, g.B_r / 2, s.k_sr), (-g.b, -g.B_r / 2, s.k_sr)]):
+        for i, (x, y, k) in enumerate(
+            [(g.a, g.B_f / 2, s.k_sf), (g.a, -g.B_f / 2, s.k_sf), (-g.b, g.B_r / 2, s.k_sr), (-g.b, -g.B_r / 2, s.k_sr)]
+        ):
             total += 0.5 * k * (z_b - x * phi + y * theta - q[6 + i]) ** 2 + 0.5 * k_t * q[6 + i] ** 2
         for xm, ym in zip(mt.x, mt.y):
             d = (z_e - xm * phi_e + ym * theta_e) - (z_b - (e.x + xm) * phi + (e.y + ym) * theta)
@@ -109,7 +122,9 @@ def test_modes_in_expected_bands_and_match_independent_eigenvalues(params):
         assert 1.2 <= by_coordinate[name] <= 1.6, name
     for name in ("z_e", "phi_e", "theta_e"):
         assert 9.0 <= by_coordinate[name] <= 12.0, name
-    wheel_hop = [x.frequency for x in found if x.dominant.startswith("z_") and x.dominant[2:] in ("fl", "fr", "rl", "rr")]
+    wheel_hop = [
+        x.frequency for x in found if x.dominant.startswith("z_") and x.dominant[2:] in ("fl", "fr", "rl", "rr")
+    ]
     assert len(wheel_hop) == 4 and all(12.0 <= f <= 14.0 for f in wheel_hop)
 
 
@@ -120,8 +135,7 @@ def test_rank4_step_map_equals_the_direct_newmark_step(params):
     step_map = NewmarkMap(m, h)
     rng = np.random.default_rng(3)
     c_max = params.mounts.c_semi_max
-    for c_semi in (np.zeros(4), np.full(4, c_max), np.array([0.0, c_max, 0.3 * c_max, 1e-3]),
-                   rng.uniform(0, c_max, 4)):
+    for c_semi in (np.zeros(4), np.full(4, c_max), np.array([0.0, c_max, 0.3 * c_max, 1e-3]), rng.uniform(0, c_max, 4)):
         x = rng.normal(size=40) * np.repeat([1e-2, 1e-1, 1.0, 1e3], 10)  # q, v, a, F_{j+1}
         q, v, a, force = np.split(x, 4)
         C = m.damping(c_semi)

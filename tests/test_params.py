@@ -15,8 +15,7 @@ from shems_plant.model import assemble
 from shems_plant.modes import modes
 from shems_plant.params import MAX_DEPTH, MAX_FILE_BYTES, ParameterError, defaults, load
 from shems_plant.plant import NewmarkMap
-from shems_plant.plausibility import (INPUT_CHUNK, LOWEST_FREQUENCY, MEMORY_LIMIT, STEPS_PER_PERIOD,
-                                      memory_estimate)
+from shems_plant.plausibility import INPUT_CHUNK, LOWEST_FREQUENCY, MEMORY_LIMIT, STEPS_PER_PERIOD, memory_estimate
 
 CASES = [
     ("body:\n  m_b: -1\n", "body.m_b: must be > 0"),
@@ -54,13 +53,18 @@ def test_partial_file_overrides_defaults(tmp_path):
 def test_cli_exits_2_with_message_and_no_traceback(tmp_path):
     path = tmp_path / "bad.yaml"
     path.write_text("simulation:\n  step: 0.0003\n")
-    proc = subprocess.run([sys.executable, "-m", "shems_sim.cli", "--params", str(path)], capture_output=True, text=True)
+    proc = subprocess.run(
+        [sys.executable, "-m", "shems_sim.cli", "--params", str(path)], capture_output=True, text=True
+    )
     assert proc.returncode == 2
     assert "simulation.step" in proc.stderr and "Traceback" not in proc.stderr
     blocked = tmp_path / "file"
     blocked.write_text("")
-    proc = subprocess.run([sys.executable, "-m", "shems_sim.cli", "--duration", "0.01", "--quiet",
-                           "--out", str(blocked / "run.mcap")], capture_output=True, text=True)
+    proc = subprocess.run(
+        [sys.executable, "-m", "shems_sim.cli", "--duration", "0.01", "--quiet", "--out", str(blocked / "run.mcap")],
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode == 2 and "cannot write the log" in proc.stderr and "Traceback" not in proc.stderr
 
 
@@ -73,6 +77,7 @@ def test_cli_modes_json():
 
 
 # --- parameter files at the edge: every refusal names the file position or the field ----------------
+
 
 def _lol(levels: int) -> str:
     """A "billion laughs" document: ``levels`` anchors, each a list of ten aliases of the one before."""
@@ -95,7 +100,10 @@ EDGE_CASES = [
     (b"body:\n  m_b: .nan\n", "body.m_b: must be finite, got nan"),
     (b"body:\n  m_b: 1" + b"0" * 400 + b"\n", "body.m_b: 1000"),  # an int beyond float64
     (b"body:\n  m_b: 1" + b"0" * 5000 + b"\n", "not a usable YAML value"),  # beyond Python's 4300 digits
-    (b"simulation:\n  seed: " + str(2**63).encode() + b"\n", "simulation.seed: 9223372036854775808 is beyond the int64"),
+    (
+        b"simulation:\n  seed: " + str(2**63).encode() + b"\n",
+        "simulation.seed: 9223372036854775808 is beyond the int64",
+    ),
     (b"simulation:\n  seed: -1\n", "simulation.seed: must be >= 0"),
     (b"road:\n  n_harmonics: 1.0e9\n", "road.n_harmonics: expected an integer"),
     (b"body: !!python/object:os.system {}\n", "not valid YAML"),
@@ -134,8 +142,10 @@ def test_bounded_aliases_empty_groups_and_exponent_floats_are_accepted(tmp_path)
     path = tmp_path / "ok.yaml"
     # an anchor shared by two fields, a group whose lines are all commented out, and 1e-1 / 2e0: numbers
     # in YAML 1.2 and JSON (PyYAML alone reads them as strings)
-    path.write_text("suspension:\n  k_sf: &k 30000.0\n  k_sr: *k\nbody:\n  # m_b: 1\nroad:\n  n0: 1e-1\n"
-                    "simulation:\n  duration: 2e0\n")
+    path.write_text(
+        "suspension:\n  k_sf: &k 30000.0\n  k_sr: *k\nbody:\n  # m_b: 1\nroad:\n  n0: 1e-1\n"
+        "simulation:\n  duration: 2e0\n"
+    )
     p = load(path)
     assert p.suspension.k_sr == p.suspension.k_sf == 30000.0
     assert p.body == defaults().body and p.road.n0 == 0.1 and p.simulation.duration == 2.0
@@ -157,7 +167,10 @@ def test_nesting_limit(tmp_path):
 # --- physical plausibility -------------------------------------------------------------------------
 
 PLAUSIBILITY = [
-    ({"mounts": {"x": [0.0] * 4, "y": [0.0] * 4}}, "mounts.x, mounts.y: the four mounts do not hold the engine in pitch/roll"),
+    (
+        {"mounts": {"x": [0.0] * 4, "y": [0.0] * 4}},
+        "mounts.x, mounts.y: the four mounts do not hold the engine in pitch/roll",
+    ),
     ({"mounts": {"x": [0.0] * 4}}, "do not hold the engine in pitch ("),
     ({"mounts": {"y": [0.1] * 4}}, "do not hold the engine in roll ("),
     ({"engine": {"m_e": 1e300}}, "engine.m_e: 1e+300 kg is outside the physical envelope [0.001, 1e+06] kg"),
@@ -171,7 +184,10 @@ PLAUSIBILITY = [
     # 2nd engine order 2 * 9000 / 60 = 300 Hz > 1 / (10 * 0.5 ms) = 200 Hz
     ({"excitation": {"rpm": 9000.0}}, "excitation.rpm, simulation.step: the 2nd engine order at 9000 rpm is 300 Hz"),
     # n_max v = 10 cycle/m * 25 m/s = 250 Hz > 200 Hz
-    ({"road": {"n_max": 10.0, "speed_kmh": 90.0}}, "road.n_max, road.speed_kmh, simulation.step: the road's highest frequency"),
+    (
+        {"road": {"n_max": 10.0, "speed_kmh": 90.0}},
+        "road.n_max, road.speed_kmh, simulation.step: the road's highest frequency",
+    ),
 ]
 
 
@@ -186,8 +202,10 @@ def test_soft_suspension_is_refused_below_the_lowest_frequency():
     # body bounce on four springs of 2 N/m: f = sqrt(4 * 2 / (1150 + 180)) / (2 pi) = 0.0123 Hz < 0.05 Hz
     with pytest.raises(ParameterError, match=r"not held on its springs: the lowest natural frequency is 0.01\d* Hz"):
         load(overrides={"suspension": {"k_sf": 2.0, "k_sr": 2.0}})
-    assert min(m.frequency for m in modes(assemble(load(overrides={"suspension": {"k_sf": 400.0, "k_sr": 400.0}})))) \
-        > LOWEST_FREQUENCY  # 0.17 Hz: soft, but held
+    assert (
+        min(m.frequency for m in modes(assemble(load(overrides={"suspension": {"k_sf": 400.0, "k_sr": 400.0}}))))
+        > LOWEST_FREQUENCY
+    )  # 0.17 Hz: soft, but held
 
 
 def test_excitation_limit_is_one_tenth_of_the_step_frequency():
@@ -205,11 +223,12 @@ def test_trapezoidal_period_error_at_the_excitation_limit():
     h = 1e-3
     omega = 2 * math.pi / (STEPS_PER_PERIOD * h)
     # ten uncoupled unit masses on springs omega^2, no damping (the mount rows enter only with c_semi = 0)
-    model = dataclasses.replace(assemble(defaults()), M=np.eye(10), K=np.eye(10) * omega**2,
-                                C_passive=np.zeros((10, 10)))
+    model = dataclasses.replace(
+        assemble(defaults()), M=np.eye(10), K=np.eye(10) * omega**2, C_passive=np.zeros((10, 10))
+    )
     T = NewmarkMap(model, h)(np.zeros(4))
     x = np.zeros(40)
-    x[0], x[20] = 1.0, -omega**2  # q = 1, a = -omega^2 q
+    x[0], x[20] = 1.0, -(omega**2)  # q = 1, a = -omega^2 q
     q = []
     for _ in range(400):
         x[:30] = T @ x

@@ -21,19 +21,26 @@ from shems_plant.params import ParameterError, default_dict, load
 from shems_plant.plausibility import integration_steps, memory_estimate
 from tests.test_sim_cli import SHORT, run_cli
 
-FUZZ = settings(max_examples=60, deadline=5000, database=None,
-                suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+FUZZ = settings(
+    max_examples=60,
+    deadline=5000,
+    database=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
 
 DEFAULTS = default_dict()
 FIELDS = [(g, f) for g, group in DEFAULTS.items() for f in group]
-NAMES = sorted({*DEFAULTS, *(f for _g, f in FIELDS), "law", "name",
-                *(s.name for law in law_names() for s in law_settings(law))})
+NAMES = sorted(
+    {*DEFAULTS, *(f for _g, f in FIELDS), "law", "name", *(s.name for law in law_names() for s in law_settings(law))}
+)
 
-scalars = (st.none() | st.booleans() | st.integers() | st.floats() | st.text(max_size=8)
-           | st.sampled_from(law_names()))
+scalars = st.none() | st.booleans() | st.integers() | st.floats() | st.text(max_size=8) | st.sampled_from(law_names())
 keys = st.sampled_from(NAMES) | st.text(max_size=6) | st.integers(-3, 3)
-trees = st.recursive(scalars, lambda children: st.lists(children, max_size=4)
-                     | st.dictionaries(keys, children, max_size=5), max_leaves=25)
+trees = st.recursive(
+    scalars,
+    lambda children: st.lists(children, max_size=4) | st.dictionaries(keys, children, max_size=5),
+    max_leaves=25,
+)
 documents = st.dictionaries(st.sampled_from(sorted(DEFAULTS)) | keys, trees, max_size=4) | trees
 
 
@@ -90,10 +97,15 @@ def test_random_values_in_random_fields(override):
         p = load(overrides=override)
     except ParameterError as exc:
         named = [f"{g}.{f}" for g, fields in override.items() for f in fields]
-        assert any(n in str(exc) for n in named) or "mounts.x, mounts.y" in str(exc) \
-            or "suspension.k_sf, suspension.k_sr, tyre.k_t" in str(exc), (override, str(exc))
+        assert (
+            any(n in str(exc) for n in named)
+            or "mounts.x, mounts.y" in str(exc)
+            or "suspension.k_sf, suspension.k_sr, tyre.k_t" in str(exc)
+        ), (override, str(exc))
         return
-    short = p.replace(simulation={"duration": p.simulation.control_period * max(1, round(0.01 / p.simulation.control_period))})
+    short = p.replace(
+        simulation={"duration": p.simulation.control_period * max(1, round(0.01 / p.simulation.control_period))}
+    )
     assume(integration_steps(short) < 50_000 and memory_estimate(short) < 200e6)
     event("accepted and run")
     text = yaml.safe_dump(override).encode()
@@ -116,13 +128,19 @@ def test_byte_flips_in_a_valid_file(patch, where):
     """Bytes pasted into a real parameter file (here the shipped defaults, with their comments)."""
     text = Path(__file__).parents[1].joinpath("shems_plant", "defaults.yaml").read_bytes()
     where %= len(text)
-    code, _out, err = run_file(text[:where] + patch + text[where + len(patch):])
+    code, _out, err = run_file(text[:where] + patch + text[where + len(patch) :])
     check_outcome(code, err)
 
 
-setting_names = st.sampled_from(sorted({s.name for law in law_names() for s in law_settings(law)})) | st.text(max_size=5)
-values = (st.integers().map(str) | st.floats().map(repr) | st.text(max_size=10)
-          | st.sampled_from(["[1,2]", "{}", "null", "true", "NaN", "-Infinity", "1e999", "\"x\"", "continuous"]))
+setting_names = st.sampled_from(sorted({s.name for law in law_names() for s in law_settings(law)})) | st.text(
+    max_size=5
+)
+values = (
+    st.integers().map(str)
+    | st.floats().map(repr)
+    | st.text(max_size=10)
+    | st.sampled_from(["[1,2]", "{}", "null", "true", "NaN", "-Infinity", "1e999", '"x"', "continuous"])
+)
 option = st.one_of(
     st.tuples(st.just("--law"), st.sampled_from(law_names()) | st.text(max_size=6)),
     st.tuples(st.just("--set"), st.builds(lambda k, v: f"{k}={v}", setting_names, values)),

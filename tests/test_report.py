@@ -19,7 +19,7 @@ from shems_msgs_py import cdr
 from shems_msgs_py.contract import BODY_ACCEL, DAMPING_CMD, MOUNT_STATE, RUN_INFO, STATUS
 from shems_msgs_py.log import LogWriter, read_log
 from shems_msgs_py.run_info import encode_json
-from shems_msgs_py.samples import BodyAccel, DampingCommand, MountState
+from shems_msgs_py.samples import BodyAccel
 from shems_sim.runner import simulate
 
 
@@ -43,8 +43,11 @@ def craft(path: Path, content, body=None, t=None, run_info=None, statuses=None, 
             time_s = s.t if t is None else t[k]
             w.write(MOUNT_STATE, s.step * 1000000, states[k].encode())
             if k not in drop:
-                w.write(BODY_ACCEL, s.step * 1000000, BodyAccel(s.step, time_s, s.body if body is None else body[k],
-                                                                  s.engine).encode())
+                w.write(
+                    BODY_ACCEL,
+                    s.step * 1000000,
+                    BodyAccel(s.step, time_s, s.body if body is None else body[k], s.engine).encode(),
+                )
             w.write(DAMPING_CMD, s.step * 1000000, commands[k].encode())
         for status in content.statuses if statuses is None else statuses:
             w.write(STATUS, len(samples) * 1000000, encode_json(status))
@@ -52,17 +55,28 @@ def craft(path: Path, content, body=None, t=None, run_info=None, statuses=None, 
 
 
 def rms_cli(*args) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "shems_analysis.cli", *map(str, args)], capture_output=True, text=True,
-                          timeout=120)
+    return subprocess.run(
+        [sys.executable, "-m", "shems_analysis.cli", *map(str, args)], capture_output=True, text=True, timeout=120
+    )
 
 
 def test_table3_decrease_column_for_the_papers_values():
     """The paper's Table 3 values in: Decrease (%) = (T1 - T2) / T1 x 100; the footnote's paper basis
     (T1 - T2) / T2 x 100 reproduces the paper's printed 8.69, 7.52, 7.54 (to its rounding)."""
-    base = {"road_class": "C", "speed_kmh": 76.6, "rpm": 1780.0, "duration_s": 10.0, "comfort": "", "marks": "", "log": "x"}
-    rows = [{**base, "law": "fuzzy3", "a_wb": 0.4525, "a_wphi": 0.6816, "a_wtheta": 0.6013, "a_v": 1.0},
-            {**base, "law": "fuzzy9", "a_wb": 0.4163, "a_wphi": 0.6339, "a_wtheta": 0.5592, "a_v": 0.9},
-            {**base, "law": "passive", "a_wb": 0.5, "a_wphi": 0.7, "a_wtheta": 0.6, "a_v": 1.2}]
+    base = {
+        "road_class": "C",
+        "speed_kmh": 76.6,
+        "rpm": 1780.0,
+        "duration_s": 10.0,
+        "comfort": "",
+        "marks": "",
+        "log": "x",
+    }
+    rows = [
+        {**base, "law": "fuzzy3", "a_wb": 0.4525, "a_wphi": 0.6816, "a_wtheta": 0.6013, "a_v": 1.0},
+        {**base, "law": "fuzzy9", "a_wb": 0.4163, "a_wphi": 0.6339, "a_wtheta": 0.5592, "a_v": 0.9},
+        {**base, "law": "passive", "a_wb": 0.5, "a_wphi": 0.7, "a_wtheta": 0.6, "a_v": 1.2},
+    ]
     text = table(rows)
     lines = text.splitlines()
     assert lines[2].startswith("SHEMs[11] (Table 1)") and lines[3].startswith("Improved SHEMs (Table 2)")
@@ -80,12 +94,22 @@ def test_table3_decrease_column_for_the_papers_values():
 
 def test_interrupted_and_failsafe_runs_are_marked_and_strict_refuses(real, tmp_path):
     path, content = real
-    interrupted = craft(tmp_path / "int.mcap", content, statuses=[
-        {"state": "running", "step": 0, "counters": {}},
-        {"state": "failed", "step": 1000, "reason": "interrupted", "counters": {"failsafe_steps": 0}}])
-    failsafe = craft(tmp_path / "fs.mcap", content, statuses=[
-        {"state": "running", "step": 400, "event": "failsafe_start", "counters": {}},
-        {"state": "finished", "step": 1000, "counters": {"steps": 1000, "failsafe_steps": 7}}])
+    interrupted = craft(
+        tmp_path / "int.mcap",
+        content,
+        statuses=[
+            {"state": "running", "step": 0, "counters": {}},
+            {"state": "failed", "step": 1000, "reason": "interrupted", "counters": {"failsafe_steps": 0}},
+        ],
+    )
+    failsafe = craft(
+        tmp_path / "fs.mcap",
+        content,
+        statuses=[
+            {"state": "running", "step": 400, "event": "failsafe_start", "counters": {}},
+            {"state": "finished", "step": 1000, "counters": {"steps": 1000, "failsafe_steps": 7}},
+        ],
+    )
     e = evaluate(interrupted)
     assert e.run.state == "interrupted" and "interrupted at step 1000" in e.run.marks[0] and e.label() == "fuzzy9 *"
     f = evaluate(failsafe)
@@ -93,7 +117,10 @@ def test_interrupted_and_failsafe_runs_are_marked_and_strict_refuses(real, tmp_p
     assert evaluate(path).run.clean
     proc = rms_cli(path, interrupted, failsafe)
     assert proc.returncode == 0 and "run marked" in proc.stderr
-    assert "Improved SHEMs (Table 2) *" in proc.stdout and f"* fuzzy9 ({failsafe}): fail-safe damping on 7 steps" in proc.stdout
+    assert (
+        "Improved SHEMs (Table 2) *" in proc.stdout
+        and f"* fuzzy9 ({failsafe}): fail-safe damping on 7 steps" in proc.stdout
+    )
     records = json.loads(rms_cli(interrupted, "--json").stdout)
     assert records[0]["run_state"] == "interrupted" and records[0]["diagnostics"]["law"] == "fuzzy9"
     row = next(csv.DictReader(io.StringIO(rms_cli(failsafe, "--csv").stdout)))
@@ -110,10 +137,15 @@ def test_diagnostics_say_commanded_for_realtime_and_failsafe_runs(real, tmp_path
     (latest command held) and a run with fail-safe steps get a note in the text, JSON and CSV."""
     path, content = real
     assert evaluate(path).diagnostics.applied and evaluate(path).diagnostics.notes == []
-    finished = {"state": "finished", "step": 1000, "counters": {"steps": 1000, "failsafe_steps": 0},
-                "command_age_steps": {"0": 250, "1": 750}}
-    realtime = craft(tmp_path / "rt.mcap", content, run_info={**content.run_info, "mode": "realtime"},
-                     statuses=[finished])
+    finished = {
+        "state": "finished",
+        "step": 1000,
+        "counters": {"steps": 1000, "failsafe_steps": 0},
+        "command_age_steps": {"0": 250, "1": 750},
+    }
+    realtime = craft(
+        tmp_path / "rt.mcap", content, run_info={**content.run_info, "mode": "realtime"}, statuses=[finished]
+    )
     d = evaluate(realtime).diagnostics
     assert not d.applied and "zero-order hold" in d.notes[0] and d.notes[1].endswith("0: 25.0 %, 1: 75.0 %")
     record = json.loads(rms_cli(realtime, "--json").stdout)[0]["diagnostics"]
@@ -122,8 +154,11 @@ def test_diagnostics_say_commanded_for_realtime_and_failsafe_runs(real, tmp_path
     assert row["diag_c_semi_applied"] == "False"
     text = rms_cli(realtime, "--diagnostics").stdout
     assert "commanded (see the notes) c_semi" in text and "note: c_semi is the damping commanded" in text
-    failsafe = craft(tmp_path / "fs.mcap", content, statuses=[
-        {**finished, "counters": {"steps": 1000, "failsafe_steps": 7}, "command_age_steps": None}])
+    failsafe = craft(
+        tmp_path / "fs.mcap",
+        content,
+        statuses=[{**finished, "counters": {"steps": 1000, "failsafe_steps": 7}, "command_age_steps": None}],
+    )
     d = evaluate(failsafe).diagnostics
     assert not d.applied and len(d.notes) == 1 and d.notes[0].startswith("7 fail-safe steps")
 
@@ -176,9 +211,13 @@ def test_all_zero_accelerations_give_zero_not_a_crash(real, tmp_path):
     assert "zero throughout" in proc.stderr
 
 
-@pytest.mark.parametrize("info,message", [([1, 2, 3], "run_info: a JSON list, expected an object"),
-                                          ({"parameters": "x", "law": {"name": "fuzzy9", "settings": []}},
-                                           "parameters is a str, expected an object")])
+@pytest.mark.parametrize(
+    "info,message",
+    [
+        ([1, 2, 3], "run_info: a JSON list, expected an object"),
+        ({"parameters": "x", "law": {"name": "fuzzy9", "settings": []}}, "parameters is a str, expected an object"),
+    ],
+)
 def test_run_info_of_the_wrong_shape_is_named_and_the_log_evaluated(real, tmp_path, info, message):
     path, content = real
     bad = craft(tmp_path / "info.mcap", content, run_info=info)
@@ -188,8 +227,13 @@ def test_run_info_of_the_wrong_shape_is_named_and_the_log_evaluated(real, tmp_pa
     assert record["a_wb"] == pytest.approx(evaluate(path).metrics["a_wb"].rms, rel=1e-12)
 
 
-@pytest.mark.parametrize("module, args", [("shems_analysis.cli", ["--json"]),
-                                          ("shems_analysis.frf_cli", ["--c-semi", "0,1000", "--points", "50", "--csv", "-"])])
+@pytest.mark.parametrize(
+    "module, args",
+    [
+        ("shems_analysis.cli", ["--json"]),
+        ("shems_analysis.frf_cli", ["--c-semi", "0,1000", "--points", "50", "--csv", "-"]),
+    ],
+)
 def test_a_closed_pipe_ends_quietly(real, module, args):
     """``| head``: the reader goes away before the output is written (the read end closed at once, so
     every write fails): exit 1 as Python does on EPIPE, nothing on stderr, no traceback."""

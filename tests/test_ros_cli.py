@@ -12,7 +12,9 @@ from shems_msgs_py.contract import TOPICS  # noqa: E402
 from tests.ros_fixtures import BIN, nodes, ros_env, spin_until  # noqa: E402,F401
 
 ROS2 = shutil.which("ros2", path=f"{BIN}:{os.environ.get('PATH', '')}")
-pytestmark = pytest.mark.skipif(ROS2 is None, reason="the ros2 CLI is not installed (CI installs it into the venv, see .ci/run)")
+pytestmark = pytest.mark.skipif(
+    ROS2 is None, reason="the ros2 CLI is not installed (CI installs it into the venv, see .ci/run)"
+)
 
 
 def _ros2(env, *args: str, timeout: float = 60) -> subprocess.CompletedProcess:

@@ -9,7 +9,7 @@ import io
 import json
 import subprocess
 import sys
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 import pytest
@@ -17,10 +17,9 @@ import pytest
 from shems_controller.laws import make_law
 from shems_msgs_py.contract import BODY_ACCEL
 from shems_msgs_py.log import read_log
-from shems_msgs_py.samples import BodyAccel, MountState
 from shems_plant.params import defaults
-from shems_sim import cli
 from shems_plant.plant import DIVERGENCE_LIMIT, DivergenceError, Plant
+from shems_sim import cli
 from shems_sim.runner import simulate
 
 
@@ -63,8 +62,12 @@ BAD_SETTINGS = [
     ("passive", "z_scale=1e-3", "passive: unknown setting 'z_scale'"),
     ("fuzzy9", "c_min=-5", "fuzzy9: c_min: must be >= 0.0, got -5"),
     ("fuzzy9", "c_min=abc", "fuzzy9: c_min: expected a number"),
-    ("fuzzy9", "c_max=5000", "the law's range [0, 5000] N s/m must lie within the vehicle's "
-                             "[mounts.c_semi_min, mounts.c_semi_max] = [0, 2000] N s/m"),
+    (
+        "fuzzy9",
+        "c_max=5000",
+        "the law's range [0, 5000] N s/m must lie within the vehicle's "
+        "[mounts.c_semi_min, mounts.c_semi_max] = [0, 2000] N s/m",
+    ),
     ("fuzzy9", "c_min=1500 c_max=1000", "fuzzy9: need c_min <= c_max, got c_min=1500, c_max=1000"),
     ("fuzzy9", "noequals", "argument --set: expected KEY=VALUE"),
     ("fuzzy9", "=5", "argument --set: expected KEY=VALUE"),
@@ -113,7 +116,9 @@ def test_params_file_errors_exit_2(tmp_path):
     assert_refused(["--params", str(binary), *SHORT], "binary.yaml: not UTF-8 text")
     zero = tmp_path / "zero.yaml"
     zero.write_text("mounts:\n  x: [0, 0, 0, 0]\n  y: [0, 0, 0, 0]\n")
-    assert_refused(["--params", str(zero), *SHORT], "mounts.x, mounts.y: the four mounts do not hold the engine in pitch/roll")
+    assert_refused(
+        ["--params", str(zero), *SHORT], "mounts.x, mounts.y: the four mounts do not hold the engine in pitch/roll"
+    )
     assert_refused(["--params", str(zero), "--modes"], "do not hold the engine")  # no LinAlgError either
     assert_refused(["--params", str(tmp_path / "missing.yaml"), *SHORT], "missing.yaml: cannot read parameter file")
 
@@ -125,7 +130,9 @@ def test_law_block_of_the_params_file(tmp_path):
     code, out, err = run_cli(["--params", str(path), "--json", *SHORT])
     assert code == 0, err
     summary = json.loads(out)
-    assert summary["law"] == "fuzzy9" and summary["settings"]["z_scale"] == 1e-3 and summary["settings"]["c_max"] == 1500
+    assert (
+        summary["law"] == "fuzzy9" and summary["settings"]["z_scale"] == 1e-3 and summary["settings"]["c_max"] == 1500
+    )
     # --set overrides one setting of the file's law, the others stay
     code, out, err = run_cli(["--params", str(path), "--set", "z_scale=2e-3", "--json", *SHORT])
     assert code == 0 and json.loads(out)["settings"] == {**summary["settings"], "z_scale": 2e-3}
@@ -135,11 +142,13 @@ def test_law_block_of_the_params_file(tmp_path):
     # the vehicle part of the file applies in every case: class D has 4x the PSD of the default C
     code, out_c, err = run_cli(["--law", "passive", "--json", *SHORT])
     assert json.loads(out)["body_accel_rms"] != json.loads(out_c)["body_accel_rms"]
-    for text, message in [("law: fuzzy9\n", "law: expected a mapping {name: LAW"),
-                          ("law:\n  z_scale: 1e-3\n", "law.name: expected a law name"),
-                          ("law:\n  name: nonsense\n", "unknown law 'nonsense'"),
-                          ("law:\n  name: fuzzy9\n  z_scale: abc\n", "fuzzy9: z_scale: expected a number, got 'abc'"),
-                          ("law:\n  name: fuzzy9\n  1: 2\n", "law.1: a setting name must be a string")]:
+    for text, message in [
+        ("law: fuzzy9\n", "law: expected a mapping {name: LAW"),
+        ("law:\n  z_scale: 1e-3\n", "law.name: expected a law name"),
+        ("law:\n  name: nonsense\n", "unknown law 'nonsense'"),
+        ("law:\n  name: fuzzy9\n  z_scale: abc\n", "fuzzy9: z_scale: expected a number, got 'abc'"),
+        ("law:\n  name: fuzzy9\n  1: 2\n", "law.1: a setting name must be a string"),
+    ]:
         path.write_text(text)
         assert_refused(["--params", str(path), *SHORT], message)
 
@@ -157,8 +166,9 @@ def test_a_run_that_slips_through_the_checks_and_diverges_exits_3_and_keeps_its_
     """A parameter set built in code without validation (m_b = 1e-300 kg: an engine torque on a body of no
     mass) diverges; the run stops with exit 3 naming step and quantity, the log keeps a failed status."""
     p = defaults()
-    bad = dataclasses.replace(p, body=dataclasses.replace(p.body, m_b=1e-300),
-                              simulation=dataclasses.replace(p.simulation, duration=0.05))
+    bad = dataclasses.replace(
+        p, body=dataclasses.replace(p.body, m_b=1e-300), simulation=dataclasses.replace(p.simulation, duration=0.05)
+    )
     law = make_law("passive", 0.0, 2000.0)
     log = tmp_path / "run.mcap"
     err = io.StringIO()
@@ -178,8 +188,11 @@ def test_real_process_exit_codes(tmp_path):
     """Through the installed entry point: exit 2 without traceback for two classes of the issue."""
     deep = tmp_path / "deep.yaml"
     deep.write_text("a: " + "[" * 5000 + "]" * 5000 + "\n")
-    for argv, name in [(["--params", str(deep)], "collections nested deeper than 32 levels"),
-                       (["--law", "fuzzy9", "--set", "resolution=0"], "fuzzy9: resolution")]:
-        proc = subprocess.run([sys.executable, "-m", "shems_sim.cli", *argv, *SHORT],
-                              capture_output=True, text=True, timeout=60)
+    for argv, name in [
+        (["--params", str(deep)], "collections nested deeper than 32 levels"),
+        (["--law", "fuzzy9", "--set", "resolution=0"], "fuzzy9: resolution"),
+    ]:
+        proc = subprocess.run(
+            [sys.executable, "-m", "shems_sim.cli", *argv, *SHORT], capture_output=True, text=True, timeout=60
+        )
         assert proc.returncode == 2 and name in proc.stderr and "Traceback" not in proc.stderr

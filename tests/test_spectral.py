@@ -57,8 +57,12 @@ def seed_runs(params):
             run = simulate(p, law)
             fs = 1.0 / period
             keep = np.arange(run.steps) >= round(SKIP * fs)
-            rows.append([signal_metrics(weighted(run.body_accel[:, column], w, fs)[keep], fs).rms ** 2
-                         for _, column, w, _ in SIGNALS])
+            rows.append(
+                [
+                    signal_metrics(weighted(run.body_accel[:, column], w, fs)[keep], fs).rms ** 2
+                    for _, column, w, _ in SIGNALS
+                ]
+            )
         out[c] = np.array(rows)
     return out
 
@@ -112,8 +116,12 @@ def test_line_spectrum_converges_to_the_continuous_integral(params):
     midpoint rule of the continuous integral: its difference from it falls as 1/N^2 (x100 for 10 x N).
     An independent check of the two PSD scalings (band power per line vs Gd(f / v) / v per Hz)."""
     continuous = predict_ride(params, 1000.0).mean_square
-    diff = [np.abs(predict_ride(params.replace(road={"n_harmonics": n}), 1000.0, spectrum="lines").mean_square
-                   / continuous - 1) for n in (400, 4000)]
+    diff = [
+        np.abs(
+            predict_ride(params.replace(road={"n_harmonics": n}), 1000.0, spectrum="lines").mean_square / continuous - 1
+        )
+        for n in (400, 4000)
+    ]
     assert np.all(diff[0] < 1e-2) and np.all(diff[1] < diff[0] / 30), diff
 
 
@@ -121,8 +129,11 @@ def test_main_figure_is_close_to_the_simulated_expectation(params):
     """The continuous, analog prediction (the main figure) and the expectation of a simulation (lines,
     Newmark, digital filters) differ by the interval grid and the discretisations only: < 0.5 %."""
     for c in DAMPINGS:
-        np.testing.assert_allclose(predict_ride(params, c).mean_square,
-                                   predict_ride(params, c, spectrum="lines", as_simulated=True).mean_square, rtol=5e-3)
+        np.testing.assert_allclose(
+            predict_ride(params, c).mean_square,
+            predict_ride(params, c, spectrum="lines", as_simulated=True).mean_square,
+            rtol=5e-3,
+        )
 
 
 def test_engine_line_is_that_of_eqs_13_to_15(params):
@@ -139,7 +150,9 @@ def test_bands_add_up_and_cumulative_is_monotone(params):
     prediction = predict_ride(params, 1000.0)
     bands = prediction.bands()
     np.testing.assert_allclose(np.sum([b.mean_square for b in bands], axis=0), prediction.mean_square, rtol=1e-12)
-    assert all(b.lo < b.centre < b.hi for b in bands) and all(a.hi == pytest.approx(b.lo) for a, b in zip(bands, bands[1:]))
+    assert all(b.lo < b.centre < b.hi for b in bands) and all(
+        a.hi == pytest.approx(b.lo) for a, b in zip(bands, bands[1:])
+    )
     assert bands[0].lo <= prediction.f[0] and bands[-1].hi > prediction.engine_frequency
     curve = prediction.cumulative(np.geomspace(0.1, 100.0, 300))
     assert np.all(np.diff(curve, axis=0) >= 0) and np.allclose(curve[-1], prediction.mean_square)
@@ -165,7 +178,8 @@ def test_cli_prediction_json_matches_the_api(params, capsys):
     assert [p["c_semi"][0] for p in record["predictions"]] == [0.0, 2000.0]
     assert record["predictions"][1]["a_wb"] == pytest.approx(predict_ride(params, 2000.0).rms["a_wb"], rel=1e-12)
     assert sum(r["change_percent"][1] for r in record["a_wb_bands"]) == pytest.approx(
-        100 * (record["predictions"][1]["a_wb"] ** 2 / record["predictions"][0]["a_wb"] ** 2 - 1), rel=1e-9)
+        100 * (record["predictions"][1]["a_wb"] ** 2 / record["predictions"][0]["a_wb"] ** 2 - 1), rel=1e-9
+    )
 
 
 def test_cli_frf_csv_and_json_agree(tmp_path, capsys):
@@ -177,9 +191,17 @@ def test_cli_frf_csv_and_json_agree(tmp_path, capsys):
     assert len(rows) == 5 * (6 + 4 + 4) * 7
     assert main(["--c-semi", "1000", "--points", "5", "--f-min", "1", "--f-max", "20", "--json"]) == 0
     record = json.loads(capsys.readouterr().out)
-    row = next(r for r in rows if r["quantity"] == "mount_force" and r["output"] == "mount_2" and r["input"] == "F_ez"
-               and float(r["f_hz"]) == pytest.approx(20.0))
-    assert float(row["re"]) == pytest.approx(record["responses"][0]["mount_force"]["mount_2"]["F_ez"]["re"][-1], rel=1e-8)
+    row = next(
+        r
+        for r in rows
+        if r["quantity"] == "mount_force"
+        and r["output"] == "mount_2"
+        and r["input"] == "F_ez"
+        and float(r["f_hz"]) == pytest.approx(20.0)
+    )
+    assert float(row["re"]) == pytest.approx(
+        record["responses"][0]["mount_force"]["mount_2"]["F_ez"]["re"][-1], rel=1e-8
+    )
 
 
 def test_cli_refuses_predict_csv_before_predicting(monkeypatch, capsys):
@@ -193,14 +215,24 @@ def test_cli_refuses_predict_csv_before_predicting(monkeypatch, capsys):
     assert "--csv: the prediction is written as --json or a table" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("argv, option", [
-    (["--c-semi", "0,abc"], "--c-semi"), (["--c-semi", "0,9000"], "--c-semi"), (["--c-semi", "nan"], "--c-semi"),
-    (["--f-min", "10", "--f-max", "5"], "--f-max"), (["--f-min", "-1"], "--f-min"), (["--points", "1"], "--points"),
-    (["--params", "/nonexistent.yaml"], "/nonexistent.yaml"), (["--predict", "--f-min", "1"], "--f-min"),
-    (["--predict", "--csv", "x.csv"], "--csv"), (["--csv", "/nonexistent/dir/x.csv"], "--csv"),
-])
+@pytest.mark.parametrize(
+    "argv, option",
+    [
+        (["--c-semi", "0,abc"], "--c-semi"),
+        (["--c-semi", "0,9000"], "--c-semi"),
+        (["--c-semi", "nan"], "--c-semi"),
+        (["--f-min", "10", "--f-max", "5"], "--f-max"),
+        (["--f-min", "-1"], "--f-min"),
+        (["--points", "1"], "--points"),
+        (["--params", "/nonexistent.yaml"], "/nonexistent.yaml"),
+        (["--predict", "--f-min", "1"], "--f-min"),
+        (["--predict", "--csv", "x.csv"], "--csv"),
+        (["--csv", "/nonexistent/dir/x.csv"], "--csv"),
+    ],
+)
 def test_cli_bad_input_exits_2_naming_the_option(argv, option):
-    run = subprocess.run([sys.executable, "-m", "shems_analysis.frf_cli", *argv], capture_output=True, text=True,
-                         timeout=60)
+    run = subprocess.run(
+        [sys.executable, "-m", "shems_analysis.frf_cli", *argv], capture_output=True, text=True, timeout=60
+    )
     assert run.returncode == 2, run.stderr
     assert option in run.stderr and "Traceback" not in run.stderr

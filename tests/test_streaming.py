@@ -56,21 +56,37 @@ def test_run_metrics_do_not_depend_on_the_chunking():
 @pytest.fixture(scope="module")
 def logged(tmp_path_factory, params):
     short = params.replace(simulation={"duration": 1.5})
-    cases = [Case(short, "fuzzy9", {}, {}, "fuzzy9"),
-             Case(short.replace(simulation={"seed": 4}, road={"road_class": "D"}), "skyhook",
-                  {"skyhook_mode": "on-off", "c_max": 1600.0}, {}, "skyhook")]
+    cases = [
+        Case(short, "fuzzy9", {}, {}, "fuzzy9"),
+        Case(
+            short.replace(simulation={"seed": 4}, road={"road_class": "D"}),
+            "skyhook",
+            {"skyhook_mode": "on-off", "c_max": 1600.0},
+            {},
+            "skyhook",
+        ),
+    ]
     out = tmp_path_factory.mktemp("logs")
     return cases, run_cases(cases, keep_logs=out), out
 
 
 def _body_figures(ev):
     m = ev.metrics
-    return {"a_wb_m_s2": m["a_wb"].rms, "a_wphi_rad_s2": m["a_wphi"].rms, "a_wtheta_rad_s2": m["a_wtheta"].rms,
-            "a_v_m_s2": ev.a_v, "vdv_b_m_s1_75": m["a_wb"].vdv, "vdv_phi_rad_s1_75": m["a_wphi"].vdv,
-            "vdv_theta_rad_s1_75": m["a_wtheta"].vdv, "mtvv_b_m_s2": m["a_wb"].mtvv,
-            "mtvv_phi_rad_s2": m["a_wphi"].mtvv, "mtvv_theta_rad_s2": m["a_wtheta"].mtvv,
-            "crest_b": m["a_wb"].crest_factor, "crest_phi": m["a_wphi"].crest_factor,
-            "crest_theta": m["a_wtheta"].crest_factor}
+    return {
+        "a_wb_m_s2": m["a_wb"].rms,
+        "a_wphi_rad_s2": m["a_wphi"].rms,
+        "a_wtheta_rad_s2": m["a_wtheta"].rms,
+        "a_v_m_s2": ev.a_v,
+        "vdv_b_m_s1_75": m["a_wb"].vdv,
+        "vdv_phi_rad_s1_75": m["a_wphi"].vdv,
+        "vdv_theta_rad_s1_75": m["a_wtheta"].vdv,
+        "mtvv_b_m_s2": m["a_wb"].mtvv,
+        "mtvv_phi_rad_s2": m["a_wphi"].mtvv,
+        "mtvv_theta_rad_s2": m["a_wtheta"].mtvv,
+        "crest_b": m["a_wb"].crest_factor,
+        "crest_phi": m["a_wphi"].crest_factor,
+        "crest_theta": m["a_wtheta"].crest_factor,
+    }
 
 
 def test_rows_equal_shems_rms_on_the_case_log_and_on_shems_sim(logged, tmp_path):
@@ -95,7 +111,8 @@ def test_mount_and_damping_figures_from_the_log(logged):
             **{f"stroke_rms_{n + 1}_m": np.sqrt(np.mean(z[:, n] ** 2)) for n in range(4)},
             **{f"stroke_peak_{n + 1}_m": np.abs(z[:, n]).max() for n in range(4)},
             **{f"force_rms_{n + 1}_N": np.sqrt(np.mean(force[:, n] ** 2)) for n in range(4)},
-            "c_semi_mean_N_s_m": c.mean(), "c_min_fraction": np.mean(c == law.c_min),
+            "c_semi_mean_N_s_m": c.mean(),
+            "c_min_fraction": np.mean(c == law.c_min),
             "c_max_fraction": np.mean(c == law.c_max),
         }
         np.testing.assert_allclose([row[k] for k in expected], list(expected.values()), rtol=1e-9)

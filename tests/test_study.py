@@ -22,8 +22,7 @@ from shems_study.summary import conditions, estimate, paired_decrease
 
 BIN = Path(sys.executable).parent
 #: A small study: 2 speeds x 2 laws x 2 seeds, 1 s each (8 cases).
-STUDY = ["--grid", "road.speed_kmh=40,100", "--laws", "passive,fuzzy9", "--seeds", "1-2", "--duration", "1",
-         "--quiet"]
+STUDY = ["--grid", "road.speed_kmh=40,100", "--laws", "passive,fuzzy9", "--seeds", "1-2", "--duration", "1", "--quiet"]
 
 
 def _rows(path):
@@ -41,9 +40,31 @@ def reference(tmp_path_factory):
 
 def test_rows_equal_shems_sim_and_shems_rms(tmp_path, capsys):
     out = tmp_path / "study"
-    assert main(["run", "--grid", "road.speed_kmh=50", "--grid", "excitation.rpm=2400", "--grid", "law.z_scale=1.2e-3",
-                 "--laws", "fuzzy3,skyhook", "--seeds", "3", "--duration", "1", "--quiet", "--workers", "1",
-                 "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "run",
+                "--grid",
+                "road.speed_kmh=50",
+                "--grid",
+                "excitation.rpm=2400",
+                "--grid",
+                "law.z_scale=1.2e-3",
+                "--laws",
+                "fuzzy3,skyhook",
+                "--seeds",
+                "3",
+                "--duration",
+                "1",
+                "--quiet",
+                "--workers",
+                "1",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     rows = {r["law"]: r for r in _rows(out / "results.csv")}
     assert set(rows) == {"fuzzy3", "skyhook"}
     assert rows["skyhook"]["law.z_scale"] == ""  # skyhook has no z_scale: the axis does not apply
@@ -51,31 +72,55 @@ def test_rows_equal_shems_sim_and_shems_rms(tmp_path, capsys):
     params.write_text(yaml.safe_dump({"road": {"speed_kmh": 50.0}, "excitation": {"rpm": 2400.0}}))
     for law, extra in (("fuzzy3", ["--set", "z_scale=1.2e-3"]), ("skyhook", [])):
         log = tmp_path / f"{law}.mcap"
-        assert sim_main(["--law", law, *extra, "--params", str(params), "--duration", "1", "--seed", "3",
-                         "--out", str(log), "--quiet"]) == 0
+        assert (
+            sim_main(
+                [
+                    "--law",
+                    law,
+                    *extra,
+                    "--params",
+                    str(params),
+                    "--duration",
+                    "1",
+                    "--seed",
+                    "3",
+                    "--out",
+                    str(log),
+                    "--quiet",
+                ]
+            )
+            == 0
+        )
         reference = evaluate(log).row()
-        for name, column in (("a_wb", "a_wb_m_s2"), ("a_wphi", "a_wphi_rad_s2"), ("a_wtheta", "a_wtheta_rad_s2"),
-                             ("a_v", "a_v_m_s2")):
+        for name, column in (
+            ("a_wb", "a_wb_m_s2"),
+            ("a_wphi", "a_wphi_rad_s2"),
+            ("a_wtheta", "a_wtheta_rad_s2"),
+            ("a_v", "a_v_m_s2"),
+        ):
             assert float(rows[law][column]) == pytest.approx(reference[name], rel=1e-9), (law, name)
     capsys.readouterr()
 
 
-@pytest.mark.parametrize("argv, key", [
-    (["--grid", "road.foo=1,2"], "road.foo"),
-    (["--grid", "road.speed_kmh=40,fast"], "road.speed_kmh"),
-    (["--grid", "road.road_class=A,Z"], "road.road_class"),
-    (["--grid", "road.speed_kmh="], "road.speed_kmh"),
-    (["--grid", "road.speed_kmh=-40"], "road.speed_kmh"),
-    (["--grid", "simulation.seed=1,2"], "simulation.seed"),
-    (["--seeds", "5-1"], "seeds"),
-    (["--seeds", "1-x"], "seeds"),
-    (["--laws", "passive,fuzzy99"], "laws"),
-    (["--laws", "passive", "--grid", "law.z_scale=1e-3"], "law.z_scale"),
-    (["--laws", "fuzzy9", "--grid", "law.z_scale=-1e-3"], "law.z_scale"),
-    (["--laws", "fuzzy9", "--grid", "law.c_max=5000"], "law.c_max"),
-    (["--laws", "constant", "--grid", "law.c_constant=2500"], "law.c_constant"),
-    (["--duration", "0.0003"], "simulation.duration"),
-])
+@pytest.mark.parametrize(
+    "argv, key",
+    [
+        (["--grid", "road.foo=1,2"], "road.foo"),
+        (["--grid", "road.speed_kmh=40,fast"], "road.speed_kmh"),
+        (["--grid", "road.road_class=A,Z"], "road.road_class"),
+        (["--grid", "road.speed_kmh="], "road.speed_kmh"),
+        (["--grid", "road.speed_kmh=-40"], "road.speed_kmh"),
+        (["--grid", "simulation.seed=1,2"], "simulation.seed"),
+        (["--seeds", "5-1"], "seeds"),
+        (["--seeds", "1-x"], "seeds"),
+        (["--laws", "passive,fuzzy99"], "laws"),
+        (["--laws", "passive", "--grid", "law.z_scale=1e-3"], "law.z_scale"),
+        (["--laws", "fuzzy9", "--grid", "law.z_scale=-1e-3"], "law.z_scale"),
+        (["--laws", "fuzzy9", "--grid", "law.c_max=5000"], "law.c_max"),
+        (["--laws", "constant", "--grid", "law.c_constant=2500"], "law.c_constant"),
+        (["--duration", "0.0003"], "simulation.duration"),
+    ],
+)
 def test_bad_specs_exit_2_naming_the_key_and_run_nothing(tmp_path, capsys, argv, key):
     out = tmp_path / "out"
     assert main(["run", *argv, "--out", str(out), "--quiet"]) == 2
@@ -85,13 +130,16 @@ def test_bad_specs_exit_2_naming_the_key_and_run_nothing(tmp_path, capsys, argv,
     assert not (out / "results.csv").exists()
 
 
-@pytest.mark.parametrize("spec, key", [
-    ({"grid": {"road.speed_kmh": []}}, "road.speed_kmh"),
-    ({"grids": {}}, "grids"),
-    ({"cases": [{"road.road_class": "C", "law": "nope"}]}, "cases[0].law"),
-    ({"cases": [{"mounts.k_en": "stiff"}]}, "mounts.k_en"),
-    ({"seeds": "3-2"}, "seeds"),
-])
+@pytest.mark.parametrize(
+    "spec, key",
+    [
+        ({"grid": {"road.speed_kmh": []}}, "road.speed_kmh"),
+        ({"grids": {}}, "grids"),
+        ({"cases": [{"road.road_class": "C", "law": "nope"}]}, "cases[0].law"),
+        ({"cases": [{"mounts.k_en": "stiff"}]}, "mounts.k_en"),
+        ({"seeds": "3-2"}, "seeds"),
+    ],
+)
 def test_bad_study_files_exit_2_naming_the_key(tmp_path, capsys, spec, key):
     path = tmp_path / "study.yaml"
     path.write_text(yaml.safe_dump(spec))
@@ -101,10 +149,20 @@ def test_bad_study_files_exit_2_naming_the_key(tmp_path, capsys, spec, key):
 
 def test_study_file_with_grid_and_explicit_cases(tmp_path, capsys):
     path = tmp_path / "study.yaml"
-    path.write_text(yaml.safe_dump({"duration": 1, "laws": ["passive", "fuzzy9"], "seeds": "1-2",
-                                    "grid": {"road.speed_kmh": [40, 100]},
-                                    "cases": [{"road.speed_kmh": 40.0, "law": "passive", "seed": 1},  # a repeat
-                                              {"road.road_class": "D", "law": "fuzzy9", "seed": 7}]}))
+    path.write_text(
+        yaml.safe_dump(
+            {
+                "duration": 1,
+                "laws": ["passive", "fuzzy9"],
+                "seeds": "1-2",
+                "grid": {"road.speed_kmh": [40, 100]},
+                "cases": [
+                    {"road.speed_kmh": 40.0, "law": "passive", "seed": 1},  # a repeat
+                    {"road.road_class": "D", "law": "fuzzy9", "seed": 7},
+                ],
+            }
+        )
+    )
     cases = expand(load_spec(path))
     assert len(cases) == 9  # 8 grid cases, the repeat dropped, the class D case added
     assert cases[-1].case.labels == {"road.speed_kmh": 76.6, "road.road_class": "D"}  # default speed in the label
@@ -140,8 +198,12 @@ def test_existing_results_are_not_overwritten(tmp_path, reference, capsys):
 def test_sigint_keeps_the_finished_rows_and_resume_completes(tmp_path, reference):
     out = tmp_path / "interrupted"
     results = out / "results.csv"
-    proc = subprocess.Popen([str(BIN / "shems-study"), "run", *STUDY, "--out", str(out), "--workers", "2",
-                             "--chunk-size", "1"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [str(BIN / "shems-study"), "run", *STUDY, "--out", str(out), "--workers", "2", "--chunk-size", "1"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline and (not results.exists() or len(results.read_text().splitlines()) < 3):

@@ -15,11 +15,10 @@ import pytest
 
 pytest.importorskip("distributed", reason="dask distributed not installed (pip install 'shems[study-dask]')")
 
-from shems_study.cli import main  # noqa: E402
+from shems_study.cli import main
 
 BIN = Path(sys.executable).parent
-STUDY = ["--grid", "road.speed_kmh=40,100", "--laws", "passive,fuzzy9", "--seeds", "1-2", "--duration", "1",
-         "--quiet"]
+STUDY = ["--grid", "road.speed_kmh=40,100", "--laws", "passive,fuzzy9", "--seeds", "1-2", "--duration", "1", "--quiet"]
 
 
 class Cluster:
@@ -32,25 +31,41 @@ class Cluster:
         self.env = {**os.environ, "DASK_DISTRIBUTED__WORKER__DAEMON": "False"}
 
     def start(self, workers: int) -> str:
-        self._spawn("scheduler", ["scheduler", "--scheduler-file", str(self.file), "--port", "0",
-                                  "--no-dashboard", "--host", "127.0.0.1"])
+        self._spawn(
+            "scheduler",
+            ["scheduler", "--scheduler-file", str(self.file), "--port", "0", "--no-dashboard", "--host", "127.0.0.1"],
+        )
         deadline = time.monotonic() + 60
         while not self.file.exists() and time.monotonic() < deadline:
             time.sleep(0.1)
         address = json.loads(self.file.read_text())["address"]
         for i in range(workers):
             # no nanny: killing the worker process is then losing the worker (a nanny would restart it)
-            self._spawn(f"worker{i}", ["worker", "--scheduler-file", str(self.file), "--nthreads", "1",
-                                       "--no-nanny", "--no-dashboard", "--host", "127.0.0.1"])
+            self._spawn(
+                f"worker{i}",
+                [
+                    "worker",
+                    "--scheduler-file",
+                    str(self.file),
+                    "--nthreads",
+                    "1",
+                    "--no-nanny",
+                    "--no-dashboard",
+                    "--host",
+                    "127.0.0.1",
+                ],
+            )
         from distributed import Client
+
         with Client(address, timeout=30) as client:
             client.wait_for_workers(workers, timeout=60)
         return address
 
     def _spawn(self, name: str, args: list[str]) -> None:
         log = (self.root / f"{name}.log").open("w")
-        self.procs[name] = subprocess.Popen([str(BIN / "dask"), *args], stdout=log, stderr=subprocess.STDOUT,
-                                            env=self.env)
+        self.procs[name] = subprocess.Popen(
+            [str(BIN / "dask"), *args], stdout=log, stderr=subprocess.STDOUT, env=self.env
+        )
 
     def stop(self) -> None:
         """Workers first, then the scheduler (a scheduler gone first leaves workers retrying to reach it)."""

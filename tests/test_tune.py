@@ -11,9 +11,26 @@ from shems_plant.params import defaults
 from shems_study.cli import main
 from shems_study.engine import Case, run_cases
 
-TUNE = ["tune", "--law", "constant", "--vary", "law.c_constant=0:2000", "--objective", "a_wb",
-        "--train-seeds", "1", "--test-seeds", "2-3", "--duration", "0.5", "--maxiter", "6", "--popsize", "6",
-        "--quiet"]
+TUNE = [
+    "tune",
+    "--law",
+    "constant",
+    "--vary",
+    "law.c_constant=0:2000",
+    "--objective",
+    "a_wb",
+    "--train-seeds",
+    "1",
+    "--test-seeds",
+    "2-3",
+    "--duration",
+    "0.5",
+    "--maxiter",
+    "6",
+    "--popsize",
+    "6",
+    "--quiet",
+]
 
 
 @pytest.fixture(scope="module")
@@ -57,17 +74,20 @@ def test_parameter_files(tuned):
     assert ros == {"shems_controller": {"ros__parameters": {"law": "constant", "c_constant": law["c_constant"]}}}
 
 
-@pytest.mark.parametrize("args, key", [
-    (["--law", "fuzzy9", "--vary", "law.q_scale=1:2"], "law.q_scale"),
-    (["--law", "fuzzy9", "--vary", "law.z_scale=5e-3:2e-4"], "law.z_scale"),
-    (["--law", "fuzzy9", "--vary", "law.z_scale=small:2e-4"], "law.z_scale"),
-    (["--law", "fuzzy9", "--vary", "law.resolution=201:401"], "law.resolution"),
-    (["--law", "fuzzy9", "--vary", "law.c_max=500:3000"], "law.c_max"),
-    (["--law", "fuzzy9", "--vary", "law.z_scale=-1:1e-3"], "law.z_scale"),
-    (["--law", "fuzzy9", "--vary", "law.z_scale=1e-3:2e-3", "--test-seeds", "3-5"], "--test-seeds"),
-    (["--law", "fuzzy9", "--vary", "law.z_scale=1e-3:2e-3", "--objective", "comfort"], "--objective"),
-    (["--law", "nope", "--vary", "law.z_scale=1e-3:2e-3"], "--law"),
-])
+@pytest.mark.parametrize(
+    "args, key",
+    [
+        (["--law", "fuzzy9", "--vary", "law.q_scale=1:2"], "law.q_scale"),
+        (["--law", "fuzzy9", "--vary", "law.z_scale=5e-3:2e-4"], "law.z_scale"),
+        (["--law", "fuzzy9", "--vary", "law.z_scale=small:2e-4"], "law.z_scale"),
+        (["--law", "fuzzy9", "--vary", "law.resolution=201:401"], "law.resolution"),
+        (["--law", "fuzzy9", "--vary", "law.c_max=500:3000"], "law.c_max"),
+        (["--law", "fuzzy9", "--vary", "law.z_scale=-1:1e-3"], "law.z_scale"),
+        (["--law", "fuzzy9", "--vary", "law.z_scale=1e-3:2e-3", "--test-seeds", "3-5"], "--test-seeds"),
+        (["--law", "fuzzy9", "--vary", "law.z_scale=1e-3:2e-3", "--objective", "comfort"], "--objective"),
+        (["--law", "nope", "--vary", "law.z_scale=1e-3:2e-3"], "--law"),
+    ],
+)
 def test_bad_vary_exits_2_naming_the_key(tmp_path, capsys, args, key):
     assert main(["tune", *args, "--train-seeds", "1-4", "--out", str(tmp_path / "t"), "--quiet"]) == 2
     err = capsys.readouterr().err
