@@ -33,6 +33,8 @@
 # a simulation time >= T s, for D s of wall time. The /clock watcher runs on the plant's host and is
 # discovered with the nodes; it prints the simulation time it saw when it cut the link.
 set -euo pipefail
+# every failure path says why: a command that fails under `set -e` names itself and its line
+trap 'echo "run_multihost.sh: error: line $LINENO: \`$BASH_COMMAND\` failed with exit $?" >&2' ERR
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 me=run_multihost.sh
 law=fuzzy9; duration=10.0; mode=lockstep; out="$root/runs/multihost"; params=""
@@ -239,16 +241,26 @@ wait "$plant" || status=$?   # (a background wait, so that Ctrl-C reaches the tr
 for _ in $(seq 100); do kill -0 "$recorder" 2>/dev/null || break; sleep 0.1; done
 cleanup
 trap - INT TERM
-[ ! -s "$out/cut.log" ] || grep -v "^watching" "$out/cut.log" | sed "s/^/$me: cut: /"
+[ ! -s "$out/cut.log" ] || { grep -v "^watching" "$out/cut.log" || true; } | sed "s/^/$me: cut: /"
 grep -E "finished:|fail-safe|commands back|rejected|error" "$out/plant.log" | sed "s/^/$me: plant: /" || true
-[ "$status" -eq 0 ] || { echo "$me: plant exited with $status (its output: $out/plant.log)" >&2; exit "$status"; }
+[ "$status" -eq 0 ] || { echo "$me: plant exited with $status: $(grep -m1 -E 'error|ERROR|Traceback' "$out/plant.log" || tail -n 1 "$out/plant.log") (its output: $out/plant.log)" >&2; exit "$status"; }
+if [ -n "$cut" ] && ! grep -q "^link of plant down" "$out/cut.log"; then
+  # the experiment asked for did not happen: the run is not what was asked for
+  echo "$me: error: --cut $cut: the link was never cut (the watcher saw no /clock >= $cut_at s; its output: $(tail -n 3 "$out/cut.log" | tr '\n' ' '))" >&2
+  exit 1
+fi
+[ -s "$log" ] || { echo "$me: error: no log $log (the recorder's output: $(tail -n 3 "$out/recorder.log" | tr '\n' ' '))" >&2; exit 1; }
 python3 - "$log" <<'EOF'
 """The plant's final counters from the log, and in real time its command-age distribution."""
 import sys
 import numpy as np
 from shems_msgs_py.log import read_log
 
-final = read_log(sys.argv[1], []).statuses[-1]
+content = read_log(sys.argv[1], [])
+final = next((s for s in reversed(content.statuses) if s.get("state") in ("finished", "failed")), None)
+if final is None or not isinstance(final.get("counters"), dict):
+    sys.exit(f"run_multihost.sh: error: {sys.argv[1]} holds no final /shems/status of the plant "
+             f"({len(content.statuses)} statuses; {'; '.join(content.warnings) or 'no read warnings'})")
 print("plant counters: " + ", ".join(f"{k} {v}" for k, v in final["counters"].items()))
 if "command_age_steps" in final:
     ages = {int(k): v for k, v in final["command_age_steps"].items()}

@@ -15,6 +15,7 @@ import pytest
 
 pytest.importorskip("rclpy")
 
+from shems_analysis.cli import _LABELS as TABLE_LABELS  # noqa: E402  (shems-rms's row label of each law)
 from shems_analysis.report import evaluate  # noqa: E402
 from shems_controller.laws import make_law  # noqa: E402
 from shems_msgs_py.contract import BODY_ACCEL, DAMPING_CMD, EXCITATION, MOUNT_STATE  # noqa: E402
@@ -127,7 +128,7 @@ def test_lockstep_across_three_hosts_equals_batch(tmp_path, params):
     proc = _harness(tmp_path, "--law", "fuzzy3", "--duration", "1.5", "--subnet", "198.19.255.248/29")
     assert proc.returncode == 0, proc.stderr + proc.stdout
     assert "plant 198.19.255.249, controller 198.19.255.250, recorder 198.19.255.251 (subnet discovery" in proc.stdout
-    assert "SHEMs (Table 1)" in proc.stdout and "failsafe_steps 0" in proc.stdout
+    assert TABLE_LABELS["fuzzy3"] in proc.stdout and re.search(r"plant counters: .*\bfailsafe_steps 0\b", proc.stdout)
     _assert_equals_batch(tmp_path / "fuzzy3_lockstep.mcap", params, "fuzzy3", 1.5, tmp_path)
 
 
@@ -164,7 +165,15 @@ def test_cut_link_gives_counted_failsafe_steps_and_a_readable_log(tmp_path):
         assert set(range(2000)) - {s.step for s in content.samples[topic]} <= failsafe, topic
     missing = set(range(2000)) - {s.step for s in content.samples[BODY_ACCEL]}
     assert ("gaps in the steps" in proc.stderr) == bool(missing), proc.stderr
-    assert "improved SHEMs (Table 2)" in proc.stdout  # shems-rms read the log to its end
+    assert TABLE_LABELS["fuzzy9"] in proc.stdout  # shems-rms read the log to its end
+
+
+@needs_netns
+def test_a_cut_that_never_happens_is_an_error_that_says_why(tmp_path):
+    """A cut asked for after the run's end: the run itself is fine, but not the experiment asked for."""
+    proc = _harness(tmp_path, "--law", "passive", "--duration", "0.3", "--cut", "5:1")
+    assert proc.returncode == 1 and "--cut 5:1: the link was never cut" in proc.stderr, proc.stderr + proc.stdout
+    assert "Traceback" not in proc.stderr
 
 
 @pytest.mark.skipif(NETEM is None, reason="this kernel has the netem qdisc (see the delay/loss test)")
