@@ -70,9 +70,11 @@ echo "domain $ROS_DOMAIN_ID, namespace $namespace: plant in $mode mode, law $law
 shems-plant --ros-args -p wait_for_recorder:=true -p mode:="$mode" -p simulation.duration:="$duration" "${extra[@]}" \
   > >(tee "$out/plant.log") 2>&1 &
 plant=$!; pids+=("$plant")
-# watch all three: the plant ending ends the run; the controller or recorder ending before it is a failure,
-# reported within 0.1 s with the first error line of the node that failed
-failed=""; status=0
+# watch all three: the plant ending ends the run; the controller ending before it, or the recorder failing, is a
+# failure, reported within 0.1 s with the first error line of the node that failed. (The recorder ends with 0
+# once it holds the whole run, which may be while the plant still waits for the acknowledgements of its last
+# samples.)
+failed=""; status=0; recorded=""
 while [ -z "$failed" ]; do
   if ! kill -0 "$plant" 2>/dev/null; then
     wait "$plant" || status=$?
@@ -81,9 +83,11 @@ while [ -z "$failed" ]; do
   fi
   for name in controller recorder; do
     pid=${!name}
+    [ "$name" != recorder ] || [ -z "$recorded" ] || continue
     if ! kill -0 "$pid" 2>/dev/null; then
-      wait "$pid" || status=$?
-      failed=$name; [ "$status" -ne 0 ] || status=1
+      code=0; wait "$pid" || code=$?
+      if [ "$name" = recorder ] && [ "$code" -eq 0 ]; then recorded=yes; continue; fi
+      failed=$name; status=$code; [ "$status" -ne 0 ] || status=1
     fi
   done
   [ -n "$failed" ] || sleep 0.1
@@ -93,8 +97,9 @@ if [ -n "$failed" ]; then
   echo "run_distributed.sh: $failed exited with $status: $(first_error "$out/$failed.log")" >&2
   exit "$status"
 fi
-# the recorder exits by itself on the plant's final status; give it 10 s, then stop it cleanly
-for _ in $(seq 100); do kill -0 "$recorder" 2>/dev/null || break; sleep 0.1; done
+# the recorder exits by itself once it holds what the final status names, at most 10 s (DRAIN_TIMEOUT) after
+# it; give it 15 s, then stop it cleanly
+for _ in $(seq 150); do kill -0 "$recorder" 2>/dev/null || break; sleep 0.1; done
 cleanup
 trap - INT TERM
 shems-rms "$log"

@@ -185,7 +185,6 @@ extra=()
 # (not through a shell function: a backgrounded function is a subshell that would not pass them on)
 ip netns exec "${ns[recorder]}" shems-recorder --ros-args -p output:="$log" >"$out/recorder.log" 2>&1 & pids+=($!)
 recorder=$!
-ip netns exec "${ns[controller]}" shems-controller --ros-args -p law:="$law" >"$out/controller.log" 2>&1 & pids+=($!)
 if [ -n "$cut" ]; then
   ip netns exec "${ns[plant]}" python3 - "$cut_at" "$cut_for" "$sw" plant <<'EOF' >"$out/cut.log" 2>&1 & pids+=($!)
 """Wait until /clock shows a simulation time >= T s, then take the switch port down for D s of wall time."""
@@ -210,8 +209,12 @@ def on_clock(data: bytes) -> None:
 
 
 # best effort: the plant's reliable writer never waits for this reader
-node.create_subscription(Clock, "/clock", on_clock, QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT), raw=True)
+sub = node.create_subscription(Clock, "/clock", on_clock, QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT),
+                               raw=True)
 print("watching /clock", flush=True)  # (the harness starts the plant after this line)
+while not sub.get_publisher_count() and not stop:
+    rclpy.spin_once(node, timeout_sec=0.05)
+print("matched the plant's /clock", flush=True)  # (and the controller after this one: the plant then waits for it)
 while not seen and not stop:
     rclpy.spin_once(node, timeout_sec=0.1)
 if seen:
@@ -224,7 +227,9 @@ if seen:
 node.destroy_node()
 rclpy.try_shutdown()
 EOF
-  # start the plant once the watcher is up, so that it is discovered with the nodes, not after the cut time
+  # start the plant once the watcher is up, and the controller (which the plant waits for) once the watcher has
+  # matched the plant's /clock: the run cannot pass the cut time before the watcher sees it (a run of 1-2 s of
+  # wall time otherwise could, on a loaded machine, and the link was never cut)
   for _ in $(seq 300); do grep -q "^watching" "$out/cut.log" 2>/dev/null && break; sleep 0.1; done
   grep -q "^watching" "$out/cut.log" || die "the link-cut watcher did not start: $(cat "$out/cut.log")"
 fi
@@ -235,13 +240,19 @@ ip netns exec "${ns[plant]}" shems-plant --ros-args -p wait_for_recorder:=true -
   "${extra[@]}" >"$out/plant.log" 2>&1 &
 plant=$!
 pids+=("$plant")
+if [ -n "$cut" ]; then
+  for _ in $(seq 200); do grep -q "^matched" "$out/cut.log" 2>/dev/null && break; sleep 0.1; done
+  grep -q "^matched" "$out/cut.log" || die "the link-cut watcher did not match the plant's /clock within 20 s: $(cat "$out/cut.log")"
+fi
+ip netns exec "${ns[controller]}" shems-controller --ros-args -p law:="$law" >"$out/controller.log" 2>&1 & pids+=($!)
 status=0
 wait "$plant" || status=$?   # (a background wait, so that Ctrl-C reaches the trap at once)
-# the recorder exits by itself on the plant's final status; give it 10 s, then stop it cleanly
-for _ in $(seq 100); do kill -0 "$recorder" 2>/dev/null || break; sleep 0.1; done
+# the recorder exits by itself once it holds what the final status names, at most 10 s (DRAIN_TIMEOUT) after
+# it; give it 15 s, then stop it cleanly
+for _ in $(seq 150); do kill -0 "$recorder" 2>/dev/null || break; sleep 0.1; done
 cleanup
 trap - INT TERM
-[ ! -s "$out/cut.log" ] || { grep -v "^watching" "$out/cut.log" || true; } | sed "s/^/$me: cut: /"
+[ ! -s "$out/cut.log" ] || { grep -v -E "^(watching|matched)" "$out/cut.log" || true; } | sed "s/^/$me: cut: /"
 grep -E "finished:|fail-safe|commands back|rejected|error" "$out/plant.log" | sed "s/^/$me: plant: /" || true
 [ "$status" -eq 0 ] || { echo "$me: plant exited with $status: $(grep -m1 -E 'error|ERROR|Traceback' "$out/plant.log" || tail -n 1 "$out/plant.log") (its output: $out/plant.log)" >&2; exit "$status"; }
 if [ -n "$cut" ] && ! grep -q "^link of plant down" "$out/cut.log"; then

@@ -19,8 +19,9 @@ from rcl_interfaces.srv import GetParameters
 from rclpy.node import Node
 
 from shems_msgs_py import cdr
-from shems_msgs_py.contract import (BODY_ACCEL, CLOCK, CONTROLLER_NODE, DAMPING_CMD, EXCITATION, LAW_PARAMETER_NAMES,
-                                    MOUNT_STATE, PLANT_NODE, RUN_INFO, STATUS, relative_name)
+from shems_msgs_py.contract import (BODY_ACCEL, CLOCK, CONTROLLER_NODE, DAMPING_CMD, DRAIN_TIMEOUT, EXCITATION,
+                                    HEARTBEAT_PERIOD, LAW_PARAMETER_NAMES, MOUNT_STATE, PLANT_NODE, RUN_INFO, STATUS,
+                                    relative_name)
 from shems_msgs_py.node import RosArgumentError, StopRequest, declare_typed, descriptor, make_executor, message_class, qos_profile
 from shems_msgs_py.node import init as ros_init
 from shems_msgs_py.run_info import encode_json, run_info, status
@@ -100,6 +101,8 @@ class PlantNode(Node):
         self._heard = False  #: a valid command for a step at or after _lost_at came in (the controller is back)
         self.run_id = str(uuid.uuid4())  #: identifies this run in run_info and every status
         self._status_due = 0.0  #: wall time (monotonic, s) at which the periodic status is due
+        self._last_step: int | None = None  #: the last step whose state, clock, body and excitation were published
+        self._last_time_ns: int | None = None  #: its simulation time, ns
         self.pub = {topic: self.create_publisher(message_class(topic), relative_name(topic), qos_profile(topic))
                     for topic in (CLOCK, MOUNT_STATE, BODY_ACCEL, EXCITATION, RUN_INFO, STATUS)}
         # real time holds the newest command, so older ones need not queue up (depth 1); lockstep keeps all,
@@ -171,6 +174,38 @@ class PlantNode(Node):
                                                     run_id=self.run_id, **extra)))
         self._status_due = time.monotonic() + 1.0
 
+    def _final(self, state: str, **extra) -> None:
+        """The run's last status (finished or failed), with what a recorder must have to hold the whole run:
+        ``last_step`` / ``last_time_ns`` (the last step published on the data topics and /clock, None when
+        none was) and ``last_command_step`` (the newest valid command received, None when none was)."""
+        self._status(state, last_step=self._last_step, last_time_ns=self._last_time_ns,
+                     last_command_step=None if self.latest is None else self.latest.step, **extra)
+
+    def wait_for_acknowledgements(self, timeout: float) -> bool:
+        """Wait until every reader has acknowledged every sample this node wrote, or ``timeout`` wall s pass:
+        a reliable writer repairs losses only while it exists. True when all are acknowledged.
+
+        Once the controller is lost, its reader of the mount state may be a killed process, matched until its
+        discovery lease ends (20 s): the mount state then gets one heartbeat period (HEARTBEAT_PERIOD) after the
+        other topics are acknowledged, time enough for the recorder's reader, whose link the others show up.
+        """
+        from rclpy.duration import Duration
+
+        def wait(publishers: list, until: float) -> list:
+            while publishers and time.monotonic() < until:
+                publishers = [pub for pub in publishers if not pub.wait_for_all_acked(Duration(seconds=0.05))]
+            return publishers
+
+        deadline = time.monotonic() + timeout
+        lost = self._lost_at is not None
+        waiting = wait([pub for topic, pub in self.pub.items() if not (lost and topic == MOUNT_STATE)], deadline)
+        if lost:
+            waiting += wait([self.pub[MOUNT_STATE]], min(deadline, time.monotonic() + HEARTBEAT_PERIOD))
+        if waiting:
+            self.get_logger().warning(f"not acknowledged by every reader within {timeout} s: "
+                                      f"{[pub.topic_name for pub in waiting]}")
+        return not waiting
+
     def _tick(self, state: str) -> None:
         """The periodic status: the counters as they are now, once a second of wall time."""
         if time.monotonic() >= self._status_due:
@@ -232,10 +267,11 @@ class PlantNode(Node):
                 return 130
             self.get_logger().error(f"no controller {self.controller_name()} on {self.pub[MOUNT_STATE].topic_name} / "
                                     f"{self.command_sub.topic_name} within {self.start_timeout} s")
-            self._status("failed", reason="no controller")
+            self._final("failed", reason="no controller")
             return 1
         info = run_info(self.params.to_dict(), self._law_info(), self.mode, node=self.get_fully_qualified_name(),
-                        run_id=self.run_id, topics={t: pub.topic_name for t, pub in self.pub.items()}
+                        run_id=self.run_id, n_steps=self.plant.n_steps, period_ns=self.plant.period_ns,
+                        topics={t: pub.topic_name for t, pub in self.pub.items()}
                         | {DAMPING_CMD: self.command_sub.topic_name})
         self.pub[RUN_INFO].publish(encode_json(info))
         self._status("running")
@@ -244,7 +280,7 @@ class PlantNode(Node):
         while not self.plant.finished:
             if self.stop:
                 self.get_logger().info(f"stopped at step {self.plant.step}: {dict(self.counters)}")
-                self._status("failed", reason="interrupted")
+                self._final("failed", reason="interrupted")
                 return 130
             self._tick("running")
             k, t_ns = self.plant.step, self.plant.time_ns
@@ -253,6 +289,7 @@ class PlantNode(Node):
             self.pub[CLOCK].publish(cdr.encode_clock(t_ns))
             self.pub[BODY_ACCEL].publish(body.encode())
             self.pub[EXCITATION].publish(excitation.encode())
+            self._last_step, self._last_time_ns = k, t_ns
             if k == 0:
                 # the handshake: the loop is closed once the first answer is back (the command path is
                 # discovered separately from the state path); real-time pacing starts from here
@@ -261,7 +298,7 @@ class PlantNode(Node):
             elif self.mode == "lockstep":
                 command = self._lockstep_command(k)
                 if command is None and self._lost_at is not None and self.on_lost == "stop":
-                    self._status("failed", reason="controller lost")
+                    self._final("failed", reason="controller lost")
                     self.get_logger().error(f"stopped at step {k}: controller lost ({dict(self.counters)})")
                     return 1
             else:
@@ -271,7 +308,7 @@ class PlantNode(Node):
             self.plant.advance(self._damping(k, command))
             self.counters["steps"] += 1
         extra = {"command_age_steps": dict(sorted(self.ages.items()))} if self.mode == "realtime" else {}
-        self._status("finished", wall_s=round(time.monotonic() - wall_start, 6), **extra)
+        self._final("finished", wall_s=round(time.monotonic() - wall_start, 6), **extra)
         self.get_logger().info(f"finished: {dict(self.counters)}")
         return 0
 
@@ -372,7 +409,8 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         code = node.run()
-        time.sleep(0.2)  # let the reliable writers hand the last samples over
+        # an interrupted run (Ctrl-C, a launcher's stop) waits 1 s, not the full drain: it was asked to end
+        node.wait_for_acknowledgements(DRAIN_TIMEOUT if code != 130 else 1.0)
     finally:
         node.destroy_node()
         rclpy.try_shutdown()

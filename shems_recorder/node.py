@@ -5,6 +5,12 @@ in the recorder's namespace, remappings included. log_time is the sample's own s
 field of the arrays, the clock's time; run_info and status take the latest time. Small chunks keep a killed
 recorder's loss under ~0.1 s.
 
+The recorder ends on the plant's final status (finished or failed), once it holds every sample the status says
+the plant published (``last_step`` on the state, body and excitation topics and /clock, ``last_command_step`` on
+the commands), or DRAIN_TIMEOUT (10 s) after the status: a reliable writer repairs a loss at its next heartbeat
+(every 3 s with Fast DDS), so a short link cut at the end is still recorded whole. What it still misses then is
+named in its status and metadata record (``missing``: per topic, how many steps and the first one).
+
 The recorder never stops on a message: a message whose time cannot be read is recorded at the latest time,
 one of another run (a second run id) is dropped, and every such case is counted by reason, logged, published
 on ``shems/recorder_status`` and stored in the log's ``shems_recorder`` metadata record when it closes.
@@ -25,7 +31,8 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy
 
 from shems_msgs_py import cdr
-from shems_msgs_py.contract import CLOCK, RECORDER_NODE, RECORDER_STATUS, RUN_INFO, STATUS, TOPICS, relative_name
+from shems_msgs_py.contract import (BODY_ACCEL, CLOCK, DAMPING_CMD, DRAIN_TIMEOUT, EXCITATION, MOUNT_STATE,
+                                    RECORDER_NODE, RECORDER_STATUS, RUN_INFO, STATUS, TOPICS, relative_name)
 from shems_msgs_py.log import LogWriter
 from shems_msgs_py.node import RosArgumentError, make_executor, message_class, qos_profile
 from shems_msgs_py.node import init as ros_init
@@ -43,22 +50,84 @@ class MessageTimeError(ValueError):
     """A message whose simulation time cannot be read."""
 
 
-def message_time_ns(topic: str, data: bytes) -> int:
-    """Simulation time of a data message of contract ``topic``, ns: the clock's time, or the array's ``t``.
+def message_stamp(topic: str, data: bytes) -> tuple[float | None, int]:
+    """Step and simulation time (ns) of a data message of contract ``topic``: the array's ``step`` and ``t``, or
+    None and the clock's time.
 
     Raises:
         MessageTimeError: the bytes are not the topic's type, or ``t`` is not a time (NaN, negative, huge).
     """
     try:
         if topic == CLOCK:
-            return cdr.decode_clock(data)
+            return None, cdr.decode_clock(data)
         _dims, values = cdr.decode_float64_array(data)  # (step, t, ...) in every contract array
-        t = float(values[1])
+        step, t = float(values[0]), float(values[1])
     except (cdr.CdrError, IndexError, ValueError) as exc:
         raise MessageTimeError(f"undecodable ({exc})") from None
     if not 0.0 <= t <= MAX_TIME_NS / 1e9:
         raise MessageTimeError(f"t = {t} s is not a time")
-    return round(t * 1e9)
+    return step, round(t * 1e9)
+
+
+class StepLedger:
+    """Which steps of the run the recorder holds on each data topic: one byte per step and topic, sized by the
+    run's step count (from run_info), so that no message, however wrong its step, makes it grow.
+
+    Steps seen before the run_info came in are kept (up to PENDING_LIMIT) and entered when it does.
+    """
+
+    #: Topics whose every step the plant publishes (clock by its time), and the command topic (fail-safe steps
+    #: have no command, so only the last command the plant received is expected).
+    PLANT_TOPICS = (CLOCK, MOUNT_STATE, BODY_ACCEL, EXCITATION)
+    PENDING_LIMIT = 100_000
+
+    def __init__(self) -> None:
+        self.n_steps: int | None = None
+        self.period_ns = 0
+        self.seen: dict[str, bytearray] = {}
+        self.pending: list[tuple[str, float | None, int]] = []
+        self.expected: dict[str, int] | None = None  #: topic -> last step the final status says was published
+
+    def size(self, n_steps: object, period_ns: object) -> None:
+        """Take the run's step count and control period (ns) from its run_info (ignored when not integers > 0)."""
+        if self.n_steps is not None or not all(isinstance(v, int) and v > 0 for v in (n_steps, period_ns)):
+            return
+        self.n_steps, self.period_ns = n_steps, period_ns
+        self.seen = {topic: bytearray(n_steps) for topic in (*self.PLANT_TOPICS, DAMPING_CMD)}
+        pending, self.pending = self.pending, []
+        for entry in pending:
+            self.mark(*entry)
+
+    def mark(self, topic: str, step: float | None, time_ns: int) -> None:
+        """Enter a message of data ``topic`` with its step (None: the clock, by its time)."""
+        if self.n_steps is None:
+            if len(self.pending) < self.PENDING_LIMIT:
+                self.pending.append((topic, step, time_ns))
+            return
+        k = time_ns / self.period_ns if step is None else step
+        if k == int(k) and 0 <= k < self.n_steps:  # (NaN compares False)
+            self.seen[topic][int(k)] = 1
+
+    def expect(self, final: dict) -> None:
+        """Take what the plant's final status says it published (``last_step``, ``last_command_step``)."""
+        last, command = final.get("last_step"), final.get("last_command_step")
+        self.expected = {t: last for t in self.PLANT_TOPICS if isinstance(last, int)}
+        if isinstance(command, int):
+            self.expected[DAMPING_CMD] = command
+
+    def missing(self) -> dict[str, dict[str, int]]:
+        """Contract topic -> ``{"steps": how many, "first": the first}`` of the expected steps not held (the
+        commands: only the last one received by the plant is checked); {} when all are in or nothing is known."""
+        if not self.expected or self.n_steps is None:
+            return {}
+        out = {}
+        for topic, last in self.expected.items():
+            held = self.seen[topic]
+            steps = range(last, last + 1) if topic == DAMPING_CMD else range(min(last + 1, self.n_steps))
+            absent = len(steps) - held[steps.start:steps.stop].count(1)
+            if absent:
+                out[topic] = {"steps": absent, "first": steps.start + held[steps.start:steps.stop].index(0)}
+        return out
 
 
 class RecorderNode(Node):
@@ -75,10 +144,11 @@ class RecorderNode(Node):
         self.writer = LogWriter(path, chunk_size=CHUNK_BYTES, topics={self.names[t]: TOPICS[t] for t in TOPICS})
         self.last_ns = 0
         self.finished = False
+        self.finished_at: float | None = None  #: wall time (monotonic, s) of the plant's final status
+        self.ledger = StepLedger()  #: the steps held per data topic, against the plant's final status
         self.run_id: str | None = None  #: run id of the first run_info or status seen
         self.untimed: Counter = Counter()  #: topic -> messages recorded at the latest time (no time of their own)
         self.dropped: Counter = Counter()  #: "topic: reason" -> messages not recorded
-        self.last_wall = time.monotonic()  #: wall time of the last message, s
         self.subscriptions_by_topic: dict[str, tuple[Any, bool]] = {}  #: topic -> (subscription, transient-local)
         self.status_pub = self.create_publisher(message_class(STATUS), relative_name(RECORDER_STATUS),
                                                 qos_profile(RUN_INFO))
@@ -121,7 +191,6 @@ class RecorderNode(Node):
             self.get_logger().warning(f"not recorded: {key}")
 
     def _on_message(self, topic: str, data: bytes) -> None:
-        self.last_wall = time.monotonic()
         try:
             self._record(topic, data)
         except Exception as exc:  # noqa: BLE001 - the recorder outlives any one message, and says why it dropped it
@@ -138,29 +207,39 @@ class RecorderNode(Node):
                     return self._refuse(topic, f"message of another run (run id {run_id}, recording {self.run_id})")
             if topic == RUN_INFO:
                 self.writer.write_raw_run_info(self.last_ns, data, name)
+                if document is not None:
+                    self.ledger.size(document.get("n_steps"), document.get("period_ns"))
             else:
                 self.writer.write(name, self.last_ns, data)
             if topic == STATUS and document is not None and document.get("state") in ("finished", "failed"):
                 self.finished = True
+                self.finished_at = time.monotonic()
+                self.ledger.expect(document)
             elif document is None:
                 self.untimed[f"{name}: not a JSON object"] += 1
             return
         try:
-            time_ns = message_time_ns(topic, data)
+            step, time_ns = message_stamp(topic, data)
         except MessageTimeError as exc:
             self.untimed[f"{name}: {exc}"] += 1
             if sum(self.untimed.values()) == 1:
                 self.get_logger().warning(f"{name}: message recorded at the latest time: {exc}")
-            time_ns = self.last_ns
+            step, time_ns = math.nan, self.last_ns
         self.writer.write(name, time_ns, data)
+        self.ledger.mark(topic, step, time_ns)
         self.last_ns = max(self.last_ns, time_ns)
+
+    def done(self) -> bool:
+        """True once the plant's final status is in and so is every sample it names, or DRAIN_TIMEOUT has passed."""
+        return self.finished and (not self.ledger.missing() or time.monotonic() - self.finished_at >= DRAIN_TIMEOUT)
 
     # -- account ----------------------------------------------------------------------------------
     def account(self, state: str) -> dict[str, Any]:
-        """The recorder's own status: messages written, recorded at the latest time and dropped, by reason."""
+        """The recorder's own status: messages written, recorded at the latest time and dropped, by reason, and
+        (after the plant's final status) the steps still missing per topic."""
         return {"state": state, "node": self.get_fully_qualified_name(), "output": str(self.writer.path),
                 "run_id": self.run_id, "written": self.writer.count, "recorded_at_latest_time": dict(self.untimed),
-                "dropped": dict(self.dropped)}
+                "dropped": dict(self.dropped), "missing": {self.names[t]: v for t, v in self.ledger.missing().items()}}
 
     def publish_account(self, state: str = "recording") -> None:
         self.status_pub.publish(encode_json(self.account(state)))
@@ -173,6 +252,9 @@ class RecorderNode(Node):
             self.writer.close()
         self.publish_account("closed")
         dropped = sum(self.dropped.values())
+        if account["missing"]:
+            self.get_logger().error(f"closed without samples the plant published (after {DRAIN_TIMEOUT} s of "
+                                    f"draining): {account['missing']}")
         self.get_logger().info(f"wrote {self.writer.count} messages to {self.writer.path}"
                                + (f"; dropped {dropped}: {dict(self.dropped)}" if dropped else "")
                                + (f"; at the latest time: {dict(self.untimed)}" if self.untimed else ""))
@@ -206,15 +288,14 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         next_adapt = next_account = time.monotonic()
-        while not stop and not (node.finished and time.monotonic() - node.last_wall >= 0.5):
-            # after the final status, drain what other topics still hold: until 0.5 s pass without a message
+        while not stop and not node.done():  # (after the final status: draining, see RecorderNode.done)
             node.spinner.spin_once(timeout_sec=0.05)
             now = time.monotonic()
             if now >= next_adapt:
                 node.adapt()
                 next_adapt = now + 0.2
             if now >= next_account:  # 1 Hz of wall time
-                node.publish_account()
+                node.publish_account("draining" if node.finished else "recording")
                 next_account = now + 1.0
     finally:
         node.close()

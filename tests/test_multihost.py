@@ -2,6 +2,7 @@
 launch_scripts/run_multihost.sh: equivalence with the batch run, a cut link, link conditions, the
 harness's refusals, and that every namespace is removed after."""
 
+import json
 import os
 import random
 import re
@@ -14,6 +15,8 @@ import numpy as np
 import pytest
 
 pytest.importorskip("rclpy")
+
+from mcap.reader import make_reader  # noqa: E402
 
 from shems_analysis.cli import _LABELS as TABLE_LABELS  # noqa: E402  (shems-rms's row label of each law)
 from shems_analysis.report import evaluate  # noqa: E402
@@ -166,6 +169,26 @@ def test_cut_link_gives_counted_failsafe_steps_and_a_readable_log(tmp_path):
     missing = set(range(2000)) - {s.step for s in content.samples[BODY_ACCEL]}
     assert ("gaps in the steps" in proc.stderr) == bool(missing), proc.stderr
     assert TABLE_LABELS["fuzzy9"] in proc.stdout  # shems-rms read the log to its end
+
+
+@needs_netns
+def test_a_cut_at_the_end_is_repaired_before_the_nodes_exit(tmp_path):
+    """The plant's link goes down 0.1 s before the end for 3 s: the plant loses the controller, ends on
+    fail-safe damping while cut off, and its final status reaches the recorder with the repairs after the
+    link is back. The plant waits for the acknowledgements and the recorder for the final step's samples,
+    so every step is recorded (once the recorder quit 0.5 s after the final status and lost the tail)."""
+    proc = _harness(tmp_path, "--law", "fuzzy3", "--duration", "1.0", "--cut", "0.9:3.0")
+    assert proc.returncode == 0, proc.stderr + proc.stdout
+    log = tmp_path / "fuzzy3_lockstep.mcap"
+    content = read_log(log)
+    final = content.statuses[-1]
+    assert final["state"] == "finished" and final["counters"]["failsafe_steps"] >= 3
+    for topic in (MOUNT_STATE, BODY_ACCEL, EXCITATION):
+        assert sorted(s.step for s in content.samples[topic]) == list(range(1000)), topic
+    assert final["last_command_step"] in {s.step for s in content.samples[DAMPING_CMD]}
+    with open(log, "rb") as f:
+        account = json.loads(next(m.metadata["json"] for m in make_reader(f).iter_metadata() if m.name == "shems_recorder"))
+    assert account["missing"] == {}, account
 
 
 @needs_netns

@@ -2,6 +2,7 @@
 of every topic, the recorder's timing, QoS adaptation and refusals, type hashes."""
 
 import json
+import time
 
 import numpy as np
 import pytest
@@ -140,3 +141,41 @@ def test_type_hashes_and_qos_metadata_as_rosbag2_writes_them(probe):
     assert profile["history"] == "keep_last" and profile["reliability"] == "reliable"
     assert profile["durability"] == "transient_local" and profile["liveliness"] == "automatic"
     assert profile["deadline"] == {"sec": 9223372036, "nsec": 854775807}
+
+
+def test_recorder_drains_until_the_final_steps_are_in(nodes, probe, tmp_path):
+    """The final status comes before the data (as after a link cut at the end): samples arriving 1.5 s later
+    (three times the old 0.5 s quiet time) are recorded; those that never come are named in the recorder's
+    account after DRAIN_TIMEOUT, and the file closes indexed."""
+    from std_msgs.msg import Float64MultiArray, String
+
+    from shems_msgs_py.contract import DRAIN_TIMEOUT, MOUNT_STATE
+    from shems_msgs_py.node import qos_profile
+    from shems_msgs_py.samples import BodyAccel
+
+    log = tmp_path / "drain.mcap"
+    run_id = "drain-test"
+    pubs = {topic: probe.create_publisher(String if topic in (STATUS, "/shems/run_info") else Float64MultiArray,
+                                          topic, qos_profile(topic)) for topic in (STATUS, "/shems/run_info", BODY_ACCEL)}
+    recorder = nodes.start("recorder", "-p", f"output:={log}")
+    assert spin_until(probe, lambda: all(p.get_subscription_count() for p in pubs.values()), 60)
+    pubs["/shems/run_info"].publish(cdr.encode_string(json.dumps(
+        {"run_id": run_id, "parameters": {}, "n_steps": 100, "period_ns": 1_000_000})))
+    pubs[STATUS].publish(cdr.encode_string(json.dumps(
+        {"state": "finished", "run_id": run_id, "step": 100, "counters": {}, "last_step": 99,
+         "last_time_ns": 99_000_000, "last_command_step": None})))
+    start = time.monotonic()
+    spin_until(probe, lambda: False, 1.5)
+    assert recorder.poll() is None  # still draining
+    for k in range(90):  # steps 90..99 never come
+        pubs[BODY_ACCEL].publish(BodyAccel(k, k * 1e-3, np.array([0.1, 0.2, 0.3]), np.zeros(3)).encode())
+    assert recorder.wait(timeout=DRAIN_TIMEOUT + 10) == 0, nodes.output("recorder")
+    assert time.monotonic() - start >= DRAIN_TIMEOUT - 0.5
+    content = read_log(log)
+    assert content.complete and [s.step for s in content.samples[BODY_ACCEL]] == list(range(90))
+    with open(log, "rb") as f:
+        account = json.loads(next(m.metadata["json"] for m in make_reader(f).iter_metadata() if m.name == "shems_recorder"))
+    # the plant topics the probe never published lack every step; body_accel its last ten
+    assert account["missing"][BODY_ACCEL] == {"steps": 10, "first": 90}
+    assert account["missing"][MOUNT_STATE] == {"steps": 100, "first": 0} and DAMPING_CMD not in account["missing"]
+    assert "closed without samples the plant published" in nodes.output("recorder")
