@@ -7,14 +7,15 @@ import sys
 
 import rclpy
 import rclpy.parameter
-from rcl_interfaces.msg import SetParametersResult
+from rcl_interfaces.msg import ParameterType, SetParametersResult
 from rclpy.node import Node
 
 from shems_msgs_py import cdr
-from shems_msgs_py.contract import CONTROLLER_NODE, DAMPING_CMD, MOUNT_STATE, RUN_INFO, relative_name
+from shems_msgs_py.contract import CONTROLLER_NODE, DAMPING_CMD, LAW, MOUNT_STATE, RUN_INFO, relative_name
 from shems_msgs_py.node import RosArgumentError
 from shems_msgs_py.node import init as ros_init
 from shems_msgs_py.node import declare_typed, descriptor, make_executor, message_class, qos_profile
+from shems_msgs_py.run_info import encode_json
 from shems_msgs_py.samples import DampingCommand, MountState, SampleError
 from shems_plant.params import defaults
 
@@ -46,23 +47,37 @@ def law_from(values: dict):
 class ControllerNode(Node):
     def __init__(self) -> None:
         super().__init__(CONTROLLER_NODE)
-        mounts = defaults().mounts
         self.parameters = law_parameters()
         names = law_names()
         declare_typed(self, "law", "fuzzy9", descriptor("law", "fuzzy9", "damping law", choices=tuple(names)))
-        # a setting whose default the law derives is declared with the value the law derives for the
-        # vehicle's damping range (e.g. c_constant: the middle of it)
-        derived = {name: value for law in law_names()
-                   for name, value in make_law(law, mounts.c_semi_min, mounts.c_semi_max).settings().items()}
+        # the damping range defaults to the vehicle's (shems-sim's default too); clipped to the running plant's
+        # limits once its run_info is in
+        mounts = defaults().mounts
+        range_defaults = {"c_min": mounts.c_semi_min, "c_max": mounts.c_semi_max}
         for name, setting in self.parameters.items():
-            value = setting.kind(setting.default if setting.default is not None else derived[name])
+            if setting.default is None and name not in range_defaults:
+                # a setting the law derives (c_constant: the middle of [c_min, c_max]; c_sky: c_max) is declared
+                # unset, with dynamic typing, so that the law derives it from the range actually used, as
+                # shems-sim does: a value computed here from the vehicle's default range would contradict a
+                # user's c_max. Its descriptor still gives its kind's range and says how the law derives it.
+                d = descriptor(name, setting.kind(), f"{setting.description} [not set: the law derives it]",
+                               setting.minimum, setting.maximum, choices=setting.choices)
+                d.type, d.dynamic_typing = ParameterType.PARAMETER_NOT_SET, True
+                declare_typed(self, name, None, d)
+                continue
+            value = setting.kind(range_defaults.get(name, setting.default))
             declare_typed(self, name, value, descriptor(name, value, setting.description, setting.minimum,
                                                         setting.maximum, choices=setting.choices))
         #: the plant's damping limits (c_semi_min, c_semi_max), N s/m, once its run_info is in
         self.plant_limits: tuple[float, float] | None = None
         self.law = law_from(self._values())
-        self.add_on_set_parameters_callback(self._on_set)
         self.rejected = 0
+        self.answered: int | None = None  #: step of the last mount state answered
+        self.revision = 0  #: law revisions published so far (0: the law of the start)
+        self.run_id: str | None = None  #: the run id of the plant's run_info, once it is in
+        self.law_pub = self.create_publisher(message_class(LAW), relative_name(LAW), qos_profile(LAW))
+        self._publish_law("start")
+        self.add_on_set_parameters_callback(self._on_set)
         self.publisher = self.create_publisher(message_class(DAMPING_CMD), relative_name(DAMPING_CMD),
                                                qos_profile(DAMPING_CMD))
         self.create_subscription(message_class(RUN_INFO), relative_name(RUN_INFO), self._on_run_info,
@@ -73,7 +88,17 @@ class ControllerNode(Node):
         self.create_subscription(message_class(MOUNT_STATE), relative_name(MOUNT_STATE), self._on_state,
                                  qos_profile(MOUNT_STATE, late_joiner=False, depth=1), raw=True)
         self.spinner = make_executor(self)  #: the executor that runs this node's callbacks
-        self.get_logger().info(f"law {self.law.name} {self.law.settings()}")
+
+    def _publish_law(self, reason: str, changes: dict | None = None) -> None:
+        """Publish the law on the law record: every command answering a step >= ``from_step`` is computed with
+        it (in lockstep, exactly from that step: the next state to answer is the one after the last answered)."""
+        from_step = 0 if self.answered is None else self.answered + 1
+        record = {"law": self.law.name, "settings": self.law.settings(), "from_step": from_step,
+                  "revision": self.revision, "reason": reason, "changes": changes or {},
+                  "node": self.get_fully_qualified_name(), "run_id": self.run_id}
+        self.law_pub.publish(encode_json(record))
+        self.get_logger().info(f"law {self.law.name} {self.law.settings()} from step {from_step} ({reason})")
+        self.revision += 1
 
     def _values(self, changes: dict | None = None) -> dict:
         values = {name: self.get_parameter(name).value for name in ("law", *self.parameters)}
@@ -91,7 +116,7 @@ class ControllerNode(Node):
             self.get_logger().warning(f"parameter change refused: {exc}")
             return SetParametersResult(successful=False, reason=str(exc))
         self.law = law
-        self.get_logger().info(f"law now {law.name} {law.settings()}")
+        self._publish_law("parameter change", changes)
         return SetParametersResult(successful=True)
 
     def _check_limits(self, c_min: float, c_max: float) -> None:
@@ -107,12 +132,14 @@ class ControllerNode(Node):
     def _on_run_info(self, data: bytes) -> None:
         """Learn the plant's damping limits; a law outside them is clipped to them, and says so."""
         try:
-            mounts = json.loads(cdr.decode_string(data))["parameters"]["mounts"]
+            document = json.loads(cdr.decode_string(data))
+            mounts = document["parameters"]["mounts"]
             low, high = float(mounts["c_semi_min"]), float(mounts["c_semi_max"])
-        except (cdr.CdrError, ValueError, KeyError, TypeError) as exc:
+        except (cdr.CdrError, ValueError, KeyError, TypeError, AttributeError, RecursionError) as exc:
             self.get_logger().warning(f"run_info without the plant's damping limits ignored ({exc})")
             return
         self.plant_limits = (low, high)
+        self.run_id = document["run_id"] if isinstance(document.get("run_id"), str) else None
         c_min, c_max = max(self.law.c_min, low), min(self.law.c_max, high)
         if (c_min, c_max) != (self.law.c_min, self.law.c_max):
             self.get_logger().warning(f"damping range [{self.law.c_min}, {self.law.c_max}] N s/m clipped to the "
@@ -130,6 +157,7 @@ class ControllerNode(Node):
                                       throttle_duration_sec=1.0)
             return
         self.publisher.publish(DampingCommand(state.step, state.t, c_semi).encode())
+        self.answered = state.step
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -24,6 +24,9 @@ LATCHED_QOS = Qos(depth=1, transient_local=True)
 #: a sample before a busy reader has taken it; 100 holds every event of a run and gives a late joiner the
 #: recent history (the last one is the current state).
 STATUS_QOS = Qos(depth=100, transient_local=True)
+#: The controller's law record: one message per accepted law (at the start and at each live change); 100 keep
+#: every revision of a run for a late-joined recorder.
+LAW_QOS = Qos(depth=100, transient_local=True)
 
 CLOCK = "/clock"
 MOUNT_STATE = "/shems/mount_state"
@@ -32,6 +35,8 @@ EXCITATION = "/shems/excitation"
 DAMPING_CMD = "/shems/damping_cmd"
 RUN_INFO = "/shems/run_info"
 STATUS = "/shems/status"
+#: The law the controller answers with, from which step (JSON: law, settings, from_step, revision, reason).
+LAW = "/shems/law"
 #: The recorder's own account (written, recorded at the latest time, dropped by reason); not recorded.
 RECORDER_STATUS = "/shems/recorder_status"
 
@@ -64,6 +69,7 @@ TOPICS: dict[str, tuple[str, Qos]] = {
     DAMPING_CMD: (FLOAT64_MULTI_ARRAY, DATA_QOS),
     RUN_INFO: (STRING, LATCHED_QOS),
     STATUS: (STRING, STATUS_QOS),
+    LAW: (STRING, LAW_QOS),
 }
 
 #: Full ros2msg definitions (dependencies appended the way rosbag2 stores them).

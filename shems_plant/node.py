@@ -226,7 +226,8 @@ class PlantNode(Node):
         for name, value in zip(LAW_PARAMETER_NAMES, future.result().values):
             values[name] = {1: value.bool_value, 2: value.integer_value, 3: value.double_value,
                             4: value.string_value}.get(value.type)
-        return {"name": values.pop("law", "unknown"), "settings": values}
+        # (an unset setting, one the law derives from its range, is not in the settings)
+        return {"name": values.pop("law", "unknown"), "settings": {k: v for k, v in values.items() if v is not None}}
 
     def controller_name(self) -> str:
         """Fully qualified name of the controller this plant works with: ``shems_controller`` in its namespace."""

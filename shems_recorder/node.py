@@ -32,7 +32,7 @@ from rclpy.qos import DurabilityPolicy
 
 from shems_msgs_py import cdr
 from shems_msgs_py.contract import (BODY_ACCEL, CLOCK, DAMPING_CMD, DRAIN_TIMEOUT, EXCITATION, MOUNT_STATE,
-                                    RECORDER_NODE, RECORDER_STATUS, RUN_INFO, STATUS, TOPICS, relative_name)
+                                    LAW, RECORDER_NODE, RECORDER_STATUS, RUN_INFO, STATUS, TOPICS, relative_name)
 from shems_msgs_py.log import LogWriter
 from shems_msgs_py.node import RosArgumentError, make_executor, message_class, qos_profile
 from shems_msgs_py.node import init as ros_init
@@ -198,7 +198,7 @@ class RecorderNode(Node):
 
     def _record(self, topic: str, data: bytes) -> None:
         name = self.names[topic]
-        if topic in (RUN_INFO, STATUS):
+        if topic in (RUN_INFO, STATUS, LAW):
             document = _json_object(data)
             run_id = document.get("run_id") if document is not None else None
             if isinstance(run_id, str):

@@ -14,7 +14,7 @@ from mcap.reader import make_reader  # noqa: E402
 
 from shems_controller.laws import make_law  # noqa: E402
 from shems_msgs_py import cdr  # noqa: E402
-from shems_msgs_py.contract import (BODY_ACCEL, CLOCK, DAMPING_CMD, STATUS, TOPICS, TYPE_HASHES,  # noqa: E402
+from shems_msgs_py.contract import (BODY_ACCEL, CLOCK, DAMPING_CMD, LAW, STATUS, TOPICS, TYPE_HASHES,  # noqa: E402
                                     rosbag2_qos_yaml)
 from shems_msgs_py.log import iter_raw, read_log  # noqa: E402
 from shems_msgs_py.samples import DampingCommand  # noqa: E402
@@ -77,7 +77,8 @@ def test_every_topic_remapped_on_all_nodes(nodes, tmp_path):
     assert sorted(times[remap[CLOCK]]) == [k * 2_000_000 for k in range(250)]
     assert sorted(times[remap[BODY_ACCEL]]) == sorted(times[remap[CLOCK]])
     info = json.loads(cdr.decode_string(next(d for t, _, d in iter_raw(log) if t == remap["/shems/run_info"])))
-    assert info["topics"] == remap
+    assert info["topics"] == {t: name for t, name in remap.items() if t != LAW}  # (the law record: the controller's)
+    assert _law_records_under(log, remap[LAW])[0]["law"] == "fuzzy9"
 
 
 def test_recorder_survives_bad_messages_and_refuses_another_run(nodes, probe, tmp_path):
@@ -179,3 +180,74 @@ def test_recorder_drains_until_the_final_steps_are_in(nodes, probe, tmp_path):
     assert account["missing"][BODY_ACCEL] == {"steps": 10, "first": 90}
     assert account["missing"][MOUNT_STATE] == {"steps": 100, "first": 0} and DAMPING_CMD not in account["missing"]
     assert "closed without samples the plant published" in nodes.output("recorder")
+
+
+def _law_records_under(log, name: str) -> list[dict]:
+    """The controller's law record (``name``: /shems/law or its remapped name) of a log, in order."""
+    return [json.loads(cdr.decode_string(d)) for t, _, d in iter_raw(log) if t == name]
+
+
+def _law_records(log) -> list[dict]:
+    return _law_records_under(log, LAW)
+
+
+def test_live_c_max_change_takes_effect_from_a_logged_step(nodes, probe, tmp_path):
+    """``ros2 param set /shems_controller c_max 1500`` mid-run (here through the same SetParameters service):
+    the law record says from which step; every command before it is the old constant damping (the middle of
+    [0, 2000]: 1000), every one from it on the new (the middle of [0, 1500]: 750, derived again because
+    c_constant is unset). A c_max above the plant's c_semi_max (2000) is refused with the reason."""
+    from rclpy.parameter import Parameter
+    from rclpy.parameter_client import AsyncParameterClient
+
+    from tests.ros_fixtures import watch_clock
+
+    log = tmp_path / "live.mcap"
+    clock = watch_clock(probe)
+    nodes.start("recorder", "-p", f"output:={log}")
+    nodes.start("controller", "-p", "law:=constant")
+    plant = nodes.start("plant", "-p", "simulation.duration:=3.0", "-p", "wait_for_recorder:=true")
+    client = AsyncParameterClient(probe, "shems_controller")
+    assert client.wait_for_services(timeout_sec=30)
+    assert spin_until(probe, lambda: clock[0] >= 300_000_000, 60)  # the plant's limits are in from its run_info
+
+    def set_c_max(value: float):
+        future = client.set_parameters([Parameter("c_max", value=value)])
+        rclpy.spin_until_future_complete(probe, future, timeout_sec=10)
+        return future.result().results[0]
+
+    refused = set_c_max(2500.0)
+    accepted = set_c_max(1500.0)
+    assert not refused.successful and "c_max: 2500.0 N s/m above the plant's limit c_semi_max = 2000.0" in refused.reason
+    assert accepted.successful, accepted.reason
+    assert plant.wait(timeout=120) == 0, nodes.output("plant")
+    assert nodes.procs["recorder"].wait(timeout=30) == 0
+    records = _law_records(log)
+    assert [r["revision"] for r in records] == [0, 1] and records[0]["from_step"] == 0
+    assert records[0]["settings"] == {"c_min": 0.0, "c_max": 2000.0, "c_constant": 1000.0}
+    change = records[1]
+    assert change["changes"] == {"c_max": 1500.0} and change["settings"]["c_constant"] == 750.0
+    k = change["from_step"]
+    assert 300 <= k < 3000
+    content = read_log(log)
+    commands = {c.step: c.c_semi for c in content.samples[DAMPING_CMD]}
+    assert sorted(commands) == list(range(3000)) and content.statuses[-1]["counters"]["failsafe_steps"] == 0
+    assert all(np.all(commands[s] == 1000.0) for s in range(k)) and all(np.all(commands[s] == 750.0) for s in range(k, 3000))
+    assert "from step" in nodes.output("controller") and "parameter change refused" in nodes.output("controller")
+
+
+@pytest.mark.parametrize("law", ["constant", "skyhook"])
+def test_derived_setting_follows_the_users_c_max_as_in_the_batch_run(nodes, tmp_path, params, law):
+    """c_constant / c_sky are unset unless given: with ``-p c_max:=800.0`` the law derives them from [0, 800]
+    (400 / 800), as shems-sim does, and the run equals the batch run with c_max = 800."""
+    log = tmp_path / f"{law}.mcap"
+    nodes.start("recorder", "-p", f"output:={log}")
+    nodes.start("controller", "-p", f"law:={law}", "-p", "c_max:=800.0")
+    plant = nodes.start("plant", "-p", "simulation.duration:=1.0", "-p", "wait_for_recorder:=true")
+    assert plant.wait(timeout=120) == 0, nodes.output("plant") + nodes.output("controller")
+    assert nodes.procs["recorder"].wait(timeout=30) == 0
+    reference = make_law(law, 0.0, 800.0)
+    assert _law_records(log)[0]["settings"] == reference.settings()
+    batch = tmp_path / f"batch_{law}.mcap"
+    simulate(params.replace(simulation={"duration": 1.0}), reference, batch)
+    dist = sorted(read_log(log).samples[BODY_ACCEL], key=lambda s: s.step)
+    np.testing.assert_array_equal([s.body for s in dist], [s.body for s in read_log(batch).samples[BODY_ACCEL]])
