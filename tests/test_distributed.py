@@ -15,7 +15,7 @@ rclpy = pytest.importorskip("rclpy")
 from shems_analysis.report import evaluate  # noqa: E402
 from shems_controller.laws import make_law  # noqa: E402
 from shems_msgs_py import cdr  # noqa: E402
-from shems_msgs_py.contract import (BODY_ACCEL, CLOCK, DAMPING_CMD, LAW_PARAMETER_NAMES, MOUNT_STATE,  # noqa: E402
+from shems_msgs_py.contract import (BODY_ACCEL, CLOCK, DAMPING_CMD, LAW, LAW_PARAMETER_NAMES, MOUNT_STATE,  # noqa: E402
                                     TOPICS)
 from shems_msgs_py.log import read_log  # noqa: E402
 from shems_msgs_py.samples import DampingCommand, MountState  # noqa: E402
@@ -271,3 +271,23 @@ def test_run_distributed_interrupted_leaves_a_readable_log(ros_env, tmp_path):
     assert content.complete and len(content.samples[BODY_ACCEL]) > 500
     leftovers = subprocess.run(["pgrep", "-f", f"output:={log}"], capture_output=True, text=True).stdout
     assert leftovers == ""  # nothing it started is still running
+
+
+def test_run_distributed_namespace_runs_beside_another_car_and_refuses_a_taken_one(nodes, ros_env, tmp_path):
+    """``--namespace NS`` in a domain given by ROS_DOMAIN_ID: a namespace that already has a shems node is
+    refused (exit 2, naming it); another one runs beside it, its log under /NS/shems/..."""
+    nodes.start("controller", "-r", "__ns:=/car7", "-p", "law:=passive")  # another car's node in this domain
+    script = ["bash", str(ROOT / "launch_scripts/run_distributed.sh"), "--law", "fuzzy3", "--duration", "0.3"]
+    taken = subprocess.run([*script, "--namespace", "car7", "--out", str(tmp_path / "car7")], env=ros_env,
+                           capture_output=True, text=True, timeout=60)
+    assert taken.returncode == 2 and "already runs /car7/shems_controller" in taken.stderr, taken.stderr
+    assert not (tmp_path / "car7").exists()  # refused before any node was started
+    proc = subprocess.run([*script, "--namespace", "/car8", "--out", str(tmp_path)], env=ros_env, capture_output=True,
+                          text=True, timeout=180)
+    assert proc.returncode == 0, proc.stderr + proc.stdout
+    assert "namespace /car8" in proc.stdout and "SHEMs[11] (Table 1)" in proc.stdout
+    log = tmp_path / "fuzzy3_lockstep.mcap"
+    content = read_log(log)
+    assert content.run_info["node"] == "/car8/shems_plant" and content.run_info["law"]["name"] == "fuzzy3"
+    assert set(content.run_info["topics"].values()) == {"/car8" + t for t in TOPICS if t != LAW}
+    assert sorted(s.step for s in content.samples[BODY_ACCEL]) == list(range(300))
