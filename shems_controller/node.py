@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import json
+import math
 import sys
+from collections import Counter
 
 import rclpy
 import rclpy.parameter
@@ -71,7 +73,7 @@ class ControllerNode(Node):
         #: the plant's damping limits (c_semi_min, c_semi_max), N s/m, once its run_info is in
         self.plant_limits: tuple[float, float] | None = None
         self.law = law_from(self._values())
-        self.rejected = 0
+        self.rejected: Counter = Counter()  #: input -> messages rejected (mount_state, run_info)
         self.answered: int | None = None  #: step of the last mount state answered
         self.revision = 0  #: law revisions published so far (0: the law of the start)
         self.run_id: str | None = None  #: the run id of the plant's run_info, once it is in
@@ -133,13 +135,19 @@ class ControllerNode(Node):
         """Learn the plant's damping limits; a law outside them is clipped to them, and says so."""
         try:
             document = json.loads(cdr.decode_string(data))
+            run_id = document["run_id"]
+            if not isinstance(run_id, str) or run_id != (self.run_id or run_id):
+                raise ValueError(f"run id {run_id!r}: not the run answered ({self.run_id})")
             mounts = document["parameters"]["mounts"]
             low, high = float(mounts["c_semi_min"]), float(mounts["c_semi_max"])
+            if not 0.0 <= low <= high or not math.isfinite(high):
+                raise ValueError(f"c_semi_min {low}, c_semi_max {high} are no damping range")
         except (cdr.CdrError, ValueError, KeyError, TypeError, AttributeError, RecursionError) as exc:
-            self.get_logger().warning(f"run_info without the plant's damping limits ignored ({exc})")
+            self.rejected["run_info"] += 1
+            self.get_logger().warning(f"run_info ignored: {exc}", throttle_duration_sec=1.0)
             return
-        self.plant_limits = (low, high)
-        self.run_id = document["run_id"] if isinstance(document.get("run_id"), str) else None
+        # (the first run's plant is the one answered: a run_info of another run never changes the limits)
+        self.plant_limits, self.run_id = (low, high), run_id
         c_min, c_max = max(self.law.c_min, low), min(self.law.c_max, high)
         if (c_min, c_max) != (self.law.c_min, self.law.c_max):
             self.get_logger().warning(f"damping range [{self.law.c_min}, {self.law.c_max}] N s/m clipped to the "
@@ -152,8 +160,8 @@ class ControllerNode(Node):
             state = MountState.decode(data)
             c_semi = self.law(state)
         except (SampleError, ValueError) as exc:
-            self.rejected += 1
-            self.get_logger().warning(f"mount state rejected ({exc}); {self.rejected} so far",
+            self.rejected["mount_state"] += 1
+            self.get_logger().warning(f"mount state rejected ({exc}); {self.rejected['mount_state']} so far",
                                       throttle_duration_sec=1.0)
             return
         self.publisher.publish(DampingCommand(state.step, state.t, c_semi).encode())
@@ -181,6 +189,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         while not stop:
             node.spinner.spin_once(timeout_sec=0.1)
+        node.get_logger().info(f"stopped: rejected {dict(node.rejected)}")
     finally:
         node.destroy_node()
         rclpy.try_shutdown()

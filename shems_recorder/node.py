@@ -207,11 +207,14 @@ class RecorderNode(Node):
                     return self._refuse(topic, f"message of another run (run id {run_id}, recording {self.run_id})")
             if topic == RUN_INFO:
                 self.writer.write_raw_run_info(self.last_ns, data, name)
-                if document is not None:
+                if isinstance(run_id, str):
                     self.ledger.size(document.get("n_steps"), document.get("period_ns"))
             else:
                 self.writer.write(name, self.last_ns, data)
-            if topic == STATUS and document is not None and document.get("state") in ("finished", "failed"):
+            # the end of the run recorded: the final status of its plant (a status without run id is recorded,
+            # and ends nothing)
+            if topic == STATUS and document is not None and document.get("state") in ("finished", "failed") \
+                    and isinstance(run_id, str):
                 self.finished = True
                 self.finished_at = time.monotonic()
                 self.ledger.expect(document)
