@@ -33,6 +33,8 @@
 # a simulation time >= T s, for D s of wall time. The /clock watcher runs on the plant's host and is
 # discovered with the nodes; it prints the simulation time it saw when it cut the link.
 set -euo pipefail
+# every failure path says why: a command that fails under `set -e` names itself and its line
+trap 'echo "run_multihost.sh: error: line $LINENO: \`$BASH_COMMAND\` failed with exit $?" >&2' ERR
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 me=run_multihost.sh
 law=fuzzy9; duration=10.0; mode=lockstep; out="$root/runs/multihost"; params=""
@@ -183,7 +185,6 @@ extra=()
 # (not through a shell function: a backgrounded function is a subshell that would not pass them on)
 ip netns exec "${ns[recorder]}" shems-recorder --ros-args -p output:="$log" >"$out/recorder.log" 2>&1 & pids+=($!)
 recorder=$!
-ip netns exec "${ns[controller]}" shems-controller --ros-args -p law:="$law" >"$out/controller.log" 2>&1 & pids+=($!)
 if [ -n "$cut" ]; then
   ip netns exec "${ns[plant]}" python3 - "$cut_at" "$cut_for" "$sw" plant <<'EOF' >"$out/cut.log" 2>&1 & pids+=($!)
 """Wait until /clock shows a simulation time >= T s, then take the switch port down for D s of wall time."""
@@ -208,8 +209,12 @@ def on_clock(data: bytes) -> None:
 
 
 # best effort: the plant's reliable writer never waits for this reader
-node.create_subscription(Clock, "/clock", on_clock, QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT), raw=True)
+sub = node.create_subscription(Clock, "/clock", on_clock, QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT),
+                               raw=True)
 print("watching /clock", flush=True)  # (the harness starts the plant after this line)
+while not sub.get_publisher_count() and not stop:
+    rclpy.spin_once(node, timeout_sec=0.05)
+print("matched the plant's /clock", flush=True)  # (and the controller after this one: the plant then waits for it)
 while not seen and not stop:
     rclpy.spin_once(node, timeout_sec=0.1)
 if seen:
@@ -222,7 +227,9 @@ if seen:
 node.destroy_node()
 rclpy.try_shutdown()
 EOF
-  # start the plant once the watcher is up, so that it is discovered with the nodes, not after the cut time
+  # start the plant once the watcher is up, and the controller (which the plant waits for) once the watcher has
+  # matched the plant's /clock: the run cannot pass the cut time before the watcher sees it (a run of 1-2 s of
+  # wall time otherwise could, on a loaded machine, and the link was never cut)
   for _ in $(seq 300); do grep -q "^watching" "$out/cut.log" 2>/dev/null && break; sleep 0.1; done
   grep -q "^watching" "$out/cut.log" || die "the link-cut watcher did not start: $(cat "$out/cut.log")"
 fi
@@ -233,22 +240,38 @@ ip netns exec "${ns[plant]}" shems-plant --ros-args -p wait_for_recorder:=true -
   "${extra[@]}" >"$out/plant.log" 2>&1 &
 plant=$!
 pids+=("$plant")
+if [ -n "$cut" ]; then
+  for _ in $(seq 200); do grep -q "^matched" "$out/cut.log" 2>/dev/null && break; sleep 0.1; done
+  grep -q "^matched" "$out/cut.log" || die "the link-cut watcher did not match the plant's /clock within 20 s: $(cat "$out/cut.log")"
+fi
+ip netns exec "${ns[controller]}" shems-controller --ros-args -p law:="$law" >"$out/controller.log" 2>&1 & pids+=($!)
 status=0
 wait "$plant" || status=$?   # (a background wait, so that Ctrl-C reaches the trap at once)
-# the recorder exits by itself on the plant's final status; give it 10 s, then stop it cleanly
-for _ in $(seq 100); do kill -0 "$recorder" 2>/dev/null || break; sleep 0.1; done
+# the recorder exits by itself once it holds what the final status names, at most 10 s (DRAIN_TIMEOUT) after
+# it; give it 15 s, then stop it cleanly
+for _ in $(seq 150); do kill -0 "$recorder" 2>/dev/null || break; sleep 0.1; done
 cleanup
 trap - INT TERM
-[ ! -s "$out/cut.log" ] || grep -v "^watching" "$out/cut.log" | sed "s/^/$me: cut: /"
+[ ! -s "$out/cut.log" ] || { grep -v -E "^(watching|matched)" "$out/cut.log" || true; } | sed "s/^/$me: cut: /"
 grep -E "finished:|fail-safe|commands back|rejected|error" "$out/plant.log" | sed "s/^/$me: plant: /" || true
-[ "$status" -eq 0 ] || { echo "$me: plant exited with $status (its output: $out/plant.log)" >&2; exit "$status"; }
+[ "$status" -eq 0 ] || { echo "$me: plant exited with $status: $(grep -m1 -E 'error|ERROR|Traceback' "$out/plant.log" || tail -n 1 "$out/plant.log") (its output: $out/plant.log)" >&2; exit "$status"; }
+if [ -n "$cut" ] && ! grep -q "^link of plant down" "$out/cut.log"; then
+  # the experiment asked for did not happen: the run is not what was asked for
+  echo "$me: error: --cut $cut: the link was never cut (the watcher saw no /clock >= $cut_at s; its output: $(tail -n 3 "$out/cut.log" | tr '\n' ' '))" >&2
+  exit 1
+fi
+[ -s "$log" ] || { echo "$me: error: no log $log (the recorder's output: $(tail -n 3 "$out/recorder.log" | tr '\n' ' '))" >&2; exit 1; }
 python3 - "$log" <<'EOF'
 """The plant's final counters from the log, and in real time its command-age distribution."""
 import sys
 import numpy as np
 from shems_msgs_py.log import read_log
 
-final = read_log(sys.argv[1], []).statuses[-1]
+content = read_log(sys.argv[1], [])
+final = next((s for s in reversed(content.statuses) if s.get("state") in ("finished", "failed")), None)
+if final is None or not isinstance(final.get("counters"), dict):
+    sys.exit(f"run_multihost.sh: error: {sys.argv[1]} holds no final /shems/status of the plant "
+             f"({len(content.statuses)} statuses; {'; '.join(content.warnings) or 'no read warnings'})")
 print("plant counters: " + ", ".join(f"{k} {v}" for k, v in final["counters"].items()))
 if "command_age_steps" in final:
     ages = {int(k): v for k, v in final["command_age_steps"].items()}

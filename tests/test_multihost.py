@@ -2,6 +2,7 @@
 launch_scripts/run_multihost.sh: equivalence with the batch run, a cut link, link conditions, the
 harness's refusals, and that every namespace is removed after."""
 
+import json
 import os
 import random
 import re
@@ -15,6 +16,9 @@ import pytest
 
 pytest.importorskip("rclpy")
 
+from mcap.reader import make_reader  # noqa: E402
+
+from shems_analysis.cli import _LABELS as TABLE_LABELS  # noqa: E402  (shems-rms's row label of each law)
 from shems_analysis.report import evaluate  # noqa: E402
 from shems_controller.laws import make_law  # noqa: E402
 from shems_msgs_py.contract import BODY_ACCEL, DAMPING_CMD, EXCITATION, MOUNT_STATE  # noqa: E402
@@ -127,7 +131,7 @@ def test_lockstep_across_three_hosts_equals_batch(tmp_path, params):
     proc = _harness(tmp_path, "--law", "fuzzy3", "--duration", "1.5", "--subnet", "198.19.255.248/29")
     assert proc.returncode == 0, proc.stderr + proc.stdout
     assert "plant 198.19.255.249, controller 198.19.255.250, recorder 198.19.255.251 (subnet discovery" in proc.stdout
-    assert "SHEMs (Table 1)" in proc.stdout and "failsafe_steps 0" in proc.stdout
+    assert TABLE_LABELS["fuzzy3"] in proc.stdout and re.search(r"plant counters: .*\bfailsafe_steps 0\b", proc.stdout)
     _assert_equals_batch(tmp_path / "fuzzy3_lockstep.mcap", params, "fuzzy3", 1.5, tmp_path)
 
 
@@ -164,7 +168,35 @@ def test_cut_link_gives_counted_failsafe_steps_and_a_readable_log(tmp_path):
         assert set(range(2000)) - {s.step for s in content.samples[topic]} <= failsafe, topic
     missing = set(range(2000)) - {s.step for s in content.samples[BODY_ACCEL]}
     assert ("gaps in the steps" in proc.stderr) == bool(missing), proc.stderr
-    assert "improved SHEMs (Table 2)" in proc.stdout  # shems-rms read the log to its end
+    assert TABLE_LABELS["fuzzy9"] in proc.stdout  # shems-rms read the log to its end
+
+
+@needs_netns
+def test_a_cut_at_the_end_is_repaired_before_the_nodes_exit(tmp_path):
+    """The plant's link goes down 0.1 s before the end for 3 s: the plant loses the controller, ends on
+    fail-safe damping while cut off, and its final status reaches the recorder with the repairs after the
+    link is back. The plant waits for the acknowledgements and the recorder for the final step's samples,
+    so every step is recorded (once the recorder quit 0.5 s after the final status and lost the tail)."""
+    proc = _harness(tmp_path, "--law", "fuzzy3", "--duration", "1.0", "--cut", "0.9:3.0")
+    assert proc.returncode == 0, proc.stderr + proc.stdout
+    log = tmp_path / "fuzzy3_lockstep.mcap"
+    content = read_log(log)
+    final = content.statuses[-1]
+    assert final["state"] == "finished" and final["counters"]["failsafe_steps"] >= 3
+    for topic in (MOUNT_STATE, BODY_ACCEL, EXCITATION):
+        assert sorted(s.step for s in content.samples[topic]) == list(range(1000)), topic
+    assert final["last_command_step"] in {s.step for s in content.samples[DAMPING_CMD]}
+    with open(log, "rb") as f:
+        account = json.loads(next(m.metadata["json"] for m in make_reader(f).iter_metadata() if m.name == "shems_recorder"))
+    assert account["missing"] == {}, account
+
+
+@needs_netns
+def test_a_cut_that_never_happens_is_an_error_that_says_why(tmp_path):
+    """A cut asked for after the run's end: the run itself is fine, but not the experiment asked for."""
+    proc = _harness(tmp_path, "--law", "passive", "--duration", "0.3", "--cut", "5:1")
+    assert proc.returncode == 1 and "--cut 5:1: the link was never cut" in proc.stderr, proc.stderr + proc.stdout
+    assert "Traceback" not in proc.stderr
 
 
 @pytest.mark.skipif(NETEM is None, reason="this kernel has the netem qdisc (see the delay/loss test)")
