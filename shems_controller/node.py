@@ -14,9 +14,8 @@ from rclpy.node import Node
 
 from shems_msgs_py import cdr
 from shems_msgs_py.contract import CONTROLLER_NODE, DAMPING_CMD, LAW, MOUNT_STATE, RUN_INFO, relative_name
-from shems_msgs_py.node import RosArgumentError
+from shems_msgs_py.node import RosArgumentError, declare_typed, descriptor, make_executor, message_class, qos_profile
 from shems_msgs_py.node import init as ros_init
-from shems_msgs_py.node import declare_typed, descriptor, make_executor, message_class, qos_profile
 from shems_msgs_py.run_info import encode_json
 from shems_msgs_py.samples import DampingCommand, MountState, SampleError
 from shems_plant.params import defaults
@@ -35,8 +34,10 @@ def law_parameters() -> dict[str, Setting]:
         for setting in law_settings(name):
             other = found.setdefault(setting.name, setting)
             if other.kind is not setting.kind:
-                raise LawError(f"law {name!r}: setting {setting.name!r} is a {setting.kind.__name__}, "
-                               f"another law's is a {other.kind.__name__}")
+                raise LawError(
+                    f"law {name!r}: setting {setting.name!r} is a {setting.kind.__name__}, "
+                    f"another law's is a {other.kind.__name__}"
+                )
     return found
 
 
@@ -62,14 +63,24 @@ class ControllerNode(Node):
                 # unset, with dynamic typing, so that the law derives it from the range actually used, as
                 # shems-sim does: a value computed here from the vehicle's default range would contradict a
                 # user's c_max. Its descriptor still gives its kind's range and says how the law derives it.
-                d = descriptor(name, setting.kind(), f"{setting.description} [not set: the law derives it]",
-                               setting.minimum, setting.maximum, choices=setting.choices)
+                d = descriptor(
+                    name,
+                    setting.kind(),
+                    f"{setting.description} [not set: the law derives it]",
+                    setting.minimum,
+                    setting.maximum,
+                    choices=setting.choices,
+                )
                 d.type, d.dynamic_typing = ParameterType.PARAMETER_NOT_SET, True
                 declare_typed(self, name, None, d)
                 continue
             value = setting.kind(range_defaults.get(name, setting.default))
-            declare_typed(self, name, value, descriptor(name, value, setting.description, setting.minimum,
-                                                        setting.maximum, choices=setting.choices))
+            declare_typed(
+                self,
+                name,
+                value,
+                descriptor(name, value, setting.description, setting.minimum, setting.maximum, choices=setting.choices),
+            )
         #: the plant's damping limits (c_semi_min, c_semi_max), N s/m, once its run_info is in
         self.plant_limits: tuple[float, float] | None = None
         self.law = law_from(self._values())
@@ -80,24 +91,38 @@ class ControllerNode(Node):
         self.law_pub = self.create_publisher(message_class(LAW), relative_name(LAW), qos_profile(LAW))
         self._publish_law("start")
         self.add_on_set_parameters_callback(self._on_set)
-        self.publisher = self.create_publisher(message_class(DAMPING_CMD), relative_name(DAMPING_CMD),
-                                               qos_profile(DAMPING_CMD))
-        self.create_subscription(message_class(RUN_INFO), relative_name(RUN_INFO), self._on_run_info,
-                                 qos_profile(RUN_INFO), raw=True)
+        self.publisher = self.create_publisher(
+            message_class(DAMPING_CMD), relative_name(DAMPING_CMD), qos_profile(DAMPING_CMD)
+        )
+        self.create_subscription(
+            message_class(RUN_INFO), relative_name(RUN_INFO), self._on_run_info, qos_profile(RUN_INFO), raw=True
+        )
         # history depth 1: the controller answers the newest state. Lockstep has one state outstanding at
         # a time, so nothing is lost; in real time a controller that falls behind skips stale states
         # instead of working through a growing queue (commands would age without bound).
-        self.create_subscription(message_class(MOUNT_STATE), relative_name(MOUNT_STATE), self._on_state,
-                                 qos_profile(MOUNT_STATE, late_joiner=False, depth=1), raw=True)
+        self.create_subscription(
+            message_class(MOUNT_STATE),
+            relative_name(MOUNT_STATE),
+            self._on_state,
+            qos_profile(MOUNT_STATE, late_joiner=False, depth=1),
+            raw=True,
+        )
         self.spinner = make_executor(self)  #: the executor that runs this node's callbacks
 
     def _publish_law(self, reason: str, changes: dict | None = None) -> None:
         """Publish the law on the law record: every command answering a step >= ``from_step`` is computed with
         it (in lockstep, exactly from that step: the next state to answer is the one after the last answered)."""
         from_step = 0 if self.answered is None else self.answered + 1
-        record = {"law": self.law.name, "settings": self.law.settings(), "from_step": from_step,
-                  "revision": self.revision, "reason": reason, "changes": changes or {},
-                  "node": self.get_fully_qualified_name(), "run_id": self.run_id}
+        record = {
+            "law": self.law.name,
+            "settings": self.law.settings(),
+            "from_step": from_step,
+            "revision": self.revision,
+            "reason": reason,
+            "changes": changes or {},
+            "node": self.get_fully_qualified_name(),
+            "run_id": self.run_id,
+        }
         self.law_pub.publish(encode_json(record))
         self.get_logger().info(f"law {self.law.name} {self.law.settings()} from step {from_step} ({reason})")
         self.revision += 1
@@ -150,10 +175,13 @@ class ControllerNode(Node):
         self.plant_limits, self.run_id = (low, high), run_id
         c_min, c_max = max(self.law.c_min, low), min(self.law.c_max, high)
         if (c_min, c_max) != (self.law.c_min, self.law.c_max):
-            self.get_logger().warning(f"damping range [{self.law.c_min}, {self.law.c_max}] N s/m clipped to the "
-                                      f"plant's limits: c_min {c_min}, c_max {c_max}")
-            self.set_parameters([rclpy.parameter.Parameter("c_min", value=c_min),
-                                 rclpy.parameter.Parameter("c_max", value=c_max)])
+            self.get_logger().warning(
+                f"damping range [{self.law.c_min}, {self.law.c_max}] N s/m clipped to the "
+                f"plant's limits: c_min {c_min}, c_max {c_max}"
+            )
+            self.set_parameters(
+                [rclpy.parameter.Parameter("c_min", value=c_min), rclpy.parameter.Parameter("c_max", value=c_max)]
+            )
 
     def _on_state(self, data: bytes) -> None:
         try:
@@ -161,8 +189,9 @@ class ControllerNode(Node):
             c_semi = self.law(state)
         except (SampleError, ValueError) as exc:
             self.rejected["mount_state"] += 1
-            self.get_logger().warning(f"mount state rejected ({exc}); {self.rejected['mount_state']} so far",
-                                      throttle_duration_sec=1.0)
+            self.get_logger().warning(
+                f"mount state rejected ({exc}); {self.rejected['mount_state']} so far", throttle_duration_sec=1.0
+            )
             return
         self.publisher.publish(DampingCommand(state.step, state.t, c_semi).encode())
         self.answered = state.step
@@ -170,10 +199,12 @@ class ControllerNode(Node):
 
 def main(argv: list[str] | None = None) -> int:
     if argv is None and any(a in ("-h", "--help") for a in sys.argv[1:]):
-        print("shems-controller [--ros-args -p law:=fuzzy9 -p z_scale:=1.8e-3 ...]\n"
-              "ROS 2 node shems_controller: answers /shems/mount_state with /shems/damping_cmd.\n"
-              f"Parameters: law (one of {', '.join(law_names())}) and the laws' settings: "
-              f"{', '.join(law_parameters())}.")
+        print(
+            "shems-controller [--ros-args -p law:=fuzzy9 -p z_scale:=1.8e-3 ...]\n"
+            "ROS 2 node shems_controller: answers /shems/mount_state with /shems/damping_cmd.\n"
+            f"Parameters: law (one of {', '.join(law_names())}) and the laws' settings: "
+            f"{', '.join(law_parameters())}."
+        )
         return 0
     try:
         stop = ros_init(argv)

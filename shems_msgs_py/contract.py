@@ -57,8 +57,17 @@ CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
 PLANT_NODE = "shems_plant"
 CONTROLLER_NODE = "shems_controller"
 RECORDER_NODE = "shems_recorder"
-LAW_PARAMETER_NAMES = ("law", "c_min", "c_max", "c_constant", "z_scale", "v_scale", "skyhook_mode", "c_sky",
-                       "resolution")
+LAW_PARAMETER_NAMES = (
+    "law",
+    "c_min",
+    "c_max",
+    "c_constant",
+    "z_scale",
+    "v_scale",
+    "skyhook_mode",
+    "c_sky",
+    "resolution",
+)
 
 #: topic -> (ROS type name, QoS)
 TOPICS: dict[str, tuple[str, Qos]] = {
@@ -79,11 +88,11 @@ MESSAGE_DEFINITIONS: dict[str, str] = {
         "# Please look at the MultiArrayLayout message definition for\n"
         "# documentation on all multiarrays.\n\n"
         "MultiArrayLayout  layout        # specification of data layout\n"
-        "float64[]         data          # array of data\n"
-        + _SEPARATOR + "MSG: std_msgs/MultiArrayLayout\n"
+        "float64[]         data          # array of data\n" + _SEPARATOR + "MSG: std_msgs/MultiArrayLayout\n"
         "MultiArrayDimension[] dim # Array of dimension properties\n"
         "uint32 data_offset        # padding elements at front of data\n"
-        + _SEPARATOR + "MSG: std_msgs/MultiArrayDimension\n"
+        + _SEPARATOR
+        + "MSG: std_msgs/MultiArrayDimension\n"
         "string label   # label of given dimension\n"
         "uint32 size    # size of given dimension (in type units)\n"
         "uint32 stride  # stride of given dimension\n"
@@ -91,8 +100,7 @@ MESSAGE_DEFINITIONS: dict[str, str] = {
     STRING: "string data\n",
     CLOCK_TYPE: (
         "# This message communicates the current time.\n"
-        "builtin_interfaces/Time clock\n"
-        + _SEPARATOR + "MSG: builtin_interfaces/Time\n"
+        "builtin_interfaces/Time clock\n" + _SEPARATOR + "MSG: builtin_interfaces/Time\n"
         "int32 sec\n"
         "uint32 nanosec\n"
     ),

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import os
 import signal
 import sys
@@ -9,9 +10,9 @@ import sys
 import rclpy
 import rclpy.executors
 import rclpy.node
-from rclpy.signals import SignalHandlerOptions
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 
 from .contract import TOPICS
 
@@ -125,12 +126,14 @@ def check_params_file(path: str) -> None:
     except (yaml.YAMLError, RecursionError) as exc:
         raise RosArgumentError(f"--params-file {path}: not YAML ({str(exc).splitlines()[0]})") from None
     if not isinstance(document, dict) or not all(
-            isinstance(v, dict) and "ros__parameters" in v for v in document.values()):
+        isinstance(v, dict) and "ros__parameters" in v for v in document.values()
+    ):
         found = ", ".join(map(str, document)) if isinstance(document, dict) else type(document).__name__
         raise RosArgumentError(
             f"--params-file {path}: not a ROS parameter file: expected '<node name>: {{ros__parameters: "
             f"{{name: value}}}}' at the top, found {found} (a shems-sim file goes to shems-sim --params; for "
-            f"the plant, put its values under 'shems_plant: ros__parameters:' as group.key)")
+            f"the plant, put its values under 'shems_plant: ros__parameters:' as group.key)"
+        )
 
 
 def init(argv: list[str] | None) -> StopRequest:
@@ -140,7 +143,7 @@ def init(argv: list[str] | None) -> StopRequest:
         RosArgumentError: a parameter file or another ROS argument that rcl refuses.
     """
     args = sys.argv if argv is None else argv
-    for flag, value in zip(args, args[1:]):
+    for flag, value in itertools.pairwise(args):
         if flag == "--params-file":
             check_params_file(value)
     try:
@@ -150,23 +153,38 @@ def init(argv: list[str] | None) -> StopRequest:
     return StopRequest()
 
 
-def descriptor(name: str, value: object, description: str, minimum: float | None = None,
-               maximum: float | None = None, read_only: bool = False, choices: tuple[str, ...] = ()):
+def descriptor(
+    name: str,
+    value: object,
+    description: str,
+    minimum: float | None = None,
+    maximum: float | None = None,
+    read_only: bool = False,
+    choices: tuple[str, ...] = (),
+):
     """A parameter's own ParameterDescriptor: its description, the type of ``value``, its range, read_only."""
     from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
-
     from rclpy.parameter import Parameter
 
     kind = Parameter.Type.from_parameter_value(value).value
     text = description + (f" (one of: {', '.join(choices)})" if choices else "")
     d = ParameterDescriptor(name=name, type=kind, description=text, read_only=read_only)
     if isinstance(value, float) and (minimum is not None or maximum is not None):
-        d.floating_point_range = [FloatingPointRange(
-            from_value=float(minimum) if minimum is not None else -sys.float_info.max,
-            to_value=float(maximum) if maximum is not None else sys.float_info.max, step=0.0)]
+        d.floating_point_range = [
+            FloatingPointRange(
+                from_value=float(minimum) if minimum is not None else -sys.float_info.max,
+                to_value=float(maximum) if maximum is not None else sys.float_info.max,
+                step=0.0,
+            )
+        ]
     elif isinstance(value, int) and not isinstance(value, bool) and (minimum is not None or maximum is not None):
-        d.integer_range = [IntegerRange(from_value=int(minimum) if minimum is not None else -2**63,
-                                        to_value=int(maximum) if maximum is not None else 2**63 - 1, step=1)]
+        d.integer_range = [
+            IntegerRange(
+                from_value=int(minimum) if minimum is not None else -(2**63),
+                to_value=int(maximum) if maximum is not None else 2**63 - 1,
+                step=1,
+            )
+        ]
     return d
 
 
@@ -180,16 +198,24 @@ def declare_typed(node: rclpy.node.Node, name: str, value: object, d) -> object:
     from rclpy.parameter import Parameter
 
     override = node._parameter_overrides.get(name)  # rclpy keeps the --ros-args values here until declared
-    if override is not None and isinstance(value, float) and isinstance(override.value, int) \
-            and not isinstance(override.value, bool):
+    if (
+        override is not None
+        and isinstance(value, float)
+        and isinstance(override.value, int)
+        and not isinstance(override.value, bool)
+    ):
         node._parameter_overrides[name] = Parameter(name, Parameter.Type.DOUBLE, float(override.value))
     if override is not None and isinstance(value, list) and override.type_ == Parameter.Type.INTEGER_ARRAY:
-        node._parameter_overrides[name] = Parameter(name, Parameter.Type.DOUBLE_ARRAY, [float(v) for v in override.value])
+        node._parameter_overrides[name] = Parameter(
+            name, Parameter.Type.DOUBLE_ARRAY, [float(v) for v in override.value]
+        )
     try:
         return node.declare_parameter(name, value, d).value
     except InvalidParameterTypeException:
         got = node._parameter_overrides[name].value
-        raise ValueError(f"{name}: expected {_KIND_WORDS.get(type(value), type(value).__name__)}, got {got!r}") from None
+        raise ValueError(
+            f"{name}: expected {_KIND_WORDS.get(type(value), type(value).__name__)}, got {got!r}"
+        ) from None
     except InvalidParameterValueException:
         got = node._parameter_overrides[name].value
         bounds = (d.floating_point_range or d.integer_range)[0]

@@ -23,8 +23,14 @@ def versions() -> dict[str, str]:
 
 def run_info(parameters: dict[str, Any], law: dict[str, Any], mode: str, **extra: Any) -> dict[str, Any]:
     """The run information: every parameter, the law (name and settings), the mode, versions."""
-    return {"parameters": parameters, "seed": parameters["simulation"]["seed"], "law": law,
-            "mode": mode, "versions": versions(), **extra}
+    return {
+        "parameters": parameters,
+        "seed": parameters["simulation"]["seed"],
+        "law": law,
+        "mode": mode,
+        "versions": versions(),
+        **extra,
+    }
 
 
 def status(state: str, step: int, counters: dict[str, int], **extra: Any) -> dict[str, Any]:

@@ -19,10 +19,30 @@ from rcl_interfaces.srv import GetParameters
 from rclpy.node import Node
 
 from shems_msgs_py import cdr
-from shems_msgs_py.contract import (BODY_ACCEL, CLOCK, CONTROLLER_NODE, DAMPING_CMD, DRAIN_TIMEOUT, EXCITATION,
-                                    HEARTBEAT_PERIOD, LAW_PARAMETER_NAMES, MOUNT_STATE, PLANT_NODE, RUN_INFO, STATUS,
-                                    relative_name)
-from shems_msgs_py.node import RosArgumentError, StopRequest, declare_typed, descriptor, make_executor, message_class, qos_profile
+from shems_msgs_py.contract import (
+    BODY_ACCEL,
+    CLOCK,
+    CONTROLLER_NODE,
+    DAMPING_CMD,
+    DRAIN_TIMEOUT,
+    EXCITATION,
+    HEARTBEAT_PERIOD,
+    LAW_PARAMETER_NAMES,
+    MOUNT_STATE,
+    PLANT_NODE,
+    RUN_INFO,
+    STATUS,
+    relative_name,
+)
+from shems_msgs_py.node import (
+    RosArgumentError,
+    StopRequest,
+    declare_typed,
+    descriptor,
+    make_executor,
+    message_class,
+    qos_profile,
+)
 from shems_msgs_py.node import init as ros_init
 from shems_msgs_py.run_info import encode_json, run_info, status
 from shems_msgs_py.samples import DampingCommand, SampleError
@@ -32,22 +52,47 @@ from .plant import Plant, check_damping
 
 #: Node parameters: (default, description, minimum, maximum, changeable while running).
 NODE_PARAMETERS: dict[str, tuple] = {
-    "mode": ("lockstep", "lockstep: wait for each step's command; realtime: paced by the wall clock, latest command",
-             None, None, False),
-    "command_timeout": (0.5, "wall s: lockstep wait for a step's command; real time: oldest usable command",
-                        0.0, 3600.0, True),
-    "failsafe_damping": (0.0, "N s/m applied when no valid command comes: the mount falls back to passive",
-                         0.0, None, True),
+    "mode": (
+        "lockstep",
+        "lockstep: wait for each step's command; realtime: paced by the wall clock, latest command",
+        None,
+        None,
+        False,
+    ),
+    "command_timeout": (
+        0.5,
+        "wall s: lockstep wait for a step's command; real time: oldest usable command",
+        0.0,
+        3600.0,
+        True,
+    ),
+    "failsafe_damping": (
+        0.0,
+        "N s/m applied when no valid command comes: the mount falls back to passive",
+        0.0,
+        None,
+        True,
+    ),
     "start_timeout": (30.0, "wall s to wait for the controller (and the recorder) at the start", 0.0, 86400.0, False),
     "wait_for_recorder": (False, "also wait until a recorder subscribes to every data topic", None, None, False),
     # lockstep: consecutive steps without a command after which the controller counts as lost and the plant
     # stops waiting command_timeout per step. 3: a working controller answers within milliseconds, so three
     # timeouts in a row (1.5 s at the default command_timeout) are not a hiccup of a loaded machine, and the
     # run loses at most three waits to a dead controller
-    "controller_lost_after": (3, "lockstep: consecutive steps without a command after which the controller is lost",
-                              1, None, True),
-    "on_controller_lost": ("failsafe", "failsafe: go on at full speed with fail-safe damping | stop: end the run",
-                           None, None, True),
+    "controller_lost_after": (
+        3,
+        "lockstep: consecutive steps without a command after which the controller is lost",
+        1,
+        None,
+        True,
+    ),
+    "on_controller_lost": (
+        "failsafe",
+        "failsafe: go on at full speed with fail-safe damping | stop: end the run",
+        None,
+        None,
+        True,
+    ),
 }
 NODE_CHOICES = {"mode": ("lockstep", "realtime"), "on_controller_lost": ("failsafe", "stop")}
 
@@ -80,12 +125,18 @@ class PlantNode(Node):
         values = {}
         for name, value in flat.items():
             value = [float(v) for v in value] if isinstance(value, list) else value
-            found = declare_typed(self, name, value, descriptor(name, value, descriptions.get(name, name), read_only=True))
+            found = declare_typed(
+                self, name, value, descriptor(name, value, descriptions.get(name, name), read_only=True)
+            )
             values[name] = found if isinstance(found, (str, int, float, bool)) else list(found)
         node_values = {}
         for name, (value, text, low, high, live) in NODE_PARAMETERS.items():
-            node_values[name] = declare_typed(self, name, value, descriptor(
-                name, value, text, low, high, read_only=not live, choices=NODE_CHOICES.get(name, ())))
+            node_values[name] = declare_typed(
+                self,
+                name,
+                value,
+                descriptor(name, value, text, low, high, read_only=not live, choices=NODE_CHOICES.get(name, ())),
+            )
         self.params = from_dict(unflatten(values))
         self.mode = node_values["mode"]
         self.start_timeout = node_values["start_timeout"]
@@ -103,14 +154,20 @@ class PlantNode(Node):
         self._status_due = 0.0  #: wall time (monotonic, s) at which the periodic status is due
         self._last_step: int | None = None  #: the last step whose state, clock, body and excitation were published
         self._last_time_ns: int | None = None  #: its simulation time, ns
-        self.pub = {topic: self.create_publisher(message_class(topic), relative_name(topic), qos_profile(topic))
-                    for topic in (CLOCK, MOUNT_STATE, BODY_ACCEL, EXCITATION, RUN_INFO, STATUS)}
+        self.pub = {
+            topic: self.create_publisher(message_class(topic), relative_name(topic), qos_profile(topic))
+            for topic in (CLOCK, MOUNT_STATE, BODY_ACCEL, EXCITATION, RUN_INFO, STATUS)
+        }
         # real time holds the newest command, so older ones need not queue up (depth 1); lockstep keeps all,
         # so that no burst of bad messages can push the answer of the current step out of the history
         realtime = self.mode == "realtime"
         self.command_sub = self.create_subscription(
-            message_class(DAMPING_CMD), relative_name(DAMPING_CMD), self._on_command,
-            qos_profile(DAMPING_CMD, late_joiner=False, depth=1 if realtime else None, keep_all=not realtime), raw=True)
+            message_class(DAMPING_CMD),
+            relative_name(DAMPING_CMD),
+            self._on_command,
+            qos_profile(DAMPING_CMD, late_joiner=False, depth=1 if realtime else None, keep_all=not realtime),
+            raw=True,
+        )
         self._arrivals = 0  #: command messages handled so far, good or bad
         self.spinner = make_executor(self)  #: the executor that runs this node's callbacks
         self.add_on_set_parameters_callback(self._on_set)
@@ -146,8 +203,9 @@ class PlantNode(Node):
     # -- commands ---------------------------------------------------------------------------------
     def _reject(self, reason: str) -> None:
         self.counters["rejected"] += 1
-        self.get_logger().warning(f"damping command rejected: {reason} ({self.counters['rejected']} so far)",
-                                  throttle_duration_sec=1.0)
+        self.get_logger().warning(
+            f"damping command rejected: {reason} ({self.counters['rejected']} so far)", throttle_duration_sec=1.0
+        )
 
     def _on_command(self, data: bytes) -> None:
         self._arrivals += 1
@@ -170,16 +228,22 @@ class PlantNode(Node):
     # -- run --------------------------------------------------------------------------------------
     def _status(self, state: str, **extra) -> None:
         """Publish the status (on every change of state or event, and at 1 Hz of wall time by ``_tick``)."""
-        self.pub[STATUS].publish(encode_json(status(state, self.plant.step, self.counters, mode=self.mode,
-                                                    run_id=self.run_id, **extra)))
+        self.pub[STATUS].publish(
+            encode_json(status(state, self.plant.step, self.counters, mode=self.mode, run_id=self.run_id, **extra))
+        )
         self._status_due = time.monotonic() + 1.0
 
     def _final(self, state: str, **extra) -> None:
         """The run's last status (finished or failed), with what a recorder must have to hold the whole run:
         ``last_step`` / ``last_time_ns`` (the last step published on the data topics and /clock, None when
         none was) and ``last_command_step`` (the newest valid command received, None when none was)."""
-        self._status(state, last_step=self._last_step, last_time_ns=self._last_time_ns,
-                     last_command_step=None if self.latest is None else self.latest.step, **extra)
+        self._status(
+            state,
+            last_step=self._last_step,
+            last_time_ns=self._last_time_ns,
+            last_command_step=None if self.latest is None else self.latest.step,
+            **extra,
+        )
 
     def wait_for_acknowledgements(self, timeout: float) -> bool:
         """Wait until every reader has acknowledged every sample this node wrote, or ``timeout`` wall s pass:
@@ -202,8 +266,9 @@ class PlantNode(Node):
         if lost:
             waiting += wait([self.pub[MOUNT_STATE]], min(deadline, time.monotonic() + HEARTBEAT_PERIOD))
         if waiting:
-            self.get_logger().warning(f"not acknowledged by every reader within {timeout} s: "
-                                      f"{[pub.topic_name for pub in waiting]}")
+            self.get_logger().warning(
+                f"not acknowledged by every reader within {timeout} s: {[pub.topic_name for pub in waiting]}"
+            )
         return not waiting
 
     def _tick(self, state: str) -> None:
@@ -224,8 +289,12 @@ class PlantNode(Node):
             self.destroy_client(client)  # out of the wait set of every later step
         values = {}
         for name, value in zip(LAW_PARAMETER_NAMES, future.result().values):
-            values[name] = {1: value.bool_value, 2: value.integer_value, 3: value.double_value,
-                            4: value.string_value}.get(value.type)
+            values[name] = {
+                1: value.bool_value,
+                2: value.integer_value,
+                3: value.double_value,
+                4: value.string_value,
+            }.get(value.type)
         # (an unset setting, one the law derives from its range, is not in the settings)
         return {"name": values.pop("law", "unknown"), "settings": {k: v for k, v in values.items() if v is not None}}
 
@@ -240,14 +309,19 @@ class PlantNode(Node):
     def controller_connected(self) -> bool:
         """True when the controller node subscribes to the mount state and publishes damping commands, and both
         endpoints are matched with this node's (not merely any node on those topics)."""
+
         def of_controller(infos) -> bool:
             return any(i.node_name == CONTROLLER_NODE and i.node_namespace == self.get_namespace() for i in infos)
 
         readers = self.get_subscriptions_info_by_topic(self.pub[MOUNT_STATE].topic_name)
         writers = self.get_publishers_info_by_topic(self.command_sub.topic_name)
         # every listed reader of the mount state matched with our writer, so the controller's is among them
-        return (of_controller(readers) and self.pub[MOUNT_STATE].get_subscription_count() >= len(readers)
-                and of_controller(writers) and self.command_sub.get_publisher_count() >= len(writers))
+        return (
+            of_controller(readers)
+            and self.pub[MOUNT_STATE].get_subscription_count() >= len(readers)
+            and of_controller(writers)
+            and self.command_sub.get_publisher_count() >= len(writers)
+        )
 
     def wait_for_controller(self, timeout: float) -> bool:
         deadline = time.monotonic() + timeout
@@ -255,7 +329,8 @@ class PlantNode(Node):
             controller = self.controller_connected()
             recorder = not self.wait_for_recorder or (
                 all(self.pub[t].get_subscription_count() > 0 for t in (CLOCK, BODY_ACCEL, EXCITATION, STATUS))
-                and self.count_subscribers(self.command_sub.topic_name) > 0)
+                and self.count_subscribers(self.command_sub.topic_name) > 0
+            )
             if controller and recorder:
                 return True
             self._tick("waiting")
@@ -266,14 +341,22 @@ class PlantNode(Node):
         if not self.wait_for_controller(self.start_timeout):
             if self.stop:
                 return 130
-            self.get_logger().error(f"no controller {self.controller_name()} on {self.pub[MOUNT_STATE].topic_name} / "
-                                    f"{self.command_sub.topic_name} within {self.start_timeout} s")
+            self.get_logger().error(
+                f"no controller {self.controller_name()} on {self.pub[MOUNT_STATE].topic_name} / "
+                f"{self.command_sub.topic_name} within {self.start_timeout} s"
+            )
             self._final("failed", reason="no controller")
             return 1
-        info = run_info(self.params.to_dict(), self._law_info(), self.mode, node=self.get_fully_qualified_name(),
-                        run_id=self.run_id, n_steps=self.plant.n_steps, period_ns=self.plant.period_ns,
-                        topics={t: pub.topic_name for t, pub in self.pub.items()}
-                        | {DAMPING_CMD: self.command_sub.topic_name})
+        info = run_info(
+            self.params.to_dict(),
+            self._law_info(),
+            self.mode,
+            node=self.get_fully_qualified_name(),
+            run_id=self.run_id,
+            n_steps=self.plant.n_steps,
+            period_ns=self.plant.period_ns,
+            topics={t: pub.topic_name for t, pub in self.pub.items()} | {DAMPING_CMD: self.command_sub.topic_name},
+        )
         self.pub[RUN_INFO].publish(encode_json(info))
         self._status("running")
         period = self.plant.control_period
@@ -356,8 +439,11 @@ class PlantNode(Node):
         in_graph = self.controller_in_graph()
         # a killed process stays in the graph until its DDS participant lease ends (20 s with Fast DDS), so
         # its absence is reported, not waited for
-        where = ("gone from the ROS graph" if not in_graph else
-                 "still listed in the ROS graph (a killed process stays listed until its discovery lease ends)")
+        where = (
+            "gone from the ROS graph"
+            if not in_graph
+            else "still listed in the ROS graph (a killed process stays listed until its discovery lease ends)"
+        )
         action = "stopping" if self.on_lost == "stop" else "fail-safe damping without waiting per step"
         self.get_logger().error(f"step {k}: controller lost: no command for {self._missed} steps, {where}; {action}")
         self._status("running", event="controller_lost", controller_in_graph=in_graph, missed_steps=self._missed)
@@ -385,17 +471,20 @@ class PlantNode(Node):
             self.spinner.spin_once(timeout_sec=max(0.0, min(remaining, 0.01)))
             if remaining <= 0 or self.stop:
                 break
-        if self.latest is None or self.plant.step - self.latest.step > max(1, math.ceil(
-                self.command_timeout / self.plant.control_period)):
+        if self.latest is None or self.plant.step - self.latest.step > max(
+            1, math.ceil(self.command_timeout / self.plant.control_period)
+        ):
             return None
         return self.latest
 
 
 def main(argv: list[str] | None = None) -> int:
     if argv is None and any(a in ("-h", "--help") for a in sys.argv[1:]):
-        print("shems-plant [--ros-args -p mode:=lockstep|realtime -p simulation.duration:=10.0 "
-              "--params-file FILE]\nROS 2 node shems_plant: the 10-DOF vehicle; parameters are those of "
-              "defaults.yaml as group.key,\nplus " + ", ".join(NODE_PARAMETERS) + ".")
+        print(
+            "shems-plant [--ros-args -p mode:=lockstep|realtime -p simulation.duration:=10.0 "
+            "--params-file FILE]\nROS 2 node shems_plant: the 10-DOF vehicle; parameters are those of "
+            "defaults.yaml as group.key,\nplus " + ", ".join(NODE_PARAMETERS) + "."
+        )
         return 0
     try:
         stop = ros_init(argv)

@@ -31,8 +31,21 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy
 
 from shems_msgs_py import cdr
-from shems_msgs_py.contract import (BODY_ACCEL, CLOCK, DAMPING_CMD, DRAIN_TIMEOUT, EXCITATION, MOUNT_STATE,
-                                    LAW, RECORDER_NODE, RECORDER_STATUS, RUN_INFO, STATUS, TOPICS, relative_name)
+from shems_msgs_py.contract import (
+    BODY_ACCEL,
+    CLOCK,
+    DAMPING_CMD,
+    DRAIN_TIMEOUT,
+    EXCITATION,
+    LAW,
+    MOUNT_STATE,
+    RECORDER_NODE,
+    RECORDER_STATUS,
+    RUN_INFO,
+    STATUS,
+    TOPICS,
+    relative_name,
+)
 from shems_msgs_py.log import LogWriter
 from shems_msgs_py.node import RosArgumentError, make_executor, message_class, qos_profile
 from shems_msgs_py.node import init as ros_init
@@ -124,18 +137,25 @@ class StepLedger:
         for topic, last in self.expected.items():
             held = self.seen[topic]
             steps = range(last, last + 1) if topic == DAMPING_CMD else range(min(last + 1, self.n_steps))
-            absent = len(steps) - held[steps.start:steps.stop].count(1)
+            absent = len(steps) - held[steps.start : steps.stop].count(1)
             if absent:
-                out[topic] = {"steps": absent, "first": steps.start + held[steps.start:steps.stop].index(0)}
+                out[topic] = {"steps": absent, "first": steps.start + held[steps.start : steps.stop].index(0)}
         return out
 
 
 class RecorderNode(Node):
     def __init__(self) -> None:
         super().__init__(RECORDER_NODE)
-        self.declare_parameter("output", "shems_run.mcap", ParameterDescriptor(
-            description="MCAP file to write (parent directories are created)", type=ParameterType.PARAMETER_STRING,
-            read_only=True, dynamic_typing=True))  # dynamic: `-p output:=5` gets our message, not rcl's
+        self.declare_parameter(
+            "output",
+            "shems_run.mcap",
+            ParameterDescriptor(
+                description="MCAP file to write (parent directories are created)",
+                type=ParameterType.PARAMETER_STRING,
+                read_only=True,
+                dynamic_typing=True,
+            ),
+        )  # dynamic: `-p output:=5` gets our message, not rcl's
         path = self.get_parameter("output").value
         if not isinstance(path, str) or not path:
             raise ValueError(f"output: expected a file path, got {path!r}")
@@ -150,8 +170,9 @@ class RecorderNode(Node):
         self.untimed: Counter = Counter()  #: topic -> messages recorded at the latest time (no time of their own)
         self.dropped: Counter = Counter()  #: "topic: reason" -> messages not recorded
         self.subscriptions_by_topic: dict[str, tuple[Any, bool]] = {}  #: topic -> (subscription, transient-local)
-        self.status_pub = self.create_publisher(message_class(STATUS), relative_name(RECORDER_STATUS),
-                                                qos_profile(RUN_INFO))
+        self.status_pub = self.create_publisher(
+            message_class(STATUS), relative_name(RECORDER_STATUS), qos_profile(RUN_INFO)
+        )
         self.spinner = make_executor(self)  #: the executor that runs this node's callbacks
         self.adapt()
         self.get_logger().info(f"recording to {path}: " + ", ".join(self.names.values()))
@@ -175,12 +196,18 @@ class RecorderNode(Node):
             if current is not None and (current[1] == durable or not current[1]):
                 continue
             if current is not None:
-                self.get_logger().warning(f"{name}: a volatile publisher joined; recording it volatile from now on "
-                                          f"(messages published while switching may be missed)")
+                self.get_logger().warning(
+                    f"{name}: a volatile publisher joined; recording it volatile from now on "
+                    f"(messages published while switching may be missed)"
+                )
                 self.destroy_subscription(current[0])
-            sub = self.create_subscription(message_class(topic), name,
-                                           lambda data, t=topic: self._on_message(t, data),
-                                           qos_profile(topic, late_joiner=durable), raw=True)
+            sub = self.create_subscription(
+                message_class(topic),
+                name,
+                lambda data, t=topic: self._on_message(t, data),
+                qos_profile(topic, late_joiner=durable),
+                raw=True,
+            )
             self.subscriptions_by_topic[topic] = (sub, durable)
 
     # -- messages ---------------------------------------------------------------------------------
@@ -193,7 +220,7 @@ class RecorderNode(Node):
     def _on_message(self, topic: str, data: bytes) -> None:
         try:
             self._record(topic, data)
-        except Exception as exc:  # noqa: BLE001 - the recorder outlives any one message, and says why it dropped it
+        except Exception as exc:
             self._refuse(topic, f"{type(exc).__name__}: {exc}")
 
     def _record(self, topic: str, data: bytes) -> None:
@@ -213,8 +240,12 @@ class RecorderNode(Node):
                 self.writer.write(name, self.last_ns, data)
             # the end of the run recorded: the final status of its plant (a status without run id is recorded,
             # and ends nothing)
-            if topic == STATUS and document is not None and document.get("state") in ("finished", "failed") \
-                    and isinstance(run_id, str):
+            if (
+                topic == STATUS
+                and document is not None
+                and document.get("state") in ("finished", "failed")
+                and isinstance(run_id, str)
+            ):
                 self.finished = True
                 self.finished_at = time.monotonic()
                 self.ledger.expect(document)
@@ -240,9 +271,16 @@ class RecorderNode(Node):
     def account(self, state: str) -> dict[str, Any]:
         """The recorder's own status: messages written, recorded at the latest time and dropped, by reason, and
         (after the plant's final status) the steps still missing per topic."""
-        return {"state": state, "node": self.get_fully_qualified_name(), "output": str(self.writer.path),
-                "run_id": self.run_id, "written": self.writer.count, "recorded_at_latest_time": dict(self.untimed),
-                "dropped": dict(self.dropped), "missing": {self.names[t]: v for t, v in self.ledger.missing().items()}}
+        return {
+            "state": state,
+            "node": self.get_fully_qualified_name(),
+            "output": str(self.writer.path),
+            "run_id": self.run_id,
+            "written": self.writer.count,
+            "recorded_at_latest_time": dict(self.untimed),
+            "dropped": dict(self.dropped),
+            "missing": {self.names[t]: v for t, v in self.ledger.missing().items()},
+        }
 
     def publish_account(self, state: str = "recording") -> None:
         self.status_pub.publish(encode_json(self.account(state)))
@@ -256,11 +294,15 @@ class RecorderNode(Node):
         self.publish_account("closed")
         dropped = sum(self.dropped.values())
         if account["missing"]:
-            self.get_logger().error(f"closed without samples the plant published (after {DRAIN_TIMEOUT} s of "
-                                    f"draining): {account['missing']}")
-        self.get_logger().info(f"wrote {self.writer.count} messages to {self.writer.path}"
-                               + (f"; dropped {dropped}: {dict(self.dropped)}" if dropped else "")
-                               + (f"; at the latest time: {dict(self.untimed)}" if self.untimed else ""))
+            self.get_logger().error(
+                f"closed without samples the plant published (after {DRAIN_TIMEOUT} s of "
+                f"draining): {account['missing']}"
+            )
+        self.get_logger().info(
+            f"wrote {self.writer.count} messages to {self.writer.path}"
+            + (f"; dropped {dropped}: {dict(self.dropped)}" if dropped else "")
+            + (f"; at the latest time: {dict(self.untimed)}" if self.untimed else "")
+        )
 
 
 def _json_object(data: bytes) -> dict | None:
@@ -274,9 +316,11 @@ def _json_object(data: bytes) -> dict | None:
 
 def main(argv: list[str] | None = None) -> int:
     if argv is None and any(a in ("-h", "--help") for a in sys.argv[1:]):
-        print("shems-recorder [--ros-args -p output:=run.mcap]\n"
-              "ROS 2 node shems_recorder: records the shems contract topics to MCAP; stops on the plant's\n"
-              "finished/failed status, SIGINT or SIGTERM, closing the file cleanly.")
+        print(
+            "shems-recorder [--ros-args -p output:=run.mcap]\n"
+            "ROS 2 node shems_recorder: records the shems contract topics to MCAP; stops on the plant's\n"
+            "finished/failed status, SIGINT or SIGTERM, closing the file cleanly."
+        )
         return 0
     try:
         stop = ros_init(argv)

@@ -52,9 +52,14 @@ class Nodes:
     def start(self, name: str, *ros_args: str, key: str | None = None) -> subprocess.Popen:
         """Start ``shems-<name>``; ``key`` (default ``name``) names it in ``procs`` and its output file."""
         key = key or name
-        out = open(self.dir / f"{key}.out", "a")
-        proc = subprocess.Popen([str(BIN / f"shems-{name}"), "--ros-args", *ros_args], env=self.env,
-                                stdout=out, stderr=subprocess.STDOUT, text=True)
+        out = open(self.dir / f"{key}.out", "a")  # noqa: SIM115 (the process writes to it; closed by the OS)
+        proc = subprocess.Popen(
+            [str(BIN / f"shems-{name}"), "--ros-args", *ros_args],
+            env=self.env,
+            stdout=out,
+            stderr=subprocess.STDOUT,
+            text=True,
+        )
         self.procs[key] = proc
         return proc
 

@@ -12,16 +12,24 @@ import pytest
 
 rclpy = pytest.importorskip("rclpy")
 
-from shems_analysis.report import evaluate  # noqa: E402
-from shems_controller.laws import make_law  # noqa: E402
-from shems_msgs_py import cdr  # noqa: E402
-from shems_msgs_py.contract import (BODY_ACCEL, CLOCK, DAMPING_CMD, LAW, LAW_PARAMETER_NAMES, MOUNT_STATE,  # noqa: E402
-                                    TOPICS)
-from shems_msgs_py.log import read_log  # noqa: E402
-from shems_msgs_py.samples import DampingCommand, MountState  # noqa: E402
-from shems_sim.runner import simulate  # noqa: E402
-from tests.ros_fixtures import BIN, ROOT, nodes, probe, ros_env, spin_until as _spin_until  # noqa: E402,F401
-from tests.ros_fixtures import watch_clock as _watch_clock  # noqa: E402
+from shems_analysis.report import evaluate
+from shems_controller.laws import make_law
+from shems_msgs_py import cdr
+from shems_msgs_py.contract import (
+    BODY_ACCEL,
+    CLOCK,
+    DAMPING_CMD,
+    LAW,
+    LAW_PARAMETER_NAMES,
+    MOUNT_STATE,
+    TOPICS,
+)
+from shems_msgs_py.log import read_log
+from shems_msgs_py.samples import DampingCommand, MountState
+from shems_sim.runner import simulate
+from tests.ros_fixtures import BIN, ROOT, nodes, probe, ros_env  # noqa: F401
+from tests.ros_fixtures import spin_until as _spin_until
+from tests.ros_fixtures import watch_clock as _watch_clock
 
 
 def _batch_figures(params, law: str, duration: float, tmp_path: Path):
@@ -36,29 +44,39 @@ def _assert_same_figures(log: Path, reference):
         assert abs(e.metrics[name].rms - reference.metrics[name].rms) <= 1e-9, name
 
 
-@pytest.mark.parametrize("node,args,message", [
-    ("plant", ["-p", "simulation.step:=0.0003"], "simulation.step: 0.0003 s does not divide"),
-    ("plant", ["-p", "body.m_b:=-3.0"], "body.m_b: must be > 0"),
-    ("plant", ["-p", "mode:=fast"], "mode: must be 'lockstep' or 'realtime'"),
-    ("plant", ["-p", "start_timeout:=-1"], "start_timeout: -1.0 outside [0.0, 86400.0]"),
-    ("plant", ["-p", "on_controller_lost:=retry"], "on_controller_lost: must be 'failsafe' or 'stop'"),
-    ("plant", ["-p", "controller_lost_after:=0"], "controller_lost_after: 0 outside [1, "),
-    ("plant", ["-p", "wait_for_recorder:=maybe"], "wait_for_recorder: expected true or false"),
-    ("controller", ["-p", "law:=fuzzy27"], "unknown law 'fuzzy27'"),
-    ("controller", ["-p", "law:=fuzzy9", "-p", "z_scale:=0"], "z_scale: 0.0 outside [1e-09, 1.0]"),
-    ("recorder", ["-p", "output:=/dev/null/run.mcap"], "/dev/null"),
-    ("recorder", ["-p", "output:=5"], "output: expected a file path"),
-])
+@pytest.mark.parametrize(
+    "node,args,message",
+    [
+        ("plant", ["-p", "simulation.step:=0.0003"], "simulation.step: 0.0003 s does not divide"),
+        ("plant", ["-p", "body.m_b:=-3.0"], "body.m_b: must be > 0"),
+        ("plant", ["-p", "mode:=fast"], "mode: must be 'lockstep' or 'realtime'"),
+        ("plant", ["-p", "start_timeout:=-1"], "start_timeout: -1.0 outside [0.0, 86400.0]"),
+        ("plant", ["-p", "on_controller_lost:=retry"], "on_controller_lost: must be 'failsafe' or 'stop'"),
+        ("plant", ["-p", "controller_lost_after:=0"], "controller_lost_after: 0 outside [1, "),
+        ("plant", ["-p", "wait_for_recorder:=maybe"], "wait_for_recorder: expected true or false"),
+        ("controller", ["-p", "law:=fuzzy27"], "unknown law 'fuzzy27'"),
+        ("controller", ["-p", "law:=fuzzy9", "-p", "z_scale:=0"], "z_scale: 0.0 outside [1e-09, 1.0]"),
+        ("recorder", ["-p", "output:=/dev/null/run.mcap"], "/dev/null"),
+        ("recorder", ["-p", "output:=5"], "output: expected a file path"),
+    ],
+)
 def test_bad_node_parameters_exit_2_with_the_field(ros_env, node, args, message):
-    proc = subprocess.run([str(BIN / f"shems-{node}"), "--ros-args", *args], env=ros_env, capture_output=True, text=True, timeout=30)
+    proc = subprocess.run(
+        [str(BIN / f"shems-{node}"), "--ros-args", *args], env=ros_env, capture_output=True, text=True, timeout=30
+    )
     assert proc.returncode == 2 and message in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
 
 
 def test_bad_params_file_exits_2(ros_env, tmp_path):
     path = tmp_path / "bad.yaml"
     path.write_text("shems_plant:\n  ros__parameters:\n    tyre.k_t: stiff\n")
-    proc = subprocess.run([str(BIN / "shems-plant"), "--ros-args", "--params-file", str(path)], env=ros_env,
-                          capture_output=True, text=True, timeout=30)
+    proc = subprocess.run(
+        [str(BIN / "shems-plant"), "--ros-args", "--params-file", str(path)],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=30,
+    )
     assert proc.returncode == 2 and "tyre.k_t: expected a number" in proc.stderr and "Traceback" not in proc.stderr
 
 
@@ -116,19 +134,34 @@ def test_introspection_graph_and_parameters(nodes, probe, tmp_path):
     types = dict(probe.get_topic_names_and_types())
     for topic, (type_name, _qos) in TOPICS.items():
         assert types[topic] == [type_name], topic
-    assert probe.count_publishers(MOUNT_STATE) == 1 and probe.count_subscribers(MOUNT_STATE) == 2  # controller, recorder
+    assert (
+        probe.count_publishers(MOUNT_STATE) == 1 and probe.count_subscribers(MOUNT_STATE) == 2
+    )  # controller, recorder
     assert probe.count_publishers(DAMPING_CMD) == 1 and probe.count_subscribers(DAMPING_CMD) == 2  # plant, recorder
     assert probe.count_subscribers(CLOCK) >= 1
 
-    listed = _call(probe, _parameter_client(probe, "shems_plant", "list_parameters", ListParameters), ListParameters.Request())
-    assert {"body.m_b", "mounts.x", "road.road_class", "simulation.duration", "mode", "command_timeout"} <= set(listed.result.names)
-    got = _call(probe, _parameter_client(probe, "shems_plant", "get_parameters", GetParameters),
-                GetParameters.Request(names=["suspension.k_sf", "mounts.y", "road.road_class"]))
-    assert got.values[0].double_value == 28000.0 and list(got.values[1].double_array_value) == [0.25, 0.25, -0.25, -0.25]
+    listed = _call(
+        probe, _parameter_client(probe, "shems_plant", "list_parameters", ListParameters), ListParameters.Request()
+    )
+    assert {"body.m_b", "mounts.x", "road.road_class", "simulation.duration", "mode", "command_timeout"} <= set(
+        listed.result.names
+    )
+    got = _call(
+        probe,
+        _parameter_client(probe, "shems_plant", "get_parameters", GetParameters),
+        GetParameters.Request(names=["suspension.k_sf", "mounts.y", "road.road_class"]),
+    )
+    assert got.values[0].double_value == 28000.0 and list(got.values[1].double_array_value) == [
+        0.25,
+        0.25,
+        -0.25,
+        -0.25,
+    ]
     assert got.values[2].string_value == "D"
 
-    controller_params = _call(probe, _parameter_client(probe, "shems_controller", "list_parameters", ListParameters),
-                              ListParameters.Request())
+    controller_params = _call(
+        probe, _parameter_client(probe, "shems_controller", "list_parameters", ListParameters), ListParameters.Request()
+    )
     assert set(LAW_PARAMETER_NAMES) <= set(controller_params.result.names)
     setter = _parameter_client(probe, "shems_controller", "set_parameters", SetParameters)
 
@@ -139,11 +172,17 @@ def test_introspection_graph_and_parameters(nodes, probe, tmp_path):
     refused = set_law("fuzzy27")
     assert not refused.successful and "unknown law" in refused.reason
     assert set_law("skyhook").successful
-    law_now = _call(probe, _parameter_client(probe, "shems_controller", "get_parameters", GetParameters),
-                    GetParameters.Request(names=["law"]))
+    law_now = _call(
+        probe,
+        _parameter_client(probe, "shems_controller", "get_parameters", GetParameters),
+        GetParameters.Request(names=["law"]),
+    )
     assert law_now.values[0].string_value == "skyhook"
-    recorder = _call(probe, _parameter_client(probe, "shems_recorder", "get_parameters", GetParameters),
-                     GetParameters.Request(names=["output"]))
+    recorder = _call(
+        probe,
+        _parameter_client(probe, "shems_recorder", "get_parameters", GetParameters),
+        GetParameters.Request(names=["output"]),
+    )
     assert recorder.values[0].string_value.endswith("i.mcap")
 
 
@@ -228,7 +267,9 @@ def test_realtime_mode_records_command_ages(nodes, tmp_path):
     log = tmp_path / "rt.mcap"
     nodes.start("recorder", "-p", f"output:={log}")
     nodes.start("controller", "-p", "law:=fuzzy9")
-    plant = nodes.start("plant", "-p", "mode:=realtime", "-p", "simulation.duration:=2.0", "-p", "wait_for_recorder:=true")
+    plant = nodes.start(
+        "plant", "-p", "mode:=realtime", "-p", "simulation.duration:=2.0", "-p", "wait_for_recorder:=true"
+    )
     assert plant.wait(timeout=60) == 0, nodes.output("plant")
     assert nodes.procs["recorder"].wait(timeout=20) == 0
     final = read_log(log).statuses[-1]
@@ -239,27 +280,70 @@ def test_realtime_mode_records_command_ages(nodes, tmp_path):
 
 
 def test_run_distributed_script_prints_the_table(ros_env, tmp_path):
-    proc = subprocess.run(["bash", str(ROOT / "launch_scripts/run_distributed.sh"), "--law", "fuzzy9", "--duration", "0.5",
-                           "--out", str(tmp_path)], env=ros_env, capture_output=True, text=True, timeout=180)
+    proc = subprocess.run(
+        [
+            "bash",
+            str(ROOT / "launch_scripts/run_distributed.sh"),
+            "--law",
+            "fuzzy9",
+            "--duration",
+            "0.5",
+            "--out",
+            str(tmp_path),
+        ],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=180,
+    )
     assert proc.returncode == 0, proc.stderr + proc.stdout
     assert "Improved SHEMs (Table 2)" in proc.stdout and "a_wb" in proc.stdout
 
 
 def test_compare_laws_script_prints_table3(ros_env, tmp_path):
-    proc = subprocess.run(["bash", str(ROOT / "launch_scripts/compare_laws.sh"), "--duration", "0.5", "--out", str(tmp_path)],
-                          env=ros_env, capture_output=True, text=True, timeout=300)
+    proc = subprocess.run(
+        ["bash", str(ROOT / "launch_scripts/compare_laws.sh"), "--duration", "0.5", "--out", str(tmp_path)],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert proc.returncode == 0, proc.stderr + proc.stdout
     lines = [line.split("  ")[0] for line in proc.stdout.splitlines()]
-    assert lines[2:8] == ["SHEMs[11] (Table 1)", "Improved SHEMs (Table 2)", "Decrease (%)", "PHEMs (passive)",
-                          "Decrease vs passive, Table 1 (%)", "Decrease vs passive, Table 2 (%)"], proc.stdout
+    assert lines[2:8] == [
+        "SHEMs[11] (Table 1)",
+        "Improved SHEMs (Table 2)",
+        "Decrease (%)",
+        "PHEMs (passive)",
+        "Decrease vs passive, Table 1 (%)",
+        "Decrease vs passive, Table 2 (%)",
+    ], proc.stdout
     assert (tmp_path / "table3.txt").read_text() in proc.stdout
     assert (tmp_path / "rms_bars.png").stat().st_size > 10_000
-    assert {p.name for p in tmp_path.glob("*.mcap")} == {"passive_lockstep.mcap", "fuzzy3_lockstep.mcap", "fuzzy9_lockstep.mcap"}
+    assert {p.name for p in tmp_path.glob("*.mcap")} == {
+        "passive_lockstep.mcap",
+        "fuzzy3_lockstep.mcap",
+        "fuzzy9_lockstep.mcap",
+    }
 
 
 def test_run_distributed_interrupted_leaves_a_readable_log(ros_env, tmp_path):
-    proc = subprocess.Popen(["bash", str(ROOT / "launch_scripts/run_distributed.sh"), "--law", "passive", "--duration", "120",
-                             "--out", str(tmp_path)], env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    proc = subprocess.Popen(
+        [
+            "bash",
+            str(ROOT / "launch_scripts/run_distributed.sh"),
+            "--law",
+            "passive",
+            "--duration",
+            "120",
+            "--out",
+            str(tmp_path),
+        ],
+        env=ros_env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
     log = tmp_path / "passive_lockstep.mcap"
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and not (log.exists() and log.stat().st_size > 300_000):
@@ -278,12 +362,22 @@ def test_run_distributed_namespace_runs_beside_another_car_and_refuses_a_taken_o
     refused (exit 2, naming it); another one runs beside it, its log under /NS/shems/..."""
     nodes.start("controller", "-r", "__ns:=/car7", "-p", "law:=passive")  # another car's node in this domain
     script = ["bash", str(ROOT / "launch_scripts/run_distributed.sh"), "--law", "fuzzy3", "--duration", "0.3"]
-    taken = subprocess.run([*script, "--namespace", "car7", "--out", str(tmp_path / "car7")], env=ros_env,
-                           capture_output=True, text=True, timeout=60)
+    taken = subprocess.run(
+        [*script, "--namespace", "car7", "--out", str(tmp_path / "car7")],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert taken.returncode == 2 and "already runs /car7/shems_controller" in taken.stderr, taken.stderr
     assert not (tmp_path / "car7").exists()  # refused before any node was started
-    proc = subprocess.run([*script, "--namespace", "/car8", "--out", str(tmp_path)], env=ros_env, capture_output=True,
-                          text=True, timeout=180)
+    proc = subprocess.run(
+        [*script, "--namespace", "/car8", "--out", str(tmp_path)],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=180,
+    )
     assert proc.returncode == 0, proc.stderr + proc.stdout
     assert "namespace /car8" in proc.stdout and "SHEMs[11] (Table 1)" in proc.stdout
     log = tmp_path / "fuzzy3_lockstep.mcap"

@@ -16,14 +16,14 @@ import pytest
 
 pytest.importorskip("rclpy")
 
-from mcap.reader import make_reader  # noqa: E402
+from mcap.reader import make_reader
 
-from shems_analysis.cli import _LABELS as TABLE_LABELS  # noqa: E402  (shems-rms's row label of each law)
-from shems_analysis.report import evaluate  # noqa: E402
-from shems_controller.laws import make_law  # noqa: E402
-from shems_msgs_py.contract import BODY_ACCEL, DAMPING_CMD, EXCITATION, MOUNT_STATE  # noqa: E402
-from shems_msgs_py.log import read_log  # noqa: E402
-from shems_sim.runner import simulate  # noqa: E402
+from shems_analysis.cli import _LABELS as TABLE_LABELS
+from shems_analysis.report import evaluate
+from shems_controller.laws import make_law
+from shems_msgs_py.contract import BODY_ACCEL, DAMPING_CMD, EXCITATION, MOUNT_STATE
+from shems_msgs_py.log import read_log
+from shems_sim.runner import simulate
 
 BIN = Path(sys.executable).parent
 SCRIPT = Path(__file__).resolve().parents[1] / "launch_scripts" / "run_multihost.sh"
@@ -51,21 +51,31 @@ def _probe(*commands: list[str]) -> str | None:
 NETNS = "needs root (network namespaces)" if os.geteuid() != 0 else _probe()
 needs_netns = pytest.mark.skipif(NETNS is not None, reason=str(NETNS))
 # the kernel's netem qdisc, tried on a namespace's loopback
-NETEM = NETNS or (None if shutil.which("tc") else "no 'tc' command") or _probe(
-    ["tc", "-n", "NS", "qdisc", "add", "dev", "lo", "root", "netem", "delay", "1ms"])
+NETEM = (
+    NETNS
+    or (None if shutil.which("tc") else "no 'tc' command")
+    or _probe(["tc", "-n", "NS", "qdisc", "add", "dev", "lo", "root", "netem", "delay", "1ms"])
+)
 
 
 def _namespaces_of(pid: int) -> list[str]:
     """The namespaces left by the harness run with process id ``pid`` (it names them shems-<pid>-...)."""
-    listed = subprocess.run(["ip", "netns", "list"], capture_output=True, text=True).stdout if shutil.which("ip") else ""
+    listed = (
+        subprocess.run(["ip", "netns", "list"], capture_output=True, text=True).stdout if shutil.which("ip") else ""
+    )
     return [line.split()[0] for line in listed.splitlines() if line.startswith(f"shems-{pid}-")]
 
 
 def _harness(tmp_path: Path, *args: str, timeout: float = 150) -> subprocess.CompletedProcess:
     """Run the harness to its end on a domain of the test range; every namespace it made must be gone."""
     env = dict(os.environ, PATH=f"{BIN}:{os.environ['PATH']}", ROS_DOMAIN_ID=str(random.randint(_LO, _HI)))
-    proc = subprocess.Popen(["bash", str(SCRIPT), "--out", str(tmp_path), *args], env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        ["bash", str(SCRIPT), "--out", str(tmp_path), *args],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         out, err = proc.communicate(timeout=timeout)
     finally:
@@ -86,40 +96,48 @@ def _assert_equals_batch(log: Path, params, law: str, duration: float, tmp_path:
         assert sorted(s.step for s in dist.samples[topic]) == list(range(steps)), topic
     assert dist.statuses[-1]["state"] == "finished" and dist.statuses[-1]["counters"]["failsafe_steps"] == 0
     ordered = sorted(dist.samples[BODY_ACCEL], key=lambda s: s.step)
-    np.testing.assert_allclose([s.body for s in ordered], [s.body for s in batch.samples[BODY_ACCEL]], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(
+        [s.body for s in ordered], [s.body for s in batch.samples[BODY_ACCEL]], rtol=0, atol=1e-9
+    )
     expected, got = evaluate(batch_log), evaluate(log)
     for name in ("a_wb", "a_wphi", "a_wtheta"):
         assert abs(got.metrics[name].rms - expected.metrics[name].rms) <= 1e-9, name
 
 
-@pytest.mark.parametrize("subnet,message", [
-    ("10.0.0.0/24", "outside 198.18.0.0/15"),
-    ("192.168.1.0/24", "outside 198.18.0.0/15"),
-    ("198.17.255.0/24", "outside 198.18.0.0/15"),
-    ("198.20.0.0/24", "outside 198.18.0.0/15"),
-    ("198.18.0.0/14", "outside 198.18.0.0/15"),  # a wider network reaches beyond the range
-    ("198.19.255.252/30", "no room for three hosts"),
-    ("198.18.0.5/24", "host bits set"),
-    ("198.18.300.0/24", "not an IPv4 address"),
-    ("198.18.0.0", "expected an IPv4 network"),
-])
+@pytest.mark.parametrize(
+    "subnet,message",
+    [
+        ("10.0.0.0/24", "outside 198.18.0.0/15"),
+        ("192.168.1.0/24", "outside 198.18.0.0/15"),
+        ("198.17.255.0/24", "outside 198.18.0.0/15"),
+        ("198.20.0.0/24", "outside 198.18.0.0/15"),
+        ("198.18.0.0/14", "outside 198.18.0.0/15"),  # a wider network reaches beyond the range
+        ("198.19.255.252/30", "no room for three hosts"),
+        ("198.18.0.5/24", "host bits set"),
+        ("198.18.300.0/24", "not an IPv4 address"),
+        ("198.18.0.0", "expected an IPv4 network"),
+    ],
+)
 def test_refuses_addresses_outside_the_benchmarking_range(tmp_path, subnet, message):
     proc = _harness(tmp_path, "--subnet", subnet, "--duration", "1")
     assert proc.returncode == 2 and message in proc.stderr and "--subnet" in proc.stderr, proc.stderr
     assert not list(tmp_path.iterdir())  # refused before anything was made
 
 
-@pytest.mark.parametrize("args,message", [
-    (["--mode", "fast"], "--mode: expected lockstep or realtime"),
-    (["--duration", "0"], "--duration: expected seconds > 0"),
-    (["--cut", "3"], "--cut: expected T:D"),
-    (["--cut", "1:0"], "--cut: the duration D must be > 0"),
-    (["--loss", "150%"], "--loss: at most 100%"),
-    (["--delay", "2 ms"], "--delay: expected a time"),
-    (["--jitter", "1ms"], "--jitter needs --delay"),
-    (["--discovery", "mdns"], "--discovery: expected subnet or static"),
-    (["--law"], "--law needs a value"),
-])
+@pytest.mark.parametrize(
+    "args,message",
+    [
+        (["--mode", "fast"], "--mode: expected lockstep or realtime"),
+        (["--duration", "0"], "--duration: expected seconds > 0"),
+        (["--cut", "3"], "--cut: expected T:D"),
+        (["--cut", "1:0"], "--cut: the duration D must be > 0"),
+        (["--loss", "150%"], "--loss: at most 100%"),
+        (["--delay", "2 ms"], "--delay: expected a time"),
+        (["--jitter", "1ms"], "--jitter needs --delay"),
+        (["--discovery", "mdns"], "--discovery: expected subnet or static"),
+        (["--law"], "--law needs a value"),
+    ],
+)
 def test_bad_options_exit_2(tmp_path, args, message):
     proc = _harness(tmp_path, *args)
     assert proc.returncode == 2 and message in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
@@ -187,7 +205,9 @@ def test_a_cut_at_the_end_is_repaired_before_the_nodes_exit(tmp_path):
         assert sorted(s.step for s in content.samples[topic]) == list(range(1000)), topic
     assert final["last_command_step"] in {s.step for s in content.samples[DAMPING_CMD]}
     with open(log, "rb") as f:
-        account = json.loads(next(m.metadata["json"] for m in make_reader(f).iter_metadata() if m.name == "shems_recorder"))
+        account = json.loads(
+            next(m.metadata["json"] for m in make_reader(f).iter_metadata() if m.name == "shems_recorder")
+        )
     assert account["missing"] == {}, account
 
 
@@ -204,12 +224,16 @@ def test_link_conditions_without_netem_exit_2_before_any_node(tmp_path):
     if NETNS is not None:
         pytest.skip(NETNS)
     proc = _harness(tmp_path, "--delay", "2ms", "--loss", "1%", "--duration", "1")
-    assert proc.returncode == 2 and "need the netem qdisc" in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
+    assert proc.returncode == 2 and "need the netem qdisc" in proc.stderr and "Traceback" not in proc.stderr, (
+        proc.stderr
+    )
     assert not list(tmp_path.glob("*.log")) and not list(tmp_path.glob("*.mcap"))  # no node was started
 
 
 @pytest.mark.skipif(NETEM is not None, reason=f"no tc netem here: {NETEM}")
 def test_lockstep_with_delay_and_loss_equals_batch(tmp_path, params):
-    proc = _harness(tmp_path, "--law", "fuzzy3", "--duration", "1.0", "--delay", "2ms", "--jitter", "0.5ms", "--loss", "1%")
+    proc = _harness(
+        tmp_path, "--law", "fuzzy3", "--duration", "1.0", "--delay", "2ms", "--jitter", "0.5ms", "--loss", "1%"
+    )
     assert proc.returncode == 0, proc.stderr + proc.stdout
     _assert_equals_batch(tmp_path / "fuzzy3_lockstep.mcap", params, "fuzzy3", 1.0, tmp_path)

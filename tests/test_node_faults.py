@@ -8,9 +8,9 @@ import pytest
 
 rclpy = pytest.importorskip("rclpy")
 
-from shems_msgs_py.contract import DAMPING_CMD  # noqa: E402
-from shems_msgs_py.log import read_log  # noqa: E402
-from tests.ros_fixtures import BIN, ROOT, nodes, probe, ros_env, spin_until, watch_clock, watch_status  # noqa: E402,F401
+from shems_msgs_py.contract import DAMPING_CMD
+from shems_msgs_py.log import read_log
+from tests.ros_fixtures import BIN, ROOT, nodes, probe, ros_env, spin_until, watch_clock, watch_status  # noqa: F401
 
 
 def _event(statuses: list[dict], name: str) -> dict | None:
@@ -25,8 +25,15 @@ def test_dead_controller_detected_and_run_completes(nodes, probe, tmp_path, on_l
     clock = watch_clock(probe)
     nodes.start("recorder", "-p", f"output:={log}")
     nodes.start("controller", "-p", "law:=fuzzy9")
-    plant = nodes.start("plant", "-p", "simulation.duration:=5.0", "-p", "wait_for_recorder:=true",
-                        "-p", f"on_controller_lost:={on_lost}")
+    plant = nodes.start(
+        "plant",
+        "-p",
+        "simulation.duration:=5.0",
+        "-p",
+        "wait_for_recorder:=true",
+        "-p",
+        f"on_controller_lost:={on_lost}",
+    )
     assert spin_until(probe, lambda: clock[0] >= 1_000_000_000, 60)
     nodes.procs["controller"].kill()
     killed = time.monotonic()
@@ -72,14 +79,30 @@ def test_restarted_controller_resumes_lockstep(nodes, probe, tmp_path):
     assert final["counters"]["steps"] < 60_000  # the run was interrupted in lockstep, not raced to its end
 
 
-@pytest.mark.parametrize("law_args,failing,message", [
-    (["--law", "nonsense"], "controller", "unknown law 'nonsense'"),
-    (["--params", "/nonexistent/plant.yaml"], "plant", "cannot read (No such file or directory)"),
-])
+@pytest.mark.parametrize(
+    "law_args,failing,message",
+    [
+        (["--law", "nonsense"], "controller", "unknown law 'nonsense'"),
+        (["--params", "/nonexistent/plant.yaml"], "plant", "cannot read (No such file or directory)"),
+    ],
+)
 def test_run_distributed_fails_fast_with_the_nodes_error(ros_env, tmp_path, law_args, failing, message):
     start = time.monotonic()
-    proc = subprocess.run(["bash", str(ROOT / "launch_scripts/run_distributed.sh"), "--duration", "60", *law_args,
-                           "--out", str(tmp_path)], env=ros_env, capture_output=True, text=True, timeout=60)
+    proc = subprocess.run(
+        [
+            "bash",
+            str(ROOT / "launch_scripts/run_distributed.sh"),
+            "--duration",
+            "60",
+            *law_args,
+            "--out",
+            str(tmp_path),
+        ],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     elapsed = time.monotonic() - start
     assert proc.returncode == 2, proc.stderr
     last = proc.stderr.strip().splitlines()[-1]
@@ -90,16 +113,24 @@ def test_run_distributed_fails_fast_with_the_nodes_error(ros_env, tmp_path, law_
     assert elapsed < 20 and time.time() - node_log < 6.0, elapsed
 
 
-@pytest.mark.parametrize("content,message", [
-    (None, "cannot read"),
-    (b"\x89PNG\r\n\x1a\n\x00\x00\xff\xfe", "not UTF-8 text"),
-    (b"simulation:\n  duration: 2.0\nbody:\n  m_b: 1200.0\n", "not a ROS parameter file"),
-    (b"shems_plant: [1, 2\n", "not YAML"),
-])
+@pytest.mark.parametrize(
+    "content,message",
+    [
+        (None, "cannot read"),
+        (b"\x89PNG\r\n\x1a\n\x00\x00\xff\xfe", "not UTF-8 text"),
+        (b"simulation:\n  duration: 2.0\nbody:\n  m_b: 1200.0\n", "not a ROS parameter file"),
+        (b"shems_plant: [1, 2\n", "not YAML"),
+    ],
+)
 def test_plant_params_file_that_rcl_refuses_exits_2(ros_env, tmp_path, content, message):
     path = tmp_path / "p.yaml"
     if content is not None:
         path.write_bytes(content)
-    proc = subprocess.run([str(BIN / "shems-plant"), "--ros-args", "--params-file", str(path)], env=ros_env,
-                          capture_output=True, text=True, timeout=30)
+    proc = subprocess.run(
+        [str(BIN / "shems-plant"), "--ros-args", "--params-file", str(path)],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=30,
+    )
     assert proc.returncode == 2 and message in proc.stderr and "Traceback" not in proc.stderr, proc.stderr

@@ -12,18 +12,25 @@ import pytest
 
 rclpy = pytest.importorskip("rclpy")
 
-from mcap.reader import make_reader  # noqa: E402
+from mcap.reader import make_reader
 
-from shems_analysis.report import evaluate  # noqa: E402
-from shems_controller.laws import make_law  # noqa: E402
-from shems_msgs_py import cdr  # noqa: E402
-from shems_msgs_py.contract import (BODY_ACCEL, CLOCK, DAMPING_CMD, EXCITATION, MOUNT_STATE, RUN_INFO,  # noqa: E402
-                                    STATUS)
-from shems_msgs_py.log import read_log  # noqa: E402
-from shems_msgs_py.node import qos_profile  # noqa: E402
-from shems_msgs_py.samples import DampingCommand, MountState  # noqa: E402
-from shems_sim.runner import simulate  # noqa: E402
-from tests.ros_fixtures import nodes, probe, ros_env, spin_until, watch_clock  # noqa: E402,F401
+from shems_analysis.report import evaluate
+from shems_controller.laws import make_law
+from shems_msgs_py import cdr
+from shems_msgs_py.contract import (
+    BODY_ACCEL,
+    CLOCK,
+    DAMPING_CMD,
+    EXCITATION,
+    MOUNT_STATE,
+    RUN_INFO,
+    STATUS,
+)
+from shems_msgs_py.log import read_log
+from shems_msgs_py.node import qos_profile
+from shems_msgs_py.samples import DampingCommand, MountState
+from shems_sim.runner import simulate
+from tests.ros_fixtures import nodes, probe, ros_env, spin_until, watch_clock  # noqa: F401
 
 #: Steps no lockstep answer can have: negative, fractional, NaN, infinite, beyond any run (1e15, 2^63).
 _BAD_STEPS = (-1.0, -1e9, 0.5, 17.25, np.nan, np.inf, -np.inf, 1e15, 2.0**63)
@@ -60,11 +67,17 @@ def random_json_value(rng: random.Random, depth: int = 0):
         return [random_json_value(rng, depth + 1) for _ in range(rng.randrange(4))]
     if kind == "object":
         keys = ("state", "run_id", "step", "counters", "parameters", "mounts", "c_semi_max", "law", "n_steps")
-        return {rng.choice(keys) if rng.random() < 0.7 else f"k{rng.randrange(99)}": random_json_value(rng, depth + 1)
-                for _ in range(rng.randrange(5))}
-    return {"int": lambda: rng.randrange(-2**70, 2**70), "float": lambda: rng.uniform(-1e308, 1e308),
-            "str": lambda: "".join(rng.choice("ab{[\"\\é ") for _ in range(rng.randrange(12))),
-            "null": lambda: None, "bool": lambda: rng.random() < 0.5}[kind]()
+        return {
+            rng.choice(keys) if rng.random() < 0.7 else f"k{rng.randrange(99)}": random_json_value(rng, depth + 1)
+            for _ in range(rng.randrange(5))
+        }
+    return {
+        "int": lambda: rng.randrange(-(2**70), 2**70),
+        "float": lambda: rng.uniform(-1e308, 1e308),
+        "str": lambda: "".join(rng.choice('ab{["\\é ') for _ in range(rng.randrange(12))),
+        "null": lambda: None,
+        "bool": lambda: rng.random() < 0.5,
+    }[kind]()
 
 
 def random_string(rng: random.Random) -> tuple[str, str]:
@@ -89,7 +102,9 @@ def random_string(rng: random.Random) -> tuple[str, str]:
 
 def _account(log) -> dict:
     with open(log, "rb") as f:
-        return json.loads(next(m.metadata["json"] for m in make_reader(f).iter_metadata() if m.name == "shems_recorder"))
+        return json.loads(
+            next(m.metadata["json"] for m in make_reader(f).iter_metadata() if m.name == "shems_recorder")
+        )
 
 
 def _start_run(nodes, probe, log, duration: float):
@@ -117,11 +132,15 @@ def _assert_equals_batch(log, params, duration: float, tmp_path) -> dict:
     return final
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "found by this test: the controller's mount-state subscription keeps 1 sample (KEEP_LAST depth 1, for real "
-    "time), so a bad state arriving right after the real state k replaces it before it is taken; k is never "
-    "answered and the plant runs one fail-safe step after command_timeout. Fix: in lockstep (run_info mode) a "
-    "keep-all subscription, as the plant's command subscription has"))
+@pytest.mark.xfail(
+    strict=True,
+    reason=(
+        "found by this test: the controller's mount-state subscription keeps 1 sample (KEEP_LAST depth 1, for real "
+        "time), so a bad state arriving right after the real state k replaces it before it is taken; k is never "
+        "answered and the plant runs one fail-safe step after command_timeout. Fix: in lockstep (run_info mode) a "
+        "keep-all subscription, as the plant's command subscription has"
+    ),
+)
 def test_random_messages_into_every_input_are_rejected_and_counted(nodes, probe, tmp_path, params):
     from rosgraph_msgs.msg import Clock
     from std_msgs.msg import Float64MultiArray, String
@@ -130,11 +149,13 @@ def test_random_messages_into_every_input_are_rejected_and_counted(nodes, probe,
     log = tmp_path / "fuzz.mcap"
     # reliable, volatile, deep enough that the probe's own writer drops nothing it sends
     qos = qos_profile(DAMPING_CMD, late_joiner=False, depth=5000)
-    arrays = {topic: probe.create_publisher(Float64MultiArray, topic, qos)
-              for topic in (DAMPING_CMD, MOUNT_STATE, BODY_ACCEL, EXCITATION)}
+    arrays = {
+        topic: probe.create_publisher(Float64MultiArray, topic, qos)
+        for topic in (DAMPING_CMD, MOUNT_STATE, BODY_ACCEL, EXCITATION)
+    }
     strings = {topic: probe.create_publisher(String, topic, qos) for topic in (STATUS, RUN_INFO)}
     clocks = probe.create_publisher(Clock, CLOCK, qos)
-    plant, clock = _start_run(nodes, probe, log, 2.0)
+    plant, _clock = _start_run(nodes, probe, log, 2.0)
     sent: Counter = Counter()
     deadline = time.monotonic() + 20
     while plant.poll() is None and time.monotonic() < deadline and sum(sent.values()) < 1500:
@@ -179,10 +200,11 @@ def test_burst_of_bad_commands_causes_no_failsafe_step(nodes, probe, tmp_path, p
 
     rng = random.Random(7)
     log = tmp_path / "burst.mcap"
-    publisher = probe.create_publisher(Float64MultiArray, DAMPING_CMD, qos_profile(DAMPING_CMD, late_joiner=False,
-                                                                                   depth=5000))
+    publisher = probe.create_publisher(
+        Float64MultiArray, DAMPING_CMD, qos_profile(DAMPING_CMD, late_joiner=False, depth=5000)
+    )
     messages = [random_array(rng) for _ in range(3000)]
-    plant, clock = _start_run(nodes, probe, log, 3.0)
+    plant, _clock = _start_run(nodes, probe, log, 3.0)
     assert spin_until(probe, lambda: publisher.get_subscription_count() >= 1, 30)  # the plant's (the run is on)
     for message in messages:
         publisher.publish(message)

@@ -8,8 +8,8 @@ import pytest
 
 rclpy = pytest.importorskip("rclpy")
 
-from shems_msgs_py.contract import TOPICS  # noqa: E402
-from tests.ros_fixtures import BIN, nodes, ros_env, spin_until  # noqa: E402,F401
+from shems_msgs_py.contract import TOPICS
+from tests.ros_fixtures import BIN, nodes, ros_env, spin_until  # noqa: F401
 
 ROS2 = shutil.which("ros2", path=f"{BIN}:{os.environ.get('PATH', '')}")
 pytestmark = pytest.mark.skipif(

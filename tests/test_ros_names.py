@@ -10,16 +10,24 @@ import yaml
 
 rclpy = pytest.importorskip("rclpy")
 
-from mcap.reader import make_reader  # noqa: E402
+from mcap.reader import make_reader
 
-from shems_controller.laws import make_law  # noqa: E402
-from shems_msgs_py import cdr  # noqa: E402
-from shems_msgs_py.contract import (BODY_ACCEL, CLOCK, DAMPING_CMD, LAW, STATUS, TOPICS, TYPE_HASHES,  # noqa: E402
-                                    rosbag2_qos_yaml)
-from shems_msgs_py.log import iter_raw, read_log  # noqa: E402
-from shems_msgs_py.samples import DampingCommand  # noqa: E402
-from shems_sim.runner import simulate  # noqa: E402
-from tests.ros_fixtures import nodes, probe, ros_env, spin_until  # noqa: E402,F401
+from shems_controller.laws import make_law
+from shems_msgs_py import cdr
+from shems_msgs_py.contract import (
+    BODY_ACCEL,
+    CLOCK,
+    DAMPING_CMD,
+    LAW,
+    STATUS,
+    TOPICS,
+    TYPE_HASHES,
+    rosbag2_qos_yaml,
+)
+from shems_msgs_py.log import iter_raw, read_log
+from shems_msgs_py.samples import DampingCommand
+from shems_sim.runner import simulate
+from tests.ros_fixtures import nodes, probe, ros_env, spin_until  # noqa: F401
 
 
 def _channels(path) -> dict[str, dict]:
@@ -35,8 +43,16 @@ def test_two_cars_in_one_domain_equal_their_batch_runs(nodes, tmp_path, params):
         car = ns.strip("/")
         nodes.start("recorder", "-r", f"__ns:={ns}", "-p", f"output:={tmp_path / car}.mcap", key=f"{car}_recorder")
         nodes.start("controller", "-r", f"__ns:={ns}", "-p", f"law:={law}", key=f"{car}_controller")
-        nodes.start("plant", "-r", f"__ns:={ns}", "-p", "simulation.duration:=1.0", "-p", "wait_for_recorder:=true",
-                    key=f"{car}_plant")
+        nodes.start(
+            "plant",
+            "-r",
+            f"__ns:={ns}",
+            "-p",
+            "simulation.duration:=1.0",
+            "-p",
+            "wait_for_recorder:=true",
+            key=f"{car}_plant",
+        )
     for ns, law in laws.items():
         car = ns.strip("/")
         assert nodes.procs[f"{car}_plant"].wait(timeout=120) == 0, nodes.output(f"{car}_plant")
@@ -45,8 +61,11 @@ def test_two_cars_in_one_domain_equal_their_batch_runs(nodes, tmp_path, params):
         assert set(_channels(log)) == {ns + topic for topic in TOPICS}
         content = read_log(log)
         assert content.run_info["law"]["name"] == law and content.run_info["node"] == f"{ns}/shems_plant"
-        assert len({s["run_id"] for s in content.statuses}) == 1 == len(
-            {content.run_info["run_id"], content.statuses[0]["run_id"]})
+        assert (
+            len({s["run_id"] for s in content.statuses})
+            == 1
+            == len({content.run_info["run_id"], content.statuses[0]["run_id"]})
+        )
         assert content.statuses[-1]["state"] == "finished" and content.statuses[-1]["counters"]["rejected"] == 0
         batch = tmp_path / f"batch_{car}.mcap"
         simulate(params.replace(simulation={"duration": 1.0}), make_law(law, 0.0, 2000.0), batch)
@@ -62,8 +81,16 @@ def test_every_topic_remapped_on_all_nodes(nodes, tmp_path):
     log = tmp_path / "remapped.mcap"
     nodes.start("recorder", *args, "-p", f"output:={log}")
     nodes.start("controller", *args, "-p", "law:=fuzzy9")
-    plant = nodes.start("plant", *args, "-p", "simulation.duration:=0.5", "-p", "simulation.control_period:=0.002",
-                        "-p", "wait_for_recorder:=true")
+    plant = nodes.start(
+        "plant",
+        *args,
+        "-p",
+        "simulation.duration:=0.5",
+        "-p",
+        "simulation.control_period:=0.002",
+        "-p",
+        "wait_for_recorder:=true",
+    )
     assert plant.wait(timeout=120) == 0, nodes.output("plant")
     assert nodes.procs["recorder"].wait(timeout=20) == 0
     assert set(_channels(log)) == set(remap.values())
@@ -96,13 +123,17 @@ def test_recorder_survives_bad_messages_and_refuses_another_run(nodes, probe, tm
     def string(text):
         return cdr.encode_string(text)
 
-    sent = [(status, string(json.dumps({"state": "running", "run_id": "A", "step": 0, "counters": {}}))),
-            (status, string("[1]")), (status, string("null")), (status, string("{not json")),
-            (run_info, string(json.dumps({"run_id": "B", "parameters": {}}))),  # another run
-            (commands, DampingCommand(5, 0.005, np.full(4, 10.0)).encode()),
-            (commands, DampingCommand.codec.encode(np.array([2e13, 2e13, 1.0, 1.0, 1.0, 1.0]))),  # t is no time
-            (commands, DampingCommand.codec.encode(np.array([1.0, np.nan, 1.0, 1.0, 1.0, 1.0]))),
-            (commands, string("not an array"))]
+    sent = [
+        (status, string(json.dumps({"state": "running", "run_id": "A", "step": 0, "counters": {}}))),
+        (status, string("[1]")),
+        (status, string("null")),
+        (status, string("{not json")),
+        (run_info, string(json.dumps({"run_id": "B", "parameters": {}}))),  # another run
+        (commands, DampingCommand(5, 0.005, np.full(4, 10.0)).encode()),
+        (commands, DampingCommand.codec.encode(np.array([2e13, 2e13, 1.0, 1.0, 1.0, 1.0]))),  # t is no time
+        (commands, DampingCommand.codec.encode(np.array([1.0, np.nan, 1.0, 1.0, 1.0, 1.0]))),
+        (commands, string("not an array")),
+    ]
     for publisher, data in sent:
         publisher.publish(data)
         spin_until(probe, lambda: False, 0.02)
@@ -111,8 +142,10 @@ def test_recorder_survives_bad_messages_and_refuses_another_run(nodes, probe, tm
     assert recorder.wait(timeout=20) == 0, nodes.output("recorder")
     with open(log, "rb") as f:
         reader = make_reader(f)
-        account = json.loads(reader.get_summary() and next(
-            m.metadata["json"] for m in reader.iter_metadata() if m.name == "shems_recorder"))
+        account = json.loads(
+            reader.get_summary()
+            and next(m.metadata["json"] for m in reader.iter_metadata() if m.name == "shems_recorder")
+        )
     assert account["written"] == len(sent) - 1 + 1  # all but the other run's, plus the final status
     assert account["run_id"] == "A" and list(account["dropped"].values()) == [1]
     assert "another run (run id B" in next(iter(account["dropped"]))
@@ -129,11 +162,14 @@ def test_recorder_survives_bad_messages_and_refuses_another_run(nodes, probe, tm
 
 
 def test_type_hashes_and_qos_metadata_as_rosbag2_writes_them(probe):
-    from std_msgs.msg import Float64MultiArray, String
     from rosgraph_msgs.msg import Clock
+    from std_msgs.msg import Float64MultiArray, String
 
-    for cls, type_name in ((Float64MultiArray, "std_msgs/msg/Float64MultiArray"), (String, "std_msgs/msg/String"),
-                           (Clock, "rosgraph_msgs/msg/Clock")):
+    for cls, type_name in (
+        (Float64MultiArray, "std_msgs/msg/Float64MultiArray"),
+        (String, "std_msgs/msg/String"),
+        (Clock, "rosgraph_msgs/msg/Clock"),
+    ):
         topic = "/hash_" + cls.__name__.lower()
         probe.create_publisher(cls, topic, 1)
         (info,) = probe.get_publishers_info_by_topic(topic)
@@ -156,15 +192,32 @@ def test_recorder_drains_until_the_final_steps_are_in(nodes, probe, tmp_path):
 
     log = tmp_path / "drain.mcap"
     run_id = "drain-test"
-    pubs = {topic: probe.create_publisher(String if topic in (STATUS, "/shems/run_info") else Float64MultiArray,
-                                          topic, qos_profile(topic)) for topic in (STATUS, "/shems/run_info", BODY_ACCEL)}
+    pubs = {
+        topic: probe.create_publisher(
+            String if topic in (STATUS, "/shems/run_info") else Float64MultiArray, topic, qos_profile(topic)
+        )
+        for topic in (STATUS, "/shems/run_info", BODY_ACCEL)
+    }
     recorder = nodes.start("recorder", "-p", f"output:={log}")
     assert spin_until(probe, lambda: all(p.get_subscription_count() for p in pubs.values()), 60)
-    pubs["/shems/run_info"].publish(cdr.encode_string(json.dumps(
-        {"run_id": run_id, "parameters": {}, "n_steps": 100, "period_ns": 1_000_000})))
-    pubs[STATUS].publish(cdr.encode_string(json.dumps(
-        {"state": "finished", "run_id": run_id, "step": 100, "counters": {}, "last_step": 99,
-         "last_time_ns": 99_000_000, "last_command_step": None})))
+    pubs["/shems/run_info"].publish(
+        cdr.encode_string(json.dumps({"run_id": run_id, "parameters": {}, "n_steps": 100, "period_ns": 1_000_000}))
+    )
+    pubs[STATUS].publish(
+        cdr.encode_string(
+            json.dumps(
+                {
+                    "state": "finished",
+                    "run_id": run_id,
+                    "step": 100,
+                    "counters": {},
+                    "last_step": 99,
+                    "last_time_ns": 99_000_000,
+                    "last_command_step": None,
+                }
+            )
+        )
+    )
     start = time.monotonic()
     spin_until(probe, lambda: False, 1.5)
     assert recorder.poll() is None  # still draining
@@ -175,7 +228,9 @@ def test_recorder_drains_until_the_final_steps_are_in(nodes, probe, tmp_path):
     content = read_log(log)
     assert content.complete and [s.step for s in content.samples[BODY_ACCEL]] == list(range(90))
     with open(log, "rb") as f:
-        account = json.loads(next(m.metadata["json"] for m in make_reader(f).iter_metadata() if m.name == "shems_recorder"))
+        account = json.loads(
+            next(m.metadata["json"] for m in make_reader(f).iter_metadata() if m.name == "shems_recorder")
+        )
     # the plant topics the probe never published lack every step; body_accel its last ten
     assert account["missing"][BODY_ACCEL] == {"steps": 10, "first": 90}
     assert account["missing"][MOUNT_STATE] == {"steps": 100, "first": 0} and DAMPING_CMD not in account["missing"]
@@ -217,7 +272,9 @@ def test_live_c_max_change_takes_effect_from_a_logged_step(nodes, probe, tmp_pat
 
     refused = set_c_max(2500.0)
     accepted = set_c_max(1500.0)
-    assert not refused.successful and "c_max: 2500.0 N s/m above the plant's limit c_semi_max = 2000.0" in refused.reason
+    assert (
+        not refused.successful and "c_max: 2500.0 N s/m above the plant's limit c_semi_max = 2000.0" in refused.reason
+    )
     assert accepted.successful, accepted.reason
     assert plant.wait(timeout=120) == 0, nodes.output("plant")
     assert nodes.procs["recorder"].wait(timeout=30) == 0
@@ -231,7 +288,9 @@ def test_live_c_max_change_takes_effect_from_a_logged_step(nodes, probe, tmp_pat
     content = read_log(log)
     commands = {c.step: c.c_semi for c in content.samples[DAMPING_CMD]}
     assert sorted(commands) == list(range(3000)) and content.statuses[-1]["counters"]["failsafe_steps"] == 0
-    assert all(np.all(commands[s] == 1000.0) for s in range(k)) and all(np.all(commands[s] == 750.0) for s in range(k, 3000))
+    assert all(np.all(commands[s] == 1000.0) for s in range(k)) and all(
+        np.all(commands[s] == 750.0) for s in range(k, 3000)
+    )
     assert "from step" in nodes.output("controller") and "parameter change refused" in nodes.output("controller")
 
 
