@@ -16,7 +16,7 @@ from shems_msgs_py import cdr
 from shems_msgs_py.contract import CONTROLLER_NODE, DAMPING_CMD, LAW, MOUNT_STATE, RUN_INFO, relative_name
 from shems_msgs_py.node import RosArgumentError, declare_typed, descriptor, make_executor, message_class, qos_profile
 from shems_msgs_py.node import init as ros_init
-from shems_msgs_py.run_info import encode_json
+from shems_msgs_py.run_info import encode_json, law_record
 from shems_msgs_py.samples import DampingCommand, MountState, SampleError
 from shems_plant.params import defaults
 
@@ -113,16 +113,16 @@ class ControllerNode(Node):
         """Publish the law on the law record: every command answering a step >= ``from_step`` is computed with
         it (in lockstep, exactly from that step: the next state to answer is the one after the last answered)."""
         from_step = 0 if self.answered is None else self.answered + 1
-        record = {
-            "law": self.law.name,
-            "settings": self.law.settings(),
-            "from_step": from_step,
-            "revision": self.revision,
-            "reason": reason,
-            "changes": changes or {},
-            "node": self.get_fully_qualified_name(),
-            "run_id": self.run_id,
-        }
+        record = law_record(
+            self.law.name,
+            self.law.settings(),
+            from_step,
+            self.revision,
+            reason,
+            changes or {},
+            self.get_fully_qualified_name(),
+            self.run_id,
+        )
         self.law_pub.publish(encode_json(record))
         self.get_logger().info(f"law {self.law.name} {self.law.settings()} from step {from_step} ({reason})")
         self.revision += 1

@@ -38,6 +38,31 @@ def status(state: str, step: int, counters: dict[str, int], **extra: Any) -> dic
     return {"state": state, "step": step, "counters": dict(counters), **extra}
 
 
+def law_record(
+    law: str,
+    settings: dict[str, Any],
+    from_step: int,
+    revision: int,
+    reason: str,
+    changes: dict[str, Any],
+    node: str,
+    run_id: str | None,
+) -> dict[str, Any]:
+    """The law record (``/shems/law``): every command answering a step >= ``from_step`` is computed with law
+    ``law`` and ``settings``; ``revision`` counts the records of the run, ``reason`` is 'start' or
+    'parameter change' (with the ``changes``), ``node`` is the controller's fully qualified name."""
+    return {
+        "law": law,
+        "settings": settings,
+        "from_step": from_step,
+        "revision": revision,
+        "reason": reason,
+        "changes": changes,
+        "node": node,
+        "run_id": run_id,
+    }
+
+
 def encode_json(obj: dict[str, Any]) -> bytes:
     """A std_msgs/String carrying ``obj`` as JSON (sorted keys, so equal content gives equal bytes)."""
     return encode_string(json.dumps(obj, sort_keys=True))

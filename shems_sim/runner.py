@@ -12,9 +12,9 @@ import numpy as np
 
 from shems_controller.laws import DampingLaw, LawError, make_law
 from shems_msgs_py import cdr
-from shems_msgs_py.contract import BODY_ACCEL, CLOCK, DAMPING_CMD, EXCITATION, MOUNT_STATE, STATUS
+from shems_msgs_py.contract import BODY_ACCEL, CLOCK, DAMPING_CMD, EXCITATION, LAW, MOUNT_STATE, STATUS
 from shems_msgs_py.log import LogWriter
-from shems_msgs_py.run_info import encode_json, run_info, status
+from shems_msgs_py.run_info import encode_json, law_record, run_info, status
 from shems_msgs_py.samples import DampingCommand
 from shems_plant.params import VehicleParameters
 from shems_plant.plant import DivergenceError, Plant
@@ -94,6 +94,8 @@ def simulate(
     info = run_info(params.to_dict(), {"name": law.name, "settings": law.settings()}, "batch")
     if writer:
         writer.write_run_info(0, info)
+        # the law record of the run (revision 0), as the controller node publishes it in a distributed run
+        writer.write(LAW, 0, encode_json(law_record(law.name, law.settings(), 0, 0, "start", {}, "batch", None)))
         writer.write(STATUS, 0, encode_json(status("running", 0, {})))
     every = max(1, min(round(1.0 / plant.control_period), n // 100))
     try:

@@ -42,9 +42,19 @@ def test_ros2_cli_sees_two_cars_their_parameters_and_topics(nodes, ros_env, tmp_
     listed = _until(env, lambda r: expected <= set(r.stdout.split()), "node", "list")
     assert expected <= set(listed.stdout.split()), listed.stdout + listed.stderr
 
-    described = _ros2(env, "param", "describe", "/car1/shems_controller", "c_max", "law", "z_scale")
+    # the parameter services are discovered after the node itself: ask until they answer
+    described = _until(
+        env,
+        lambda r: "Parameter name: c_max" in r.stdout,
+        "param",
+        "describe",
+        "/car1/shems_controller",
+        "c_max",
+        "law",
+        "z_scale",
+    )
     text = described.stdout
-    assert "Parameter name: c_max" in text and "Parameter name: law" in text and "Type: double" in text
+    assert "Parameter name: c_max" in text and "Parameter name: law" in text and "Type: double" in text, described.text
     assert "Type: string" in text and "Min value: 1e-09" in text and "Max value: 1.0" in text, text
     refused = _ros2(env, "param", "set", "/car2/shems_plant", "mode", "realtime")
     assert "Setting parameter failed" in refused.text and "read-only parameter: mode" in refused.text, refused.text
