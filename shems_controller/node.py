@@ -97,16 +97,21 @@ class ControllerNode(Node):
         self.create_subscription(
             message_class(RUN_INFO), relative_name(RUN_INFO), self._on_run_info, qos_profile(RUN_INFO), raw=True
         )
-        # history depth 1: the controller answers the newest state. Lockstep has one state outstanding at
-        # a time, so nothing is lost; in real time a controller that falls behind skips stale states
-        # instead of working through a growing queue (commands would age without bound).
-        self.create_subscription(
+        # the mode of the plant's run (from its run_info): lockstep answers every state, real time the newest
+        self.mode: str | None = None
+        # keep all: no burst of bad messages can push a real state out of the history (a depth-1 history held
+        # only the last arrival, so a bad state just after the real state k replaced it and lockstep lost step
+        # k to a fail-safe step). Lockstep has one state outstanding at a time, so the queue stays short; in real
+        # time _newest takes the whole queue each time, so a controller that falls behind answers the newest
+        # state and skips the stale ones instead of working through them (its commands would age without bound)
+        self.state_sub = self.create_subscription(
             message_class(MOUNT_STATE),
             relative_name(MOUNT_STATE),
             self._on_state,
-            qos_profile(MOUNT_STATE, late_joiner=False, depth=1),
+            qos_profile(MOUNT_STATE, late_joiner=False, keep_all=True),
             raw=True,
         )
+        self.skipped = 0  #: real time: valid states not answered because a newer one was queued behind them
         self.spinner = make_executor(self)  #: the executor that runs this node's callbacks
 
     def _publish_law(self, reason: str, changes: dict | None = None) -> None:
@@ -157,12 +162,18 @@ class ControllerNode(Node):
             raise LawError(f"c_max: {c_max} N s/m above the plant's limit c_semi_max = {high} N s/m")
 
     def _on_run_info(self, data: bytes) -> None:
-        """Learn the plant's damping limits; a law outside them is clipped to them, and says so."""
+        """Learn the plant's mode and damping limits; a law outside them is clipped to them, and says so.
+
+        Until the run_info is in (it comes before step 0, but on another topic), every state is answered as in
+        lockstep: lossless, and in real time nothing has queued up yet (the plant waits for step 0's answer)."""
         try:
             document = json.loads(cdr.decode_string(data))
             run_id = document["run_id"]
             if not isinstance(run_id, str) or run_id != (self.run_id or run_id):
                 raise ValueError(f"run id {run_id!r}: not the run answered ({self.run_id})")
+            mode = document["mode"]
+            if mode not in ("lockstep", "realtime"):
+                raise ValueError(f"mode {mode!r}: neither lockstep nor realtime")
             mounts = document["parameters"]["mounts"]
             low, high = float(mounts["c_semi_min"]), float(mounts["c_semi_max"])
             if not 0.0 <= low <= high or not math.isfinite(high):
@@ -172,7 +183,7 @@ class ControllerNode(Node):
             self.get_logger().warning(f"run_info ignored: {exc}", throttle_duration_sec=1.0)
             return
         # (the first run's plant is the one answered: a run_info of another run never changes the limits)
-        self.plant_limits, self.run_id = (low, high), run_id
+        self.plant_limits, self.run_id, self.mode = (low, high), run_id, mode
         c_min, c_max = max(self.law.c_min, low), min(self.law.c_max, high)
         if (c_min, c_max) != (self.law.c_min, self.law.c_max):
             self.get_logger().warning(
@@ -183,16 +194,43 @@ class ControllerNode(Node):
                 [rclpy.parameter.Parameter("c_min", value=c_min), rclpy.parameter.Parameter("c_max", value=c_max)]
             )
 
-    def _on_state(self, data: bytes) -> None:
+    def _reject(self, exc: ValueError) -> None:
+        """Count a rejected mount state and say why (logged at most once a second)."""
+        self.rejected["mount_state"] += 1
+        self.get_logger().warning(
+            f"mount state rejected ({exc}); {self.rejected['mount_state']} so far", throttle_duration_sec=1.0
+        )
+
+    def _decode(self, data: bytes) -> MountState | None:
+        """The mount state in ``data``, or None when it is rejected."""
         try:
-            state = MountState.decode(data)
-            c_semi = self.law(state)
-        except (SampleError, ValueError) as exc:
-            self.rejected["mount_state"] += 1
-            self.get_logger().warning(
-                f"mount state rejected ({exc}); {self.rejected['mount_state']} so far", throttle_duration_sec=1.0
-            )
+            return MountState.decode(data)
+        except SampleError as exc:
+            self._reject(exc)
+            return None
+
+    def _newest(self, state: MountState | None) -> MountState | None:
+        """Real time: the newest valid state among ``state`` and every state queued behind it (all taken now;
+        the older valid ones are counted in ``skipped``)."""
+        sub = self.state_sub
+        with sub.handle:
+            while (taken := sub.handle.take_message(sub.msg_type, sub.raw)) is not None:
+                newer = self._decode(taken[0])
+                if newer is not None:
+                    self.skipped += state is not None
+                    state = newer
+        return state
+
+    def _on_state(self, data: bytes) -> None:
+        state = self._decode(data)
+        if self.mode == "realtime":
+            state = self._newest(state)
+        if state is None:
             return
+        try:
+            c_semi = self.law(state)
+        except ValueError as exc:  # (a law of a plugin may refuse a state)
+            return self._reject(exc)
         self.publisher.publish(DampingCommand(state.step, state.t, c_semi).encode())
         self.answered = state.step
 
@@ -220,7 +258,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         while not stop:
             node.spinner.spin_once(timeout_sec=0.1)
-        node.get_logger().info(f"stopped: rejected {dict(node.rejected)}")
+        node.get_logger().info(f"stopped: rejected {dict(node.rejected)}, skipped {node.skipped} stale states")
     finally:
         node.destroy_node()
         rclpy.try_shutdown()

@@ -132,15 +132,6 @@ def _assert_equals_batch(log, params, duration: float, tmp_path) -> dict:
     return final
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason=(
-        "found by this test: the controller's mount-state subscription keeps 1 sample (KEEP_LAST depth 1, for real "
-        "time), so a bad state arriving right after the real state k replaces it before it is taken; k is never "
-        "answered and the plant runs one fail-safe step after command_timeout. Fix: in lockstep (run_info mode) a "
-        "keep-all subscription, as the plant's command subscription has"
-    ),
-)
 def test_random_messages_into_every_input_are_rejected_and_counted(nodes, probe, tmp_path, params):
     from rosgraph_msgs.msg import Clock
     from std_msgs.msg import Float64MultiArray, String
