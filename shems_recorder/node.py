@@ -201,11 +201,14 @@ class RecorderNode(Node):
                     f"(messages published while switching may be missed)"
                 )
                 self.destroy_subscription(current[0])
+            # keep all: a burst never pushes a sample out before it is taken (run_info's contract depth is 1,
+            # so a depth-1 history lost messages of a burst unrecorded); writers keep the last samples, so a
+            # slow recorder never holds the plant back
             sub = self.create_subscription(
                 message_class(topic),
                 name,
                 lambda data, t=topic: self._on_message(t, data),
-                qos_profile(topic, late_joiner=durable),
+                qos_profile(topic, late_joiner=durable, keep_all=True),
                 raw=True,
             )
             self.subscriptions_by_topic[topic] = (sub, durable)
