@@ -19,7 +19,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from functools import cache
 from importlib import metadata
-from typing import Any, ClassVar
+from typing import Any, ClassVar, TypeAlias
 
 import numpy as np
 
@@ -33,6 +33,10 @@ from .rulebases import FUZZY3, FUZZY9
 #: averaged over the four mounts (measured with `shems-sim --law passive`, see tests/test_laws.py).
 Z_SCALE_DEFAULT = 1.8e-3  # m   (r.m.s. 5.95e-4 m; per mount 5.8e-4 .. 6.0e-4 m)
 V_SCALE_DEFAULT = 0.11  # m/s (r.m.s. 3.74e-2 m/s; per mount 3.66e-2 .. 3.78e-2 m/s)
+
+#: The value of a ``float`` setting (and of c_min, c_max): one number, or in a law stacked by
+#: :func:`stack_laws` an (N, 1) column of the N scenarios' values.
+FloatValue: TypeAlias = float | np.ndarray
 
 #: Entry-point group in which damping laws are registered (``name = "module:Class"``).
 ENTRY_POINT_GROUP = "shems.laws"
@@ -114,6 +118,8 @@ class DampingLaw:
     name: ClassVar[str] = ""
     SETTINGS: ClassVar[tuple[Setting, ...]] = ()
     stackable: ClassVar[bool] = True
+    c_min: FloatValue
+    c_max: FloatValue
 
     def __init__(self, c_min: float, c_max: float, **settings: Any) -> None:
         self.c_min = RANGE_SETTINGS[0].check(self.name, c_min)
@@ -161,6 +167,8 @@ class ConstantLaw(DampingLaw):
     """A fixed c_semi on all mounts, N s/m."""
 
     name = "constant"
+    # None when unset, until setup() derives it
+    c_constant: FloatValue
     SETTINGS = (Setting("c_constant", float, None, "c_semi of every mount, N s/m (default: middle of the range)", 0.0),)
 
     def setup(self) -> None:
@@ -183,6 +191,9 @@ class SkyhookLaw(DampingLaw):
     """
 
     name = "skyhook"
+    skyhook_mode: str
+    # None when unset, until setup() derives it
+    c_sky: FloatValue
     SETTINGS = (
         Setting(
             "skyhook_mode",
@@ -215,6 +226,9 @@ class FuzzyLaw(DampingLaw):
     """
 
     RULEBASE: ClassVar[RuleBase]
+    z_scale: FloatValue
+    v_scale: FloatValue
+    resolution: int | None
     SETTINGS = (
         Setting("z_scale", float, Z_SCALE_DEFAULT, "relative displacement at which the input saturates, m", 1e-9, 1.0),
         Setting("v_scale", float, V_SCALE_DEFAULT, "relative velocity at which the input saturates, m/s", 1e-9, 100.0),
