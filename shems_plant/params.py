@@ -19,7 +19,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, fields
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import yaml
 
@@ -50,10 +50,22 @@ _show = reprlib.Repr()
 _show.maxstring = _show.maxother = 60  # values quoted in messages: bounded, however large the input
 
 
+class _Mark(Protocol):
+    """A position in a YAML stream, 0-based: ``yaml.Mark`` or its libyaml twin (events may carry either)."""
+
+    line: int
+    column: int
+
+
+def _position(mark: _Mark | None) -> str:
+    """``, line L, column C`` (1-based) of ``mark``; empty when the parser gave no position."""
+    return f", line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+
+
 class _DocumentError(Exception):
     """A parameter document refused while it is composed; ``mark`` is its position."""
 
-    def __init__(self, message: str, mark: yaml.Mark) -> None:
+    def __init__(self, message: str, mark: _Mark | None) -> None:
         super().__init__(message)
         self.mark = mark
 
@@ -68,14 +80,14 @@ class _CheckedLoader(yaml.SafeLoader):
         self._nodes = 0
         self._expanded: dict[str, int] = {}  # anchor -> expanded node count of its (complete) node
 
-    def _count(self, nodes: int, mark: yaml.Mark) -> None:
+    def _count(self, nodes: int, mark: _Mark | None) -> None:
         self._nodes += nodes
         if self._nodes > MAX_NODES:
             raise _DocumentError(f"more than {MAX_NODES} values with aliases expanded (an alias bomb?)", mark)
 
-    def compose_node(self, parent: yaml.Node | None, index: Any) -> yaml.Node:
+    def compose_node(self, parent: yaml.Node | None, index: Any) -> yaml.Node | None:
         event = self.peek_event()
-        if isinstance(event, yaml.AliasEvent):
+        if isinstance(event, yaml.AliasEvent) and event.anchor is not None:  # the parser always names one
             if event.anchor in self.anchors and event.anchor not in self._expanded:
                 raise _DocumentError(f"alias *{event.anchor} refers to a collection that contains it", event.start_mark)
             self._count(self._expanded.get(event.anchor, 0), event.start_mark)
@@ -142,10 +154,9 @@ def read_yaml(path: str | Path) -> Any:
         loader = _CheckedLoader(text)  # its reader refuses control characters at once
         return loader.get_single_data()
     except _DocumentError as exc:
-        raise ParameterError(f"{path}, line {exc.mark.line + 1}, column {exc.mark.column + 1}: {exc}") from None
+        raise ParameterError(f"{path}{_position(exc.mark)}: {exc}") from None
     except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        where = f", line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        where = _position(exc.problem_mark or exc.context_mark)
         raise ParameterError(
             f"{path}{where}: not valid YAML ({exc.context + ', ' if exc.context else ''}{exc.problem})"
         ) from None
