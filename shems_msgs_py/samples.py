@@ -13,6 +13,7 @@ import functools
 import itertools
 import math
 import struct
+from collections.abc import Sequence
 from dataclasses import dataclass, fields
 from typing import ClassVar
 
@@ -46,6 +47,7 @@ class ArrayCodec:
 
     def decode(self, buf: bytes) -> np.ndarray:
         """Validated values of a message."""
+        values: Sequence[float]
         if len(buf) == self._length and buf[: len(self._prefix)] == self._prefix:  # the bytes this codec writes
             values = self._values.unpack_from(buf, len(self._prefix))
         else:
@@ -92,7 +94,8 @@ class _Sample:
 
     def values(self) -> np.ndarray:
         """All fields concatenated in layout order: step, t, then the arrays."""
-        return np.concatenate(([self.step, self.t], *(getattr(self, name) for name in _array_fields(type(self)))))
+        names = _array_fields(type(self))  # type: ignore[arg-type]  # mypy: a class object is not Hashable (it is)
+        return np.concatenate(([self.step, self.t], *(getattr(self, name) for name in names)))
 
     def encode(self) -> bytes:
         """CDR bytes of this sample as a std_msgs/Float64MultiArray."""

@@ -234,7 +234,8 @@ class BatchPlant:
         self._G_engine_point = G_e
         self.step = 0  #: current control step k
         self._chunk_start = 0
-        self._chunk = self._inputs(0, self._chunk_length(0))
+        # inputs of the current chunk (force, road, engine); () while the next one is computed
+        self._chunk: tuple[np.ndarray, ...] = self._inputs(0, self._chunk_length(0))
         force0, road0 = self._chunk[0][:, 0], self._chunk[1][:, :1]
         mean_engine = np.zeros((self.n_scenarios, 1, 3))
         mean_engine[:, 0, 1] = [p.excitation.M_e for p in self.params]
