@@ -12,7 +12,7 @@ import sys
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from types import ModuleType
-from typing import Any
+from typing import Any, Protocol
 
 
 def bounded(kind: type, minimum: float, *, strict: bool = False, unit: str = "") -> Callable[[str], Any]:
@@ -54,7 +54,13 @@ def write_figures(prog: str, module: str, out: str, write: Callable[[ModuleType]
     return 0
 
 
-def quiet_on_closed_pipe(main: Callable[[Sequence[str] | None], int]) -> Callable[[Sequence[str] | None], int]:
+class Main(Protocol):
+    """A command's ``main``: the arguments (None: ``sys.argv[1:]``) in, the exit status out."""
+
+    def __call__(self, argv: Sequence[str] | None = None) -> int: ...
+
+
+def quiet_on_closed_pipe(main: Main) -> Main:
     """``main`` that ends quietly with status 1 when its reader closes stdout early (``| head``), the way
     the Python documentation (signal module, "Note on SIGPIPE") recommends: stdout is pointed at devnull
     so that the interpreter's final flush does not raise again."""

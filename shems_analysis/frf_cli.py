@@ -248,7 +248,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ParameterError, UsageError) as exc:
         print(f"shems-frf: error: {exc}", file=sys.stderr)
         return 2
-    if args.predict:
+    if f is None:  # --predict: no FRF grid
         points = DEFAULT_POINTS if args.points is None else args.points
         predictions = [predict_ride(params, c, points=points) for c in values]
         simulated = [predict_ride(params, c, spectrum="lines", as_simulated=True) for c in values]

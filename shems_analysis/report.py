@@ -202,7 +202,9 @@ def run_state(content: LogContent, series: BodySeries) -> RunState:
     marks: list[str] = []
     final = next((s for s in reversed(content.statuses) if s.get("state") in ("finished", "failed")), None)
     last = final or (content.statuses[-1] if content.statuses else {})
-    counters = last.get("counters") if isinstance(last.get("counters"), dict) else {}
+    counters = last.get("counters")
+    if not isinstance(counters, dict):
+        counters = {}
     failsafe = counters.get("failsafe_steps", 0)
     failsafe = int(failsafe) if isinstance(failsafe, (int, float)) and np.isfinite(failsafe) and failsafe >= 0 else 0
     if final is None:

@@ -159,7 +159,7 @@ class RidePrediction:
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready record: figures, engine share, and per band mean squares and cumulative r.m.s."""
         names = [name for name, *_ in SIGNALS]
-        cumulative = 0.0
+        cumulative = np.zeros(len(names))
         bands = []
         for band in self.bands():
             cumulative = cumulative + band.mean_square

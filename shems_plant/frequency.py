@@ -25,6 +25,7 @@ the validation against time-domain runs compares with.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -56,7 +57,7 @@ def input_matrices(model: VehicleModel) -> tuple[np.ndarray, np.ndarray]:
     return B0, B1
 
 
-def as_damping(c_semi: float | np.ndarray) -> np.ndarray:
+def as_damping(c_semi: float | Sequence[float] | np.ndarray) -> np.ndarray:
     """``c_semi`` as four finite values >= 0 (N s/m); a scalar applies to all mounts.
 
     Raises:
@@ -99,7 +100,7 @@ class FrequencyResponse:
 
 
 def frequency_response(
-    params: VehicleParameters, c_semi: float | np.ndarray, f: np.ndarray, step: float | None = None
+    params: VehicleParameters, c_semi: float | Sequence[float] | np.ndarray, f: np.ndarray, step: float | None = None
 ) -> FrequencyResponse:
     """Responses of the model of ``params`` with constant damping ``c_semi`` (N s/m) at frequencies ``f`` (Hz).
 
