@@ -217,7 +217,7 @@ def run_study(
         if scheduler is None:
             size = chunk or chunk_size(len(cases), workers)
             chunks = make_chunks(cases, size)
-            info = {
+            info: dict[str, Any] = {
                 "kind": "local process pool" if workers > 1 else "in process",
                 "workers": workers,
                 "chunk_size": size,

@@ -80,8 +80,8 @@ def axis_label(key: str) -> str:
                     unit = s.description.split("(")[0].rsplit(",", 1)[-1].strip() if "," in s.description else ""
                     return f"{key} ({unit})" if unit else key
         return key
-    unit = _parameter_units().get(key)
-    return f"{key} ({unit})" if unit else key
+    parameter_unit = _parameter_units().get(key)
+    return f"{key} ({parameter_unit})" if parameter_unit else key
 
 
 def _numeric(values: Sequence[Any]) -> bool:

@@ -350,8 +350,8 @@ def expand(spec: StudySpec) -> list[StudyCase]:
     if not spec.grid and not spec.cases and not laws:
         raise SpecError("laws: the study has no case")
     grid = {k: tuple(coerce(k, v, laws) for v in values) for k, values in spec.grid.items()}
-    for key, values in grid.items():
-        if not values:
+    for key, axis in grid.items():
+        if not axis:
             raise SpecError(f"{key}: empty axis")
     base = {k: coerce(k, v, laws) for k, v in spec.base.items()}
     if any(k.startswith(LAW_PREFIX) for k in base):
