@@ -6,6 +6,7 @@ import itertools
 import os
 import signal
 import sys
+from typing import Any
 
 import rclpy
 import rclpy.executors
@@ -51,13 +52,15 @@ def make_executor(node: rclpy.node.Node) -> rclpy.executors.Executor:
     choice = os.environ.get(EXECUTOR_VARIABLE, "events")
     if choice not in ("events", "single"):
         raise ValueError(f"{EXECUTOR_VARIABLE}: expected 'events' or 'single', got {choice!r}")
-    try:
-        from rclpy.experimental import EventsExecutor
-    except ImportError:  # Humble; Jazzy before rclpy 7.1.4
-        EventsExecutor = None
-    if choice == "events" and EventsExecutor is not None:
-        executor = EventsExecutor()
-    else:
+    executor: rclpy.executors.Executor | None = None
+    if choice == "events":
+        try:
+            from rclpy.experimental import EventsExecutor
+        except ImportError:  # Humble; Jazzy before rclpy 7.1.4
+            pass
+        else:
+            executor = EventsExecutor()
+    if executor is None:
         executor = rclpy.executors.SingleThreadedExecutor()
     executor.add_node(node)
     node.get_logger().info(f"executor: {type(executor).__name__}")
@@ -188,8 +191,12 @@ def descriptor(
     return d
 
 
-def declare_typed(node: rclpy.node.Node, name: str, value: object, d) -> object:
+def declare_typed(node: rclpy.node.Node, name: str, value: object, d) -> Any:
     """Declare parameter ``name`` with descriptor ``d`` and return its value.
+
+    The value has the type of ``value`` (rclpy refuses any other; a list of floats comes back as an
+    ``array.array``), or any parameter type when ``value`` is None: typed ``Any`` as rclpy's
+    ``Parameter.value`` is, the caller knows which it declared.
 
     An integer given for a float parameter (``-p c_max:=3000``) is taken as that float; any other value of
     the wrong type raises ValueError naming the parameter (rclpy would raise its own exception).

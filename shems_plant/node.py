@@ -413,9 +413,6 @@ class PlantNode(Node):
             self.get_logger().info(f"step {k}: commands back")
             self._status("running", event="failsafe_end")
         self._in_failsafe = False
-        self._missed = 0  #: consecutive lockstep steps without a command
-        self._lost_at: int | None = None  #: step at which the controller was declared lost (None: not lost)
-        self._heard = False  #: a valid command for a step at or after _lost_at came in (the controller is back)
         return command.c_semi
 
     def _lockstep_command(self, k: int) -> DampingCommand | None:

@@ -18,6 +18,7 @@ on ``shems/recorder_status`` and stored in the log's ``shems_recorder`` metadata
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import sys
@@ -103,7 +104,9 @@ class StepLedger:
 
     def size(self, n_steps: object, period_ns: object) -> None:
         """Take the run's step count and control period (ns) from its run_info (ignored when not integers > 0)."""
-        if self.n_steps is not None or not all(isinstance(v, int) and v > 0 for v in (n_steps, period_ns)):
+        if self.n_steps is not None:
+            return
+        if not (isinstance(n_steps, int) and n_steps > 0 and isinstance(period_ns, int) and period_ns > 0):
             return
         self.n_steps, self.period_ns = n_steps, period_ns
         self.seen = {topic: bytearray(n_steps) for topic in (*self.PLANT_TOPICS, DAMPING_CMD)}
@@ -163,8 +166,7 @@ class RecorderNode(Node):
         self.names = {topic: self.resolve_topic_name(relative_name(topic)) for topic in TOPICS}
         self.writer = LogWriter(path, chunk_size=CHUNK_BYTES, topics={self.names[t]: TOPICS[t] for t in TOPICS})
         self.last_ns = 0
-        self.finished = False
-        self.finished_at: float | None = None  #: wall time (monotonic, s) of the plant's final status
+        self.finished_at: float | None = None  #: wall time (monotonic, s) of the plant's final status (None: not yet)
         self.ledger = StepLedger()  #: the steps held per data topic, against the plant's final status
         self.run_id: str | None = None  #: run id of the first run_info or status seen
         self.untimed: Counter = Counter()  #: topic -> messages recorded at the latest time (no time of their own)
@@ -204,7 +206,7 @@ class RecorderNode(Node):
             sub = self.create_subscription(
                 message_class(topic),
                 name,
-                lambda data, t=topic: self._on_message(t, data),
+                functools.partial(self._on_message, topic),
                 qos_profile(topic, late_joiner=durable),
                 raw=True,
             )
@@ -234,7 +236,7 @@ class RecorderNode(Node):
                     return self._refuse(topic, f"message of another run (run id {run_id}, recording {self.run_id})")
             if topic == RUN_INFO:
                 self.writer.write_raw_run_info(self.last_ns, data, name)
-                if isinstance(run_id, str):
+                if document is not None and isinstance(run_id, str):
                     self.ledger.size(document.get("n_steps"), document.get("period_ns"))
             else:
                 self.writer.write(name, self.last_ns, data)
@@ -246,7 +248,6 @@ class RecorderNode(Node):
                 and document.get("state") in ("finished", "failed")
                 and isinstance(run_id, str)
             ):
-                self.finished = True
                 self.finished_at = time.monotonic()
                 self.ledger.expect(document)
             elif document is None:
@@ -263,9 +264,16 @@ class RecorderNode(Node):
         self.ledger.mark(topic, step, time_ns)
         self.last_ns = max(self.last_ns, time_ns)
 
+    @property
+    def finished(self) -> bool:
+        """True once the plant's final status (finished or failed) of this run is recorded."""
+        return self.finished_at is not None
+
     def done(self) -> bool:
         """True once the plant's final status is in and so is every sample it names, or DRAIN_TIMEOUT has passed."""
-        return self.finished and (not self.ledger.missing() or time.monotonic() - self.finished_at >= DRAIN_TIMEOUT)
+        if self.finished_at is None:
+            return False
+        return not self.ledger.missing() or time.monotonic() - self.finished_at >= DRAIN_TIMEOUT
 
     # -- account ----------------------------------------------------------------------------------
     def account(self, state: str) -> dict[str, Any]:
