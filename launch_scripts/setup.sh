@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Create .venv in the repository and install shems with the ROS 2 (Jazzy wheels), test and plot extras.
+# Create .venv in the repository and install shems with the ROS 2 (Jazzy wheels), test, plot and study-dask extras,
+# and put the venv's ament index on AMENT_PREFIX_PATH in its activate script.
 # Idempotent: a second run only re-checks the editable install (fast).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
