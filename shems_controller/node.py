@@ -97,13 +97,13 @@ class ControllerNode(Node):
         self.create_subscription(
             message_class(RUN_INFO), relative_name(RUN_INFO), self._on_run_info, qos_profile(RUN_INFO), raw=True
         )
-        # the mode of the plant's run (from its run_info): lockstep answers every state, real time the newest
-        self.mode: str | None = None
+        # the step count of the plant's run (from its run_info): a state beyond it is no state of the run
+        self.n_steps: int | None = None
         # keep all: no burst of bad messages can push a real state out of the history (a depth-1 history held
         # only the last arrival, so a bad state just after the real state k replaced it and lockstep lost step
-        # k to a fail-safe step). Lockstep has one state outstanding at a time, so the queue stays short; in real
-        # time _newest takes the whole queue each time, so a controller that falls behind answers the newest
-        # state and skips the stale ones instead of working through them (its commands would age without bound)
+        # k to a fail-safe step). _newest takes the whole queue each time and answers the newest valid state,
+        # so a controller that falls behind (real time, or lockstep after the plant went on without it) skips
+        # the stale states instead of working through them (its commands would age without bound)
         self.state_sub = self.create_subscription(
             message_class(MOUNT_STATE),
             relative_name(MOUNT_STATE),
@@ -111,7 +111,7 @@ class ControllerNode(Node):
             qos_profile(MOUNT_STATE, late_joiner=False, keep_all=True),
             raw=True,
         )
-        self.skipped = 0  #: real time: valid states not answered because a newer one was queued behind them
+        self.skipped = 0  #: valid states not answered because a newer one was queued behind them
         self.spinner = make_executor(self)  #: the executor that runs this node's callbacks
 
     def _publish_law(self, reason: str, changes: dict | None = None) -> None:
@@ -162,10 +162,8 @@ class ControllerNode(Node):
             raise LawError(f"c_max: {c_max} N s/m above the plant's limit c_semi_max = {high} N s/m")
 
     def _on_run_info(self, data: bytes) -> None:
-        """Learn the plant's mode and damping limits; a law outside them is clipped to them, and says so.
-
-        Until the run_info is in (it comes before step 0, but on another topic), every state is answered as in
-        lockstep: lossless, and in real time nothing has queued up yet (the plant waits for step 0's answer)."""
+        """Learn the plant's step count and damping limits (a run_info whose run id, mode, step count or range is
+        not a run's is rejected and counted); a law outside the limits is clipped to them, and says so."""
         try:
             document = json.loads(cdr.decode_string(data))
             run_id = document["run_id"]
@@ -174,6 +172,9 @@ class ControllerNode(Node):
             mode = document["mode"]
             if mode not in ("lockstep", "realtime"):
                 raise ValueError(f"mode {mode!r}: neither lockstep nor realtime")
+            n_steps = document["n_steps"]
+            if isinstance(n_steps, bool) or not isinstance(n_steps, int) or n_steps < 1:
+                raise ValueError(f"n_steps {n_steps!r}: not a step count")
             mounts = document["parameters"]["mounts"]
             low, high = float(mounts["c_semi_min"]), float(mounts["c_semi_max"])
             if not 0.0 <= low <= high or not math.isfinite(high):
@@ -183,7 +184,7 @@ class ControllerNode(Node):
             self.get_logger().warning(f"run_info ignored: {exc}", throttle_duration_sec=1.0)
             return
         # (the first run's plant is the one answered: a run_info of another run never changes the limits)
-        self.plant_limits, self.run_id, self.mode = (low, high), run_id, mode
+        self.plant_limits, self.run_id, self.n_steps = (low, high), run_id, n_steps
         c_min, c_max = max(self.law.c_min, low), min(self.law.c_max, high)
         if (c_min, c_max) != (self.law.c_min, self.law.c_max):
             self.get_logger().warning(
@@ -202,16 +203,23 @@ class ControllerNode(Node):
         )
 
     def _decode(self, data: bytes) -> MountState | None:
-        """The mount state in ``data``, or None when it is rejected."""
+        """The mount state in ``data``, or None when it is rejected (also a step beyond the run's steps)."""
         try:
-            return MountState.decode(data)
+            state = MountState.decode(data)
         except SampleError as exc:
             self._reject(exc)
             return None
+        if self.n_steps is not None and state.step >= self.n_steps:
+            self._reject(ValueError(f"step {state.step} beyond the run's {self.n_steps} steps"))
+            return None
+        return state
 
     def _newest(self, state: MountState | None) -> MountState | None:
-        """Real time: the newest valid state among ``state`` and every state queued behind it (all taken now;
-        the older valid ones are counted in ``skipped``)."""
+        """The newest valid state among ``state`` and every state queued behind it (all taken now; the older
+        valid ones are counted in ``skipped``). In lockstep the plant waits for one state's answer, so the queue
+        holds that state and whatever else arrived: invalid states are rejected, never answered instead of it.
+        In real time, and after the plant went on without a lost controller, the newest state wins, so a
+        controller that falls behind does not work through a backlog."""
         sub = self.state_sub
         with sub.handle:
             while (taken := sub.handle.take_message(sub.msg_type, sub.raw)) is not None:
@@ -222,9 +230,7 @@ class ControllerNode(Node):
         return state
 
     def _on_state(self, data: bytes) -> None:
-        state = self._decode(data)
-        if self.mode == "realtime":
-            state = self._newest(state)
+        state = self._newest(self._decode(data))
         if state is None:
             return
         try:
