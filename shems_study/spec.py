@@ -43,10 +43,17 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from shems_controller.laws import DampingLaw, LawError, Setting, law_class, law_names, law_settings, make_law
-from shems_plant.params import ParameterError, VehicleParameters, default_dict, flatten, from_dict, load, unflatten
+from shems_plant.params import (
+    ParameterError,
+    VehicleParameters,
+    default_dict,
+    flatten,
+    from_dict,
+    load,
+    read_yaml,
+    unflatten,
+)
 
 from .engine import Case
 
@@ -268,15 +275,13 @@ def from_mapping(data: Any, where: str = "spec") -> StudySpec:
 
 
 def load_spec(path: str | Path) -> StudySpec:
-    """The study of a YAML file; a relative ``params:`` file is taken relative to the study file."""
+    """The study of a YAML file; a relative ``params:`` file is taken relative to the study file.
+
+    The file is read with the parameter files' checks (size, UTF-8, depth, aliases, duplicate keys)."""
     try:
-        text = Path(path).read_text()
-    except OSError as exc:
-        raise SpecError(f"{path}: cannot read the study file ({exc.strerror})") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise SpecError(f"{path}: not valid YAML ({exc})") from None
+        data = read_yaml(path)
+    except ParameterError as exc:
+        raise SpecError(f"study file: {exc}") from None
     spec = from_mapping(data, str(path))
     if spec.params_file is not None and not Path(spec.params_file).is_absolute():
         spec = StudySpec(

@@ -147,6 +147,21 @@ def test_bad_study_files_exit_2_naming_the_key(tmp_path, capsys, spec, key):
     assert capsys.readouterr().err.startswith(f"shems-study: error: {key}")
 
 
+@pytest.mark.parametrize(
+    "content, message",
+    [
+        (b"seeds: 1\nseeds: 2\n", "line 2, column 1: duplicate key 'seeds' (first at line 1)"),
+        (b"\x89PNG\r\n\x1a\n" + bytes(range(256)), "not UTF-8 text (byte 0x89 at offset 0)"),
+    ],
+)
+def test_study_files_are_read_with_the_parameter_files_checks(tmp_path, capsys, content, message):
+    path = tmp_path / "study.yaml"
+    path.write_bytes(content)
+    assert main(["run", str(path), "--out", str(tmp_path / "out"), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"shems-study: error: study file: {path}") and message in err and "Traceback" not in err
+
+
 def test_study_file_with_grid_and_explicit_cases(tmp_path, capsys):
     path = tmp_path / "study.yaml"
     path.write_text(
