@@ -134,10 +134,17 @@ def test_introspection_graph_and_parameters(nodes, probe, tmp_path):
     types = dict(probe.get_topic_names_and_types())
     for topic, (type_name, _qos) in TOPICS.items():
         assert types[topic] == [type_name], topic
-    assert (
-        probe.count_publishers(MOUNT_STATE) == 1 and probe.count_subscribers(MOUNT_STATE) == 2
-    )  # controller, recorder
-    assert probe.count_publishers(DAMPING_CMD) == 1 and probe.count_subscribers(DAMPING_CMD) == 2  # plant, recorder
+    # discovery of each endpoint arrives on its own: wait for the whole graph, then check it exactly
+    expected = {
+        MOUNT_STATE: (1, 2),  # plant; controller, recorder
+        DAMPING_CMD: (1, 2),  # controller; plant, recorder
+    }
+
+    def graph():
+        return {t: (probe.count_publishers(t), probe.count_subscribers(t)) for t in expected}
+
+    _spin_until(probe, lambda: graph() == expected, 30)
+    assert graph() == expected
     assert probe.count_subscribers(CLOCK) >= 1
 
     listed = _call(
