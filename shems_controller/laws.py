@@ -160,7 +160,7 @@ class PassiveLaw(DampingLaw):
     name = "passive"
 
     def damping_batch(self, z_rel: np.ndarray, zdot_rel: np.ndarray, zdot_engine: np.ndarray) -> np.ndarray:
-        return np.broadcast_to(self.c_min, z_rel.shape).copy()
+        return np.full(z_rel.shape, self.c_min)
 
 
 class ConstantLaw(DampingLaw):
@@ -178,7 +178,7 @@ class ConstantLaw(DampingLaw):
             raise LawError(f"constant: c_constant={self.c_constant} outside [{self.c_min}, {self.c_max}]")
 
     def damping_batch(self, z_rel: np.ndarray, zdot_rel: np.ndarray, zdot_engine: np.ndarray) -> np.ndarray:
-        return np.broadcast_to(self.c_constant, z_rel.shape).copy()
+        return np.full(z_rel.shape, self.c_constant)
 
 
 class SkyhookLaw(DampingLaw):

@@ -12,11 +12,12 @@ import json
 import struct
 import warnings
 import zlib
-from collections.abc import Iterable, Iterator, Mapping
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
+import numpy as np
 import zstandard
 
 from . import cdr
@@ -127,6 +128,65 @@ class LogWriter:
         self.count += 1
         if len(chunk) > self._chunk_size:
             self._close_chunk()
+
+    def write_rows(self, topics: Sequence[str], times_ns: np.ndarray, payloads: Sequence[np.ndarray]) -> None:
+        """Append, for every time ``times_ns[k]`` (K,) in turn, one message of each of ``topics`` in order, the
+        CDR bytes of ``topics[i]``'s message being the row ``payloads[i][k]`` ((K, L_i) uint8).
+
+        The file is byte for byte the one of the K * len(topics) :meth:`write` calls in that order (same
+        chunks, indexes and sequence numbers), at a small part of their cost: the records are built as
+        one array and a chunk is cut where :meth:`write` would close it.
+        """
+        try:
+            channels = [self._channels[topic] for topic in topics]
+        except KeyError as exc:
+            why = "the log is closed" if self._closed else f"no channel for topic {exc.args[0]!r}"
+            raise LogError(f"{self.path}: {why}") from None
+        if len(set(topics)) < len(topics):
+            raise LogError(f"{self.path}: write_rows: a topic given twice in {list(topics)}")
+        times = np.asarray(times_ns)
+        if (
+            times.ndim != 1
+            or len(payloads) != len(channels)
+            or any(p.ndim != 2 or p.shape[0] != times.size for p in payloads)
+        ):
+            raise LogError(f"{self.path}: write_rows needs K times and (K, L) payloads, one per topic")
+        if times.size and not (times.dtype.kind in "iu" and times.min() >= 0):
+            raise LogError(f"{self.path}: log times must be integers >= 0 ns, got {times.dtype} from {times.min()}")
+        count = times.size
+        layout = []
+        for i, payload in enumerate(payloads):
+            layout += [(f"head{i}", _MESSAGE_ROW), (f"data{i}", np.uint8, (payload.shape[1],))]
+        rows = np.empty(count, dtype=np.dtype(layout))
+        for i, (channel, payload) in enumerate(zip(channels, payloads)):
+            head = rows[f"head{i}"]
+            head["opcode"], head["length"], head["channel"] = MESSAGE, 22 + payload.shape[1], channel.id
+            head["sequence"] = channel.sequence + np.arange(count)
+            head["log_time"] = head["publish_time"] = times
+            rows[f"data{i}"] = payload
+        block = rows.tobytes()
+        # offsets of the messages in the block, message m = k * len(topics) + i
+        sizes = np.array([_MESSAGE.size + p.shape[1] for p in payloads])
+        ends = (np.arange(count)[:, None] * sizes.sum() + np.cumsum(sizes)[None, :]).ravel()
+        first = 0  # first message not yet in a chunk
+        while first < ends.size:
+            base = int(ends[first - 1]) if first else 0
+            opened = len(self._chunk)
+            # write() closes the chunk after the first message that takes it beyond chunk_size
+            last = min(int(np.searchsorted(ends, self._chunk_size - opened + base, side="right")), ends.size - 1)
+            for i, channel in enumerate(channels):
+                k = np.arange(-(-(first - i) // len(channels)), (last - i) // len(channels) + 1)
+                entries = np.empty((k.size, 2), dtype=np.uint64)
+                entries[:, 0] = times[k]
+                entries[:, 1] = opened + ends[k * len(channels) + i] - sizes[i] - base
+                channel.index += entries.ravel().tolist()
+            self._chunk += block[base : ends[last]]
+            first = last + 1
+            if len(self._chunk) > self._chunk_size:
+                self._close_chunk()
+        for channel in channels:
+            channel.sequence += count
+        self.count += count * len(channels)
 
     def write_run_info(self, time_ns: int, info: dict[str, Any]) -> None:
         """Store the run information as the run_info channel and as a metadata record."""
@@ -286,6 +346,16 @@ _MESSAGE_INDEX, _CHUNK_INDEX, _ATTACHMENT_INDEX, _STATISTICS, _METADATA, _METADA
 )
 _RECORD = struct.Struct("<BQ")
 _MESSAGE = struct.Struct("<BQHIQQ")  # record head, channel_id, sequence, log_time, publish_time
+_MESSAGE_ROW = np.dtype(
+    [
+        ("opcode", "u1"),
+        ("length", "<u8"),
+        ("channel", "<u2"),
+        ("sequence", "<u4"),
+        ("log_time", "<u8"),
+        ("publish_time", "<u8"),
+    ]
+)
 _U16, _U32, _U64 = struct.Struct("<H"), struct.Struct("<I"), struct.Struct("<Q")
 
 

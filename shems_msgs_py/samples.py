@@ -45,6 +45,16 @@ class ArrayCodec:
             raise SampleError(f"expected {self.size} values, got shape {values.shape}")
         return cdr.encode_float64_array(self._prefix, values)
 
+    def encode_rows(self, values: np.ndarray) -> np.ndarray:
+        """The bytes of :meth:`encode` for every row of ``values`` (K, size), as rows (K, length) uint8."""
+        if values.ndim != 2 or values.shape[1] != self.size:
+            raise SampleError(f"expected rows of {self.size} values, got shape {values.shape}")
+        rows = np.empty((values.shape[0], self._length), dtype=np.uint8)
+        rows[:, : len(self._prefix)] = np.frombuffer(self._prefix, dtype=np.uint8)
+        data = np.ascontiguousarray(values, dtype="<f8")
+        rows[:, len(self._prefix) :] = data.view(np.uint8).reshape(values.shape[0], -1)
+        return rows
+
     def decode(self, buf: bytes) -> np.ndarray:
         """Validated values of a message."""
         values: Sequence[float]

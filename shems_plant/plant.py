@@ -33,6 +33,9 @@ from .params import VehicleParameters
 _CHUNK = 8192
 
 
+#: Input columns per scenario and integration step: generalised forces (N_DOF), road heights (4), engine loads (3).
+_INPUTS = N_DOF + 7
+
 #: Largest magnitude of a state value (SI units) before the run counts as diverged. No state of a car comes
 #: near it (accelerations of a crash are 1e3 m/s^2); below it the squares of 1e8 samples still sum to less
 #: than float64's 1.8e308, so r.m.s. figures of the run stay finite.
@@ -79,8 +82,7 @@ class NewmarkMap:
     (4 x 40) and ``B = coef P G^T D W`` (30 x 4): one (34 x 40) product with the fixed ``[T(0); E']`` per
     integration step and a (30 x 4) one, instead of rebuilding the 30 x 40 T every control period.
     ``D W = D^1/2 (I + D^1/2 H D^1/2)^-1 D^1/2``: the matrix inverted is symmetric positive definite with
-    eigenvalues >= 1 (H is), so Gauss-Jordan without pivoting is stable; it runs element-wise over the
-    scenarios, so a scenario's map does not depend on the others.
+    eigenvalues >= 1 (H is), so it is well conditioned for any damping >= 0.
 
     Args:
         model: assembled vehicle model, or a sequence of N models (one per scenario).
@@ -128,19 +130,8 @@ class NewmarkMap:
         outer = root[:, :, None] * root[:, None, :]  # D^1/2 (.) D^1/2 as an element-wise factor
         A = self._H * outer
         A.reshape(-1, 16)[:, ::5] += 1.0  # + I
-        return self._coef_PG @ (_spd_inverse(A) * outer)
-
-
-def _spd_inverse(A: np.ndarray) -> np.ndarray:
-    """Inverses of the symmetric positive definite matrices A (N, k, k): Gauss-Jordan, no pivoting,
-    element-wise over N (no LAPACK call per matrix)."""
-    k = A.shape[1]
-    work = np.concatenate([A, np.broadcast_to(np.eye(k), A.shape)], axis=2)
-    for i in range(k):
-        pivot_row = work[:, i, :] / work[:, i, i, None]
-        work -= work[:, :, i, None] * pivot_row[:, None, :]  # row i becomes 0 ...
-        work[:, i, :] = pivot_row  # ... and then the pivot row
-    return work[:, :, k:]
+        # one LAPACK inverse per scenario (numpy loops over the stack): a scenario's B is its own
+        return self._coef_PG @ (np.linalg.inv(A) * outer)
 
 
 def generalised_force(model: VehicleModel, road: np.ndarray, road_rate: np.ndarray, engine: np.ndarray) -> np.ndarray:
@@ -161,12 +152,42 @@ def _generalised_force(
     return force
 
 
+#: Fields of a row of :attr:`BatchObservation.values`, in order: (name, size); SI units as in BatchObservation.
+OBSERVATION_FIELDS: tuple[tuple[str, int], ...] = (
+    ("z_rel", 4),
+    ("zdot_rel", 4),
+    ("zdot_engine", 4),
+    ("body", 3),
+    ("engine_accel", 3),
+    ("road", 4),
+    ("engine_load", 3),
+)
+_ENDS = np.cumsum([size for _, size in OBSERVATION_FIELDS]).tolist()
+#: Columns of each field of :data:`OBSERVATION_FIELDS` in an observation row.
+OBSERVATION_SLICES = {name: slice(end - size, end) for (name, size), end in zip(OBSERVATION_FIELDS, _ENDS)}
+#: Width of an observation row.
+OBSERVATION_SIZE: int = _ENDS[-1]
+#: Columns of a row computed from the state [q, q', q''] by the observation matrix (the rest are inputs).
+_STATE_OUTPUTS = OBSERVATION_SLICES["engine_accel"].stop
+
+
+class _Column:
+    """A field of :data:`OBSERVATION_FIELDS` read from ``BatchObservation.values`` as a view."""
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.part = OBSERVATION_SLICES[name]
+
+    def __get__(self, observation: BatchObservation, owner: type | None = None) -> np.ndarray:
+        return observation.values[:, self.part]
+
+
 @dataclass(frozen=True)
 class BatchObservation:
-    """Samples of the current step k of all N scenarios (arrays (N, ...), SI units).
+    """Samples of the current step k of all N scenarios: one (N, OBSERVATION_SIZE) array, SI units.
 
     Attributes:
         step: control step k. t: its simulation time, s.
+        values: (N, 25) rows of :data:`OBSERVATION_FIELDS`; the properties are views of it:
         z_rel: (N, 4) mount relative displacements, engine side minus body side, from static, m.
         zdot_rel: (N, 4) mount relative velocities, m/s.
         zdot_engine: (N, 4) absolute vertical velocities of the engine-side mount points, m/s.
@@ -178,13 +199,29 @@ class BatchObservation:
 
     step: int
     t: float
-    z_rel: np.ndarray
-    zdot_rel: np.ndarray
-    zdot_engine: np.ndarray
-    body: np.ndarray
-    engine_accel: np.ndarray
-    road: np.ndarray
-    engine_load: np.ndarray
+    values: np.ndarray
+
+    z_rel = _Column()
+    zdot_rel = _Column()
+    zdot_engine = _Column()
+    body = _Column()
+    engine_accel = _Column()
+    road = _Column()
+    engine_load = _Column()
+
+
+def _observation_matrix(G_mount: np.ndarray, G_engine_point: np.ndarray) -> np.ndarray:
+    """(N, 18, 30) map of the state [q - q_static, q', q''] onto the first 18 observation columns:
+    G q (z_rel), G q' (zdot_rel), G_e q' (zdot_engine), then q'' of BODY and ENGINE (exact selections)."""
+    n_scenarios, n = G_mount.shape[0], N_DOF
+    observer = np.zeros((n_scenarios, _STATE_OUTPUTS, 3 * n))
+    observer[:, OBSERVATION_SLICES["z_rel"], :n] = G_mount
+    observer[:, OBSERVATION_SLICES["zdot_rel"], n : 2 * n] = G_mount
+    observer[:, OBSERVATION_SLICES["zdot_engine"], n : 2 * n] = G_engine_point
+    for name, coordinates in (("body", BODY), ("engine_accel", ENGINE)):
+        rows = np.arange(OBSERVATION_SLICES[name].start, OBSERVATION_SLICES[name].stop)
+        observer[:, rows, 2 * n + np.arange(n)[coordinates]] = 1.0
+    return observer
 
 
 class BatchPlant:
@@ -229,14 +266,11 @@ class BatchPlant:
         self.c_semi_max = np.array([m.c_semi_max for m in self.models])  #: (N,) N s/m
         self._B_road, self._B_road_rate = _stack(self.models, "B_road"), _stack(self.models, "B_road_rate")
         self._road_rates = [bool(m.B_road_rate.any()) for m in self.models]  # rates only with tyre damping
-        G, G_e = _stack(self.models, "G_mount"), _stack(self.models, "G_engine_point")
-        self._G_mount = G
-        self._G_engine_point = G_e
+        self._observer = _observation_matrix(_stack(self.models, "G_mount"), _stack(self.models, "G_engine_point"))
         self.step = 0  #: current control step k
         self._chunk_start = 0
-        # inputs of the current chunk (force, road, engine); () while the next one is computed
-        self._chunk: tuple[np.ndarray, ...] = self._inputs(0, self._chunk_length(0))
-        force0, road0 = self._chunk[0][:, 0], self._chunk[1][:, :1]
+        self._chunk = self._inputs(0, self._chunk_length(0))  # inputs of the current chunk
+        force0, road0 = self._chunk[0, :, :N_DOF], self._chunk[:1, :, N_DOF : N_DOF + 4].transpose(1, 0, 2)
         mean_engine = np.zeros((self.n_scenarios, 1, 3))
         mean_engine[:, 0, 1] = [p.excitation.M_e for p in self.params]
         static_load = _generalised_force(self._B_road, self._B_road_rate, road0, np.zeros_like(road0), mean_engine)
@@ -270,46 +304,36 @@ class BatchPlant:
         """Input steps to compute from integration step j0: a chunk, or what is left of the run."""
         return min(_CHUNK, self.n_steps * self.substeps + 1 - j0)
 
-    def _inputs(self, j0: int, count: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Generalised forces (N, count, 10), road heights (N, count, 4) and engine loads (N, count, 3)
-        at integration steps j0..j0+count-1."""
+    def _inputs(self, j0: int, count: int) -> np.ndarray:
+        """Inputs (count, N, 17) at integration steps j0..j0+count-1, step-major: per scenario the generalised
+        forces (10, N and N m), road heights at FL, FR, RL, RR (4, m) and engine F_ez, M_ex, M_ey (3, N and N m)."""
         times = (j0 + np.arange(count)) * self.h
-        n = self.n_scenarios
-        force, road, engine = np.empty((n, count, N_DOF)), np.empty((n, count, 4)), np.empty((n, count, 3))
+        inputs = np.empty((count, self.n_scenarios, _INPUTS))
         for i, (profile, excitation, rates) in enumerate(zip(self.roads, self.engines, self._road_rates)):
-            road[i], rate = profile.sample(j0 * self.h, self.h, count, rates)  # filled one scenario at a time:
-            engine[i] = excitation.sample(times)  # no second copy of the batch's inputs
-            force[i] = _generalised_force(self._B_road[i], self._B_road_rate[i], road[i], rate, engine[i])
-        return force, road, engine
+            road, rate = profile.sample(j0 * self.h, self.h, count, rates)  # one scenario at a time:
+            engine = excitation.sample(times)  # no second copy of the batch's inputs
+            inputs[:, i, N_DOF:] = np.hstack([road, engine])
+            inputs[:, i, :N_DOF] = _generalised_force(self._B_road[i], self._B_road_rate[i], road, rate, engine)
+        return inputs
 
-    def _input_at(self, j: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        if not (0 <= j - self._chunk_start < self._chunk[0].shape[1]):
-            self._chunk = ()  # free the old chunk before the new one is computed
-            self._chunk_start = j
-            self._chunk = self._inputs(j, self._chunk_length(j))
+    def _input_at(self, j: int) -> np.ndarray:
+        """Inputs (N, 17) at integration step j (see :meth:`_inputs`)."""
         i = j - self._chunk_start
-        force, road, engine = self._chunk
-        return force[:, i], road[:, i], engine[:, i]
+        if not 0 <= i < len(self._chunk):
+            self._chunk = self._chunk[:0]  # free the old chunk before the new one is computed
+            self._chunk_start, i = j, 0
+            self._chunk = self._inputs(j, self._chunk_length(j))
+        return self._chunk[i]
 
     def observe(self) -> BatchObservation:
-        """Samples of the current step k of every scenario."""
-        n, x = N_DOF, self._x
-        q, v, a = x[:, :n], x[:, n : 2 * n], x[:, 2 * n : 3 * n]
-        _, road, engine = self._input_at(self.step * self.substeps)
-        z_rel = (self._G_mount @ (q - self.q_static)[..., None])[..., 0]
-        zdot_rel = (self._G_mount @ v[..., None])[..., 0]
-        zdot_engine = (self._G_engine_point @ v[..., None])[..., 0]
-        return BatchObservation(
-            self.step,
-            self.t,
-            z_rel,
-            zdot_rel,
-            zdot_engine,
-            a[:, BODY].copy(),
-            a[:, ENGINE].copy(),
-            road.copy(),
-            engine.copy(),
-        )
+        """Samples of the current step k of every scenario (a new array each call)."""
+        n = N_DOF
+        state = self._x[:, : 3 * n].copy()
+        state[:, :n] -= self.q_static  # z_rel from the static equilibrium
+        values = np.empty((self.n_scenarios, OBSERVATION_SIZE))
+        values[:, :_STATE_OUTPUTS] = (self._observer @ state[..., None])[..., 0]
+        values[:, _STATE_OUTPUTS:] = self._input_at(self.step * self.substeps)[:, n:]  # road, engine loads
+        return BatchObservation(self.step, self.t, values)
 
     def advance(self, c_semi: np.ndarray) -> None:
         """Integrate one control period with the semi-active damping ``c_semi`` (N, 4), N s/m.
@@ -323,19 +347,18 @@ class BatchPlant:
         self.check_damping(c_semi)
         if self.finished:
             raise RuntimeError("the run is finished")
-        if not np.array_equal(c_semi, self._c_semi):  # rebuilt for all: per-row arithmetic, same values
+        if not (c_semi == self._c_semi).all():  # rebuilt for all: per-row arithmetic, same values
             self._factor = self._newmark.damping_factor(c_semi)
             self._c_semi = c_semi.copy()
         x, n, fixed = self._x, N_DOF, self._newmark.fixed
         j0 = self.step * self.substeps
         for j in range(j0 + 1, j0 + self.substeps + 1):
-            x[:, 3 * n :] = self._input_at(j)[0]
+            x[:, 3 * n :] = self._input_at(j)[:, :n]
             y = (fixed @ x[..., None])[..., 0]  # [T(0) x; E' x]
             x[:, : 3 * n] = y[:, : 3 * n] + (self._factor @ y[:, 3 * n :, None])[..., 0]
         self.step += 1
-        bounded = np.abs(x[:, : 3 * n]) <= DIVERGENCE_LIMIT  # NaN fails the comparison
-        if not bounded.all():
-            scenario, index = np.argwhere(~bounded)[0]
+        if not np.abs(x[:, : 3 * n]).max() <= DIVERGENCE_LIMIT:  # max is NaN if any value is; NaN fails <=
+            scenario, index = np.argwhere(~(np.abs(x[:, : 3 * n]) <= DIVERGENCE_LIMIT))[0]
             raise DivergenceError(int(scenario), self.step, COORDINATES[index % n], ("q", "q'", "q''")[index // n])
 
     def check_damping(self, c_semi: np.ndarray) -> None:

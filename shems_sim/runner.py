@@ -15,9 +15,9 @@ from shems_msgs_py import cdr
 from shems_msgs_py.contract import BODY_ACCEL, CLOCK, DAMPING_CMD, EXCITATION, LAW, MOUNT_STATE, STATUS
 from shems_msgs_py.log import LogWriter
 from shems_msgs_py.run_info import encode_json, law_record, run_info, status
-from shems_msgs_py.samples import DampingCommand
+from shems_msgs_py.samples import BodyAccel, DampingCommand, ExcitationSample, MountState
 from shems_plant.params import VehicleParameters
-from shems_plant.plant import DivergenceError, Plant
+from shems_plant.plant import OBSERVATION_SIZE, OBSERVATION_SLICES, BatchPlant, DivergenceError
 from shems_plant.plausibility import check_resources
 
 #: Bytes the run keeps per control step: body accelerations (3) and commands (4), float64.
@@ -69,6 +69,36 @@ class RunResult:
         return self.simulated / self.wall_time
 
 
+#: Control steps whose messages are written together (one ``LogWriter.write_rows`` call).
+BLOCK_STEPS = 1024
+
+#: The topics of every control step of a batch run, in the order they are written.
+STEP_TOPICS = (CLOCK, MOUNT_STATE, BODY_ACCEL, EXCITATION, DAMPING_CMD)
+
+#: The observation columns of each sample message (the rows of BatchObservation hold them in message order).
+_SAMPLE_COLUMNS = (
+    (MountState, slice(OBSERVATION_SLICES["z_rel"].start, OBSERVATION_SLICES["zdot_engine"].stop)),
+    (BodyAccel, slice(OBSERVATION_SLICES["body"].start, OBSERVATION_SLICES["engine_accel"].stop)),
+    (ExcitationSample, slice(OBSERVATION_SLICES["road"].start, OBSERVATION_SLICES["engine_load"].stop)),
+)
+
+
+def write_steps(
+    writer: LogWriter, first_step: int, plant: BatchPlant, observations: np.ndarray, commands: np.ndarray
+) -> None:
+    """The messages of the K control steps from ``first_step`` of one scenario of ``plant``: /clock and the
+    four sample topics, from its observation rows (K, OBSERVATION_SIZE) and commands c_semi (K, 4), N s/m;
+    the same messages as ``Plant.observe()`` and ``DampingCommand(...).encode()`` give step by step."""
+    steps = np.arange(first_step, first_step + len(observations))
+    times_ns = steps * plant.period_ns
+    head = np.empty((len(steps), 2))
+    head[:, 0], head[:, 1] = steps, steps * plant.control_period  # step k and t = k * control_period, s
+    payloads = [cdr.encode_clocks(times_ns)]
+    payloads += [sample.codec.encode_rows(np.hstack([head, observations[:, part]])) for sample, part in _SAMPLE_COLUMNS]
+    payloads.append(DampingCommand.codec.encode_rows(np.hstack([head, commands])))
+    writer.write_rows(STEP_TOPICS, times_ns, payloads)
+
+
 def simulate(
     params: VehicleParameters,
     law: DampingLaw,
@@ -86,10 +116,12 @@ def simulate(
     """
     check_resources(params, RESULT_BYTES_PER_STEP)
     start = time.perf_counter()
-    plant = Plant(params)
+    plant = BatchPlant([params])  # one scenario: the study engine's plant with N = 1
     n = plant.n_steps
     accel = np.empty((n, 3))
     commands = np.empty((n, 4))
+    observations = np.empty((min(BLOCK_STEPS, n), OBSERVATION_SIZE))  # the steps not yet in the log
+    body = OBSERVATION_SLICES["body"]
     writer = LogWriter(out) if out is not None else None
     info = run_info(params.to_dict(), {"name": law.name, "settings": law.settings()}, "batch")
     if writer:
@@ -98,31 +130,43 @@ def simulate(
         writer.write(LAW, 0, encode_json(law_record(law.name, law.settings(), 0, 0, "start", {}, "batch", None)))
         writer.write(STATUS, 0, encode_json(status("running", 0, {})))
     every = max(1, min(round(1.0 / plant.control_period), n // 100))
+    logged = recorded = 0  # steps whose messages are written / held in observations and commands
+
+    def log_steps(stop: int) -> None:
+        nonlocal logged
+        if writer and stop > logged:
+            write_steps(writer, logged, plant, observations[: stop - logged], commands[logged:stop])
+        logged = stop
+
     try:
         while not plant.finished:
-            k, t_ns = plant.step, plant.time_ns
-            mount, body, excitation = plant.observe()
-            c_semi = law(mount)
-            if writer:
-                writer.write(CLOCK, t_ns, cdr.encode_clock(t_ns))
-                writer.write(MOUNT_STATE, t_ns, mount.encode())
-                writer.write(BODY_ACCEL, t_ns, body.encode())
-                writer.write(EXCITATION, t_ns, excitation.encode())
-                writer.write(DAMPING_CMD, t_ns, DampingCommand(k, mount.t, c_semi).encode())
+            k = plant.step
+            obs = plant.observe()
+            c_semi = law.damping_batch(obs.z_rel, obs.zdot_rel, obs.zdot_engine)
+            observations[k - logged] = obs.values[0]
+            commands[k] = c_semi[0]
+            accel[k] = obs.values[0, body]
+            recorded = k + 1
             try:
                 plant.advance(c_semi)
             except DivergenceError as exc:
+                log_steps(recorded)  # every step before, and the command that diverged
                 if writer:
-                    writer.write(STATUS, t_ns, encode_json(status("failed", k, {"steps": k}, reason=str(exc))))
+                    failed = status("failed", k, {"steps": k}, reason=str(exc))
+                    writer.write(STATUS, k * plant.period_ns, encode_json(failed))
                 raise
-            accel[k] = body.body
-            commands[k] = c_semi
-            if progress and (k + 1) % every == 0:
-                progress(k + 1, n)
+            if recorded - logged == len(observations):
+                log_steps(recorded)
+            if progress and recorded % every == 0:
+                progress(recorded, n)
+        log_steps(n)
         if writer:
             writer.write(STATUS, plant.time_ns, encode_json(status("finished", n, {"steps": n})))
     finally:
         if writer:
-            writer.close()
+            try:
+                log_steps(recorded)  # an error mid-run: the steps held so far are not lost
+            finally:
+                writer.close()
     wall = time.perf_counter() - start
     return RunResult(n, wall, accel, commands, n * plant.control_period, writer.path if writer else None)

@@ -36,13 +36,12 @@ import numpy as np
 
 from shems_analysis.streaming import COLUMNS, RunMetrics
 from shems_controller.laws import DampingLaw, LawError, make_law, stack_laws
-from shems_msgs_py import cdr
-from shems_msgs_py.contract import BODY_ACCEL, CLOCK, DAMPING_CMD, EXCITATION, MOUNT_STATE, STATUS
+from shems_msgs_py.contract import STATUS
 from shems_msgs_py.log import LogWriter
 from shems_msgs_py.run_info import encode_json, run_info, status
-from shems_msgs_py.samples import BodyAccel, DampingCommand, ExcitationSample, MountState
 from shems_plant.params import VehicleParameters
-from shems_plant.plant import BatchObservation, BatchPlant, DivergenceError
+from shems_plant.plant import OBSERVATION_SIZE, OBSERVATION_SLICES, BatchPlant, DivergenceError
+from shems_sim.runner import write_steps
 
 #: Metric columns of every row, units in the names: ``_m_s2`` m/s^2, ``_rad_s2`` rad/s^2, ``_s1_75``
 #: s^1.75 (VDV), ``_m`` m, ``_N`` N, ``_N_s_m`` N s/m; crest factors and fractions are dimensionless;
@@ -54,7 +53,7 @@ METRIC_COLUMNS: tuple[str, ...] = COLUMNS
 BATCH_SIZE = 128
 
 #: Control steps buffered between metric updates and progress calls.
-_FLUSH = 1024
+_FLUSH = 256
 
 
 @dataclass(frozen=True)
@@ -162,26 +161,47 @@ def _run_batch(
         np.array([w.c_max for w in laws]),
     )
     logs = _BatchLogs(cases, laws, log_paths) if log_paths is not None else None
-    body = np.empty((n, 3, _FLUSH))  # time last: see shems_analysis.streaming
-    z_rel, zdot_rel, c_semi = (np.empty((n, 4, _FLUSH)) for _ in range(3))
+    block_steps = min(_FLUSH, plant.n_steps)
+    values = np.empty((block_steps, n, OBSERVATION_SIZE))  # the steps not yet in the metrics (and logs)
+    commands = np.empty((block_steps, n, 4))
+    done = held = 0  # steps in the metrics / held in values and commands
+
+    def flush() -> None:
+        nonlocal done
+        if held > done:
+            block, c_semi = values[: held - done], commands[: held - done]
+            if logs:
+                logs.write(done, plant, block, c_semi)
+
+            def columns(name: str) -> np.ndarray:  # (N, columns, steps), time last: see shems_analysis.streaming
+                return np.ascontiguousarray(block[:, :, OBSERVATION_SLICES[name]].transpose(1, 2, 0))
+
+            metrics.update(
+                columns("body"), columns("z_rel"), columns("zdot_rel"), np.ascontiguousarray(c_semi.transpose(1, 2, 0))
+            )
+            if progress:
+                progress((held - done) * n)
+        done = held
+
     try:
         while not plant.finished:
-            i = plant.step % _FLUSH
             obs = plant.observe()
             command = law(obs.z_rel, obs.zdot_rel, obs.zdot_engine)
-            if logs:
-                logs.write(plant.time_ns, obs, command)
+            values[held - done], commands[held - done] = obs.values, command
+            held += 1
             plant.advance(command)
-            body[..., i], z_rel[..., i], zdot_rel[..., i], c_semi[..., i] = obs.body, obs.z_rel, obs.zdot_rel, command
-            if i == _FLUSH - 1 or plant.finished:
-                metrics.update(body[..., : i + 1], z_rel[..., : i + 1], zdot_rel[..., : i + 1], c_semi[..., : i + 1])
-                if progress:
-                    progress((i + 1) * n)
+            if held - done == block_steps:
+                flush()
+        flush()
         if logs:
             logs.finish(plant.time_ns, plant.n_steps)
     finally:
         if logs:
-            logs.close()
+            try:
+                if held > done:  # an error mid-run: the logs keep the steps held so far
+                    logs.write(done, plant, values[: held - done], commands[: held - done])
+            finally:
+                logs.close()
     return metrics.rows()
 
 
@@ -197,18 +217,11 @@ class _BatchLogs:
             writer.write_run_info(0, info)
             writer.write(STATUS, 0, encode_json(status("running", 0, {})))
 
-    def write(self, t_ns: int, obs: BatchObservation, command: np.ndarray) -> None:
-        clock = cdr.encode_clock(t_ns)
+    def write(self, first_step: int, plant: BatchPlant, observations: np.ndarray, commands: np.ndarray) -> None:
+        """The messages of the steps from ``first_step``: observation rows (steps, N, OBSERVATION_SIZE),
+        commands (steps, N, 4), N s/m."""
         for i, writer in enumerate(self.writers):
-            writer.write(CLOCK, t_ns, clock)
-            writer.write(
-                MOUNT_STATE,
-                t_ns,
-                MountState(obs.step, obs.t, obs.z_rel[i], obs.zdot_rel[i], obs.zdot_engine[i]).encode(),
-            )
-            writer.write(BODY_ACCEL, t_ns, BodyAccel(obs.step, obs.t, obs.body[i], obs.engine_accel[i]).encode())
-            writer.write(EXCITATION, t_ns, ExcitationSample(obs.step, obs.t, obs.road[i], obs.engine_load[i]).encode())
-            writer.write(DAMPING_CMD, t_ns, DampingCommand(obs.step, obs.t, command[i]).encode())
+            write_steps(writer, first_step, plant, observations[:, i], commands[:, i])
 
     def finish(self, t_ns: int, steps: int) -> None:
         for writer in self.writers:

@@ -6,6 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -91,6 +92,63 @@ def test_same_calls_same_bytes_as_the_mcap_writer(tmp_path_factory, data):
     theirs = mcap_library_file(tmp / "mcap.mcap", TOPICS if topics is None else topics, calls, chunk_size)
     ours = shems_file(tmp / "shems.mcap", topics, calls, chunk_size)
     assert ours == theirs
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.data())
+def test_rows_of_messages_same_bytes_as_the_mcap_writer(tmp_path_factory, data):
+    """write_rows (a batch run's block of steps, one message per topic and step) against the mcap library's
+    writer given the same messages one by one: blocks of 0..60 steps of 1..4 topics with fixed sizes per
+    topic, single messages and metadata between blocks, chunk sizes from one message per chunk up."""
+    topics = sorted(TOPICS)
+    chunk_size = data.draw(st.sampled_from([1, 300, 700, 4096, 256 * 1024]))
+    blocks = data.draw(
+        st.lists(
+            st.tuples(
+                st.lists(
+                    st.tuples(st.sampled_from(topics), st.integers(0, 90)),
+                    min_size=1,
+                    max_size=4,
+                    unique_by=lambda column: column[0],
+                ),
+                st.lists(st.integers(0, 2**40), max_size=60),
+                st.integers(0, 255),
+                st.one_of(st.none(), st.text(max_size=20)),
+            ),
+            max_size=6,
+        )
+    )
+    calls = []
+    tmp = tmp_path_factory.mktemp("w")
+    with LogWriter(tmp / "shems.mcap", chunk_size=chunk_size) as writer:
+        for columns, times, fill, metadata in blocks:
+            payloads = [
+                (np.arange(len(times) * size, dtype=np.uint8) + fill).reshape(len(times), size) for _, size in columns
+            ]
+            writer.write_rows([topic for topic, _ in columns], np.array(times, dtype=np.uint64), payloads)
+            for k, time_ns in enumerate(times):
+                calls += [("message", topic, time_ns, p[k].tobytes()) for (topic, _), p in zip(columns, payloads)]
+            if metadata is not None:
+                writer.add_run_info_metadata(metadata)
+                calls.append(("metadata", metadata))
+    assert writer.count == sum(call[0] == "message" for call in calls)
+    theirs = mcap_library_file(tmp / "mcap.mcap", TOPICS, calls, chunk_size)
+    assert (tmp / "shems.mcap").read_bytes() == theirs
+
+
+def test_rows_refused_clearly(tmp_path):
+    with LogWriter(tmp_path / "r.mcap") as writer:
+        with pytest.raises(LogError, match="no channel for topic '/nope'"):
+            writer.write_rows(["/nope"], np.zeros(1, dtype=np.int64), [np.zeros((1, 3), dtype=np.uint8)])
+        with pytest.raises(LogError, match="integers >= 0"):
+            writer.write_rows([sorted(TOPICS)[0]], np.array([-1]), [np.zeros((1, 3), dtype=np.uint8)])
+        with pytest.raises(LogError, match="twice"):
+            writer.write_rows(
+                [sorted(TOPICS)[0]] * 2, np.zeros(1, dtype=np.int64), [np.zeros((1, 3), dtype=np.uint8)] * 2
+            )
+        with pytest.raises(LogError, match="one per topic"):
+            writer.write_rows([sorted(TOPICS)[0]], np.zeros(2, dtype=np.int64), [np.zeros((1, 3), dtype=np.uint8)])
+    assert writer.count == 0
 
 
 def test_records_and_index_as_the_mcap_readers_see_them(tmp_path):

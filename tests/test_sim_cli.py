@@ -196,3 +196,36 @@ def test_real_process_exit_codes(tmp_path):
             [sys.executable, "-m", "shems_sim.cli", *argv, *SHORT], capture_output=True, text=True, timeout=60
         )
         assert proc.returncode == 2 and name in proc.stderr and "Traceback" not in proc.stderr
+
+
+@pytest.mark.parametrize("block_steps", [7, 1024])
+def test_the_log_holds_the_plant_samples_of_every_step(tmp_path, monkeypatch, block_steps):
+    """The batch run writes its steps in blocks (``write_rows``); the messages are those of stepping the
+    single-scenario Plant and encoding each sample, in the same order, whatever the block length."""
+    from shems_msgs_py import cdr
+    from shems_msgs_py.contract import CLOCK, DAMPING_CMD, EXCITATION, MOUNT_STATE
+    from shems_msgs_py.log import iter_raw
+    from shems_msgs_py.samples import DampingCommand
+    from shems_sim import runner
+
+    monkeypatch.setattr(runner, "BLOCK_STEPS", block_steps)
+    params = defaults().replace(simulation={"duration": 0.05})
+    law = make_law("fuzzy9", params.mounts.c_semi_min, params.mounts.c_semi_max)
+    simulate(params, law, tmp_path / "run.mcap")
+    logged = [m for m in iter_raw(tmp_path / "run.mcap") if m[0] in runner.STEP_TOPICS]
+    expected = []
+    plant = Plant(params)
+    while not plant.finished:
+        mount, body, excitation = plant.observe()
+        c_semi = law(mount)
+        t_ns = plant.time_ns
+        expected += [
+            (CLOCK, t_ns, cdr.encode_clock(t_ns)),
+            (MOUNT_STATE, t_ns, mount.encode()),
+            (BODY_ACCEL, t_ns, body.encode()),
+            (EXCITATION, t_ns, excitation.encode()),
+            (DAMPING_CMD, t_ns, DampingCommand(mount.step, mount.t, c_semi).encode()),
+        ]
+        plant.advance(c_semi)
+    assert len(logged) == 5 * plant.n_steps
+    assert [(topic, t, bytes(data)) for topic, t, data in logged] == expected
