@@ -264,6 +264,7 @@ class BatchPlant:
         self.engines = [EngineExcitation(p.excitation) for p in self.params]
         self.c_semi_min = np.array([m.c_semi_min for m in self.models])  #: (N,) N s/m
         self.c_semi_max = np.array([m.c_semi_max for m in self.models])  #: (N,) N s/m
+        self._c_semi_min_column, self._c_semi_max_column = self.c_semi_min[:, None], self.c_semi_max[:, None]
         self._B_road, self._B_road_rate = _stack(self.models, "B_road"), _stack(self.models, "B_road_rate")
         self._road_rates = [bool(m.B_road_rate.any()) for m in self.models]  # rates only with tyre damping
         self._observer = _observation_matrix(_stack(self.models, "G_mount"), _stack(self.models, "G_engine_point"))
@@ -280,10 +281,13 @@ class BatchPlant:
         a0 = np.linalg.solve(M, (force0 - (K @ self.q_static[..., None])[..., 0])[..., None])[..., 0]
         self._x = np.zeros((self.n_scenarios, 4 * N_DOF))  # [q, v, a, F_next] per scenario
         self._x[:, :N_DOF] = self.q_static
+        self._static_state = np.zeros((self.n_scenarios, 3 * N_DOF))  # [q_static, 0, 0]
+        self._static_state[:, :N_DOF] = self.q_static
         self._x[:, 2 * N_DOF : 3 * N_DOF] = a0
         self._newmark = NewmarkMap(self.models, self.h)
         self._factor = np.empty((self.n_scenarios, 3 * N_DOF, 4))  # B(c_semi) of the step map
         self._c_semi = np.full((self.n_scenarios, 4), np.nan)  # the damping B was built for
+        self._damped = True  # any c_semi > 0 in it
 
     @property
     def t(self) -> float:
@@ -327,12 +331,10 @@ class BatchPlant:
 
     def observe(self) -> BatchObservation:
         """Samples of the current step k of every scenario (a new array each call)."""
-        n = N_DOF
-        state = self._x[:, : 3 * n].copy()
-        state[:, :n] -= self.q_static  # z_rel from the static equilibrium
+        state = self._x[:, : 3 * N_DOF] - self._static_state  # z_rel from the static equilibrium
         values = np.empty((self.n_scenarios, OBSERVATION_SIZE))
         values[:, :_STATE_OUTPUTS] = (self._observer @ state[..., None])[..., 0]
-        values[:, _STATE_OUTPUTS:] = self._input_at(self.step * self.substeps)[:, n:]  # road, engine loads
+        values[:, _STATE_OUTPUTS:] = self._input_at(self.step * self.substeps)[:, N_DOF:]  # road, engine loads
         return BatchObservation(self.step, self.t, values)
 
     def advance(self, c_semi: np.ndarray) -> None:
@@ -350,12 +352,16 @@ class BatchPlant:
         if not (c_semi == self._c_semi).all():  # rebuilt for all: per-row arithmetic, same values
             self._factor = self._newmark.damping_factor(c_semi)
             self._c_semi = c_semi.copy()
+            # no semi-active damping anywhere (the passive mount): B = 0 exactly, so T = T(0)
+            self._damped = bool(c_semi.any())
         x, n, fixed = self._x, N_DOF, self._newmark.fixed
         j0 = self.step * self.substeps
         for j in range(j0 + 1, j0 + self.substeps + 1):
             x[:, 3 * n :] = self._input_at(j)[:, :n]
             y = (fixed @ x[..., None])[..., 0]  # [T(0) x; E' x]
-            x[:, : 3 * n] = y[:, : 3 * n] + (self._factor @ y[:, 3 * n :, None])[..., 0]
+            x[:, : 3 * n] = y[:, : 3 * n]
+            if self._damped:
+                x[:, : 3 * n] += (self._factor @ y[:, 3 * n :, None])[..., 0]
         self.step += 1
         if not np.abs(x[:, : 3 * n]).max() <= DIVERGENCE_LIMIT:  # max is NaN if any value is; NaN fails <=
             scenario, index = np.argwhere(~(np.abs(x[:, : 3 * n]) <= DIVERGENCE_LIMIT))[0]
@@ -365,7 +371,8 @@ class BatchPlant:
         """ValueError naming the scenario unless ``c_semi`` is (N, 4) finite values within each range."""
         if c_semi.shape != (self.n_scenarios, 4):
             raise ValueError(f"c_semi: expected shape ({self.n_scenarios}, 4), got {c_semi.shape}")
-        ok = (c_semi >= self.c_semi_min[:, None]) & (c_semi <= self.c_semi_max[:, None])  # NaN fails both
+        ok = c_semi >= self._c_semi_min_column  # NaN fails both comparisons
+        ok &= c_semi <= self._c_semi_max_column
         if not ok.all():
             i = int(np.flatnonzero(~ok.all(axis=1))[0])
             check_damping(c_semi[i], self.c_semi_min[i], self.c_semi_max[i], f"scenario {i}: ")

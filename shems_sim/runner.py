@@ -134,6 +134,7 @@ def simulate(
 
     def log_steps(stop: int) -> None:
         nonlocal logged
+        accel[logged:stop] = observations[: stop - logged, body]
         if writer and stop > logged:
             write_steps(writer, logged, plant, observations[: stop - logged], commands[logged:stop])
         logged = stop
@@ -144,17 +145,16 @@ def simulate(
             obs = plant.observe()
             c_semi = law.damping_batch(obs.z_rel, obs.zdot_rel, obs.zdot_engine)
             observations[k - logged] = obs.values[0]
-            commands[k] = c_semi[0]
-            accel[k] = obs.values[0, body]
-            recorded = k + 1
             try:
-                plant.advance(c_semi)
+                plant.advance(c_semi)  # checks the command first
             except DivergenceError as exc:
+                commands[k], recorded = c_semi[0], k + 1
                 log_steps(recorded)  # every step before, and the command that diverged
                 if writer:
                     failed = status("failed", k, {"steps": k}, reason=str(exc))
                     writer.write(STATUS, k * plant.period_ns, encode_json(failed))
                 raise
+            commands[k], recorded = c_semi[0], k + 1
             if recorded - logged == len(observations):
                 log_steps(recorded)
             if progress and recorded % every == 0:
@@ -163,10 +163,10 @@ def simulate(
         if writer:
             writer.write(STATUS, plant.time_ns, encode_json(status("finished", n, {"steps": n})))
     finally:
-        if writer:
-            try:
-                log_steps(recorded)  # an error mid-run: the steps held so far are not lost
-            finally:
+        try:
+            log_steps(recorded)  # an error mid-run: the steps held so far are not lost
+        finally:
+            if writer:
                 writer.close()
     wall = time.perf_counter() - start
     return RunResult(n, wall, accel, commands, n * plant.control_period, writer.path if writer else None)
