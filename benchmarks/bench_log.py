@@ -5,6 +5,7 @@ The messages are those of the 10 s default batch run (passive law; 5 messages pe
 chunk size (256 KiB), zstd compression, indexes and CRCs, into unbuffered files. Alternating rounds,
 best of each; CPU time of this process (user + system, so the unbuffered writes count), which other
 load on a shared machine disturbs less than wall time.
+A third contender is ``write_rows``, blocks of 1024 steps as the batch runner writes them.
 Goal: <= 2 us per message for LogWriter.
 """
 
@@ -14,13 +15,14 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
 from mcap.writer import CompressionType, Writer
 
 from shems_controller.laws import make_law
 from shems_msgs_py.contract import MESSAGE_DEFINITIONS, TOPICS, channel_metadata
 from shems_msgs_py.log import LogWriter, iter_raw
 from shems_plant.params import defaults
-from shems_sim.runner import simulate
+from shems_sim.runner import BLOCK_STEPS, STEP_TOPICS, simulate
 
 CHUNK = 256 * 1024  #: LogWriter's default chunk size, bytes
 ROUNDS = 5
@@ -31,6 +33,30 @@ def write_shems(path: Path, messages: list[tuple[str, int, bytes]]) -> float:
     start = time.process_time()
     with LogWriter(path, chunk_size=CHUNK) as writer:
         for topic, time_ns, data in messages:
+            writer.write(topic, time_ns, data)
+    return time.process_time() - start
+
+
+def write_shems_rows(path: Path, messages: list[tuple[str, int, bytes]]) -> float:
+    """CPU seconds to write ``messages`` with LogWriter, the steps as one ``write_rows`` block per 1024 steps
+    (as the batch runner does), the other messages one by one; the payload arrays are built beforehand."""
+    steps = [m for m in messages if m[0] in STEP_TOPICS]
+    others = [m for m in messages if m[0] not in STEP_TOPICS]
+    k = len(steps) // len(STEP_TOPICS)
+    times = np.array([t for topic, t, _ in steps if topic == STEP_TOPICS[0]], dtype=np.int64)
+    payloads = [
+        np.frombuffer(b"".join(data for name, _, data in steps if name == topic), dtype=np.uint8).reshape(k, -1)
+        for topic in STEP_TOPICS
+    ]
+    head, tail = others[:-1], others[-1:]  # run_info, law, status before the steps; the final status after
+    start = time.process_time()
+    with LogWriter(path, chunk_size=CHUNK) as writer:
+        for topic, time_ns, data in head:
+            writer.write(topic, time_ns, data)
+        for first in range(0, k, BLOCK_STEPS):
+            block = slice(first, first + BLOCK_STEPS)
+            writer.write_rows(STEP_TOPICS, times[block], [p[block] for p in payloads])
+        for topic, time_ns, data in tail:
             writer.write(topic, time_ns, data)
     return time.process_time() - start
 
@@ -83,16 +109,20 @@ def main() -> None:
         source = Path(tmp) / "run.mcap"
         simulate(defaults(), make_law("passive", 0.0, 2000.0), source)
         messages = list(iter_raw(source))
-        ours, theirs = [], []
+        ours, rows, theirs = [], [], []
         for _ in range(ROUNDS):
             ours.append(write_shems(Path(tmp) / "shems.mcap", messages))
+            rows.append(write_shems_rows(Path(tmp) / "rows.mcap", messages))
             theirs.append(write_mcap(Path(tmp) / "mcap.mcap", messages))
-        same = (Path(tmp) / "shems.mcap").read_bytes() == (Path(tmp) / "mcap.mcap").read_bytes()
+        files = [(Path(tmp) / name).read_bytes() for name in ("shems.mcap", "rows.mcap", "mcap.mcap")]
+        same = files[0] == files[1] == files[2]
     n = len(messages)
     print(f"{n} messages of the 10 s default batch run, chunk {CHUNK // 1024} KiB, zstd, best of {ROUNDS}")
     print(f"  shems LogWriter:  {1e6 * min(ours) / n:5.2f} us per message ({min(ours):.3f} s)")
+    print(f"  shems write_rows: {1e6 * min(rows) / n:5.2f} us per message ({min(rows):.3f} s)")
     print(f"  mcap Writer:      {1e6 * min(theirs) / n:5.2f} us per message ({min(theirs):.3f} s)")
-    print(f"  ratio mcap / shems: {min(theirs) / min(ours):.1f}x; files identical: {same}")
+    print(f"  ratio mcap / shems: {min(theirs) / min(ours):.1f}x (write), {min(theirs) / min(rows):.1f}x (write_rows)")
+    print(f"  files identical: {same}")
 
 
 if __name__ == "__main__":
