@@ -107,12 +107,16 @@ def _account(log) -> dict:
         )
 
 
-def _start_run(nodes, probe, log, duration: float):
-    """Controller, plant (lockstep, waiting for the recorder) and recorder; returns the plant and the clock."""
+def _start_run(nodes, probe, log, duration: float, matched=lambda: True, plant_args: tuple[str, ...] = ()):
+    """Controller, plant (lockstep, waiting for the recorder) and recorder; returns the plant and the clock.
+
+    The plant starts once ``matched()`` holds (the probe's publishers have discovered the controller and
+    the recorder: each endpoint's discovery comes on its own, and a short run may end before a late one)."""
     clock = watch_clock(probe)
     nodes.start("recorder", "-p", f"output:={log}")
     nodes.start("controller", "-p", "law:=fuzzy3")
-    plant = nodes.start("plant", "-p", f"simulation.duration:={duration}", "-p", "wait_for_recorder:=true")
+    assert spin_until(probe, matched, 30)
+    plant = nodes.start("plant", "-p", f"simulation.duration:={duration}", "-p", "wait_for_recorder:=true", *plant_args)
     assert spin_until(probe, lambda: clock[0] >= 0, 60)  # the run has started (the run id is the plant's)
     return plant, clock
 
@@ -146,7 +150,15 @@ def test_random_messages_into_every_input_are_rejected_and_counted(nodes, probe,
     }
     strings = {topic: probe.create_publisher(String, topic, qos) for topic in (STATUS, RUN_INFO)}
     clocks = probe.create_publisher(Clock, CLOCK, qos)
-    plant, _clock = _start_run(nodes, probe, log, 2.0)
+    # controller and recorder take mount states; the recorder every topic (the controller's run_info
+    # subscription is transient local, so the probe's volatile one does not match it)
+    readers = {MOUNT_STATE: 2, DAMPING_CMD: 1, BODY_ACCEL: 1, EXCITATION: 1}
+    publishers = [(arrays[topic], count) for topic, count in readers.items()]
+    publishers += [(strings[STATUS], 1), (strings[RUN_INFO], 1), (clocks, 1)]
+    plant, _clock = _start_run(
+        nodes, probe, log, 2.0, lambda: all(pub.get_subscription_count() >= count for pub, count in publishers)
+    )
+    assert spin_until(probe, lambda: arrays[DAMPING_CMD].get_subscription_count() >= 2, 30)  # and the plant
     sent: Counter = Counter()
     deadline = time.monotonic() + 20
     while plant.poll() is None and time.monotonic() < deadline and sum(sent.values()) < 1500:
@@ -195,7 +207,9 @@ def test_burst_of_bad_commands_causes_no_failsafe_step(nodes, probe, tmp_path, p
         Float64MultiArray, DAMPING_CMD, qos_profile(DAMPING_CMD, late_joiner=False, depth=5000)
     )
     messages = [random_array(rng) for _ in range(3000)]
-    plant, _clock = _start_run(nodes, probe, log, 3.0)
+    # the plant waits for a step's command until command_timeout passes with no message coming in, up to 4 x
+    # command_timeout while messages come: 2 s gives a loaded 2-core machine 8 s to work through the burst
+    plant, _clock = _start_run(nodes, probe, log, 3.0, plant_args=("-p", "command_timeout:=2.0"))
     assert spin_until(probe, lambda: publisher.get_subscription_count() >= 1, 30)  # the plant's (the run is on)
     for message in messages:
         publisher.publish(message)
