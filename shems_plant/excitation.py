@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import functools
 import math
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -23,6 +25,108 @@ def iso8608_band_power(n_lo: np.ndarray, n_hi: np.ndarray, road: Road) -> np.nda
     return c * (n_hi**e - n_lo**e) / e
 
 
+#: Veltkamp's splitter 2^27 + 1: cuts a float64 into two 26-bit halves whose pairwise products are exact.
+_SPLITTER = 134217729.0
+
+#: Python and call overhead of one segment in :meth:`RoadProfile.sample`, in units of ``L log2 L`` (about
+#: that of a 512-point DFT): keeps few harmonics from being summed in thousands of tiny segments.
+_SEGMENT_COST = 4096
+
+#: Plans kept by :func:`_chirp_plan`: one per road grid, step and chunk length in use (a run uses two chunk
+#: lengths: the plant's chunk and the rest at the end); about 0.3 MB each for the defaults.
+_PLANS = 16
+
+
+def _two_product(a: Any, b: Any) -> tuple[Any, Any]:
+    """``(p, e)`` with ``p = fl(a b)`` and ``p + e = a b`` exactly (Dekker's product), elementwise."""
+    p = a * b
+    a_split, b_split = _SPLITTER * a, _SPLITTER * b
+    a_hi, b_hi = a_split - (a_split - a), b_split - (b_split - b)
+    a_lo, b_lo = a - a_hi, b - b_hi
+    return p, ((a_hi * b_hi - p) + a_hi * b_lo + a_lo * b_hi) + a_lo * b_lo
+
+
+def _turns(x: tuple[Any, Any], m: Any) -> Any:
+    """``m (x_hi + x_lo)`` modulo 1, in [-1/2, 1/2], for integer-valued floats ``m`` (exact below 2^53).
+
+    ``m x_hi = p + e`` exactly and ``p - round(p)``, ``e - round(e)`` are exact, so the error is the rounding
+    of two sums and of ``m x_lo``: at most ``2 u (1 + |m x_lo|) <= 2 u (1 + u |m x|)`` turns (u = 2^-53), that
+    is 2.2e-16 turns for any ``|m x|`` below 2^45 turns.
+    """
+    hi, lo = x
+    p, e = _two_product(m, hi)
+    s = (p - np.round(p)) + (e - np.round(e)) + m * lo
+    return s - np.round(s)
+
+
+class _ChirpPlan(NamedTuple):
+    """What :meth:`RoadProfile.sample` reuses for a grid, step and chunk length (Bluestein's chirp-z)."""
+
+    fft_length: int  #: L, a power of two
+    segment: int  #: P output samples per segment, P + N - 1 <= L
+    input_turns: np.ndarray  #: (N,), (dOmega h / 4 pi) k^2 modulo 1: the chirp on the coefficients
+    kernel: np.ndarray  #: (S, L), DFT / L of the chirp W^(-m^2/2) over each segment's lags
+    output: np.ndarray  #: (S, P), exp(i omega_0 j h) W^(j^2/2): the chirp and carrier on the output
+
+
+def chirp_layout(n_harmonics: int, count: int) -> tuple[int, int]:
+    """FFT length L and segment count S with which :meth:`RoadProfile.sample` sums N harmonics at ``count``
+    times: a signal costs one forward and S inverse DFTs of length L = 2^q >= P + N - 1 for segments of
+    P = ceil(count / S) samples; q minimises ``(1 + S) (L log2 L + c)``, c a segment's overhead (the
+    defaults: L = 2048, S = 5, P = 1639 for count 8192, N = 400; measured the fastest for N = 1 .. 3000).
+    Measured peak memory of a call, plan included: 0.46-0.9 times ``1 kB L + 110 B count``.
+    """
+    best: tuple[float, int, int] | None = None
+    length = 1 << (n_harmonics - 1).bit_length()  # the shortest L with P >= 1
+    while True:
+        segments = -(-count // (length - n_harmonics + 1))
+        cost = (1 + segments) * (length * max(1, length.bit_length() - 1) + _SEGMENT_COST)
+        if best is None or cost < best[0]:
+            best = (cost, length, segments)
+        if segments == 1:
+            return best[1], best[2]
+        length *= 2
+
+
+@functools.lru_cache(maxsize=_PLANS)
+def _chirp_plan(frequency_first: float, frequency_step: float, h: float, n: int, count: int) -> _ChirpPlan:
+    """Segments and chirps of ``sum_k c_k W^(k j)``, ``W = exp(2 pi i frequency_step h)``, k < n, j < count.
+
+    Overlap-save: the output is cut into S segments of P samples that share the coefficients' DFT
+    (:func:`chirp_layout`).
+    """
+    length, segments = chirp_layout(n, count)
+    segment = -(-count // segments)
+    if (segments * segment + n) ** 2 > 2**53:  # the squared lags below must be exact floats
+        raise ValueError(f"count: {count} samples of {n} harmonics exceed one chirp-z transform; split the request")
+    half_x = tuple(0.5 * part for part in _two_product(frequency_step, h))  # turns of W^(1/2), exact pair
+    total = segments * segment
+    # the cosines and sines are the plan's cost: W^(m^2/2) is even in m, so one table of m >= 0 serves the
+    # coefficients (m = k), the lags (m = j - k, conjugated) and the output (m = j)
+    m = np.arange(max(n, total), dtype=float)
+    chirp_turns = _turns(half_x, m * m)
+    chirp = np.exp(2j * np.pi * chirp_turns)  # W^(m^2/2)
+    lag_chirp = np.concatenate([chirp[n - 1 : 0 : -1], chirp[:total]]).conj()  # W^(-(j-k)^2/2), j-k = 1-N..SP-1
+    windows = np.lib.stride_tricks.sliding_window_view(lag_chirp, segment + n - 1)[::segment]  # (S, P + N - 1)
+    # the carrier exp(i omega_0 j h) by exact angle addition, j = block q + r: 2 sqrt(SP) cosines, not SP
+    block = math.isqrt(total - 1) + 1
+    r = np.arange(block, dtype=float)
+    carrier_step = _two_product(frequency_first, h)
+    carrier = np.outer(
+        np.exp(2j * np.pi * _turns(carrier_step, block * r)), np.exp(2j * np.pi * _turns(carrier_step, r))
+    )
+    plan = _ChirpPlan(
+        length,
+        segment,
+        chirp_turns[:n].copy(),
+        np.fft.fft(windows, length, norm="forward"),  # the 1/L of the inverse DFT, done once here
+        (chirp[:total] * carrier.ravel()[:total]).reshape(segments, segment),
+    )
+    for array in plan[2:]:
+        array.setflags(write=False)  # shared by every profile on the same grid
+    return plan
+
+
 class RoadProfile:
     """Road heights at the four wheels as a sum of harmonics, eq. (12).
 
@@ -33,6 +137,10 @@ class RoadProfile:
     the lowest intervals by up to 6 % and the profile variance by ~3.5 % for the defaults.
     Left and right tracks have independent phases; a rear wheel sees its track's front profile
     delayed by ``(a + b) / v``. Heights and rates are evaluated analytically.
+
+    The temporal frequencies are the uniform grid ``f_k = frequency_first + k frequency_step`` (Hz), exactly
+    (``v n_k`` to rounding): wheel w's height is ``sum_k A_k cos(2 pi f_k (t - delay_w) + phase_wk)`` with
+    these ``f_k`` and the float ``delay_w``, ``t`` and phases.
 
     Args:
         road: road parameters.
@@ -48,42 +156,66 @@ class RoadProfile:
         self.phase = phases[[0, 1, 0, 1]]  #: (4, N) phases of FL, FR, RL, RR (left, right, left, right)
         self.speed = road.speed
         self.delay = np.array([0.0, 0.0, 1.0, 1.0]) * wheelbase / road.speed  #: s, per wheel
-        self.omega = 2.0 * np.pi * self.n * road.speed  #: temporal angular frequencies, rad/s
+        self.frequency_step = road.speed * (road.n_max - road.n_min) / road.n_harmonics  #: v dn, Hz
+        self.frequency_first = road.speed * road.n_min + 0.5 * self.frequency_step  #: f_0 = v n_0, Hz
+        k = np.arange(road.n_harmonics, dtype=float)
+        self.omega = 2.0 * np.pi * (self.frequency_first + self.frequency_step * k)  #: omega_k = 2 pi f_k, rad/s
+        # the rear delay folded into the phases, psi_wk = phase_wk - 2 pi (f_k delay_w mod 1): omega_k delay_w
+        # is 2 pi n_k (a + b), up to 1e6 rad within the plausibility envelope, too large to round directly
+        delay_turns = [self._grid_turns(d, k) for d in self.delay]
+        psi = self.phase - 2.0 * np.pi * np.array(delay_turns)
+        self._coefficient = self.amplitude * np.exp(1j * psi)  # A_k exp(i psi_wk), (4, N)
+
+    def _grid_turns(self, t: float, k: np.ndarray) -> np.ndarray:
+        """``f_k t`` modulo 1, in [-1, 1], for the harmonics ``k`` (floats), within 7e-16 turns (:func:`_turns`)."""
+        return _turns(_two_product(self.frequency_first, t), 1.0) + _turns(_two_product(self.frequency_step, t), k)
 
     def sample(self, t0: float, h: float, count: int, rates: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """Heights (m) and rates (m/s) at ``t_j = t0 + j h``, j < count, shapes (count, 4).
 
-        The time is split into block starts ``s_b = t0 + h B b`` and offsets ``h i``, so that
-        ``cos(omega (s_b + h i) + psi) = cos(omega h i) cos(omega s_b + psi) - sin(omega h i) sin(omega s_b + psi)``:
-        the sum over the harmonics is one real matrix product of the (block x 2N) offset basis with the
-        (2N x blocks) coefficients instead of ``count * 4 * N`` cosines; the result equals the direct sum
-        to rounding. ``rates=False`` skips the rates (returned as zeros; half the work), for a model
-        without tyre damping.
+        Heights ``sum_k A_k cos(2 pi f_k t_j + psi_wk)``, ``psi_wk = phase_wk - 2 pi f_k delay_w``, and rates
+        (their time derivatives). With ``f_k = f_0 + k df`` the sum is
+        ``Re[exp(2 pi i f_0 j h) sum_k c_k W^(k j)]``, ``W = exp(2 pi i df h)``,
+        ``c_k = A_k exp(i (2 pi f_k t0 + psi_wk))`` (rates: ``i omega_k c_k``), a chirp-z transform: with
+        ``k j = (k^2 + j^2 - (j - k)^2) / 2`` it is a convolution of ``c_k W^(k^2/2)`` with ``W^(-m^2/2)``,
+        done with numpy's FFT for the four wheels (and rates) at once (Bluestein; segments and chirps in
+        :func:`_chirp_plan`, cached per grid, h and count): about ``(count + N) log2 L`` operations per
+        signal instead of the direct sum's ``N count``.
+
+        Accuracy: every phase is reduced modulo one turn from exact products (Dekker; the squares ``k^2,
+        j^2, (j - k)^2`` are exact integers) before its cosine is taken, each within 1.2e-15 turns, so a
+        term's unit phase factors (delay, t0 with the coefficient chirp, lag chirp, output chirp, carrier)
+        are together within 3e-14 of their exact product for any t0, h and count: at most ``3e-14 sum_k
+        A_k``, not growing with t0 (the plain ``cos(omega_k t_j + psi)`` loses ``omega_k t_j u``, 1.5e-10 rad
+        an hour into the default road). The FFT convolution's rounding is of order ``u ||A||_2`` per sample
+        in practice (u = 2^-53; a normwise worst-case bound is ~L times larger and not approached). Measured
+        against the exact sum (rational arithmetic as in tests/test_road.py): below ``3e-16 sum_k A_k`` for
+        the defaults at t0 up to 1e5 s, ``2e-17 sum_k A_k`` at the largest N the plausibility checks allow
+        (60755), ``2.1e-15 sum_k A_k`` at worst in 300 random draws over the checks' envelope (speed, band,
+        N, h, t0 up to 5e4 s, count).
+
+        ``rates=False`` skips the rates (returned as zeros; half the work), for a model without tyre
+        damping. The result depends on (t0, h, count) only (not on earlier calls).
         """
-        block = max(1, math.isqrt(count))
-        n_blocks = -(-count // block)
-        offset_angle = np.outer(np.arange(block) * h, self.omega)  # (block, N)
-        basis = np.hstack([np.cos(offset_angle), np.sin(offset_angle)])  # (block, 2N)
-        starts = t0 + h * block * np.arange(n_blocks)  # (n_blocks,)
-        # block angles omega s_b + psi_w, psi_w = phase - omega delay_w, by the same angle addition: the
-        # cosines of omega s_b are shared by the four wheels
-        start_angle = np.outer(self.omega, starts)[:, None, :]  # (N, 1, n_blocks)
-        cos_s, sin_s = np.cos(start_angle), np.sin(start_angle)
-        psi = (self.phase - self.omega[None, :] * self.delay[:, None]).T[:, :, None]  # (N, 4, 1)
-        cos_p, sin_p = np.cos(psi), np.sin(psi)
-        amplitude = self.amplitude[:, None, None]
-        a_cos = amplitude * (cos_s * cos_p - sin_s * sin_p)  # A cos(omega s_b + psi), (N, 4, n_blocks)
-        a_sin = amplitude * (sin_s * cos_p + cos_s * sin_p)
-        n, signals = self.omega.size, 8 if rates else 4
-        coeff = np.empty((2 * n, signals, n_blocks))  # rows: cos then sin offsets; columns: signal, block
-        coeff[:n, :4], coeff[n:, :4] = a_cos, -a_sin  # heights
-        if rates:  # d/dt of the heights
-            w = self.omega[:, None, None]
-            coeff[:n, 4:], coeff[n:, 4:] = -w * a_sin, -w * a_cos
-        total = basis @ coeff.reshape(2 * n, signals * n_blocks)  # (block, signals * n_blocks)
-        total = total.reshape(block, signals, n_blocks).transpose(1, 2, 0).reshape(signals, -1)[:, :count].T
-        heights = total[:, :4].copy()
-        return heights, total[:, 4:].copy() if rates else np.zeros_like(heights)
+        n = self.omega.size
+        plan = _chirp_plan(self.frequency_first, self.frequency_step, h, n, max(count, 1))
+        k = np.arange(n, dtype=float)
+        turns = self._grid_turns(t0, k) + plan.input_turns  # f_k t0 + (df h / 2) k^2 modulo 1
+        c = self._coefficient * np.exp(2j * np.pi * turns)  # c_k W^(k^2/2), (4, N)
+        if rates:
+            c = np.concatenate([c, c * (1j * self.omega)])
+        spectrum = np.fft.fft(c, plan.fft_length)  # (signals, L), shared by the segments
+        out = np.zeros((2, *plan.output.shape, 4))  # (heights | rates, segment, sample, wheel)
+        # one segment at a time: a few (signals, L) temporaries instead of (signals, S, L) ones, which the
+        # allocator returns to the system after each call and then pays page faults for (up to 2x the time)
+        for s, (kernel, output) in enumerate(zip(plan.kernel, plan.output)):
+            lagged = np.fft.ifft(spectrum * kernel, norm="forward")[:, n - 1 : n - 1 + plan.segment]  # no wrap
+            lagged *= output
+            out[0, s] = lagged[:4].real.T
+            if rates:
+                out[1, s] = lagged[4:].real.T
+        heights, rate = out.reshape(2, -1, 4)[:, :count]  # both (count, 4), contiguous
+        return heights, rate
 
 
 class EngineExcitation:

@@ -1,26 +1,149 @@
-"""ISO 8608 road: spectrum, variance, rear delay, analytic evaluation, engine excitation."""
+"""ISO 8608 road: spectrum, variance, rear delay, the chirp-z sampler against the exact sum, engine excitation."""
+
+import dataclasses
+from fractions import Fraction
 
 import numpy as np
 import pytest
 import scipy.signal
 
+from shems_plant import excitation
 from shems_plant.excitation import EngineExcitation, RoadProfile, iso8608_band_power, iso8608_psd
+from shems_plant.params import ParameterError
+from shems_plant.plausibility import LENGTH, SPATIAL_FREQUENCY, SPEED_KMH, STEPS_PER_PERIOD
 
 
 def _eq12_direct(profile, t):
-    """Eq. (12) summed directly, harmonic by harmonic (the reference for the fast block sampler)."""
+    """Eq. (12) summed directly in float64, harmonic by harmonic (accurate to ~omega t u: small t only)."""
     angle = profile.omega[None, None, :] * (t[:, None, None] - profile.delay[None, :, None]) + profile.phase[None]
     heights = (profile.amplitude * np.cos(angle)).sum(axis=2)
     rates = (-profile.amplitude * profile.omega * np.sin(angle)).sum(axis=2)
     return heights, rates
 
 
-def test_block_sampler_equals_direct_sum(params):
+def _eq12_exact(profile, t0, h, js):
+    """Eq. (12) at ``t_j = t0 + j h`` for the indices ``js``, with every phase ``f_k (t_j - delay_w)`` reduced
+    modulo one turn in exact rational arithmetic (the floats t0, h, delay and the grid f_k = f_0 + k df
+    as exact binary fractions), so the reference holds at any t0; the cosines and the sum are float64."""
+    n = profile.omega.size
+    k = np.arange(n, dtype=object)
+    f_first, f_step = Fraction(profile.frequency_first), Fraction(profile.frequency_step)
+    omega = 2 * np.pi * np.array([float(f_first + i * f_step) for i in range(n)])
+    heights, rates = np.zeros((len(js), 4)), np.zeros((len(js), 4))
+    for row, j in enumerate(js):
+        for wheel in range(4):
+            t = Fraction(t0) + j * Fraction(h) - Fraction(profile.delay[wheel])
+            a, b = f_first * t, f_step * t  # f_k t = a + k b, denominators powers of two
+            d = max(a.denominator, b.denominator)
+            numerators = (a.numerator * (d // a.denominator) + k * (b.numerator * (d // b.denominator))) % d
+            turns = np.array([int(x) / d for x in numerators])  # correctly rounded, in [0, 1)
+            angle = 2 * np.pi * turns + profile.phase[wheel]
+            heights[row, wheel] = np.sum(profile.amplitude * np.cos(angle))
+            rates[row, wheel] = -np.sum(profile.amplitude * omega * np.sin(angle))
+    return heights, rates
+
+
+def _check_against_exact(profile, t0, h, count, indices=None):
+    """sample() against the exact sum within 1e-12 of sum_k A_k (heights) and of sum_k A_k omega_k (rates)."""
+    js = range(count) if indices is None else indices
+    js = sorted({j for j in js if 0 <= j < count})
+    heights, rates = profile.sample(t0, h, count)
+    assert heights.shape == rates.shape == (count, 4)
+    ref_h, ref_r = _eq12_exact(profile, t0, h, js)
+    np.testing.assert_allclose(heights[js], ref_h, rtol=0, atol=1e-12 * profile.amplitude.sum())
+    np.testing.assert_allclose(rates[js], ref_r, rtol=0, atol=1e-12 * (profile.amplitude * profile.omega).sum())
+    heights_only, zeros = profile.sample(t0, h, count, rates=False)
+    np.testing.assert_allclose(heights_only, heights, rtol=0, atol=1e-12 * profile.amplitude.sum())
+    np.testing.assert_array_equal(zeros, 0.0)
+
+
+def _spread(count):
+    """First and last samples and every 37th: all segments of the chirp-z and their edges are hit."""
+    return [0, 1, 2, *range(3, count, 37), count - 2, count - 1]
+
+
+@pytest.mark.parametrize(
+    ("t0", "h", "count", "speed_kmh"),
+    [
+        (0.0, 5e-4, 1, 76.6),
+        (0.123, 5e-4, 2, 76.6),
+        (3600.0, 5e-4, 7, 76.6),
+        (3600.0, 5e-4, 8192, 76.6),  # an hour into a run, the plant's chunk
+        (3600.0, 5e-4, 8193, 76.6),
+        (1e5 + 0.3, 1e-3, 8192, 76.6),
+        (47.0, 1e-3 / np.pi, 8193, 53.71),  # dOmega h an irrational-looking fraction of a turn
+        (3600.0, 3.7e-4 * np.e, 777, 113.3),
+    ],
+)
+def test_sampler_equals_exact_sum(params, t0, h, count, speed_kmh):
+    profile = RoadProfile(params.replace(road={"speed_kmh": speed_kmh}).road, 2.6, seed=4)
+    _check_against_exact(profile, t0, h, count, _spread(count))
+
+
+def test_sampler_equals_direct_sum_at_every_sample(params):
+    """Every sample of two chunks' worth against the float64 direct sum, accurate to ~2e-13 rad for t < 5 s."""
     profile = RoadProfile(params.road, 2.6, seed=4)
-    heights, rates = profile.sample(0.123, 5e-4, 777)
-    ref_h, ref_r = _eq12_direct(profile, 0.123 + 5e-4 * np.arange(777))
-    np.testing.assert_allclose(heights, ref_h, atol=1e-12)
-    np.testing.assert_allclose(rates, ref_r, atol=1e-10)
+    heights, rates = profile.sample(0.123, 5e-4, 8193)
+    ref_h, ref_r = _eq12_direct(profile, 0.123 + 5e-4 * np.arange(8193))
+    np.testing.assert_allclose(heights, ref_h, rtol=0, atol=1e-12 * profile.amplitude.sum())
+    np.testing.assert_allclose(rates, ref_r, rtol=0, atol=1e-12 * (profile.amplitude * profile.omega).sum())
+
+
+def _largest_plausible_n_harmonics(params):
+    """The largest road.n_harmonics the parameter checks accept (bisection on their verdict)."""
+    low, high = params.road.n_harmonics, 10**9  # accepted, refused
+    while high - low > 1:
+        mid = (low + high) // 2
+        try:
+            params.replace(road={"n_harmonics": mid})
+            low = mid
+        except ParameterError:
+            high = mid
+    return low
+
+
+def test_sampler_equals_exact_sum_at_the_largest_plausible_n_harmonics(params):
+    n = _largest_plausible_n_harmonics(params)
+    assert n > 10_000  # the checks' memory limit, not a small cap, bounds it
+    profile = RoadProfile(params.replace(road={"n_harmonics": n}).road, 2.6, seed=3)
+    _check_against_exact(profile, 3600.0, 5e-4, 8192, [0, 1, 4095, 4096, 8191])
+
+
+@pytest.mark.parametrize("n_harmonics", [1, 2, 7])
+@pytest.mark.parametrize(
+    ("speed_kmh", "n_min", "n_max"),
+    [
+        (SPEED_KMH.low, SPATIAL_FREQUENCY.low, SPATIAL_FREQUENCY.high),
+        (SPEED_KMH.high, SPATIAL_FREQUENCY.low, SPATIAL_FREQUENCY.high),
+        (SPEED_KMH.high, 0.5 * SPATIAL_FREQUENCY.high, SPATIAL_FREQUENCY.high),
+        (SPEED_KMH.low, SPATIAL_FREQUENCY.low, 2 * SPATIAL_FREQUENCY.low),
+    ],
+)
+def test_sampler_equals_exact_sum_at_the_envelope_corners(params, n_harmonics, speed_kmh, n_min, n_max):
+    """Speeds and bands at the plausibility envelope's ends, the longest wheelbase (rear delays of up to
+    2 pi n_max (a + b) = 1.3e6 rad of phase), the step at the coarsest the checks allow for the band."""
+    road = dataclasses.replace(params.road, speed_kmh=speed_kmh, n_min=n_min, n_max=n_max, n_harmonics=n_harmonics)
+    profile = RoadProfile(road, 2 * LENGTH.high, seed=n_harmonics)
+    h = min(5e-4, 1.0 / (STEPS_PER_PERIOD * n_max * road.speed))
+    _check_against_exact(profile, 1234.5, h, 1000, _spread(1000))
+
+
+def test_sample_depends_on_its_arguments_only(params):
+    """The cached chirps do not carry state from one call or profile to the next."""
+    profile = RoadProfile(params.road, 2.6, seed=5)
+    first = profile.sample(12.5, 5e-4, 8192)
+    RoadProfile(params.road, 2.6, seed=6).sample(0.0, 5e-4, 8192)  # same grid, other phases
+    profile.sample(3.0, 1e-3, 100)
+    excitation._chirp_plan.cache_clear()
+    again = profile.sample(12.5, 5e-4, 8192)
+    for a, b in zip(first, again):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_sample_refuses_a_count_beyond_exact_squares(params):
+    profile = RoadProfile(params.road, 2.6, seed=5)
+    with pytest.raises(ValueError, match="split the request"):
+        profile.sample(0.0, 5e-4, 2**27)
 
 
 @pytest.mark.parametrize("road_class", ["B", "D"])
