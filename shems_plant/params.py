@@ -399,8 +399,11 @@ def validate(p: VehicleParameters) -> None:
         raise ParameterError(f"road.road_class: unknown ISO 8608 class {_show.repr(p.road.road_class)} (A..H)")
     if p.road.n_max <= p.road.n_min:
         raise ParameterError(f"road.n_max: must be > road.n_min ({p.road.n_min}), got {p.road.n_max}")
-    if p.road.n_harmonics < 1:
-        raise ParameterError(f"road.n_harmonics: must be > 0, got {p.road.n_harmonics}")
+    if not 1 <= p.road.n_harmonics <= plausibility.MAX_HARMONICS:
+        raise ParameterError(
+            f"road.n_harmonics: must be 1 .. {plausibility.MAX_HARMONICS} (see shems_plant/plausibility.py), "
+            f"got {p.road.n_harmonics}"
+        )
     s = p.simulation
     if s.seed < 0:
         raise ParameterError(f"simulation.seed: must be >= 0 (numpy's default_rng), got {s.seed}")

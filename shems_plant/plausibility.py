@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .excitation import chirp_layout
 from .model import COORDINATES, assemble
 from .modes import modes
 from .params import ParameterError, VehicleParameters
@@ -86,6 +87,11 @@ MAX_INTEGRATION_STEPS = 100_000_000
 #: never drives the machine into swap or the kernel's OOM killer. The defaults need ~40 MB (batch).
 MEMORY_LIMIT = 2 * 1024**3
 
+#: Most road harmonics (intervals N of eq. 12). The profile of N uniform intervals repeats after
+#: 1 / dn = N / (n_max - n_min) m: 35 km for 1e5 over the default band, longer than any ride study drives;
+#: more harmonics add cost, not realism (the literature uses 100 .. 1000).
+MAX_HARMONICS = 100_000
+
 #: Integration steps the plant samples the road and engine inputs for at once (``plant._CHUNK``).
 INPUT_CHUNK = 8192
 
@@ -128,13 +134,12 @@ def integration_steps(p: VehicleParameters) -> float:
 def memory_estimate(p: VehicleParameters, bytes_per_control_step: int = 0) -> int:
     """Bytes the plant allocates, plus ``bytes_per_control_step`` per control step (a caller's records).
 
-    The road sampler dominates: for a chunk of ``INPUT_CHUNK`` steps split into sqrt(chunk) blocks it
-    holds (8, N, blocks) complex arrays, at most three at a time: 3 * 8 * 16 * blocks bytes per harmonic
-    (36 kB; measured peak 28 kB, tests/test_params.py); the chunk's inputs are 17 float64 per step.
+    The road sampler dominates: its chirp-z transform of a chunk of ``INPUT_CHUNK`` steps takes
+    ``1 kB L + 110 B INPUT_CHUNK`` with the FFT length L of :func:`~shems_plant.excitation.chirp_layout`
+    (measured peak 0.46-0.9 times that, tests/test_params.py); the chunk's inputs are 17 float64 per step.
     """
-    block = math.isqrt(INPUT_CHUNK)
-    blocks = -(-INPUT_CHUNK // block)
-    road = 3 * 8 * 16 * blocks * p.road.n_harmonics
+    length, _segments = chirp_layout(p.road.n_harmonics, INPUT_CHUNK)
+    road = 1024 * length + 110 * INPUT_CHUNK
     inputs = 17 * 8 * INPUT_CHUNK
     control_steps = p.simulation.duration / p.simulation.control_period
     return int(road + inputs + bytes_per_control_step * control_steps)

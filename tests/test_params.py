@@ -178,7 +178,7 @@ PLAUSIBILITY = [
     ({"excitation": {"M_e": 1e300}}, "excitation.M_e: 1e+300 N m is outside the physical envelope"),
     ({"suspension": {"k_sf": 1e-300, "k_sr": 1e-300}}, "suspension.k_sf: 1e-300 N/m is outside"),
     ({"excitation": {"lam": 1.5}}, "excitation.lam: 1.5 is outside the physical envelope [0.001, 0.999]"),
-    ({"road": {"n_harmonics": 10**9}}, "road.n_harmonics: 1000000000 road harmonics over 10 s need about 3.53e+04 GB"),
+    ({"road": {"n_harmonics": 10**9}}, "road.n_harmonics: must be 1 .. 100000 (see shems_plant/plausibility.py), got"),
     ({"simulation": {"duration": 1e9}}, "1e+09 s at 0.0005 s is 2e+12 integration steps, above the limit of 1e+08"),
     ({"simulation": {"step": 1e-9}}, "10 s at 1e-09 s is 1e+10 integration steps"),
     # 2nd engine order 2 * 9000 / 60 = 300 Hz > 1 / (10 * 0.5 ms) = 200 Hz
@@ -250,6 +250,18 @@ def test_memory_estimate_bounds_the_measured_road_sampler():
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
     assert peak < memory_estimate(p) < 2 * peak
+
+
+def test_a_run_whose_records_would_not_fit_in_memory_is_refused():
+    """The batch run keeps RESULT_BYTES_PER_STEP per control step: 4.9e4 s (below the step limit) would need
+    2.7 GB, above MEMORY_LIMIT; the default 10 s needs a few MB."""
+    from shems_plant.plausibility import check_resources
+    from shems_sim.runner import RESULT_BYTES_PER_STEP
+
+    check_resources(defaults(), RESULT_BYTES_PER_STEP)
+    long = defaults().replace(simulation={"duration": 4.9e4})
+    with pytest.raises(ParameterError, match="road.n_harmonics, simulation.duration: 400 road harmonics over 49000 s"):
+        check_resources(long, RESULT_BYTES_PER_STEP)
 
 
 def test_defaults_pass_every_check_with_room():

@@ -10,7 +10,7 @@ import scipy.signal
 from shems_plant import excitation
 from shems_plant.excitation import EngineExcitation, RoadProfile, iso8608_band_power, iso8608_psd
 from shems_plant.params import ParameterError
-from shems_plant.plausibility import LENGTH, SPATIAL_FREQUENCY, SPEED_KMH, STEPS_PER_PERIOD
+from shems_plant.plausibility import LENGTH, MAX_HARMONICS, SPATIAL_FREQUENCY, SPEED_KMH, STEPS_PER_PERIOD
 
 
 def _eq12_direct(profile, t):
@@ -104,7 +104,7 @@ def _largest_plausible_n_harmonics(params):
 
 def test_sampler_equals_exact_sum_at_the_largest_plausible_n_harmonics(params):
     n = _largest_plausible_n_harmonics(params)
-    assert n > 10_000  # the checks' memory limit, not a small cap, bounds it
+    assert n == MAX_HARMONICS  # the cap, not the memory limit, bounds it
     profile = RoadProfile(params.replace(road={"n_harmonics": n}).road, 2.6, seed=3)
     _check_against_exact(profile, 3600.0, 5e-4, 8192, [0, 1, 4095, 4096, 8191])
 
