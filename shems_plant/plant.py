@@ -79,8 +79,9 @@ class NewmarkMap:
     identity gives ``S^-1 (R0 + G^T D E) = P R0 + P G^T D W (E - 2/h G P R0)``: a new damping costs a
     4 x 4 inverse instead of a 10 x 10 factorisation (the controller changes c_semi every period).
     The plant applies T in factored form, ``T x = T(0) x + B(c_semi) (E' x)`` with ``E' = E - 2/h G P R0``
-    (4 x 40) and ``B = coef P G^T D W`` (30 x 4): one (34 x 40) product with the fixed ``[T(0); E']`` per
-    integration step and a (30 x 4) one, instead of rebuilding the 30 x 40 T every control period.
+    (4 x 40) and ``B = (coef P G^T) (D W)`` (30 x 4 times 4 x 4): per integration step one (34 x 40) product
+    with the fixed ``[T(0); E']`` and the 4 x 4 and 30 x 4 ones, instead of rebuilding the 30 x 40 T (or
+    the 30 x 4 B) every control period.
     ``D W = D^1/2 (I + D^1/2 H D^1/2)^-1 D^1/2``: the matrix inverted is symmetric positive definite with
     eigenvalues >= 1 (H is), so it is well conditioned for any damping >= 0.
 
@@ -113,7 +114,8 @@ class NewmarkMap:
         T_zero = coef * np.concatenate([PR0, PR0, PR0], axis=1) + offset
         #: (N, 34, 40): T(0) over E', the fixed part of every step
         self.fixed = np.ascontiguousarray(np.concatenate([T_zero, self._E_corrected], axis=1))
-        self._coef_PG = coef * np.concatenate([PG, PG, PG], axis=1)
+        #: (N, 30, 4) coef P G^T: B(c_semi) = coef_PG (D W)
+        self.coef_PG = coef * np.concatenate([PG, PG, PG], axis=1)
         self._H = 0.5 * (self._H + self._H.transpose(0, 2, 1))  # symmetric to rounding: make it exactly so
 
     def __call__(self, c_semi: np.ndarray) -> np.ndarray:
@@ -121,17 +123,17 @@ class NewmarkMap:
         (N, 4) -> (N, 30, 40) for a sequence."""
         c = np.asarray(c_semi, dtype=float)
         c2 = c[None] if self._single else c
-        T = self.fixed[:, : 3 * N_DOF] + self.damping_factor(c2) @ self._E_corrected
+        T = self.fixed[:, : 3 * N_DOF] + self.coef_PG @ (self.damping_block(c2) @ self._E_corrected)
         return T[0] if self._single else T
 
-    def damping_factor(self, c_semi: np.ndarray) -> np.ndarray:
-        """B = coef P G^T D W (N, 30, 4) for ``c_semi`` (N, 4) >= 0, N s/m."""
+    def damping_block(self, c_semi: np.ndarray) -> np.ndarray:
+        """D W (N, 4, 4) for ``c_semi`` (N, 4) >= 0, N s/m: B = coef P G^T (D W), applied as two products."""
         root = np.sqrt(c_semi)
         outer = root[:, :, None] * root[:, None, :]  # D^1/2 (.) D^1/2 as an element-wise factor
         A = self._H * outer
         A.reshape(-1, 16)[:, ::5] += 1.0  # + I
-        # one LAPACK inverse per scenario (numpy loops over the stack): a scenario's B is its own
-        return self._coef_PG @ (np.linalg.inv(A) * outer)
+        # one LAPACK inverse per scenario (numpy loops over the stack): a scenario's block is its own
+        return np.linalg.inv(A) * outer
 
 
 def generalised_force(model: VehicleModel, road: np.ndarray, road_rate: np.ndarray, engine: np.ndarray) -> np.ndarray:
@@ -285,8 +287,8 @@ class BatchPlant:
         self._static_state[:, :N_DOF] = self.q_static
         self._x[:, 2 * N_DOF : 3 * N_DOF] = a0
         self._newmark = NewmarkMap(self.models, self.h)
-        self._factor = np.empty((self.n_scenarios, 3 * N_DOF, 4))  # B(c_semi) of the step map
-        self._c_semi = np.full((self.n_scenarios, 4), np.nan)  # the damping B was built for
+        self._block = np.empty((self.n_scenarios, 4, 4))  # D W of the step map, B = coef_PG D W
+        self._c_semi = np.full((self.n_scenarios, 4), np.nan)  # the damping the block was built for
         self._damped = True  # any c_semi > 0 in it
 
     @property
@@ -350,18 +352,18 @@ class BatchPlant:
         if self.finished:
             raise RuntimeError("the run is finished")
         if not (c_semi == self._c_semi).all():  # rebuilt for all: per-row arithmetic, same values
-            self._factor = self._newmark.damping_factor(c_semi)
+            self._block = self._newmark.damping_block(c_semi)
             self._c_semi = c_semi.copy()
             # no semi-active damping anywhere (the passive mount): B = 0 exactly, so T = T(0)
             self._damped = bool(c_semi.any())
-        x, n, fixed = self._x, N_DOF, self._newmark.fixed
+        x, n, fixed, coef_PG = self._x, N_DOF, self._newmark.fixed, self._newmark.coef_PG
         j0 = self.step * self.substeps
         for j in range(j0 + 1, j0 + self.substeps + 1):
             x[:, 3 * n :] = self._input_at(j)[:, :n]
             y = (fixed @ x[..., None])[..., 0]  # [T(0) x; E' x]
             x[:, : 3 * n] = y[:, : 3 * n]
             if self._damped:
-                x[:, : 3 * n] += (self._factor @ y[:, 3 * n :, None])[..., 0]
+                x[:, : 3 * n] += (coef_PG @ (self._block @ y[:, 3 * n :, None]))[..., 0]
         self.step += 1
         if not np.abs(x[:, : 3 * n]).max() <= DIVERGENCE_LIMIT:  # max is NaN if any value is; NaN fails <=
             scenario, index = np.argwhere(~(np.abs(x[:, : 3 * n]) <= DIVERGENCE_LIMIT))[0]
