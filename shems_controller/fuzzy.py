@@ -3,26 +3,43 @@
 AND = min, implication = min, aggregation = max, centroid defuzzification. Input sets are uniform
 triangles over [-1, 1]; inputs are clipped to the universe first, so the outermost sets act as
 shoulders (an input beyond the universe keeps full membership of the outer set). Output sets are
-triangles forming a uniform partition of the output universe (half-width = spacing of the centres).
+triangles forming a uniform partition of the output universe (half-width d = spacing of the centres).
 
-Centroid: by default exact. On the interval between two output centres only those two sets have
-membership (1 - u and u, u in [0, 1]), so the aggregate there is ``max(min(s_i, 1 - u), min(s_i+1, u))``
-with the set strengths s; it is piecewise linear and its area and first moment have a closed form per
-interval (see ``MamdaniEngine._exact_integrals``), so the centroid is the exact Mamdani centroid with no grid,
-evaluated on (inputs, intervals) arrays. With a ``resolution`` the centroid is instead the trapezoidal
-rule on a grid of that many points (rounded up to the same count on every interval), as fuzzy libraries
-compute it, with the grid sums also in closed form (``MamdaniEngine._grid_integrals``); it converges to
-the exact centroid as O(step^2) (at 401 points within 1.6e-4 of the output universe's width for
-Table 2, 6e-6 for Table 1). If no rule fires (possible only with an incomplete table),
-the output is the centre of the output universe.
+Set strengths. The input sets are a uniform partition, so an input between the centres of its sets i and
+i + 1 has membership 1 - f in set i and f in set i + 1 and none elsewhere: at most four rules fire, those
+of the 2 x 2 cell around the input pair, with strengths min(zdot membership, z membership), and each
+output set takes the max over the rules that conclude it (0 if none does). Every rule table is complete,
+so some rule fires with strength >= 1/2 and the aggregate has a positive area.
+
+Centroid: by default exact. On the interval k between two output centres c_k and c_k+1 only those two
+sets have membership (1 - u and u, u in [0, 1]), so with the set strengths s the aggregate there is
+``f = g1 + g2 - min(g1, g2)``, ``g1 = min(s_k, 1 - u)``, ``g2 = min(s_k+1, u)``,
+``min(g1, g2) = min(L_k, u, 1 - u)``, ``L_k = min(s_k, s_k+1, 1/2)``: piecewise linear, with area and first
+moment in closed form. Per set the clipped triangle has area ``d P(s)`` per half, ``P(s) = s - s^2/2``, and
+a full (interior) one has its moment at its centre; an end set's half triangle has the moment
+``d (c P(s) +- d M(s))``, ``M(s) = int u min(s, 1 - u) du = s/2 - s^2/2 + s^3/6``; the tent
+``min(L, u, 1 - u)`` has area ``T(L) = L - L^2`` and its moment at the interval's midpoint m_k. Hence
+``area/d = sum_i w_i P(s_i) - sum_k T(L_k)`` and ``moment/d = sum_i w_i c_i P(s_i) - sum_k m_k T(L_k) +
+d (M(s_0) - M(s_last))`` with w = 1 for the two end sets, 2 inside; the centroid is their ratio, the exact
+Mamdani centroid with no grid. Within a quarter of a cell (which of each input's two sets is the nearer)
+both sums are fixed cubic polynomials of the inputs' smaller memberships and their min;
+:meth:`MamdaniEngine._exact_coefficients` tabulates them, so an evaluation is a few element-wise operations
+on (terms, pairs) arrays.
+
+With a ``resolution`` the centroid is instead the trapezoidal rule on a grid of that many points (rounded
+up to the same count on every interval), as fuzzy libraries compute it, with the grid sums also in closed
+form (``MamdaniEngine._grid_integrals``); it converges to the exact centroid as O(step^2) (at 401 points
+within 1.6e-4 of the output universe's width for Table 2, 6e-6 for Table 1).
 """
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.polynomial import Polynomial
 
 
 def triangles(x: np.ndarray, centres: np.ndarray, half_width: float) -> np.ndarray:
@@ -63,6 +80,45 @@ class RuleBase:
         return self.table[self.input_labels.index(zdot_label)][self.input_labels.index(z_label)]
 
 
+#: Indices of the five strengths of a quarter cell, u = (s_v, s_z, m, M, 1 - M) (see
+#: :meth:`MamdaniEngine._exact_coefficients`), and their ranks: m <= s_v, s_z <= M <= 1/2 <= 1 - M, where s_v and
+#: s_z share a rank (either may be the smaller).
+_S_V, _S_Z, _MIN, _MAX, _ONE_MINUS_MAX = range(5)
+_RANK = (1, 1, 0, 2, 3)
+#: Strength of the rules (near, near), (near zdot, far z), (far zdot, near z), (far, far) of a quarter cell.
+_RULE_STRENGTHS = (_ONE_MINUS_MAX, _S_Z, _S_V, _MIN)
+#: Coefficients by power (0..3) of P(u) = u - u^2/2, M(u) = u/2 - u^2/2 + u^3/6 and T(u) = u - u^2.
+_P, _M, _T = np.array([0.0, 1.0, -0.5, 0.0]), np.array([0.0, 0.5, -0.5, 1.0 / 6.0]), np.array([0.0, 1.0, -1.0, 0.0])
+
+
+def _max(a: int, b: int) -> int:
+    """Index in u of max(u_a, u_b) (the max of s_v and s_z is M)."""
+    if a != b and _RANK[a] == _RANK[b]:
+        return _MAX
+    return a if _RANK[a] > _RANK[b] else b
+
+
+def _min(a: int, b: int) -> int:
+    """Index in u of min(u_a, u_b) (the min of s_v and s_z is m)."""
+    if a != b and _RANK[a] == _RANK[b]:
+        return _MIN
+    return a if _RANK[a] < _RANK[b] else b
+
+
+def _on_basis(polynomial: np.ndarray, element: int) -> np.ndarray:
+    """Coefficients (10,) of ``polynomial(u[element])`` (coefficients by power, no constant term) on the basis
+    ``(1, s_v, s_z, m, s_v^2, s_z^2, m^2, s_v^3, s_z^3, m^3)``, using ``M^k = s_v^k + s_z^k - m^k``."""
+    on_basis = np.zeros(10)
+    if element == _ONE_MINUS_MAX:  # polynomial(1 - M) as a polynomial of M
+        composed = Polynomial(polynomial)(Polynomial([1.0, -1.0])).coef
+        polynomial = np.zeros(4)
+        polynomial[: composed.size] = composed
+        on_basis[0], element = polynomial[0], _MAX
+    share = np.eye(3)[element] if element < _MAX else np.array([1.0, 1.0, -1.0])  # u^k in s_v^k, s_z^k, m^k
+    on_basis[1:] = np.outer(polynomial[1:4], share).ravel()
+    return on_basis
+
+
 class MamdaniEngine:
     """Evaluates a :class:`RuleBase` on arrays of normalised input pairs.
 
@@ -78,22 +134,16 @@ class MamdaniEngine:
         self.rules = rules
         self.resolution = resolution
         n = len(rules.input_labels)
-        self._in_half = 2.0 / (n - 1)
         lo, hi = rules.output_range
         centres = np.asarray(rules.output_centres)
         intervals = centres.size - 1
         self._spacing = (hi - lo) / intervals  # d
-        self._set_weights = np.r_[1.0, np.full(intervals - 1, 2.0), 1.0]  # halves of each set on the universe
-        self._set_moment_weights = self._set_weights * centres
-        self._midpoints = centres[:-1] + 0.5 * self._spacing
-        # conclusion (output set index) of every rule, i = zdot set, j = z set, flattened i * n + j
-        self._conclusion = np.array([rules.output_labels.index(c) for row in rules.table for c in row])
-        self._n_in = n
-        # the four rules around an input pair: (lower, upper) set of zdot and of z, offset in the flat table
-        self._zdot_side, self._z_side = np.array([0, 0, 1, 1]), np.array([0, 1, 0, 1])
-        self._rule_offsets = (self._zdot_side * n + self._z_side)[:, None]
-        self._n_out = centres.size
-        self._centre = 0.5 * (lo + hi)
+        self._centres = centres
+        # np.interp maps the input onto [0, n - 1] (set i's centre at i), holding the ends beyond [-1, 1]
+        self._universe, self._positions = np.array([-1.0, 1.0]), np.array([0.0, n - 1.0])
+        self._quarter_strides = np.array([2 * n - 1, 1])  # quarter = (2 n - 1) zdot half cell + z half cell
+        self._rule_sets, self._rule_strengths = self._quarter_rules()
+        self._coefficients = self._exact_coefficients()
         self.grid: np.ndarray | None = None  #: output grid of the trapezoidal centroid (None: exact)
         if resolution is not None:
             # the grid puts the same P points on every interval (resolution rounded up to 1 + P * intervals)
@@ -106,67 +156,104 @@ class MamdaniEngine:
                 np.array([P, P - 1.0, P - 1.0])[:, None, None],
                 np.array([1.0, 1.0, 2.0])[:, None, None],
             )
-        self._centres = centres
 
-    def strengths(self, z: np.ndarray, zdot: np.ndarray) -> np.ndarray:
-        """Strength (B, n_out) of every output set for flat inputs ``z``, ``zdot`` (B,), clipped to [-1, 1].
+    def _quarter_rules(self) -> tuple[np.ndarray, np.ndarray]:
+        """Output set and strength (index in u) of the four rules of every quarter cell, (h^2, 4) each.
 
-        The input sets are a uniform partition, so an input has membership ``1 - f`` in the set i below it
-        and ``f`` in the set i + 1 above (none elsewhere): at most four rules fire, (i, j), (i, j+1),
-        (i+1, j) and (i+1, j+1) with strengths min(zdot membership, z membership), and each output set
-        takes the max over the rules that conclude it (AND = min, aggregation = max).
+        An input's half cell ``q = floor(2 position)``, 0 .. ``h - 1`` with ``h = 2 n - 1``, has the near set
+        ``(q + 1) // 2`` and the far set below it (q odd) or above it (q even); the last one holds the input
+        +1 alone, whose far set is the near one (with no membership). Quarter ``h q_zdot + q_z``. Rules in
+        the order of ``_RULE_STRENGTHS``; each takes the strength of the set it concludes (the max over the
+        rules that conclude it), so rules concluding the same set agree.
         """
-        count, n = z.size, self._n_in
-        both = np.concatenate([zdot, z])
+        rules, n = self.rules, len(self.rules.input_labels)
+        near_far = [((q + 1) // 2, q // 2 if q % 2 else min(q // 2 + 1, n - 1)) for q in range(2 * n - 1)]
+        sets, strengths = [], []
+        for near_v, far_v in near_far:
+            for near_z, far_z in near_far:
+                cells = [(near_v, near_z), (near_v, far_z), (far_v, near_z), (far_v, far_z)]
+                concluded = [rules.output_labels.index(rules.table[i][j]) for i, j in cells]
+                sets.append(concluded)
+                strengths.append(
+                    [
+                        functools.reduce(_max, (u for c, u in zip(concluded, _RULE_STRENGTHS) if c == k))
+                        for k in concluded
+                    ]
+                )
+        return np.array(sets), np.array(strengths)
+
+    def _exact_coefficients(self) -> np.ndarray:
+        """Area and first moment of the aggregate, divided by d, as coefficients (10, 2, h^2) on the basis
+        ``(1, s_v, s_z, m, s_v^2, s_z^2, m^2, s_v^3, s_z^3, m^3)`` (x area, moment), for each quarter cell.
+
+        An input's smaller membership ``s = min(f, 1 - f) <= 1/2`` (0 at a set centre, 1/2 midway) belongs
+        to its far set and ``1 - s`` to its near set. In a quarter, with s_v and s_z those of zdot and z,
+        the four rules fire with (near, near) ``min(1 - s_v, 1 - s_z) = 1 - M``, (near zdot, far z) ``s_z``,
+        (far zdot, near z) ``s_v`` and (far, far) ``m``, where ``m = min(s_v, s_z)``, ``M = max(s_v, s_z)``.
+        ``u = (s_v, s_z, m, M, 1 - M)`` is closed under min and max (``m <= s_v, s_z <= M <= 1/2 <= 1 - M``),
+        so every set strength is an element of u fixed by the quarter, and so is every tent height: as two
+        different rules never both fire above 1/2, ``L_k = min(s_k, s_k+1)``. The closed form of the module
+        docstring is then a sum of P, d M and T of elements of u, polynomials that the basis spans
+        (``M^k = s_v^k + s_z^k - m^k``, since {m, M} = {s_v, s_z}).
+        """
+        d, c = self._spacing, self._centres
+        weights = np.r_[1.0, np.full(c.size - 2, 2.0), 1.0]  # halves of each set on the universe
+        ends = np.zeros(c.size)  # the end sets' moment terms: + d M(s_0), - d M(s_last)
+        ends[0], ends[-1] = d, -d
+        coefficients = np.zeros((10, 2, len(self._rule_sets)))  # basis, (area, moment), quarter
+        for quarter, (sets, strengths) in enumerate(zip(self._rule_sets.tolist(), self._rule_strengths.tolist())):
+            strength = dict(zip(sets, strengths))
+            area, moment = coefficients[:, 0, quarter], coefficients[:, 1, quarter]
+            for k, u in strength.items():
+                area += weights[k] * _on_basis(_P, u)
+                moment += weights[k] * c[k] * _on_basis(_P, u) + ends[k] * _on_basis(_M, u)
+                if k + 1 in strength:
+                    tent = _on_basis(_T, _min(u, strength[k + 1]))
+                    area -= tent
+                    moment -= (c[k] + 0.5 * d) * tent
+        return coefficients
+
+    def _quarters_and_powers(self, z: np.ndarray, zdot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Quarter cell (B,) and powers (3, 3, B), ``[k - 1] = (s_v, s_z, m)^k``, of inputs of any shape (see
+        :meth:`_exact_coefficients`).
+
+        Raises:
+            ValueError: if any input is NaN or infinite.
+        """
+        count = z.size
+        both = np.concatenate((zdot, z), axis=None)
         if not np.isfinite(both).all():
             raise ValueError("fuzzy inputs must be finite (got NaN or inf)")
-        position = (np.minimum(np.maximum(both, -1.0), 1.0) + 1.0) / self._in_half  # in [0, n - 1]
-        lower = np.minimum(position.astype(np.intp), n - 2)
-        upper_mu = position - lower  # membership of the set above; 1 - upper_mu of the set below
-        rule = lower[:count] * n + lower[count:]  # the (lower zdot set, lower z set) rule
-        mu = np.stack([1.0 - upper_mu, upper_mu])  # (lower, upper set) x (zdot inputs, z inputs)
-        firing = np.minimum(mu[self._zdot_side, :count], mu[self._z_side, count:])  # (4, B)
-        index = np.arange(0, count * self._n_out, self._n_out) + self._conclusion[rule + self._rule_offsets]
-        strength = np.zeros((count, self._n_out))
-        np.maximum.at(strength.reshape(-1), index.ravel(), firing.ravel())
-        return strength
+        # clipped to [-1, 1] and in input set spacings: set i's centre at i
+        position = np.interp(both, self._universe, self._positions).reshape(2, count)
+        half_cell = (position + position).astype(np.intp)
+        powers = np.empty((3, 3, count))
+        # the distance to the nearest set centre is the smaller membership, (s_v, s_z)
+        np.abs(position - np.rint(position), out=powers[0, :2])
+        np.minimum(powers[0, 0], powers[0, 1], out=powers[0, 2])
+        np.multiply(powers[0], powers[0], out=powers[1])
+        np.multiply(powers[1], powers[0], out=powers[2])
+        # an integer dot product: exact, each column alone
+        return self._quarter_strides.dot(half_cell), powers
 
-    def _exact_integrals(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Area and first moment (B,) of the aggregate of set strengths ``s`` (B, n_out), divided by the spacing d.
+    def strengths(self, z: np.ndarray, zdot: np.ndarray) -> np.ndarray:
+        """Strength (B, n_out) of every output set for inputs ``z``, ``zdot`` (B,), clipped to [-1, 1].
 
-        With u in [0, 1] across the interval k between centres c_k and c_k+1, the aggregate is
-        ``f = g1 + g2 - min(g1, g2)``, ``g1 = min(s_k, 1 - u)``, ``g2 = min(s_k+1, u)`` and
-        ``min(g1, g2) = min(L_k, u, 1 - u)``, ``L_k = min(s_k, s_k+1, 1/2)``. Per set the clipped triangle
-        has area ``d P(s)`` per half, ``P(s) = s - s^2/2``, and a full (interior) one has its moment at its
-        centre; an end set's half triangle has the moment ``d (c P(s) +- d M(s))``, ``M(s) = int u min(s, 1 - u)
-        du = s/2 - s^2/2 + s^3/6``; the tent ``min(L, u, 1 - u)`` has area ``L - L^2`` and its moment at the
-        interval's midpoint m_k. Hence ``area/d = sum_i w_i P(s_i) - sum_k T_k`` and ``moment/d = sum_i w_i
-        c_i P(s_i) - sum_k m_k T_k + d (M(s_0) - M(s_last))`` with w = 1 for the two end sets, 2 inside, and
-        ``T_k = L_k - L_k^2``. Sums are per row (no BLAS), so each row is independent of the others.
+        Each output set takes the max over the rules that conclude it (see the module docstring).
         """
-        n = s.shape[1]
-        P = s - 0.5 * s * s
-        T = np.minimum(s[:, :-1], s[:, 1:])
-        np.minimum(T, 0.5, out=T)  # L
-        T -= T * T
-        # both sums in one reduction over contiguous rows: [w P, -T] and [w c P, -m T]
-        parts = np.empty((2, s.shape[0], 2 * n - 1))
-        np.multiply(P, self._set_weights, out=parts[0, :, :n])
-        np.negative(T, out=parts[0, :, n:])
-        np.multiply(P, self._set_moment_weights, out=parts[1, :, :n])
-        np.multiply(T, -self._midpoints, out=parts[1, :, n:])
-        area, moment = parts.sum(axis=-1)
-        first, last = s[:, 0], s[:, -1]
-        moment += self._spacing * (
-            (first * (0.5 - first * (0.5 - first / 6.0))) - (last * (0.5 - last * (0.5 - last / 6.0)))
-        )
-        return area, moment
+        quarter, powers = self._quarters_and_powers(z, zdot)
+        M = np.maximum(powers[0, 0], powers[0, 1])
+        lattice = np.concatenate((powers[0], [M, 1.0 - M])).T  # (B, 5): s_v, s_z, m, M, 1 - M
+        rows = np.arange(z.size)[:, None]
+        strength = np.zeros((z.size, self._centres.size))
+        strength[rows, self._rule_sets[quarter]] = lattice[rows, self._rule_strengths[quarter]]
+        return strength
 
     def _grid_integrals(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Trapezoidal-rule area and first moment (B,) of the aggregate on the grid, divided by its step.
 
         The aggregate sampled at the P grid points ``u_p = p / P`` (p < P) of interval k is
-        ``g1 + g2 - min(L_k, u, 1 - u)`` as in :meth:`_exact_integrals`; each term sampled on a uniform grid
+        ``g1 + g2 - min(L_k, u, 1 - u)`` (module docstring); each term sampled on a uniform grid
         has sums ``sum_p F(u_p)`` and ``sum_p u_p F(u_p)`` in closed form by counting the points below its
         kink (``floor(a P)``), so the grid result costs no grid (equal to summing the sampled aggregate,
         to rounding). The first and the last grid points (the end centres) have half weight.
@@ -211,8 +298,8 @@ class MamdaniEngine:
     def evaluate(self, z: np.ndarray, zdot: np.ndarray) -> np.ndarray:
         """Crisp outputs for normalised inputs ``z`` and ``zdot`` (same shape; clipped to [-1, 1]).
 
-        Each output depends on its own input pair only (element-wise arithmetic and per-row sums, no
-        BLAS), so it is the same whatever else is in the batch.
+        Each output depends on its own input pair only (element-wise arithmetic and per-row sums over a
+        row's own terms, no BLAS), so it is bit for bit the same whatever else is in the batch.
 
         Raises:
             ValueError: if any input is NaN or infinite.
@@ -220,15 +307,16 @@ class MamdaniEngine:
         z, zdot = np.asarray(z, dtype=float), np.asarray(zdot, dtype=float)
         if z.shape != zdot.shape:
             z, zdot = np.broadcast_arrays(z, zdot)
-        shape, count = z.shape, z.size
-        strength = self.strengths(z.ravel(), zdot.ravel())
-        if self.grid is None:
-            area, moment = self._exact_integrals(strength)
+        if self.grid is not None:
+            area, moment = self._grid_integrals(self.strengths(z, zdot))
         else:
-            area, moment = self._grid_integrals(strength)
-        out = np.full(count, self._centre)
-        np.divide(moment, area, out=out, where=area > 0.0)
-        return out.reshape(shape)
+            quarter, powers = self._quarters_and_powers(z, zdot)
+            terms = self._coefficients.take(quarter, axis=2)  # (10, 2, B), a copy
+            terms[1:] *= powers.reshape(9, 1, z.size)
+            # summed term by term in each element (reduced axis outermost): the same order for any B
+            sums = np.add.reduce(terms, axis=0)
+            area, moment = sums[0], sums[1]
+        return (moment / area).reshape(z.shape)
 
 
 def uniform_centres(count: int, low: float, high: float) -> tuple[float, ...]:

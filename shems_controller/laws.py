@@ -254,9 +254,11 @@ class FuzzyLaw(DampingLaw):
 
     def damping_batch(self, z_rel: np.ndarray, zdot_rel: np.ndarray, zdot_engine: np.ndarray) -> np.ndarray:
         u = self.engine.evaluate(z_rel / self.z_scale, zdot_rel / self.v_scale)
+        # the output universe onto [c_min, c_max], unclipped: a centroid lies at least a third of an output set
+        # spacing inside the universe (the centroid of an end set's half triangle), far beyond any rounding
         lo, hi = self.RULEBASE.output_range
-        gain = (self.c_max - self.c_min) / (hi - lo)  # the output universe onto [c_min, c_max]
-        return np.minimum(np.maximum(gain * (u - lo) + self.c_min, self.c_min), self.c_max)
+        gain = (self.c_max - self.c_min) / (hi - lo)
+        return gain * u + (self.c_min - gain * lo)
 
 
 class Fuzzy3Law(FuzzyLaw):
