@@ -222,17 +222,17 @@ class MamdaniEngine:
         """
         count = z.size
         both = np.concatenate((zdot, z), axis=None)
-        if not np.isfinite(both).all():
+        if np.count_nonzero(np.isfinite(both)) < 2 * count:  # half the cost of .all() on a few pairs
             raise ValueError("fuzzy inputs must be finite (got NaN or inf)")
         # clipped to [-1, 1] and in input set spacings: set i's centre at i
         position = np.interp(both, self._universe, self._positions).reshape(2, count)
         half_cell = (position + position).astype(np.intp)
         powers = np.empty((3, 3, count))
-        # the distance to the nearest set centre is the smaller membership, (s_v, s_z)
-        np.abs(position - np.rint(position), out=powers[0, :2])
-        np.minimum(powers[0, 0], powers[0, 1], out=powers[0, 2])
-        np.multiply(powers[0], powers[0], out=powers[1])
-        np.multiply(powers[1], powers[0], out=powers[2])
+        u = powers[0]
+        np.abs(position - np.rint(position), out=u[:2])  # the distance to the nearest set centre: s_v, s_z
+        np.minimum(u[0], u[1], out=u[2])
+        np.multiply(u, u, out=powers[1])
+        np.multiply(powers[1], u, out=powers[2])
         # an integer dot product: exact, each column alone
         return self._quarter_strides.dot(half_cell), powers
 
