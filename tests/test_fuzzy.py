@@ -121,6 +121,18 @@ def test_each_output_is_bit_identical_alone_and_in_any_batch(resolution):
     )
 
 
+@pytest.mark.parametrize("name, rb", [("fuzzy3", FUZZY3), ("fuzzy9", FUZZY9)])
+@pytest.mark.parametrize("c_min, c_max", [(100.0, 1800.0), (700.0, 700.0)])
+def test_law_maps_the_normalised_engine_output_onto_the_damping_range(name, rb, c_min, c_max):
+    law = make_law(name, c_min, c_max, z_scale=2e-3, v_scale=0.1)
+    pairs = _inputs(200, seed=4).reshape(50, 4, 2)
+    z_rel, zdot_rel = 2e-3 * pairs[..., 0], 0.1 * pairs[..., 1]
+    u = MamdaniEngine(rb).evaluate(z_rel / 2e-3, zdot_rel / 0.1)
+    lo, hi = rb.output_range
+    expected = c_min + (c_max - c_min) * (u - lo) / (hi - lo)
+    np.testing.assert_allclose(law.damping_batch(z_rel, zdot_rel, zdot_rel), expected, rtol=1e-14, atol=0)
+
+
 def test_non_finite_inputs_are_refused_by_the_engine():
     engine = MamdaniEngine(FUZZY3)
     for bad in (np.nan, np.inf, -np.inf):
