@@ -23,7 +23,7 @@ a full (interior) one has its moment at its centre; an end set's half triangle h
 d (M(s_0) - M(s_last))`` with w = 1 for the two end sets, 2 inside; the centroid is their ratio, the exact
 Mamdani centroid with no grid. Within a quarter of a cell (which of each input's two sets is the nearer)
 both sums are fixed cubic polynomials of the inputs' smaller memberships and their min;
-:meth:`MamdaniEngine._exact_coefficients` tabulates them, so an evaluation is a few element-wise operations
+:func:`_exact_coefficients` tabulates them, so an evaluation is a few element-wise operations
 on (terms, pairs) arrays.
 
 With a ``resolution`` the centroid is instead the trapezoidal rule on a grid of that many points (rounded
@@ -81,14 +81,14 @@ class RuleBase:
 
 
 #: Indices of the five strengths of a quarter cell, u = (s_v, s_z, m, M, 1 - M) (see
-#: :meth:`MamdaniEngine._exact_coefficients`), and their ranks: m <= s_v, s_z <= M <= 1/2 <= 1 - M, where s_v and
+#: :func:`_exact_coefficients`), and their ranks: m <= s_v, s_z <= M <= 1/2 <= 1 - M, where s_v and
 #: s_z share a rank (either may be the smaller).
 _S_V, _S_Z, _MIN, _MAX, _ONE_MINUS_MAX = range(5)
 _RANK = (1, 1, 0, 2, 3)
 #: Strength of the rules (near, near), (near zdot, far z), (far zdot, near z), (far, far) of a quarter cell.
 _RULE_STRENGTHS = (_ONE_MINUS_MAX, _S_Z, _S_V, _MIN)
 #: Coefficients by power (0..3) of P(u) = u - u^2/2, M(u) = u/2 - u^2/2 + u^3/6 and T(u) = u - u^2.
-_P, _M, _T = np.array([0.0, 1.0, -0.5, 0.0]), np.array([0.0, 0.5, -0.5, 1.0 / 6.0]), np.array([0.0, 1.0, -1.0, 0.0])
+_P, _M, _T = (0.0, 1.0, -0.5, 0.0), (0.0, 0.5, -0.5, 1.0 / 6.0), (0.0, 1.0, -1.0, 0.0)
 
 
 def _max(a: int, b: int) -> int:
@@ -105,18 +105,89 @@ def _min(a: int, b: int) -> int:
     return a if _RANK[a] < _RANK[b] else b
 
 
-def _on_basis(polynomial: np.ndarray, element: int) -> np.ndarray:
+@functools.cache
+def _on_basis(polynomial: tuple[float, ...], element: int) -> np.ndarray:
     """Coefficients (10,) of ``polynomial(u[element])`` (coefficients by power, no constant term) on the basis
-    ``(1, s_v, s_z, m, s_v^2, s_z^2, m^2, s_v^3, s_z^3, m^3)``, using ``M^k = s_v^k + s_z^k - m^k``."""
+    ``(1, s_v, s_z, m, s_v^2, s_z^2, m^2, s_v^3, s_z^3, m^3)``, using ``M^k = s_v^k + s_z^k - m^k``; read-only
+    (cached: the tables of every rule base are sums of these 15)."""
     on_basis = np.zeros(10)
+    power = np.array(polynomial)
     if element == _ONE_MINUS_MAX:  # polynomial(1 - M) as a polynomial of M
-        composed = Polynomial(polynomial)(Polynomial([1.0, -1.0])).coef
-        polynomial = np.zeros(4)
-        polynomial[: composed.size] = composed
-        on_basis[0], element = polynomial[0], _MAX
+        composed = Polynomial(power)(Polynomial([1.0, -1.0])).coef
+        power = np.zeros(4)
+        power[: composed.size] = composed
+        on_basis[0], element = power[0], _MAX
     share = np.eye(3)[element] if element < _MAX else np.array([1.0, 1.0, -1.0])  # u^k in s_v^k, s_z^k, m^k
-    on_basis[1:] = np.outer(polynomial[1:4], share).ravel()
+    on_basis[1:] = np.outer(power[1:4], share).ravel()
+    on_basis.setflags(write=False)
     return on_basis
+
+
+def _quarter_rules(rules: RuleBase) -> tuple[np.ndarray, np.ndarray]:
+    """Output set and strength (index in u) of the four rules of every quarter cell, (h^2, 4) each.
+
+    An input's half cell ``q = floor(2 position)``, 0 .. ``h - 1`` with ``h = 2 n - 1``, has the near set
+    ``(q + 1) // 2`` and the far set below it (q odd) or above it (q even); the last one holds the input
+    +1 alone, whose far set is the near one (with no membership). Quarter ``h q_zdot + q_z``. Rules in
+    the order of ``_RULE_STRENGTHS``; each takes the strength of the set it concludes (the max over the
+    rules that conclude it), so rules concluding the same set agree.
+    """
+    n = len(rules.input_labels)
+    near_far = [((q + 1) // 2, q // 2 if q % 2 else min(q // 2 + 1, n - 1)) for q in range(2 * n - 1)]
+    sets, strengths = [], []
+    for near_v, far_v in near_far:
+        for near_z, far_z in near_far:
+            cells = [(near_v, near_z), (near_v, far_z), (far_v, near_z), (far_v, far_z)]
+            concluded = [rules.output_labels.index(rules.table[i][j]) for i, j in cells]
+            sets.append(concluded)
+            strengths.append(
+                [functools.reduce(_max, (u for c, u in zip(concluded, _RULE_STRENGTHS) if c == k)) for k in concluded]
+            )
+    return np.array(sets), np.array(strengths)
+
+
+def _exact_coefficients(rules: RuleBase, rule_sets: np.ndarray, rule_strengths: np.ndarray) -> np.ndarray:
+    """Area and first moment of the aggregate, divided by d, as coefficients (10, 2, h^2) on the basis
+    ``(1, s_v, s_z, m, s_v^2, s_z^2, m^2, s_v^3, s_z^3, m^3)`` (x area, moment), for each quarter cell.
+
+    An input's smaller membership ``s = min(f, 1 - f) <= 1/2`` (0 at a set centre, 1/2 midway) belongs
+    to its far set and ``1 - s`` to its near set. In a quarter, with s_v and s_z those of zdot and z,
+    the four rules fire with (near, near) ``min(1 - s_v, 1 - s_z) = 1 - M``, (near zdot, far z) ``s_z``,
+    (far zdot, near z) ``s_v`` and (far, far) ``m``, where ``m = min(s_v, s_z)``, ``M = max(s_v, s_z)``.
+    ``u = (s_v, s_z, m, M, 1 - M)`` is closed under min and max (``m <= s_v, s_z <= M <= 1/2 <= 1 - M``),
+    so every set strength is an element of u fixed by the quarter, and so is every tent height: as two
+    different rules never both fire above 1/2, ``L_k = min(s_k, s_k+1)``. The closed form of the module
+    docstring is then a sum of P, d M and T of elements of u, polynomials that the basis spans
+    (``M^k = s_v^k + s_z^k - m^k``, since {m, M} = {s_v, s_z}).
+    """
+    c = np.asarray(rules.output_centres)
+    d = (rules.output_range[1] - rules.output_range[0]) / (c.size - 1)
+    weights = np.r_[1.0, np.full(c.size - 2, 2.0), 1.0]  # halves of each set on the universe
+    ends = np.zeros(c.size)  # the end sets' moment terms: + d M(s_0), - d M(s_last)
+    ends[0], ends[-1] = d, -d
+    coefficients = np.zeros((10, 2, len(rule_sets)))  # basis, (area, moment), quarter
+    for quarter, (sets, strengths) in enumerate(zip(rule_sets.tolist(), rule_strengths.tolist())):
+        strength = dict(zip(sets, strengths))
+        area, moment = coefficients[:, 0, quarter], coefficients[:, 1, quarter]
+        for k, u in strength.items():
+            area += weights[k] * _on_basis(_P, u)
+            moment += weights[k] * c[k] * _on_basis(_P, u) + ends[k] * _on_basis(_M, u)
+            if k + 1 in strength:
+                tent = _on_basis(_T, _min(u, strength[k + 1]))
+                area -= tent
+                moment -= (c[k] + 0.5 * d) * tent
+    return coefficients
+
+
+@functools.cache
+def _quarter_tables(rules: RuleBase) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Rule sets and strengths (:func:`_quarter_rules`) and exact-centroid coefficients
+    (:func:`_exact_coefficients`) of a rule base, computed once per process (a study builds one law per case)."""
+    sets, strengths = _quarter_rules(rules)
+    tables = (sets, strengths, _exact_coefficients(rules, sets, strengths))
+    for table in tables:
+        table.setflags(write=False)
+    return tables
 
 
 class MamdaniEngine:
@@ -142,8 +213,7 @@ class MamdaniEngine:
         # np.interp maps the input onto [0, n - 1] (set i's centre at i), holding the ends beyond [-1, 1]
         self._universe, self._positions = np.array([-1.0, 1.0]), np.array([0.0, n - 1.0])
         self._quarter_strides = np.array([2 * n - 1, 1])  # quarter = (2 n - 1) zdot half cell + z half cell
-        self._rule_sets, self._rule_strengths = self._quarter_rules()
-        self._coefficients = self._exact_coefficients()
+        self._rule_sets, self._rule_strengths, self._coefficients = _quarter_tables(rules)
         self.grid: np.ndarray | None = None  #: output grid of the trapezoidal centroid (None: exact)
         if resolution is not None:
             # the grid puts the same P points on every interval (resolution rounded up to 1 + P * intervals)
@@ -157,65 +227,9 @@ class MamdaniEngine:
                 np.array([1.0, 1.0, 2.0])[:, None, None],
             )
 
-    def _quarter_rules(self) -> tuple[np.ndarray, np.ndarray]:
-        """Output set and strength (index in u) of the four rules of every quarter cell, (h^2, 4) each.
-
-        An input's half cell ``q = floor(2 position)``, 0 .. ``h - 1`` with ``h = 2 n - 1``, has the near set
-        ``(q + 1) // 2`` and the far set below it (q odd) or above it (q even); the last one holds the input
-        +1 alone, whose far set is the near one (with no membership). Quarter ``h q_zdot + q_z``. Rules in
-        the order of ``_RULE_STRENGTHS``; each takes the strength of the set it concludes (the max over the
-        rules that conclude it), so rules concluding the same set agree.
-        """
-        rules, n = self.rules, len(self.rules.input_labels)
-        near_far = [((q + 1) // 2, q // 2 if q % 2 else min(q // 2 + 1, n - 1)) for q in range(2 * n - 1)]
-        sets, strengths = [], []
-        for near_v, far_v in near_far:
-            for near_z, far_z in near_far:
-                cells = [(near_v, near_z), (near_v, far_z), (far_v, near_z), (far_v, far_z)]
-                concluded = [rules.output_labels.index(rules.table[i][j]) for i, j in cells]
-                sets.append(concluded)
-                strengths.append(
-                    [
-                        functools.reduce(_max, (u for c, u in zip(concluded, _RULE_STRENGTHS) if c == k))
-                        for k in concluded
-                    ]
-                )
-        return np.array(sets), np.array(strengths)
-
-    def _exact_coefficients(self) -> np.ndarray:
-        """Area and first moment of the aggregate, divided by d, as coefficients (10, 2, h^2) on the basis
-        ``(1, s_v, s_z, m, s_v^2, s_z^2, m^2, s_v^3, s_z^3, m^3)`` (x area, moment), for each quarter cell.
-
-        An input's smaller membership ``s = min(f, 1 - f) <= 1/2`` (0 at a set centre, 1/2 midway) belongs
-        to its far set and ``1 - s`` to its near set. In a quarter, with s_v and s_z those of zdot and z,
-        the four rules fire with (near, near) ``min(1 - s_v, 1 - s_z) = 1 - M``, (near zdot, far z) ``s_z``,
-        (far zdot, near z) ``s_v`` and (far, far) ``m``, where ``m = min(s_v, s_z)``, ``M = max(s_v, s_z)``.
-        ``u = (s_v, s_z, m, M, 1 - M)`` is closed under min and max (``m <= s_v, s_z <= M <= 1/2 <= 1 - M``),
-        so every set strength is an element of u fixed by the quarter, and so is every tent height: as two
-        different rules never both fire above 1/2, ``L_k = min(s_k, s_k+1)``. The closed form of the module
-        docstring is then a sum of P, d M and T of elements of u, polynomials that the basis spans
-        (``M^k = s_v^k + s_z^k - m^k``, since {m, M} = {s_v, s_z}).
-        """
-        d, c = self._spacing, self._centres
-        weights = np.r_[1.0, np.full(c.size - 2, 2.0), 1.0]  # halves of each set on the universe
-        ends = np.zeros(c.size)  # the end sets' moment terms: + d M(s_0), - d M(s_last)
-        ends[0], ends[-1] = d, -d
-        coefficients = np.zeros((10, 2, len(self._rule_sets)))  # basis, (area, moment), quarter
-        for quarter, (sets, strengths) in enumerate(zip(self._rule_sets.tolist(), self._rule_strengths.tolist())):
-            strength = dict(zip(sets, strengths))
-            area, moment = coefficients[:, 0, quarter], coefficients[:, 1, quarter]
-            for k, u in strength.items():
-                area += weights[k] * _on_basis(_P, u)
-                moment += weights[k] * c[k] * _on_basis(_P, u) + ends[k] * _on_basis(_M, u)
-                if k + 1 in strength:
-                    tent = _on_basis(_T, _min(u, strength[k + 1]))
-                    area -= tent
-                    moment -= (c[k] + 0.5 * d) * tent
-        return coefficients
-
     def _quarters_and_powers(self, z: np.ndarray, zdot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Quarter cell (B,) and powers (3, 3, B), ``[k - 1] = (s_v, s_z, m)^k``, of inputs of any shape (see
-        :meth:`_exact_coefficients`).
+        :func:`_exact_coefficients`).
 
         Raises:
             ValueError: if any input is NaN or infinite.
