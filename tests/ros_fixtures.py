@@ -103,6 +103,18 @@ def watch_clock(probe, topic: str = "/clock"):
     return latest
 
 
+def start_seen_run(nodes, probe, recorder_args: tuple[str, ...], plant_args: tuple[str, ...]):
+    """Start the plant waiting for the recorder and, once this probe has discovered the plant's /clock, the
+    recorder: the run starts only then, so the probe sees /clock from the first step (a short run can end
+    before a probe that discovers the plant late sees any of it; seen on a loaded machine). Returns the plant."""
+    plant = nodes.start("plant", *plant_args, "-p", "wait_for_recorder:=true")
+    others = lambda: [i for i in probe.get_publishers_info_by_topic("/clock") if i.node_name != probe.get_name()]
+    assert spin_until(probe, lambda: len(others()) > 0, 60)  # (the probe may publish on /clock itself)
+    spin_until(probe, lambda: False, 0.3)  # the match of the probe's subscription follows the discovery
+    nodes.start("recorder", *recorder_args)
+    return plant
+
+
 def watch_status(probe, topic: str = "/shems/status") -> list[dict]:
     """Every /shems/status received (decoded JSON), the latched last one first, updated by spinning."""
     from std_msgs.msg import String

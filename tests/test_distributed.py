@@ -27,7 +27,7 @@ from shems_msgs_py.contract import (
 from shems_msgs_py.log import read_log
 from shems_msgs_py.samples import DampingCommand, MountState
 from shems_sim.runner import simulate
-from tests.ros_fixtures import BIN, ROOT, nodes, probe, ros_env  # noqa: F401
+from tests.ros_fixtures import BIN, ROOT, nodes, probe, ros_env, start_seen_run  # noqa: F401
 from tests.ros_fixtures import spin_until as _spin_until
 from tests.ros_fixtures import watch_clock as _watch_clock
 
@@ -202,12 +202,7 @@ def test_bad_commands_rejected_counted_and_harmless(nodes, probe, tmp_path, para
     clock = _watch_clock(probe)
     publisher = probe.create_publisher(Float64MultiArray, DAMPING_CMD, qos_profile(DAMPING_CMD))
     nodes.start("controller", "-p", "law:=fuzzy9")
-    plant = nodes.start("plant", "-p", "simulation.duration:=2.0", "-p", "wait_for_recorder:=true")
-    # the plant waits for the recorder: start it once this probe has discovered the plant, so that the
-    # probe sees /clock from the first step (the run takes about a second)
-    assert _spin_until(probe, lambda: probe.count_publishers(CLOCK) > 0, 60)
-    _spin_until(probe, lambda: False, 0.3)
-    nodes.start("recorder", "-p", f"output:={log}")
+    plant = start_seen_run(nodes, probe, ("-p", f"output:={log}"), ("-p", "simulation.duration:=2.0"))
     assert _spin_until(probe, lambda: clock[0] >= 0, 60)
     sent = 0
     while plant.poll() is None and sent < 60:

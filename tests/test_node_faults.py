@@ -10,7 +10,17 @@ rclpy = pytest.importorskip("rclpy")
 
 from shems_msgs_py.contract import DAMPING_CMD
 from shems_msgs_py.log import read_log
-from tests.ros_fixtures import BIN, ROOT, nodes, probe, ros_env, spin_until, watch_clock, watch_status  # noqa: F401
+from tests.ros_fixtures import (  # noqa: F401
+    BIN,
+    ROOT,
+    nodes,
+    probe,
+    ros_env,
+    spin_until,
+    start_seen_run,
+    watch_clock,
+    watch_status,
+)
 
 
 def _event(statuses: list[dict], name: str) -> dict | None:
@@ -23,17 +33,9 @@ def test_dead_controller_detected_and_run_completes(nodes, probe, tmp_path, on_l
     fail-safe damping at full speed (or stops), and the run ends within 10 s of wall time."""
     log = tmp_path / "dead.mcap"
     clock = watch_clock(probe)
-    nodes.start("recorder", "-p", f"output:={log}")
     nodes.start("controller", "-p", "law:=fuzzy9")
-    plant = nodes.start(
-        "plant",
-        "-p",
-        "simulation.duration:=5.0",
-        "-p",
-        "wait_for_recorder:=true",
-        "-p",
-        f"on_controller_lost:={on_lost}",
-    )
+    plant_args = ("-p", "simulation.duration:=5.0", "-p", f"on_controller_lost:={on_lost}")
+    plant = start_seen_run(nodes, probe, ("-p", f"output:={log}"), plant_args)
     assert spin_until(probe, lambda: clock[0] >= 1_000_000_000, 60)
     nodes.procs["controller"].kill()
     killed = time.monotonic()

@@ -30,7 +30,7 @@ from shems_msgs_py.log import read_log
 from shems_msgs_py.node import qos_profile
 from shems_msgs_py.samples import DampingCommand, MountState
 from shems_sim.runner import simulate
-from tests.ros_fixtures import nodes, probe, ros_env, spin_until, watch_clock  # noqa: F401
+from tests.ros_fixtures import nodes, probe, ros_env, spin_until  # noqa: F401
 
 #: Steps no lockstep answer can have: negative, fractional, NaN, infinite, beyond any run (1e15, 2^63).
 _BAD_STEPS = (-1.0, -1e9, 0.5, 17.25, np.nan, np.inf, -np.inf, 1e15, 2.0**63)
@@ -108,17 +108,26 @@ def _account(log) -> dict:
 
 
 def _start_run(nodes, probe, log, duration: float, matched=lambda: True, plant_args: tuple[str, ...] = ()):
-    """Controller, plant (lockstep, waiting for the recorder) and recorder; returns the plant and the clock.
+    """Recorder, controller and, once ``matched()`` holds (the probe's publishers have discovered them: each
+    endpoint's discovery comes on its own; the recorder then records the probe's topics volatile from the
+    start, with no QoS switch mid-run), the plant (lockstep, waiting for the recorder); returns the plant
+    once the run is on.
 
-    The plant starts once ``matched()`` holds (the probe's publishers have discovered the controller and
-    the recorder: each endpoint's discovery comes on its own, and a short run may end before a late one)."""
-    clock = watch_clock(probe)
+    The start is seen on the plant's latched status: a probe that discovers the plant late still gets it,
+    where it could miss every /clock of a short run."""
+    from std_msgs.msg import String
+
     nodes.start("recorder", "-p", f"output:={log}")
     nodes.start("controller", "-p", "law:=fuzzy3")
     assert spin_until(probe, matched, 30)
     plant = nodes.start("plant", "-p", f"simulation.duration:={duration}", "-p", "wait_for_recorder:=true", *plant_args)
-    assert spin_until(probe, lambda: clock[0] >= 0, 60)  # the run has started (the run id is the plant's)
-    return plant, clock
+    started = []
+    watch = probe.create_subscription(
+        String, STATUS, lambda m: started.append('"running"' in m.data or '"finished"' in m.data), qos_profile(STATUS)
+    )
+    assert spin_until(probe, lambda: any(started), 60)
+    probe.destroy_subscription(watch)  # the fuzz publishes statuses of its own
+    return plant
 
 
 def _assert_equals_batch(log, params, duration: float, tmp_path) -> dict:
@@ -155,7 +164,7 @@ def test_random_messages_into_every_input_are_rejected_and_counted(nodes, probe,
     readers = {MOUNT_STATE: 2, DAMPING_CMD: 1, BODY_ACCEL: 1, EXCITATION: 1}
     publishers = [(arrays[topic], count) for topic, count in readers.items()]
     publishers += [(strings[STATUS], 1), (strings[RUN_INFO], 1), (clocks, 1)]
-    plant, _clock = _start_run(
+    plant = _start_run(
         nodes, probe, log, 2.0, lambda: all(pub.get_subscription_count() >= count for pub, count in publishers)
     )
     assert spin_until(probe, lambda: arrays[DAMPING_CMD].get_subscription_count() >= 2, 30)  # and the plant
@@ -209,7 +218,7 @@ def test_burst_of_bad_commands_causes_no_failsafe_step(nodes, probe, tmp_path, p
     messages = [random_array(rng) for _ in range(3000)]
     # the plant waits for a step's command until command_timeout passes with no message coming in, up to 4 x
     # command_timeout while messages come: 2 s gives a loaded 2-core machine 8 s to work through the burst
-    plant, _clock = _start_run(nodes, probe, log, 3.0, plant_args=("-p", "command_timeout:=2.0"))
+    plant = _start_run(nodes, probe, log, 3.0, plant_args=("-p", "command_timeout:=2.0"))
     assert spin_until(probe, lambda: publisher.get_subscription_count() >= 1, 30)  # the plant's (the run is on)
     for message in messages:
         publisher.publish(message)

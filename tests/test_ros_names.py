@@ -254,13 +254,12 @@ def test_live_c_max_change_takes_effect_from_a_logged_step(nodes, probe, tmp_pat
     from rclpy.parameter import Parameter
     from rclpy.parameter_client import AsyncParameterClient
 
-    from tests.ros_fixtures import watch_clock
+    from tests.ros_fixtures import start_seen_run, watch_clock
 
     log = tmp_path / "live.mcap"
     clock = watch_clock(probe)
-    nodes.start("recorder", "-p", f"output:={log}")
     nodes.start("controller", "-p", "law:=constant")
-    plant = nodes.start("plant", "-p", "simulation.duration:=3.0", "-p", "wait_for_recorder:=true")
+    plant = start_seen_run(nodes, probe, ("-p", f"output:={log}"), ("-p", "simulation.duration:=3.0"))
     client = AsyncParameterClient(probe, "shems_controller")
     assert client.wait_for_services(timeout_sec=30)
     assert spin_until(probe, lambda: clock[0] >= 300_000_000, 60)  # the plant's limits are in from its run_info
