@@ -351,6 +351,6 @@ def make_rulebase(
         tuple(input_labels),
         tuple(output_labels),
         uniform_centres(len(output_labels), *output_range),
-        output_range,
+        (float(output_range[0]), float(output_range[1])),  # a tuple: rule bases are hashable (tables cached)
         tuple(tuple(row) for row in table),
     )

@@ -13,9 +13,13 @@ from __future__ import annotations
 import os
 from importlib import import_module
 
+#: The variables OpenBLAS takes its thread count from, in its order; any one set is the user's choice.
+_BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS", "OMP_NUM_THREADS")
+
 
 def _run(module: str) -> int:
-    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    if not any(name in os.environ for name in _BLAS_THREADS):
+        os.environ["OPENBLAS_NUM_THREADS"] = "1"
     return import_module(module).main()
 
 

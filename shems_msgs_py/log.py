@@ -148,11 +148,12 @@ class LogWriter:
         if (
             times.ndim != 1
             or len(payloads) != len(channels)
+            or any(not isinstance(p, np.ndarray) or p.dtype != np.uint8 for p in payloads)
             or any(p.ndim != 2 or p.shape[0] != times.size for p in payloads)
         ):
-            raise LogError(f"{self.path}: write_rows needs K times and (K, L) payloads, one per topic")
+            raise LogError(f"{self.path}: write_rows needs K times and (K, L) uint8 payloads, one per topic")
         if times.size and not (times.dtype.kind in "iu" and times.min() >= 0):
-            raise LogError(f"{self.path}: log times must be integers >= 0 ns, got {times.dtype} from {times.min()}")
+            raise LogError(f"{self.path}: log times must be integers in 0 .. 2^64 - 1 ns, got {times.dtype} values")
         count = times.size
         layout = []
         for i, payload in enumerate(payloads):
@@ -180,13 +181,12 @@ class LogWriter:
                 entries[:, 0] = times[k]
                 entries[:, 1] = opened + ends[k * len(channels) + i] - sizes[i] - base
                 channel.index += entries.ravel().tolist()
+                channel.sequence += k.size
             self._chunk += block[base : ends[last]]
+            self.count += last + 1 - first
             first = last + 1
-            if len(self._chunk) > self._chunk_size:
+            if len(self._chunk) > self._chunk_size:  # counts first: a failed write leaves them true
                 self._close_chunk()
-        for channel in channels:
-            channel.sequence += count
-        self.count += count * len(channels)
 
     def write_run_info(self, time_ns: int, info: dict[str, Any]) -> None:
         """Store the run information as the run_info channel and as a metadata record."""

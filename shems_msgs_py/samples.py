@@ -52,7 +52,7 @@ class ArrayCodec:
         rows = np.empty((values.shape[0], self._length), dtype=np.uint8)
         rows[:, : len(self._prefix)] = np.frombuffer(self._prefix, dtype=np.uint8)
         data = np.ascontiguousarray(values, dtype="<f8")
-        rows[:, len(self._prefix) :] = data.view(np.uint8).reshape(values.shape[0], -1)
+        rows[:, len(self._prefix) :] = data.view(np.uint8).reshape(values.shape[0], 8 * self.size)
         return rows
 
     def decode(self, buf: bytes) -> np.ndarray:

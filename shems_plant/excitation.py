@@ -190,9 +190,9 @@ class RoadProfile:
         an hour into the default road). The FFT convolution's rounding is of order ``u ||A||_2`` per sample
         in practice (u = 2^-53; a normwise worst-case bound is ~L times larger and not approached). Measured
         against the exact sum (rational arithmetic as in tests/test_road.py): below ``3e-16 sum_k A_k`` for
-        the defaults at t0 up to 1e5 s, ``2e-17 sum_k A_k`` at the largest N the plausibility checks allow
-        (60755), ``2.1e-15 sum_k A_k`` at worst in 300 random draws over the checks' envelope (speed, band,
-        N, h, t0 up to 5e4 s, count).
+        the defaults at t0 up to 1e5 s, ``2e-17 sum_k A_k`` at N = 60755 (the test checks the cap
+        ``plausibility.MAX_HARMONICS`` = 100000), ``2.1e-15 sum_k A_k`` at worst in 300 random draws over
+        the checks' envelope (speed, band, N, h, t0 up to 5e4 s, count).
 
         ``rates=False`` skips the rates (returned as zeros; half the work), for a model without tyre
         damping. The result depends on (t0, h, count) only (not on earlier calls).

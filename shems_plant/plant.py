@@ -4,8 +4,8 @@ Integration uses Newmark's average-acceleration method (trapezoidal rule, gamma 
 second order, unconditionally stable and exactly energy-conserving for the undamped linear model,
 which matters because the road reaches 60 Hz and the engine orders 59 Hz at the default speeds. For
 a damping set c_semi held over the control period (zero-order hold) one integration step is the
-linear map ``s_{j+1} = T(c_semi) [s_j; F_{j+1}]`` on the state ``s = [q, q', q'']``; T is rebuilt
-only when c_semi changes.
+linear map ``s_{j+1} = T(c_semi) [s_j; F_{j+1}]`` on the state ``s = [q, q', q'']``, applied in factored
+form whose damping block (4 x 4 per scenario) is rebuilt only when c_semi changes.
 
 :class:`BatchPlant` advances N scenarios together (each with its own parameters, road, engine speed
 and damping); :class:`Plant` is its N = 1 case with per-scenario samples. Every operation of a batch
@@ -27,7 +27,7 @@ from .excitation import EngineExcitation, RoadProfile
 from .model import BODY, COORDINATES, ENGINE, N_DOF, VehicleModel, assemble
 from .params import VehicleParameters
 
-#: Integration steps of input computed at once (road harmonics are summed block-wise). Memory of a
+#: Integration steps of input computed at once (one chirp-z transform of the road harmonics). Memory of a
 #: batch's inputs is _CHUNK * N * 17 * 8 bytes (1.1 MB per scenario); the chunk length is the same for
 #: every batch size, so the road samples of a scenario do not depend on its batch.
 _CHUNK = 8192
@@ -326,7 +326,7 @@ class BatchPlant:
         """Inputs (N, 17) at integration step j (see :meth:`_inputs`)."""
         i = j - self._chunk_start
         if not 0 <= i < len(self._chunk):
-            self._chunk = self._chunk[:0]  # free the old chunk before the new one is computed
+            self._chunk = np.empty((0, self.n_scenarios, _INPUTS))  # free the old chunk before the next one
             self._chunk_start, i = j, 0
             self._chunk = self._inputs(j, self._chunk_length(j))
         return self._chunk[i]

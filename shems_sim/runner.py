@@ -134,10 +134,10 @@ def simulate(
 
     def log_steps(stop: int) -> None:
         nonlocal logged
-        accel[logged:stop] = observations[: stop - logged, body]
-        if writer and stop > logged:
-            write_steps(writer, logged, plant, observations[: stop - logged], commands[logged:stop])
-        logged = stop
+        first, logged = logged, stop  # logged before writing: a failed write is never repeated (no duplicates)
+        accel[first:stop] = observations[: stop - first, body]
+        if writer and stop > first:
+            write_steps(writer, first, plant, observations[: stop - first], commands[first:stop])
 
     try:
         while not plant.finished:

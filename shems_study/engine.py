@@ -107,7 +107,7 @@ def run_cases(
         keep_logs: directory for each case's MCAP log (``<name>.mcap``, the format of ``shems-sim``;
             slower: every sample is encoded); None writes nothing.
         progress: called now and then with the number of case control steps completed since its previous
-            call (a batch of 64 cases advanced by 1024 steps reports 65536); the total is
+            call (a batch of 64 cases advanced by 256 steps reports 16384); the total is
             ``sum(case.params.simulation.n_steps)``.
         batch_size: most cases advanced together (does not change any row).
 
@@ -164,14 +164,19 @@ def _run_batch(
     block_steps = min(_FLUSH, plant.n_steps)
     values = np.empty((block_steps, n, OBSERVATION_SIZE))  # the steps not yet in the metrics (and logs)
     commands = np.empty((block_steps, n, 4))
-    done = held = 0  # steps in the metrics / held in values and commands
+    done = held = logged = 0  # steps in the metrics / held in values and commands / in the logs
+
+    def log_held() -> None:
+        nonlocal logged
+        first, logged = logged, held  # marked before writing: a failed write is never repeated (no duplicates)
+        if logs and held > first:
+            logs.write(first, plant, values[first - done : held - done], commands[first - done : held - done])
 
     def flush() -> None:
         nonlocal done
+        log_held()
         if held > done:
             block, c_semi = values[: held - done], commands[: held - done]
-            if logs:
-                logs.write(done, plant, block, c_semi)
 
             def columns(name: str) -> np.ndarray:  # (N, columns, steps), time last: see shems_analysis.streaming
                 return np.ascontiguousarray(block[:, :, OBSERVATION_SLICES[name]].transpose(1, 2, 0))
@@ -187,9 +192,13 @@ def _run_batch(
         while not plant.finished:
             obs = plant.observe()
             command = law(obs.z_rel, obs.zdot_rel, obs.zdot_engine)
-            values[held - done], commands[held - done] = obs.values, command
-            held += 1
-            plant.advance(command)
+            values[held - done] = obs.values
+            try:
+                plant.advance(command)  # checks the command first
+            except DivergenceError:
+                commands[held - done], held = command, held + 1  # the logs keep the command that diverged
+                raise
+            commands[held - done], held = command, held + 1
             if held - done == block_steps:
                 flush()
         flush()
@@ -198,15 +207,14 @@ def _run_batch(
     finally:
         if logs:
             try:
-                if held > done:  # an error mid-run: the logs keep the steps held so far
-                    logs.write(done, plant, values[: held - done], commands[: held - done])
+                log_held()  # an error mid-run: the logs keep the steps held so far
             finally:
                 logs.close()
     return metrics.rows()
 
 
 class _BatchLogs:
-    """One MCAP log per case of a batch, written sample by sample as :func:`shems_sim.runner.simulate` does."""
+    """One MCAP log per case of a batch, written in blocks of steps as :func:`shems_sim.runner.simulate` does."""
 
     def __init__(self, cases: Sequence[Case], laws: Sequence[DampingLaw], paths: Sequence[Path]) -> None:
         self.writers: list[LogWriter] = []

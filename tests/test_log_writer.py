@@ -140,7 +140,7 @@ def test_rows_refused_clearly(tmp_path):
     with LogWriter(tmp_path / "r.mcap") as writer:
         with pytest.raises(LogError, match="no channel for topic '/nope'"):
             writer.write_rows(["/nope"], np.zeros(1, dtype=np.int64), [np.zeros((1, 3), dtype=np.uint8)])
-        with pytest.raises(LogError, match="integers >= 0"):
+        with pytest.raises(LogError, match=r"integers in 0 \.\. 2\^64 - 1"):
             writer.write_rows([sorted(TOPICS)[0]], np.array([-1]), [np.zeros((1, 3), dtype=np.uint8)])
         with pytest.raises(LogError, match="twice"):
             writer.write_rows(
@@ -148,6 +148,8 @@ def test_rows_refused_clearly(tmp_path):
             )
         with pytest.raises(LogError, match="one per topic"):
             writer.write_rows([sorted(TOPICS)[0]], np.zeros(2, dtype=np.int64), [np.zeros((1, 3), dtype=np.uint8)])
+        with pytest.raises(LogError, match="uint8 payloads"):
+            writer.write_rows([sorted(TOPICS)[0]], np.zeros(1, dtype=np.int64), [np.full((1, 3), 1.7)])
     assert writer.count == 0
 
 
@@ -227,3 +229,31 @@ def test_a_time_that_is_no_time_is_refused_and_the_log_stays_whole(tmp_path):
     read = list(iter_raw(path, problems))
     assert read == [("/shems/body_accel", 1000, b"first"), ("/shems/body_accel", 2000, b"second")]
     assert not problems
+
+
+def test_a_write_that_fails_midway_leaves_true_counts(tmp_path, monkeypatch):
+    """An OS error while a chunk of a block is written: the writer's counts and sequences are those of the
+    messages handed to the file so far, as with write() per message (no message counted twice or lost)."""
+    topics = sorted(TOPICS)[:2]
+    payloads = [np.zeros((50, 40), dtype=np.uint8), np.ones((50, 10), dtype=np.uint8)]
+    counts = []
+    for rows in (True, False):
+        writer = LogWriter(tmp_path / f"{rows}.mcap", chunk_size=300)
+        emitted = []
+
+        def failing_emit(data, emitted=emitted, real=writer._emit):
+            if len(emitted) == 3:
+                raise OSError("disk full")
+            emitted.append(data)
+            real(data)
+
+        monkeypatch.setattr(writer, "_emit", failing_emit)
+        with pytest.raises(OSError, match="disk full"):
+            if rows:
+                writer.write_rows(topics, np.arange(50), payloads)
+            else:
+                for k in range(50):
+                    for topic, payload in zip(topics, payloads):
+                        writer.write(topic, k, payload[k].tobytes())
+        counts.append((writer.count, [writer._channels[t].sequence for t in topics]))
+    assert counts[0] == counts[1] and counts[0][0] > 0

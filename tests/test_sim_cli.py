@@ -229,3 +229,23 @@ def test_the_log_holds_the_plant_samples_of_every_step(tmp_path, monkeypatch, bl
         plant.advance(c_semi)
     assert len(logged) == 5 * plant.n_steps
     assert [(topic, t, bytes(data)) for topic, t, data in logged] == expected
+
+
+def test_an_interrupted_run_keeps_every_step_held_once(tmp_path, monkeypatch):
+    """Ctrl-C (here raised by the progress callback at step 15, inside the third block of 7 steps): the log
+    holds steps 0..14, each once, in order, and closes readable."""
+    from shems_sim import runner
+
+    monkeypatch.setattr(runner, "BLOCK_STEPS", 7)
+    params = defaults().replace(simulation={"duration": 0.3})
+
+    def interrupt(k, n):
+        if k >= 15:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        simulate(params, make_law("fuzzy3", 0.0, 2000.0), tmp_path / "cut.mcap", progress=interrupt)
+    content = read_log(tmp_path / "cut.mcap")
+    assert content.complete and not content.warnings
+    for topic in runner.STEP_TOPICS[1:]:
+        assert [s.step for s in content.samples[topic]] == list(range(15)), topic

@@ -255,3 +255,25 @@ def test_a_law_without_the_axis_setting_joins_every_condition():
     found = conditions(rows, ["law.z_scale"])
     assert [c["law.z_scale"] for c, _ in found] == [1e-3, 2e-3]
     assert all({r["law"] for r in members} == {"fuzzy9", "passive"} for _, members in found)
+
+
+def test_an_interrupted_study_keeps_each_logged_step_once(tmp_path):
+    """An error in the progress callback (Ctrl-C in shems-study) after the first block: each case's log holds
+    the steps it was given, each once, in order."""
+    from shems_msgs_py.contract import MOUNT_STATE
+    from shems_msgs_py.log import read_log
+    from shems_plant.params import defaults
+    from shems_study.engine import Case, run_cases
+
+    params = defaults().replace(simulation={"duration": 0.6})
+    cases = [Case(params.replace(simulation={"seed": s}), "fuzzy9", name=f"s{s}") for s in (1, 2)]
+
+    def interrupt(steps):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_cases(cases, keep_logs=tmp_path, progress=interrupt)
+    for case in cases:
+        content = read_log(tmp_path / f"{case.name}.mcap")
+        steps = [s.step for s in content.samples[MOUNT_STATE]]
+        assert content.complete and steps == list(range(len(steps))) and len(steps) >= 256
