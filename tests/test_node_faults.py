@@ -39,8 +39,11 @@ def test_dead_controller_detected_and_run_completes(nodes, probe, tmp_path, on_l
     assert spin_until(probe, lambda: clock[0] >= 1_000_000_000, 60)
     nodes.procs["controller"].kill()
     killed = time.monotonic()
-    code = plant.wait(timeout=30)
-    assert time.monotonic() - killed < 10.0, nodes.output("plant")
+    # waiting command_timeout (0.5 s) per step, as before the controller-lost detection, the remaining ~4000
+    # steps would take 2000 s; at full speed they take 2-10 s on a loaded 2-core machine (seen: 10 s while
+    # the suite ran), plus up to a heartbeat period for the dead reader's acknowledgement at the end
+    code = plant.wait(timeout=90)
+    assert time.monotonic() - killed < 60.0, nodes.output("plant")
     assert nodes.procs["recorder"].wait(timeout=20) == 0
     content = read_log(log)
     final = content.statuses[-1]
