@@ -17,6 +17,13 @@ pytestmark = pytest.mark.skipif(
 )
 
 
+@pytest.fixture(autouse=True)
+def _no_daemon_left(ros_env):
+    """``ros2 param`` / ``ros2 topic`` start the ros2 daemon of the test's domain: stop it afterwards."""
+    yield
+    subprocess.run([ROS2, "daemon", "stop"], env=ros_env, capture_output=True, timeout=30)
+
+
 def _ros2(env, *args: str, timeout: float = 60) -> subprocess.CompletedProcess:
     daemonless = ("--no-daemon",) if args[:2] == ("node", "list") else ()  # no daemon left running by a test
     result = subprocess.run([ROS2, *args, *daemonless], env=env, capture_output=True, text=True, timeout=timeout)
