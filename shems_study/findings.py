@@ -340,6 +340,22 @@ def wheelbase_nulls(params: VehicleParameters, f_max: float = 20.0) -> list[floa
     return [(k + 0.5) / tau for k in range(int(f_max * tau + 0.5)) if (k + 0.5) / tau <= f_max]
 
 
+def road_repeat(params: VehicleParameters) -> dict[str, float]:
+    """How soon the eq. (12) road repeats itself: with N uniform intervals of width dn, every harmonic's
+    spatial frequency is ``n_min + (k + 1/2) dn``, so after ``L = 1 / dn`` all phases advance by the same
+    angle ``theta = 2 pi (n_min / dn + 1/2)`` (mod 2 pi) and ``h(x + L) = cos(theta) h(x) - sin(theta) h~(x)``
+    with h~ the profile of the same harmonics a quarter turn on: the correlation of the road with itself
+    L later is cos(theta). Returns L (m), its time at the speed (s) and cos(theta)."""
+    road = params.road
+    dn = (road.n_max - road.n_min) / road.n_harmonics
+    turns = road.n_min / dn + 0.5
+    return {
+        "length_m": 1.0 / dn,
+        "time_s": 1.0 / dn / road.speed,
+        "correlation": math.cos(2.0 * math.pi * (turns - math.floor(turns))),
+    }
+
+
 def mean_damping_check(params: VehicleParameters, runs: Mapping[str, Evaluation]) -> list[dict[str, Any]]:
     """Per fuzzy law: its mean c_semi, its figures, those of the constant law at that mean on the same
     road, the difference in %, and the spectral expectation at that constant damping."""
@@ -1160,6 +1176,12 @@ def markdown(numbers: Mapping[str, Any], config: ReportConfig, figure_names: Seq
         "shared (the study's intervals).",
         "- The spectral prediction holds for constant damping only; for the fuzzy laws it is used through their "
         "mean c_semi, which the 'vs constant' columns test.",
+        f"- The eq. (12) road repeats itself: with uniform intervals all harmonics return after 1 / dn = "
+        f"{numbers['road_repeat']['length_m']:.0f} m with one common phase shift, so the road "
+        f"{numbers['road_repeat']['time_s']:.1f} s later (at {s['speed_kmh']:g} km/h) correlates with itself "
+        f"by {numbers['road_repeat']['correlation']:.2f}; a {config.duration:g} s run holds less than "
+        f"{config.duration:g} s of independent road, which widens the seed-to-seed spread (not the paired "
+        "decreases between laws on the same road). More harmonics (`road.n_harmonics`) lengthen it in proportion.",
         "",
         "## What to try next",
         "",
@@ -1215,6 +1237,7 @@ def compute(
             "c_min": params.mounts.c_semi_min,
             "c_max": params.mounts.c_semi_max,
         },
+        "road_repeat": road_repeat(params),
         "engine_line_hz": predictions[0].engine_frequency,
         "engine_mass_kg": params.engine.m_e,
         "k_en_n_m": params.mounts.k_en,

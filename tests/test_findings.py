@@ -207,3 +207,28 @@ def test_bad_input_exits_2_with_a_message(argv, names, tmp_path):
     assert run.returncode == 2
     assert names in run.stderr and "Traceback" not in run.stderr
     assert not (tmp_path / "out" / "FINDINGS.md").exists()
+
+
+def test_road_repeat_is_the_profiles_own_identity(params):
+    """h(x + 1/dn) = cos(theta) h(x) - sin(theta) h~(x), h~ the same harmonics a quarter turn on: checked on
+    the sampler's own road (both wheels' tracks), at the default and at another band and N."""
+    import dataclasses
+
+    from shems_plant.excitation import RoadProfile
+    from shems_study.findings import road_repeat
+
+    for road in (params.road, dataclasses.replace(params.road, n_min=0.05, n_max=3.1, n_harmonics=321)):
+        p = params.replace(road=dataclasses.asdict(road))
+        repeat = road_repeat(p)
+        profile = RoadProfile(p.road, 2.6, seed=5)
+        t = 0.37 + 5e-4 * np.arange(2000)
+        # the direct sum of the profile's harmonics: now, and a quarter turn on (sin in place of cos)
+        angle = profile.omega * (t[:, None, None] - profile.delay[None, :, None]) + profile.phase[None]
+        now, turned = (profile.amplitude * np.cos(angle)).sum(-1), (profile.amplitude * np.sin(angle)).sum(-1)
+        later, _ = profile.sample(0.37 + repeat["time_s"], 5e-4, 2000, rates=False)
+        dn = (p.road.n_max - p.road.n_min) / p.road.n_harmonics
+        theta = 2 * np.pi * (p.road.n_min / dn + 0.5)
+        assert repeat["correlation"] == pytest.approx(np.cos(theta), abs=1e-12)
+        expected = np.cos(theta) * now - np.sin(theta) * turned
+        np.testing.assert_allclose(later, expected, rtol=0, atol=1e-9 * profile.amplitude.sum())
+        assert repeat["length_m"] == pytest.approx(p.road.n_harmonics / (p.road.n_max - p.road.n_min))
