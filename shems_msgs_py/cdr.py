@@ -107,16 +107,16 @@ def encode_clock(nanoseconds: int) -> bytes:
     return _HEADER + struct.pack("<iI", *divmod(nanoseconds, 1_000_000_000))
 
 
+#: builtin_interfaces/Time after the encapsulation header: sec int32, nanosec uint32, little endian
+_CLOCK_ROW = np.dtype([("header", "u1", (4,)), ("sec", "<i4"), ("nanosec", "<u4")])
+
+
 def encode_clocks(nanoseconds: np.ndarray) -> np.ndarray:
     """:func:`encode_clock` of every time (K,) >= 0, ns: the messages' bytes as rows (K, 12) uint8."""
     rows = np.empty(len(nanoseconds), dtype=_CLOCK_ROW)
     rows["header"] = np.frombuffer(_HEADER, dtype=np.uint8)
     rows["sec"], rows["nanosec"] = np.divmod(np.asarray(nanoseconds, dtype=np.int64), 1_000_000_000)
     return rows.view(np.uint8).reshape(len(rows), _CLOCK_ROW.itemsize)
-
-
-#: builtin_interfaces/Time after the encapsulation header: sec int32, nanosec uint32, little endian
-_CLOCK_ROW = np.dtype([("header", "u1", (4,)), ("sec", "<i4"), ("nanosec", "<u4")])
 
 
 def decode_clock(buf: bytes) -> int:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -76,7 +76,7 @@ BLOCK_STEPS = 1024
 STEP_TOPICS = (CLOCK, MOUNT_STATE, BODY_ACCEL, EXCITATION, DAMPING_CMD)
 
 #: The observation columns of each sample message (the rows of BatchObservation hold them in message order).
-_SAMPLE_COLUMNS = (
+_SAMPLES = (
     (MountState, slice(OBSERVATION_SLICES["z_rel"].start, OBSERVATION_SLICES["zdot_engine"].stop)),
     (BodyAccel, slice(OBSERVATION_SLICES["body"].start, OBSERVATION_SLICES["engine_accel"].stop)),
     (ExcitationSample, slice(OBSERVATION_SLICES["road"].start, OBSERVATION_SLICES["engine_load"].stop)),
@@ -84,19 +84,22 @@ _SAMPLE_COLUMNS = (
 
 
 def write_steps(
-    writer: LogWriter, first_step: int, plant: BatchPlant, observations: np.ndarray, commands: np.ndarray
+    writers: Sequence[LogWriter], first_step: int, plant: BatchPlant, observations: np.ndarray, commands: np.ndarray
 ) -> None:
-    """The messages of the K control steps from ``first_step`` of one scenario of ``plant``: /clock and the
-    four sample topics, from its observation rows (K, OBSERVATION_SIZE) and commands c_semi (K, 4), N s/m;
-    the same messages as ``Plant.observe()`` and ``DampingCommand(...).encode()`` give step by step."""
+    """The messages of the K control steps from ``first_step`` of the scenarios of ``plant``, one log each
+    (``writers[i]`` for scenario i): /clock and the four sample topics, from the observation rows
+    (K, N, OBSERVATION_SIZE) and commands c_semi (K, N, 4), N s/m; the same messages as ``Plant.observe()``
+    and ``DampingCommand(...).encode()`` give step by step. The clock and the step/time columns are shared."""
     steps = np.arange(first_step, first_step + len(observations))
     times_ns = steps * plant.period_ns
+    clock = cdr.encode_clocks(times_ns)
     head = np.empty((len(steps), 2))
     head[:, 0], head[:, 1] = steps, steps * plant.control_period  # step k and t = k * control_period, s
-    payloads = [cdr.encode_clocks(times_ns)]
-    payloads += [sample.codec.encode_rows(np.hstack([head, observations[:, part]])) for sample, part in _SAMPLE_COLUMNS]
-    payloads.append(DampingCommand.codec.encode_rows(np.hstack([head, commands])))
-    writer.write_rows(STEP_TOPICS, times_ns, payloads)
+    for i, writer in enumerate(writers):
+        payloads = [clock]
+        payloads += [sample.codec.encode_rows(np.hstack([head, observations[:, i, part]])) for sample, part in _SAMPLES]
+        payloads.append(DampingCommand.codec.encode_rows(np.hstack([head, commands[:, i]])))
+        writer.write_rows(STEP_TOPICS, times_ns, payloads)
 
 
 def simulate(
@@ -137,7 +140,7 @@ def simulate(
         first, logged = logged, stop  # logged before writing: a failed write is never repeated (no duplicates)
         accel[first:stop] = observations[: stop - first, body]
         if writer and stop > first:
-            write_steps(writer, first, plant, observations[: stop - first], commands[first:stop])
+            write_steps([writer], first, plant, observations[: stop - first, None], commands[first:stop, None])
 
     try:
         while not plant.finished:

@@ -170,7 +170,9 @@ def _run_batch(
         nonlocal logged
         first, logged = logged, held  # marked before writing: a failed write is never repeated (no duplicates)
         if logs and held > first:
-            logs.write(first, plant, values[first - done : held - done], commands[first - done : held - done])
+            write_steps(
+                logs.writers, first, plant, values[first - done : held - done], commands[first - done : held - done]
+            )
 
     def flush() -> None:
         nonlocal done
@@ -224,12 +226,6 @@ class _BatchLogs:
             info = run_info(case.params.to_dict(), {"name": law.name, "settings": law.settings()}, "study")
             writer.write_run_info(0, info)
             writer.write(STATUS, 0, encode_json(status("running", 0, {})))
-
-    def write(self, first_step: int, plant: BatchPlant, observations: np.ndarray, commands: np.ndarray) -> None:
-        """The messages of the steps from ``first_step``: observation rows (steps, N, OBSERVATION_SIZE),
-        commands (steps, N, 4), N s/m."""
-        for i, writer in enumerate(self.writers):
-            write_steps(writer, first_step, plant, observations[:, i], commands[:, i])
 
     def finish(self, t_ns: int, steps: int) -> None:
         for writer in self.writers:
