@@ -56,7 +56,9 @@ def test_dead_controller_detected_and_run_completes(nodes, probe, tmp_path, on_l
         assert code == 0 and final["state"] == "finished" and counters["steps"] == 5000
         assert counters["commands"] + counters["failsafe_steps"] == 5000
         assert counters["failsafe_steps"] >= 5000 - lost[0]["step"]
-        assert len(content.samples[DAMPING_CMD]) == counters["commands"]
+        # SIGKILL can land between the controller's last command reaching the plant and reaching the
+        # recorder (reliable delivery dies with the writer): that one command may be missing from the log
+        assert counters["commands"] - 1 <= len(content.samples[DAMPING_CMD]) <= counters["commands"]
     else:
         assert code == 1 and final["state"] == "failed" and final["reason"] == "controller lost"
         assert counters["steps"] == lost[0]["step"]
