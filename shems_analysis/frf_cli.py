@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from shems_plant.frequency import INPUTS, RIGID_BODY, FrequencyResponse, frequency_response
+from shems_plant.frequency import INPUTS, RIGID_BODY, FrequencyResponse, frequency_response, zero_by_symmetry
 from shems_plant.model import assemble
 from shems_plant.modes import modes
 from shems_plant.params import ParameterError, VehicleParameters, load
@@ -164,7 +164,8 @@ def write_frf_csv(responses: Sequence[FrequencyResponse], stream) -> None:
 
 
 def frf_summary(responses: Sequence[FrequencyResponse], params: VehicleParameters) -> str:
-    """Modes and, per damping, the peak |H| of the body bounce acceleration per input."""
+    """Modes and, per damping, the peak |H| of the body bounce acceleration per input ("-" when zero by
+    symmetry)."""
     lines = [
         "undamped modes (Hz, dominant coordinate): "
         + ", ".join(f"{m.frequency:.2f} {m.dominant}" for m in modes(assemble(params))),
@@ -174,8 +175,10 @@ def frf_summary(responses: Sequence[FrequencyResponse], params: VehicleParameter
     for r in responses:
         mag = np.abs(r.acceleration[:, 0, :])
         peaks = np.argmax(mag, axis=0)
+        zero = zero_by_symmetry(r.acceleration)[0]  # no round-off "peak" for a coupling the symmetry cancels
         lines.append(
-            f"{r.c_semi[0]:15g} " + " ".join(f"{mag[j, n]:9.3g} @{r.f[j]:6.2f} Hz" for n, j in enumerate(peaks))
+            f"{r.c_semi[0]:15g} "
+            + " ".join(f"{'-':>18s}" if zero[n] else f"{mag[j, n]:9.3g} @{r.f[j]:6.2f} Hz" for n, j in enumerate(peaks))
         )
     return "\n".join(lines)
 

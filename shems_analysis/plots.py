@@ -170,11 +170,9 @@ def _psds(evaluations: list[Evaluation], labels: list[str], path: Path) -> Path:
 def _diagnostics(d: LawDiagnostics, label: str, path: Path) -> Path:
     panels = 3 if d.rules is not None else 2
     fig, axes = plt.subplots(1, panels, figsize=(5.2 * panels, 4.6))
-    centres = 0.5 * (d.bin_edges[:-1] + d.bin_edges[1:])
     for m in range(4):
-        axes[0].step(
-            centres, 100 * d.histogram[m], where="mid", lw=1.2, label=f"mount {m + 1}, mean {d.c_semi_mean[m]:.0f}"
-        )
+        # by the bin edges: every bin drawn over its full width, the outer ones too (passive's bin from c_min)
+        axes[0].stairs(100 * d.histogram[m], d.bin_edges, lw=1.2, label=f"mount {m + 1}, mean {d.c_semi_mean[m]:.0f}")
     axes[0].set_xlim(d.bin_edges[0], d.bin_edges[-1])
     axes[0].set_xlabel("c_semi (N s/m)")
     axes[0].set_ylabel("time share (%)")

@@ -47,7 +47,7 @@ import scipy.signal
 
 from shems_plant.excitation import EngineExcitation, RoadProfile, iso8608_psd
 from shems_plant.frequency import ENGINE_INPUTS, FrequencyResponse, as_damping, frequency_response
-from shems_plant.params import VehicleParameters
+from shems_plant.params import Road, VehicleParameters
 
 from .iso2631 import response, sos
 from .metrics import combined
@@ -58,8 +58,9 @@ Spectrum = Literal["continuous", "lines"]
 #: Points of the logarithmic frequency grid of the continuous integral (the 1/3-octave band edges
 #: inside the band are added, so that band contributions need no interpolation). 500 points over the
 #: default band 0.23..60 Hz are ~210 per decade, ~15 across the half-power width of the least damped
-#: resonance (the engine bounce at 10 Hz): doubling them changes the prediction by ~1e-7
-#: (tests/test_spectral.py checks < 0.1 %), at ~10 ms per damping value.
+#: resonance (the engine bounce at 10 Hz): doubling them changes the mean squares by <= 6e-6 (a_wb at
+#: c_min; measured on 2026-12-17 at c_semi 0, 1000, 2000; tests/test_spectral.py checks < 0.1 %), at ~10 ms
+#: per damping value.
 DEFAULT_POINTS = 500
 
 #: Wheels of each track, rows of :attr:`RoadProfile.phase` that share phases: left (FL, RL), right (FR, RR).
@@ -232,6 +233,19 @@ def engine_phasors(params: VehicleParameters) -> tuple[float, np.ndarray]:
     return omega / (2.0 * np.pi), phasors
 
 
+def road_cumulative(road: Road, f: np.ndarray, power: np.ndarray) -> np.ndarray:
+    """Mean square of a response to one ISO 8608 track, from ``f[0]`` up to each ``f``: (len(f), ...).
+
+    ``int_{f[0]}^{f} G(f') power(f') df'`` with the road's temporal PSD ``G(f) = Gd(f / v) / v`` (m^2/Hz,
+    one-sided; v = ``road.speed``) and ``power`` = |H(f)|^2 (len(f), ...) the squared gain of the response
+    per m of profile, by the trapezoidal rule in ``ln f`` (``df = f d ln f``) on the increasing grid ``f``
+    (Hz, > 0): on a logarithmic grid the integrand ``f G |H|^2`` varies smoothly between the points.
+    """
+    shape = (-1,) + (1,) * (power.ndim - 1)  # f along the first axis of power
+    temporal = (iso8608_psd(f / road.speed, road) / road.speed).reshape(shape)  # G(f), m^2/Hz
+    return scipy.integrate.cumulative_trapezoid(f.reshape(shape) * (temporal * power), np.log(f), axis=0, initial=0.0)
+
+
 def predict_ride(
     params: VehicleParameters,
     c_semi: float | Sequence[float],
@@ -275,8 +289,7 @@ def predict_ride(
     power = np.sum(np.abs(W[:-1, :, None] * tracks) ** 2, axis=2)
     engine_h = frf.acceleration[-1, :3]
     if spectrum == "continuous":
-        density = (iso8608_psd(f / v, params.road) / v)[:, None] * power  # per Hz
-        cumulative = scipy.integrate.cumulative_trapezoid(f[:, None] * density, np.log(f), axis=0, initial=0.0)
+        cumulative = road_cumulative(params.road, f, power)
     else:
         cumulative = np.cumsum((0.5 * road.amplitude**2)[:, None] * power, axis=0)  # P_k = amplitude^2 / 2
     engine_ms = 0.5 * np.abs(W[-1] * (engine_h[:, ENGINE_INPUTS] @ engine_u)) ** 2

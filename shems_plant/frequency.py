@@ -42,6 +42,23 @@ RIGID_BODY = ("z_b", "phi", "theta", "z_e", "phi_e", "theta_e")
 RIGID = slice(BODY.start, ENGINE.stop)
 
 
+#: A rigid-body acceleration counts as zero by symmetry when its largest |H| over frequency is below this share
+#: of the largest |H| of any rigid-body acceleration to the same input. Couplings that the model's left/right
+#: symmetry cancels (engine roll moment to body bounce and pitch, engine force and pitch moment to body roll)
+#: come out of the solve as round-off, <= 2e-16 of that largest response for the shipped data, while the
+#: weakest real coupling is ~3e-3 of it: 1e-9 sits six decades from both, so neither the grid nor the
+#: damping moves a response across it, and a genuine asymmetry would have to be tiny to be hidden.
+SYMMETRY_ZERO = 1e-9
+
+
+def zero_by_symmetry(acceleration: np.ndarray) -> np.ndarray:
+    """Which responses of ``acceleration`` (..., n, 6, inputs), e.g. :attr:`FrequencyResponse.acceleration`
+    or several of them stacked, are zero by symmetry: (6, inputs) bool, see :data:`SYMMETRY_ZERO`."""
+    a = np.abs(acceleration)
+    peak = a.reshape(-1, *a.shape[-2:]).max(axis=0)  # (6, inputs): largest over dampings and frequencies
+    return peak < SYMMETRY_ZERO * peak.max(axis=0)
+
+
 def input_matrices(model: VehicleModel) -> tuple[np.ndarray, np.ndarray]:
     """Input matrices (10 x 7) ``B0`` and ``B1`` with ``B(j omega) = B0 + j omega B1`` for :data:`INPUTS`.
 

@@ -18,12 +18,17 @@ the default runs' MCAP logs under ``logs/`` and the figures as PNGs) into the ou
    fuzzy9 and the constant law at each fuzzy run's mean c_semi, with the paired decreases and their
    95 % Student-t intervals of :mod:`shems_study.summary`.
 
-The main finding (two sentences, its wording chosen by the signs of the computed effects) is printed
-on stdout and written at the top of the report and as ``main_finding`` in the JSON.
+6. **input scales**: Table 2 vs Table 1 with both fuzzy input scales times 1/6 .. 2 (:func:`scale_sweep`).
 
-Run time of the full report: a few minutes on two cores (10 s default runs; the study: 11 conditions x
-6 seeds x 5 laws of 10 s). ``--quick`` (1 s runs, 2 seeds, two study conditions, three dampings) takes
-seconds and is what the tests run.
+At the top of the report, two short texts, their wording chosen by the signs of the computed effects:
+the summary (:func:`summary`, from the study's seed-averaged numbers; ``summary`` in the JSON, quoted
+verbatim by the README) and the main finding (:func:`main_finding`, with the frequency-domain reason;
+``main_finding`` in the JSON, printed on stdout).
+
+Run time of the full report: about a minute on two cores (10 s default runs; the study: 11 conditions x
+6 seeds x 5 laws of 10 s; the sweep: 5 factors x 3 seeds x 2 laws); the report states its own. ``--quick``
+(1 s runs, 2 seeds, two study conditions, two sweep factors, three dampings) takes seconds and is what the
+tests run.
 """
 
 from __future__ import annotations
@@ -134,6 +139,8 @@ class ReportConfig:
         seeds: road seeds of the study.
         dampings: quarters of the damping range predicted (0 = c_min .. 4 = c_max).
         conditions: the study's conditions.
+        scale_factors: factors on both fuzzy input scales (z_scale, v_scale) of the input-scale sweep.
+        sweep_seeds: road seeds of the input-scale sweep.
     """
 
     duration: float
@@ -141,17 +148,29 @@ class ReportConfig:
     seeds: tuple[int, ...]
     dampings: tuple[int, ...]
     conditions: tuple[Condition, ...]
+    scale_factors: tuple[float, ...]
+    sweep_seeds: tuple[int, ...]
 
     @classmethod
     def full(cls) -> ReportConfig:
-        # 10 s runs as the paper's scenario, 6 seeds per study case: ~2 min of CPU on two cores for the
+        # 10 s runs as the paper's scenario, 6 seeds per study case: about a minute on two cores for the
         # 330 study cases; pairing by seed makes the decreases' intervals far narrower than the
         # seed-to-seed spread of the figures themselves.
-        return cls(10.0, 10.0, (1, 2, 3, 4, 5, 6), (0, 1, 2, 3, 4), one_at_a_time(False))
+        # the input-scale sweep: 3 seeds (its paired intervals are ~0.2 %, well below the effects it shows),
+        # 5 factors x 2 laws = 30 cases more, a few s of CPU
+        return cls(
+            10.0,
+            10.0,
+            (1, 2, 3, 4, 5, 6),
+            (0, 1, 2, 3, 4),
+            one_at_a_time(False),
+            (1 / 6, 1 / 3, 1 / 2, 1, 2),
+            (1, 2, 3),
+        )
 
     @classmethod
     def quick(cls) -> ReportConfig:
-        return cls(1.0, 1.0, (1, 2), (0, 2, 4), one_at_a_time(True))
+        return cls(1.0, 1.0, (1, 2), (0, 2, 4), one_at_a_time(True), (1 / 6, 1), (1, 2))
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -428,6 +447,88 @@ def run_study(params: VehicleParameters, config: ReportConfig) -> list[dict[str,
     return rows
 
 
+def scale_sweep(params: VehicleParameters, config: ReportConfig) -> list[dict[str, Any]]:
+    """Table 2 vs Table 1 on the default scenario with both fuzzy input scales times each factor of
+    ``config.scale_factors``: per factor the paired a_wb decrease (mean and 95 % interval over the sweep's
+    seeds), the laws' mean c_semi and the decrease the spectral prediction expects from those mean
+    dampings alone (where the two differ, the rules' timing matters)."""
+    cases = []
+    for factor in config.scale_factors:
+        settings = {"z_scale": factor * Z_SCALE_DEFAULT, "v_scale": factor * V_SCALE_DEFAULT}
+        for seed in config.sweep_seeds:
+            p = params.replace(simulation={"duration": config.study_duration, "seed": seed})
+            cases += [Case(p, law, dict(settings), {"condition": f"{factor:g}"}) for law in FUZZY]
+    rows = run_cases(cases)
+    out = []
+    for factor in config.scale_factors:
+        members = [r for r in rows if r["condition"] == f"{factor:g}"]
+        means = {law: estimate([r["c_semi_mean_N_s_m"] for r in members if r["law"] == law]).mean for law in FUZZY}
+        expected = [predict_ride(params, means[law]).rms["a_wb"] for law in FUZZY]
+        d21 = paired_decrease(members, "fuzzy3", "fuzzy9", STUDY_COLUMNS[0])
+        out.append(
+            {
+                "factor": factor,
+                "z_scale": factor * Z_SCALE_DEFAULT,
+                "v_scale": factor * V_SCALE_DEFAULT,
+                "c_semi_mean": means,
+                "t2_vs_t1": _estimate_dict(d21),
+                "t2_vs_t1_verdict": verdict(d21),
+                "t2_vs_t1_spectral": decrease_percent(*expected),
+            }
+        )
+    return out
+
+
+def _factor(f: float) -> str:
+    """A sweep factor as written in the report: 1/6, 1/3, 1/2, 1, 2."""
+    return f"1/{round(1 / f)}" if f < 1 and abs(1 / f - round(1 / f)) < 1e-9 else f"{f:g}"
+
+
+def _sweep_text(sweep: Sequence[Mapping[str, Any]]) -> list[str]:
+    """The sweep's table and its reading, counted from it."""
+    lines = _table(
+        [
+            "scales x",
+            "z_scale (mm) / v_scale (m/s)",
+            "mean c_semi fuzzy3 / fuzzy9 (N s/m)",
+            "Table 2 vs Table 1 (%)",
+            "Table 2 is",
+            "spectral T2 vs T1 (%)",
+        ],
+        [
+            [
+                _factor(e["factor"]),
+                f"{1e3 * e['z_scale']:.2g} / {e['v_scale']:.2g}",
+                f"{e['c_semi_mean']['fuzzy3']:.0f} / {e['c_semi_mean']['fuzzy9']:.0f}",
+                _ci(e["t2_vs_t1"]),
+                e["t2_vs_t1_verdict"],
+                _f(e["t2_vs_t1_spectral"], 2),
+            ]
+            for e in sweep
+        ],
+    )
+    apart = [e for e in sweep if abs(e["t2_vs_t1"]["mean"] - e["t2_vs_t1_spectral"]) > MEAN_DAMPING_TOLERANCE]
+    best = max(sweep, key=lambda e: e["t2_vs_t1"]["mean"])
+    reading = (
+        f"Table 2's decrease against Table 1 is largest at scales x {_factor(best['factor'])} "
+        f"({_ci(best['t2_vs_t1'])} %). "
+    )
+    if apart:
+        reading += (
+            f"At x {', '.join(_factor(e['factor']) for e in apart)} (scales of "
+            f"{', '.join(format(3 * e['factor'], '.2g') for e in apart)} x the passive r.m.s.) it departs from "
+            f"what the two mean dampings predict by more than {MEAN_DAMPING_TOLERANCE:g} %: there the rules' timing, "
+            "not the mean damping, decides, so the finding that the fuzzy laws act like a constant at their mean "
+            "damping holds for our input scales, not for every choice of them."
+        )
+    else:
+        reading += (
+            f"At every factor it stays within {MEAN_DAMPING_TOLERANCE:g} % of what the two mean dampings predict: "
+            "the finding that the fuzzy laws act like a constant at their mean damping does not hinge on the scales."
+        )
+    return lines + ["", reading]
+
+
 def _estimate_dict(e: Estimate) -> dict[str, float]:
     return {"mean": e.mean, "half_width": e.half_width, "n": e.n}
 
@@ -565,6 +666,87 @@ def main_finding(numbers: Mapping[str, Any]) -> str:
         f"of a_wb's mean square, where damping {'spoils the absorber' if near > 0 else 'helps'}{turn}; this trend "
         f"gives the sign of the fuzzy laws' effect against passive in {agree} of {len(study)} conditions, {tail}."
     )
+    return first + " " + second
+
+
+def _by(e: Mapping[str, float], decimals: int = 2) -> str:
+    """``|mean| ± half-width`` of a decrease estimate, for a sentence whose verb carries the sign."""
+    return _ci({**e, "mean": abs(e["mean"])}, decimals)
+
+
+def summary(numbers: Mapping[str, Any]) -> str:
+    """Two sentences for the README, from the study's seed-averaged numbers; the signs choose the words.
+
+    Sentence 1: Table 2 vs Table 1 and each fuzzy law vs passive on the default condition (mean ± 95 %
+    interval over the seeds) beside the paper's decrease, and the conditions where Table 2 beats passive
+    (whether they are those where a constant damping is expected to help). Sentence 2: the fuzzy laws act
+    almost like a constant at their mean c_semi; where Table 2 vs Table 1 is shown (interval excluding
+    zero), how often its sign is the one the spectral prediction expects from the two mean dampings, and
+    the exceptions, where the rules' timing decides.
+    """
+    s, study = numbers["scenario"], numbers["study"]
+    paper = numbers["table3"]["paper"]["decrease_over_table1"][0]
+    default = next(e for e in study if e["condition"] == "default")
+    d21, t1p, t2p = (default[k][0] for k in ("t2_vs_t1", "t1_vs_passive", "t2_vs_passive"))
+    if (t1p["mean"] > 0) == (t2p["mean"] > 0):
+        versus = f"both fuzzy laws {_verb(t1p['mean'], True)} it against passive mounts (Table 1 by {_by(t1p)} %, "
+        versus += f"Table 2 by {_by(t2p)} %)"
+    else:
+        versus = f"against passive mounts Table 1 {_verb(t1p['mean'])} it by {_by(t1p)} % and Table 2 "
+        versus += f"{_verb(t2p['mean'])} it by {_by(t2p)} %"
+    beats = [e for e in study if verdict(_estimate(e["t2_vs_passive"][0])) == "lower"]
+    helps = [e["condition"] for e in study if e["damping_effect_spectral"] < 0]
+    if beats:
+        gains = [e["t2_vs_passive"][0]["mean"] for e in beats]
+        where = [e["condition"] for e in beats]
+        over = f"Table 2 beats passive in {len(beats)} of {len(study)} study conditions ({', '.join(where)}; by " + (
+            f"{gains[0]:.1f} %)" if len(gains) == 1 else f"{min(gains):.1f} to {max(gains):.1f} %)"
+        )
+        over += (
+            ", exactly those where the spectral prediction expects a constant mount damping to help"
+            if where == helps
+            else f", while the spectral prediction expects a constant mount damping to help in {len(helps)}"
+            + (f" ({', '.join(helps)})" if helps else "")
+        )
+    else:
+        over = f"Table 2 beats passive in none of the {len(study)} study conditions"
+    first = (
+        f"Over {default['seeds']} road seeds of the default scenario (our assumed vehicle data; class "
+        f"{s['road_class']} road, {s['speed_kmh']:g} km/h, {s['rpm']:g} rpm) Table 2 "
+        + (
+            f"{_verb(d21['mean'])} a_wb by {_by(d21)} % against Table 1"
+            if verdict(_estimate(d21)) != "open"
+            else f"changes a_wb by {_ci(d21)} % against Table 1 (no difference shown)"
+        )
+        + f", where the paper reports {paper:.2f} % lower ({PAPER_DECREASE[0]:.2f} % as printed), and {versus}; "
+        f"{over}."
+    )
+    shown = [e for e in study if e["t2_vs_t1_verdict"][0] != "open"]
+    # an exception: Table 2 shown lower (higher) than Table 1 while the mean dampings predict it higher (lower)
+    exceptions = [e for e in shown if (e["t2_vs_t1_verdict"][0] == "lower") != (e["t2_vs_t1_spectral"][0] > 0)]
+    c3, c9 = (default["c_semi_mean"][law]["mean"] for law in FUZZY)
+    close = sum(
+        max(abs(e[k][0]["mean"]) for k in ("t1_vs_constant", "t2_vs_constant")) <= MEAN_DAMPING_TOLERANCE for e in study
+    )
+    second = (
+        f"Both fuzzy laws act almost like a constant damping at their mean c_semi (within "
+        f"{MEAN_DAMPING_TOLERANCE:g} % of it in {close} of {len(study)} conditions; Table 2 damps "
+        f"{'less' if c9 < c3 else 'more'}, {c9:.0f} against {c3:.0f} N s/m at the default), and where Table 2 vs "
+        f"Table 1 is shown ({len(shown)} of {len(study)} conditions) its sign is the one the spectral prediction "
+        f"expects from the two mean dampings in {len(shown) - len(exceptions)}"
+    )
+    if exceptions:
+        second += (
+            f", the exception{'s' if len(exceptions) > 1 else ''} being "
+            + "; ".join(
+                f"{e['condition']}, where Table 2 {'beats' if e['t2_vs_t1'][0]['mean'] > 0 else 'loses to'} Table 1 "
+                f"by {_by(e['t2_vs_t1'][0])} % while the mean dampings predict {e['t2_vs_t1_spectral'][0]:+.2f} %"
+                for e in exceptions
+            )
+            + ": there the rules' timing wins."
+        )
+    else:
+        second += ": the mean damping, not the rules' timing, decides which table wins."
     return first + " " + second
 
 
@@ -862,6 +1044,10 @@ def markdown(numbers: Mapping[str, Any], config: ReportConfig, figure_names: Seq
         f"Generated by `shems-report{' --quick' if numbers['quick'] else ''}` in {numbers['wall_time_s']:.0f} s; "
         "every number below is computed by that command (the paper's values are quoted from "
         f"{PAPER_CITATION}). Machine-readable: `findings.json`, study rows: `study.csv`.",
+        "",
+        "## Summary",
+        "",
+        numbers["summary"],
         "",
         "## Main finding",
         "",
@@ -1162,6 +1348,15 @@ def markdown(numbers: Mapping[str, Any], config: ReportConfig, figure_names: Seq
     lines += [
         "![study decreases](study_decrease.png)",
         "",
+        "## Input scales of the fuzzy laws",
+        "",
+        f"Table 2 vs Table 1 on a_wb, default scenario, both input scales (z_scale, v_scale) times a factor "
+        f"(default {1e3 * Z_SCALE_DEFAULT:g} mm, {V_SCALE_DEFAULT:g} m/s: 3 x the passive r.m.s.), "
+        f"{len(config.sweep_seeds)} seeds of {config.study_duration:g} s, mean ± {CONFIDENCE} interval; "
+        "'spectral T2 vs T1' is the decrease the spectral prediction expects from the two laws' mean dampings.",
+        "",
+        *_sweep_text(numbers["scale_sweep"]),
+        "",
         "## Limits",
         "",
         "- The vehicle and mount data are our assumptions (`shems_plant/defaults.yaml`), not the paper's "
@@ -1174,6 +1369,14 @@ def markdown(numbers: Mapping[str, Any], config: ReportConfig, figure_names: Seq
         "(see the sweep "
         "figure); the decreases between laws on the same road are much more precise than that, since the road is "
         "shared (the study's intervals).",
+        "- Modelling assumptions: the left and right tracks are fully incoherent (independent phases; a real "
+        "road's tracks are partly coherent at long wavelengths, which would shift input from roll to bounce and "
+        f"pitch below a few Hz); the engine's rigid-body modes are bunched at {bands['engine_mode_hz'][0]:.1f}-"
+        f"{bands['engine_mode_hz'][1]:.1f} Hz, just below wheel hop ({bands['wheel_hop_hz'][0]:.1f}-"
+        f"{bands['wheel_hop_hz'][1]:.1f} Hz), which is what makes the absorber effect and its interplay with wheel "
+        f"hop decisive; the engine line ({numbers['engine_line_hz']:.1f} Hz) carries "
+        f"{numbers['spectral'][0]['engine_share_percent']:.3f} % of a_wb's mean square, so the laws' handling of "
+        "engine vibration, the paper's purpose for the mounts, is not what these figures measure.",
         "- The spectral prediction holds for constant damping only; for the fuzzy laws it is used through their "
         "mean c_semi, which the 'vs constant' columns test.",
         f"- The eq. (12) road repeats itself: with uniform intervals all harmonics return after 1 / dn = "
@@ -1248,6 +1451,7 @@ def compute(
         "absorber": absorber(params, float(predictions[0].c_semi[0]), float(predictions[-1].c_semi[0])),
         "diagnostics": diagnostics_section(runs),
         "study": study_summary(params, rows, config.conditions),
+        "scale_sweep": scale_sweep(params, config),
         "study_config": {
             "duration_s": config.study_duration,
             "seeds": list(config.seeds),
@@ -1264,6 +1468,7 @@ def write_report(out: Path, params: VehicleParameters, config: ReportConfig, qui
     numbers, predictions, runs, rows = compute(params, config, out)
     numbers["quick"] = quick
     numbers["main_finding"] = main_finding(numbers)
+    numbers["summary"] = summary(numbers)
     figures_written = write_figures(out, params, numbers, predictions, runs)
     numbers["figures"] = [p.name for p in figures_written]
     numbers["wall_time_s"] = time.perf_counter() - start

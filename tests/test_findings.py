@@ -136,6 +136,35 @@ def test_study_cells_equal_runs_over_seeds(report, params, tmp_path):
     assert row[2] == ("lower" if x.mean() - half > 0 else "higher" if x.mean() + half < 0 else "open")
 
 
+def test_scale_sweep_cells_equal_runs_over_seeds(report, params, tmp_path):
+    """The input-scale sweep's x 1/6 row: paired decreases of fresh batch runs with both scales / 6, mean and
+    Student-t half-width (scipy), and the spectral decrease from the runs' mean dampings."""
+    from shems_controller.laws import V_SCALE_DEFAULT, Z_SCALE_DEFAULT
+
+    config = ReportConfig.quick()
+    decreases, c_mean = [], {"fuzzy3": [], "fuzzy9": []}
+    for seed in config.sweep_seeds:
+        p = params.replace(simulation={"duration": config.study_duration, "seed": seed})
+        a_wb = []
+        for law in ("fuzzy3", "fuzzy9"):
+            path = tmp_path / f"{law}_{seed}.mcap"
+            scales = {"z_scale": Z_SCALE_DEFAULT / 6, "v_scale": V_SCALE_DEFAULT / 6}
+            simulate(p, make_law(law, p.mounts.c_semi_min, p.mounts.c_semi_max, **scales), path)
+            e = evaluate(path)
+            a_wb.append(e.metrics["a_wb"].rms)
+            c_mean[law].append(float(np.mean(e.diagnostics.c_semi_mean)))
+        decreases.append(100 * (a_wb[0] - a_wb[1]) / a_wb[0])
+    x = np.array(decreases)
+    half = stats.t.ppf(0.975, x.size - 1) * x.std(ddof=1) / np.sqrt(x.size)
+    row = by_label(table(report[1], "scales x"))["1/6"]
+    assert row[0] == f"{1e3 * Z_SCALE_DEFAULT / 6:.2g} / {V_SCALE_DEFAULT / 6:.2g}"
+    assert row[1] == f"{np.mean(c_mean['fuzzy3']):.0f} / {np.mean(c_mean['fuzzy9']):.0f}"
+    assert row[2] == f"{x.mean():.2f} ± {half:.2f}"
+    assert row[3] == ("lower" if x.mean() - half > 0 else "higher" if x.mean() + half < 0 else "open")
+    expected = [predict_ride(params, np.mean(c_mean[law])).rms["a_wb"] for law in ("fuzzy3", "fuzzy9")]
+    assert row[4] == f"{decrease_percent(*expected):.2f}"
+
+
 def test_constant_runs_use_the_fuzzy_runs_mean_damping(report):
     """study.csv: each constant@fuzzy row runs at the mean c_semi its fuzzy row measured (same road)."""
     import csv
@@ -157,6 +186,7 @@ def test_main_finding_follows_the_signs(report, fresh):
     _, markdown, numbers, stdout = report
     sentence = numbers["main_finding"]
     assert sentence in markdown and sentence == stdout.strip()
+    assert f"## Summary\n\n{numbers['summary']}\n" in markdown
     assert sentence.count(". ") == 1 and sentence.endswith(".")  # two sentences
     d21 = decrease_percent(fresh["fuzzy3"][0], fresh["fuzzy9"][0])
     assert (f"Table 2 lowers a_wb by {abs(d21):.1f} %" in sentence) == (d21 > 0)
@@ -232,3 +262,85 @@ def test_road_repeat_is_the_profiles_own_identity(params):
         expected = np.cos(theta) * now - np.sin(theta) * turned
         np.testing.assert_allclose(later, expected, rtol=0, atol=1e-9 * profile.amplitude.sum())
         assert repeat["length_m"] == pytest.approx(p.road.n_harmonics / (p.road.n_max - p.road.n_min))
+
+
+def _estimate(mean: float, half_width: float) -> dict:
+    return {"mean": mean, "half_width": half_width, "n": 6}
+
+
+def _condition(name, t2_vs_t1, spectral, t1p, t2p, effect, constant=(0.1, 0.1)):
+    """A crafted study entry: decreases (mean, half-width) on a_wb only (what the summary reads)."""
+    d21 = _estimate(*t2_vs_t1)
+    lo, hi = d21["mean"] - d21["half_width"], d21["mean"] + d21["half_width"]
+    return {
+        "condition": name,
+        "seeds": 6,
+        "c_semi_mean": {"fuzzy3": _estimate(1000.0, 1.0), "fuzzy9": _estimate(720.0, 5.0)},
+        "t2_vs_t1": [d21],
+        "t2_vs_t1_verdict": ["lower" if lo > 0 else "higher" if hi < 0 else "open"],
+        "t2_vs_t1_spectral": [spectral],
+        "t1_vs_passive": [_estimate(*t1p)],
+        "t2_vs_passive": [_estimate(*t2p)],
+        "t1_vs_constant": [_estimate(constant[0], 0.01)],
+        "t2_vs_constant": [_estimate(constant[1], 0.01)],
+        "damping_effect_spectral": effect,
+    }
+
+
+def _numbers(study):
+    return {
+        "scenario": {"road_class": "C", "speed_kmh": 76.6, "rpm": 1780.0},
+        "table3": {"paper": {"decrease_over_table1": [8.0, 7.0, 7.0]}},
+        "study": study,
+    }
+
+
+def test_summary_wording_follows_the_signs():
+    """The README summary on crafted values: the default's intervals, the conditions where Table 2 beats
+    passive, and the exception where Table 2 wins although its mean damping predicts a loss."""
+    from shems_study.findings import summary
+
+    default = _condition("default", (0.97, 0.18), 1.05, (-4.89, 1.02), (-3.87, 0.84), 6.4)
+    fast = _condition("90 km/h", (1.30, 0.20), -0.28, (4.63, 1.85), (5.87, 1.78), -6.3, constant=(-0.1, 1.3))
+    slow = _condition("40 km/h", (-0.07, 0.19), -0.37, (2.62, 1.37), (2.56, 1.19), -3.4)
+    text = summary(_numbers([default, fast, slow]))
+    assert text.count(". ") == 1 and text.endswith(".")  # two sentences
+    assert "Over 6 road seeds" in text
+    assert "Table 2 lowers a_wb by 0.97 ± 0.18 % against Table 1, where the paper reports 8.00 % lower" in text
+    assert (
+        "both fuzzy laws raise it against passive mounts (Table 1 by 4.89 ± 1.02 %, Table 2 by 3.87 ± 0.84 %)" in text
+    )
+    assert "Table 2 beats passive in 2 of 3 study conditions (90 km/h, 40 km/h; by 2.6 to 5.9 %), exactly those" in text
+    assert "within 0.5 % of it in 2 of 3 conditions" in text  # 90 km/h: Table 2 is 1.3 % off its constant
+    assert "Table 2 damps less, 720 against 1000 N s/m" in text
+    assert (
+        "(2 of 3 conditions) its sign is the one the spectral prediction expects from the two mean dampings in 1"
+        in text
+    )
+    assert (
+        "the exception being 90 km/h, where Table 2 beats Table 1 by 1.30 ± 0.20 % while the mean dampings "
+        "predict -0.28 %: there the rules' timing wins." in text
+    )
+
+    # the opposite signs: Table 2 loses to Table 1 as its mean damping predicts, the laws split against passive,
+    # Table 2 beats passive where a constant damping is not expected to help
+    default = _condition("default", (-0.9, 0.1), -1.5, (2.0, 0.5), (-1.0, 0.4), -5.0)
+    rough = _condition("road class D", (-0.5, 0.1), -0.2, (-3.0, 0.5), (1.5, 0.4), 4.0)
+    text = summary(_numbers([default, rough]))
+    assert "Table 2 raises a_wb by 0.90 ± 0.10 % against Table 1" in text
+    assert "against passive mounts Table 1 lowers it by 2.00 ± 0.50 % and Table 2 raises it by 1.00 ± 0.40 %" in text
+    assert "Table 2 beats passive in 1 of 2 study conditions (road class D; by 1.5 %), while the spectral" in text
+    assert "expects a constant mount damping to help in 1 (default)" in text
+    assert "in 2: the mean damping, not the rules' timing, decides which table wins." in text
+    assert "exception" not in text
+
+
+def test_readme_quotes_the_snapshots_summary_verbatim():
+    """README's "What we found" is the generated summary of docs/findings/FINDINGS.md, word for word."""
+    root = Path(__file__).resolve().parent.parent
+    snapshot = (root / "docs" / "findings" / "FINDINGS.md").read_text().splitlines()
+    start = snapshot.index("## Summary") + 2
+    paragraph = snapshot[start]
+    assert paragraph and snapshot[start - 1] == "" and snapshot[start + 1] == ""
+    readme = (root / "README.md").read_text()
+    assert f"\n{paragraph}\n" in readme

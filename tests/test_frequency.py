@@ -149,3 +149,50 @@ def test_bad_arguments_are_refused(params):
         frequency_response(params, 0.0, [1.0, np.nan])
     with pytest.raises(ValueError, match="Nyquist"):
         frequency_response(params, 0.0, [1000.0], step=5e-4)
+
+
+def test_zero_by_symmetry_marks_exactly_the_mirror_parity_couplings(params):
+    """The shipped car is left/right symmetric: an input even under the mirror (F_ez, M_ey, a road input
+    on both tracks) cannot move an odd coordinate (roll theta, theta_e) and the odd M_ex cannot move an
+    even one. zero_by_symmetry marks exactly those couplings, and none once one mount's damping breaks
+    the symmetry (the couplings are then real, if small)."""
+    from shems_plant.frequency import RIGID_BODY, zero_by_symmetry
+
+    f = np.geomspace(0.1, 100.0, 300)
+    odd_output = np.array([name.startswith("theta") for name in RIGID_BODY])
+    engine = [INPUTS.index(n) for n in ("F_ez", "M_ex", "M_ey")]
+    odd_input = np.array([False, True, False])
+    expected = odd_output[:, None] != odd_input[None, :]
+    stacked = np.stack([frequency_response(params, c, f).acceleration for c in (0.0, 1000.0, 2000.0)])
+    np.testing.assert_array_equal(zero_by_symmetry(stacked)[:, engine], expected)
+    assert not zero_by_symmetry(stacked)[:, :4].any()  # one wheel's road input moves every coordinate
+    asymmetric = frequency_response(params, [0.0, 800.0, 0.0, 0.0], f).acceleration
+    assert not zero_by_symmetry(asymmetric).any()
+
+
+def test_frf_text_table_prints_no_round_off_peak(params):
+    from shems_analysis.frf_cli import frf_summary
+
+    text = frf_summary([frequency_response(params, c, np.geomspace(0.1, 100.0, 300)) for c in (0.0, 2000.0)], params)
+    rows = [line.split() for line in text.splitlines()[3:]]
+    assert len(rows) == 2
+    for row in rows:
+        # road_fl..rr, F_ez: "value @ f Hz"; M_ex (zero by symmetry): "-"; M_ey: "value @ f Hz"
+        assert row.count("-") == 1 and row[1 + 5 * 4] == "-" and row.count("Hz") == 6
+
+
+def test_mode_labels_of_the_frf_plots_do_not_overlap(params):
+    """The labels as drawn: no two text boxes intersect (rendered with matplotlib's Agg renderer)."""
+    import matplotlib.pyplot as plt
+
+    from shems_analysis.frf_plots import F_PLOT, _mark_modes
+
+    fig, ax = plt.subplots(figsize=(4.2, 2.8))
+    ax.loglog(F_PLOT, np.ones_like(F_PLOT))
+    _mark_modes(ax, params, label=True)
+    fig.canvas.draw()
+    boxes = [t.get_window_extent() for t in ax.texts]
+    plt.close(fig)
+    assert len(boxes) >= 5
+    overlapping = [(i, j) for i in range(len(boxes)) for j in range(i) if boxes[i].overlaps(boxes[j])]
+    assert not overlapping

@@ -2,6 +2,7 @@
 the ``shems-frf`` command."""
 
 import csv
+import dataclasses
 import json
 import subprocess
 import sys
@@ -236,3 +237,32 @@ def test_cli_bad_input_exits_2_naming_the_option(argv, option):
     )
     assert run.returncode == 2, run.stderr
     assert option in run.stderr and "Traceback" not in run.stderr
+
+
+@pytest.mark.parametrize("c", [300.0, 1500.0])  # N s/m: damping ratio 0.05 and 0.27
+def test_road_integral_equals_the_closed_form_of_a_single_dof(params, c):
+    """A mass m on a spring k and damper c driven at its base by an ISO 8608 track with waviness w = 2: the
+    profile's velocity is white, one-sided G_v = (2 pi n0)^2 Gd(n0) v per Hz. With the absolute-velocity
+    transmissibility T = (k + j c omega) / (k - m omega^2 + j c omega), Newland's integral gives
+    int_-inf^inf |T|^2 d omega = pi (A0 B1^2 + A2 B0^2) / (A0 A1 A2) = pi (c / m + k / c), so the mass's
+    velocity variance is int_0^inf G_v |T(2 pi f)|^2 df = G_v / (4 pi) pi (c / m + k / c)
+    = G_v (c / m + k / c) / 4. road_cumulative integrates the displacement PSD times |j omega T|^2 over
+    1e-4..1e4 Hz; the tails left out are < G_v 1e-4 below (|T| ~ 1) and G_v c^2 / (4 pi^2 m^2 1e4) above
+    (|T|^2 ~ c^2 / (m omega)^2): < 4e-5 of the total together, so 1e-3 bounds the quadrature error only."""
+    from shems_analysis.spectral import road_cumulative
+
+    m, k = 400.0, 2.0e4  # kg, N/m: f_n = 1.13 Hz
+    road = dataclasses.replace(params.road, w=2.0)
+    g_v = (2 * np.pi * road.n0) ** 2 * road.Gd_n0 * road.speed
+    f = np.geomspace(1e-4, 1e4, 4000)
+    omega = 2 * np.pi * f
+    transmissibility = (k + 1j * c * omega) / (k - m * omega**2 + 1j * c * omega)
+    power = np.abs(1j * omega * transmissibility) ** 2  # velocity of the mass per m of profile, (1/s)^2
+    variance = road_cumulative(road, f, power)[-1]
+    exact = g_v * (c / m + k / c) / 4
+    tails = g_v * (f[0] + c**2 / (4 * np.pi**2 * m**2 * f[-1]))
+    assert tails < 4e-5 * exact
+    assert variance == pytest.approx(exact, rel=1e-3)
+    # with a second output column (the same response twice as large) the integral is per column
+    both = road_cumulative(road, f, np.column_stack([power, 4 * power]))[-1]
+    np.testing.assert_allclose(both, [variance, 4 * variance], rtol=1e-14)
