@@ -77,8 +77,7 @@ def _label(row: dict[str, Any]) -> str:
 def table(rows: list[dict[str, Any]]) -> str:
     """The figures as a table: the paper's Table 3 layout when fuzzy3 and fuzzy9 are among the rows (see
     :func:`paper_table`), otherwise one row per log and the decrease of each against the first in %."""
-    laws = [r["law"] for r in rows]
-    if "fuzzy3" in laws and "fuzzy9" in laws:
+    if _paper_layout(rows):
         return paper_table(rows)
     head = f"{'law':{_LABEL_WIDTH}s} " + " ".join(f"{h:>{w}s}" for h, w in zip(_HEAD, _WIDTHS))
     lines = [head, "-" * len(head)] + [_line(_label(r), [r[n] for n in _NAMES], 4) for r in rows]
@@ -90,6 +89,48 @@ def table(rows: list[dict[str, Any]]) -> str:
     return "\n".join(lines + _footer(rows, ref))
 
 
+def _paper_layout(rows: Sequence[dict[str, Any]]) -> bool:
+    laws = [r["law"] for r in rows]
+    return "fuzzy3" in laws and "fuzzy9" in laws
+
+
+def _roles(
+    rows: Sequence[dict[str, Any]],
+) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any] | None, list[dict[str, Any]]]:
+    """The rows of the paper's layout: Table 1 and Table 2 (the first fuzzy3 and fuzzy9 logs), passive (the
+    first passive log, or None) and the other logs."""
+    first: dict[str, dict[str, Any]] = {}
+    for r in rows:
+        first.setdefault(r["law"], r)
+    t1, t2, passive = first["fuzzy3"], first["fuzzy9"], first.get("passive")
+    return t1, t2, passive, [r for r in rows if r is not t1 and r is not t2 and r is not passive]
+
+
+def comparisons(rows: Sequence[dict[str, Any]]) -> list[tuple[dict[str, Any], dict[str, Any]]]:
+    """(row, reference) of each decrease the table prints. Paper layout: Table 2 vs Table 1, Table 1 and
+    Table 2 vs passive (when a passive log is given), each other log vs passive (or Table 1); otherwise each
+    log after the first vs the first."""
+    if not _paper_layout(rows):
+        return [(r, rows[0]) for r in rows[1:]]
+    t1, t2, passive, others = _roles(rows)
+    pairs = [(t2, t1)] + ([(t1, passive), (t2, passive)] if passive is not None else [])
+    return pairs + [(r, passive or t1) for r in others]
+
+
+def decrease_fields(rows: Sequence[dict[str, Any]]) -> list[dict[str, float | None]]:
+    """Per row, the decreases the table prints for it as record fields of ``--json`` / ``--csv``:
+    ``decrease_vs_<reference law>_<figure>_percent`` = (reference - row) / reference x 100 (positive =
+    lower = better; None for a zero reference), e.g. Table 2's ``decrease_vs_fuzzy3_a_wb_percent``, the
+    paper's "Decrease (%)"."""
+    fields: list[dict[str, float | None]] = [{} for _ in rows]
+    for row, reference in comparisons(rows):
+        i = next(k for k, r in enumerate(rows) if r is row)
+        fields[i].update(
+            {f"decrease_vs_{reference['law']}_{n}_percent": decrease_percent(reference[n], row[n]) for n in _NAMES}
+        )
+    return fields
+
+
 def paper_table(rows: list[dict[str, Any]]) -> str:
     """The paper's Table 3 layout: "SHEMs[11] (Table 1)", "Improved SHEMs (Table 2)" and "Decrease (%)" =
     (Table 1 - Table 2) / Table 1 x 100; then the passive row and the decrease of each law against passive,
@@ -99,11 +140,7 @@ def paper_table(rows: list[dict[str, Any]]) -> str:
     are (Table 1 - Table 2) / Table 2 x 100 of its values, not / Table 1 (8.00, 7.00, 7.00): a footnote
     gives the figures on that basis too, so they can be set side by side with the paper's.
     """
-    first: dict[str, dict[str, Any]] = {}
-    for r in rows:
-        first.setdefault(r["law"], r)
-    t1, t2, passive = first["fuzzy3"], first["fuzzy9"], first.get("passive")
-    others = [r for r in rows if r is not t1 and r is not t2 and r is not passive]
+    t1, t2, passive, others = _roles(rows)
     head = f"{'Change control law':{_LABEL_WIDTH}s} " + " ".join(f"{h:>{w}s}" for h, w in zip(_HEAD, _WIDTHS))
     lines = [
         head,
@@ -182,16 +219,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("shems-rms: error: --strict: marked runs are not evaluated", file=sys.stderr)
         return 2
     rows = [e.row() for e in evaluations]
+    decreases = decrease_fields(rows)
     if args.json:
         records = [
-            {**row, "diagnostics": None if e.diagnostics is None else e.diagnostics.to_json()}
-            for row, e in zip(rows, evaluations)
+            {**row, **d, "diagnostics": None if e.diagnostics is None else e.diagnostics.to_json()}
+            for row, d, e in zip(rows, decreases, evaluations)
         ]
         print(json.dumps(_json_ready(records), indent=2, allow_nan=False))
     elif args.csv:
         records = [
-            {**row, **{f"diag_{k}": v for k, v in (e.diagnostics.summary() if e.diagnostics else {}).items()}}
-            for row, e in zip(rows, evaluations)
+            {**row, **d, **{f"diag_{k}": v for k, v in (e.diagnostics.summary() if e.diagnostics else {}).items()}}
+            for row, d, e in zip(rows, decreases, evaluations)
         ]
         writer = csv.DictWriter(sys.stdout, fieldnames=list(dict.fromkeys(k for r in records for k in r)))
         writer.writeheader()
