@@ -50,6 +50,19 @@ INPUT_UNITS = {
 }
 
 
+def response_unit(quantity: str, output: str, input_name: str) -> str:
+    """Unit of a response of the CSV (output per unit input), e.g. "(m/s^2)/m", "(rad/s^2)/(N m)", "N/N"."""
+    if quantity == "acceleration":
+        out = "m/s^2" if output.startswith("z") else "rad/s^2"  # z_b, z_e translate; phi, theta rotate
+    else:
+        out = "m" if quantity == "mount_displacement" else "N"
+
+    def group(unit: str) -> str:
+        return f"({unit})" if "/" in unit or " " in unit else unit
+
+    return f"{group(out)}/{group(INPUT_UNITS[input_name])}"
+
+
 class UsageError(ValueError):
     """A bad command-line value; the message names the option."""
 
@@ -137,9 +150,10 @@ def frf_record(responses: Sequence[FrequencyResponse], params: VehicleParameters
 
 
 def write_frf_csv(responses: Sequence[FrequencyResponse], stream) -> None:
-    """Long-format CSV: one row per damping, frequency, quantity, output and input."""
+    """Long-format CSV: one row per damping, frequency, quantity, output and input; ``unit`` is that of
+    re, im and abs (:func:`response_unit`)."""
     writer = csv.writer(stream)
-    writer.writerow(["c_semi_n_s_m", "f_hz", "quantity", "output", "input", "re", "im", "abs", "phase_deg"])
+    writer.writerow(["c_semi_n_s_m", "f_hz", "quantity", "output", "input", "re", "im", "abs", "phase_deg", "unit"])
     for r in responses:
         c = r.c_semi[0] if np.all(r.c_semi == r.c_semi[0]) else ";".join(f"{v:g}" for v in r.c_semi)
         for name, attribute, outputs, _ in QUANTITIES:
@@ -159,6 +173,7 @@ def write_frf_csv(responses: Sequence[FrequencyResponse], stream) -> None:
                                 f"{v.imag:.9g}",
                                 f"{abs(v):.9g}",
                                 f"{np.degrees(np.angle(v)):.4f}",
+                                response_unit(name, o, i),
                             ]
                         )
 

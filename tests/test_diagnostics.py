@@ -15,13 +15,14 @@ from shems_sim.runner import simulate
 
 @pytest.fixture(scope="module")
 def logs(params, tmp_path_factory):
-    """0.5 s runs of a constant law (mid-range and at c_max), passive and fuzzy9."""
+    """0.5 s runs of a constant law (mid-range and at c_max), passive, fuzzy3 and fuzzy9."""
     short = params.replace(simulation={"duration": 0.5})
     out = {}
     for name, law in (
         ("constant", make_law("constant", 0, 2000, c_constant=700.0)),
         ("at_max", make_law("constant", 0, 2000, c_constant=2000.0)),
         ("passive", make_law("passive", 0, 2000)),
+        ("fuzzy3", make_law("fuzzy3", 0, 2000)),
         ("fuzzy9", make_law("fuzzy9", 0, 2000)),
     ):
         path = tmp_path_factory.mktemp("diag") / f"{name}.mcap"
@@ -52,9 +53,10 @@ def test_more_damping_less_stroke(logs):
     assert np.all(logs["passive"].stroke_peak >= logs["passive"].stroke_rms)
 
 
-def test_fuzzy_rule_shares_sum_to_one(logs):
-    r = logs["fuzzy9"].rules
-    assert r.total.shape == (9, 9) and r.share.shape == (4, 9, 9)
+@pytest.mark.parametrize("law, n", [("fuzzy3", 3), ("fuzzy9", 9)])
+def test_fuzzy_rule_shares_sum_to_one(logs, law, n):
+    r = logs[law].rules
+    assert r.total.shape == (n, n) and r.share.shape == (4, n, n)
     assert r.total.sum() == pytest.approx(1.0, abs=1e-12)
     np.testing.assert_allclose(r.share.sum(axis=(1, 2)), 1.0, atol=1e-12)
     assert sum(share for _name, share in r.acting(0.0)) == pytest.approx(1.0, abs=1e-12)

@@ -196,3 +196,37 @@ def test_mode_labels_of_the_frf_plots_do_not_overlap(params):
     assert len(boxes) >= 5
     overlapping = [(i, j) for i in range(len(boxes)) for j in range(i) if boxes[i].overlaps(boxes[j])]
     assert not overlapping
+
+
+def test_single_road_harmonic_through_the_batch_run_reaches_the_frf(params):
+    """A road of one harmonic (n_harmonics = 1, 5 Hz at 72 km/h) through shems_sim.runner.simulate with a
+    constant law: the body accelerations' phasor at that frequency over the last 2 s of a 10 s run equals
+    the step-warped FRF times the profile's own wheel phasors A e^{j (phase - omega delay)} (rear wheels
+    delayed). The engine line (1800 rpm: 60 Hz) and the static torque fall on other whole-period bins of the
+    window and project out. Measured: 1e-9 relative (the start-up transient left after 8 s; 6e-6 after
+    4 s), asserted 1e-7; the continuous FRF differs by its period error, 1.8e-5, so the test tells them apart."""
+    from shems_controller.laws import make_law
+    from shems_plant.excitation import RoadProfile
+    from shems_sim.runner import simulate
+
+    p = params.replace(
+        road={"n_harmonics": 1, "n_min": 0.24, "n_max": 0.26, "speed_kmh": 72.0},
+        excitation={"rpm": 1800.0},
+        simulation={"duration": 10.0, "seed": 3},
+    )
+    c = 1000.0
+    run = simulate(p, make_law("constant", p.mounts.c_semi_min, p.mounts.c_semi_max, c_constant=c))
+    t = np.arange(run.steps) * p.simulation.control_period
+    window = t >= 8.0
+    road = RoadProfile(p.road, p.geometry.a + p.geometry.b, seed=p.simulation.seed)
+    omega = float(np.squeeze(road.omega))
+    assert omega / (2 * np.pi) == pytest.approx(5.0)
+    measured = (2 / window.sum()) * (np.exp(-1j * omega * t[window]) @ run.body_accel[window])
+    wheels = road.amplitude[0] * np.exp(1j * (road.phase[:, 0] - omega * road.delay))  # (4,) m
+
+    def error(step):
+        expected = frequency_response(p, c, [omega / (2 * np.pi)], step=step).acceleration[0, :3, :4] @ wheels
+        return np.abs(measured - expected) / np.abs(expected)
+
+    assert np.all(error(p.simulation.step) < 1e-7), error(p.simulation.step)
+    assert np.all(error(None) > 1e-6), error(None)  # the continuous model: the integrator's period error shows

@@ -203,6 +203,12 @@ def test_cli_frf_csv_and_json_agree(tmp_path, capsys):
     assert float(row["re"]) == pytest.approx(
         record["responses"][0]["mount_force"]["mount_2"]["F_ez"]["re"][-1], rel=1e-8
     )
+    units = {(r["quantity"], r["output"], r["input"]): r["unit"] for r in rows}
+    assert units[("acceleration", "z_b", "road_fl")] == "(m/s^2)/m"
+    assert units[("acceleration", "theta", "M_ex")] == "(rad/s^2)/(N m)"
+    assert units[("acceleration", "z_e", "F_ez")] == "(m/s^2)/N"
+    assert units[("mount_displacement", "mount_1", "M_ey")] == "m/(N m)"
+    assert units[("mount_force", "mount_2", "road_rr")] == "N/m"
 
 
 def test_cli_refuses_predict_csv_before_predicting(monkeypatch, capsys):
