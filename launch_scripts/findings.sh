@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Write the findings report runs/findings/FINDINGS.md with its figures (about a minute on two cores):
+# Write the findings report runs/findings/FINDINGS.md with its figures (one to two minutes on two cores):
 # Table 3 of the default scenario against the paper's, the spectral prediction per constant damping,
 # the bands where mount damping helps or hurts, the law diagnostics and a study over road class, speed,
 # rpm and the fuzzy input scales, a sweep of those scales. Prints the main finding (two sentences).

@@ -25,7 +25,7 @@ the summary (:func:`summary`, from the study's seed-averaged numbers; ``summary`
 verbatim by the README) and the main finding (:func:`main_finding`, with the frequency-domain reason;
 ``main_finding`` in the JSON, printed on stdout).
 
-Run time of the full report: about a minute on two cores (10 s default runs; the study: 11 conditions x
+Run time of the full report: one to two minutes on two cores (10 s default runs; the study: 11 conditions x
 6 seeds x 5 laws of 10 s; the sweep: 5 factors x 3 seeds x 2 laws); the report states its own. ``--quick``
 (1 s runs, 2 seeds, two study conditions, two sweep factors, three dampings) takes seconds and is what the
 tests run.
@@ -104,7 +104,7 @@ def one_at_a_time(quick: bool) -> tuple[Condition, ...]:
 
     One factor at a time rather than the full product: each line of the table then answers one
     question (does the paper's claim hold on a smoother/rougher road, at another speed, another engine
-    order, with other input scales) at a cost that fits a few minutes on two cores. The values bracket
+    order, with other input scales) at a cost that fits one to two minutes on two cores. The values bracket
     the default: road classes B and D (half and twice the class C amplitude), 40, 60, 90 and 110 km/h,
     900 and 3000 rpm (engine line at 30 and 100 Hz instead of 59 Hz), and the
     fuzzy input scales halved and doubled (more / less saturation). Speed gets four values, because it
@@ -153,7 +153,7 @@ class ReportConfig:
 
     @classmethod
     def full(cls) -> ReportConfig:
-        # 10 s runs as the paper's scenario, 6 seeds per study case: about a minute on two cores for the
+        # 10 s runs as the paper's scenario, 6 seeds per study case: one to two minutes on two cores for the
         # 330 study cases; pairing by seed makes the decreases' intervals far narrower than the
         # seed-to-seed spread of the figures themselves.
         # the input-scale sweep: 3 seeds (its paired intervals are ~0.2 %, well below the effects it shows),
@@ -1071,10 +1071,12 @@ def markdown(numbers: Mapping[str, Any], config: ReportConfig, figure_names: Seq
         "the constant law at each fuzzy run's own mean c_semi on the same road; decreases paired by seed, "
         f"mean ± half-width of the {CONFIDENCE} Student-t interval over the seeds."
         + (
-            " (Shorter than the 10 s default runs to keep the report to a few minutes on two cores.)"
+            " (Shorter than the default runs to keep the report to one to two minutes on two cores.)"
             if config.study_duration < config.duration
             else ""
         ),
+        f"- Input-scale sweep: Table 2 vs Table 1 with both fuzzy input scales times "
+        f"{', '.join(_factor(f) for f in config.scale_factors)}, {len(config.sweep_seeds)} seeds.",
         "",
         "## Table 3, default scenario",
         "",
@@ -1390,10 +1392,10 @@ def markdown(numbers: Mapping[str, Any], config: ReportConfig, figure_names: Seq
         "",
         "- `shems-frf --predict --c-semi 0,500,1000,2000 --params my_car.yaml`: with your vehicle data, whether "
         "damping hurts or helps depends on the band table above; a band where it helps is where a law should damp.",
-        "- Since a fuzzy law acts like its mean damping, its mean c_semi is the first thing to set: schedule it on "
-        "the speed (the 'spectral damping effect' column gives its sign per condition), or let a law damp only the "
-        "mount motion in the bands where damping helps (wheel hop) rather than by the rule tables; the skyhook "
-        "law (`shems-sim --law skyhook`) is a baseline, `shems-study tune` searches a law's settings.",
+        "- Since at our input scales a fuzzy law acts like its mean damping, its mean c_semi is the first thing to "
+        "set: schedule it on the speed (the 'spectral damping effect' column gives its sign per condition), or let a "
+        "law damp only the mount motion in the bands where damping helps (wheel hop) rather than by the rule tables; "
+        "the skyhook law (`shems-sim --law skyhook`) is a baseline, `shems-study tune` searches a law's settings.",
         "- `shems-study run` with a full grid (road class x speed x rpm) and more seeds where this one-at-a-time "
         "study leaves a verdict open.",
         "",
