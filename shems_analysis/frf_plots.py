@@ -74,7 +74,9 @@ def _frf_figure(
     fig, axes = plt.subplots(3, len(columns), figsize=(4.2 * len(columns), 8.5), sharex=True, squeeze=False)
     colours = plt.cm.viridis(np.linspace(0, 0.9, len(values)))
     zero = zero_by_symmetry(np.stack(curves))
-    # headroom above the curves of the top row for the staggered mode labels (levels of LABEL_STEP)
+    # headroom above the curves of the top row for the staggered mode labels: they take the top
+    # LABEL_STEP * levels of the axes height (at most 10 labels of the 10 DOF, so at most 0.75 of it), and the
+    # log range is widened by that share so that the curves stay below them
     levels = 1 + max(level for *_, level in mode_labels(params))
     for col, (title, unit) in enumerate(columns):
         for row, (name, out_unit) in enumerate(_BODY):
