@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from shems_plant.frequency import INPUTS, RIGID_BODY, FrequencyResponse, frequency_response
+from shems_plant.frequency import INPUTS, RIGID_BODY, FrequencyResponse, frequency_response, zero_by_symmetry
 from shems_plant.model import assemble
 from shems_plant.modes import modes
 from shems_plant.params import ParameterError, VehicleParameters, load
@@ -48,6 +48,19 @@ INPUT_UNITS = {
     "M_ex": "N m",
     "M_ey": "N m",
 }
+
+
+def response_unit(quantity: str, output: str, input_name: str) -> str:
+    """Unit of a response of the CSV (output per unit input), e.g. "(m/s^2)/m", "(rad/s^2)/(N m)", "N/N"."""
+    if quantity == "acceleration":
+        out = "m/s^2" if output.startswith("z") else "rad/s^2"  # z_b, z_e translate; phi, theta rotate
+    else:
+        out = "m" if quantity == "mount_displacement" else "N"
+
+    def group(unit: str) -> str:
+        return f"({unit})" if "/" in unit or " " in unit else unit
+
+    return f"{group(out)}/{group(INPUT_UNITS[input_name])}"
 
 
 class UsageError(ValueError):
@@ -137,9 +150,10 @@ def frf_record(responses: Sequence[FrequencyResponse], params: VehicleParameters
 
 
 def write_frf_csv(responses: Sequence[FrequencyResponse], stream) -> None:
-    """Long-format CSV: one row per damping, frequency, quantity, output and input."""
+    """Long-format CSV: one row per damping, frequency, quantity, output and input; ``unit`` is that of
+    re, im and abs (:func:`response_unit`)."""
     writer = csv.writer(stream)
-    writer.writerow(["c_semi_n_s_m", "f_hz", "quantity", "output", "input", "re", "im", "abs", "phase_deg"])
+    writer.writerow(["c_semi_n_s_m", "f_hz", "quantity", "output", "input", "re", "im", "abs", "phase_deg", "unit"])
     for r in responses:
         c = r.c_semi[0] if np.all(r.c_semi == r.c_semi[0]) else ";".join(f"{v:g}" for v in r.c_semi)
         for name, attribute, outputs, _ in QUANTITIES:
@@ -159,12 +173,14 @@ def write_frf_csv(responses: Sequence[FrequencyResponse], stream) -> None:
                                 f"{v.imag:.9g}",
                                 f"{abs(v):.9g}",
                                 f"{np.degrees(np.angle(v)):.4f}",
+                                response_unit(name, o, i),
                             ]
                         )
 
 
 def frf_summary(responses: Sequence[FrequencyResponse], params: VehicleParameters) -> str:
-    """Modes and, per damping, the peak |H| of the body bounce acceleration per input."""
+    """Modes and, per damping, the peak |H| of the body bounce acceleration per input ("-" when zero by
+    symmetry)."""
     lines = [
         "undamped modes (Hz, dominant coordinate): "
         + ", ".join(f"{m.frequency:.2f} {m.dominant}" for m in modes(assemble(params))),
@@ -174,8 +190,10 @@ def frf_summary(responses: Sequence[FrequencyResponse], params: VehicleParameter
     for r in responses:
         mag = np.abs(r.acceleration[:, 0, :])
         peaks = np.argmax(mag, axis=0)
+        zero = zero_by_symmetry(r.acceleration)[0]  # no round-off "peak" for a coupling the symmetry cancels
         lines.append(
-            f"{r.c_semi[0]:15g} " + " ".join(f"{mag[j, n]:9.3g} @{r.f[j]:6.2f} Hz" for n, j in enumerate(peaks))
+            f"{r.c_semi[0]:15g} "
+            + " ".join(f"{'-':>18s}" if zero[n] else f"{mag[j, n]:9.3g} @{r.f[j]:6.2f} Hz" for n, j in enumerate(peaks))
         )
     return "\n".join(lines)
 

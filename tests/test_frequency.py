@@ -149,3 +149,84 @@ def test_bad_arguments_are_refused(params):
         frequency_response(params, 0.0, [1.0, np.nan])
     with pytest.raises(ValueError, match="Nyquist"):
         frequency_response(params, 0.0, [1000.0], step=5e-4)
+
+
+def test_zero_by_symmetry_marks_exactly_the_mirror_parity_couplings(params):
+    """The shipped car is left/right symmetric: an input even under the mirror (F_ez, M_ey, a road input
+    on both tracks) cannot move an odd coordinate (roll theta, theta_e) and the odd M_ex cannot move an
+    even one. zero_by_symmetry marks exactly those couplings, and none once one mount's damping breaks
+    the symmetry (the couplings are then real, if small)."""
+    from shems_plant.frequency import RIGID_BODY, zero_by_symmetry
+
+    f = np.geomspace(0.1, 100.0, 300)
+    odd_output = np.array([name.startswith("theta") for name in RIGID_BODY])
+    engine = [INPUTS.index(n) for n in ("F_ez", "M_ex", "M_ey")]
+    odd_input = np.array([False, True, False])
+    expected = odd_output[:, None] != odd_input[None, :]
+    stacked = np.stack([frequency_response(params, c, f).acceleration for c in (0.0, 1000.0, 2000.0)])
+    np.testing.assert_array_equal(zero_by_symmetry(stacked)[:, engine], expected)
+    assert not zero_by_symmetry(stacked)[:, :4].any()  # one wheel's road input moves every coordinate
+    asymmetric = frequency_response(params, [0.0, 800.0, 0.0, 0.0], f).acceleration
+    assert not zero_by_symmetry(asymmetric).any()
+
+
+def test_frf_text_table_prints_no_round_off_peak(params):
+    from shems_analysis.frf_cli import frf_summary
+
+    text = frf_summary([frequency_response(params, c, np.geomspace(0.1, 100.0, 300)) for c in (0.0, 2000.0)], params)
+    rows = [line.split() for line in text.splitlines()[3:]]
+    assert len(rows) == 2
+    for row in rows:
+        # road_fl..rr, F_ez: "value @ f Hz"; M_ex (zero by symmetry): "-"; M_ey: "value @ f Hz"
+        assert row.count("-") == 1 and row[1 + 5 * 4] == "-" and row.count("Hz") == 6
+
+
+def test_mode_labels_of_the_frf_plots_do_not_overlap(params):
+    """The labels as drawn: no two text boxes intersect (rendered with matplotlib's Agg renderer)."""
+    import matplotlib.pyplot as plt
+
+    from shems_analysis.frf_plots import F_PLOT, _mark_modes
+
+    fig, ax = plt.subplots(figsize=(4.2, 2.8))
+    ax.loglog(F_PLOT, np.ones_like(F_PLOT))
+    _mark_modes(ax, params, label=True)
+    fig.canvas.draw()
+    boxes = [t.get_window_extent() for t in ax.texts]
+    plt.close(fig)
+    assert len(boxes) >= 5
+    overlapping = [(i, j) for i in range(len(boxes)) for j in range(i) if boxes[i].overlaps(boxes[j])]
+    assert not overlapping
+
+
+def test_single_road_harmonic_through_the_batch_run_reaches_the_frf(params):
+    """A road of one harmonic (n_harmonics = 1, 5 Hz at 72 km/h) through shems_sim.runner.simulate with a
+    constant law: the body accelerations' phasor at that frequency over the last 2 s of a 10 s run equals
+    the step-warped FRF times the profile's own wheel phasors A e^{j (phase - omega delay)} (rear wheels
+    delayed). The engine line (1800 rpm: 60 Hz) and the static torque fall on other whole-period bins of the
+    window and project out. Measured: 1e-9 relative (the start-up transient left after 8 s; 6e-6 after
+    4 s), asserted 1e-7; the continuous FRF differs by its period error, 1.8e-5, so the test tells them apart."""
+    from shems_controller.laws import make_law
+    from shems_plant.excitation import RoadProfile
+    from shems_sim.runner import simulate
+
+    p = params.replace(
+        road={"n_harmonics": 1, "n_min": 0.24, "n_max": 0.26, "speed_kmh": 72.0},
+        excitation={"rpm": 1800.0},
+        simulation={"duration": 10.0, "seed": 3},
+    )
+    c = 1000.0
+    run = simulate(p, make_law("constant", p.mounts.c_semi_min, p.mounts.c_semi_max, c_constant=c))
+    t = np.arange(run.steps) * p.simulation.control_period
+    window = t >= 8.0
+    road = RoadProfile(p.road, p.geometry.a + p.geometry.b, seed=p.simulation.seed)
+    omega = float(np.squeeze(road.omega))
+    assert omega / (2 * np.pi) == pytest.approx(5.0)
+    measured = (2 / window.sum()) * (np.exp(-1j * omega * t[window]) @ run.body_accel[window])
+    wheels = road.amplitude[0] * np.exp(1j * (road.phase[:, 0] - omega * road.delay))  # (4,) m
+
+    def error(step):
+        expected = frequency_response(p, c, [omega / (2 * np.pi)], step=step).acceleration[0, :3, :4] @ wheels
+        return np.abs(measured - expected) / np.abs(expected)
+
+    assert np.all(error(p.simulation.step) < 1e-7), error(p.simulation.step)
+    assert np.all(error(None) > 1e-6), error(None)  # the continuous model: the integrator's period error shows
