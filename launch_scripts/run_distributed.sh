@@ -3,6 +3,7 @@
 # plant to finish, let the recorder close, print shems-rms of the log.
 # Usage: run_distributed.sh [--law L] [--duration S] [--mode lockstep|realtime] [--out DIR] [--params FILE]
 #                           [--namespace NS]
+# The log and the nodes' logs go to DIR (default runs/distributed), under DIR/NS with a namespace.
 # Uses a sourced ROS 2 install if there is one (ROS_DISTRO set), else the repository's .venv. A domain it
 # picks must have no participants; in a domain given by ROS_DOMAIN_ID, no shems node may be in NS already.
 set -euo pipefail
@@ -16,7 +17,7 @@ while [ $# -gt 0 ]; do
     --out) out="$2"; shift 2 ;;
     --params) params="$2"; shift 2 ;;
     --namespace) namespace="/${2#/}"; shift 2 ;;
-    -h|--help) sed -n 2,7p "$0"; exit 0 ;;
+    -h|--help) sed -n 2,8p "$0"; exit 0 ;;
     *) echo "run_distributed.sh: unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -45,16 +46,20 @@ else
     exit 2
   fi
 fi
+# each car its own directory (runs/distributed/car1/...), so that two cars never share a log or a node log
+[ "$namespace" = / ] || out="$out/${namespace#/}"
 mkdir -p "$out"
 log="$out/${law}_${mode}.mcap"
 extra=(-r "__ns:=$namespace")
 [ -n "$params" ] && extra+=(--params-file "$params")
 pids=()
-# stop what is still running: SIGINT (a clean close), after 5 s SIGTERM, after 5 s more SIGKILL
+# stop what is still running: SIGTERM (the nodes close cleanly on it as on SIGINT), after 5 s SIGKILL. Not
+# SIGINT: a non-interactive bash starts its background jobs with SIGINT ignored, and a node still importing
+# (before it installs its handler) lost it and ran on for the 5 s (seen: 5.6 s of 3 fail-fast runs in 5)
 alive() { for p in "${pids[@]}"; do kill -0 "$p" 2>/dev/null && return 0; done; return 1; }
 cleanup() {
   local sig
-  for sig in INT TERM KILL; do
+  for sig in TERM KILL; do
     for p in "${pids[@]}"; do kill -"$sig" "$p" 2>/dev/null || true; done
     for _ in $(seq 50); do alive || break; sleep 0.1; done
     alive || break
@@ -93,8 +98,11 @@ while [ -z "$failed" ]; do
   [ -n "$failed" ] || sleep 0.1
 done
 if [ -n "$failed" ]; then
-  cleanup; trap - INT TERM
+  # the error first, then the clean stop of the others (a few tenths of a second); the plant's log is written
+  # by tee, flushed once the others are stopped and waited for
+  [ "$failed" != plant ] || cleanup
   echo "run_distributed.sh: $failed exited with $status: $(first_error "$out/$failed.log")" >&2
+  cleanup; trap - INT TERM
   exit "$status"
 fi
 # the recorder exits by itself once it holds what the final status names, at most 10 s (DRAIN_TIMEOUT) after

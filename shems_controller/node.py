@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import math
 import sys
 from collections import Counter
 
@@ -16,7 +15,7 @@ from shems_msgs_py import cdr
 from shems_msgs_py.contract import CONTROLLER_NODE, DAMPING_CMD, LAW, MOUNT_STATE, RUN_INFO, relative_name
 from shems_msgs_py.node import RosArgumentError, declare_typed, descriptor, make_executor, message_class, qos_profile
 from shems_msgs_py.node import init as ros_init
-from shems_msgs_py.run_info import encode_json, law_record
+from shems_msgs_py.run_info import encode_json, law_record, parse_run_info
 from shems_msgs_py.samples import DampingCommand, MountState, SampleError
 from shems_plant.params import defaults
 
@@ -88,6 +87,7 @@ class ControllerNode(Node):
         self.answered: int | None = None  #: step of the last mount state answered
         self.revision = 0  #: law revisions published so far (0: the law of the start)
         self.run_id: str | None = None  #: the run id of the plant's run_info, once it is in
+        self.change_reason = "parameter change"  #: the law record's reason for an accepted parameter change
         self.law_pub = self.create_publisher(message_class(LAW), relative_name(LAW), qos_profile(LAW))
         self._publish_law("start")
         self.add_on_set_parameters_callback(self._on_set)
@@ -148,7 +148,7 @@ class ControllerNode(Node):
             self.get_logger().warning(f"parameter change refused: {exc}")
             return SetParametersResult(successful=False, reason=str(exc))
         self.law = law
-        self._publish_law("parameter change", changes)
+        self._publish_law(self.change_reason, changes)
         return SetParametersResult(successful=True)
 
     def _check_limits(self, c_min: float, c_max: float) -> None:
@@ -162,38 +162,49 @@ class ControllerNode(Node):
             raise LawError(f"c_max: {c_max} N s/m above the plant's limit c_semi_max = {high} N s/m")
 
     def _on_run_info(self, data: bytes) -> None:
-        """Learn the plant's step count and damping limits (a run_info whose run id, mode, step count or range is
-        not a run's is rejected and counted); a law outside the limits is clipped to them, and says so."""
+        """Learn the run answered: its id, step count and damping limits, from a complete, valid run_info (any
+        other is rejected and counted). A run_info of a new run id is the plant of the next run (a controller
+        may outlive a run): the controller answers that run from then on, with its step count and limits, and
+        publishes the law record again for it (from step 0). A law outside the limits is clipped to them, both
+        ends in one change, and the law record says so."""
         try:
-            document = json.loads(cdr.decode_string(data))
-            run_id = document["run_id"]
-            if not isinstance(run_id, str) or run_id != (self.run_id or run_id):
-                raise ValueError(f"run id {run_id!r}: not the run answered ({self.run_id})")
-            mode = document["mode"]
-            if mode not in ("lockstep", "realtime"):
-                raise ValueError(f"mode {mode!r}: neither lockstep nor realtime")
-            n_steps = document["n_steps"]
-            if isinstance(n_steps, bool) or not isinstance(n_steps, int) or n_steps < 1:
-                raise ValueError(f"n_steps {n_steps!r}: not a step count")
-            mounts = document["parameters"]["mounts"]
-            low, high = float(mounts["c_semi_min"]), float(mounts["c_semi_max"])
-            if not 0.0 <= low <= high or not math.isfinite(high):
-                raise ValueError(f"c_semi_min {low}, c_semi_max {high} are no damping range")
-        except (cdr.CdrError, ValueError, KeyError, TypeError, AttributeError, RecursionError) as exc:
+            run = parse_run_info(json.loads(cdr.decode_string(data)))
+        except (cdr.CdrError, ValueError, RecursionError) as exc:
             self.rejected["run_info"] += 1
             self.get_logger().warning(f"run_info ignored: {exc}", throttle_duration_sec=1.0)
             return
-        # (the first run's plant is the one answered: a run_info of another run never changes the limits)
-        self.plant_limits, self.run_id, self.n_steps = (low, high), run_id, n_steps
-        c_min, c_max = max(self.law.c_min, low), min(self.law.c_max, high)
-        if (c_min, c_max) != (self.law.c_min, self.law.c_max):
-            self.get_logger().warning(
-                f"damping range [{self.law.c_min}, {self.law.c_max}] N s/m clipped to the "
-                f"plant's limits: c_min {c_min}, c_max {c_max}"
+        if run.run_id == self.run_id:
+            return
+        new_run = self.run_id is not None
+        if new_run:
+            self.get_logger().info(
+                f"new run {run.run_id} ({run.n_steps} steps, damping limits [{run.c_semi_min}, {run.c_semi_max}] "
+                f"N s/m) after run {self.run_id}: answering it from now on"
             )
-            self.set_parameters(
-                [rclpy.parameter.Parameter("c_min", value=c_min), rclpy.parameter.Parameter("c_max", value=c_max)]
+            self.answered, self.revision = None, 0  # (the law record of a run counts its revisions from 0)
+        self.plant_limits, self.run_id, self.n_steps = (run.c_semi_min, run.c_semi_max), run.run_id, run.n_steps
+        c_min, c_max = max(self.law.c_min, run.c_semi_min), min(self.law.c_max, run.c_semi_max)
+        if (c_min, c_max) == (self.law.c_min, self.law.c_max):
+            if new_run:
+                self._publish_law("new run")
+            return
+        self.get_logger().warning(
+            f"damping range [{self.law.c_min}, {self.law.c_max}] N s/m clipped to the "
+            f"plant's limits: c_min {c_min}, c_max {c_max}"
+        )
+        # atomically: _on_set checks the two as one range (one at a time, each was checked against the other's
+        # old value, and clipping both ends was refused)
+        self.change_reason = "clipped to the plant's limits"
+        try:
+            self.set_parameters_atomically(
+                [
+                    rclpy.parameter.Parameter(name, value=value)
+                    for name, value, old in (("c_min", c_min, self.law.c_min), ("c_max", c_max, self.law.c_max))
+                    if value != old
+                ]
             )
+        finally:
+            self.change_reason = "parameter change"
 
     def _reject(self, exc: ValueError) -> None:
         """Count a rejected mount state and say why (logged at most once a second)."""

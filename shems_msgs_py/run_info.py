@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import json
+import math
 import platform
+from dataclasses import dataclass
 from importlib import metadata
 from typing import Any
 
@@ -33,6 +35,55 @@ def run_info(parameters: dict[str, Any], law: dict[str, Any], mode: str, **extra
     }
 
 
+@dataclass(frozen=True)
+class RunIdentity:
+    """What a node takes from a plant's run_info: the run id, step count, control period (ns) and the mounts'
+    damping limits c_semi_min, c_semi_max (N s/m)."""
+
+    run_id: str
+    n_steps: int
+    period_ns: int
+    c_semi_min: float
+    c_semi_max: float
+
+
+def parse_run_info(document: object) -> RunIdentity:
+    """The identity of a run_info document as the plant writes it (:func:`run_info` with ``run_id``, ``n_steps``,
+    ``period_ns``), checked as a whole: only a complete, valid one may set a node's run, so a stray or fuzzed
+    String on the run_info topic never does.
+
+    Raises:
+        ValueError: the document is not such a run_info (the message names the field).
+    """
+    if not isinstance(document, dict):
+        raise ValueError(f"a JSON {type(document).__name__}, expected an object")
+    missing = [k for k in ("run_id", "mode", "n_steps", "period_ns", "parameters", "law", "node") if k not in document]
+    if missing:
+        raise ValueError(f"no {', '.join(missing)}: not a plant's run_info")
+    run_id, mode = document["run_id"], document["mode"]
+    if not isinstance(run_id, str) or not run_id:
+        raise ValueError(f"run_id {run_id!r}: not a run id")
+    if mode not in ("lockstep", "realtime"):
+        raise ValueError(f"mode {mode!r}: neither lockstep nor realtime")
+    for key in ("n_steps", "period_ns"):
+        value = document[key]
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            raise ValueError(f"{key} {value!r}: not a positive integer")
+    law = document["law"]
+    if not isinstance(law, dict) or not isinstance(law.get("name"), str):
+        raise ValueError(f"law {law!r}: not a law (object with a name)")
+    parameters = document["parameters"]
+    mounts = parameters.get("mounts") if isinstance(parameters, dict) else None
+    if not isinstance(mounts, dict):
+        raise ValueError("parameters.mounts: missing or not an object")
+    low, high = mounts.get("c_semi_min"), mounts.get("c_semi_max")
+    if not (isinstance(low, (int, float)) and isinstance(high, (int, float))) or bool in (type(low), type(high)):
+        raise ValueError(f"c_semi_min {low!r}, c_semi_max {high!r}: not numbers")
+    if not (math.isfinite(low) and math.isfinite(high) and 0.0 <= low <= high):
+        raise ValueError(f"c_semi_min {low}, c_semi_max {high} N s/m: no damping range")
+    return RunIdentity(run_id, document["n_steps"], document["period_ns"], float(low), float(high))
+
+
 def status(state: str, step: int, counters: dict[str, int], **extra: Any) -> dict[str, Any]:
     """A lifecycle status: ``state`` is running, finished or failed."""
     return {"state": state, "step": step, "counters": dict(counters), **extra}
@@ -49,8 +100,9 @@ def law_record(
     run_id: str | None,
 ) -> dict[str, Any]:
     """The law record (``/shems/law``): every command answering a step >= ``from_step`` is computed with law
-    ``law`` and ``settings``; ``revision`` counts the records of the run, ``reason`` is 'start' or
-    'parameter change' (with the ``changes``), ``node`` is the controller's fully qualified name."""
+    ``law`` and ``settings``; ``revision`` counts the records of the run, ``reason`` is 'start', 'new run' (a
+    controller that outlived a run answers the run ``run_id`` from step 0), 'parameter change' or 'clipped to the
+    plant's limits' (with the ``changes``), ``node`` is the controller's fully qualified name."""
     return {
         "law": law,
         "settings": settings,

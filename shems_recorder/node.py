@@ -11,9 +11,11 @@ the commands), or DRAIN_TIMEOUT (10 s) after the status: a reliable writer repai
 (every 3 s with Fast DDS), so a short link cut at the end is still recorded whole. What it still misses then is
 named in its status and metadata record (``missing``: per topic, how many steps and the first one).
 
-The recorder never stops on a message: a message whose time cannot be read is recorded at the latest time,
-one of another run (a second run id) is dropped, and every such case is counted by reason, logged, published
-on ``shems/recorder_status`` and stored in the log's ``shems_recorder`` metadata record when it closes.
+The run recorded is the one of the first complete, valid run_info (never a status or law record: one stray
+String must not take the recorder over). The recorder never stops on a message: a message whose time cannot be
+read is recorded at the latest time, one of another run (another run id) is dropped, and every such case is
+counted by reason, logged, published on ``shems/recorder_status`` and stored in the log's ``shems_recorder``
+metadata record when it closes.
 """
 
 from __future__ import annotations
@@ -50,7 +52,7 @@ from shems_msgs_py.contract import (
 from shems_msgs_py.log import LogWriter
 from shems_msgs_py.node import RosArgumentError, make_executor, message_class, qos_profile
 from shems_msgs_py.node import init as ros_init
-from shems_msgs_py.run_info import encode_json
+from shems_msgs_py.run_info import encode_json, parse_run_info
 
 #: Chunk size: ~0.1 s of data at 1 kHz.
 CHUNK_BYTES = 64 * 1024
@@ -147,6 +149,9 @@ class StepLedger:
 
 
 class RecorderNode(Node):
+    #: Documents with a run id held until the run_info is in (a plant publishes run_info before any status)
+    PENDING_LIMIT = 1000
+
     def __init__(self) -> None:
         super().__init__(RECORDER_NODE)
         self.declare_parameter(
@@ -168,7 +173,9 @@ class RecorderNode(Node):
         self.last_ns = 0
         self.finished_at: float | None = None  #: wall time (monotonic, s) of the plant's final status (None: not yet)
         self.ledger = StepLedger()  #: the steps held per data topic, against the plant's final status
-        self.run_id: str | None = None  #: run id of the first run_info or status seen
+        self.run_id: str | None = None  #: run id of the first complete, valid run_info
+        #: (contract topic, message) of run_info/status/law documents with a run id, before the run is known
+        self.pending: list[tuple[str, bytes]] = []
         self.untimed: Counter = Counter()  #: topic -> messages recorded at the latest time (no time of their own)
         self.dropped: Counter = Counter()  #: "topic: reason" -> messages not recorded
         self.subscriptions_by_topic: dict[str, tuple[Any, bool]] = {}  #: topic -> (subscription, transient-local)
@@ -231,31 +238,7 @@ class RecorderNode(Node):
     def _record(self, topic: str, data: bytes) -> None:
         name = self.names[topic]
         if topic in (RUN_INFO, STATUS, LAW):
-            document = _json_object(data)
-            run_id = document.get("run_id") if document is not None else None
-            if isinstance(run_id, str):
-                self.run_id = self.run_id or run_id
-                if run_id != self.run_id:
-                    return self._refuse(topic, f"message of another run (run id {run_id}, recording {self.run_id})")
-            if topic == RUN_INFO:
-                self.writer.write_raw_run_info(self.last_ns, data, name)
-                if document is not None and isinstance(run_id, str):
-                    self.ledger.size(document.get("n_steps"), document.get("period_ns"))
-            else:
-                self.writer.write(name, self.last_ns, data)
-            # the end of the run recorded: the final status of its plant (a status without run id is recorded,
-            # and ends nothing)
-            if (
-                topic == STATUS
-                and document is not None
-                and document.get("state") in ("finished", "failed")
-                and isinstance(run_id, str)
-            ):
-                self.finished_at = time.monotonic()
-                self.ledger.expect(document)
-            elif document is None:
-                self.untimed[f"{name}: not a JSON object"] += 1
-            return
+            return self._record_document(topic, data)
         try:
             step, time_ns = message_stamp(topic, data)
         except MessageTimeError as exc:
@@ -266,6 +249,49 @@ class RecorderNode(Node):
         self.writer.write(name, time_ns, data)
         self.ledger.mark(topic, step, time_ns)
         self.last_ns = max(self.last_ns, time_ns)
+
+    def _record_document(self, topic: str, data: bytes) -> None:
+        """Record a run_info, status or law record. The run recorded is set only by a complete, valid run_info
+        (:func:`parse_run_info`): a stray String (a status "finished" of run "fake", a bare run_info, the law
+        record of a controller's earlier run) must neither end the recording nor make it refuse the real run.
+        A document with a run id that comes before the run is known waits (up to PENDING_LIMIT) and is
+        recorded or refused once it is; the final status (finished or failed) of the run recorded ends it."""
+        name = self.names[topic]
+        document = _json_object(data)
+        if document is None:
+            self.untimed[f"{name}: not a JSON object"] += 1
+        run_id = document.get("run_id") if document is not None else None
+        if topic == RUN_INFO and self.run_id is None and document is not None:
+            try:
+                run = parse_run_info(document)
+            except ValueError:
+                pass  # (recorded, or held below when it has a run id: it sets nothing)
+            else:
+                self.run_id = run.run_id
+                self.ledger.size(run.n_steps, run.period_ns)
+                self.get_logger().info(f"recording run {run.run_id} ({run.n_steps} steps)")
+                self.writer.write_raw_run_info(self.last_ns, data, name)
+                pending, self.pending = self.pending, []
+                for held_topic, held in pending:
+                    self._record_document(held_topic, held)
+                return
+        if isinstance(run_id, str):
+            if self.run_id is None:
+                if len(self.pending) < self.PENDING_LIMIT:
+                    self.pending.append((topic, data))
+                else:
+                    self._refuse(topic, "run id before any valid run_info, and too many of them held")
+                return
+            if run_id != self.run_id:
+                return self._refuse(topic, f"message of another run (run id {run_id}, recording {self.run_id})")
+        ours = self.run_id is not None and run_id == self.run_id
+        if topic == RUN_INFO and ours:
+            self.writer.write_raw_run_info(self.last_ns, data, name)
+        else:
+            self.writer.write(name, self.last_ns, data)  # (a run_info that is not the run's: no metadata record)
+        if topic == STATUS and document is not None and ours and document.get("state") in ("finished", "failed"):
+            self.finished_at = time.monotonic()
+            self.ledger.expect(document)
 
     @property
     def finished(self) -> bool:
@@ -297,6 +323,9 @@ class RecorderNode(Node):
         self.status_pub.publish(encode_json(self.account(state)))
 
     def close(self) -> None:
+        for topic, data in self.pending:  # no run_info came: nothing to tell them from the run's, so recorded
+            self.writer.write(self.names[topic], self.last_ns, data)
+        self.pending = []
         account = self.account("closed")
         try:
             self.writer.add_metadata(RECORDER_METADATA, {"json": json.dumps(account, sort_keys=True)})

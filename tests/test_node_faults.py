@@ -114,10 +114,11 @@ def test_run_distributed_fails_fast_with_the_nodes_error(ros_env, tmp_path, law_
     assert proc.returncode == 2, proc.stderr
     last = proc.stderr.strip().splitlines()[-1]
     assert last.startswith(f"run_distributed.sh: {failing} exited with 2: ") and message in last, proc.stderr
-    # the node's own start-up (imports, rclpy) is a few seconds; the script adds at most its 0.1 s poll and the
-    # clean stop of the others, never the plant's 30 s start_timeout
+    # the node's own start-up (imports, rclpy) is a few seconds; the script adds its 0.1 s poll and the clean stop
+    # of the others (SIGTERM), never the plant's 30 s start_timeout. Measured 1.0-1.5 s from the node's error to
+    # the script's exit on a 2-core machine at load 3.7; SIGINT, ignored by a node still importing, took 5.6-6.5 s
     node_log = (tmp_path / f"{failing}.log").stat().st_mtime
-    assert elapsed < 20 and time.time() - node_log < 6.0, elapsed
+    assert elapsed < 20 and time.time() - node_log < 3.0, elapsed
 
 
 @pytest.mark.parametrize(

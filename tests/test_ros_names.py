@@ -108,7 +108,15 @@ def test_every_topic_remapped_on_all_nodes(nodes, tmp_path):
     assert _law_records_under(log, remap[LAW])[0]["law"] == "fuzzy9"
 
 
-def test_recorder_survives_bad_messages_and_refuses_another_run(nodes, probe, tmp_path):
+def _run_info_document(params, run_id: str, n_steps: int) -> dict:
+    """A run_info as the plant writes it (the recorder takes its run only from a complete one)."""
+    from shems_msgs_py.run_info import run_info
+
+    law = {"name": "fuzzy9", "settings": {}}
+    return run_info(params.to_dict(), law, "lockstep", node="/x", run_id=run_id, n_steps=n_steps, period_ns=10**6)
+
+
+def test_recorder_survives_bad_messages_and_refuses_another_run(nodes, probe, tmp_path, params):
     """Volatile publishers (as ``ros2 topic pub``) are recorded; non-object status JSON, times that are no
     time and a second run id do not stop the recorder, are counted by reason, and the file closes indexed."""
     from std_msgs.msg import Float64MultiArray, String
@@ -124,11 +132,12 @@ def test_recorder_survives_bad_messages_and_refuses_another_run(nodes, probe, tm
         return cdr.encode_string(text)
 
     sent = [
+        (run_info, string(json.dumps(_run_info_document(params, "A", 10)))),
         (status, string(json.dumps({"state": "running", "run_id": "A", "step": 0, "counters": {}}))),
         (status, string("[1]")),
         (status, string("null")),
         (status, string("{not json")),
-        (run_info, string(json.dumps({"run_id": "B", "parameters": {}}))),  # another run
+        (run_info, string(json.dumps(_run_info_document(params, "B", 10)))),  # another run
         (commands, DampingCommand(5, 0.005, np.full(4, 10.0)).encode()),
         (commands, DampingCommand.codec.encode(np.array([2e13, 2e13, 1.0, 1.0, 1.0, 1.0]))),  # t is no time
         (commands, DampingCommand.codec.encode(np.array([1.0, np.nan, 1.0, 1.0, 1.0, 1.0]))),
@@ -180,7 +189,7 @@ def test_type_hashes_and_qos_metadata_as_rosbag2_writes_them(probe):
     assert profile["deadline"] == {"sec": 9223372036, "nsec": 854775807}
 
 
-def test_recorder_drains_until_the_final_steps_are_in(nodes, probe, tmp_path):
+def test_recorder_drains_until_the_final_steps_are_in(nodes, probe, tmp_path, params):
     """The final status comes before the data (as after a link cut at the end): samples arriving 1.5 s later
     (three times the old 0.5 s quiet time) are recorded; those that never come are named in the recorder's
     account after DRAIN_TIMEOUT, and the file closes indexed."""
@@ -200,9 +209,7 @@ def test_recorder_drains_until_the_final_steps_are_in(nodes, probe, tmp_path):
     }
     recorder = nodes.start("recorder", "-p", f"output:={log}")
     assert spin_until(probe, lambda: all(p.get_subscription_count() for p in pubs.values()), 60)
-    pubs["/shems/run_info"].publish(
-        cdr.encode_string(json.dumps({"run_id": run_id, "parameters": {}, "n_steps": 100, "period_ns": 1_000_000}))
-    )
+    pubs["/shems/run_info"].publish(cdr.encode_string(json.dumps(_run_info_document(params, run_id, 100))))
     pubs[STATUS].publish(
         cdr.encode_string(
             json.dumps(
@@ -309,3 +316,110 @@ def test_derived_setting_follows_the_users_c_max_as_in_the_batch_run(nodes, tmp_
     simulate(params.replace(simulation={"duration": 1.0}), reference, batch)
     dist = sorted(read_log(log).samples[BODY_ACCEL], key=lambda s: s.step)
     np.testing.assert_array_equal([s.body for s in dist], [s.body for s in read_log(batch).samples[BODY_ACCEL]])
+
+
+@pytest.mark.parametrize(
+    "plant_args,changes",
+    [
+        # both ends out: [0, 3000] against the plant's [100, 2000] (one at a time, each end was checked against
+        # the other's old value and both were refused)
+        (("-p", "mounts.c_semi_min:=100.0", "-p", "failsafe_damping:=100.0"), {"c_min": 100.0, "c_max": 2000.0}),
+        ((), {"c_max": 2000.0}),  # only c_max out (once logged a spurious refusal of the unchanged c_min)
+    ],
+)
+def test_controller_range_clipped_to_the_plants_limits_in_one_change(nodes, tmp_path, plant_args, changes):
+    """``law:=constant -p c_max:=3000.0``: the law record of the clip says which ends changed and from which
+    step; every command from it is the middle of the clipped range (c_constant is derived), every one before
+    it the middle of [0, 3000] (1500, within the plant's limits), and nothing is refused."""
+    log = tmp_path / "clip.mcap"
+    nodes.start("recorder", "-p", f"output:={log}")
+    nodes.start("controller", "-p", "law:=constant", "-p", "c_max:=3000.0")
+    plant = nodes.start("plant", "-p", "simulation.duration:=1.0", "-p", "wait_for_recorder:=true", *plant_args)
+    assert plant.wait(timeout=120) == 0, nodes.output("plant") + nodes.output("controller")
+    assert nodes.procs["recorder"].wait(timeout=30) == 0
+    content = read_log(log)
+    records = _law_records(log)
+    assert [r["revision"] for r in records] == [0, 1] and records[0]["settings"]["c_max"] == 3000.0
+    clip = records[1]
+    assert clip["reason"] == "clipped to the plant's limits" and clip["changes"] == changes
+    assert clip["run_id"] == content.run_info["run_id"]
+    c_min, c_max = changes.get("c_min", 0.0), changes["c_max"]
+    assert clip["settings"] == {"c_min": c_min, "c_max": c_max, "c_constant": (c_min + c_max) / 2}
+    commands = {c.step: c.c_semi for c in content.samples[DAMPING_CMD]}
+    k = clip["from_step"]
+    assert sorted(commands) == list(range(1000)) and content.statuses[-1]["counters"]["failsafe_steps"] == 0
+    assert all(np.all(commands[s] == 1500.0) for s in range(k))
+    assert all(np.all(commands[s] == (c_min + c_max) / 2) for s in range(k, 1000))
+    nodes.procs["controller"].send_signal(2)
+    nodes.procs["controller"].wait(timeout=20)
+    assert "clipped to the plant's limits" in nodes.output("controller")
+    assert "refused" not in nodes.output("controller")
+
+
+def test_one_controller_answers_two_consecutive_runs_as_their_batch_runs(nodes, tmp_path, params):
+    """A controller that outlives a run answers the next one: the second plant's run_info (another run id, more
+    steps) is adopted, the law record is published again for it (from step 0), and both runs equal their batch
+    runs with no fail-safe step (it once refused the second run's run_info and every state beyond the first
+    run's 1000 steps)."""
+    nodes.start("controller", "-p", "law:=fuzzy3")
+    for run, duration in enumerate((1.0, 2.0)):
+        log = tmp_path / f"run{run}.mcap"
+        nodes.start("recorder", "-p", f"output:={log}", key=f"recorder{run}")
+        plant = nodes.start(
+            "plant", "-p", f"simulation.duration:={duration}", "-p", "wait_for_recorder:=true", key=f"plant{run}"
+        )
+        assert plant.wait(timeout=120) == 0, nodes.output(f"plant{run}") + nodes.output("controller")
+        assert nodes.procs[f"recorder{run}"].wait(timeout=30) == 0
+        content = read_log(log)
+        final = content.statuses[-1]
+        assert final["state"] == "finished" and final["counters"]["failsafe_steps"] == 0, final
+        batch = tmp_path / f"batch{run}.mcap"
+        simulate(params.replace(simulation={"duration": duration}), make_law("fuzzy3", 0.0, 2000.0), batch)
+        dist = sorted(content.samples[BODY_ACCEL], key=lambda s: s.step)
+        np.testing.assert_array_equal([s.body for s in dist], [s.body for s in read_log(batch).samples[BODY_ACCEL]])
+    ours = [r for r in _law_records(log) if r["run_id"] == content.run_info["run_id"]]
+    assert [(r["reason"], r["from_step"], r["revision"]) for r in ours] == [("new run", 0, 0)]
+    assert ours[0]["settings"] == make_law("fuzzy3", 0.0, 2000.0).settings()
+    assert nodes.procs["controller"].poll() is None
+    output = nodes.output("controller")
+    assert f"new run {content.run_info['run_id']} (2000 steps" in output and "ignored" not in output
+    assert "rejected" not in output
+
+
+def test_stray_strings_before_the_run_do_not_take_the_recorder_over(nodes, probe, tmp_path):
+    """A status "finished" of run "fake" (the recorder once ended on it with one message), a bare run_info of
+    run "fake" (it once refused the real run as "another run" and never ended) and a transient-local law
+    record of an old run (as a controller that outlived a run leaves): the run recorded is the real plant's,
+    whole, and the strays are refused as another run's."""
+    from std_msgs.msg import String
+
+    from shems_msgs_py.node import qos_profile
+
+    log = tmp_path / "hijack.mcap"
+    volatile = qos_profile(DAMPING_CMD, late_joiner=False, depth=100)  # as `ros2 topic pub`
+    status = probe.create_publisher(String, STATUS, volatile)
+    run_info = probe.create_publisher(String, "/shems/run_info", volatile)
+    law = probe.create_publisher(String, LAW, qos_profile(LAW))
+    recorder = nodes.start("recorder", "-p", f"output:={log}")
+    assert spin_until(probe, lambda: all(p.get_subscription_count() for p in (status, run_info, law)), 60)
+    status.publish(String(data=json.dumps({"run_id": "fake", "state": "finished"})))
+    run_info.publish(String(data=json.dumps({"run_id": "fake", "n_steps": 5, "period_ns": 1000000})))
+    law.publish(String(data=json.dumps({"law": "passive", "settings": {}, "from_step": 0, "run_id": "old"})))
+    spin_until(probe, lambda: False, 1.0)
+    assert recorder.poll() is None  # still recording: no run has ended
+    nodes.start("controller", "-p", "law:=fuzzy3")
+    plant = nodes.start("plant", "-p", "simulation.duration:=1.0", "-p", "wait_for_recorder:=true")
+    assert plant.wait(timeout=120) == 0, nodes.output("plant")
+    assert recorder.wait(timeout=30) == 0, nodes.output("recorder")
+    content = read_log(log)
+    run_id = content.run_info["run_id"]
+    assert run_id != "fake" and {s["run_id"] for s in content.statuses} == {run_id}
+    assert content.complete and sorted(s.step for s in content.samples[BODY_ACCEL]) == list(range(1000))
+    assert content.statuses[-1]["state"] == "finished"
+    with open(log, "rb") as f:
+        account = json.loads(
+            next(m.metadata["json"] for m in make_reader(f).iter_metadata() if m.name == "shems_recorder")
+        )
+    assert account["run_id"] == run_id and account["missing"] == {}
+    refused = {k.split(":")[0]: v for k, v in account["dropped"].items() if "another run" in k}
+    assert refused == {STATUS: 1, "/shems/run_info": 1, LAW: 1}, account["dropped"]
