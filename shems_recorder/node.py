@@ -123,7 +123,7 @@ class StepLedger:
                 self.pending.append((topic, step, time_ns))
             return
         k = time_ns / self.period_ns if step is None else step
-        if k == int(k) and 0 <= k < self.n_steps:  # (NaN compares False)
+        if 0 <= k < self.n_steps and k == int(k):  # (NaN compares False, before int() could raise on it)
             self.seen[topic][int(k)] = 1
 
     def expect(self, final: dict) -> None:

@@ -361,7 +361,8 @@ def test_run_distributed_interrupted_leaves_a_readable_log(ros_env, tmp_path):
 
 def test_run_distributed_namespace_runs_beside_another_car_and_refuses_a_taken_one(nodes, ros_env, tmp_path):
     """``--namespace NS`` in a domain given by ROS_DOMAIN_ID: a namespace that already has a shems node is
-    refused (exit 2, naming it); another one runs beside it, its log under /NS/shems/..."""
+    refused (exit 2, naming it); another one runs beside it, its topics under /NS/shems/..., its log and node
+    logs under OUT/NS/."""
     nodes.start("controller", "-r", "__ns:=/car7", "-p", "law:=passive")  # another car's node in this domain
     script = ["bash", str(ROOT / "launch_scripts/run_distributed.sh"), "--law", "fuzzy3", "--duration", "0.3"]
     taken = subprocess.run(
@@ -382,7 +383,14 @@ def test_run_distributed_namespace_runs_beside_another_car_and_refuses_a_taken_o
     )
     assert proc.returncode == 0, proc.stderr + proc.stdout
     assert "namespace /car8" in proc.stdout and "SHEMs[11] (Table 1)" in proc.stdout
-    log = tmp_path / "fuzzy3_lockstep.mcap"
+    # the car's own directory: a second car with the same --out writes beside it, never over it
+    assert {p.name for p in (tmp_path / "car8").iterdir()} == {
+        "fuzzy3_lockstep.mcap",
+        "plant.log",
+        "controller.log",
+        "recorder.log",
+    }
+    log = tmp_path / "car8" / "fuzzy3_lockstep.mcap"
     content = read_log(log)
     assert content.run_info["node"] == "/car8/shems_plant" and content.run_info["law"]["name"] == "fuzzy3"
     assert set(content.run_info["topics"].values()) == {"/car8" + t for t in TOPICS if t != LAW}

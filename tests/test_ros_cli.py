@@ -12,6 +12,9 @@ from shems_msgs_py.contract import TOPICS
 from tests.ros_fixtures import BIN, nodes, ros_env, spin_until  # noqa: F401
 
 ROS2 = shutil.which("ros2", path=f"{BIN}:{os.environ.get('PATH', '')}")
+#: The set-up a user sources (issue 12 item 6): that of the checkout owning the venv the tests run in (ROOT's own,
+#: unless a git worktree borrows another checkout's .venv; ros_env.sh finds the venv next to itself)
+ROS_ENV_SH = BIN.parent.parent / "launch_scripts" / "ros_env.sh"
 pytestmark = pytest.mark.skipif(
     ROS2 is None, reason="the ros2 CLI is not installed (CI installs it into the venv, see .ci/run)"
 )
@@ -24,9 +27,23 @@ def _no_daemon_left(ros_env):
     subprocess.run([ROS2, "daemon", "stop"], env=ros_env, capture_output=True, timeout=30)
 
 
+def _sourced_env(ros_env) -> dict[str, str]:
+    """The environment of a clean shell after ``source launch_scripts/ros_env.sh``, with only the test's domain
+    variables (and HOME, where ros2 writes its logs) added: nothing set by the test for the ``ros2`` CLI."""
+    clean = {"HOME": os.environ["HOME"], "PATH": "/usr/bin:/bin"}
+    clean |= {k: ros_env[k] for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE")}
+    dump = subprocess.run(
+        ["bash", "-c", f'source "{ROS_ENV_SH}" && env -0'], env=clean, capture_output=True, check=True, timeout=30
+    )
+    return dict(line.split("=", 1) for line in dump.stdout.decode().split("\0") if "=" in line)
+
+
 def _ros2(env, *args: str, timeout: float = 60) -> subprocess.CompletedProcess:
+    """``ros2 args`` as found on the PATH of ``env`` (the venv's, put there by ros_env.sh)."""
     daemonless = ("--no-daemon",) if args[:2] == ("node", "list") else ()  # no daemon left running by a test
-    result = subprocess.run([ROS2, *args, *daemonless], env=env, capture_output=True, text=True, timeout=timeout)
+    ros2 = shutil.which("ros2", path=env["PATH"])
+    assert ros2 is not None, env["PATH"]
+    result = subprocess.run([ros2, *args, *daemonless], env=env, capture_output=True, text=True, timeout=timeout)
     result.text = result.stdout + result.stderr
     return result
 
@@ -41,7 +58,7 @@ def _until(env, check, *args: str, attempts: int = 20) -> subprocess.CompletedPr
 
 
 def test_ros2_cli_sees_two_cars_their_parameters_and_topics(nodes, ros_env, tmp_path):
-    env = dict(ros_env, AMENT_PREFIX_PATH=str(BIN.parent))
+    env = _sourced_env(ros_env)
     for ns in ("/car1", "/car2"):
         nodes.start("controller", "-r", f"__ns:={ns}", "-p", "law:=fuzzy9", key=f"{ns[1:]}_controller")
         nodes.start("plant", "-r", f"__ns:={ns}", "-p", "simulation.duration:=600.0", key=f"{ns[1:]}_plant")
@@ -70,8 +87,16 @@ def test_ros2_cli_sees_two_cars_their_parameters_and_topics(nodes, ros_env, tmp_
     accepted = _ros2(env, "param", "set", "/car2/shems_plant", "command_timeout", "0.25")
     assert "Set parameter successful" in accepted.text, accepted.text
 
-    for topic in TOPICS:  # `ros2 topic echo` adapts to the transient-local publishers: the stored history first
+    for topic in TOPICS:  # (echo matches our reliable, transient-local publishers; see the README's ROS tools)
         echoed = _ros2(env, "topic", "echo", "--once", f"/car1{topic}", timeout=60)
         assert echoed.returncode == 0 and echoed.stdout.strip(), (topic, echoed.stderr)
+
+
+def test_ros2_interface_show_in_the_environment_of_ros_env_sh(ros_env):
+    """Issue 12 item 6: ``source launch_scripts/ros_env.sh`` alone (no AMENT_PREFIX_PATH of the test's making)
+    makes the venv's message packages discoverable to ``ros2 interface show``."""
+    env = _sourced_env(ros_env)
+    assert "AMENT_PREFIX_PATH" in env and str(BIN.parent) in env["AMENT_PREFIX_PATH"].split(":")
     shown = _ros2(env, "interface", "show", "std_msgs/msg/Float64MultiArray")
-    assert shown.returncode == 0 and "MultiArrayLayout" in shown.stdout, shown.stderr
+    assert shown.returncode == 0 and "MultiArrayLayout layout" in shown.stdout, shown.text
+    assert str(BIN) in shown.args[0]  # the venv's ros2, found on the PATH ros_env.sh made

@@ -156,7 +156,7 @@ def test_recorder_survives_bad_messages_and_refuses_another_run(nodes, probe, tm
             and next(m.metadata["json"] for m in reader.iter_metadata() if m.name == "shems_recorder")
         )
     assert account["written"] == len(sent) - 1 + 1  # all but the other run's, plus the final status
-    assert account["run_id"] == "A" and list(account["dropped"].values()) == [1]
+    assert account["run_id"] == "A" and list(account["dropped"].values()) == [1], account
     assert "another run (run id B" in next(iter(account["dropped"]))
     untimed = account["recorded_at_latest_time"]
     assert sum(v for k, v in untimed.items() if k.startswith("/shems/status")) == 3
