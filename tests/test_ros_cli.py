@@ -98,5 +98,5 @@ def test_ros2_interface_show_in_the_environment_of_ros_env_sh(ros_env):
     env = _sourced_env(ros_env)
     assert "AMENT_PREFIX_PATH" in env and str(BIN.parent) in env["AMENT_PREFIX_PATH"].split(":")
     shown = _ros2(env, "interface", "show", "std_msgs/msg/Float64MultiArray")
-    assert shown.returncode == 0 and "MultiArrayLayout layout" in shown.stdout, shown.text
+    assert shown.returncode == 0 and "MultiArrayLayout" in shown.stdout and "float64[]" in shown.stdout, shown.text
     assert str(BIN) in shown.args[0]  # the venv's ros2, found on the PATH ros_env.sh made
