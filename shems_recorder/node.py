@@ -148,6 +148,50 @@ class StepLedger:
         return out
 
 
+class QosSwitch:
+    """The switch of a topic's subscription from transient-local to volatile, make-before-break: both take
+    messages until the volatile one has matched every publisher (for one adapt period, so that the old queue
+    is taken), then the old one goes. A publisher matched by both delivers each message twice meanwhile: the
+    second copy of identical bytes, on the other subscription, is dropped (a data message's bytes hold its step
+    and time, so two different samples never pair; the copies of the old one wait up to PAIRING_S after it
+    went for a late twin on the new one)."""
+
+    PAIRING_S = 2.0
+
+    def __init__(self, old: Any, new: Any) -> None:
+        self.old, self.new = old, new
+        self.unpaired: dict[bool, Counter] = {True: Counter(), False: Counter()}  #: durable? -> bytes -> copies
+        self.matched_at: float | None = None  #: when the new one was first seen matching every publisher
+        self.closed_at: float | None = None  #: when the old one was destroyed
+
+    def duplicate(self, durable: bool, data: bytes) -> bool:
+        """True when ``data`` is the second copy of a message already taken by the other subscription."""
+        other = self.unpaired[not durable]
+        if other[data]:
+            other[data] -= 1
+            if not other[data]:
+                del other[data]
+            return True
+        if durable or self.old is not None:  # (once the old one is gone, no copy of the new one's comes)
+            self.unpaired[durable][data] += 1
+        return False
+
+    def advance(self, node: Node, publishers: int, now: float) -> bool:
+        """Destroy the old subscription once the new one has matched ``publishers`` for one adapt period;
+        True when the switch is over (PAIRING_S later)."""
+        if self.old is None:
+            return now - (self.closed_at or now) >= self.PAIRING_S
+        if self.new.get_publisher_count() < publishers:
+            self.matched_at = None
+        elif self.matched_at is None:
+            self.matched_at = now
+        elif now > self.matched_at:
+            node.destroy_subscription(self.old)
+            self.old, self.closed_at = None, now
+            self.unpaired[False].clear()
+        return False
+
+
 class RecorderNode(Node):
     #: Documents with a run id held until the run_info is in (a plant publishes run_info before any status)
     PENDING_LIMIT = 1000
@@ -179,6 +223,7 @@ class RecorderNode(Node):
         self.untimed: Counter = Counter()  #: topic -> messages recorded at the latest time (no time of their own)
         self.dropped: Counter = Counter()  #: "topic: reason" -> messages not recorded
         self.subscriptions_by_topic: dict[str, tuple[Any, bool]] = {}  #: topic -> (subscription, transient-local)
+        self.switches: dict[str, QosSwitch] = {}  #: topic -> its switch to volatile, while under way
         self.status_pub = self.create_publisher(
             message_class(STATUS), relative_name(RECORDER_STATUS), qos_profile(RUN_INFO)
         )
@@ -194,10 +239,14 @@ class RecorderNode(Node):
         ``Rosbag2QoS::adapt_request_to_offers``): transient-local when every publisher offers it, so that a
         late-joined recorder still gets the stored history; volatile when any publisher is volatile (``ros2
         topic pub``), so that it is matched and recorded too. A volatile publisher that appears later turns a
-        transient-local subscription into a volatile one (history is then no longer needed).
+        transient-local subscription into a volatile one, make-before-break (see :class:`QosSwitch`).
         """
+        now = time.monotonic()
         for topic, name in self.names.items():
             offers = self.get_publishers_info_by_topic(name)
+            switch = self.switches.get(topic)
+            if switch is not None and switch.advance(self, len(offers), now):
+                del self.switches[topic]
             if not offers:
                 continue
             durable = all(o.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for o in offers)
@@ -206,20 +255,21 @@ class RecorderNode(Node):
                 continue
             if current is not None:
                 self.get_logger().warning(
-                    f"{name}: a volatile publisher joined; recording it volatile from now on "
-                    f"(messages published while switching may be missed)"
+                    f"{name}: a volatile publisher joined; recording it volatile from now on (the transient-local "
+                    f"subscription is kept until the volatile one has matched every publisher)"
                 )
-                self.destroy_subscription(current[0])
             # keep all: a burst never pushes a sample out before it is taken (run_info's contract depth is 1,
             # so a depth-1 history lost messages of a burst unrecorded); writers keep the last samples, so a
             # slow recorder never holds the plant back
             sub = self.create_subscription(
                 message_class(topic),
                 name,
-                functools.partial(self._on_message, topic),
+                functools.partial(self._on_message, topic, durable),
                 qos_profile(topic, late_joiner=durable, keep_all=True),
                 raw=True,
             )
+            if current is not None:
+                self.switches[topic] = QosSwitch(current[0], sub)
             self.subscriptions_by_topic[topic] = (sub, durable)
 
     # -- messages ---------------------------------------------------------------------------------
@@ -229,7 +279,11 @@ class RecorderNode(Node):
         if self.dropped[key] == 1:
             self.get_logger().warning(f"not recorded: {key}")
 
-    def _on_message(self, topic: str, data: bytes) -> None:
+    def _on_message(self, topic: str, durable: bool, data: bytes) -> None:
+        """A message of ``topic`` taken by its transient-local (``durable``) or volatile subscription."""
+        switch = self.switches.get(topic)
+        if switch is not None and switch.duplicate(durable, data):
+            return
         try:
             self._record(topic, data)
         except Exception as exc:

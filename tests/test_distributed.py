@@ -395,3 +395,22 @@ def test_run_distributed_namespace_runs_beside_another_car_and_refuses_a_taken_o
     assert content.run_info["node"] == "/car8/shems_plant" and content.run_info["law"]["name"] == "fuzzy3"
     assert set(content.run_info["topics"].values()) == {"/car8" + t for t in TOPICS if t != LAW}
     assert sorted(s.step for s in content.samples[BODY_ACCEL]) == list(range(300))
+
+
+def test_sigint_in_lockstep_is_no_failsafe_step(nodes, probe, tmp_path):
+    """Ctrl-C of the plant mid-run in lockstep: the log's final status says interrupted, and no status counts a
+    fail-safe step (the signal interrupts the wait for a command, which is then no missed command)."""
+    log = tmp_path / "sigint.mcap"
+    clock = _watch_clock(probe)
+    nodes.start("controller", "-p", "law:=fuzzy3")
+    plant = start_seen_run(nodes, probe, ("-p", f"output:={log}"), ("-p", "simulation.duration:=60.0"))
+    assert _spin_until(probe, lambda: clock[0] >= 1_000_000_000, 60)
+    plant.send_signal(signal.SIGINT)
+    assert plant.wait(timeout=20) == 130, nodes.output("plant")
+    assert nodes.procs["recorder"].wait(timeout=30) == 0
+    content = read_log(log)
+    final = content.statuses[-1]
+    assert final["state"] == "failed" and final["reason"] == "interrupted", final
+    assert [s["counters"]["failsafe_steps"] for s in content.statuses] == [0] * len(content.statuses)
+    assert final["counters"]["commands"] == final["counters"]["steps"] >= 1000
+    assert "fail-safe" not in nodes.output("plant")

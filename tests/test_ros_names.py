@@ -423,3 +423,28 @@ def test_stray_strings_before_the_run_do_not_take_the_recorder_over(nodes, probe
     assert account["run_id"] == run_id and account["missing"] == {}
     refused = {k.split(":")[0]: v for k, v in account["dropped"].items() if "another run" in k}
     assert refused == {STATUS: 1, "/shems/run_info": 1, LAW: 1}, account["dropped"]
+
+
+def test_volatile_publisher_joining_mid_run_loses_no_plant_sample(nodes, probe, tmp_path):
+    """A ``ros2 topic pub``-style (volatile) publisher on /shems/body_accel joins mid-run: the recorder
+    switches that topic to a volatile subscription make-before-break, so every plant sample is recorded once
+    (the old break-before-make switch lost the samples published between the two), and so is the probe's."""
+    from std_msgs.msg import Float64MultiArray
+
+    from shems_msgs_py.node import qos_profile
+    from shems_msgs_py.samples import BodyAccel
+    from tests.ros_fixtures import start_seen_run, watch_clock
+
+    log = tmp_path / "switch.mcap"
+    clock = watch_clock(probe)
+    nodes.start("controller", "-p", "law:=fuzzy3")
+    plant = start_seen_run(nodes, probe, ("-p", f"output:={log}"), ("-p", "simulation.duration:=3.0"))
+    assert spin_until(probe, lambda: clock[0] >= 500_000_000, 60)
+    publisher = probe.create_publisher(Float64MultiArray, BODY_ACCEL, qos_profile(BODY_ACCEL, late_joiner=False))
+    assert spin_until(probe, lambda: publisher.get_subscription_count() > 0, 30)  # the recorder's new one
+    publisher.publish(BodyAccel(10**6, 1000.0, np.array([0.1, 0.2, 0.3]), np.zeros(3)).encode())
+    assert plant.wait(timeout=120) == 0, nodes.output("plant")
+    assert nodes.procs["recorder"].wait(timeout=30) == 0, nodes.output("recorder")
+    steps = sorted(s.step for s in read_log(log).samples[BODY_ACCEL])
+    assert steps == [*range(3000), 10**6]
+    assert "a volatile publisher joined" in nodes.output("recorder")
