@@ -153,14 +153,16 @@ class QosSwitch:
     messages until the volatile one has matched every publisher (for one adapt period, so that the old queue
     is taken), then the old one goes. A publisher matched by both delivers each message twice meanwhile: the
     second copy of identical bytes, on the other subscription, is dropped (a data message's bytes hold its step
-    and time, so two different samples never pair; the copies of the old one wait up to PAIRING_S after it
-    went for a late twin on the new one)."""
+    and time, so two different samples never pair). Copies wait for their twins until PAIRING_S after the old
+    one went: messages it had queued are still delivered then (seen: two copies of a step written back to
+    back after the destroy)."""
 
     PAIRING_S = 2.0
 
     def __init__(self, old: Any, new: Any) -> None:
         self.old, self.new = old, new
-        self.unpaired: dict[bool, Counter] = {True: Counter(), False: Counter()}  #: durable? -> bytes -> copies
+        #: durable? -> bytes -> copies taken by that subscription with no twin yet
+        self.unpaired: dict[bool, Counter] = {True: Counter(), False: Counter()}
         self.matched_at: float | None = None  #: when the new one was first seen matching every publisher
         self.closed_at: float | None = None  #: when the old one was destroyed
 
@@ -172,8 +174,7 @@ class QosSwitch:
             if not other[data]:
                 del other[data]
             return True
-        if durable or self.old is not None:  # (once the old one is gone, no copy of the new one's comes)
-            self.unpaired[durable][data] += 1
+        self.unpaired[durable][data] += 1  # (also after the old one went: its queued messages still come in)
         return False
 
     def advance(self, node: Node, publishers: int, now: float) -> bool:
@@ -188,7 +189,6 @@ class QosSwitch:
         elif now > self.matched_at:
             node.destroy_subscription(self.old)
             self.old, self.closed_at = None, now
-            self.unpaired[False].clear()
         return False
 
 
