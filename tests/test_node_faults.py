@@ -115,10 +115,11 @@ def test_run_distributed_fails_fast_with_the_nodes_error(ros_env, tmp_path, law_
     last = proc.stderr.strip().splitlines()[-1]
     assert last.startswith(f"run_distributed.sh: {failing} exited with 2: ") and message in last, proc.stderr
     # the node's own start-up (imports, rclpy) is a few seconds; the script adds its 0.1 s poll and the clean stop
-    # of the others (SIGTERM), never the plant's 30 s start_timeout. Measured 1.0-1.5 s from the node's error to
-    # the script's exit on a 2-core machine at load 3.7; SIGINT, ignored by a node still importing, took 5.6-6.5 s
+    # of the others (SIGTERM), never the plant's 30 s start_timeout. Measured from the node's error to the script's
+    # exit on a 2-core machine: 0.7-1.5 s at load 3.7, up to 4.1 s at load 5.8. The old stop with SIGINT, ignored by
+    # a node still importing, could not end before its 5 s grace (5.6-6.5 s measured): the bound is that grace
     node_log = (tmp_path / f"{failing}.log").stat().st_mtime
-    assert elapsed < 20 and time.time() - node_log < 3.0, elapsed
+    assert elapsed < 20 and time.time() - node_log < 5.0, (elapsed, time.time() - node_log)
 
 
 @pytest.mark.parametrize(
