@@ -361,7 +361,8 @@ def test_run_distributed_interrupted_leaves_a_readable_log(ros_env, tmp_path):
 
 def test_run_distributed_namespace_runs_beside_another_car_and_refuses_a_taken_one(nodes, ros_env, tmp_path):
     """``--namespace NS`` in a domain given by ROS_DOMAIN_ID: a namespace that already has a shems node is
-    refused (exit 2, naming it); another one runs beside it, its log under /NS/shems/..."""
+    refused (exit 2, naming it); another one runs beside it, its topics under /NS/shems/..., its log and node
+    logs under OUT/NS/."""
     nodes.start("controller", "-r", "__ns:=/car7", "-p", "law:=passive")  # another car's node in this domain
     script = ["bash", str(ROOT / "launch_scripts/run_distributed.sh"), "--law", "fuzzy3", "--duration", "0.3"]
     taken = subprocess.run(
@@ -382,8 +383,34 @@ def test_run_distributed_namespace_runs_beside_another_car_and_refuses_a_taken_o
     )
     assert proc.returncode == 0, proc.stderr + proc.stdout
     assert "namespace /car8" in proc.stdout and "SHEMs[11] (Table 1)" in proc.stdout
-    log = tmp_path / "fuzzy3_lockstep.mcap"
+    # the car's own directory: a second car with the same --out writes beside it, never over it
+    assert {p.name for p in (tmp_path / "car8").iterdir()} == {
+        "fuzzy3_lockstep.mcap",
+        "plant.log",
+        "controller.log",
+        "recorder.log",
+    }
+    log = tmp_path / "car8" / "fuzzy3_lockstep.mcap"
     content = read_log(log)
     assert content.run_info["node"] == "/car8/shems_plant" and content.run_info["law"]["name"] == "fuzzy3"
     assert set(content.run_info["topics"].values()) == {"/car8" + t for t in TOPICS if t != LAW}
     assert sorted(s.step for s in content.samples[BODY_ACCEL]) == list(range(300))
+
+
+def test_sigint_in_lockstep_is_no_failsafe_step(nodes, probe, tmp_path):
+    """Ctrl-C of the plant mid-run in lockstep: the log's final status says interrupted, and no status counts a
+    fail-safe step (the signal interrupts the wait for a command, which is then no missed command)."""
+    log = tmp_path / "sigint.mcap"
+    clock = _watch_clock(probe)
+    nodes.start("controller", "-p", "law:=fuzzy3")
+    plant = start_seen_run(nodes, probe, ("-p", f"output:={log}"), ("-p", "simulation.duration:=60.0"))
+    assert _spin_until(probe, lambda: clock[0] >= 1_000_000_000, 60)
+    plant.send_signal(signal.SIGINT)
+    assert plant.wait(timeout=20) == 130, nodes.output("plant")
+    assert nodes.procs["recorder"].wait(timeout=30) == 0
+    content = read_log(log)
+    final = content.statuses[-1]
+    assert final["state"] == "failed" and final["reason"] == "interrupted", final
+    assert [s["counters"]["failsafe_steps"] for s in content.statuses] == [0] * len(content.statuses)
+    assert final["counters"]["commands"] == final["counters"]["steps"] >= 1000
+    assert "fail-safe" not in nodes.output("plant")
