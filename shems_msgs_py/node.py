@@ -107,27 +107,16 @@ class RosArgumentError(ValueError):
     """A ``--ros-args`` argument that rcl cannot take (a parameter file that is missing or not ROS YAML)."""
 
 
-#: Largest parameter file read (bytes): a real one is a few kB; a larger one is not a parameter file.
-PARAMS_FILE_LIMIT = 1 << 20
-
-
 def check_params_file(path: str) -> None:
-    """Raise RosArgumentError naming the problem of a ``--params-file`` that rcl would refuse with a traceback."""
-    import yaml
+    """Raise RosArgumentError naming the problem of a ``--params-file`` that rcl would refuse with a traceback
+    or take with a silent surprise: the checks of :func:`shems_plant.params.read_yaml` (size, UTF-8, YAML,
+    depth, aliases, duplicate keys: rcl keeps the last of two), then the ROS layout."""
+    from shems_plant.params import ParameterError, read_yaml
 
     try:
-        with open(path, "rb") as f:
-            raw = f.read(PARAMS_FILE_LIMIT + 1)
-    except OSError as exc:
-        raise RosArgumentError(f"--params-file {path}: cannot read ({exc.strerror})") from None
-    if len(raw) > PARAMS_FILE_LIMIT:
-        raise RosArgumentError(f"--params-file {path}: larger than {PARAMS_FILE_LIMIT} bytes, not a parameter file")
-    try:
-        document = yaml.safe_load(raw.decode("utf-8"))
-    except UnicodeDecodeError as exc:
-        raise RosArgumentError(f"--params-file {path}: not UTF-8 text (byte {exc.start})") from None
-    except (yaml.YAMLError, RecursionError) as exc:
-        raise RosArgumentError(f"--params-file {path}: not YAML ({str(exc).splitlines()[0]})") from None
+        document = read_yaml(path)
+    except ParameterError as exc:
+        raise RosArgumentError(f"--params-file {exc}") from None
     if not isinstance(document, dict) or not all(
         isinstance(v, dict) and "ros__parameters" in v for v in document.values()
     ):
@@ -137,6 +126,12 @@ def check_params_file(path: str) -> None:
             f"{{name: value}}}}' at the top, found {found} (a shems-sim file goes to shems-sim --params; for "
             f"the plant, put its values under 'shems_plant: ros__parameters:' as group.key)"
         )
+
+
+def undeclared_parameters(node: rclpy.node.Node) -> list[str]:
+    """Names of the parameters given to ``node`` (``-p``, ``--params-file``) that it has not declared: rclpy
+    keeps them unused and silent, so a mistyped name would leave its default in force."""
+    return sorted(set(node._parameter_overrides) - set(node._parameters))
 
 
 def init(argv: list[str] | None) -> StopRequest:

@@ -7,6 +7,7 @@ defaults.yaml), so ``--ros-args --params-file`` takes the standard ROS YAML layo
 from __future__ import annotations
 
 import math
+import os
 import sys
 import time
 import uuid
@@ -42,13 +43,15 @@ from shems_msgs_py.node import (
     make_executor,
     message_class,
     qos_profile,
+    undeclared_parameters,
 )
 from shems_msgs_py.node import init as ros_init
 from shems_msgs_py.run_info import encode_json, run_info, status
 from shems_msgs_py.samples import DampingCommand, SampleError
 
 from .params import ParameterError, default_dict, flatten, from_dict, unflatten
-from .plant import Plant, check_damping
+from .plant import DivergenceError, Plant, check_damping
+from .plausibility import ENVELOPES
 
 #: Node parameters: (default, description, minimum, maximum, changeable while running).
 NODE_PARAMETERS: dict[str, tuple] = {
@@ -96,6 +99,31 @@ NODE_PARAMETERS: dict[str, tuple] = {
 }
 NODE_CHOICES = {"mode": ("lockstep", "realtime"), "on_controller_lost": ("failsafe", "stop")}
 
+#: A controller still listed in the ROS graph counts as lost only after this many times
+#: ``controller_lost_after`` missed steps. A SIGKILLed process stays listed until its DDS participant lease
+#: ends (20 s with Fast DDS), so waiting for it to leave would cost 40 command timeouts; a listed controller
+#: silent for 2 x 3 timeouts in a row (3 s at the default) is twice as far from a hiccup as one gone from the
+#: graph needs to be, and the dead-controller run stays near the 10 s of issue 11 (measured: lost 3 s after
+#: the kill, then ~4000 steps at full speed in 3-5.5 s on a loaded 2-core machine).
+LISTED_FACTOR = 2
+
+#: Wall s from the node's start during which the plant looks for another node with its own name (a second
+#: plant in the namespace, which would merge both runs) and starts no run. Measured on a loaded 2-core
+#: machine (Fast DDS, one host): the graph lists an existing namesake 0.5-2.5 s after the start (the node's
+#: name comes after the participant's and its endpoints' discovery); the controller, discovered the same
+#: way, is waited for anyway, so a start costs at most the difference.
+DISCOVERY_SETTLE = 3.0
+
+#: A command message taken this soon (wall s) after the plant asked for one was already queued: the time is
+#: spent working through a backlog, not waiting for a silent controller, and is not counted as waiting.
+QUEUED_GAP = 0.001
+
+#: Most messages taken per step, without waiting, once the controller is lost (a backlog of a burst)
+LOST_DRAIN = 10_000
+
+#: Exit status of a run whose state diverged (as shems-sim's).
+EXIT_DIVERGED = 3
+
 
 def _descriptions() -> dict[str, str]:
     """``group.key`` -> the comment of its line in defaults.yaml (what it is, its unit, why that value)."""
@@ -114,9 +142,21 @@ def _descriptions() -> dict[str, str]:
     return out
 
 
+class NamesakeError(RuntimeError):
+    """Another node with the plant's fully qualified name is in the graph (a second plant in the namespace)."""
+
+    def __init__(self, name: str) -> None:
+        super().__init__(
+            f"another node {name} is already in the ROS graph (domain {os.environ.get('ROS_DOMAIN_ID', '0')}): "
+            "two plants in one namespace would take each other's commands and merge their runs in the log; "
+            "start this one in another namespace (--ros-args -r __ns:=/car2) or ROS domain"
+        )
+
+
 class PlantNode(Node):
     def __init__(self, stop: StopRequest) -> None:
         super().__init__(PLANT_NODE)
+        self.started = time.monotonic()  #: wall time (monotonic, s) at which the node joined the graph
         self.stop = stop  #: set by SIGINT / SIGTERM
         flat = flatten(default_dict())
         # vehicle and scenario parameters: read-only (a change mid-run would make the run two runs); the
@@ -125,9 +165,12 @@ class PlantNode(Node):
         values = {}
         for name, value in flat.items():
             value = [float(v) for v in value] if isinstance(value, list) else value
-            found = declare_typed(
-                self, name, value, descriptor(name, value, descriptions.get(name, name), read_only=True)
-            )
+            group, _, key = name.partition(".")
+            envelope = ENVELOPES.get(group, {}).get(key)
+            # a range on the scalar parameters only: ROS defines ranges for numbers, not for arrays
+            low, high = (envelope.low, envelope.high) if envelope and isinstance(value, float) else (None, None)
+            text = descriptions.get(name, name)
+            found = declare_typed(self, name, value, descriptor(name, value, text, low, high, read_only=True))
             values[name] = found if isinstance(found, (str, int, float, bool)) else list(found)
         node_values = {}
         for name, (value, text, low, high, live) in NODE_PARAMETERS.items():
@@ -136,6 +179,11 @@ class PlantNode(Node):
                 name,
                 value,
                 descriptor(name, value, text, low, high, read_only=not live, choices=NODE_CHOICES.get(name, ())),
+            )
+        unknown = undeclared_parameters(self)
+        if unknown:
+            raise ParameterError(
+                f"unknown parameter{'s' * (len(unknown) > 1)} {', '.join(unknown)} (shems-plant --help lists them)"
             )
         self.params = from_dict(unflatten(values))
         self.mode = node_values["mode"]
@@ -169,46 +217,69 @@ class PlantNode(Node):
             raw=True,
         )
         self._arrivals = 0  #: command messages handled so far, good or bad
+        self._rejection_logged = -math.inf  #: wall time (monotonic, s) of the last rejection logged
+        self._arrived_at: float | None = None  #: wall time (monotonic, s) of the first message of the current spin
+        self._pending: dict = {}  #: accepted live parameter changes, applied at the start of the next step
         self.spinner = make_executor(self)  #: the executor that runs this node's callbacks
         self.add_on_set_parameters_callback(self._on_set)
 
     # -- parameters -------------------------------------------------------------------------------
-    def _apply(self, values: dict) -> None:
-        """Check and take the node parameters (ParameterError names the field); ``values`` holds them all."""
+    def _check(self, values: dict) -> np.ndarray:
+        """The fail-safe damping of the node parameters ``values`` (all of them), after checking them:
+        ParameterError or ValueError names the field."""
         for name, choices in NODE_CHOICES.items():
             if values[name] not in choices:
                 raise ParameterError(f"{name}: must be {' or '.join(map(repr, choices))}, got {values[name]!r}")
         failsafe = np.full(4, float(values["failsafe_damping"]))
         check_damping(failsafe, self.params.mounts.c_semi_min, self.params.mounts.c_semi_max)
-        self.failsafe = failsafe
+        return failsafe
+
+    def _apply(self, values: dict) -> None:
+        """Check and take the node parameters (ParameterError names the field); ``values`` holds them all."""
+        self.failsafe = self._check(values)
         self.command_timeout = float(values["command_timeout"])
         self.lost_after = int(values["controller_lost_after"])
         self.on_lost = values["on_controller_lost"]
 
     def _on_set(self, parameters) -> SetParametersResult:
-        """A live change of a changeable node parameter: checked, applied from the next step, logged with it
-        (in the node's log and as a ``parameters_changed`` status with the step it applies from)."""
+        """A live change of a changeable node parameter: checked now, applied at the start of the next step (a
+        wait in progress keeps the value it started with) and logged there, in the node's log and as a
+        ``parameters_changed`` status with that step as ``applies_from_step``."""
         changes = {p.name: p.value for p in parameters if p.name in NODE_PARAMETERS}
         if not changes:
             return SetParametersResult(successful=True)
         try:
-            self._apply({name: self.get_parameter(name).value for name in NODE_PARAMETERS} | changes)
+            self._check({name: self.get_parameter(name).value for name in NODE_PARAMETERS} | self._pending | changes)
         except (ParameterError, ValueError, TypeError) as exc:
             return SetParametersResult(successful=False, reason=str(exc))
+        self._pending |= changes
+        return SetParametersResult(successful=True)
+
+    def _apply_pending(self) -> None:
+        """Take the live changes accepted since the last step: they apply from the current step on."""
+        if not self._pending:
+            return
+        changes, self._pending = self._pending, {}
+        self._apply({name: self.get_parameter(name).value for name in NODE_PARAMETERS} | changes)
         step = self.plant.step
         self.get_logger().info(f"from step {step}: {changes}")
         self._status("running", event="parameters_changed", applies_from_step=step, changes=changes)
-        return SetParametersResult(successful=True)
 
     # -- commands ---------------------------------------------------------------------------------
     def _reject(self, reason: str) -> None:
+        """Count a rejected command; log at most one a second. (Throttled here, not by rclpy's
+        ``throttle_duration_sec``: rclpy looks up the caller's frame on every call, 0.6 ms of CPU against
+        0.01 ms for the rejection itself, so a burst would be worked through 70 times slower.)"""
         self.counters["rejected"] += 1
-        self.get_logger().warning(
-            f"damping command rejected: {reason} ({self.counters['rejected']} so far)", throttle_duration_sec=1.0
-        )
+        now = time.monotonic()
+        if now >= self._rejection_logged + 1.0:
+            self._rejection_logged = now
+            self.get_logger().warning(f"damping command rejected: {reason} ({self.counters['rejected']} so far)")
 
     def _on_command(self, data: bytes) -> None:
         self._arrivals += 1
+        if self._arrived_at is None:
+            self._arrived_at = time.monotonic()
         try:
             command = DampingCommand.decode(data)
             check_damping(command.c_semi, self.params.mounts.c_semi_min, self.params.mounts.c_semi_max)
@@ -323,29 +394,55 @@ class PlantNode(Node):
             and self.command_sub.get_publisher_count() >= len(writers)
         )
 
-    def wait_for_controller(self, timeout: float) -> bool:
+    def namesake(self) -> bool:
+        """True when another node with this node's fully qualified name is in the ROS graph."""
+        return self.get_node_names_and_namespaces().count((self.get_name(), self.get_namespace())) > 1
+
+    def wait_for_controller(self, timeout: float) -> str | None:
+        """Wait until the controller (and, with ``wait_for_recorder``, a recorder) is connected, at least
+        DISCOVERY_SETTLE s, and at most ``timeout`` s: None when they are, else what is missing.
+
+        Raises:
+            NamesakeError: another node with this node's name is in the graph.
+        """
         deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline and not self.stop:
-            controller = self.controller_connected()
-            recorder = not self.wait_for_recorder or (
-                all(self.pub[t].get_subscription_count() > 0 for t in (CLOCK, BODY_ACCEL, EXCITATION, STATUS))
-                and self.count_subscribers(self.command_sub.topic_name) > 0
-            )
-            if controller and recorder:
-                return True
-            self._tick("waiting")
+        while True:
+            # a namesake that comes later sees this node and refuses itself
+            if time.monotonic() - self.started <= DISCOVERY_SETTLE and self.namesake():
+                raise NamesakeError(self.get_fully_qualified_name())
+            missing = []
+            if not self.controller_connected():
+                missing.append(
+                    f"no controller {self.controller_name()} on {self.pub[MOUNT_STATE].topic_name} / "
+                    f"{self.command_sub.topic_name}"
+                )
+            if self.wait_for_recorder:
+                recorded = [self.pub[t] for t in (CLOCK, BODY_ACCEL, EXCITATION, STATUS)]
+                unread = [pub.topic_name for pub in recorded if pub.get_subscription_count() == 0]
+                if self.count_subscribers(self.command_sub.topic_name) == 0:
+                    unread.append(self.command_sub.topic_name)
+                if unread:
+                    missing.append(f"no recorder (wait_for_recorder): no subscriber of {', '.join(unread)}")
+            settled = time.monotonic() - self.started >= DISCOVERY_SETTLE
+            if settled and not missing:
+                return None
+            if (missing and time.monotonic() >= deadline) or self.stop:
+                return "; ".join(missing)
+            if settled:  # (no status before: a namesake's recorder would get this node's)
+                self._tick("waiting")
             self.spinner.spin_once(timeout_sec=0.05)
-        return False
 
     def run(self) -> int:
-        if not self.wait_for_controller(self.start_timeout):
+        try:
+            missing = self.wait_for_controller(self.start_timeout)
+        except NamesakeError as exc:
+            self.get_logger().error(str(exc))
+            return 2
+        if missing is not None:
             if self.stop:
                 return 130
-            self.get_logger().error(
-                f"no controller {self.controller_name()} on {self.pub[MOUNT_STATE].topic_name} / "
-                f"{self.command_sub.topic_name} within {self.start_timeout} s"
-            )
-            self._final("failed", reason="no controller")
+            self.get_logger().error(f"{missing} within {self.start_timeout} s")
+            self._final("failed", reason="no controller" if missing.startswith("no controller") else "no recorder")
             return 1
         info = run_info(
             self.params.to_dict(),
@@ -366,6 +463,7 @@ class PlantNode(Node):
                 self.get_logger().info(f"stopped at step {self.plant.step}: {dict(self.counters)}")
                 self._final("failed", reason="interrupted")
                 return 130
+            self._apply_pending()
             self._tick("running")
             k, t_ns = self.plant.step, self.plant.time_ns
             mount, body, excitation = self.plant.observe()
@@ -389,12 +487,29 @@ class PlantNode(Node):
                 command = self._latest_command(wall_start + (k + 1) * period)
             if self.stop:
                 continue  # an interrupted wait is no fail-safe step: the loop's top ends the run
-            self.plant.advance(self._damping(k, command))
+            try:
+                self.plant.advance(self._damping(k, command))
+            except DivergenceError as exc:
+                return self._diverged(exc)
             self.counters["steps"] += 1
         extra = {"command_age_steps": dict(sorted(self.ages.items()))} if self.mode == "realtime" else {}
         self._final("finished", wall_s=round(time.monotonic() - wall_start, 6), **extra)
         self.get_logger().info(f"finished: {dict(self.counters)}")
         return 0
+
+    def _diverged(self, exc: DivergenceError) -> int:
+        """End a run whose state diverged: a failed status naming the step and the coordinate (DOF), and the
+        exit status of shems-sim for it. The data of the steps before are published already."""
+        self.get_logger().error(f"stopped: {exc}")
+        self._final(
+            "failed",
+            reason="diverged",
+            message=str(exc),
+            diverged_step=exc.step,
+            coordinate=exc.coordinate,
+            quantity=exc.quantity,
+        )
+        return EXIT_DIVERGED
 
     def _damping(self, k: int, command: DampingCommand | None) -> np.ndarray:
         """c_semi to apply at step k: the command's, or the fail-safe one (counted, and marked in the
@@ -416,15 +531,23 @@ class PlantNode(Node):
         return command.c_semi
 
     def _lockstep_command(self, k: int) -> DampingCommand | None:
-        """The command answering step k in lockstep: waited for while the controller answers; once it has
-        missed ``controller_lost_after`` steps in a row, not waited for until it answers again."""
+        """The command answering step k in lockstep: waited for while the controller answers; once it is lost
+        (see :meth:`_controller_lost`), not waited for until a valid answer to a step since comes in."""
         if self._lost_at is None:
             command = self._await_command(k, self.command_timeout)
             self._missed = 0 if command is not None else self._missed + 1
             if self._missed >= self.lost_after:
-                self._controller_lost(k)
+                in_graph = self.controller_in_graph()
+                if not in_graph or self._missed >= LISTED_FACTOR * self.lost_after:
+                    self._controller_lost(k, in_graph)
             return command
-        self.spinner.spin_once(timeout_sec=0.0)
+        # take what is queued (a backlog is worked through here, not one message per step), without waiting
+        arrivals = -1
+        for _ in range(LOST_DRAIN):
+            if arrivals == self._arrivals:
+                break
+            arrivals = self._arrivals
+            self.spinner.spin_once(timeout_sec=0.0)
         if self._heard or (self.latest is not None and self.latest.step == k):
             self.get_logger().info(f"step {k}: controller back, lockstep resumed")
             self._status("running", event="controller_back")
@@ -432,10 +555,10 @@ class PlantNode(Node):
             return self.latest if self.latest is not None and self.latest.step == k else None
         return None
 
-    def _controller_lost(self, k: int) -> None:
-        in_graph = self.controller_in_graph()
-        # a killed process stays in the graph until its DDS participant lease ends (20 s with Fast DDS), so
-        # its absence is reported, not waited for
+    def _controller_lost(self, k: int, in_graph: bool) -> None:
+        """Declare the controller lost at step k: ``controller_lost_after`` steps in a row without a command and
+        the controller gone from the ROS graph, or LISTED_FACTOR times as many steps while it is still listed
+        (a killed process stays listed until its discovery lease ends). Logged and in the status, once."""
         where = (
             "gone from the ROS graph"
             if not in_graph
@@ -447,20 +570,26 @@ class PlantNode(Node):
         self._lost_at = k - self._missed + 1  # an answer to any missed step shows the controller is back
 
     def _await_command(self, k: int, timeout: float) -> DampingCommand | None:
-        """The command answering step k, waited for until ``timeout`` s pass with no message coming in: a
-        burst of bad commands queued before the answer is worked through first, up to 4 x ``timeout``."""
-        start = time.monotonic()
-        deadline, arrivals = start + timeout, self._arrivals
+        """The command answering step k, or None once the plant has waited ``timeout`` wall s for it.
+
+        Only waiting counts, not the time spent taking messages that were already queued (a message taken
+        within QUEUED_GAP of asking for it): a burst of bad commands is worked through, each rejected, however
+        long that takes, because the answer may be queued behind it; a controller that sends nothing, or a
+        trickle of bad messages, still runs the timeout out. The periodic status goes on meanwhile.
+        """
+        waited = 0.0
         while True:
             if self.latest is not None and self.latest.step == k:
                 return self.latest
-            now = time.monotonic()
-            if self._arrivals != arrivals:  # busy with messages, not waiting for a silent controller
-                deadline, arrivals = min(now + timeout, start + 4 * timeout), self._arrivals
-            remaining = deadline - now
-            if remaining <= 0 or self.stop:
+            if waited >= timeout or self.stop:
                 return None
-            self.spinner.spin_once(timeout_sec=min(remaining, 0.05))
+            self._tick("running")
+            self._arrived_at, asked = None, time.monotonic()
+            self.spinner.spin_once(timeout_sec=min(timeout - waited, 0.05))
+            if self._arrived_at is None:
+                waited += time.monotonic() - asked
+            elif self._arrived_at - asked > QUEUED_GAP:
+                waited += self._arrived_at - asked
 
     def _latest_command(self, tick: float) -> DampingCommand | None:
         while True:

@@ -50,8 +50,9 @@ def test_dead_controller_detected_and_run_completes(nodes, probe, tmp_path, on_l
     counters = final["counters"]
     lost = [s for s in content.statuses if s.get("event") == "controller_lost"]
     assert len(lost) == 1 and nodes.output("plant").count("controller lost") == 1 + (on_lost == "stop")
-    # the three waits that found the controller silent, and none after
-    assert lost[0]["missed_steps"] == 3 and lost[0]["step"] > 1000
+    # a SIGKILLed controller stays listed in the graph until its discovery lease ends (20 s): declared lost
+    # after 2 x controller_lost_after (3) silent waits, and none after
+    assert lost[0]["controller_in_graph"] and lost[0]["missed_steps"] == 6 and lost[0]["step"] > 1000
     if on_lost == "failsafe":
         assert code == 0 and final["state"] == "finished" and counters["steps"] == 5000
         assert counters["commands"] + counters["failsafe_steps"] == 5000
@@ -90,7 +91,7 @@ def test_restarted_controller_resumes_lockstep(nodes, probe, tmp_path):
     "law_args,failing,message",
     [
         (["--law", "nonsense"], "controller", "unknown law 'nonsense'"),
-        (["--params", "/nonexistent/plant.yaml"], "plant", "cannot read (No such file or directory)"),
+        (["--params", "/nonexistent/plant.yaml"], "plant", "cannot read parameter file (No such file or directory)"),
     ],
 )
 def test_run_distributed_fails_fast_with_the_nodes_error(ros_env, tmp_path, law_args, failing, message):
@@ -126,7 +127,7 @@ def test_run_distributed_fails_fast_with_the_nodes_error(ros_env, tmp_path, law_
         (None, "cannot read"),
         (b"\x89PNG\r\n\x1a\n\x00\x00\xff\xfe", "not UTF-8 text"),
         (b"simulation:\n  duration: 2.0\nbody:\n  m_b: 1200.0\n", "not a ROS parameter file"),
-        (b"shems_plant: [1, 2\n", "not YAML"),
+        (b"shems_plant: [1, 2\n", "not valid YAML"),
     ],
 )
 def test_plant_params_file_that_rcl_refuses_exits_2(ros_env, tmp_path, content, message):

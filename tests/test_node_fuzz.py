@@ -206,23 +206,24 @@ def test_random_messages_into_every_input_are_rejected_and_counted(nodes, probe,
 
 
 def test_burst_of_bad_commands_causes_no_failsafe_step(nodes, probe, tmp_path, params):
-    """Thousands of bad commands as fast as the probe can publish, during a lockstep run: the plant works
-    through them (each rejected and counted) and never misses the controller's answer."""
+    """20,000 bad commands as fast as the probe can publish (issue 11's burst), during a lockstep run at the
+    default command_timeout: the plant works through them (each rejected and counted) and never misses the
+    controller's answer (before: the answer queued behind the burst was declared missing, then the controller
+    lost)."""
     from std_msgs.msg import Float64MultiArray
 
     rng = random.Random(7)
     log = tmp_path / "burst.mcap"
+    n = 20_000
     publisher = probe.create_publisher(
-        Float64MultiArray, DAMPING_CMD, qos_profile(DAMPING_CMD, late_joiner=False, depth=5000)
+        Float64MultiArray, DAMPING_CMD, qos_profile(DAMPING_CMD, late_joiner=False, depth=n)
     )
-    messages = [random_array(rng) for _ in range(3000)]
-    # the plant waits for a step's command until command_timeout passes with no message coming in, up to 4 x
-    # command_timeout while messages come: 2 s gives a loaded 2-core machine 8 s to work through the burst
-    plant = _start_run(nodes, probe, log, 3.0, plant_args=("-p", "command_timeout:=2.0"))
+    messages = [random_array(rng) for _ in range(n)]
+    plant = _start_run(nodes, probe, log, 3.0)
     assert spin_until(probe, lambda: publisher.get_subscription_count() >= 1, 30)  # the plant's (the run is on)
     for message in messages:
         publisher.publish(message)
-    assert plant.wait(timeout=60) == 0, nodes.output("plant")
+    assert plant.wait(timeout=120) == 0, nodes.output("plant")
     assert nodes.procs["recorder"].wait(timeout=30) == 0
     final = _assert_equals_batch(log, params, 3.0, tmp_path)
-    assert final["counters"]["rejected"] >= len(messages)
+    assert final["counters"]["rejected"] >= n
