@@ -428,8 +428,7 @@ class PlantNode(Node):
                 return None
             if (missing and time.monotonic() >= deadline) or self.stop:
                 return "; ".join(missing)
-            if settled:  # (no status before: a namesake's recorder would get this node's)
-                self._tick("waiting")
+            self._tick("waiting")
             self.spinner.spin_once(timeout_sec=0.05)
 
     def run(self) -> int:

@@ -40,10 +40,12 @@ def test_dead_controller_detected_and_run_completes(nodes, probe, tmp_path, on_l
     nodes.procs["controller"].kill()
     killed = time.monotonic()
     # waiting command_timeout (0.5 s) per step, as before the controller-lost detection, the remaining ~4000
-    # steps would take 2000 s; at full speed they take 2-10 s on a loaded 2-core machine (seen: 10 s while
-    # the suite ran), plus up to a heartbeat period for the dead reader's acknowledgement at the end
+    # steps would take 2000 s. Now: lost after 6 waits (3 s; the killed controller is still listed), the rest
+    # at full speed, then up to a heartbeat period (3 s) for the dead reader's acknowledgement at the end.
+    # Measured from the kill to the plant's exit with the load average at 6 on 2 cores: 13.9 and 14.4 s
+    # (failsafe), 9.3 and 7.2 s (stop); 30 s leaves twice that
     code = plant.wait(timeout=90)
-    assert time.monotonic() - killed < 60.0, nodes.output("plant")
+    assert time.monotonic() - killed < 30.0, nodes.output("plant")
     assert nodes.procs["recorder"].wait(timeout=20) == 0
     content = read_log(log)
     final = content.statuses[-1]

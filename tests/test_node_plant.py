@@ -73,15 +73,16 @@ def test_missing_recorder_is_named(nodes, probe):
 
 def test_second_plant_in_the_namespace_is_refused(nodes, probe):
     """A plant started while another /shems_plant is in the graph exits 2 naming it; the first goes on."""
-    statuses = watch_status(probe)
+    from shems_plant.node import DISCOVERY_SETTLE
+
     first = nodes.start("plant", "-p", "start_timeout:=60.0", key="first")
-    # the first has settled (it publishes statuses only then): a namesake that comes now is the later one
-    assert spin_until(probe, lambda: any(s["state"] == "waiting" for s in statuses), 40), nodes.output("first")
+    assert spin_until(probe, lambda: (PLANT_NODE, "/") in probe.get_node_names_and_namespaces(), 40)
+    # the first has settled (it looks for namesakes only in its first DISCOVERY_SETTLE s): it is the earlier one
+    spin_until(probe, lambda: False, DISCOVERY_SETTLE)
     second = nodes.start("plant", "-p", "start_timeout:=60.0", key="second")
     assert second.wait(timeout=40) == 2, nodes.output("second")
     assert "another node /shems_plant is already in the ROS graph" in nodes.output("second")
     assert first.poll() is None, nodes.output("first")
-    assert len({s["run_id"] for s in statuses}) == 1  # the refused plant published no status
 
 
 def _plant(env, *args: str) -> subprocess.CompletedProcess:
