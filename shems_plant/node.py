@@ -118,9 +118,6 @@ DISCOVERY_SETTLE = 3.0
 #: spent working through a backlog, not waiting for a silent controller, and is not counted as waiting.
 QUEUED_GAP = 0.001
 
-#: Most messages taken per step, without waiting, once the controller is lost (a backlog of a burst)
-LOST_DRAIN = 10_000
-
 #: Exit status of a run whose state diverged (as shems-sim's).
 EXIT_DIVERGED = 3
 
@@ -540,13 +537,7 @@ class PlantNode(Node):
                 if not in_graph or self._missed >= LISTED_FACTOR * self.lost_after:
                     self._controller_lost(k, in_graph)
             return command
-        # take what is queued (a backlog is worked through here, not one message per step), without waiting
-        arrivals = -1
-        for _ in range(LOST_DRAIN):
-            if arrivals == self._arrivals:
-                break
-            arrivals = self._arrivals
-            self.spinner.spin_once(timeout_sec=0.0)
+        self.spinner.spin_once(timeout_sec=0.0)
         if self._heard or (self.latest is not None and self.latest.step == k):
             self.get_logger().info(f"step {k}: controller back, lockstep resumed")
             self._status("running", event="controller_back")
