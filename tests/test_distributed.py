@@ -48,7 +48,7 @@ def _assert_same_figures(log: Path, reference):
     "node,args,message",
     [
         ("plant", ["-p", "simulation.step:=0.0003"], "simulation.step: 0.0003 s does not divide"),
-        ("plant", ["-p", "body.m_b:=-3.0"], "body.m_b: must be > 0"),
+        ("plant", ["-p", "body.m_b:=-3.0"], "body.m_b: -3.0 outside [0.001, 1000000.0]"),
         ("plant", ["-p", "mode:=fast"], "mode: must be 'lockstep' or 'realtime'"),
         ("plant", ["-p", "start_timeout:=-1"], "start_timeout: -1.0 outside [0.0, 86400.0]"),
         ("plant", ["-p", "on_controller_lost:=retry"], "on_controller_lost: must be 'failsafe' or 'stop'"),
