@@ -114,10 +114,6 @@ LISTED_FACTOR = 2
 #: way, is waited for anyway, so a start costs at most the difference.
 DISCOVERY_SETTLE = 3.0
 
-#: A command message taken this soon (wall s) after the plant asked for one was already queued: the time is
-#: spent working through a backlog, not waiting for a silent controller, and is not counted as waiting.
-QUEUED_GAP = 0.001
-
 #: Exit status of a run whose state diverged (as shems-sim's).
 EXIT_DIVERGED = 3
 
@@ -215,7 +211,7 @@ class PlantNode(Node):
         )
         self._arrivals = 0  #: command messages handled so far, good or bad
         self._rejection_logged = -math.inf  #: wall time (monotonic, s) of the last rejection logged
-        self._arrived_at: float | None = None  #: wall time (monotonic, s) of the first message of the current spin
+        self._arrived_at: float | None = None  #: wall time (monotonic, s) of the newest message (None: none since)
         self._pending: dict = {}  #: accepted live parameter changes, applied at the start of the next step
         self.spinner = make_executor(self)  #: the executor that runs this node's callbacks
         self.add_on_set_parameters_callback(self._on_set)
@@ -275,8 +271,7 @@ class PlantNode(Node):
 
     def _on_command(self, data: bytes) -> None:
         self._arrivals += 1
-        if self._arrived_at is None:
-            self._arrived_at = time.monotonic()
+        self._arrived_at = time.monotonic()
         try:
             command = DampingCommand.decode(data)
             check_damping(command.c_semi, self.params.mounts.c_semi_min, self.params.mounts.c_semi_max)
@@ -560,26 +555,28 @@ class PlantNode(Node):
         self._lost_at = k - self._missed + 1  # an answer to any missed step shows the controller is back
 
     def _await_command(self, k: int, timeout: float) -> DampingCommand | None:
-        """The command answering step k, or None once the plant has waited ``timeout`` wall s for it.
+        """The command answering step k, or None once ``timeout`` wall s have passed with no command message
+        coming in (counted from the start of the wait, or from the newest message taken).
 
-        Only waiting counts, not the time spent taking messages that were already queued (a message taken
-        within QUEUED_GAP of asking for it): a burst of bad commands is worked through, each rejected, however
-        long that takes, because the answer may be queued behind it; a controller that sends nothing, or a
-        trickle of bad messages, still runs the timeout out. The periodic status goes on meanwhile.
+        While messages keep coming, the plant is working through a queue (a burst of bad commands, each
+        rejected) that may hold the answer, so it does not give up however long that takes; only silence runs
+        the timeout out. (A grace of 0.1 s after each message instead lost the answer in 1 of 3 runs of the
+        20,000-message burst at a load of 4 on 2 cores: the burst's delivery pauses, and the controller's answer
+        lags, by a fair part of a second there.) A sender of bad messages must send more than one per
+        ``timeout`` to hold a wait open.
         """
-        waited = 0.0
+        deadline = time.monotonic() + timeout
         while True:
             if self.latest is not None and self.latest.step == k:
                 return self.latest
-            if waited >= timeout or self.stop:
+            if self._arrived_at is not None:  # a message came in: busy, not waiting for a silent controller
+                deadline = max(deadline, self._arrived_at + timeout)
+            now = time.monotonic()
+            if now >= deadline or self.stop:
                 return None
             self._tick("running")
-            self._arrived_at, asked = None, time.monotonic()
-            self.spinner.spin_once(timeout_sec=min(timeout - waited, 0.05))
-            if self._arrived_at is None:
-                waited += time.monotonic() - asked
-            elif self._arrived_at - asked > QUEUED_GAP:
-                waited += self._arrived_at - asked
+            self._arrived_at = None
+            self.spinner.spin_once(timeout_sec=min(deadline - now, 0.05))
 
     def _latest_command(self, tick: float) -> DampingCommand | None:
         while True:
