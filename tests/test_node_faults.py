@@ -40,18 +40,21 @@ def test_dead_controller_detected_and_run_completes(nodes, probe, tmp_path, on_l
     nodes.procs["controller"].kill()
     killed = time.monotonic()
     # waiting command_timeout (0.5 s) per step, as before the controller-lost detection, the remaining ~4000
-    # steps would take 2000 s; at full speed they take 2-10 s on a loaded 2-core machine (seen: 10 s while
-    # the suite ran), plus up to a heartbeat period for the dead reader's acknowledgement at the end
+    # steps would take 2000 s. Now: lost after 6 waits (3 s; the killed controller is still listed), the rest
+    # at full speed, then up to a heartbeat period (3 s) for the dead reader's acknowledgement at the end.
+    # Measured from the kill to the plant's exit with the load average at 6 on 2 cores: 13.9 and 14.4 s
+    # (failsafe), 9.3 and 7.2 s (stop); 30 s leaves twice that
     code = plant.wait(timeout=90)
-    assert time.monotonic() - killed < 60.0, nodes.output("plant")
+    assert time.monotonic() - killed < 30.0, nodes.output("plant")
     assert nodes.procs["recorder"].wait(timeout=20) == 0
     content = read_log(log)
     final = content.statuses[-1]
     counters = final["counters"]
     lost = [s for s in content.statuses if s.get("event") == "controller_lost"]
     assert len(lost) == 1 and nodes.output("plant").count("controller lost") == 1 + (on_lost == "stop")
-    # the three waits that found the controller silent, and none after
-    assert lost[0]["missed_steps"] == 3 and lost[0]["step"] > 1000
+    # a SIGKILLed controller stays listed in the graph until its discovery lease ends (20 s): declared lost
+    # after 2 x controller_lost_after (3) silent waits, and none after
+    assert lost[0]["controller_in_graph"] and lost[0]["missed_steps"] == 6 and lost[0]["step"] > 1000
     if on_lost == "failsafe":
         assert code == 0 and final["state"] == "finished" and counters["steps"] == 5000
         assert counters["commands"] + counters["failsafe_steps"] == 5000
@@ -90,7 +93,7 @@ def test_restarted_controller_resumes_lockstep(nodes, probe, tmp_path):
     "law_args,failing,message",
     [
         (["--law", "nonsense"], "controller", "unknown law 'nonsense'"),
-        (["--params", "/nonexistent/plant.yaml"], "plant", "cannot read (No such file or directory)"),
+        (["--params", "/nonexistent/plant.yaml"], "plant", "cannot read parameter file (No such file or directory)"),
     ],
 )
 def test_run_distributed_fails_fast_with_the_nodes_error(ros_env, tmp_path, law_args, failing, message):
@@ -128,7 +131,7 @@ def test_run_distributed_fails_fast_with_the_nodes_error(ros_env, tmp_path, law_
         (None, "cannot read"),
         (b"\x89PNG\r\n\x1a\n\x00\x00\xff\xfe", "not UTF-8 text"),
         (b"simulation:\n  duration: 2.0\nbody:\n  m_b: 1200.0\n", "not a ROS parameter file"),
-        (b"shems_plant: [1, 2\n", "not YAML"),
+        (b"shems_plant: [1, 2\n", "not valid YAML"),
     ],
 )
 def test_plant_params_file_that_rcl_refuses_exits_2(ros_env, tmp_path, content, message):
