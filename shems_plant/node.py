@@ -612,8 +612,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         code = node.run()
-        # an interrupted run (Ctrl-C, a launcher's stop) waits 1 s, not the full drain: it was asked to end
-        node.wait_for_acknowledgements(DRAIN_TIMEOUT if code != 130 else 1.0)
+        # an interrupted run (Ctrl-C, a launcher's stop) waits at most 3 s, not the full drain: it was asked to
+        # end (1 s was seen too short for the recorder to take the final status on a loaded 2-core machine)
+        node.wait_for_acknowledgements(DRAIN_TIMEOUT if code != 130 else 3.0)
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
