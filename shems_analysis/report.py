@@ -25,6 +25,7 @@ import numpy as np
 
 from shems_msgs_py.contract import BODY_ACCEL, DAMPING_CMD, MOUNT_STATE
 from shems_msgs_py.log import LogContent, read_log
+from shems_plant.plausibility import ENVELOPES, MAX_INTEGRATION_STEPS
 
 from ._values import finite
 from .diagnostics import DiagnosticsError, LawDiagnostics, diagnose, pairing_notes
@@ -136,11 +137,84 @@ class Evaluation:
         return out
 
 
+#: Text fields of the run information the reports print: (path of keys, field name).
+_TEXT_FIELDS = ((("law",), "name"), ((), "mode"), (("parameters", "road"), "road_class"))
+
+
+def checked_run_info(info: dict[str, Any] | None, path: str | Path, problems: list[str]) -> dict[str, Any]:
+    """The run information with every field the reports read checked by type and range; a field that fails
+    is dropped (read as unknown) with a warning naming it, so no report computes with or prints it.
+
+    Checked: ``law.name``, ``mode``, ``parameters.road.road_class`` are strings; every number of
+    ``parameters`` with a physical envelope (:data:`shems_plant.plausibility.ENVELOPES`, e.g.
+    ``road.speed_kmh``, ``simulation.control_period``) is a finite number inside it; and the run's control
+    steps ``simulation.duration / simulation.control_period`` are at most
+    :data:`~shems_plant.plausibility.MAX_INTEGRATION_STEPS` (no simulator writes a longer run), so the step
+    count derived from them bounds the body samples. ``parameters.mounts.x``/``y`` (lists) are not read.
+    """
+    out: dict[str, Any] = dict(info or {})
+    if isinstance(out.get("law"), dict):
+        out["law"] = dict(out["law"])
+    out["parameters"] = {k: dict(v) for k, v in out.get("parameters", {}).items()}
+    parameters = out["parameters"]
+
+    def drop(holder: dict[str, Any], name: str, where: str, why: str) -> None:
+        problems.append(f"{path}: run_info: {where} {why}: ignored")
+        del holder[name]
+
+    for keys, name in _TEXT_FIELDS:
+        holder: Any = out
+        for key in keys:
+            holder = holder.get(key, {}) if isinstance(holder, dict) else {}
+        if isinstance(holder, dict) and name in holder and not isinstance(holder[name], str):
+            drop(holder, name, ".".join((*keys, name)), f"is a {type(holder[name]).__name__}, expected a string")
+    for group, limits in ENVELOPES.items():
+        values = parameters.get(group, {})
+        for name, env in limits.items():
+            if name not in values or isinstance(values[name], list):
+                continue
+            value = finite(values[name])
+            if value is None or not env.low <= value <= env.high or (env.positive and value <= 0):
+                unit = f" {env.unit}" if env.unit else ""
+                drop(
+                    values,
+                    name,
+                    f"parameters.{group}.{name}",
+                    f"= {_show(values[name])} is not a number in [{env.low:g}, {env.high:g}]{unit}",
+                )
+    simulation = parameters.get("simulation", {})
+    duration, period = simulation.get("duration"), simulation.get("control_period")
+    if duration is not None and period is not None and duration / period > MAX_INTEGRATION_STEPS:
+        problems.append(
+            f"{path}: run_info: parameters.simulation.duration / control_period = {duration:g} s / {period:g} s "
+            f"is {duration / period:.3g} steps, above the limit of {MAX_INTEGRATION_STEPS:.0e}: ignored"
+        )
+        del simulation["duration"], simulation["control_period"]
+    return out
+
+
+def _show(value: Any) -> str:
+    """A value for a message, at most 40 characters (a run_info field may be of any size)."""
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def run_steps(info: dict[str, Any]) -> int | None:
+    """The control steps of the run, duration / control_period of a :func:`checked_run_info`; None if unknown."""
+    simulation = info.get("parameters", {}).get("simulation", {})
+    duration, period = simulation.get("duration"), simulation.get("control_period")
+    return None if duration is None or period is None else round(duration / period)
+
+
 def body_series(content: LogContent, path: str | Path) -> BodySeries:
     """Body accelerations of a read log, one sample per control step, in step order.
 
-    Samples beyond :data:`BODY_LIMITS` or whose time does not fit the step are rejected; they and the
-    missing steps are bridged by linear interpolation and marked in ``good``.
+    Samples beyond :data:`BODY_LIMITS`, whose time does not fit the step, or whose step is not one of the
+    run's are rejected; they and the missing steps are bridged by linear interpolation and marked in
+    ``good``. The run's steps are 0 .. n - 1 for the n control steps of the run information (without it,
+    n = :data:`~shems_plant.plausibility.MAX_INTEGRATION_STEPS`), and within the number of samples of their
+    median step (a run's samples are consecutive steps; one further away is a corrupt step), so that no
+    message's step number sizes the time base.
 
     Raises:
         ReportError: no body samples, fewer than two usable, or a time base that does not increase.
@@ -152,11 +226,23 @@ def body_series(content: LogContent, path: str | Path) -> BodySeries:
     if not samples:
         raise ReportError(f"{path}: no decodable {BODY_ACCEL} message{damage}")
     problems = list(content.warnings)
+    info = checked_run_info(content.run_info, path, problems)
+    n_steps = run_steps(info)
+    limit, source = (MAX_INTEGRATION_STEPS, "the step limit") if n_steps is None else (n_steps, "run_info")
+    in_run = [s for s in samples if s.step < limit]
+    _count_rejected(samples, in_run, f"outside the run's steps 0 .. {limit - 1} ({source})", path, problems)
+    if not in_run:
+        raise ReportError(f"{path}: no body sample with a step of the run, cannot evaluate{damage}")
+    middle = int(np.median([s.step for s in in_run]))
+    near = [s for s in in_run if abs(s.step - middle) <= len(in_run)]
+    _count_rejected(
+        in_run, near, f"further than {len(in_run)} (the sample count) from the median {middle}", path, problems
+    )
     by_step: dict[int, Any] = {}
-    for s in samples:
+    for s in near:
         by_step.setdefault(s.step, s)
-    if len(by_step) != len(samples):
-        problems.append(f"{path}: {len(samples) - len(by_step)} duplicate body samples ignored")
+    if len(by_step) != len(near):
+        problems.append(f"{path}: {len(near) - len(by_step)} duplicate body samples ignored")
     within = {k: s for k, s in by_step.items() if np.all(np.abs(s.body) <= BODY_LIMITS)}
     if len(within) != len(by_step):
         problems.append(
@@ -194,7 +280,17 @@ def body_series(content: LogContent, path: str | Path) -> BodySeries:
             f"{path}: {bridged} of {grid.size} body samples missing or rejected ({100 * share:.2f} %), "
             f"bridged for the weighting filter, figures from the others{approximate}"
         )
-    return BodySeries(start + (grid - steps[0]) * period, accel, 1.0 / period, good, content.run_info or {}, problems)
+    return BodySeries(start + (grid - steps[0]) * period, accel, 1.0 / period, good, info, problems)
+
+
+def _count_rejected(before: list[Any], after: list[Any], why: str, path: str | Path, problems: list[str]) -> None:
+    """A warning for the body samples of ``before`` not in ``after``, with the step of the first one."""
+    if len(after) != len(before):
+        kept = {id(s) for s in after}
+        first = next(s.step for s in before if id(s) not in kept)
+        problems.append(
+            f"{path}: {len(before) - len(after)} body samples with a step {why} rejected (first: step {first})"
+        )
 
 
 def run_state(content: LogContent, series: BodySeries) -> RunState:
@@ -205,8 +301,17 @@ def run_state(content: LogContent, series: BodySeries) -> RunState:
     counters = last.get("counters")
     if not isinstance(counters, dict):
         counters = {}
-    failsafe = counters.get("failsafe_steps", 0)
-    failsafe = int(failsafe) if isinstance(failsafe, (int, float)) and np.isfinite(failsafe) and failsafe >= 0 else 0
+    failsafe = 0
+    n_steps = run_steps(series.info)
+    most = max(n_steps or 0, series.t.size)  # a fail-safe step is a step of the run
+    value = finite(counters.get("failsafe_steps", 0))
+    if value is not None and value.is_integer() and 0 <= value <= most:
+        failsafe = int(value)
+    else:
+        marks.append(
+            f"status: counters.failsafe_steps = {_show(counters['failsafe_steps'])} is not a step count "
+            f"(0 .. {most}): the fail-safe steps are unknown"
+        )
     if final is None:
         state = "unfinished"
         marks.append("unfinished: no finished/failed status in the log (the run or its recording stopped early)")
@@ -218,14 +323,12 @@ def run_state(content: LogContent, series: BodySeries) -> RunState:
         state = "finished"
     if failsafe:
         marks.append(f"fail-safe damping on {failsafe} steps")
-    simulation = series.info.get("parameters", {}).get("simulation", {})
-    duration, period = simulation.get("duration"), simulation.get("control_period")
-    if state == "finished" and all(isinstance(v, (int, float)) and v > 0 for v in (duration, period)):
-        expected = round(duration / period)
-        if series.t.size < expected:
-            marks.append(f"incomplete: {series.t.size} of {expected} steps in the log")
+    if state == "finished" and n_steps is not None and series.t.size < n_steps:
+        marks.append(f"incomplete: {series.t.size} of {n_steps} steps in the log")
     if not content.complete:
         marks.append("damaged log: messages lost (see the warnings)")
+    elif content.damage:
+        marks.append(f"damaged log, no message lost: {content.damage[0]}")
     return RunState(state, failsafe, marks, _command_ages(last.get("command_age_steps")))
 
 

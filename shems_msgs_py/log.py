@@ -37,6 +37,12 @@ SAMPLE_TYPES: dict[str, type[MountState | BodyAccel | ExcitationSample | Damping
 }
 
 
+#: Largest log read, bytes: the reader holds the whole file in memory, so the limit is that of a run's
+#: memory (``shems_plant.plausibility.MEMORY_LIMIT``, 2 GiB); the default run's log is ~2 MB per simulated
+#: second (all topics at 1 kHz), so this is about 15 minutes of simulated driving, beyond any ride study.
+MAX_LOG_BYTES = 2 * 1024**3
+
+
 class LogError(RuntimeError):
     """A log that cannot be read at all (missing, not MCAP)."""
 
@@ -388,6 +394,8 @@ class LogContent:
             schema, CDR, JSON, sample) and where.
         complete: False when messages may be missing (a truncated file, a skipped chunk or record); an
             undecodable message or a damaged record that holds no message (metadata, index) leaves it True.
+        damage: the problems of the file itself (layers compression, CRC, record, schema), lost messages or
+            not: a damaged metadata record, index or summary is here though ``complete`` stays True.
     """
 
     samples: dict[str, list] = field(default_factory=dict)
@@ -396,6 +404,7 @@ class LogContent:
     counts: dict[str, int] = field(default_factory=dict)
     warnings: list[str] = field(default_factory=list)
     complete: bool = True
+    damage: list[str] = field(default_factory=list)
 
 
 def iter_raw(path: str | Path, problems: list[Note] | None = None) -> Iterator[tuple[str, int, bytes]]:
@@ -408,11 +417,14 @@ def iter_raw(path: str | Path, problems: list[Note] | None = None) -> Iterator[t
     """
     path = Path(path)
     try:
-        data = path.read_bytes()
+        with open(path, "rb") as file:  # the magic first, then a bounded read (a device or FIFO has no size)
+            if file.read(len(MAGIC)) != MAGIC:
+                raise LogError(f"{path}: not an MCAP file (bad magic)")
+            data = MAGIC + file.read(MAX_LOG_BYTES + 1 - len(MAGIC))
     except OSError as exc:
         raise LogError(f"{path}: cannot open ({exc.strerror})") from None
-    if not data.startswith(MAGIC):
-        raise LogError(f"{path}: not an MCAP file (bad magic)")
+    if len(data) > MAX_LOG_BYTES:
+        raise LogError(f"{path}: larger than the limit of {MAX_LOG_BYTES} bytes for a log (MAX_LOG_BYTES)")
     notes: list[Note] = [] if problems is None else problems
     yield from scan(data, {topic: type_name for topic, (type_name, _qos) in TOPICS.items()}, notes)
     if problems is None:
@@ -430,14 +442,17 @@ def read_log(path: str | Path, sample_topics: Iterable[str] | None = None) -> Lo
     wanted = set(SAMPLE_TYPES if sample_topics is None else sample_topics)
     notes: list[Note] = []
     bad: dict[tuple[str, str], list[str]] = {}  # (topic, layer) -> reasons, reported once per pair
-    for name, time_ns, data in iter_raw(path, notes):
-        topic = contract_topic(name) or name  # a namespaced log (/car1/shems/...) reads as the contract's topics
+    remapped: dict[str, str] = {}  # channel name -> contract topic, from the run information's topics map
+    pending: list[tuple[str, int, bytes]] = []  # messages of channels no contract topic names (yet)
+
+    def take(topic: str, time_ns: int, data: bytes) -> None:
         content.counts[topic] = content.counts.get(topic, 0) + 1
         try:
             if topic in wanted:
                 content.samples[topic].append(SAMPLE_TYPES[topic].decode(data))
             elif topic == RUN_INFO and content.run_info is None:
                 content.run_info = _run_info(_json_object(data, "run_info"), notes)
+                remapped.update(_topic_map(content.run_info, notes))
             elif topic == STATUS:
                 content.statuses.append(_json_object(data, "status"))
         except _Undecodable as exc:
@@ -445,6 +460,22 @@ def read_log(path: str | Path, sample_topics: Iterable[str] | None = None) -> Lo
         except SampleError as exc:
             layer = "CDR" if str(exc).startswith("malformed") else "sample"
             bad.setdefault((topic, layer), []).append(f"{exc} at {time_ns / 1e9:.3f} s")
+
+    for name, time_ns, data in iter_raw(path, notes):
+        # a remapped log names its channels in run_info's topics map; a namespaced one (/car1/shems/...) reads
+        # as the contract's topics; a channel neither names waits for the run information
+        topic = remapped.get(name) or contract_topic(name)
+        if topic is None:
+            pending.append((name, time_ns, data))
+        else:
+            take(topic, time_ns, data)
+    if pending and content.run_info is None:  # the run information may be on a remapped channel itself
+        firsts = {name: data for name, _t, data in reversed(pending)}  # each channel's first message
+        info_channel = next((name for name, data in firsts.items() if _names_itself(name, data)), None)
+        if info_channel is not None:
+            remapped[info_channel] = RUN_INFO
+    for name, time_ns, data in sorted(pending, key=lambda m: remapped.get(m[0]) != RUN_INFO):
+        take(remapped.get(name, name), time_ns, data)
     for (topic, layer), reasons in bad.items():
         more = f" (and {len(reasons) - 1} more)" if len(reasons) > 1 else ""
         notes.append(
@@ -452,7 +483,38 @@ def read_log(path: str | Path, sample_topics: Iterable[str] | None = None) -> Lo
         )
     content.warnings = [str(n) for n in notes]
     content.complete = not any(n.lost for n in notes)
+    content.damage = [str(n) for n in notes if n.layer not in _MESSAGE_LAYERS]
     return content
+
+
+#: Layers of the problems of one message's content, not of the file (see :class:`LogContent`).
+_MESSAGE_LAYERS = ("CDR", "JSON", "sample")
+
+
+def _topic_map(info: dict[str, Any], notes: list[Note]) -> dict[str, str]:
+    """Channel name -> contract topic from the run information's ``topics`` map (contract topic -> the name
+    the plant's topic resolved to, remappings included, as the plant writes it); {} when there is none. A
+    map that is not contract topics to distinct names is noted and ignored."""
+    topics = info.get("topics")
+    if topics is None:
+        return {}
+    if (
+        not isinstance(topics, dict)
+        or not all(isinstance(name, str) and topic in TOPICS for topic, name in topics.items())
+        or len(set(topics.values())) != len(topics)
+    ):
+        notes.append(Note("JSON", "run_info: topics is not a map of contract topics to distinct names: ignored", False))
+        return {}
+    return {name: topic for topic, name in topics.items()}
+
+
+def _names_itself(name: str, data: bytes) -> bool:
+    """True if the message of channel ``name`` is run information whose topics map gives it ``name``."""
+    try:
+        topics = _json_object(data, "run_info").get("topics")
+    except _Undecodable:
+        return False
+    return isinstance(topics, dict) and topics.get(RUN_INFO) == name
 
 
 class _Undecodable(ValueError):

@@ -301,14 +301,16 @@ def scan(data: bytes, expected_schemas: dict[str, str], notes: list[Note]) -> It
             data_end_seen = True
             (stored,) = _U32.unpack_from(body) if len(body) >= 4 else (0,)
             if stored != 0 and zlib.crc32(view[:pos]) != stored:
-                notes.append(
-                    Note(
-                        "CRC",
-                        "data section CRC mismatch: damage outside the chunks (e.g. in a metadata "
-                        "or index record); the chunks' own CRCs passed",
-                        lost=False,
-                    )
+                # damage noted before (a skipped chunk or record) changes this CRC too: it then says no more
+                cause = (
+                    "from the damage noted before (and perhaps more)"
+                    if notes
+                    else "damage outside the chunks (e.g. in a metadata or index record); the chunks' own CRCs passed"
                 )
+                notes.append(Note("CRC", f"data section CRC mismatch: {cause}", lost=False))
+            problem = _summary_problem(view, pos + _RECORD_HEAD.size + len(body))
+            if problem:
+                notes.append(Note("record", f"{problem}; the messages are read from the data section", lost=False))
             break
     if not data_end_seen and not any(n.lost for n in notes):
         notes.append(
@@ -339,6 +341,25 @@ def scan(data: bytes, expected_schemas: dict[str, str], notes: list[Note]) -> It
                 )
                 for log_time, payload in pending:
                     yield channel.topic, log_time, payload
+
+
+_FOOTER = struct.Struct("<BQQQI")  # record head, summary start, summary offset start, summary CRC
+
+
+def _summary_problem(data: memoryview, data_end: int) -> str:
+    """What is wrong with the part after the data-end record at ``data_end`` (summary, footer, magic), or ''.
+
+    The footer closes the file: opcode, length 20, the summary's start (0: none) and its CRC-32 over the
+    bytes from that start to the CRC field (0: not computed), then the magic."""
+    footer_at = len(data) - len(MAGIC) - _FOOTER.size
+    if footer_at < data_end or bytes(data[-len(MAGIC) :]) != MAGIC:
+        return f"the summary or footer after byte {data_end} is cut (the file does not end with a footer and magic)"
+    opcode, length, summary_start, _offsets, crc = _FOOTER.unpack_from(data, footer_at)
+    if opcode != FOOTER or length != 20 or not (summary_start == 0 or data_end <= summary_start <= footer_at):
+        return f"the footer at byte {footer_at} is damaged (opcode 0x{opcode:02x}, length {length})"
+    if summary_start and crc and zlib.crc32(data[summary_start : footer_at + _FOOTER.size - 4]) != crc:
+        return f"summary CRC mismatch (summary at bytes {summary_start}-{footer_at}): the summary is damaged"
+    return ""
 
 
 def _chunk_times(body: memoryview) -> str:

@@ -1,0 +1,216 @@
+"""The bad-input examples of issue 11 found in its second audit, each as a regression test: logs whose
+messages or run information hold numbers that must not size an allocation or reach an arithmetic
+unchecked, files that are not logs, damaged summaries, remapped topics, and the command-line limits of
+shems-rms, shems-frf, shems-study and shems-report (exit 2 naming the option, never a traceback)."""
+
+from __future__ import annotations
+
+import copy
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from shems_analysis.cli import main as rms_main
+from shems_analysis.report import evaluate
+from shems_controller.laws import make_law
+from shems_msgs_py import cdr
+from shems_msgs_py.contract import BODY_ACCEL, RUN_INFO, STATUS, TOPICS
+from shems_msgs_py.log import LogError, LogWriter, iter_raw, read_log
+from shems_msgs_py.run_info import encode_json
+from shems_msgs_py.samples import BodyAccel
+from shems_sim.runner import simulate
+
+
+@pytest.fixture(scope="module")
+def real(params, tmp_path_factory):
+    """A 0.5 s fuzzy9 run: its log, bytes and content."""
+    path = tmp_path_factory.mktemp("bad") / "fuzzy9.mcap"
+    simulate(params.replace(simulation={"duration": 0.5}), make_law("fuzzy9", 0, 2000), path)
+    return path, path.read_bytes(), read_log(path)
+
+
+def rewrite(source: Path, target: Path, run_info=None, status=None, extra_body=(), topics=None) -> Path:
+    """``source``'s messages into ``target``, with another run information (any JSON value), the statuses
+    replaced by ``status``, ``extra_body`` (step, t) samples added, or every channel renamed by ``topics``."""
+    names = topics or {t: t for t in TOPICS}
+    with LogWriter(target, topics={names[t]: TOPICS[t] for t in TOPICS}) as w:
+        for topic, time_ns, data in iter_raw(source):
+            if topic == RUN_INFO and run_info is not None:
+                data = cdr.encode_string(json.dumps(run_info))
+            if topic == STATUS and status is not None:
+                continue
+            w.write(names[topic], time_ns, data)
+        for step, t in extra_body:
+            w.write(names[BODY_ACCEL], 10**9, BodyAccel(step, t, (0.1, 0.1, 0.1), (0.0, 0.0, 0.0)).encode())
+        for s in status or ():
+            w.write(names[STATUS], 10**9, encode_json(s))
+    return target
+
+
+def rms(*args: object) -> tuple[int, str, str]:
+    proc = subprocess.run(
+        [sys.executable, "-m", "shems_analysis.cli", *map(str, args)], capture_output=True, text=True, timeout=120
+    )
+    assert "Traceback" not in proc.stderr, proc.stderr
+    return proc.returncode, proc.stdout, proc.stderr
+
+
+@pytest.mark.parametrize("step", [3 * 10**8, 10**11, 10**15])
+@pytest.mark.parametrize("with_info", [True, False])
+def test_one_body_sample_with_a_huge_step_is_rejected_not_allocated(real, tmp_path, step, with_info):
+    """Was: the time base np.arange(0, step) (745 GiB for 1e11, the OOM killer for 3e8). The sample is
+    outside the run's 500 steps (run_info) or, without run_info, far from the other samples: rejected and
+    named, the figures those of the log without it."""
+    path, _, content = real
+    info = content.run_info if with_info else {"note": "no parameters"}
+    bad = rewrite(path, tmp_path / "jump.mcap", run_info=info, extra_body=[(step, step * 1e-3)])
+    clean = rewrite(path, tmp_path / "clean.mcap", run_info=info)
+    e = evaluate(bad)
+    assert e.metrics["a_wb"].rms == evaluate(clean).metrics["a_wb"].rms
+    assert e.series.t.size == 500
+    assert any("1 body samples with a step" in w and f"(first: step {step})" in w for w in e.warnings), e.warnings
+
+
+def _info(real, edit):
+    info = copy.deepcopy(real[2].run_info)
+    edit(info)
+    return info
+
+
+@pytest.mark.parametrize(
+    "edit,field,row_key",
+    [
+        (lambda i: i["law"].update(name=[1]), "law.name is a list", "law"),
+        (lambda i: i["law"].update(name=5), "law.name is a int", "law"),
+        (lambda i: i.update(mode={"a": 1}), "mode is a dict", "mode"),
+        (lambda i: i["parameters"]["road"].update(speed_kmh="abc"), "parameters.road.speed_kmh = 'abc'", "speed_kmh"),
+        (lambda i: i["parameters"]["excitation"].update(rpm=1e308), "parameters.excitation.rpm = 1e+308", "rpm"),
+        (lambda i: i["parameters"]["road"].update(road_class=["C"]), "parameters.road.road_class is a list", None),
+        (
+            lambda i: i["parameters"]["simulation"].update(duration=1e308, control_period=1e-308),
+            "parameters.simulation.control_period = 1e-308",
+            None,
+        ),
+        (
+            lambda i: i["parameters"]["simulation"].update(duration=1e300),
+            "parameters.simulation.duration / control_period",
+            None,
+        ),
+    ],
+)
+def test_run_info_fields_are_checked_by_type_and_range(real, tmp_path, edit, field, row_key):
+    """Was: law.name a list -> TypeError (unhashable), duration 1e308 / control_period 1e-308 ->
+    OverflowError, speed_kmh 'abc' printed as is. Now each is named and read as unknown; the figures are
+    the clean log's."""
+    path = real[0]
+    bad = rewrite(path, tmp_path / "info.mcap", run_info=_info(real, edit))
+    e = evaluate(bad)
+    assert any(f"run_info: {field}" in w and w.endswith("ignored") for w in e.warnings), e.warnings
+    assert e.metrics["a_wb"].rms == evaluate(path).metrics["a_wb"].rms
+    if row_key:
+        assert e.row()[row_key] in (None, "unknown")
+    code, _out, err = rms(bad, "--csv")
+    assert code == 0 and field in err
+
+
+def test_a_failsafe_count_that_is_no_step_count_marks_the_run(real, tmp_path):
+    """Was: failsafe_steps 1e308 printed as a 309-digit integer. A count above the run's 500 steps is no
+    count: the run is marked (so --strict refuses it) and the count shown as unknown, not as a number."""
+    path = real[0]
+    for value, expect in ((1e308, "1e+308"), (501, "501"), (-1, "-1"), ("abc", "'abc'")):
+        status = [{"state": "finished", "step": 500, "counters": {"failsafe_steps": value}}]
+        e = evaluate(rewrite(path, tmp_path / "fs.mcap", status=status))
+        assert e.run.failsafe_steps == 0 and len(e.run.marks) == 1
+        assert e.run.marks[0].startswith(f"status: counters.failsafe_steps = {expect} is not a step count (0 .. 500)")
+    status = [{"state": "finished", "step": 500, "counters": {"failsafe_steps": 500}}]
+    assert evaluate(rewrite(path, tmp_path / "fs.mcap", status=status)).run.failsafe_steps == 500
+
+
+def test_a_device_is_refused_by_its_first_bytes(tmp_path):
+    """Was: /dev/zero read whole (MemoryError) before the magic was checked."""
+    with pytest.raises(LogError, match="not an MCAP file"):
+        read_log("/dev/zero")
+    code, _out, err = rms("/dev/zero")
+    assert code == 2 and "/dev/zero: not an MCAP file (bad magic)" in err
+
+
+def _metadata_json_offset(data: bytes) -> int:
+    """Offset of the run information's JSON in the metadata record (uncompressed, before the first chunk)."""
+    return data.index(b'"parameters"')
+
+
+def test_strict_refuses_a_log_with_damaged_metadata(real, tmp_path, capsys):
+    """Was: a flip in the metadata record (only the data-section CRC tells) gave rc 0 under --strict, though
+    --help calls a damaged log an error. Without --strict the figures are still given, with a mark."""
+    path, data, _ = real
+    bad = bytearray(data)
+    bad[_metadata_json_offset(data) + 3] ^= 0x20
+    broken = tmp_path / "meta.mcap"
+    broken.write_bytes(bad)
+    e = evaluate(broken)
+    assert e.metrics["a_wb"].rms == evaluate(path).metrics["a_wb"].rms
+    assert e.run.marks == [
+        "damaged log, no message lost: CRC: data section CRC mismatch: damage outside the chunks (e.g. in a "
+        "metadata or index record); the chunks' own CRCs passed"
+    ]
+    assert rms_main([str(broken)]) == 0
+    assert rms_main([str(broken), "--strict"]) == 2
+    assert "--strict: marked runs are not evaluated" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("cut", [1, 8, 20, 200])
+def test_a_cut_summary_or_footer_is_named(real, tmp_path, cut):
+    """Was: a log cut inside its summary or footer gave no word at all. The messages are all in the data
+    section (read in full); the cut is named and marks the run."""
+    _path, data, _ = real
+    broken = tmp_path / "cut.mcap"
+    broken.write_bytes(data[:-cut])
+    content = read_log(broken, [BODY_ACCEL])
+    assert content.complete and len(content.samples[BODY_ACCEL]) == 500
+    assert content.damage and "the summary or footer after byte" in content.damage[0], content.damage
+    assert rms_main([str(broken), "--strict"]) == 2
+
+
+def test_a_damaged_summary_fails_its_crc(real, tmp_path):
+    _path, data, _ = real
+    bad = bytearray(data)
+    bad[-60] ^= 0x01  # in the summary offsets, before the footer (29 bytes) and magic (8)
+    broken = tmp_path / "summary.mcap"
+    broken.write_bytes(bad)
+    assert any("summary CRC mismatch" in d for d in read_log(broken, [BODY_ACCEL]).damage)
+
+
+def test_a_failed_chunk_does_not_claim_the_chunks_passed(real, tmp_path):
+    """Was: after a chunk failed its CRC the data-section note still said "the chunks' own CRCs passed"."""
+    _path, data, _ = real
+    bad = bytearray(data)
+    first_chunk = data.index(b"zstd") - 4 - 28 - 9  # the chunk record's start: head, times/size/crc, string length
+    assert data[first_chunk] == 0x06
+    bad[first_chunk + 9 + 24] ^= 0x01  # its stored CRC
+    broken = tmp_path / "chunk.mcap"
+    broken.write_bytes(bad)
+    warnings = read_log(broken).warnings
+    assert warnings[0].startswith("CRC: chunk at byte")
+    section = [w for w in warnings if "data section CRC mismatch" in w]
+    assert section == ["CRC: data section CRC mismatch: from the damage noted before (and perhaps more)"]
+
+
+@pytest.mark.parametrize("run_info_name", ["/shems/run_info", "/elsewhere/info"])
+def test_a_log_with_remapped_topics_is_read_by_its_run_info(real, tmp_path, run_info_name):
+    """Was: ``no /shems/body_accel messages`` for a log whose topics were remapped. The plant writes the
+    names its topics resolved to in run_info's ``topics`` map, and the recorder records under those names:
+    the reader maps the channels by it, the run information's own channel included."""
+    path, _, content = real
+    remap = {t: f"/other/{t.rsplit('/', 1)[1]}_x" for t in TOPICS}
+    remap[RUN_INFO] = run_info_name
+    info = {**content.run_info, "topics": remap}
+    remapped = rewrite(path, tmp_path / "remap.mcap", run_info=info, topics=remap)
+    assert {name for name, _t, _d in iter_raw(remapped)} >= {remap[BODY_ACCEL], run_info_name}
+    e, reference = evaluate(remapped), evaluate(path)
+    assert e.metrics["a_wb"].rms == reference.metrics["a_wb"].rms and e.law == "fuzzy9"
+    assert e.run.state == reference.run.state == "finished" and e.run.clean
+    assert e.diagnostics is not None and np.array_equal(e.diagnostics.c_semi_mean, reference.diagnostics.c_semi_mean)
