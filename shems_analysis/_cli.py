@@ -35,6 +35,21 @@ def bounded(kind: type, minimum: float, *, strict: bool = False, unit: str = "")
     return convert
 
 
+class PlotDirError(ValueError):
+    """A ``--plot`` directory that cannot be written; the message names the option."""
+
+
+def check_plot_dir(option: str, out: str) -> None:
+    """Create the figure directory ``out`` now, before any output, so that a bad one is an error up front
+    rather than after the table; PlotDirError naming ``option`` if it cannot be made or written."""
+    try:
+        Path(out).mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise PlotDirError(f"{option}: cannot create the directory {out} ({exc.strerror or exc})") from None
+    if not os.access(out, os.W_OK):
+        raise PlotDirError(f"{option}: the directory {out} is not writable")
+
+
 def write_figures(prog: str, module: str, out: str, write: Callable[[ModuleType], Iterable[Path]]) -> int:
     """The ``--plot`` step: import the plotting ``module`` of this package (it needs matplotlib), call
     ``write(module)`` and name each file written on stderr. Exit status 0, or 2 with the reason on stderr

@@ -12,7 +12,7 @@ from typing import Any
 
 from shems_msgs_py.log import LogError
 
-from ._cli import bounded, quiet_on_closed_pipe, write_figures
+from ._cli import PlotDirError, bounded, check_plot_dir, quiet_on_closed_pipe, write_figures
 from .report import SIGNALS, Evaluation, ReportError, decrease_percent, evaluate
 
 _LABELS = {"passive": "PHEMs (passive)", "fuzzy3": "SHEMs[11] (Table 1)", "fuzzy9": "Improved SHEMs (Table 2)"}
@@ -162,6 +162,12 @@ def _json_ready(value: Any) -> Any:
 @quiet_on_closed_pipe
 def main(argv: Sequence[str] | None = None) -> int:
     args = parser().parse_args(argv)
+    if args.plot:
+        try:
+            check_plot_dir("--plot", args.plot)
+        except PlotDirError as exc:
+            print(f"shems-rms: error: {exc}", file=sys.stderr)
+            return 2
     evaluations: list[Evaluation] = []
     for path in args.logs:
         try:

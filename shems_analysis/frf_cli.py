@@ -25,7 +25,7 @@ from shems_plant.model import assemble
 from shems_plant.modes import modes
 from shems_plant.params import ParameterError, VehicleParameters, load
 
-from ._cli import bounded, quiet_on_closed_pipe, write_figures
+from ._cli import PlotDirError, bounded, check_plot_dir, quiet_on_closed_pipe, write_figures
 from .report import SIGNALS
 from .spectral import DEFAULT_POINTS, RidePrediction, band_comparison, predict_ride
 
@@ -39,6 +39,16 @@ QUANTITIES = (
     ("mount_force", "mount_force", ("mount_1", "mount_2", "mount_3", "mount_4"), "N"),
 )
 _HERTZ, _POINTS = bounded(float, 0.0, strict=True, unit="Hz"), bounded(int, 2)
+#: Frequencies the FRFs may be asked for, Hz: 1 mHz (a 17 min period, quasi-static for every mode of the car)
+#: to 10 kHz (above the 2nd engine order of the fastest engine the parameters allow, 1e5 rpm: 3.3 kHz); the
+#: rigid-body model and the ISO 2631-1 weightings (0.4-100 Hz) mean nothing far outside, and at 1e-300 or
+#: 1e300 Hz the response arithmetic over- or underflows to NaN.
+FRF_BAND = (1e-3, 1e4)
+#: Most frequency points x damping values of one call (grid or prediction integral): 20000 is 5 dampings at
+#: 4000 points, 1300 per decade over the default band, ten times the default's resolution; the output (JSON
+#: ~100 values per point and damping) stays below ~100 MB and a run below a few CPU seconds, where 2e6
+#: points took over 60 s and 1e8 asked for 149 GiB.
+MAX_GRID_VALUES = 20_000
 INPUT_UNITS = {
     "road_fl": "m",
     "road_fr": "m",
@@ -106,6 +116,12 @@ def frf_grid(args: argparse.Namespace) -> np.ndarray:
     """The FRF frequencies, Hz."""
     f_min = F_MIN if args.f_min is None else args.f_min
     f_max = F_MAX if args.f_max is None else args.f_max
+    for option, value in (("--f-min", f_min), ("--f-max", f_max)):
+        if not FRF_BAND[0] <= value <= FRF_BAND[1]:
+            raise UsageError(
+                f"{option}: {value:g} Hz is outside {FRF_BAND[0]:g} .. {FRF_BAND[1]:g} Hz, the band the model means "
+                "anything in"
+            )
     if f_max <= f_min:
         raise UsageError(f"--f-max: {f_max:g} Hz must exceed --f-min {f_min:g} Hz")
     return np.geomspace(f_min, f_max, FRF_POINTS if args.points is None else args.points)
@@ -244,8 +260,16 @@ def main(argv: Sequence[str] | None = None) -> int:
             )
         if args.predict and args.csv:
             raise UsageError("--csv: the prediction is written as --json or a table")
+        points = args.points or (DEFAULT_POINTS if args.predict else FRF_POINTS)
+        if points * len(values) > MAX_GRID_VALUES:
+            raise UsageError(
+                f"--points, --c-semi: {points} points x {len(values)} damping values is above the limit of "
+                f"{MAX_GRID_VALUES} (MAX_GRID_VALUES)"
+            )
+        if args.plot:
+            check_plot_dir("--plot", args.plot)
         f = None if args.predict else frf_grid(args)
-    except (ParameterError, UsageError) as exc:
+    except (ParameterError, UsageError, PlotDirError) as exc:
         print(f"shems-frf: error: {exc}", file=sys.stderr)
         return 2
     if f is None:  # --predict: no FRF grid

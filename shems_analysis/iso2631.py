@@ -76,12 +76,21 @@ def response(weighting: str, f: np.ndarray) -> np.ndarray:
     return h
 
 
+def lowest_sample_rate(weighting: str) -> float:
+    """The sample rate (Hz) the weighting's time-domain filter needs to exceed: twice its highest stage
+    frequency (the bilinear transform maps a stage only below the Nyquist frequency fs / 2); 200 Hz for the
+    band limit f2 = 100 Hz of Wk, Wd, Wc, We and Wj."""
+    return 2.0 * max(w_c for _b, _a, w_c in _stages(WEIGHTINGS[weighting])) / (2.0 * math.pi)
+
+
 def sos(weighting: str, fs: float) -> np.ndarray:
-    """Second-order sections (n, 6) of the weighting at sample rate ``fs`` (Hz)."""
+    """Second-order sections (n, 6) of the weighting at sample rate ``fs`` (Hz), which must exceed
+    :func:`lowest_sample_rate` (ValueError otherwise)."""
+    lowest = lowest_sample_rate(weighting)
+    if not fs > lowest:
+        raise ValueError(f"{weighting}: sample rate {fs:g} Hz too low: the filter needs more than {lowest:g} Hz")
     sections = []
     for b, a, w_c in _stages(WEIGHTINGS[weighting]):
-        if w_c / (2.0 * math.pi) >= 0.5 * fs:
-            raise ValueError(f"{weighting}: sample rate {fs} Hz too low for a stage at {w_c / (2 * math.pi):.1f} Hz")
         fs_warped = w_c / (2.0 * math.tan(w_c / (2.0 * fs)))  # bilinear exact at w_c
         bz, az = scipy.signal.bilinear(b, a, fs=fs_warped)
         sections.append(np.concatenate([np.pad(bz, (3 - bz.size, 0)), np.pad(az, (3 - az.size, 0))]) / az[0])

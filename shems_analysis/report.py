@@ -29,7 +29,7 @@ from shems_plant.plausibility import ENVELOPES, MAX_INTEGRATION_STEPS
 
 from ._values import finite
 from .diagnostics import DiagnosticsError, LawDiagnostics, diagnose, pairing_notes
-from .iso2631 import weighted
+from .iso2631 import lowest_sample_rate, weighted
 from .metrics import SignalMetrics, combined, comfort_bands, signal_metrics
 
 #: Body signals evaluated: name, column of BodyAccel.body, weighting, unit.
@@ -359,6 +359,12 @@ def evaluate(path: str | Path, skip: float = 0.0) -> Evaluation:
     good = series.good[evaluated]
     if np.count_nonzero(good) < 2:
         raise ReportError(f"{path}: nothing left after skipping {skip} s")
+    needed = max(lowest_sample_rate(weighting) for _name, _column, weighting, _unit in SIGNALS)
+    if not series.fs > needed:
+        raise ReportError(
+            f"{path}: the body samples come at {series.fs:g} Hz (a control period of {1 / series.fs:g} s); the "
+            f"ISO 2631-1 weighting filters need more than {needed:g} Hz: the log cannot be evaluated"
+        )
     metrics = {}
     warnings = series.warnings
     for name, column, weighting, _unit in SIGNALS:

@@ -78,6 +78,13 @@ ENVELOPES: dict[str, dict[str, Envelope]] = {
     "simulation": {"control_period": PERIOD, "step": PERIOD, "duration": Envelope(1e-9, math.inf, "s")},
 }
 
+#: Band limit of the ISO 2631-1 weightings Wk and We of the ride figures (f2 of Annex A), Hz. Their time-domain
+#: filters (``shems_analysis.iso2631``) need a sample rate above twice it, and a log has one body sample per
+#: control step: a control period of ``1 / (2 WEIGHTING_BAND_LIMIT)`` = 5 ms or more gives a log that cannot be
+#: evaluated. (The value, not an import: the plant stays free of scipy; tests/test_bad_inputs.py checks it
+#: against ``iso2631.lowest_sample_rate``.)
+WEIGHTING_BAND_LIMIT = 100.0
+
 #: Integration steps of one run: more than a day of simulated driving at the default 0.5 ms step
 #: (5e4 s), so no ride study reaches it, while a mistyped duration or step (``--duration 1e9``,
 #: ``simulation.step: 1e-9``) exceeds it by orders of magnitude instead of running for days.
@@ -109,7 +116,8 @@ STEPS_PER_PERIOD = 10
 
 
 def check_envelope(p: VehicleParameters) -> None:
-    """ParameterError naming the first value outside its :data:`ENVELOPES` range."""
+    """ParameterError naming the first value outside its :data:`ENVELOPES` range, or a control period too
+    long for the ride figures (:data:`WEIGHTING_BAND_LIMIT`)."""
     for group, limits in ENVELOPES.items():
         for name, env in limits.items():
             value = getattr(getattr(p, group), name)
@@ -124,6 +132,13 @@ def check_envelope(p: VehicleParameters) -> None:
                     raise ParameterError(
                         f"{where}: {v!r}{unit} is outside the physical envelope [{env.low:g}, {env.high:g}]{unit}"
                     )
+    rate = 1.0 / p.simulation.control_period
+    if not rate > 2.0 * WEIGHTING_BAND_LIMIT:
+        raise ParameterError(
+            f"simulation.control_period: {p.simulation.control_period:g} s is a control rate of {rate:g} Hz; the "
+            f"ISO 2631-1 weightings (Wk, We) reach {WEIGHTING_BAND_LIMIT:g} Hz, so the log's samples need more than "
+            f"{2 * WEIGHTING_BAND_LIMIT:g} Hz (a control period below {0.5 / WEIGHTING_BAND_LIMIT:g} s) to be evaluated"
+        )
 
 
 def integration_steps(p: VehicleParameters) -> float:

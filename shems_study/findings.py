@@ -1293,14 +1293,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         params = load(args.params)
     except (ParameterError, OSError) as exc:
-        print(f"shems-report: --params: {exc}", file=sys.stderr)
+        print(f"shems-report: error: --params: {exc}", file=sys.stderr)
         return 2
     config = ReportConfig.quick() if args.quick else ReportConfig.full()
     out = Path(args.out)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        print(f"shems-report: --out: cannot create the output directory: {exc}", file=sys.stderr)
+        print(f"shems-report: error: --out: cannot create the output directory: {exc}", file=sys.stderr)
         return 2
     numbers = write_report(out, params, config, args.quick)
     print(numbers["main_finding"])

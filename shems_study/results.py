@@ -25,8 +25,10 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from shems_analysis._values import finite
 from shems_msgs_py.run_info import versions
 
+from .engine import METRIC_COLUMNS
 from .spec import LAW_COLUMN, SEED_COLUMN, SpecError, StudyCase
 
 RESULTS_FILE = "results.csv"
@@ -110,11 +112,40 @@ class ResultsWriter:
 
 
 def read_results(path: Path) -> tuple[list[str], list[dict[str, Any]]]:
-    """Header and rows of a results file, cells parsed (empty -> None, numbers -> int or float)."""
-    with path.open(newline="") as f:
-        reader = csv.reader(f)
-        header = next(reader, [])
-        rows = [dict(zip(header, map(_parse, cells))) for cells in reader if len(cells) == len(header)]
+    """Header and rows of a results file, cells parsed (empty -> None, numbers -> int or float).
+
+    Raises:
+        SpecError: the file is not UTF-8 text, lacks the law or seed column, or a row's law is not a name,
+            its seed not a seed, a metric (:data:`~shems_study.engine.METRIC_COLUMNS`) not a finite number or
+            any cell a non-finite number (the study writes only finite figures, so ``nan`` is damage), naming
+            the line and column.
+    """
+    try:
+        text = path.read_bytes().decode()
+    except UnicodeDecodeError as exc:
+        raise SpecError(f"{path}: not UTF-8 text (at byte {exc.start}); a results file is CSV") from None
+    reader = csv.reader(io.StringIO(text, newline=""))
+    header = next(reader, [])
+    missing = [c for c in (LAW_COLUMN, SEED_COLUMN) if c not in header]
+    if header and missing:
+        raise SpecError(f"{path}: no {missing[0]} column in the header (a study's results name it)")
+    rows = []
+    for cells in reader:
+        if len(cells) != len(header):
+            continue
+        row = dict(zip(header, map(_parse, cells)))
+        for column, value in row.items():
+            if column == LAW_COLUMN:
+                wrong = "is not a law name" if not isinstance(value, str) else ""
+            elif column == SEED_COLUMN:
+                wrong = "is not a seed" if isinstance(value, bool) or not isinstance(value, int) or value < 0 else ""
+            elif column in METRIC_COLUMNS or isinstance(value, float):
+                wrong = "is not a finite number" if finite(value) is None else ""
+            else:
+                continue
+            if wrong:
+                raise SpecError(f"{path}: line {reader.line_num}, column {column}: {value!r} {wrong}")
+        rows.append(row)
     return header, rows
 
 

@@ -38,6 +38,7 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -63,6 +64,13 @@ LAW_PREFIX = "law."
 SEED_KEY = "simulation.seed"
 #: Columns of the case identity in the results (before the axes).
 LAW_COLUMN, SEED_COLUMN = "law", "seed"
+
+
+#: Most cases of one study. :func:`expand` builds and checks every case before anything runs (0.9 ms CPU and
+#: ~2.6 kB each, measured on 2000 cases), so 1e5 cases take ~1.5 min and ~0.3 GB up front, and their runs
+#: (a 10 s case is ~0.1 CPU s or more) hours; a larger sweep is a mistyped range (``--seeds 1-1000000000``),
+#: refused before any list of it is built.
+MAX_CASES = 100_000
 
 
 class SpecError(ValueError):
@@ -146,6 +154,8 @@ def parse_seeds(text: Any, key: str = "seeds") -> tuple[int, ...]:
                 raise SpecError(f"{key}: empty seed range {part!r} (LO-HI needs LO <= HI)")
         if lo < 0:
             raise SpecError(f"{key}: seeds must be non-negative, got {lo}")
+        if len(seeds) + hi - lo + 1 > MAX_CASES:
+            raise SpecError(f"{key}: more than {MAX_CASES} seeds (the case limit of a study) in {text!r}")
         seeds += range(lo, hi + 1)
     if not seeds:
         raise SpecError(f"{key}: no seeds")
@@ -369,6 +379,12 @@ def expand(spec: StudySpec) -> list[StudyCase]:
     except ParameterError as exc:
         raise SpecError(f"params: {exc}") from None
 
+    count = math.prod(len(axis) for axis in grid.values()) * len(laws) * len(spec.seeds)
+    if count > MAX_CASES:
+        shape = " x ".join([*(f"{len(axis)} {key}" for key, axis in grid.items()), f"{len(laws)} laws"])
+        raise SpecError(
+            f"grid: {shape} x {len(spec.seeds)} seeds is {count} cases, above the limit of {MAX_CASES} for a study"
+        )
     entries: list[tuple[dict[str, Any], str, int]] = []
     for combo in itertools.product(*grid.values()):
         values = dict(zip(grid, combo))

@@ -5,8 +5,12 @@ shems-rms, shems-frf, shems-study and shems-report (exit 2 naming the option, ne
 
 from __future__ import annotations
 
+import contextlib
 import copy
+import csv
+import io
 import json
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -15,14 +19,23 @@ import numpy as np
 import pytest
 
 from shems_analysis.cli import main as rms_main
-from shems_analysis.report import evaluate
+from shems_analysis.frf_cli import FRF_BAND
+from shems_analysis.frf_cli import main as frf_main
+from shems_analysis.iso2631 import WEIGHTINGS, lowest_sample_rate, sos
+from shems_analysis.report import ReportError, evaluate
 from shems_controller.laws import make_law
 from shems_msgs_py import cdr
 from shems_msgs_py.contract import BODY_ACCEL, RUN_INFO, STATUS, TOPICS
 from shems_msgs_py.log import LogError, LogWriter, iter_raw, read_log
 from shems_msgs_py.run_info import encode_json
 from shems_msgs_py.samples import BodyAccel
+from shems_plant.params import ParameterError, load
+from shems_plant.plausibility import WEIGHTING_BAND_LIMIT
+from shems_sim.cli import main as sim_main
 from shems_sim.runner import simulate
+from shems_study.cli import main as study_main
+from shems_study.findings import main as report_main
+from shems_study.spec import MAX_CASES
 
 
 @pytest.fixture(scope="module")
@@ -214,3 +227,175 @@ def test_a_log_with_remapped_topics_is_read_by_its_run_info(real, tmp_path, run_
     assert e.metrics["a_wb"].rms == reference.metrics["a_wb"].rms and e.law == "fuzzy9"
     assert e.run.state == reference.run.state == "finished" and e.run.clean
     assert e.diagnostics is not None and np.array_equal(e.diagnostics.c_semi_mean, reference.diagnostics.c_semi_mean)
+
+
+# --- control period too long for the ISO 2631-1 weightings (item 4) ---
+
+
+def test_the_control_period_limit_is_what_the_weighting_filters_need():
+    """ISO 2631-1 Annex A: the band limit f2 of Wk and We is 100 Hz; their filters exist only above twice it."""
+    assert WEIGHTINGS["Wk"].f2 == WEIGHTINGS["We"].f2 == WEIGHTING_BAND_LIMIT == 100.0
+    assert lowest_sample_rate("Wk") == pytest.approx(2 * WEIGHTING_BAND_LIMIT, rel=1e-15)
+    assert lowest_sample_rate("We") == pytest.approx(2 * WEIGHTING_BAND_LIMIT, rel=1e-15)
+    with pytest.raises(ValueError, match="too low"):
+        sos("Wk", 200.0)
+    assert np.all(np.isfinite(sos("Wk", 1 / 0.0049)))
+
+
+@pytest.mark.parametrize("period", [0.005, 0.01, 0.5])
+def test_a_control_period_of_5_ms_or_more_is_refused_at_every_entry(params, tmp_path, capsys, period):
+    """Was: accepted by shems-sim, shems-study and the plant, and the log then failed in shems-rms with
+    ``ValueError: Wk: sample rate 200 Hz too low`` (a traceback)."""
+    with pytest.raises(ParameterError, match=r"^simulation.control_period: .* ISO 2631-1"):
+        load(overrides={"simulation": {"control_period": period, "step": 0.0005}})
+    spec = tmp_path / "p.yaml"
+    spec.write_text(f"simulation:\n  control_period: {period}\n  step: 0.0005\n")
+    assert sim_main(["--params", str(spec), "--duration", "1", "--quiet"]) == 2
+    assert "shems-sim: error: simulation.control_period" in capsys.readouterr().err
+    out = tmp_path / "study"
+    grid = ["--grid", f"simulation.control_period={period}", "--laws", "passive", "--duration", "1"]
+    assert study_main(["run", *grid, "--out", str(out), "--quiet"]) == 2
+    assert "shems-study: error: simulation.control_period" in capsys.readouterr().err
+    accepted = load(overrides={"simulation": {"control_period": 0.004, "step": 0.0005}})
+    assert accepted.simulation.control_period == 0.004
+
+
+def test_an_old_log_at_200_hz_is_a_named_error(real, tmp_path):
+    """A log written before the limit (one body sample per 5 ms): a named error, not the filter's ValueError."""
+    _, _, content = real
+    info = copy.deepcopy(content.run_info)
+    info["parameters"]["simulation"].update(control_period=0.005, duration=1.0)
+    old = tmp_path / "old.mcap"
+    rng = np.random.default_rng(1)
+    with LogWriter(old) as w:
+        w.write(RUN_INFO, 0, encode_json(info))
+        for k in range(200):
+            w.write(BODY_ACCEL, k * 5_000_000, BodyAccel(k, k * 0.005, rng.normal(size=3), (0.0, 0.0, 0.0)).encode())
+    with pytest.raises(ReportError, match="come at 200 Hz .* need more than 200 Hz: the log cannot be evaluated"):
+        evaluate(old)
+    code, _out, err = rms(old)
+    assert code == 2 and "shems-rms: error:" in err
+
+
+# --- shems-frf limits (item 5) and --plot checked before the output (item 10) ---
+
+
+def frf(*argv: str) -> tuple[int, str, str]:
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = frf_main(list(argv))
+        except SystemExit as exc:
+            code = exc.code if isinstance(exc.code, int) else 2
+    assert "Traceback" not in err.getvalue()
+    return code, out.getvalue(), err.getvalue()
+
+
+@pytest.mark.parametrize(
+    "argv,option",
+    [
+        (["--points", "100000000"], "--points, --c-semi"),  # was: MemoryError (149 GiB)
+        (["--points", "2000000"], "--points, --c-semi"),  # was: over 60 s
+        (["--points", "5000", "--c-semi", "400,800,1200,1600,2000"], "--points, --c-semi"),
+        (["--predict", "--points", "100000000"], "--points, --c-semi"),
+        (["--f-min", "1e-300", "--f-max", "1e300"], "--f-min"),  # was: exit 0 with NaN in the JSON
+        (["--f-max", "1e300"], "--f-max"),
+        (["--f-min", "1e-4"], "--f-min"),
+        (["--plot", "/proc/x"], "--plot"),  # was: the table printed, then exit 2
+    ],
+)
+def test_frf_options_beyond_their_limits_exit_2_before_any_output(argv, option):
+    code, out, err = frf(*argv, "--json")
+    assert code == 2 and err.startswith(f"shems-frf: error: {option}") and out == "", err
+
+
+def test_frf_at_the_band_edges_is_finite():
+    code, out, _err = frf("--f-min", str(FRF_BAND[0]), "--f-max", str(FRF_BAND[1]), "--points", "40", "--json")
+    record = json.loads(out)  # json.loads takes NaN and Infinity: check the values themselves
+    values = [
+        v
+        for r in record["responses"]
+        for q in r.values()
+        if isinstance(q, dict)
+        for o in q.values()
+        for i in o.values()
+        for part in i.values()
+        for v in part
+    ]
+    assert code == 0 and len(values) > 1000 and np.all(np.isfinite(values))
+
+
+def test_rms_checks_the_plot_directory_before_evaluating(real, capsys):
+    assert rms_main([str(real[0]), "--plot", "/proc/x"]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and "shems-rms: error: --plot: cannot create the directory /proc/x" in captured.err
+
+
+# --- shems-study (item 6) ---
+
+
+@pytest.mark.parametrize(
+    "argv,message",
+    [
+        (["--seeds", "1-1000000000", "--laws", "passive"], "seeds: more than 100000 seeds"),
+        (["--seeds", "0-99999,100000", "--laws", "passive"], "seeds: more than 100000 seeds"),
+        (
+            ["--seeds", "1-50000", "--laws", "passive,fuzzy9", "--grid", "road.speed_kmh=40,60"],
+            "grid: 2 road.speed_kmh x 2 laws x 50000 seeds is 200000 cases, above the limit of 100000",
+        ),
+    ],
+)
+def test_a_study_beyond_the_case_limit_is_refused_before_its_lists_are_built(tmp_path, capsys, argv, message):
+    """Was: ``--seeds 1-1000000000`` built a list of 1e9 seeds (MemoryError or the OOM killer)."""
+    assert study_main(["run", *argv, "--out", str(tmp_path / "s"), "--quiet"]) == 2
+    assert capsys.readouterr().err.startswith(f"shems-study: error: {message}")
+    assert MAX_CASES == 100_000
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory):
+    """A finished two-case study of 0.05 s runs."""
+    out = tmp_path_factory.mktemp("study") / "s"
+    argv = ["run", "--laws", "passive,fuzzy9", "--seeds", "1", "--duration", "0.05", "--out", str(out), "--quiet"]
+    assert study_main([*argv, "--workers", "1"]) == 0
+    return out
+
+
+def test_a_results_file_that_is_not_utf8_is_a_named_error(study, tmp_path, capsys):
+    """Was: UnicodeDecodeError in ``summary DIR`` and in ``run --resume``."""
+    broken = tmp_path / "s"
+    shutil.copytree(study, broken)
+    data = (broken / "results.csv").read_bytes()
+    (broken / "results.csv").write_bytes(data[:40] + b"\xff\xfe" + data[42:])
+    assert study_main(["summary", str(broken)]) == 2
+    err = capsys.readouterr().err
+    assert err == f"shems-study: error: {broken / 'results.csv'}: not UTF-8 text (at byte 40); a results file is CSV\n"
+    assert study_main(["run", "--resume", "--out", str(broken), "--quiet"]) == 2
+    assert "not UTF-8 text (at byte 40)" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("cell", ["nan", "inf", "-inf"])
+def test_a_non_finite_results_cell_names_its_line_and_column(study, tmp_path, capsys, cell):
+    """Was: a ``nan`` figure printed as ``nan`` in the summary, exit 0."""
+    broken = tmp_path / "s"
+    shutil.copytree(study, broken)
+    with open(broken / "results.csv", newline="") as f:
+        rows = list(csv.reader(f))
+    column = rows[0].index("a_wb_m_s2")
+    rows[2][column] = cell
+    with open(broken / "results.csv", "w", newline="") as f:
+        csv.writer(f, lineterminator="\n").writerows(rows)
+    assert study_main(["summary", str(broken)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"shems-study: error: {broken / 'results.csv'}: line 3, column a_wb_m_s2: {float(cell)!r}")
+
+
+# --- shems-report's messages (item 10) ---
+
+
+@pytest.mark.parametrize(
+    "argv,option", [(["--params", "/nonexistent.yaml"], "--params"), (["--out", "/proc/x"], "--out")]
+)
+def test_shems_report_errors_carry_the_error_prefix(capsys, argv, option):
+    assert report_main(argv) == 2
+    assert capsys.readouterr().err.startswith(f"shems-report: error: {option}: ")

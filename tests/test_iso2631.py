@@ -196,4 +196,9 @@ def test_shems_rms_cli_table_json_and_corrupt_file(batch_log, tmp_path):
     proc = run(junk)
     assert proc.returncode == 2 and "not an MCAP file" in proc.stderr and "Traceback" not in proc.stderr
     proc = run(path, "--plot", junk / "plots")  # a file where the directory should be
-    assert proc.returncode == 2 and "--plot: cannot write the figures" in proc.stderr and "Traceback" not in proc.stderr
+    assert (
+        proc.returncode == 2
+        and "--plot: cannot create the directory" in proc.stderr
+        and not proc.stdout
+        and "Traceback" not in proc.stderr
+    )

@@ -1,6 +1,8 @@
 """Damaged logs: each example of issue 11 as a regression test, then hypothesis fuzzing of a real log with
-byte flips, cuts and crafted records -> figures over the good samples or a named error, never a traceback."""
+byte flips, cuts and crafted records, and of valid MCAP with crafted message contents -> figures over the
+good samples or a named error, never a traceback."""
 
+import json
 import os
 import struct
 import zlib
@@ -12,10 +14,13 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from mcap.reader import make_reader
 
+from shems_analysis.cli import _json_ready, table
 from shems_analysis.report import ReportError, evaluate
 from shems_controller.laws import make_law
-from shems_msgs_py.contract import BODY_ACCEL, RUN_INFO
+from shems_msgs_py import cdr
+from shems_msgs_py.contract import BODY_ACCEL, RUN_INFO, STATUS
 from shems_msgs_py.log import LogError, LogWriter, iter_raw, read_log
+from shems_msgs_py.samples import BodyAccel
 from shems_sim.runner import simulate
 
 CHUNK_PAYLOAD = 9 + 28 + 4 + len("zstd") + 8  # record head, times/size/crc, compression string, records length
@@ -175,3 +180,97 @@ def test_fuzz_crafted_records(log, tmp_path, at, opcode, length, body):
     target = tmp_path / "crafted.mcap"
     target.write_bytes(data[:where] + struct.pack("<BQ", opcode, length) + body + data[where:])
     _check(target, len(_steps(path)))
+
+
+# --- crafted valid MCAP: every record intact, the messages' contents odd ---
+
+odd_floats = st.floats() | st.sampled_from([0.0, -0.0, 1e308, -1e308, 1e-308, 2.0**63, 1e11, -1.0])
+odd_steps = st.integers(0, 2**63) | odd_floats
+json_scalars = st.none() | st.booleans() | st.integers() | odd_floats | st.text(max_size=5)
+json_keys = st.sampled_from(
+    [
+        "law",
+        "name",
+        "settings",
+        "c_min",
+        "c_max",
+        "mode",
+        "parameters",
+        "simulation",
+        "duration",
+        "control_period",
+        "road",
+        "speed_kmh",
+        "road_class",
+        "excitation",
+        "rpm",
+        "mounts",
+        "k_en",
+        "topics",
+        "state",
+        "step",
+        "counters",
+        "failsafe_steps",
+        "reason",
+        "command_age_steps",
+        "/shems/body_accel",
+        "/shems/run_info",
+    ]
+) | st.text(max_size=4)
+json_trees = st.recursive(
+    json_scalars, lambda c: st.lists(c, max_size=3) | st.dictionaries(json_keys, c, max_size=4), max_leaves=20
+)
+
+
+def _set(tree: dict, path: list[str], value) -> dict:
+    """``tree`` with the value at the key path replaced (created where missing)."""
+    holder = tree
+    for key in path[:-1]:
+        if not isinstance(holder.get(key), dict):
+            holder[key] = {}
+        holder = holder[key]
+    holder[path[-1]] = value
+    return tree
+
+
+@FUZZ
+@given(
+    body=st.lists(st.tuples(odd_steps, odd_floats, st.tuples(odd_floats, odd_floats, odd_floats)), max_size=4),
+    info_edits=st.lists(st.tuples(st.lists(json_keys, min_size=1, max_size=3), json_trees), max_size=3),
+    info_whole=st.none() | json_trees,
+    statuses=st.lists(json_trees, max_size=3),
+    log_time=st.integers(0, 2**64 - 1),
+)
+def test_fuzz_crafted_messages_in_a_valid_log(log, tmp_path, body, info_edits, info_whole, statuses, log_time):
+    """Intact MCAP whose messages hold odd steps, times, values, run_info shapes and statuses: figures over
+    the good samples that print as finite numbers or None (no 309-digit integer, no NaN in JSON), or a
+    named error."""
+    path, _, _, _ = log
+    info = json.loads(cdr.decode_string(next(d for t, _, d in iter_raw(path) if t == RUN_INFO)))
+    for keys, value in info_edits:
+        _set(info, keys, value)
+    target = tmp_path / "odd.mcap"
+    with LogWriter(target) as w:
+        for topic, time_ns, data in iter_raw(path):
+            w.write(
+                topic,
+                time_ns,
+                cdr.encode_string(json.dumps(info if info_whole is None else info_whole))
+                if topic == RUN_INFO
+                else data,
+            )
+        for step, t, accel in body:
+            w.write(BODY_ACCEL, log_time, BodyAccel(step, t, np.array(accel), np.zeros(3)).encode())
+        for status in statuses:
+            w.write(STATUS, log_time, cdr.encode_string(json.dumps(status)))
+    try:
+        e = evaluate(target)
+    except (LogError, ReportError) as exc:
+        assert str(exc)
+        return
+    assert all(np.isfinite(m.rms) for m in e.metrics.values())
+    assert np.count_nonzero(e.series.good) <= len(_steps(path)) + len(body)
+    row = e.row()
+    json.dumps(_json_ready(row), allow_nan=False)
+    assert all(len(repr(v)) < 100 for v in row.values() if not isinstance(v, str)), row
+    assert "nan" not in table([row]).split("\n", 2)[2].lower().split("(")[0]
