@@ -125,7 +125,9 @@ def check_params_file(path: str) -> None:
     try:
         document = yaml.safe_load(raw.decode("utf-8"))
     except UnicodeDecodeError as exc:
-        raise RosArgumentError(f"--params-file {path}: not UTF-8 text (byte {exc.start})") from None
+        raise RosArgumentError(
+            f"--params-file {path}: not UTF-8 text (byte {raw[exc.start]:#04x} at offset {exc.start})"
+        ) from None
     except (yaml.YAMLError, RecursionError) as exc:
         raise RosArgumentError(f"--params-file {path}: not YAML ({str(exc).splitlines()[0]})") from None
     if not isinstance(document, dict) or not all(

@@ -399,3 +399,16 @@ def test_a_non_finite_results_cell_names_its_line_and_column(study, tmp_path, ca
 def test_shems_report_errors_carry_the_error_prefix(capsys, argv, option):
     assert report_main(argv) == 2
     assert capsys.readouterr().err.startswith(f"shems-report: error: {option}: ")
+
+
+@pytest.mark.parametrize(
+    "data,message",
+    [(b"\x89PNG\r\n\x1a\n", "byte 0x89 at offset 0"), (b"a:\n  b: 1\xff\n", "byte 0xff at offset 9")],
+)
+def test_the_plant_names_the_byte_and_its_offset_of_a_binary_params_file(tmp_path, data, message):
+    """Was: ``not UTF-8 text (byte 0)``, an offset that read as a byte value (the check itself, no node)."""
+    node = pytest.importorskip("shems_msgs_py.node")
+    path = tmp_path / "p.yaml"
+    path.write_bytes(data)
+    with pytest.raises(node.RosArgumentError, match=rf"^--params-file {path}: not UTF-8 text \({message}\)$"):
+        node.check_params_file(str(path))
