@@ -410,5 +410,7 @@ def test_the_plant_names_the_byte_and_its_offset_of_a_binary_params_file(tmp_pat
     node = pytest.importorskip("shems_msgs_py.node")
     path = tmp_path / "p.yaml"
     path.write_bytes(data)
-    with pytest.raises(node.RosArgumentError, match=rf"^--params-file {path}: not UTF-8 text \({message}\)$"):
+    with pytest.raises(
+        node.RosArgumentError, match=rf"^--params-file {path}: not UTF-8 text \({message}\); a parameter file is YAML$"
+    ):
         node.check_params_file(str(path))
