@@ -132,8 +132,8 @@ def frf_grid(args: argparse.Namespace) -> np.ndarray:
     for option, value in (("--f-min", f_min), ("--f-max", f_max)):
         if not FRF_BAND[0] <= value <= FRF_BAND[1]:
             raise UsageError(
-                f"{option}: {value:g} Hz is outside {FRF_BAND[0]:g} .. {FRF_BAND[1]:g} Hz, the band the model means "
-                "anything in"
+                f"{option}: {value:g} Hz is outside {FRF_BAND[0]:g} .. {FRF_BAND[1]:g} Hz, the band in which the "
+                "model is meaningful"
             )
     if f_max <= f_min:
         raise UsageError(f"--f-max: {f_max:g} Hz must exceed --f-min {f_min:g} Hz")

@@ -25,6 +25,7 @@ import numpy as np
 
 from shems_msgs_py.contract import BODY_ACCEL, DAMPING_CMD, MOUNT_STATE
 from shems_msgs_py.log import LogContent, read_log
+from shems_plant.params import default_dict
 from shems_plant.plausibility import ENVELOPES, MAX_INTEGRATION_STEPS
 
 from ._values import finite
@@ -150,7 +151,7 @@ def checked_run_info(info: dict[str, Any] | None, path: str | Path, problems: li
     ``road.speed_kmh``, ``simulation.control_period``) is a finite number inside it; and the run's control
     steps ``simulation.duration / simulation.control_period`` are at most
     :data:`~shems_plant.plausibility.MAX_INTEGRATION_STEPS` (no simulator writes a longer run), so the step
-    count derived from them bounds the body samples. ``parameters.mounts.x``/``y`` (lists) are not read.
+    count derived from them bounds the body samples. Lists (``parameters.mounts.x``/``y``) are checked element-wise.
     """
     out: dict[str, Any] = dict(info or {})
     if isinstance(out.get("law"), dict):
@@ -168,13 +169,18 @@ def checked_run_info(info: dict[str, Any] | None, path: str | Path, problems: li
             holder = holder.get(key, {}) if isinstance(holder, dict) else {}
         if isinstance(holder, dict) and name in holder and not isinstance(holder[name], str):
             drop(holder, name, ".".join((*keys, name)), f"is a {type(holder[name]).__name__}, expected a string")
+    defaults = default_dict()
     for group, limits in ENVELOPES.items():
         values = parameters.get(group, {})
         for name, env in limits.items():
-            if name not in values or isinstance(values[name], list):
+            if name not in values:
                 continue
-            value = finite(values[name])
-            if value is None or not env.low <= value <= env.high or (env.positive and value <= 0):
+            raw = values[name]  # a number, or where the defaults hold a list (mount positions) a list of them
+            listed = isinstance(raw, list) and isinstance(defaults[group].get(name), list)
+            numbers = [finite(v) for v in raw] if listed else [finite(raw)]
+            if not numbers or any(
+                v is None or not env.low <= v <= env.high or (env.positive and v <= 0) for v in numbers
+            ):
                 unit = f" {env.unit}" if env.unit else ""
                 drop(
                     values,
@@ -212,9 +218,9 @@ def body_series(content: LogContent, path: str | Path) -> BodySeries:
     Samples beyond :data:`BODY_LIMITS`, whose time does not fit the step, or whose step is not one of the
     run's are rejected; they and the missing steps are bridged by linear interpolation and marked in
     ``good``. The run's steps are 0 .. n - 1 for the n control steps of the run information (without it,
-    n = :data:`~shems_plant.plausibility.MAX_INTEGRATION_STEPS`), and within the number of samples of their
-    median step (a run's samples are consecutive steps; one further away is a corrupt step), so that no
-    message's step number sizes the time base.
+    n = :data:`~shems_plant.plausibility.MAX_INTEGRATION_STEPS`); when the log holds less than a quarter of
+    them, also within the number of samples of their median step (a run's samples are consecutive steps; one
+    further away is a corrupt step), so that no message's step number sizes the time base.
 
     Raises:
         ReportError: no body samples, fewer than two usable, or a time base that does not increase.
@@ -233,11 +239,15 @@ def body_series(content: LogContent, path: str | Path) -> BodySeries:
     _count_rejected(samples, in_run, f"outside the run's steps 0 .. {limit - 1} ({source})", path, problems)
     if not in_run:
         raise ReportError(f"{path}: no body sample with a step of the run, cannot evaluate{damage}")
-    middle = int(np.median([s.step for s in in_run]))
-    near = [s for s in in_run if abs(s.step - middle) <= len(in_run)]
-    _count_rejected(
-        in_run, near, f"further than {len(in_run)} (the sample count) from the median {middle}", path, problems
-    )
+    near = in_run
+    # a log that holds less than a quarter of its run's steps (or has no step count): a step further from the
+    # median than the sample count is corrupt, so that the time base stays within a few times the samples
+    if n_steps is None or n_steps > 4 * len(in_run):
+        middle = int(np.median([s.step for s in in_run]))
+        near = [s for s in in_run if abs(s.step - middle) <= len(in_run)]
+        _count_rejected(
+            in_run, near, f"further than {len(in_run)} (the sample count) from the median {middle}", path, problems
+        )
     by_step: dict[int, Any] = {}
     for s in near:
         by_step.setdefault(s.step, s)

@@ -184,7 +184,12 @@ class ControllerNode(Node):
             self.answered, self.revision = None, 0  # (the law record of a run counts its revisions from 0)
         self.plant_limits, self.run_id, self.n_steps = (run.c_semi_min, run.c_semi_max), run.run_id, run.n_steps
         c_min, c_max = max(self.law.c_min, run.c_semi_min), min(self.law.c_max, run.c_semi_max)
-        if (c_min, c_max) == (self.law.c_min, self.law.c_max):
+        if (c_min, c_max) == (self.law.c_min, self.law.c_max) or c_min > c_max:
+            if c_min > c_max:  # (review: this was refused by _on_set after "clipped" had been logged)
+                self.get_logger().error(
+                    f"damping range [{self.law.c_min}, {self.law.c_max}] N s/m lies outside the plant's limits "
+                    f"[{run.c_semi_min}, {run.c_semi_max}]: not clipped; the plant rejects the commands"
+                )
             if new_run:
                 self._publish_law("new run")
             return

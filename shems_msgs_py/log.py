@@ -445,13 +445,22 @@ def read_log(path: str | Path, sample_topics: Iterable[str] | None = None) -> Lo
     remapped: dict[str, str] = {}  # channel name -> contract topic, from the run information's topics map
     pending: list[tuple[str, int, bytes]] = []  # messages of channels no contract topic names (yet)
 
+    run_info_complete = False  # the run information taken has parameters and a law
+
     def take(topic: str, time_ns: int, data: bytes) -> None:
+        nonlocal run_info_complete
         content.counts[topic] = content.counts.get(topic, 0) + 1
         try:
             if topic in wanted:
                 content.samples[topic].append(SAMPLE_TYPES[topic].decode(data))
-            elif topic == RUN_INFO and content.run_info is None:
-                content.run_info = _run_info(_json_object(data, "run_info"), notes)
+            elif topic == RUN_INFO and (content.run_info is None or not run_info_complete):
+                # the first run_info, or the first with parameters and a law after strays without (a recorder
+                # keeps what anyone publishes there, e.g. ``ros2 topic pub`` of '{}' before the plant's)
+                document = _json_object(data, "run_info")
+                complete = "parameters" in document and "law" in document
+                if content.run_info is not None and not complete:
+                    return
+                content.run_info, run_info_complete = _run_info(document, notes), complete
                 remapped.update(_topic_map(content.run_info, notes))
             elif topic == STATUS:
                 content.statuses.append(_json_object(data, "status"))

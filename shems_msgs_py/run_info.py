@@ -47,6 +47,13 @@ class RunIdentity:
     c_semi_max: float
 
 
+#: Bounds of a run_info's step count and control period (ns), as the plant's plausibility check sets them
+#: (``MAX_INTEGRATION_STEPS``: a control step is at least one integration step; ``PERIOD``: at most 1 s), so
+#: that a stray run_info never sizes a node's per-step ledgers.
+MAX_RUN_STEPS = 100_000_000
+MAX_PERIOD_NS = 1_000_000_000
+
+
 def parse_run_info(document: object) -> RunIdentity:
     """The identity of a run_info document as the plant writes it (:func:`run_info` with ``run_id``, ``n_steps``,
     ``period_ns``), checked as a whole: only a complete, valid one may set a node's run, so a stray or fuzzed
@@ -65,10 +72,10 @@ def parse_run_info(document: object) -> RunIdentity:
         raise ValueError(f"run_id {run_id!r}: not a run id")
     if mode not in ("lockstep", "realtime"):
         raise ValueError(f"mode {mode!r}: neither lockstep nor realtime")
-    for key in ("n_steps", "period_ns"):
+    for key, limit in (("n_steps", MAX_RUN_STEPS), ("period_ns", MAX_PERIOD_NS)):
         value = document[key]
-        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-            raise ValueError(f"{key} {value!r}: not a positive integer")
+        if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= limit:
+            raise ValueError(f"{key} {value!r}: not an integer in 1 .. {limit}")
     law = document["law"]
     if not isinstance(law, dict) or not isinstance(law.get("name"), str):
         raise ValueError(f"law {law!r}: not a law (object with a name)")
@@ -79,9 +86,13 @@ def parse_run_info(document: object) -> RunIdentity:
     low, high = mounts.get("c_semi_min"), mounts.get("c_semi_max")
     if not (isinstance(low, (int, float)) and isinstance(high, (int, float))) or bool in (type(low), type(high)):
         raise ValueError(f"c_semi_min {low!r}, c_semi_max {high!r}: not numbers")
+    try:
+        low, high = float(low), float(high)
+    except OverflowError:  # an integer of more than ~309 digits
+        raise ValueError("c_semi_min, c_semi_max: beyond the float range") from None
     if not (math.isfinite(low) and math.isfinite(high) and 0.0 <= low <= high):
         raise ValueError(f"c_semi_min {low}, c_semi_max {high} N s/m: no damping range")
-    return RunIdentity(run_id, document["n_steps"], document["period_ns"], float(low), float(high))
+    return RunIdentity(run_id, document["n_steps"], document["period_ns"], low, high)
 
 
 def status(state: str, step: int, counters: dict[str, int], **extra: Any) -> dict[str, Any]:

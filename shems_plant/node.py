@@ -114,6 +114,11 @@ LISTED_FACTOR = 2
 #: way, is waited for anyway, so a start costs at most the difference.
 DISCOVERY_SETTLE = 3.0
 
+#: Longest wait for one step's command, in command timeouts, while messages keep coming (a burst being worked
+#: through): 40 (20 s at the default 0.5 s) is four times the 20,000-command burst's 5 s on a loaded 2-core
+#: machine (about 4000 rejections per second), and bounds the hold of an endless stream of bad messages.
+MAX_WAIT_FACTOR = 40
+
 #: Exit status of a run whose state diverged (as shems-sim's).
 EXIT_DIVERGED = 3
 
@@ -142,7 +147,8 @@ class NamesakeError(RuntimeError):
         super().__init__(
             f"another node {name} is already in the ROS graph (domain {os.environ.get('ROS_DOMAIN_ID', '0')}): "
             "two plants in one namespace would take each other's commands and merge their runs in the log; "
-            "start this one in another namespace (--ros-args -r __ns:=/car2) or ROS domain"
+            "start this one in another namespace (--ros-args -r __ns:=/car2) or ROS domain (a plant that was "
+            "killed stays listed for about 20 s, until its DDS lease ends)"
         )
 
 
@@ -209,7 +215,6 @@ class PlantNode(Node):
             qos_profile(DAMPING_CMD, late_joiner=False, depth=1 if realtime else None, keep_all=not realtime),
             raw=True,
         )
-        self._arrivals = 0  #: command messages handled so far, good or bad
         self._rejection_logged = -math.inf  #: wall time (monotonic, s) of the last rejection logged
         self._arrived_at: float | None = None  #: wall time (monotonic, s) of the newest message (None: none since)
         self._pending: dict = {}  #: accepted live parameter changes, applied at the start of the next step
@@ -270,7 +275,6 @@ class PlantNode(Node):
             self.get_logger().warning(f"damping command rejected: {reason} ({self.counters['rejected']} so far)")
 
     def _on_command(self, data: bytes) -> None:
-        self._arrivals += 1
         self._arrived_at = time.monotonic()
         try:
             command = DampingCommand.decode(data)
@@ -562,15 +566,16 @@ class PlantNode(Node):
         rejected) that may hold the answer, so it does not give up however long that takes; only silence runs
         the timeout out. (A grace of 0.1 s after each message instead lost the answer in 1 of 3 runs of the
         20,000-message burst at a load of 4 on 2 cores: the burst's delivery pauses, and the controller's answer
-        lags, by a fair part of a second there.) A sender of bad messages must send more than one per
-        ``timeout`` to hold a wait open.
+        lags, by a fair part of a second there.) A stream of bad messages, more than one per ``timeout``, holds
+        a wait open for at most MAX_WAIT_FACTOR timeouts; then the step is a missed one.
         """
-        deadline = time.monotonic() + timeout
+        start = time.monotonic()
+        deadline, limit = start + timeout, start + MAX_WAIT_FACTOR * timeout
         while True:
             if self.latest is not None and self.latest.step == k:
                 return self.latest
             if self._arrived_at is not None:  # a message came in: busy, not waiting for a silent controller
-                deadline = max(deadline, self._arrived_at + timeout)
+                deadline = min(max(deadline, self._arrived_at + timeout), limit)
             now = time.monotonic()
             if now >= deadline or self.stop:
                 return None

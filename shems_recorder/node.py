@@ -194,7 +194,7 @@ class QosSwitch:
 
 class RecorderNode(Node):
     #: Documents with a run id held until the run_info is in (a plant publishes run_info before any status)
-    PENDING_LIMIT = 1000
+    HELD_DOCUMENTS_LIMIT = 1000
 
     def __init__(self) -> None:
         super().__init__(RECORDER_NODE)
@@ -308,7 +308,7 @@ class RecorderNode(Node):
         """Record a run_info, status or law record. The run recorded is set only by a complete, valid run_info
         (:func:`parse_run_info`): a stray String (a status "finished" of run "fake", a bare run_info, the law
         record of a controller's earlier run) must neither end the recording nor make it refuse the real run.
-        A document with a run id that comes before the run is known waits (up to PENDING_LIMIT) and is
+        A document with a run id that comes before the run is known waits (up to HELD_DOCUMENTS_LIMIT) and is
         recorded or refused once it is; the final status (finished or failed) of the run recorded ends it."""
         name = self.names[topic]
         document = _json_object(data)
@@ -321,8 +321,8 @@ class RecorderNode(Node):
             except ValueError:
                 pass  # (recorded, or held below when it has a run id: it sets nothing)
             else:
-                self.run_id = run.run_id
                 self.ledger.size(run.n_steps, run.period_ns)
+                self.run_id = run.run_id
                 self.get_logger().info(f"recording run {run.run_id} ({run.n_steps} steps)")
                 self.writer.write_raw_run_info(self.last_ns, data, name)
                 pending, self.pending = self.pending, []
@@ -331,7 +331,7 @@ class RecorderNode(Node):
                 return
         if isinstance(run_id, str):
             if self.run_id is None:
-                if len(self.pending) < self.PENDING_LIMIT:
+                if len(self.pending) < self.HELD_DOCUMENTS_LIMIT:
                     self.pending.append((topic, data))
                 else:
                     self._refuse(topic, "run id before any valid run_info, and too many of them held")

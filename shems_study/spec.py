@@ -379,21 +379,26 @@ def expand(spec: StudySpec) -> list[StudyCase]:
     except ParameterError as exc:
         raise SpecError(f"params: {exc}") from None
 
-    count = math.prod(len(axis) for axis in grid.values()) * len(laws) * len(spec.seeds)
-    if count > MAX_CASES:
-        shape = " x ".join([*(f"{len(axis)} {key}" for key, axis in grid.items()), f"{len(laws)} laws"])
-        raise SpecError(
-            f"grid: {shape} x {len(spec.seeds)} seeds is {count} cases, above the limit of {MAX_CASES} for a study"
-        )
-    entries: list[tuple[dict[str, Any], str, int]] = []
-    for combo in itertools.product(*grid.values()):
-        values = dict(zip(grid, combo))
-        entries += [(values, law, seed) for law in laws for seed in spec.seeds]
+    explicit = []  # (values, laws, seeds) of each explicit case
     for i, raw in enumerate(spec.cases):
         where = f"cases[{i}]"
         case_laws = parse_laws([raw[LAW_COLUMN]], f"{where}.law") if LAW_COLUMN in raw else laws
         case_seeds = parse_seeds(raw[SEED_COLUMN], f"{where}.seed") if SEED_COLUMN in raw else spec.seeds
         values = {k: coerce(k, v, case_laws) for k, v in raw.items() if k not in (LAW_COLUMN, SEED_COLUMN)}
+        explicit.append((values, case_laws, case_seeds))
+    count = math.prod(len(axis) for axis in grid.values()) * len(laws) * len(spec.seeds)
+    count_cases = sum(len(case_laws) * len(case_seeds) for _, case_laws, case_seeds in explicit)
+    if count + count_cases > MAX_CASES:
+        shape = " x ".join([*(f"{len(axis)} {key}" for key, axis in grid.items()), f"{len(laws)} laws"])
+        raise SpecError(
+            f"grid: {shape} x {len(spec.seeds)} seeds is {count} cases, cases: {count_cases}, above the limit of "
+            f"{MAX_CASES} for a study"
+        )
+    entries: list[tuple[dict[str, Any], str, int]] = []
+    for combo in itertools.product(*grid.values()):
+        values = dict(zip(grid, combo))
+        entries += [(values, law, seed) for law in laws for seed in spec.seeds]
+    for values, case_laws, case_seeds in explicit:
         entries += [(values, law, seed) for law in case_laws for seed in case_seeds]
 
     out: list[StudyCase] = []

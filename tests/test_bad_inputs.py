@@ -35,7 +35,6 @@ from shems_sim.cli import main as sim_main
 from shems_sim.runner import simulate
 from shems_study.cli import main as study_main
 from shems_study.findings import main as report_main
-from shems_study.spec import MAX_CASES
 
 
 @pytest.fixture(scope="module")
@@ -88,6 +87,33 @@ def test_one_body_sample_with_a_huge_step_is_rejected_not_allocated(real, tmp_pa
     assert any("1 body samples with a step" in w and f"(first: step {step})" in w for w in e.warnings), e.warnings
 
 
+def test_samples_after_a_long_gap_are_kept(real, tmp_path):
+    """Review: with a step count from run_info, the samples after a gap longer than what is left of the log
+    were rejected as far from the median (steps 450-499 after 100-449 lost). The log holds more than a
+    quarter of its 500 steps, so all its samples are the run's: 150 good, the gap bridged."""
+    path = real[0]
+    gap = tmp_path / "gap.mcap"
+    with LogWriter(gap) as w:
+        for topic, time_ns, data in iter_raw(path):
+            if topic != BODY_ACCEL or not 100 <= BodyAccel.decode(data).step < 450:
+                w.write(topic, time_ns, data)
+    e = evaluate(gap)
+    assert e.series.t.size == 500 and int(e.series.good.sum()) == 150
+    assert not any("median" in w for w in e.warnings), e.warnings
+
+
+def test_a_stray_run_info_before_the_plants_does_not_replace_it(real, tmp_path):
+    """Review: a run_info '{}' that someone published before the plant's became the log's run information
+    (law unknown, no duration): the first run_info with parameters and a law is the run's."""
+    path, _, content = real
+    stray = tmp_path / "stray.mcap"
+    with LogWriter(stray) as w:
+        w.write(RUN_INFO, 0, cdr.encode_string("{}"))
+        for topic, time_ns, data in iter_raw(path):
+            w.write(topic, time_ns, data)
+    assert read_log(stray).run_info == content.run_info and content.run_info["law"]["name"] == "fuzzy9"
+
+
 def _info(real, edit):
     info = copy.deepcopy(real[2].run_info)
     edit(info)
@@ -113,6 +139,9 @@ def _info(real, edit):
             "parameters.simulation.duration / control_period",
             None,
         ),
+        # (review: lists passed as the mount positions' are, then divided: TypeError)
+        (lambda i: i["parameters"]["simulation"].update(duration=[1, 2]), "parameters.simulation.duration", None),
+        (lambda i: i["parameters"]["mounts"].update(x=[0.3, "a", 0.3, 0.3]), "parameters.mounts.x", None),
     ],
 )
 def test_run_info_fields_are_checked_by_type_and_range(real, tmp_path, edit, field, row_key):
@@ -341,15 +370,21 @@ def test_rms_checks_the_plot_directory_before_evaluating(real, capsys):
         (["--seeds", "0-99999,100000", "--laws", "passive"], "seeds: more than 100000 seeds"),
         (
             ["--seeds", "1-50000", "--laws", "passive,fuzzy9", "--grid", "road.speed_kmh=40,60"],
-            "grid: 2 road.speed_kmh x 2 laws x 50000 seeds is 200000 cases, above the limit of 100000",
+            "grid: 2 road.speed_kmh x 2 laws x 50000 seeds is 200000 cases, cases: 0, above the limit of 100000",
+        ),
+        (  # (review: explicit cases, each with its own seed range, were not counted)
+            ["spec", "--laws", "passive"],
+            "grid: 1 laws x 1 seeds is 1 cases, cases: 120000, above the limit of 100000",
         ),
     ],
 )
 def test_a_study_beyond_the_case_limit_is_refused_before_its_lists_are_built(tmp_path, capsys, argv, message):
     """Was: ``--seeds 1-1000000000`` built a list of 1e9 seeds (MemoryError or the OOM killer)."""
+    spec = tmp_path / "spec.yaml"
+    spec.write_text("cases:\n  - {road.speed_kmh: 40, seed: 1-60000}\n  - {road.speed_kmh: 60, seed: 1-60000}\n")
+    argv = [str(spec) if a == "spec" else a for a in argv]
     assert study_main(["run", *argv, "--out", str(tmp_path / "s"), "--quiet"]) == 2
     assert capsys.readouterr().err.startswith(f"shems-study: error: {message}")
-    assert MAX_CASES == 100_000
 
 
 @pytest.fixture(scope="module")

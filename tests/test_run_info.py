@@ -33,6 +33,8 @@ def test_the_plants_run_info_gives_its_identity(document, params):
         ({"n_steps": 0}, "n_steps"),
         ({"n_steps": 2.5}, "n_steps"),
         ({"period_ns": -1}, "period_ns"),
+        ({"n_steps": 10**13}, "n_steps"),  # would size the recorder's ledger at 5 x 10 TB
+        ({"period_ns": 2_000_000_000}, "period_ns"),  # slower than the plant's longest period, 1 s
         ({"law": "fuzzy9"}, "law"),
         ({"parameters": []}, "parameters.mounts"),
     ],
@@ -51,7 +53,8 @@ def test_an_incomplete_run_info_is_refused(document, missing):
 
 
 @pytest.mark.parametrize(
-    "low,high", [(-1.0, 2000.0), (100.0, 50.0), (0.0, math.inf), (0.0, math.nan), (True, 2000.0), ("0", 2000.0)]
+    "low,high",
+    [(-1.0, 2000.0), (100.0, 50.0), (0.0, math.inf), (0.0, math.nan), (True, 2000.0), ("0", 2000.0), (0, 10**400)],
 )
 def test_a_damping_range_that_is_none_is_refused(document, low, high):
     document["parameters"]["mounts"] |= {"c_semi_min": low, "c_semi_max": high}
