@@ -304,7 +304,7 @@ def scan(data: bytes, expected_schemas: dict[str, str], notes: list[Note]) -> It
                 # damage noted before (a skipped chunk or record) changes this CRC too: it then says no more
                 cause = (
                     "from the damage noted before (and perhaps more)"
-                    if notes
+                    if any(n.layer not in ("CDR", "JSON", "sample") for n in notes)  # (a message's own note is not)
                     else "damage outside the chunks (e.g. in a metadata or index record); the chunks' own CRCs passed"
                 )
                 notes.append(Note("CRC", f"data section CRC mismatch: {cause}", lost=False))

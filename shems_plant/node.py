@@ -78,6 +78,13 @@ NODE_PARAMETERS: dict[str, tuple] = {
     ),
     "start_timeout": (30.0, "wall s to wait for the controller (and the recorder) at the start", 0.0, 86400.0, False),
     "wait_for_recorder": (False, "also wait until a recorder subscribes to every data topic", None, None, False),
+    "discovery_settle": (
+        3.0,
+        "wall s from the start during which the plant looks for another node with its name and starts no run",
+        0.0,
+        600.0,
+        False,
+    ),
     # lockstep: consecutive steps without a command after which the controller counts as lost and the plant
     # stops waiting command_timeout per step. 3: a working controller answers within milliseconds, so three
     # timeouts in a row (1.5 s at the default command_timeout) are not a hiccup of a loaded machine, and the
@@ -106,13 +113,6 @@ NODE_CHOICES = {"mode": ("lockstep", "realtime"), "on_controller_lost": ("failsa
 #: graph needs to be, and the dead-controller run stays near the 10 s of issue 11 (measured: lost 3 s after
 #: the kill, then ~4000 steps at full speed in 3-5.5 s on a loaded 2-core machine).
 LISTED_FACTOR = 2
-
-#: Wall s from the node's start during which the plant looks for another node with its own name (a second
-#: plant in the namespace, which would merge both runs) and starts no run. Measured on a loaded 2-core
-#: machine (Fast DDS, one host): the graph lists an existing namesake 0.5-2.5 s after the start (the node's
-#: name comes after the participant's and its endpoints' discovery); the controller, discovered the same
-#: way, is waited for anyway, so a start costs at most the difference.
-DISCOVERY_SETTLE = 3.0
 
 #: Longest wait for one step's command, in command timeouts, while messages keep coming (a burst being worked
 #: through): 40 (20 s at the default 0.5 s) is four times the 20,000-command burst's 5 s on a loaded 2-core
@@ -188,6 +188,13 @@ class PlantNode(Node):
         self.mode = node_values["mode"]
         self.start_timeout = node_values["start_timeout"]
         self.wait_for_recorder = node_values["wait_for_recorder"]
+        #: wall s from the node's start during which it looks for another node with its own name (a second plant
+        #: in the namespace, which would merge both runs) and starts no run. The default 3 s: on a loaded 2-core
+        #: machine (Fast DDS, one host) the graph listed an existing namesake 0.5-2.5 s after the start (the
+        #: node's name comes after its participant's and endpoints' discovery), but once more than 3 s under the
+        #: full test suite; the controller, discovered the same way, is waited for anyway, so a start costs at
+        #: most the difference. A slower network wants more.
+        self.discovery_settle = node_values["discovery_settle"]
         self._apply(node_values)
         self.plant = Plant(self.params)
         self.counters = Counter(steps=0, commands=0, failsafe_steps=0, rejected=0)
@@ -396,7 +403,7 @@ class PlantNode(Node):
 
     def wait_for_controller(self, timeout: float) -> str | None:
         """Wait until the controller (and, with ``wait_for_recorder``, a recorder) is connected, at least
-        DISCOVERY_SETTLE s, and at most ``timeout`` s: None when they are, else what is missing.
+        ``discovery_settle`` s, and at most ``timeout`` s: None when they are, else what is missing.
 
         Raises:
             NamesakeError: another node with this node's name is in the graph.
@@ -404,7 +411,7 @@ class PlantNode(Node):
         deadline = time.monotonic() + timeout
         while True:
             # a namesake that comes later sees this node and refuses itself
-            if time.monotonic() - self.started <= DISCOVERY_SETTLE and self.namesake():
+            if time.monotonic() - self.started <= self.discovery_settle and self.namesake():
                 raise NamesakeError(self.get_fully_qualified_name())
             missing = []
             if not self.controller_connected():
@@ -415,11 +422,14 @@ class PlantNode(Node):
             if self.wait_for_recorder:
                 recorded = [self.pub[t] for t in (CLOCK, BODY_ACCEL, EXCITATION, STATUS)]
                 unread = [pub.topic_name for pub in recorded if pub.get_subscription_count() == 0]
-                if self.count_subscribers(self.command_sub.topic_name) == 0:
+                # (the plant's own command subscription is in the graph too: it is no recorder)
+                me = (self.get_name(), self.get_namespace())
+                readers = self.get_subscriptions_info_by_topic(self.command_sub.topic_name)
+                if not any((r.node_name, r.node_namespace) != me for r in readers):
                     unread.append(self.command_sub.topic_name)
                 if unread:
                     missing.append(f"no recorder (wait_for_recorder): no subscriber of {', '.join(unread)}")
-            settled = time.monotonic() - self.started >= DISCOVERY_SETTLE
+            settled = time.monotonic() - self.started >= self.discovery_settle
             if settled and not missing:
                 return None
             if (missing and time.monotonic() >= deadline) or self.stop:

@@ -507,7 +507,13 @@ def _sweep_text(sweep: Sequence[Mapping[str, Any]]) -> list[str]:
             for e in sweep
         ],
     )
-    apart = [e for e in sweep if abs(e["t2_vs_t1"]["mean"] - e["t2_vs_t1_spectral"]) > MEAN_DAMPING_TOLERANCE]
+    # apart: the gap to the mean dampings' prediction exceeds the tolerance and the seeds' 95 % interval
+    apart = [
+        e
+        for e in sweep
+        if abs(e["t2_vs_t1"]["mean"] - e["t2_vs_t1_spectral"])
+        > max(MEAN_DAMPING_TOLERANCE, e["t2_vs_t1"]["half_width"] if math.isfinite(e["t2_vs_t1"]["half_width"]) else 0)
+    ]
     best = max(sweep, key=lambda e: e["t2_vs_t1"]["mean"])
     reading = (
         f"Table 2's decrease against Table 1 is largest at scales x {_factor(best['factor'])} "
@@ -515,9 +521,9 @@ def _sweep_text(sweep: Sequence[Mapping[str, Any]]) -> list[str]:
     )
     if apart:
         reading += (
-            f"At x {', '.join(_factor(e['factor']) for e in apart)} (scales of "
-            f"{', '.join(format(3 * e['factor'], '.2g') for e in apart)} x the passive r.m.s.) it departs from "
-            f"what the two mean dampings predict by more than {MEAN_DAMPING_TOLERANCE:g} %: there the rules' timing, "
+            f"At x {', '.join(_factor(e['factor']) for e in apart)} of the default scales it departs from "
+            f"what the two mean dampings predict by more than {MEAN_DAMPING_TOLERANCE:g} % and the seeds' 95 % "
+            "interval: there the rules' timing, "
             "not the mean damping, decides, so the finding that the fuzzy laws act like a constant at their mean "
             "damping holds for our input scales, not for every choice of them."
         )

@@ -29,9 +29,10 @@ from shems_sim.runner import simulate
 from shems_study.cli import main as study_main
 from shems_study.findings import parser as report_parser
 
-#: Examples per test: 25 keep the normal run to about a minute; SHEMS_FUZZ_EXAMPLES=300 searches deeper.
+#: Examples per test: 12 keep the normal run to about half a minute (the suite runs under 15 min on 2 cores);
+#: SHEMS_FUZZ_EXAMPLES=300 searches deeper.
 FUZZ = settings(
-    max_examples=int(os.environ.get("SHEMS_FUZZ_EXAMPLES", "25")),
+    max_examples=int(os.environ.get("SHEMS_FUZZ_EXAMPLES", "12")),
     deadline=None,
     database=None,
     derandomize=True,

@@ -72,14 +72,13 @@ def test_missing_recorder_is_named(nodes, probe):
 
 
 def test_second_plant_in_the_namespace_is_refused(nodes, probe):
-    """A plant started while another /shems_plant is in the graph exits 2 naming it; the first goes on."""
-    from shems_plant.node import DISCOVERY_SETTLE
-
-    first = nodes.start("plant", "-p", "start_timeout:=60.0", key="first")
+    """A plant started while another /shems_plant is in the graph exits 2 naming it; the first goes on. (The
+    second looks for 20 s: under the full suite on 2 cores the default 3 s once did not see the first.)"""
+    first = nodes.start("plant", "-p", "start_timeout:=60.0", "-p", "discovery_settle:=1.0", key="first")
     assert spin_until(probe, lambda: (PLANT_NODE, "/") in probe.get_node_names_and_namespaces(), 40)
-    # the first has settled (it looks for namesakes only in its first DISCOVERY_SETTLE s): it is the earlier one
-    spin_until(probe, lambda: False, DISCOVERY_SETTLE)
-    second = nodes.start("plant", "-p", "start_timeout:=60.0", key="second")
+    # the first has settled (it looks for namesakes only in its first discovery_settle s): it is the earlier one
+    spin_until(probe, lambda: False, 1.0)
+    second = nodes.start("plant", "-p", "start_timeout:=60.0", "-p", "discovery_settle:=20.0", key="second")
     assert second.wait(timeout=40) == 2, nodes.output("second")
     assert "another node /shems_plant is already in the ROS graph" in nodes.output("second")
     assert first.poll() is None, nodes.output("first")
