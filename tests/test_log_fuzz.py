@@ -121,17 +121,19 @@ def test_log_cut_before_the_first_chunk_ends_says_it_is_damaged(log, tmp_path):
         evaluate(cut)
 
 
-def _check(path: Path, clean_steps: int) -> None:
-    """The contract on a damaged log: figures over the good samples, or a named error."""
+def _check(path: Path, clean_steps: int):
+    """The contract on a damaged log: figures over the good samples (the evaluation, returned), or a named
+    error (None)."""
     try:
         e = evaluate(path)
     except (LogError, ReportError) as exc:
         assert str(exc)
-        return
+        return None
     assert all(np.isfinite(m.rms) for m in e.metrics.values())
     assert np.count_nonzero(e.series.good) <= clean_steps
     if e.diagnostics is not None:
         assert np.all(np.isfinite(e.diagnostics.c_semi_mean))
+    return e
 
 
 #: Examples per fuzz test: 25 keep the normal run to a few seconds; SHEMS_FUZZ_EXAMPLES=300 searches deeper.
@@ -263,13 +265,9 @@ def test_fuzz_crafted_messages_in_a_valid_log(log, tmp_path, body, info_edits, i
             w.write(BODY_ACCEL, log_time, BodyAccel(step, t, np.array(accel), np.zeros(3)).encode())
         for status in statuses:
             w.write(STATUS, log_time, cdr.encode_string(json.dumps(status)))
-    try:
-        e = evaluate(target)
-    except (LogError, ReportError) as exc:
-        assert str(exc)
+    e = _check(target, len(_steps(path)) + len(body))
+    if e is None:
         return
-    assert all(np.isfinite(m.rms) for m in e.metrics.values())
-    assert np.count_nonzero(e.series.good) <= len(_steps(path)) + len(body)
     row = e.row()
     json.dumps(_json_ready(row), allow_nan=False)
     assert all(len(repr(v)) < 100 for v in row.values() if not isinstance(v, str)), row
