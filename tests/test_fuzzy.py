@@ -34,7 +34,7 @@ def test_agrees_with_pyfuzzylite(rb):
 def test_agrees_with_scikit_fuzzy(rb):
     pytest.importorskip("skfuzzy")
     oracle = skfuzzy_simulation(rb)
-    pairs = _inputs(n=500, seed=8)
+    pairs = _inputs(n=200, seed=8)  # (scikit-fuzzy takes ~0.12 s per 9x9 evaluation: 500 cost a minute of the suite)
     ours = MamdaniEngine(rb).evaluate(pairs[:, 0], pairs[:, 1])
     # scikit-fuzzy has no shoulders: it gets the inputs clipped to the universe, as our engine does
     clipped = np.clip(pairs, -1, 1)
