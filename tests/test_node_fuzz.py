@@ -206,10 +206,12 @@ def test_random_messages_into_every_input_are_rejected_and_counted(nodes, probe,
 
 
 def test_burst_of_bad_commands_causes_no_failsafe_step(nodes, probe, tmp_path, params):
-    """20,000 bad commands as fast as the probe can publish (issue 11's burst), during a lockstep run at the
-    default command_timeout: the plant works through them (each rejected and counted) and never misses the
-    controller's answer (before: the answer queued behind the burst was declared missing, then the controller
-    lost)."""
+    """20,000 bad commands as fast as the probe can publish (issue 11's burst), during a lockstep run: the plant
+    works through them (each rejected and counted) and never misses the controller's answer (before, at the
+    default command_timeout: 2999 fail-safe steps of 3000, the answer queued behind the burst declared missing,
+    then the controller lost). command_timeout 2 s: on 2 cores the probe, plant and recorder busy with the
+    burst can starve the controller itself, whose answer to one step once came 1.5 s after the burst's last
+    message (2 fail-safe steps under the full suite), a late controller and no fault of the plant's."""
     from std_msgs.msg import Float64MultiArray
 
     rng = random.Random(7)
@@ -219,7 +221,7 @@ def test_burst_of_bad_commands_causes_no_failsafe_step(nodes, probe, tmp_path, p
         Float64MultiArray, DAMPING_CMD, qos_profile(DAMPING_CMD, late_joiner=False, depth=n)
     )
     messages = [random_array(rng) for _ in range(n)]
-    plant = _start_run(nodes, probe, log, 3.0)
+    plant = _start_run(nodes, probe, log, 3.0, plant_args=("-p", "command_timeout:=2.0"))
     assert spin_until(probe, lambda: publisher.get_subscription_count() >= 1, 30)  # the plant's (the run is on)
     for message in messages:
         publisher.publish(message)
