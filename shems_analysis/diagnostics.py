@@ -33,8 +33,7 @@ import numpy as np
 
 from shems_controller.fuzzy import RuleBase, triangles
 from shems_controller.rulebases import RULEBASES
-
-from ._values import finite
+from shems_msgs_py.values import finite
 
 #: Histogram bins of c_semi over [c_min, c_max]: 20 bins of 5 % of the range (100 N s/m with the
 #: default 0 .. 2000 N s/m), fine enough to show where a law sits, coarse enough to read.

@@ -25,10 +25,10 @@ import numpy as np
 
 from shems_msgs_py.contract import BODY_ACCEL, DAMPING_CMD, MOUNT_STATE
 from shems_msgs_py.log import LogContent, read_log
+from shems_msgs_py.values import finite, show
 from shems_plant.params import default_dict
 from shems_plant.plausibility import ENVELOPES, MAX_INTEGRATION_STEPS
 
-from ._values import finite
 from .diagnostics import DiagnosticsError, LawDiagnostics, diagnose, pairing_notes
 from .iso2631 import lowest_sample_rate, weighted
 from .metrics import SignalMetrics, combined, comfort_bands, signal_metrics
@@ -186,7 +186,7 @@ def checked_run_info(info: dict[str, Any] | None, path: str | Path, problems: li
                     values,
                     name,
                     f"parameters.{group}.{name}",
-                    f"= {_show(values[name])} is not a number in [{env.low:g}, {env.high:g}]{unit}",
+                    f"= {show(values[name])} is not a number in [{env.low:g}, {env.high:g}]{unit}",
                 )
     simulation = parameters.get("simulation", {})
     duration, period = simulation.get("duration"), simulation.get("control_period")
@@ -197,12 +197,6 @@ def checked_run_info(info: dict[str, Any] | None, path: str | Path, problems: li
         )
         del simulation["duration"], simulation["control_period"]
     return out
-
-
-def _show(value: Any) -> str:
-    """A value for a message, at most 40 characters (a run_info field may be of any size)."""
-    text = repr(value)
-    return text if len(text) <= 40 else text[:37] + "..."
 
 
 def run_steps(info: dict[str, Any]) -> int | None:
@@ -319,7 +313,7 @@ def run_state(content: LogContent, series: BodySeries) -> RunState:
         failsafe = int(value)
     else:
         marks.append(
-            f"status: counters.failsafe_steps = {_show(counters['failsafe_steps'])} is not a step count "
+            f"status: counters.failsafe_steps = {show(counters['failsafe_steps'])} is not a step count "
             f"(0 .. {most}): the fail-safe steps are unknown"
         )
     if final is None:

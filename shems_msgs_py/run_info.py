@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import math
 import platform
 from dataclasses import dataclass
 from importlib import metadata
@@ -12,6 +11,7 @@ from typing import Any
 import numpy as np
 
 from .cdr import encode_string
+from .values import finite, show
 
 
 def versions() -> dict[str, str]:
@@ -84,15 +84,10 @@ def parse_run_info(document: object) -> RunIdentity:
     if not isinstance(mounts, dict):
         raise ValueError("parameters.mounts: missing or not an object")
     low, high = mounts.get("c_semi_min"), mounts.get("c_semi_max")
-    if not (isinstance(low, (int, float)) and isinstance(high, (int, float))) or bool in (type(low), type(high)):
-        raise ValueError(f"c_semi_min {low!r}, c_semi_max {high!r}: not numbers")
-    try:
-        low, high = float(low), float(high)
-    except OverflowError:  # an integer of more than ~309 digits
-        raise ValueError("c_semi_min, c_semi_max: beyond the float range") from None
-    if not (math.isfinite(low) and math.isfinite(high) and 0.0 <= low <= high):
-        raise ValueError(f"c_semi_min {low}, c_semi_max {high} N s/m: no damping range")
-    return RunIdentity(run_id, document["n_steps"], document["period_ns"], low, high)
+    low_n, high_n = finite(low), finite(high)
+    if low_n is None or high_n is None or not 0.0 <= low_n <= high_n:
+        raise ValueError(f"c_semi_min {show(low)}, c_semi_max {show(high)} N s/m: no damping range")
+    return RunIdentity(run_id, document["n_steps"], document["period_ns"], low_n, high_n)
 
 
 def status(state: str, step: int, counters: dict[str, int], **extra: Any) -> dict[str, Any]:

@@ -25,8 +25,8 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from shems_analysis._values import finite
 from shems_msgs_py.run_info import versions
+from shems_msgs_py.values import finite
 
 from .engine import METRIC_COLUMNS
 from .spec import LAW_COLUMN, SEED_COLUMN, SpecError, StudyCase

@@ -5,10 +5,8 @@ shems-rms, shems-frf, shems-study and shems-report (exit 2 naming the option, ne
 
 from __future__ import annotations
 
-import contextlib
 import copy
 import csv
-import io
 import json
 import shutil
 import subprocess
@@ -35,6 +33,8 @@ from shems_sim.cli import main as sim_main
 from shems_sim.runner import simulate
 from shems_study.cli import main as study_main
 from shems_study.findings import main as report_main
+
+from .test_cli_fuzz import call
 
 
 @pytest.fixture(scope="module")
@@ -310,14 +310,9 @@ def test_an_old_log_at_200_hz_is_a_named_error(real, tmp_path):
 
 
 def frf(*argv: str) -> tuple[int, str, str]:
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        try:
-            code = frf_main(list(argv))
-        except SystemExit as exc:
-            code = exc.code if isinstance(exc.code, int) else 2
-    assert "Traceback" not in err.getvalue()
-    return code, out.getvalue(), err.getvalue()
+    code, out, err = call(frf_main, argv)
+    assert "Traceback" not in err
+    return code, out, err
 
 
 @pytest.mark.parametrize(

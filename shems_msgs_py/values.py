@@ -18,3 +18,9 @@ def finite(value: Any) -> float | None:
     except OverflowError:  # an int of more than ~309 digits
         return None
     return number if math.isfinite(number) else None
+
+
+def show(value: Any) -> str:
+    """``value`` for a message, at most 40 characters (a field of untrusted data may be of any size)."""
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
