@@ -13,7 +13,15 @@ from rclpy.node import Node
 
 from shems_msgs_py import cdr
 from shems_msgs_py.contract import CONTROLLER_NODE, DAMPING_CMD, LAW, MOUNT_STATE, RUN_INFO, relative_name
-from shems_msgs_py.node import RosArgumentError, declare_typed, descriptor, make_executor, message_class, qos_profile
+from shems_msgs_py.node import (
+    RosArgumentError,
+    declare_typed,
+    descriptor,
+    make_executor,
+    message_class,
+    qos_profile,
+    spin_for,
+)
 from shems_msgs_py.node import init as ros_init
 from shems_msgs_py.run_info import encode_json, law_record, parse_run_info
 from shems_msgs_py.samples import DampingCommand, MountState, SampleError
@@ -279,7 +287,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         while not stop:
-            node.spinner.spin_once(timeout_sec=0.1)
+            spin_for(node.spinner, 0.1)
         node.get_logger().info(f"stopped: rejected {dict(node.rejected)}, skipped {node.skipped} stale states")
     finally:
         node.destroy_node()

@@ -11,6 +11,7 @@ from typing import Any
 import rclpy
 import rclpy.executors
 import rclpy.node
+import rclpy.task
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
@@ -65,6 +66,13 @@ def make_executor(node: rclpy.node.Node) -> rclpy.executors.Executor:
     executor.add_node(node)
     node.get_logger().info(f"executor: {type(executor).__name__}")
     return executor
+
+
+def spin_for(executor: rclpy.executors.Executor, seconds: float) -> None:
+    """Let ``executor`` handle every event that comes within ``seconds`` wall s, in one call: with the events
+    executor about 5 us of CPU less per message than a ``spin_once`` per message (measured on the 2-core VM:
+    18-20 against 23 us for a 260-byte message, the process's threads together)."""
+    executor.spin_until_future_complete(rclpy.task.Future(), timeout_sec=seconds)
 
 
 def message_class(topic: str):

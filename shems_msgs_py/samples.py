@@ -26,6 +26,9 @@ class SampleError(ValueError):
     """A message that does not fit the contract (layout, length, NaN/inf, step)."""
 
 
+_HEAD = struct.Struct("<2d")  #: the ``step`` and ``t`` that start every array of the contract
+
+
 class ArrayCodec:
     """Codec of one Float64MultiArray layout: ``fields`` is a sequence of ``(label, size)``."""
 
@@ -45,6 +48,13 @@ class ArrayCodec:
             raise SampleError(f"expected {self.size} values, got shape {values.shape}")
         return cdr.encode_float64_array(self._prefix, values)
 
+    def encode_after_head(self, step: int, t: float, values: np.ndarray) -> bytes:
+        """The bytes of :meth:`encode` for ``step``, ``t`` and the other ``values`` (a contiguous (size - 2,)
+        float64 array, e.g. a slice of an observation row), without concatenating them first."""
+        if values.shape != (self.size - 2,):
+            raise SampleError(f"expected {self.size - 2} values after step and t, got shape {values.shape}")
+        return self._prefix + _HEAD.pack(step, t) + values.tobytes()
+
     def encode_rows(self, values: np.ndarray) -> np.ndarray:
         """The bytes of :meth:`encode` for every row of ``values`` (K, size), as rows (K, length) uint8."""
         if values.ndim != 2 or values.shape[1] != self.size:
@@ -54,6 +64,13 @@ class ArrayCodec:
         data = np.ascontiguousarray(values, dtype="<f8")
         rows[:, len(self._prefix) :] = data.view(np.uint8).reshape(values.shape[0], 8 * self.size)
         return rows
+
+    def head(self, buf: bytes) -> tuple[float, float] | None:
+        """``(step, t)`` read at their fixed offset when ``buf`` is exactly the bytes this codec writes (its layout
+        prefix and length), unchecked; None for any other bytes (another encoding, layout or length)."""
+        if len(buf) == self._length and buf.startswith(self._prefix):
+            return _HEAD.unpack_from(buf, len(self._prefix))
+        return None
 
     def decode(self, buf: bytes) -> np.ndarray:
         """Validated values of a message."""

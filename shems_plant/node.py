@@ -471,11 +471,11 @@ class PlantNode(Node):
             self._apply_pending()
             self._tick("running")
             k, t_ns = self.plant.step, self.plant.time_ns
-            mount, body, excitation = self.plant.observe()
-            self.pub[MOUNT_STATE].publish(mount.encode())  # first: the controller works while we publish on
+            mount, body, excitation = self.plant.observe_encoded()
+            self.pub[MOUNT_STATE].publish(mount)  # first: the controller works while we publish on
             self.pub[CLOCK].publish(cdr.encode_clock(t_ns))
-            self.pub[BODY_ACCEL].publish(body.encode())
-            self.pub[EXCITATION].publish(excitation.encode())
+            self.pub[BODY_ACCEL].publish(body)
+            self.pub[EXCITATION].publish(excitation)
             self._last_step, self._last_time_ns = k, t_ns
             if k == 0:
                 # the handshake: the loop is closed once the first answer is back (the command path is

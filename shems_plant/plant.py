@@ -42,6 +42,17 @@ _INPUTS = N_DOF + 7
 DIVERGENCE_LIMIT = 1e100
 
 
+try:  # np.linalg.inv's own LAPACK kernel (gesv on the identity), without the error-state set-up around it, which
+    # is about half the time of a 4 x 4 inverse; the matrix inverted is never singular (see NewmarkMap)
+    from numpy.linalg._umath_linalg import inv as _gufunc_inverse
+
+    def _inverse(a: np.ndarray) -> np.ndarray:
+        return _gufunc_inverse(a, signature="d->d")
+
+except ImportError:  # (a NumPy without the private module)
+    _inverse = np.linalg.inv
+
+
 class DivergenceError(ArithmeticError):
     """The state of a scenario became NaN, infinite or beyond :data:`DIVERGENCE_LIMIT` (an unstable or
     absurd parameter set).
@@ -133,7 +144,7 @@ class NewmarkMap:
         A = self._H * outer
         A.reshape(-1, 16)[:, ::5] += 1.0  # + I
         # one LAPACK inverse per scenario (numpy loops over the stack): a scenario's block is its own
-        return np.linalg.inv(A) * outer
+        return _inverse(A) * outer
 
 
 def generalised_force(model: VehicleModel, road: np.ndarray, road_rate: np.ndarray, engine: np.ndarray) -> np.ndarray:
@@ -171,6 +182,12 @@ OBSERVATION_SLICES = {name: slice(end - size, end) for (name, size), end in zip(
 OBSERVATION_SIZE: int = _ENDS[-1]
 #: Columns of a row computed from the state [q, q', q''] by the observation matrix (the rest are inputs).
 _STATE_OUTPUTS = OBSERVATION_SLICES["engine_accel"].stop
+
+
+#: The observation columns of each sample after its step and t: z_rel..zdot_engine, body..engine_accel, road..engine_load
+_MOUNT_COLUMNS = slice(OBSERVATION_SLICES["z_rel"].start, OBSERVATION_SLICES["zdot_engine"].stop)
+_BODY_COLUMNS = slice(OBSERVATION_SLICES["body"].start, OBSERVATION_SLICES["engine_accel"].stop)
+_EXCITATION_COLUMNS = slice(OBSERVATION_SLICES["road"].start, OBSERVATION_SLICES["engine_load"].stop)
 
 
 class _Column:
@@ -349,6 +366,10 @@ class BatchPlant:
         """
         c_semi = np.asarray(c_semi, dtype=float)
         self.check_damping(c_semi)
+        self._integrate(c_semi)
+
+    def _integrate(self, c_semi: np.ndarray) -> None:
+        """:meth:`advance` with ``c_semi`` (N, 4) already checked."""
         if self.finished:
             raise RuntimeError("the run is finished")
         if not (c_semi == self._c_semi).all():  # rebuilt for all: per-row arithmetic, same values
@@ -437,6 +458,18 @@ class Plant:
             ExcitationSample(o.step, o.t, o.road[0], o.engine_load[0]),
         )
 
+    def observe_encoded(self) -> tuple[bytes, bytes, bytes]:
+        """The CDR messages of :meth:`observe`'s samples (mount state, body accelerations, excitation): the same
+        bytes as their ``encode()``, cut from the observation row without building the samples (the node's
+        per-step path)."""
+        o = self._batch.observe()
+        row = o.values[0]
+        return (
+            MountState.codec.encode_after_head(o.step, o.t, row[_MOUNT_COLUMNS]),
+            BodyAccel.codec.encode_after_head(o.step, o.t, row[_BODY_COLUMNS]),
+            ExcitationSample.codec.encode_after_head(o.step, o.t, row[_EXCITATION_COLUMNS]),
+        )
+
     def advance(self, c_semi: np.ndarray) -> None:
         """Integrate one control period with the semi-active damping ``c_semi`` (4,), N s/m.
 
@@ -447,7 +480,7 @@ class Plant:
         """
         c_semi = np.asarray(c_semi, dtype=float)
         check_damping(c_semi, self.model.c_semi_min, self.model.c_semi_max)
-        self._batch.advance(c_semi[None])
+        self._batch._integrate(c_semi[None])  # (checked: the batch's own check would repeat it)
 
     @property
     def state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

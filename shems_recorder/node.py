@@ -50,9 +50,10 @@ from shems_msgs_py.contract import (
     relative_name,
 )
 from shems_msgs_py.log import LogWriter
-from shems_msgs_py.node import RosArgumentError, make_executor, message_class, qos_profile
+from shems_msgs_py.node import RosArgumentError, make_executor, message_class, qos_profile, spin_for
 from shems_msgs_py.node import init as ros_init
 from shems_msgs_py.run_info import encode_json, parse_run_info
+from shems_msgs_py.samples import BodyAccel, DampingCommand, ExcitationSample, MountState
 
 #: Chunk size: ~0.1 s of data at 1 kHz.
 CHUNK_BYTES = 64 * 1024
@@ -62,24 +63,38 @@ MAX_TIME_NS = 2**63 - 1
 RECORDER_METADATA = "shems_recorder"
 
 
+#: The layout of each array topic of the contract: a message in it has its step and time at a fixed offset
+_CODECS = {
+    MOUNT_STATE: MountState.codec,
+    BODY_ACCEL: BodyAccel.codec,
+    EXCITATION: ExcitationSample.codec,
+    DAMPING_CMD: DampingCommand.codec,
+}
+
+
 class MessageTimeError(ValueError):
     """A message whose simulation time cannot be read."""
 
 
 def message_stamp(topic: str, data: bytes) -> tuple[float | None, int]:
     """Step and simulation time (ns) of a data message of contract ``topic``: the array's ``step`` and ``t``, or
-    None and the clock's time.
+    None and the clock's time. An array in the contract's layout (the bytes the nodes publish) is read at the
+    fixed offset of ``step``; any other bytes are decoded in full (another valid encoding or layout is read too).
 
     Raises:
         MessageTimeError: the bytes are not the topic's type, or ``t`` is not a time (NaN, negative, huge).
     """
-    try:
-        if topic == CLOCK:
-            return None, cdr.decode_clock(data)
-        _dims, values = cdr.decode_float64_array(data)  # (step, t, ...) in every contract array
-        step, t = float(values[0]), float(values[1])
-    except (cdr.CdrError, IndexError, ValueError) as exc:
-        raise MessageTimeError(f"undecodable ({exc})") from None
+    head = _CODECS[topic].head(data) if topic in _CODECS else None  # the contract's bytes: read, not decoded
+    if head is not None:
+        step, t = head
+    else:
+        try:
+            if topic == CLOCK:
+                return None, cdr.decode_clock(data)
+            _dims, values = cdr.decode_float64_array(data)  # (step, t, ...) in every contract array
+            step, t = float(values[0]), float(values[1])
+        except (cdr.CdrError, IndexError, ValueError) as exc:
+            raise MessageTimeError(f"undecodable ({exc})") from None
     if not 0.0 <= t <= MAX_TIME_NS / 1e9:
         raise MessageTimeError(f"t = {t} s is not a time")
     return step, round(t * 1e9)
@@ -430,7 +445,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         next_adapt = next_account = time.monotonic()
         while not stop and not node.done():  # (after the final status: draining, see RecorderNode.done)
-            node.spinner.spin_once(timeout_sec=0.05)
+            spin_for(node.spinner, 0.05)
             now = time.monotonic()
             if now >= next_adapt:
                 node.adapt()
