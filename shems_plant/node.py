@@ -6,6 +6,7 @@ defaults.yaml), so ``--ros-args --params-file`` takes the standard ROS YAML layo
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import sys
@@ -31,6 +32,7 @@ from shems_msgs_py.contract import (
     LAW_PARAMETER_NAMES,
     MOUNT_STATE,
     PLANT_NODE,
+    RECORDER_STATUS,
     RUN_INFO,
     STATUS,
     relative_name,
@@ -43,6 +45,7 @@ from shems_msgs_py.node import (
     make_executor,
     message_class,
     qos_profile,
+    spin_for,
     undeclared_parameters,
 )
 from shems_msgs_py.node import init as ros_init
@@ -118,6 +121,17 @@ LISTED_FACTOR = 2
 #: through): 40 (20 s at the default 0.5 s) is four times the 20,000-command burst's 5 s on a loaded 2-core
 #: machine (about 4000 rejections per second), and bounds the hold of an endless stream of bad messages.
 MAX_WAIT_FACTOR = 40
+
+#: Steps run at once, without waiting per step, while a lost controller leaves the plant on fail-safe damping
+#: (``on_controller_lost:=failsafe``): every step's state, clock, accelerations and excitation are published as
+#: ever, then the plant waits until the readers of the clock, accelerations and excitation have acknowledged the
+#: block (at most BLOCK_ACK_TIMEOUT s) and looks for the controller's return. 200 steps (0.2 s at 1 kHz) keep a
+#: reader that is slower than the plant within a tenth of the data topics' history (2000 samples: a reader further
+#: behind would lose samples that a keep-last writer drops), and a returning controller within 0.2 s of simulation.
+FAILSAFE_BLOCK = 200
+#: Longest wait, wall s, for the acknowledgement of one fail-safe block: a reader that takes longer is cut off from
+#: the pace (reliable delivery goes on; a reader 2000 samples behind loses the oldest).
+BLOCK_ACK_TIMEOUT = 1.0
 
 #: Exit status of a run whose state diverged (as shems-sim's).
 EXIT_DIVERGED = 3
@@ -222,6 +236,14 @@ class PlantNode(Node):
             qos_profile(DAMPING_CMD, late_joiner=False, depth=1 if realtime else None, keep_all=not realtime),
             raw=True,
         )
+        self._recorder_closed = False  #: a recorder of this run said it closed (it takes nothing more)
+        self.create_subscription(
+            message_class(STATUS),
+            relative_name(RECORDER_STATUS),
+            self._on_recorder_account,
+            qos_profile(RUN_INFO),
+            raw=True,
+        )
         self._rejection_logged = -math.inf  #: wall time (monotonic, s) of the last rejection logged
         self._arrived_at: float | None = None  #: wall time (monotonic, s) of the newest message (None: none since)
         self._pending: dict = {}  #: accepted live parameter changes, applied at the start of the next step
@@ -324,26 +346,49 @@ class PlantNode(Node):
         a reliable writer repairs losses only while it exists. True when all are acknowledged.
 
         Once the controller is lost, its reader of the mount state may be a killed process, matched until its
-        discovery lease ends (20 s): the mount state then gets one heartbeat period (HEARTBEAT_PERIOD) after the
-        other topics are acknowledged, time enough for the recorder's reader, whose link the others show up.
+        discovery lease ends (20 s): the mount state then gets at most one heartbeat period (HEARTBEAT_PERIOD)
+        after the other topics are acknowledged, time enough for the recorder's reader, whose link the others
+        show up, and no wait at all once a recorder of this run says it closed (``shems/recorder_status``): it
+        takes nothing more.
         """
-        from rclpy.duration import Duration
-
-        def wait(publishers: list, until: float) -> list:
-            while publishers and time.monotonic() < until:
-                publishers = [pub for pub in publishers if not pub.wait_for_all_acked(Duration(seconds=0.05))]
-            return publishers
-
         deadline = time.monotonic() + timeout
         lost = self._lost_at is not None
-        waiting = wait([pub for topic, pub in self.pub.items() if not (lost and topic == MOUNT_STATE)], deadline)
+        waiting = self._wait_acknowledged(
+            [pub for topic, pub in self.pub.items() if not (lost and topic == MOUNT_STATE)], timeout
+        )
         if lost:
-            waiting += wait([self.pub[MOUNT_STATE]], min(deadline, time.monotonic() + HEARTBEAT_PERIOD))
+            until = min(deadline, time.monotonic() + HEARTBEAT_PERIOD)
+            state = [self.pub[MOUNT_STATE]]
+            while state and not self._recorder_closed and time.monotonic() < until:
+                state = self._wait_acknowledged(state, 0.05)
+                spin_for(self.spinner, 0.01)  # (a recorder's account)
+            waiting += [] if self._recorder_closed else state
         if waiting:
             self.get_logger().warning(
                 f"not acknowledged by every reader within {timeout} s: {[pub.topic_name for pub in waiting]}"
             )
         return not waiting
+
+    @staticmethod
+    def _wait_acknowledged(publishers: list, timeout: float) -> list:
+        """Wait until every reader of each of ``publishers`` has acknowledged all its samples, at most ``timeout``
+        wall s: the publishers still waiting then."""
+        from rclpy.duration import Duration
+
+        until = time.monotonic() + timeout
+        while publishers and time.monotonic() < until:
+            publishers = [pub for pub in publishers if not pub.wait_for_all_acked(Duration(seconds=0.05))]
+        return publishers
+
+    def _on_recorder_account(self, data: bytes) -> None:
+        """A recorder's account (``shems/recorder_status``): one that closed while recording this run ends the
+        final wait for a lost controller's reader (see :meth:`wait_for_acknowledgements`)."""
+        try:
+            account = json.loads(cdr.decode_string(data))
+        except (cdr.CdrError, ValueError, RecursionError):
+            return
+        if isinstance(account, dict) and account.get("state") == "closed" and account.get("run_id") == self.run_id:
+            self._recorder_closed = True
 
     def _tick(self, state: str) -> None:
         """The periodic status: the counters as they are now, once a second of wall time."""
@@ -470,6 +515,12 @@ class PlantNode(Node):
                 return 130
             self._apply_pending()
             self._tick("running")
+            if self._lost_at is not None and self.on_lost == "failsafe" and self.mode == "lockstep":
+                try:
+                    self._failsafe_block()
+                except DivergenceError as exc:
+                    return self._diverged(exc)
+                continue
             k, t_ns = self.plant.step, self.plant.time_ns
             mount, body, excitation = self.plant.observe_encoded()
             self.pub[MOUNT_STATE].publish(mount)  # first: the controller works while we publish on
@@ -536,23 +587,39 @@ class PlantNode(Node):
         return command.c_semi
 
     def _lockstep_command(self, k: int) -> DampingCommand | None:
-        """The command answering step k in lockstep: waited for while the controller answers; once it is lost
-        (see :meth:`_controller_lost`), not waited for until a valid answer to a step since comes in."""
-        if self._lost_at is None:
-            command = self._await_command(k, self.command_timeout)
-            self._missed = 0 if command is not None else self._missed + 1
-            if self._missed >= self.lost_after:
-                in_graph = self.controller_in_graph()
-                if not in_graph or self._missed >= LISTED_FACTOR * self.lost_after:
-                    self._controller_lost(k, in_graph)
-            return command
-        self.spinner.spin_once(timeout_sec=0.0)
-        if self._heard or (self.latest is not None and self.latest.step == k):
+        """The command answering step k in lockstep, waited for while the controller answers (once it is lost,
+        see :meth:`_controller_lost`, the steps run in :meth:`_failsafe_block` until it is back)."""
+        command = self._await_command(k, self.command_timeout)
+        self._missed = 0 if command is not None else self._missed + 1
+        if self._missed >= self.lost_after:
+            in_graph = self.controller_in_graph()
+            if not in_graph or self._missed >= LISTED_FACTOR * self.lost_after:
+                self._controller_lost(k, in_graph)
+        return command
+
+    def _failsafe_block(self) -> None:
+        """Up to FAILSAFE_BLOCK steps with the fail-safe damping while the controller is lost, at the batch
+        engine's speed: each step published as in lockstep (state, clock, accelerations, excitation) and counted
+        as a fail-safe step, no wait per step. Then the block's acknowledgement by the readers of the clock,
+        accelerations and excitation (the lost controller's reader of the state may be a killed process that
+        never acknowledges), and a look for the controller: a valid answer to any step since it was lost
+        resumes lockstep from the next step (``controller_back``)."""
+        publish = [self.pub[topic].publish for topic in (MOUNT_STATE, CLOCK, BODY_ACCEL, EXCITATION)]
+        for _ in range(min(FAILSAFE_BLOCK, self.plant.n_steps - self.plant.step)):
+            k, t_ns = self.plant.step, self.plant.time_ns
+            mount, body, excitation = self.plant.observe_encoded()
+            for send, message in zip(publish, (mount, cdr.encode_clock(t_ns), body, excitation)):
+                send(message)
+            self._last_step, self._last_time_ns = k, t_ns
+            self.plant.advance(self._damping(k, None))
+            self.counters["steps"] += 1
+        self._wait_acknowledged([self.pub[topic] for topic in (CLOCK, BODY_ACCEL, EXCITATION)], BLOCK_ACK_TIMEOUT)
+        spin_for(self.spinner, 0.001)  # the commands that came in meanwhile
+        k = self.plant.step
+        if self._heard:
             self.get_logger().info(f"step {k}: controller back, lockstep resumed")
             self._status("running", event="controller_back")
             self._lost_at, self._heard, self._missed = None, False, 0
-            return self.latest if self.latest is not None and self.latest.step == k else None
-        return None
 
     def _controller_lost(self, k: int, in_graph: bool) -> None:
         """Declare the controller lost at step k: ``controller_lost_after`` steps in a row without a command and

@@ -184,7 +184,7 @@ OBSERVATION_SIZE: int = _ENDS[-1]
 _STATE_OUTPUTS = OBSERVATION_SLICES["engine_accel"].stop
 
 
-#: The observation columns of each sample after its step and t: z_rel..zdot_engine, body..engine_accel, road..engine_load
+#: The observation columns of each sample after step and t: z_rel..zdot_engine, body..engine_accel, road..engine_load
 _MOUNT_COLUMNS = slice(OBSERVATION_SLICES["z_rel"].start, OBSERVATION_SLICES["zdot_engine"].stop)
 _BODY_COLUMNS = slice(OBSERVATION_SLICES["body"].start, OBSERVATION_SLICES["engine_accel"].stop)
 _EXCITATION_COLUMNS = slice(OBSERVATION_SLICES["road"].start, OBSERVATION_SLICES["engine_load"].stop)
