@@ -35,6 +35,7 @@ from shems_msgs_py.contract import (
     RECORDER_STATUS,
     RUN_INFO,
     STATUS,
+    TOPICS,
     relative_name,
 )
 from shems_msgs_py.node import (
@@ -124,13 +125,19 @@ MAX_WAIT_FACTOR = 40
 
 #: Steps run at once, without waiting per step, while a lost controller leaves the plant on fail-safe damping
 #: (``on_controller_lost:=failsafe``): every step's state, clock, accelerations and excitation are published as
-#: ever, then the plant waits until the readers of the clock, accelerations and excitation have acknowledged the
-#: block (at most BLOCK_ACK_TIMEOUT s) and looks for the controller's return. 200 steps (0.2 s at 1 kHz) keep a
-#: reader that is slower than the plant within a tenth of the data topics' history (2000 samples: a reader further
-#: behind would lose samples that a keep-last writer drops), and a returning controller within 0.2 s of simulation.
+#: ever; after each block the plant looks for the controller's return. 200 steps: a returning controller is
+#: answered within 0.2 s of simulation, and the look (one spin of the executor) costs nothing per step.
 FAILSAFE_BLOCK = 200
-#: Longest wait, wall s, for the acknowledgement of one fail-safe block: a reader that takes longer is cut off from
-#: the pace (reliable delivery goes on; a reader 2000 samples behind loses the oldest).
+#: Steps between waits, in fail-safe blocks, for the readers of the clock, accelerations and excitation to
+#: acknowledge what was published (the lost controller's reader of the state may be a killed process that never
+#: does). A keep-last writer drops its oldest sample, taken by every reader or not, once its history (2000 samples)
+#: is full, so a reader slower than the plant must not fall 2000 steps behind: 1000 is half the history. Before the
+#: history is full nothing is dropped, and no wait is needed (Fast DDS acknowledges only at its heartbeats then,
+#: every 3 s, measured: 0.8-1.1 s per wait); once it is full, each write carries a heartbeat and the acknowledgement
+#: takes milliseconds (measured: 1-21 ms).
+ACK_EVERY = 1000
+#: Longest wait, wall s, for one such acknowledgement: a reader that takes longer is left behind (reliable delivery
+#: goes on; what it still misses 2000 samples later is lost to it, and its final account names it).
 BLOCK_ACK_TIMEOUT = 1.0
 
 #: Exit status of a run whose state diverged (as shems-sim's).
@@ -217,6 +224,7 @@ class PlantNode(Node):
         self._in_failsafe = False
         self._missed = 0  #: consecutive lockstep steps without a command
         self._lost_at: int | None = None  #: step at which the controller was declared lost (None: not lost)
+        self._acknowledged_step = 0  #: the step up to which fail-safe blocks were last acknowledged (ACK_EVERY)
         self._heard = False  #: a valid command for a step at or after _lost_at came in (the controller is back)
         self.run_id = str(uuid.uuid4())  #: identifies this run in run_info and every status
         self._status_due = 0.0  #: wall time (monotonic, s) at which the periodic status is due
@@ -613,9 +621,13 @@ class PlantNode(Node):
             self._last_step, self._last_time_ns = k, t_ns
             self.plant.advance(self._damping(k, None))
             self.counters["steps"] += 1
-        self._wait_acknowledged([self.pub[topic] for topic in (CLOCK, BODY_ACCEL, EXCITATION)], BLOCK_ACK_TIMEOUT)
-        spin_for(self.spinner, 0.001)  # the commands that came in meanwhile
         k = self.plant.step
+        # a keep-last writer drops its oldest sample, acknowledged or not, once its history is full: past the
+        # depth, every ACK_EVERY steps wait for the readers to have taken what came before
+        if k - self._acknowledged_step >= ACK_EVERY and k > TOPICS[CLOCK][1].depth:
+            self._wait_acknowledged([self.pub[topic] for topic in (CLOCK, BODY_ACCEL, EXCITATION)], BLOCK_ACK_TIMEOUT)
+            self._acknowledged_step = k
+        spin_for(self.spinner, 0.001)  # the commands that came in meanwhile
         if self._heard:
             self.get_logger().info(f"step {k}: controller back, lockstep resumed")
             self._status("running", event="controller_back")
@@ -634,6 +646,7 @@ class PlantNode(Node):
         self.get_logger().error(f"step {k}: controller lost: no command for {self._missed} steps, {where}; {action}")
         self._status("running", event="controller_lost", controller_in_graph=in_graph, missed_steps=self._missed)
         self._lost_at = k - self._missed + 1  # an answer to any missed step shows the controller is back
+        self._acknowledged_step = k
 
     def _await_command(self, k: int, timeout: float) -> DampingCommand | None:
         """The command answering step k, or None once ``timeout`` wall s have passed with no command message
