@@ -31,8 +31,8 @@ def parser() -> argparse.ArgumentParser:
         prog="shems-rms",
         description=__doc__.split(":", 1)[1].strip(),
         epilog="With logs of fuzzy3 and fuzzy9 the table takes the paper's Table 3 layout. Runs that were "
-        "interrupted, had fail-safe steps or come from a damaged log are marked with '*' (and in the "
-        "run_state / marks fields of JSON and CSV); --strict makes them an error (exit 2).",
+        "interrupted, had fail-safe steps, fell behind real time or come from a damaged log are marked with '*' "
+        "(and in the run_state / marks fields of JSON and CSV); --strict makes them an error (exit 2).",
     )
     p.add_argument("logs", nargs="+", metavar="LOG.mcap", help="one or more logs; the first is the reference")
     p.add_argument(
@@ -49,7 +49,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--strict",
         action="store_true",
-        help="an interrupted run, fail-safe steps or a damaged log is an error (exit 2)",
+        help="an interrupted run, fail-safe steps, a real-time run behind the wall clock or a damaged log is an error "
+        "(exit 2)",
     )
     p.add_argument("--plot", metavar="DIR", help="write PNG figures (time histories, bars, weighted PSDs, diagnostics)")
     p.add_argument(

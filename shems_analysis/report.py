@@ -327,6 +327,7 @@ def run_state(content: LogContent, series: BodySeries) -> RunState:
         state = "finished"
     if failsafe:
         marks.append(f"fail-safe damping on {failsafe} steps")
+    marks += _realtime_marks(last, counters, most)
     if state == "finished" and n_steps is not None and series.t.size < n_steps:
         marks.append(f"incomplete: {series.t.size} of {n_steps} steps in the log")
     if not content.complete:
@@ -334,6 +335,25 @@ def run_state(content: LogContent, series: BodySeries) -> RunState:
     elif content.damage:
         marks.append(f"damaged log, no message lost: {content.damage[0]}")
     return RunState(state, failsafe, marks, _command_ages(last.get("command_age_steps")))
+
+
+def _realtime_marks(last: dict[str, Any], counters: dict[str, Any], most: int) -> list[str]:
+    """The mark of a real-time run whose plant fell behind the wall clock (the status's ``late_steps`` counter,
+    ``max_lag_s`` and ``lag_tolerance_s``), or of a late-step count that is no step count; [] for any other run."""
+    if "late_steps" not in counters:
+        return []
+    late = finite(counters["late_steps"])
+    if late is None or not late.is_integer() or not 0 <= late <= most:
+        return [
+            f"status: counters.late_steps = {show(counters['late_steps'])} is not a step count (0 .. {most}): "
+            "whether real time was held is unknown"
+        ]
+    if not late:
+        return []
+    lag, tolerance = finite(last.get("max_lag_s")), finite(last.get("lag_tolerance_s"))
+    worst = f", worst {1e3 * lag:.0f} ms" if lag is not None else ""
+    beyond = f"more than {1e3 * tolerance:g} ms " if tolerance is not None else ""
+    return [f"real time not held: {int(late)} steps {beyond}behind the wall clock{worst}"]
 
 
 def _command_ages(value: Any) -> dict[int, int]:

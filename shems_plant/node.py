@@ -140,6 +140,13 @@ ACK_EVERY = 1000
 #: goes on; what it still misses 2000 samples later is lost to it, and its final account names it).
 BLOCK_ACK_TIMEOUT = 1.0
 
+#: Real time: a step is late when the plant reaches its wall-clock tick more than this many wall s after it (the
+#: plant has fallen behind the wall clock). 10 ms is 10 steps at 1 kHz: a plant that far behind no longer runs in
+#: real time in any sense a user of the timing means; below it, the scheduling jitter of a loaded non-real-time
+#: kernel (single steps a few ms late, measured on the 2-core VM: p99 command ages of 6-8 steps) would mark most
+#: runs. The first late step is logged once; late steps and the worst lag are in every real-time status.
+REALTIME_TOLERANCE = 0.010
+
 #: Exit status of a run whose state diverged (as shems-sim's).
 EXIT_DIVERGED = 3
 
@@ -219,6 +226,9 @@ class PlantNode(Node):
         self._apply(node_values)
         self.plant = Plant(self.params)
         self.counters = Counter(steps=0, commands=0, failsafe_steps=0, rejected=0)
+        self.max_lag = 0.0  #: real time: the furthest the plant fell behind its wall-clock tick, wall s
+        if self.mode == "realtime":
+            self.counters["late_steps"] = 0  # steps reached more than REALTIME_TOLERANCE after their tick
         self.ages: Counter = Counter()
         self.latest: DampingCommand | None = None  #: newest valid command received
         self._in_failsafe = False
@@ -332,6 +342,8 @@ class PlantNode(Node):
     # -- run --------------------------------------------------------------------------------------
     def _status(self, state: str, **extra) -> None:
         """Publish the status (on every change of state or event, and at 1 Hz of wall time by ``_tick``)."""
+        if self.mode == "realtime":
+            extra = {"max_lag_s": round(self.max_lag, 6), "lag_tolerance_s": REALTIME_TOLERANCE} | extra
         self.pub[STATUS].publish(
             encode_json(status(state, self.plant.step, self.counters, mode=self.mode, run_id=self.run_id, **extra))
         )
@@ -674,6 +686,18 @@ class PlantNode(Node):
             self.spinner.spin_once(timeout_sec=min(deadline - now, 0.05))
 
     def _latest_command(self, tick: float) -> DampingCommand | None:
+        """Real time: the newest valid command at the wall-clock ``tick`` (monotonic s) of the current step, or None
+        when it is older than ``command_timeout``. A step reached more than REALTIME_TOLERANCE after its tick is
+        counted late (``late_steps``), the worst lag kept (``max_lag_s``), the first one logged."""
+        lag = time.monotonic() - tick
+        if lag > REALTIME_TOLERANCE:
+            self.counters["late_steps"] += 1
+            if self.counters["late_steps"] == 1:
+                self.get_logger().warning(
+                    f"step {self.plant.step}: real time not held: {1e3 * lag:.1f} ms behind the wall clock (tolerance "
+                    f"{1e3 * REALTIME_TOLERANCE:g} ms); late steps and the worst lag are counted in the status"
+                )
+        self.max_lag = max(self.max_lag, lag)
         while True:
             remaining = tick - time.monotonic()
             self.spinner.spin_once(timeout_sec=max(0.0, min(remaining, 0.01)))

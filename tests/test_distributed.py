@@ -281,6 +281,36 @@ def test_realtime_mode_records_command_ages(nodes, tmp_path):
     assert min(ages) >= 0  # a command never answers a step the plant has not published
 
 
+def test_realtime_overrun_is_logged_counted_and_marked(nodes, tmp_path):
+    """A control period the plant cannot hold in real time (0.1 ms: its four publishes alone take longer): the
+    plant says so once in its log, counts the late steps and the worst lag in its status, and shems-rms marks
+    the run."""
+    log = tmp_path / "late.mcap"
+    nodes.start("recorder", "-p", f"output:={log}")
+    nodes.start("controller", "-p", "law:=fuzzy9")
+    plant = nodes.start(
+        "plant",
+        "-p",
+        "mode:=realtime",
+        "-p",
+        "simulation.duration:=0.3",
+        "-p",
+        "simulation.control_period:=0.0001",
+        "-p",
+        "simulation.step:=0.0001",
+        "-p",
+        "wait_for_recorder:=true",
+    )
+    assert plant.wait(timeout=120) == 0, nodes.output("plant")
+    assert nodes.procs["recorder"].wait(timeout=30) == 0
+    assert nodes.output("plant").count("real time not held") == 1, nodes.output("plant")
+    final = read_log(log).statuses[-1]
+    assert final["state"] == "finished" and final["counters"]["steps"] == 3000
+    assert 0 < final["counters"]["late_steps"] <= 3000 and final["max_lag_s"] > final["lag_tolerance_s"] == 0.01
+    marks = evaluate(log).run.marks
+    assert any(m.startswith(f"real time not held: {final['counters']['late_steps']} steps") for m in marks), marks
+
+
 def test_run_distributed_script_prints_the_table(ros_env, tmp_path):
     proc = subprocess.run(
         [

@@ -92,6 +92,25 @@ def test_table3_decrease_column_for_the_papers_values():
     assert generic[0].startswith("law") and generic[-2].startswith("(decrease = (first - row) / first")
 
 
+def test_a_realtime_run_behind_the_wall_clock_is_marked_and_strict_refuses(real, tmp_path):
+    path, content = real
+
+    def final(counters: dict) -> dict:
+        return {"state": "finished", "step": 1000, "counters": counters, "max_lag_s": 0.35, "lag_tolerance_s": 0.01}
+
+    late = craft(tmp_path / "late.mcap", content, statuses=[final({"steps": 1000, "late_steps": 812})])
+    e = evaluate(late)
+    assert e.run.state == "finished" and e.label() == "fuzzy9 *"
+    assert e.run.marks == ["real time not held: 812 steps more than 10 ms behind the wall clock, worst 350 ms"]
+    assert rms_cli(path, late, "--strict").returncode == 2
+    held = craft(tmp_path / "held.mcap", content, statuses=[final({"steps": 1000, "late_steps": 0})])
+    assert evaluate(held).run.clean
+    bad = craft(tmp_path / "bad.mcap", content, statuses=[final({"steps": 1000, "late_steps": 1e308})])
+    assert evaluate(bad).run.marks == [
+        "status: counters.late_steps = 1e+308 is not a step count (0 .. 1000): whether real time was held is unknown"
+    ]
+
+
 def test_interrupted_and_failsafe_runs_are_marked_and_strict_refuses(real, tmp_path):
     path, content = real
     interrupted = craft(
