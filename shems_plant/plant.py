@@ -44,7 +44,7 @@ DIVERGENCE_LIMIT = 1e100
 
 try:  # np.linalg.inv's own LAPACK kernel (gesv on the identity), without the error-state set-up around it, which
     # is about half the time of a 4 x 4 inverse; the matrix inverted is never singular (see NewmarkMap)
-    from numpy.linalg._umath_linalg import inv as _gufunc_inverse
+    from numpy.linalg._umath_linalg import inv as _gufunc_inverse  # type: ignore[import-not-found]
 
     def _inverse(a: np.ndarray) -> np.ndarray:
         return _gufunc_inverse(a, signature="d->d")
