@@ -37,6 +37,7 @@ import argparse
 import csv
 import json
 import math
+import subprocess
 import sys
 import time
 from collections.abc import Mapping, Sequence
@@ -681,25 +682,25 @@ def _by(e: Mapping[str, float], decimals: int = 2) -> str:
 
 
 def summary(numbers: Mapping[str, Any]) -> str:
-    """Two sentences for the README, from the study's seed-averaged numbers; the signs choose the words.
+    """Five Markdown bullets for the README, from the study's seed-averaged numbers; the signs choose the words.
 
-    Sentence 1: Table 2 vs Table 1 and each fuzzy law vs passive on the default condition (mean ± 95 %
-    interval over the seeds) beside the paper's decrease, and the conditions where Table 2 beats passive
-    (whether they are those where a constant damping is expected to help). Sentence 2: the fuzzy laws act
-    almost like a constant at their mean c_semi; where Table 2 vs Table 1 is shown (interval excluding
-    zero), how often its sign is the one the spectral prediction expects from the two mean dampings, and
-    the exceptions, where the rules' timing decides.
+    1. Table 2 vs Table 1 on the default condition (mean ± 95 % interval over the seeds) beside the paper's
+    decrease; 2. each fuzzy law vs passive there; 3. the conditions where Table 2 beats passive (whether they
+    are those where a constant damping is expected to help); 4. the fuzzy laws act almost like a constant at
+    their mean c_semi; 5. where Table 2 vs Table 1 is shown (interval excluding zero), how often its sign is
+    the one the spectral prediction expects from the two mean dampings, and the exceptions, where the rules'
+    timing decides.
     """
     s, study = numbers["scenario"], numbers["study"]
     paper = numbers["table3"]["paper"]["decrease_over_table1"][0]
     default = next(e for e in study if e["condition"] == "default")
     d21, t1p, t2p = (default[k][0] for k in ("t2_vs_t1", "t1_vs_passive", "t2_vs_passive"))
     if (t1p["mean"] > 0) == (t2p["mean"] > 0):
-        versus = f"both fuzzy laws {_verb(t1p['mean'], True)} it against passive mounts (Table 1 by {_by(t1p)} %, "
-        versus += f"Table 2 by {_by(t2p)} %)"
+        versus = f"Both fuzzy laws {_verb(t1p['mean'], True)} a_wb against passive mounts (Table 1 by {_by(t1p)} %, "
+        versus += f"Table 2 by {_by(t2p)} %)."
     else:
-        versus = f"against passive mounts Table 1 {_verb(t1p['mean'])} it by {_by(t1p)} % and Table 2 "
-        versus += f"{_verb(t2p['mean'])} it by {_by(t2p)} %"
+        versus = f"Against passive mounts Table 1 {_verb(t1p['mean'])} a_wb by {_by(t1p)} % and Table 2 "
+        versus += f"{_verb(t2p['mean'])} it by {_by(t2p)} %."
     beats = [e for e in study if verdict(_estimate(e["t2_vs_passive"][0])) == "lower"]
     helps = [e["condition"] for e in study if e["damping_effect_spectral"] < 0]
     if beats:
@@ -716,6 +717,7 @@ def summary(numbers: Mapping[str, Any]) -> str:
         )
     else:
         over = f"Table 2 beats passive in none of the {len(study)} study conditions"
+    over += "."
     first = (
         f"Over {default['seeds']} road seeds of the default scenario (our assumed vehicle data; class "
         f"{s['road_class']} road, {s['speed_kmh']:g} km/h, {s['rpm']:g} rpm) Table 2 "
@@ -724,8 +726,7 @@ def summary(numbers: Mapping[str, Any]) -> str:
             if verdict(_estimate(d21)) != "open"
             else f"changes a_wb by {_ci(d21)} % against Table 1 (no difference shown)"
         )
-        + f", where the paper reports {paper:.2f} % lower ({PAPER_DECREASE[0]:.2f} % as printed), and {versus}; "
-        f"{over}."
+        + f", where the paper reports {paper:.2f} % lower ({PAPER_DECREASE[0]:.2f} % as printed)."
     )
     shown = [e for e in study if e["t2_vs_t1_verdict"][0] != "open"]
     # an exception: Table 2 shown lower (higher) than Table 1 while the mean dampings predict it higher (lower)
@@ -734,15 +735,17 @@ def summary(numbers: Mapping[str, Any]) -> str:
     close = sum(
         max(abs(e[k][0]["mean"]) for k in ("t1_vs_constant", "t2_vs_constant")) <= MEAN_DAMPING_TOLERANCE for e in study
     )
-    second = (
+    mean = (
         f"Both fuzzy laws act almost like a constant damping at their mean c_semi (within "
         f"{MEAN_DAMPING_TOLERANCE:g} % of it in {close} of {len(study)} conditions; Table 2 damps "
-        f"{'less' if c9 < c3 else 'more'}, {c9:.0f} against {c3:.0f} N s/m at the default), and where Table 2 vs "
-        f"Table 1 is shown ({len(shown)} of {len(study)} conditions) its sign is the one the spectral prediction "
-        f"expects from the two mean dampings in {len(shown) - len(exceptions)}"
+        f"{'less' if c9 < c3 else 'more'}, {c9:.0f} against {c3:.0f} N s/m at the default)."
+    )
+    sign = (
+        f"Where Table 2 vs Table 1 is shown ({len(shown)} of {len(study)} conditions) its sign is the one the "
+        f"spectral prediction expects from the two mean dampings in {len(shown) - len(exceptions)}"
     )
     if exceptions:
-        second += (
+        sign += (
             f", the exception{'s' if len(exceptions) > 1 else ''} being "
             + "; ".join(
                 f"{e['condition']}, where Table 2 {'beats' if e['t2_vs_t1'][0]['mean'] > 0 else 'loses to'} Table 1 "
@@ -752,8 +755,8 @@ def summary(numbers: Mapping[str, Any]) -> str:
             + ": there the rules' timing wins."
         )
     else:
-        second += ": the mean damping, not the rules' timing, decides which table wins."
-    return first + " " + second
+        sign += ": the mean damping, not the rules' timing, decides which table wins."
+    return "\n".join(f"- {bullet}" for bullet in (first, versus, over, mean, sign))
 
 
 def _band_pair(bands: Mapping[str, Any]) -> list[float]:
@@ -1047,9 +1050,12 @@ def markdown(numbers: Mapping[str, Any], config: ReportConfig, figure_names: Seq
     lines = [
         "# Findings: fuzzy-controlled semi-active engine mounts and ride comfort",
         "",
-        f"Generated by `shems-report{' --quick' if numbers['quick'] else ''}` in {numbers['wall_time_s']:.0f} s; "
+        f"Generated by `shems-report{' --quick' if numbers['quick'] else ''}` on {numbers['generated']['date']} "
+        f"at commit {numbers['generated']['commit']} in {numbers['wall_time_s']:.0f} s; "
         "every number below is computed by that command (the paper's values are quoted from "
-        f"{PAPER_CITATION}). Machine-readable: `findings.json`, study rows: `study.csv`.",
+        f"{PAPER_CITATION}). Machine-readable: `findings.json`, study rows: `study.csv`. "
+        "`launch_scripts/findings.sh` writes it to `runs/findings/` (with `--params FILE` for your own vehicle "
+        "data); `docs/findings/` holds a snapshot.",
         "",
         "## Summary",
         "",
@@ -1469,12 +1475,29 @@ def compute(
     return numbers, predictions, runs, rows
 
 
+def source_commit() -> str:
+    """The git commit of the code that computes the report (``git describe --always --dirty``), "unknown"
+    outside a git checkout."""
+    try:
+        run = subprocess.run(
+            ["git", "describe", "--always", "--dirty"],
+            cwd=Path(__file__).resolve().parent,
+            capture_output=True,
+            text=True,
+            timeout=10,
+        )
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    return run.stdout.strip() if run.returncode == 0 and run.stdout.strip() else "unknown"
+
+
 def write_report(out: Path, params: VehicleParameters, config: ReportConfig, quick: bool) -> dict[str, Any]:
     """Compute, write FINDINGS.md, findings.json, study.csv and the figures into ``out``; the numbers."""
     start = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
     numbers, predictions, runs, rows = compute(params, config, out)
     numbers["quick"] = quick
+    numbers["generated"] = {"date": time.strftime("%Y-%m-%d", time.gmtime()), "commit": source_commit()}
     numbers["main_finding"] = main_finding(numbers)
     numbers["summary"] = summary(numbers)
     figures_written = write_figures(out, params, numbers, predictions, runs)

@@ -76,3 +76,35 @@ def test_nothing_points_outside_the_repository():
         and outside.search((ROOT / name).read_text(errors="ignore"))
     ]
     assert not hits, f"files pointing outside the repository: {hits}"
+
+
+@pytest.mark.parametrize("page", ["nodes.md", "bad-input.md", "studies.md", "deployment.md"])
+def test_reference_pages_are_linked_from_the_readme_and_the_architecture(page):
+    assert (ROOT / "docs" / page).is_file()
+    assert f"](docs/{page})" in (ROOT / "README.md").read_text()
+    assert f"{page}" in DOC
+
+
+def test_every_plant_node_parameter_is_in_the_nodes_table():
+    """docs/nodes.md's table of the plant node's own parameters: one row per NODE_PARAMETERS entry, with its
+    default (read from the source, so no rclpy is needed)."""
+    tree = ast.parse((ROOT / "shems_plant" / "node.py").read_text())
+    table = next(
+        node.value
+        for node in tree.body
+        if isinstance(node, ast.AnnAssign) and getattr(node.target, "id", "") == "NODE_PARAMETERS"
+    )
+    assert isinstance(table, ast.Dict)
+    page = (ROOT / "docs" / "nodes.md").read_text()
+    for key, value in zip(table.keys, table.values):
+        name, default = ast.literal_eval(key), ast.literal_eval(value)[0]
+        shown = (
+            str(default).lower()
+            if isinstance(default, bool)
+            else f"`{default}`"
+            if isinstance(default, str)
+            else str(default)
+        )
+        assert re.search(rf"^ *\| `{name}` \| {re.escape(shown)} \|", page, re.MULTILINE), (
+            f"{name} ({shown}) not in docs/nodes.md"
+        )

@@ -304,18 +304,20 @@ def test_summary_wording_follows_the_signs():
     fast = _condition("90 km/h", (1.30, 0.20), -0.28, (4.63, 1.85), (5.87, 1.78), -6.3, constant=(-0.1, 1.3))
     slow = _condition("40 km/h", (-0.07, 0.19), -0.37, (2.62, 1.37), (2.56, 1.19), -3.4)
     text = summary(_numbers([default, fast, slow]))
-    assert text.count(". ") == 1 and text.endswith(".")  # two sentences
+    bullets = text.split("\n")
+    assert len(bullets) == 5 and all(b.startswith("- ") and b.endswith(".") for b in bullets)
     assert "Over 6 road seeds" in text
     assert "Table 2 lowers a_wb by 0.97 ± 0.18 % against Table 1, where the paper reports 8.00 % lower" in text
     assert (
-        "both fuzzy laws raise it against passive mounts (Table 1 by 4.89 ± 1.02 %, Table 2 by 3.87 ± 0.84 %)" in text
+        "- Both fuzzy laws raise a_wb against passive mounts (Table 1 by 4.89 ± 1.02 %, Table 2 by 3.87 ± 0.84 %)."
+        in text
     )
     assert "Table 2 beats passive in 2 of 3 study conditions (90 km/h, 40 km/h; by 2.6 to 5.9 %), exactly those" in text
     assert "within 0.5 % of it in 2 of 3 conditions" in text  # 90 km/h: Table 2 is 1.3 % off its constant
     assert "Table 2 damps less, 720 against 1000 N s/m" in text
     assert (
-        "(2 of 3 conditions) its sign is the one the spectral prediction expects from the two mean dampings in 1"
-        in text
+        "- Where Table 2 vs Table 1 is shown (2 of 3 conditions) its sign is the one the spectral prediction expects "
+        "from the two mean dampings in 1" in text
     )
     assert (
         "the exception being 90 km/h, where Table 2 beats Table 1 by 1.30 ± 0.20 % while the mean dampings "
@@ -328,7 +330,9 @@ def test_summary_wording_follows_the_signs():
     rough = _condition("road class D", (-0.5, 0.1), -0.2, (-3.0, 0.5), (1.5, 0.4), 4.0)
     text = summary(_numbers([default, rough]))
     assert "Table 2 raises a_wb by 0.90 ± 0.10 % against Table 1" in text
-    assert "against passive mounts Table 1 lowers it by 2.00 ± 0.50 % and Table 2 raises it by 1.00 ± 0.40 %" in text
+    assert (
+        "- Against passive mounts Table 1 lowers a_wb by 2.00 ± 0.50 % and Table 2 raises it by 1.00 ± 0.40 %." in text
+    )
     assert "Table 2 beats passive in 1 of 2 study conditions (road class D; by 1.5 %), while the spectral" in text
     assert "expects a constant mount damping to help in 1 (default)" in text
     assert "in 2: the mean damping, not the rules' timing, decides which table wins." in text
@@ -336,11 +340,12 @@ def test_summary_wording_follows_the_signs():
 
 
 def test_readme_quotes_the_snapshots_summary_verbatim():
-    """README's "What we found" is the generated summary of docs/findings/FINDINGS.md, word for word."""
+    """README's "What we found" is the generated summary of docs/findings/FINDINGS.md, word for word: its
+    bullets, one block, between blank lines."""
     root = Path(__file__).resolve().parent.parent
-    snapshot = (root / "docs" / "findings" / "FINDINGS.md").read_text().splitlines()
-    start = snapshot.index("## Summary") + 2
-    paragraph = snapshot[start]
-    assert paragraph and snapshot[start - 1] == "" and snapshot[start + 1] == ""
+    snapshot = (root / "docs" / "findings" / "FINDINGS.md").read_text()
+    start = snapshot.index("## Summary\n\n") + len("## Summary\n\n")
+    block = snapshot[start : snapshot.index("\n\n", start)]
+    assert block.count("\n- ") == 4 and block.startswith("- ")
     readme = (root / "README.md").read_text()
-    assert f"\n{paragraph}\n" in readme
+    assert f"\n{block}\n\n" in readme

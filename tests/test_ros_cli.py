@@ -87,7 +87,7 @@ def test_ros2_cli_sees_two_cars_their_parameters_and_topics(nodes, ros_env, tmp_
     accepted = _ros2(env, "param", "set", "/car2/shems_plant", "command_timeout", "0.25")
     assert "Set parameter successful" in accepted.text, accepted.text
 
-    for topic in TOPICS:  # (echo matches our reliable, transient-local publishers; see the README's ROS tools)
+    for topic in TOPICS:  # (echo matches our reliable, transient-local publishers; see docs/nodes.md, the ros2 CLI)
         echoed = _ros2(env, "topic", "echo", "--once", f"/car1{topic}", timeout=60)
         assert echoed.returncode == 0 and echoed.stdout.strip(), (topic, echoed.stderr)
 
