@@ -14,7 +14,9 @@ from shems_msgs_py.contract import TOPICS
 
 ROOT = Path(__file__).resolve().parent.parent
 DOC = (ROOT / "docs" / "architecture.md").read_text()
-PACKAGES = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"]
+#: the top-level import packages (their subpackages are listed too, for setuptools)
+SETUPTOOLS_PACKAGES = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"]
+PACKAGES = [name for name in SETUPTOOLS_PACKAGES if "." not in name]
 
 
 @pytest.mark.parametrize("topic", sorted(TOPICS))

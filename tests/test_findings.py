@@ -19,7 +19,9 @@ from shems_analysis.report import decrease_percent, evaluate
 from shems_analysis.spectral import band_comparison, predict_ride
 from shems_controller.laws import make_law
 from shems_sim.runner import simulate
-from shems_study.findings import NAMES, ReportConfig, damping_values, main_finding, nominal
+from shems_study.findings.config import NAMES, ReportConfig, damping_values
+from shems_study.findings.format import nominal
+from shems_study.findings.sections.main_finding import main_finding
 
 #: Wall-clock bound of the quick report: it needs ~12 s of CPU (about 15 s on an idle 2-core machine);
 #: the bound leaves room for a machine shared with other jobs.
@@ -245,7 +247,7 @@ def test_road_repeat_is_the_profiles_own_identity(params):
     import dataclasses
 
     from shems_plant.excitation import RoadProfile
-    from shems_study.findings import road_repeat
+    from shems_study.findings.numbers import road_repeat
 
     for road in (params.road, dataclasses.replace(params.road, n_min=0.05, n_max=3.1, n_harmonics=321)):
         p = params.replace(road=dataclasses.asdict(road))
@@ -268,16 +270,20 @@ def _estimate(mean: float, half_width: float) -> dict:
     return {"mean": mean, "half_width": half_width, "n": 6}
 
 
+def _verdict(e: dict) -> str:
+    """'lower' / 'higher' when the estimate's interval lies above / below zero, else 'open'."""
+    lo, hi = e["mean"] - e["half_width"], e["mean"] + e["half_width"]
+    return "lower" if lo > 0 else "higher" if hi < 0 else "open"
+
+
 def _condition(name, t2_vs_t1, spectral, t1p, t2p, effect, constant=(0.1, 0.1)):
-    """A crafted study entry: decreases (mean, half-width) on a_wb only (what the summary reads)."""
-    d21 = _estimate(*t2_vs_t1)
-    lo, hi = d21["mean"] - d21["half_width"], d21["mean"] + d21["half_width"]
-    return {
+    """A crafted study entry: decreases (mean, half-width) on a_wb only (what the summary reads), with their
+    verdicts."""
+    entry = {
         "condition": name,
         "seeds": 6,
         "c_semi_mean": {"fuzzy3": _estimate(1000.0, 1.0), "fuzzy9": _estimate(720.0, 5.0)},
-        "t2_vs_t1": [d21],
-        "t2_vs_t1_verdict": ["lower" if lo > 0 else "higher" if hi < 0 else "open"],
+        "t2_vs_t1": [_estimate(*t2_vs_t1)],
         "t2_vs_t1_spectral": [spectral],
         "t1_vs_passive": [_estimate(*t1p)],
         "t2_vs_passive": [_estimate(*t2p)],
@@ -285,12 +291,15 @@ def _condition(name, t2_vs_t1, spectral, t1p, t2p, effect, constant=(0.1, 0.1)):
         "t2_vs_constant": [_estimate(constant[1], 0.01)],
         "damping_effect_spectral": effect,
     }
+    for key in ("t2_vs_t1", "t1_vs_passive", "t2_vs_passive", "t1_vs_constant", "t2_vs_constant"):
+        entry[f"{key}_verdict"] = [_verdict(entry[key][0])]
+    return entry
 
 
 def _numbers(study):
     return {
         "scenario": {"road_class": "C", "speed_kmh": 76.6, "rpm": 1780.0},
-        "table3": {"paper": {"decrease_over_table1": [8.0, 7.0, 7.0]}},
+        "table3": {"paper": {"decrease_over_table1": [8.0, 7.0, 7.0], "decrease": [8.69, 7.52, 7.54]}},
         "study": study,
     }
 
@@ -298,7 +307,7 @@ def _numbers(study):
 def test_summary_wording_follows_the_signs():
     """The README summary on crafted values: the default's intervals, the conditions where Table 2 beats
     passive, and the exception where Table 2 wins although its mean damping predicts a loss."""
-    from shems_study.findings import summary
+    from shems_study.findings.sections.summary import summary
 
     default = _condition("default", (0.97, 0.18), 1.05, (-4.89, 1.02), (-3.87, 0.84), 6.4)
     fast = _condition("90 km/h", (1.30, 0.20), -0.28, (4.63, 1.85), (5.87, 1.78), -6.3, constant=(-0.1, 1.3))
@@ -349,3 +358,20 @@ def test_readme_quotes_the_snapshots_summary_verbatim():
     assert block.count("\n- ") == 4 and block.startswith("- ")
     readme = (root / "README.md").read_text()
     assert f"\n{block}\n\n" in readme
+
+
+def test_the_snapshot_is_the_text_of_its_numbers():
+    """docs/findings/FINDINGS.md is, byte for byte, the text the report's sections write from
+    docs/findings/numbers.json (the findings.json the same run wrote): the text adds no number of its own."""
+    from shems_study.findings.text import markdown
+
+    root = Path(__file__).resolve().parent.parent / "docs" / "findings"
+    numbers = json.loads((root / "numbers.json").read_text())
+    assert markdown(numbers) == (root / "FINDINGS.md").read_text()
+
+
+def test_the_quick_report_is_the_text_of_its_json(report):
+    from shems_study.findings.text import markdown
+
+    _, text, numbers, _ = report
+    assert markdown(numbers) == text
