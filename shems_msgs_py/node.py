@@ -16,6 +16,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.signals import SignalHandlerOptions
 
 from .contract import TOPICS
+from .yaml_file import ParameterError, read_yaml
 
 
 def qos_profile(topic: str, late_joiner: bool = True, depth: int | None = None, keep_all: bool = False) -> QoSProfile:
@@ -109,10 +110,8 @@ class RosArgumentError(ValueError):
 
 def check_params_file(path: str) -> None:
     """Raise RosArgumentError naming the problem of a ``--params-file`` that rcl would refuse with a traceback
-    or take with a silent surprise: the checks of :func:`shems_plant.params.read_yaml` (size, UTF-8, YAML,
+    or take with a silent surprise: the checks of :func:`shems_msgs_py.yaml_file.read_yaml` (size, UTF-8, YAML,
     depth, aliases, duplicate keys: rcl keeps the last of two), then the ROS layout."""
-    from shems_plant.params import ParameterError, read_yaml
-
     try:
         document = read_yaml(path)
     except ParameterError as exc:

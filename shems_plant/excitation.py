@@ -8,7 +8,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from .params import Excitation, Road
+from .vehicle import Excitation, Road
 
 
 def iso8608_psd(n: np.ndarray, road: Road) -> np.ndarray:

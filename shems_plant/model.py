@@ -35,7 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .params import VehicleParameters
+from .vehicle import VehicleData
 
 #: Names of the generalised coordinates, in order.
 COORDINATES = ("z_b", "phi", "theta", "z_e", "phi_e", "theta_e", "z_fl", "z_fr", "z_rl", "z_rr")
@@ -89,7 +89,7 @@ class VehicleModel:
         return f
 
 
-def assemble(p: VehicleParameters) -> VehicleModel:
+def assemble(p: VehicleData) -> VehicleModel:
     """Build the matrices of the 10-DOF model from the parameter set."""
     g, e, m = p.geometry, p.engine, p.mounts
     masses = [

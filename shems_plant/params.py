@@ -11,37 +11,56 @@ for physical plausibility (:mod:`shems_plant.plausibility`) before any matrix is
 from __future__ import annotations
 
 import copy
-import dataclasses
 import math
-import re
 import reprlib
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
 from importlib import resources
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any
 
 import yaml
 
-#: Geometric mean of the ISO 8608 displacement PSD Gd(n0) per road class, m^3 (n0 = 0.1 cycle/m).
-ISO8608_CLASS_GD: dict[str, float] = {c: 16e-6 * 4**i for i, c in enumerate("ABCDEFGH")}
+from shems_msgs_py.yaml_file import MAX_DEPTH, MAX_FILE_BYTES, MAX_NODES, ParameterError, read_yaml
 
+from . import plausibility, vehicle
+from .vehicle import (
+    ISO8608_CLASS_GD,
+    Body,
+    Engine,
+    Excitation,
+    Geometry,
+    Mounts,
+    Road,
+    Simulation,
+    Suspension,
+    Tyre,
+    Unsprung,
+    VehicleData,
+)
 
-class ParameterError(ValueError):
-    """An invalid parameter set; the message names the offending field."""
+#: Re-exported: the file reader and its limits live in :mod:`shems_msgs_py.yaml_file`, below every package.
+__all__ = [
+    "ISO8608_CLASS_GD",
+    "MAX_DEPTH",
+    "MAX_FILE_BYTES",
+    "MAX_NODES",
+    "Body",
+    "Engine",
+    "Excitation",
+    "Geometry",
+    "Mounts",
+    "ParameterError",
+    "Road",
+    "Simulation",
+    "Suspension",
+    "Tyre",
+    "Unsprung",
+    "VehicleData",
+    "VehicleParameters",
+    "read_yaml",
+]
 
-
-#: Largest parameter file read, bytes. The shipped defaults are 4 kB and a complete parameter set with
-#: comments stays below 20 kB; 1 MiB is 50x that and bounds the parser's time and memory before it starts.
-MAX_FILE_BYTES = 1024**2
-#: Deepest nesting of a document (collections inside collections). The schema has three levels (group,
-#: field, list); 32 is far above it and far below the recursion limit that PyYAML's recursive composer
-#: hits otherwise (a RecursionError at ~1000 levels of ``[[[...]]]``).
-MAX_DEPTH = 32
-#: Most nodes of a document with every alias expanded. The defaults have ~90 nodes; 10000 admits any
-#: real file and refuses "billion laughs" documents (a few hundred bytes whose aliases expand to 1e9
-#: nodes), which would otherwise exhaust memory in any consumer that walks the data.
-MAX_NODES = 10_000
 #: Largest integer value: a ROS 2 integer parameter is int64, so every parameter set also loads into
 #: the plant node (and the seed into ``numpy.random.default_rng``, which refuses negatives).
 INT_MAX = 2**63 - 1
@@ -50,247 +69,9 @@ _show = reprlib.Repr()
 _show.maxstring = _show.maxother = 60  # values quoted in messages: bounded, however large the input
 
 
-class _Mark(Protocol):
-    """A position in a YAML stream, 0-based: ``yaml.Mark`` or its libyaml twin (events may carry either)."""
-
-    line: int
-    column: int
-
-
-def _position(mark: _Mark | None) -> str:
-    """``, line L, column C`` (1-based) of ``mark``; empty when the parser gave no position."""
-    return f", line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-
-
-class _DocumentError(Exception):
-    """A parameter document refused while it is composed; ``mark`` is its position."""
-
-    def __init__(self, message: str, mark: _Mark | None) -> None:
-        super().__init__(message)
-        self.mark = mark
-
-
-class _CheckedLoader(yaml.SafeLoader):
-    """SafeLoader that bounds nesting (:data:`MAX_DEPTH`) and alias expansion (:data:`MAX_NODES`) while
-    composing, and refuses duplicate mapping keys naming the key and both lines (PyYAML keeps the last)."""
-
-    def __init__(self, stream: str) -> None:
-        super().__init__(stream)
-        self._depth = 0
-        self._nodes = 0
-        self._expanded: dict[str, int] = {}  # anchor -> expanded node count of its (complete) node
-
-    def _count(self, nodes: int, mark: _Mark | None) -> None:
-        self._nodes += nodes
-        if self._nodes > MAX_NODES:
-            raise _DocumentError(f"more than {MAX_NODES} values with aliases expanded (an alias bomb?)", mark)
-
-    def compose_node(self, parent: yaml.Node | None, index: Any) -> yaml.Node | None:
-        event = self.peek_event()
-        if isinstance(event, yaml.AliasEvent) and event.anchor is not None:  # the parser always names one
-            if event.anchor in self.anchors and event.anchor not in self._expanded:
-                raise _DocumentError(f"alias *{event.anchor} refers to a collection that contains it", event.start_mark)
-            self._count(self._expanded.get(event.anchor, 0), event.start_mark)
-            return super().compose_node(parent, index)
-        collection = isinstance(event, yaml.CollectionStartEvent)
-        self._depth += collection
-        if self._depth > MAX_DEPTH:
-            raise _DocumentError(f"collections nested deeper than {MAX_DEPTH} levels", event.start_mark)
-        before = self._nodes
-        self._count(1, event.start_mark)
-        node = super().compose_node(parent, index)
-        if event.anchor is not None:
-            self._expanded[event.anchor] = self._nodes - before
-        self._depth -= collection
-        return node
-
-    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
-        seen: dict[Any, int] = {}
-        for key_node, _ in node.value:
-            if key_node.tag == "tag:yaml.org,2002:merge":
-                continue
-            key = self.construct_object(key_node, deep=True)
-            try:
-                first = seen.setdefault(key, key_node.start_mark.line)
-            except TypeError:  # unhashable: the base class names it
-                continue
-            if first != key_node.start_mark.line:
-                raise _DocumentError(
-                    f"duplicate key {_show.repr(key)} (first at line {first + 1})", key_node.start_mark
-                )
-        return super().construct_mapping(node, deep=deep)
-
-
-# YAML 1.1 (PyYAML) reads 1e-3 and 1.0e300 as strings: its floats need a dot and a signed exponent. Every
-# other YAML and JSON tool, and YAML 1.2, reads them as numbers; so does this loader (dot optional, sign
-# optional once there is an exponent), so that ``z_scale: 1e-3`` is a number and not a type error.
-_CheckedLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:float", re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"), list("-+0123456789")
-)
-
-
-def read_yaml(path: str | Path) -> Any:
-    """The YAML document of the file ``path``, checked at the edge; ParameterError naming file and position.
-
-    Refused: a file that cannot be read or exceeds :data:`MAX_FILE_BYTES` (checked before reading), text
-    that is not UTF-8, invalid YAML, nesting beyond :data:`MAX_DEPTH`, more than :data:`MAX_NODES`
-    values with aliases expanded, duplicate mapping keys, and tags outside YAML's safe schema.
-    """
-    try:
-        with open(path, "rb") as stream:
-            data = stream.read(MAX_FILE_BYTES + 1)
-    except OSError as exc:
-        raise ParameterError(f"{path}: cannot read parameter file ({exc.strerror or exc})") from None
-    if len(data) > MAX_FILE_BYTES:
-        raise ParameterError(f"{path}: larger than the limit of {MAX_FILE_BYTES} bytes for a parameter file")
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ParameterError(
-            f"{path}: not UTF-8 text (byte {data[exc.start]:#04x} at offset {exc.start}); a parameter file is YAML"
-        ) from None
-    loader = None
-    try:
-        loader = _CheckedLoader(text)  # its reader refuses control characters at once
-        return loader.get_single_data()
-    except _DocumentError as exc:
-        raise ParameterError(f"{path}{_position(exc.mark)}: {exc}") from None
-    except yaml.MarkedYAMLError as exc:
-        where = _position(exc.problem_mark or exc.context_mark)
-        raise ParameterError(
-            f"{path}{where}: not valid YAML ({exc.context + ', ' if exc.context else ''}{exc.problem})"
-        ) from None
-    except yaml.YAMLError as exc:
-        raise ParameterError(f"{path}: not valid YAML ({exc})") from None
-    except ValueError as exc:  # an integer of more than 4300 digits (Python's int conversion limit)
-        raise ParameterError(f"{path}: not a usable YAML value ({exc})") from None
-    finally:
-        if loader is not None:
-            loader.dispose()
-
-
 @dataclass(frozen=True)
-class Body:
-    m_b: float  #: kg, sprung mass without engine
-    I_by: float  #: kg m^2, pitch inertia
-    I_bx: float  #: kg m^2, roll inertia
-
-
-@dataclass(frozen=True)
-class Geometry:
-    a: float  #: m, CG to front axle
-    b: float  #: m, CG to rear axle
-    B_f: float  #: m, front track
-    B_r: float  #: m, rear track
-
-
-@dataclass(frozen=True)
-class Unsprung:
-    m_f: float  #: kg per front corner
-    m_r: float  #: kg per rear corner
-
-
-@dataclass(frozen=True)
-class Suspension:
-    k_sf: float  #: N/m, front spring per corner
-    k_sr: float  #: N/m, rear spring per corner
-    c_sf: float  #: N s/m, front damper per corner
-    c_sr: float  #: N s/m, rear damper per corner
-
-
-@dataclass(frozen=True)
-class Tyre:
-    k_t: float  #: N/m, radial stiffness per wheel
-    c_t: float  #: N s/m, radial damping per wheel
-
-
-@dataclass(frozen=True)
-class Engine:
-    m_e: float  #: kg
-    I_ey: float  #: kg m^2, pitch
-    I_ex: float  #: kg m^2, roll
-    x: float  #: m, engine CG from body CG, forward
-    y: float  #: m, engine CG from body CG, left
-
-
-@dataclass(frozen=True)
-class Mounts:
-    x: tuple[float, ...]  #: m, mount positions from the engine CG, forward
-    y: tuple[float, ...]  #: m, mount positions from the engine CG, left
-    k_en: float  #: N/m per mount
-    c_en: float  #: N s/m per mount (passive part)
-    c_semi_min: float  #: N s/m
-    c_semi_max: float  #: N s/m
-
-
-@dataclass(frozen=True)
-class Excitation:
-    m_c: float  #: kg, reciprocating mass per piston
-    r: float  #: m, crank radius
-    lam: float  #: crank radius over connecting-rod length
-    l: float  # noqa: E741 (the paper's symbol)  #: m, engine CG to the centre line of cylinders 2 and 3
-    M_e: float  #: N m, mean torque
-    rpm: float  #: 1/min, crank speed
-
-
-@dataclass(frozen=True)
-class Road:
-    road_class: str  #: ISO 8608 class A..H
-    n0: float  #: cycle/m
-    w: float  #: waviness exponent
-    n_min: float  #: cycle/m
-    n_max: float  #: cycle/m
-    n_harmonics: int  #: intervals N of eq. (12)
-    speed_kmh: float  #: km/h
-
-    @property
-    def speed(self) -> float:
-        """Vehicle speed, m/s."""
-        return self.speed_kmh / 3.6
-
-    @property
-    def Gd_n0(self) -> float:
-        """ISO 8608 PSD at n0, m^3."""
-        return ISO8608_CLASS_GD[self.road_class]
-
-
-@dataclass(frozen=True)
-class Simulation:
-    control_period: float  #: s
-    step: float  #: s, integration step
-    duration: float  #: s
-    seed: int
-
-    @property
-    def substeps(self) -> int:
-        """Integration steps per control period."""
-        return round(self.control_period / self.step)
-
-    @property
-    def n_steps(self) -> int:
-        """Number of control periods in the run."""
-        return round(self.duration / self.control_period)
-
-
-@dataclass(frozen=True)
-class VehicleParameters:
-    body: Body
-    geometry: Geometry
-    unsprung: Unsprung
-    suspension: Suspension
-    tyre: Tyre
-    engine: Engine
-    mounts: Mounts
-    excitation: Excitation
-    road: Road
-    simulation: Simulation
-
-    def to_dict(self) -> dict[str, dict[str, Any]]:
-        """Nested plain dict (YAML/JSON-ready, tuples as lists)."""
-        out = dataclasses.asdict(self)
-        out["mounts"]["x"] = list(out["mounts"]["x"])
-        out["mounts"]["y"] = list(out["mounts"]["y"])
-        return out
+class VehicleParameters(VehicleData):
+    """A validated parameter set: every group checked by :func:`validate` when it was built."""
 
     def replace(self, **groups: Mapping[str, Any]) -> VehicleParameters:
         """A validated copy with some values changed: ``p.replace(simulation={"duration": 2.0})``."""
@@ -360,7 +141,7 @@ def from_dict(data: Mapping[str, Any]) -> VehicleParameters:
         raise ParameterError(f"parameters: expected a mapping of groups, got {type(data).__name__}")
     groups = {}
     for group_field in fields(VehicleParameters):
-        cls = group_field.type if isinstance(group_field.type, type) else globals()[group_field.type]
+        cls = group_field.type if isinstance(group_field.type, type) else getattr(vehicle, group_field.type)
         raw = data.get(group_field.name)
         if not isinstance(raw, Mapping):
             raise ParameterError(f"{group_field.name}: missing or not a mapping")
@@ -378,7 +159,7 @@ def from_dict(data: Mapping[str, Any]) -> VehicleParameters:
     return params
 
 
-def validate(p: VehicleParameters) -> None:
+def validate(p: VehicleData) -> None:
     """Raise :class:`ParameterError` naming the first invalid field.
 
     In this order, so that no check computes with a value an earlier one would refuse: the physical
@@ -387,8 +168,6 @@ def validate(p: VehicleParameters) -> None:
     matrices, engine held by its mounts, excitation resolved by the step); see
     :mod:`shems_plant.plausibility`.
     """
-    from . import plausibility  # imports the model, which imports this module
-
     plausibility.check_envelope(p)
     m = p.mounts
     if len(m.x) != 4 or len(m.y) != 4:

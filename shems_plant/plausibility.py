@@ -20,10 +20,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from shems_msgs_py.yaml_file import ParameterError
+
 from .excitation import chirp_layout
 from .model import COORDINATES, assemble
 from .modes import modes
-from .params import ParameterError, VehicleParameters
+from .vehicle import VehicleData
 
 
 @dataclass(frozen=True)
@@ -115,7 +117,7 @@ LOWEST_FREQUENCY = 0.05
 STEPS_PER_PERIOD = 10
 
 
-def check_envelope(p: VehicleParameters) -> None:
+def check_envelope(p: VehicleData) -> None:
     """ParameterError naming the first value outside its :data:`ENVELOPES` range, or a control period too
     long for the ride figures (:data:`WEIGHTING_BAND_LIMIT`)."""
     for group, limits in ENVELOPES.items():
@@ -141,12 +143,12 @@ def check_envelope(p: VehicleParameters) -> None:
         )
 
 
-def integration_steps(p: VehicleParameters) -> float:
+def integration_steps(p: VehicleData) -> float:
     """Integration steps of the run, duration / step (a float, so that it cannot overflow)."""
     return p.simulation.duration / p.simulation.step
 
 
-def memory_estimate(p: VehicleParameters, bytes_per_control_step: int = 0) -> int:
+def memory_estimate(p: VehicleData, bytes_per_control_step: int = 0) -> int:
     """Bytes the plant allocates, plus ``bytes_per_control_step`` per control step (a caller's records).
 
     The road sampler dominates: its chirp-z transform of a chunk of ``INPUT_CHUNK`` steps takes
@@ -160,7 +162,7 @@ def memory_estimate(p: VehicleParameters, bytes_per_control_step: int = 0) -> in
     return int(road + inputs + bytes_per_control_step * control_steps)
 
 
-def check_resources(p: VehicleParameters, bytes_per_control_step: int = 0) -> None:
+def check_resources(p: VehicleData, bytes_per_control_step: int = 0) -> None:
     """ParameterError unless the step count and :func:`memory_estimate` are within the limits."""
     s = p.simulation
     steps = integration_steps(p)
@@ -182,7 +184,7 @@ def _rotation_name(coordinate: str) -> str:
     return {"phi": "pitch", "theta": "roll", "z": "bounce"}[coordinate.split("_")[0]]
 
 
-def check_dynamics(p: VehicleParameters) -> None:
+def check_dynamics(p: VehicleData) -> None:
     """ParameterError unless the model holds every coordinate and the step resolves the excitation.
 
     Call after :func:`check_envelope` (the matrices are then finite).

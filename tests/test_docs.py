@@ -45,24 +45,101 @@ def test_every_builtin_law_and_setting_is_documented(law):
         assert f"`{setting.name}`" in row, f"{law}: setting {setting.name} missing from its row"
 
 
-def test_rclpy_only_in_the_ros_shell():
-    """The layer rule as the document states it: ROS imports only in shems_msgs_py/node.py and */node.py."""
-    ros_modules = ("rclpy", "rcl_interfaces", "std_msgs", "rosgraph_msgs", "builtin_interfaces")
+#: The layer rule: each package and the packages it may import (dependencies point down). The contract
+#: (shems_msgs_py) imports none; the plant's core and the recorder only the contract; the controller also the
+#: plant's shipped parameters (its node's default damping range); analysis reads logs and, for the spectral
+#: prediction and the run_info envelopes, the plant's model and checks; the batch runner and the studies
+#: compose the cores.
+LAYERS = {
+    "shems_msgs_py": set(),
+    "shems_plant": {"shems_msgs_py"},
+    "shems_recorder": {"shems_msgs_py"},
+    "shems_controller": {"shems_msgs_py", "shems_plant"},
+    "shems_analysis": {"shems_msgs_py", "shems_plant", "shems_controller"},
+    "shems_sim": {"shems_msgs_py", "shems_plant", "shems_controller"},
+    "shems_study": {"shems_msgs_py", "shems_plant", "shems_controller", "shems_analysis", "shems_sim"},
+}
+ROS_MODULES = ("rclpy", "rcl_interfaces", "std_msgs", "rosgraph_msgs", "builtin_interfaces")
+
+
+def module_name(path: Path) -> str:
+    parts = path.relative_to(ROOT).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def imports(path: Path) -> list[tuple[int, str]]:
+    """(line, absolute module name) of every import in ``path``, at module level or inside a function;
+    ``from . import x`` gives the submodule ``x`` where it is one."""
+    here = module_name(path).split(".")
+    package = here if path.name == "__init__.py" else here[:-1]
+    out = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            out += [(node.lineno, alias.name) for alias in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = ".".join(package[: len(package) - node.level + 1]) if node.level else ""
+            target = ".".join(filter(None, (base, node.module)))
+            for alias in node.names:
+                sub = f"{target}.{alias.name}"
+                is_module = (ROOT / Path(*sub.split("."))).with_suffix(".py").is_file() or (
+                    ROOT / Path(*sub.split(".")) / "__init__.py"
+                ).is_file()
+                out.append((node.lineno, sub if is_module else target))
+    return out
+
+
+def sources() -> list[Path]:
+    return [path for package in PACKAGES for path in sorted((ROOT / package).rglob("*.py"))]
+
+
+def test_the_layer_table_covers_every_package():
+    assert set(LAYERS) == set(PACKAGES)
+
+
+def test_dependencies_point_down():
+    """The layer rule, with no exception: every import of a shems package (at module level or inside a
+    function) is one LAYERS allows."""
     offenders = []
-    for package in PACKAGES:
-        for path in (ROOT / package).rglob("*.py"):
-            tree = ast.parse(path.read_text())
-            for node in ast.walk(tree):
-                names = (
-                    [a.name for a in node.names]
-                    if isinstance(node, ast.Import)
-                    else [node.module or ""]
-                    if isinstance(node, ast.ImportFrom)
-                    else []
-                )
-                if any(n.split(".")[0] in ros_modules for n in names) and path.name != "node.py":
-                    offenders.append(f"{path.relative_to(ROOT)}:{node.lineno}")
+    for path in sources():
+        package = module_name(path).split(".")[0]
+        for line, name in imports(path):
+            top = name.split(".")[0]
+            if top in LAYERS and top != package and top not in LAYERS[package]:
+                offenders.append(f"{path.relative_to(ROOT)}:{line} imports {name}")
     assert not offenders
+
+
+def test_rclpy_only_in_the_ros_shell():
+    """ROS imports only in the node modules (shems_msgs_py/node.py and */node.py)."""
+    offenders = [
+        f"{path.relative_to(ROOT)}:{line}"
+        for path in sources()
+        for line, name in imports(path)
+        if name.split(".")[0] in ROS_MODULES and path.name != "node.py"
+    ]
+    assert not offenders
+
+
+def test_no_import_circle_within_a_package():
+    """The modules of each package import each other without a circle (function-level imports counted:
+    they hide a circle, they do not remove it)."""
+    graph = {module_name(path): set() for path in sources()}
+    for path in sources():
+        here = module_name(path)
+        graph[here] |= {name for _, name in imports(path) if name in graph and name != here}
+    done: set[str] = set()
+
+    def visit(node: str, trail: list[str]) -> None:
+        if node in trail:
+            raise AssertionError("import circle: " + " -> ".join(trail[trail.index(node) :] + [node]))
+        if node in done:
+            return
+        for target in sorted(graph[node]):
+            visit(target, trail + [node])
+        done.add(node)
+
+    for node in sorted(graph):
+        visit(node, [])
 
 
 def test_nothing_points_outside_the_repository():
