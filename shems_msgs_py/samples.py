@@ -53,7 +53,7 @@ class ArrayCodec:
         float64 array, e.g. a slice of an observation row), without concatenating them first."""
         if values.shape != (self.size - 2,):
             raise SampleError(f"expected {self.size - 2} values after step and t, got shape {values.shape}")
-        return self._prefix + _HEAD.pack(step, t) + values.tobytes()
+        return self._prefix + _HEAD.pack(step, t) + np.ascontiguousarray(values, dtype="<f8").tobytes()
 
     def encode_rows(self, values: np.ndarray) -> np.ndarray:
         """The bytes of :meth:`encode` for every row of ``values`` (K, size), as rows (K, length) uint8."""

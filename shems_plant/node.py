@@ -554,7 +554,7 @@ class PlantNode(Node):
                 command = self._await_command(0, self.start_timeout)
                 wall_start = time.monotonic() - period
             elif self.mode == "lockstep":
-                command = self._lockstep_command(k)
+                command = self._lockstep_command(k) if self._lost_at is None else None
                 if command is None and self._lost_at is not None and self.on_lost == "stop":
                     self._final("failed", reason="controller lost")
                     self.get_logger().error(f"stopped at step {k}: controller lost ({dict(self.counters)})")
@@ -620,10 +620,10 @@ class PlantNode(Node):
     def _failsafe_block(self) -> None:
         """Up to FAILSAFE_BLOCK steps with the fail-safe damping while the controller is lost, at the batch
         engine's speed: each step published as in lockstep (state, clock, accelerations, excitation) and counted
-        as a fail-safe step, no wait per step. Then the block's acknowledgement by the readers of the clock,
-        accelerations and excitation (the lost controller's reader of the state may be a killed process that
-        never acknowledges), and a look for the controller: a valid answer to any step since it was lost
-        resumes lockstep from the next step (``controller_back``)."""
+        as a fail-safe step, no wait per step. Then, every ACK_EVERY steps once past the history depth, a wait
+        for the readers of the clock, accelerations and excitation to acknowledge (the lost controller's reader
+        of the state may be a killed process that never does), and a look for the controller: a valid answer
+        to any step since it was lost resumes lockstep from the next step (``controller_back``)."""
         publish = [self.pub[topic].publish for topic in (MOUNT_STATE, CLOCK, BODY_ACCEL, EXCITATION)]
         for _ in range(min(FAILSAFE_BLOCK, self.plant.n_steps - self.plant.step)):
             k, t_ns = self.plant.step, self.plant.time_ns

@@ -133,6 +133,36 @@ def test_codec_reads_any_valid_encoding_of_its_layout():
         codec.decode(relabelled)
 
 
+def test_plant_messages_cut_from_the_row_are_the_samples_encoded(short):
+    """The plant node's per-step path (``Plant.observe_encoded``) gives the bytes of its samples' ``encode()``."""
+    from shems_plant.plant import Plant
+
+    plant = Plant(short)
+    for k in range(50):
+        assert plant.observe_encoded() == tuple(sample.encode() for sample in plant.observe()), k
+        plant.advance(np.full(4, 300.0 * (k % 5)))
+
+
+def test_recorder_reads_the_step_of_the_contract_bytes_and_decodes_any_other():
+    """The recorder's stamp: step and t at their fixed offset in the contract's bytes, the full decode for any
+    other encoding or layout (the same numbers), an error for bytes that hold no time."""
+    pytest.importorskip("rclpy")
+    from shems_recorder.node import MessageTimeError, message_stamp
+
+    own = DampingCommand(5, 0.005, np.array([10.0, 20.0, 30.0, 40.0])).encode()
+    codec = DampingCommand.codec
+    layout = cdr.encode_layout(codec.dims, data_offset=7)
+    other = layout + cdr.float64_array_prefix(codec.dims, codec.size)[len(layout) :] + own[-48:]
+    foreign = cdr.float64_array_prefix([("x", 3, 3)], 3) + np.array([9.0, 0.25, 1.0]).astype("<f8").tobytes()
+    assert codec.head(own) == (5.0, 0.005) and codec.head(other) is None and codec.head(foreign) is None
+    assert message_stamp(DAMPING_CMD, own) == message_stamp(DAMPING_CMD, other) == (5.0, 5_000_000)
+    assert message_stamp(DAMPING_CMD, foreign) == (9.0, 250_000_000)
+    nan_time = DampingCommand.codec.encode(np.array([5.0, np.nan, 1.0, 2.0, 3.0, 4.0]))
+    for bad, why in ((own[:30], "undecodable"), (nan_time, "is not a time")):
+        with pytest.raises(MessageTimeError, match=why):
+            message_stamp(DAMPING_CMD, bad)
+
+
 def test_cdr_bytes_match_rclpy_serialisation():
     rclpy_serialization = pytest.importorskip("rclpy.serialization")
     from rosgraph_msgs.msg import Clock
