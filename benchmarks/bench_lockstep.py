@@ -170,10 +170,11 @@ def node_run(
         "controller": subprocess.Popen([str(BIN / "shems-controller"), "--ros-args", "-p", f"law:={law}"], **quiet),
     }
     node = rclpy.create_node("bench_nodes")
-    statuses: list[tuple[dict, dict[str, float]]] = []  # (status, CPU s of every node when it came in)
+    statuses: list[tuple[dict, dict[str, float]]] = []  # (status, CPU s of every node and wall s when it came in)
 
     def on_status(message: String) -> None:
-        statuses.append((json.loads(message.data), {name: cpu_seconds(p.pid) for name, p in procs.items()}))
+        cpu = {name: cpu_seconds(p.pid) for name, p in procs.items() if p.poll() is None}
+        statuses.append((json.loads(message.data), cpu | {"wall": time.monotonic()}))
 
     node.create_subscription(String, STATUS, on_status, qos_profile(STATUS))
     clock = [0]
@@ -207,11 +208,18 @@ def node_run(
     steps = final["step"] - first["step"]
     log = read_log(out)
     held = [log.counts.get(topic, 0) for topic in (CLOCK, MOUNT_STATE, BODY_ACCEL, EXCITATION)]
+    lost = next(((s, c) for s, c in statuses if s.get("event") == "controller_lost"), None)
+    failsafe = {}  # after the loss: CPU ms per fail-safe step of plant and recorder, wall s of the detection
+    if lost is not None and killed is not None:
+        per_step = {
+            name: 1e3 * (cpu_end[name] - lost[1][name]) / (final["step"] - lost[0]["step"])
+            for name in ("plant", "recorder")
+        }
+        failsafe = {"cpu_ms": per_step, "detected_after_kill_s": lost[1]["wall"] - killed}
     return {
+        "failsafe": failsafe,
         "status": final,
-        "cpu_ms": {
-            name: 1e3 * (cpu_end[name] - cpu_start[name]) / steps for name in ("plant", "controller", "recorder")
-        },
+        "cpu_ms": {name: 1e3 * (cpu_end[name] - cpu_start[name]) / steps for name in NODES if name in cpu_end},
         # every step of the four plant topics and the final status in the log
         "complete": log.complete and held == [final["step"]] * 4 and log.statuses[-1] == final,
         "exit_after_kill_s": None if killed is None else (exited or time.monotonic()) - killed,
@@ -233,6 +241,11 @@ def ages_line(status: dict) -> str:
         f"command age (steps of 1 ms) 0: {100 * np.mean(sample == 0):.1f} %, <= 1: {100 * np.mean(sample <= 1):.1f} %, "
         f"median {p50:.0f}, p90 {p90:.0f}, p99 {p99:.0f}, max {sample.max()}; "
         f"fail-safe steps {status['counters']['failsafe_steps']}, wall {status['wall_s']:.2f} s"
+        + (
+            f", late steps {status['counters']['late_steps']} (worst lag {1e3 * status['max_lag_s']:.0f} ms)"
+            if "late_steps" in status["counters"]
+            else ""
+        )
     )
 
 
@@ -294,7 +307,9 @@ def main() -> None:
         counters = dead["status"]["counters"]
         print(
             f"[{variant}] controller killed at 1 s of a 5 s lockstep run: plant exit {dead['exit_after_kill_s']:.1f} s "
-            f"after the kill, {counters['failsafe_steps']} fail-safe steps, log complete: {dead['complete']}"
+            f"after the kill, {counters['failsafe_steps']} fail-safe steps, log complete: {dead['complete']}; lost "
+            f"{dead['failsafe']['detected_after_kill_s']:.1f} s after the kill, then CPU per fail-safe step "
+            + ", ".join(f"{name} {value:.3f} ms" for name, value in dead["failsafe"]["cpu_ms"].items())
         )
     rclpy.shutdown()
 
