@@ -85,13 +85,15 @@ def stamp(topic: str, data: bytes) -> tuple[int | None, int | None]:
     return int(step), round(t * 1e9)
 
 
-def run_id_of(data: bytes) -> str | None:
-    """The run id of a complete, valid run_info (:func:`shems_msgs_py.run_info.parse_run_info`), else None."""
+def run_of(data: bytes) -> tuple[str, int] | None:
+    """The run id and control period (ns) of a complete, valid run_info (:func:`shems_msgs_py.run_info.parse_run_info`),
+    else None."""
     try:
         document = json.loads(cdr.decode_string(data))
-        return parse_run_info(document).run_id if isinstance(document, dict) else None
+        run = parse_run_info(document) if isinstance(document, dict) else None
     except (cdr.CdrError, ValueError, RecursionError, TypeError, KeyError):
         return None
+    return None if run is None else (run.run_id, run.period_ns)
 
 
 class Sink(Protocol):
@@ -133,6 +135,7 @@ class Bridge:
     run_id: str | None = None
     runs: int = 0  #: runs seen (new run ids)
     latest_ns: int = 0  #: the latest simulation time of the run, ns: the time of documents
+    period_ns: int = 0  #: the run's control period, ns (from its run_info; 0: not known yet)
     open: set[str] = field(default_factory=set)  #: contract topics advertised now
     accounts: dict[str, ChannelAccount] = field(default_factory=dict)
     client_overflows: Counter = field(default_factory=Counter)  #: client address -> outbox-full notices
@@ -140,7 +143,7 @@ class Bridge:
     def __post_init__(self) -> None:
         if not (math.isfinite(self.max_rate_hz) and self.max_rate_hz >= 0):
             raise BridgeError(f"max_rate_hz: {self.max_rate_hz} is not a rate >= 0 (0: every message)")
-        self.period_ns = round(1e9 / self.max_rate_hz) if self.max_rate_hz > 0 else 0
+        self.interval_ns = round(1e9 / self.max_rate_hz) if self.max_rate_hz > 0 else 0
         self.accounts = {topic: ChannelAccount() for topic in self.names}
 
     def advertise(self, topic: str) -> None:
@@ -158,35 +161,38 @@ class Bridge:
     def on_message(self, topic: str, data: bytes) -> None:
         """A message of contract ``topic``, serialized as it came from ROS."""
         if topic == RUN_INFO:
-            run_id = run_id_of(data)
-            if run_id is not None and run_id != self.run_id:
-                self.start_run(run_id)
+            run = run_of(data)
+            if run is not None and run[0] != self.run_id:
+                self.start_run(*run)
         step, time_ns = stamp(topic, data)
+        if topic == CLOCK and time_ns is not None and self.period_ns:
+            step = time_ns // self.period_ns  # (the clock's step, by the run's control period)
         account = self.accounts[topic]
         if time_ns is not None and time_ns < account.last_ns:  # time went back: the next run on this channel
             account = self.accounts[topic] = ChannelAccount()
         account.received += 1
-        if step is not None:  # (a run starts at step 0: the steps before the first received are missed too)
-            last = -1 if account.last_step is None else account.last_step
-            account.missed += max(step - last - 1, 0)
-            account.last_step = max(step, last)
+        if step is not None:  # (a run starts at step 0: the steps before the channel's first message are missed too)
+            last = -1 if account.received == 1 else account.last_step
+            if last is not None:
+                account.missed += max(step - last - 1, 0)
+            account.last_step = step if last is None else max(step, last)
         if time_ns is None:  # a document (or a message without a time of its own): at the latest time, as in the log
             time_ns = self.latest_ns
         else:
             account.last_ns = time_ns
             self.latest_ns = max(self.latest_ns, time_ns)
-        if self.period_ns and topic not in DOCUMENTS:
+        if self.interval_ns and topic not in DOCUMENTS:
             if time_ns < account.next_ns:
                 account.decimated += 1
                 return
-            account.next_ns = time_ns + self.period_ns
+            account.next_ns = time_ns + self.interval_ns
         self.sink.log(self.names[topic], data, time_ns)
         account.forwarded += 1
 
-    def start_run(self, run_id: str) -> None:
+    def start_run(self, run_id: str, period_ns: int) -> None:
         """A run_info of another run id: the clients start a new session (Foxglove clears what it holds). (Each
         channel's counts start again when its time goes back.)"""
-        self.run_id = run_id
+        self.run_id, self.period_ns = run_id, period_ns
         self.runs += 1
         self.latest_ns = 0
         self.sink.new_session(run_id)

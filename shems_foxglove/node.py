@@ -129,7 +129,8 @@ class FoxgloveNode(Node):
             elif not offers and current is not None:
                 self.destroy_subscription(self.subscriptions_by_topic.pop(topic))
                 self.bridge.unadvertise(topic)
-                self.get_logger().info(f"{name}: removed (no publisher)")
+                counts = json.dumps(self.bridge.accounts[topic].as_dict())
+                self.get_logger().info(f"{name}: removed (no publisher); run {self.bridge.run_id}: {counts}")
 
     def account(self, state: str) -> dict[str, Any]:
         return {

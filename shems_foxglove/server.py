@@ -19,7 +19,7 @@ from collections.abc import Callable
 
 import foxglove
 from foxglove import Channel, Schema
-from foxglove.websocket import ChannelView, Client, WebSocketServer
+from foxglove.websocket import ChannelView, Client, ServerListener, WebSocketServer
 
 #: Messages queued per client before the oldest is dropped: the SDK's default, about 0.2 s of every channel.
 BACKLOG = 1024
@@ -43,7 +43,7 @@ class SdkLog(logging.Handler):
         self.write(record.levelno, f"foxglove-sdk: {text}")
 
 
-class _Subscriptions:
+class _Subscriptions(ServerListener):
     """The SDK's subscription callbacks: which clients subscribe to which channel (a server listener)."""
 
     def __init__(self) -> None:
