@@ -5,7 +5,8 @@
 // Each client subscribes to every channel as it is advertised (again after an unadvertise and a new advertise)
 // and records the server infos (session ids), the channels advertised and removed, and per topic how many
 // messages came with their timestamps; client 0 keeps the bytes (base64) of the messages of the --keep topics.
-// Prints "connected N" once every client has its server info, "advertised TOPIC" for client 0's channels; writes OUT.json and exits when its standard
+// Prints "connected N" once every client has its server info, "advertised TOPIC" and "unadvertised TOPIC" for client 0's
+// channels; writes OUT.json and exits when its standard
 // input closes, on SIGTERM, or after --max-seconds (default 60).
 //
 // The SDK's server (foxglove-sdk) accepts only the subprotocol "foxglove.sdk.v1"; FoxgloveClient offers
@@ -48,7 +49,12 @@ for (let n = 0; n < count; n++) {
       topics.set(client.subscribe(channel.id), channel.topic);
     }
   });
-  client.on("unadvertise", (ids) => record.unadvertised.push(...ids));
+  client.on("unadvertise", (ids) => {
+    record.unadvertised.push(...ids);
+    if (n === 0) {
+      for (const id of ids) console.log(`unadvertised ${record.advertised.findLast((c) => c.id === id)?.topic}`);
+    }
+  });
   client.on("message", ({ subscriptionId, timestamp, data }) => {
     const topic = topics.get(subscriptionId);
     const entry = (record.messages[topic] ??= { count: 0, timestamps: [], data: [] });
