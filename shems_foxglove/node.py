@@ -145,7 +145,8 @@ class FoxgloveNode(Node):
     def close(self) -> None:
         account = self.account("closed")
         self.publish_account("closed")
-        self.server.stop()
+        if not self.server.stop():
+            self.get_logger().warning("a client that does not read holds up the server's stop; ending without it")
         self.get_logger().info(f"stopped: {json.dumps(account, sort_keys=True)}")
 
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import logging
 import re
+import threading
 from collections import Counter
 from collections.abc import Callable
 
@@ -23,6 +24,8 @@ from foxglove.websocket import ChannelView, Client, ServerListener, WebSocketSer
 
 #: Messages queued per client before the oldest is dropped: the SDK's default, about 0.2 s of every channel.
 BACKLOG = 1024
+#: Wall s the server is given to stop.
+STOP_TIMEOUT = 2.0
 _OUTBOX_FULL = re.compile(r"outbox for client (\S+) full")
 
 
@@ -81,7 +84,8 @@ class FoxgloveServer:
                 message_backlog_size=BACKLOG,
             )
         except RuntimeError as exc:
-            raise OSError(f"cannot listen on {host}:{port}: {str(exc).removeprefix('FoxgloveError: ')}") from None
+            reason = str(exc).removeprefix("FoxgloveError: ").removeprefix("Failed to bind port: ")
+            raise OSError(f"cannot listen on {host}:{port}: {reason}") from None
         self.channels: dict[str, Channel] = {}
 
     @property
@@ -108,7 +112,12 @@ class FoxgloveServer:
     def new_session(self, run_id: str) -> None:
         self.server.clear_session(run_id)
 
-    def stop(self) -> None:
+    def stop(self) -> bool:
+        """Stop serving; False when the SDK's server did not stop in STOP_TIMEOUT (it waits for ever on a client
+        that does not read: seen with foxglove-sdk 0.30.3), in which case it is left to the end of the process."""
         for channel in self.channels.values():
             channel.close()
-        self.server.stop()
+        stopping = threading.Thread(target=self.server.stop, daemon=True)
+        stopping.start()
+        stopping.join(STOP_TIMEOUT)
+        return not stopping.is_alive()

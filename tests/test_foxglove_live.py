@@ -19,7 +19,7 @@ import time
 import numpy as np
 import pytest
 
-from shems_msgs_py.contract import BODY_ACCEL, CLOCK, EXCITATION, MESSAGE_DEFINITIONS, MOUNT_STATE, TOPICS
+from shems_msgs_py.contract import BODY_ACCEL, CLOCK, EXCITATION, LAW, MESSAGE_DEFINITIONS, MOUNT_STATE, TOPICS
 from shems_msgs_py.log import iter_raw, read_log
 from shems_msgs_py.samples import BodyAccel
 from tests.ros_fixtures import _DOMAINS, _HI, _LO, BIN, ROOT, nodes, ros_env  # noqa: F401
@@ -311,3 +311,92 @@ def test_bad_and_stalled_clients_change_nothing(live, tmp_path, params):
         assert [s.step for s in ordered] == list(range(STEPS))
         for got, want in zip(ordered, batch.samples[topic]):
             np.testing.assert_array_equal(got.values(), want.values())
+
+
+BURST = """
+import os, sys, time, rclpy
+from std_msgs.msg import String
+from shems_msgs_py.contract import LAW
+from shems_msgs_py.node import qos_profile
+rclpy.init()
+node = rclpy.create_node("shems_test_burst")
+publisher = node.create_publisher(String, "shems/law", qos_profile(LAW))
+deadline = time.monotonic() + 60
+while not os.path.exists(sys.argv[1]) and time.monotonic() < deadline:
+    rclpy.spin_once(node, timeout_sec=0.05)
+message = String(data="x" * 8000)
+for i in range(4000):
+    publisher.publish(message)
+    if i % 20 == 0:
+        rclpy.spin_once(node, timeout_sec=0.001)
+end = time.monotonic() + 1
+while time.monotonic() < end:
+    rclpy.spin_once(node, timeout_sec=0.05)
+"""
+
+
+def test_a_stalled_client_loses_messages_counted_while_another_reads(nodes, tmp_path):
+    port = free_port()
+    nodes.start("foxglove", "-p", f"port:={port}", key="bridge")
+    go = tmp_path / "go"
+    burst = subprocess.Popen([str(BIN / "python"), "-c", BURST, str(go)], env=nodes.env)
+    try:
+        deadline = time.monotonic() + 60
+        while "/shems/law: advertised" not in nodes.output("bridge"):
+            assert time.monotonic() < deadline and burst.poll() is None, nodes.output("bridge")
+            time.sleep(0.1)
+        reader = NodeClient(port, tmp_path / "reader.json")
+        reader.wait_for(f"advertised {LAW}", 30)
+        stalled = RawClient(port, receive_buffer=4096)
+        subscribe_all(stalled, {LAW})
+        time.sleep(0.5)
+        go.touch()
+        assert burst.wait(timeout=90) == 0
+        got = reader.finish()[0]["messages"][LAW]["count"]
+        assert nodes.procs["bridge"].poll() is None
+    finally:
+        burst.kill()
+    nodes.stop_all()
+    account = final_account(nodes.output("bridge"))
+    forwarded = account["channels"][LAW]["forwarded"]
+    assert forwarded > 2000 and got == forwarded  # the reading client got every one
+    assert stalled.address in account["client_outbox_full"], account
+    assert f"outbox for client {stalled.address} full: it loses the oldest" in nodes.output("bridge")
+    stalled.sock.close()
+
+
+@pytest.mark.parametrize(
+    "args,message",
+    [
+        (["-p", "port:=70000"], "port: 70000 outside [0, 65535]"),
+        (["-p", "port:=http"], "port: expected an integer, got 'http'"),
+        (["-p", "host:=my-laptop"], "host: 'my-laptop' is not an IP address"),
+        (["-p", "max_rate_hz:=-5.0"], "max_rate_hz: -5.0 outside [0.0,"),
+    ],
+)
+def test_bad_parameters_exit_2_with_one_line(ros_env, args, message):
+    proc = subprocess.run(
+        [str(BIN / "shems-foxglove"), "--ros-args", *args], env=ros_env, capture_output=True, text=True, timeout=60
+    )
+    errors = [line for line in proc.stderr.splitlines() if "error" in line.lower()]
+    assert proc.returncode == 2 and len(errors) == 1, proc.stderr
+    assert errors[0].startswith(f"shems-foxglove: error: {message}") and "Traceback" not in proc.stderr
+
+
+def test_a_port_in_use_exits_2_with_one_line(ros_env):
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        proc = subprocess.run(
+            [str(BIN / "shems-foxglove"), "--ros-args", "-p", f"port:={port}"],
+            env=ros_env,
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.strip().splitlines()[-1] == (
+        f"shems-foxglove: error: cannot listen on 127.0.0.1:{port}: Address already in use (os error 98)"
+    )
+    assert "Traceback" not in proc.stderr
