@@ -2,13 +2,14 @@
 # Start plant, controller and recorder as three ROS 2 processes on a fresh domain id, wait for the
 # plant to finish, let the recorder close, print shems-rms of the log.
 # Usage: run_distributed.sh [--law L] [--duration S] [--mode lockstep|realtime] [--out DIR] [--params FILE]
-#                           [--namespace NS]
+#                           [--namespace NS] [--foxglove [PORT]]
 # The log and the nodes' logs go to DIR (default runs/distributed), under DIR/NS with a namespace.
+# --foxglove: the bridge shems-foxglove serves the run live on ws://127.0.0.1:PORT (default 8765) for Foxglove.
 # Uses a sourced ROS 2 install if there is one (ROS_DISTRO set), else the repository's .venv. A domain it
 # picks must have no participants; in a domain given by ROS_DOMAIN_ID, no shems node may be in NS already.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-law=fuzzy9; duration=10.0; mode=lockstep; out="$root/runs/distributed"; params=""; namespace="/"
+law=fuzzy9; duration=10.0; mode=lockstep; out="$root/runs/distributed"; params=""; namespace="/"; foxglove=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --law) law="$2"; shift 2 ;;
@@ -17,7 +18,8 @@ while [ $# -gt 0 ]; do
     --out) out="$2"; shift 2 ;;
     --params) params="$2"; shift 2 ;;
     --namespace) namespace="/${2#/}"; shift 2 ;;
-    -h|--help) sed -n 2,8p "$0"; exit 0 ;;
+    --foxglove) if [[ "${2:-}" =~ ^[0-9]+$ ]]; then foxglove="$2"; shift 2; else foxglove=8765; shift; fi ;;
+    -h|--help) sed -n 2,9p "$0"; exit 0 ;;
     *) echo "run_distributed.sh: unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -69,6 +71,19 @@ cleanup() {
 trap 'cleanup; exit 130' INT TERM
 # the first line of a node's log that tells what went wrong (an error line, else its last line)
 first_error() { grep -m1 -E 'error|ERROR|Error|Traceback' "$1" || tail -n 1 "$1"; }
+if [ -n "$foxglove" ]; then
+  # the bridge first, so that it shows the run from its start; a port in use ends the run before it starts
+  shems-foxglove --ros-args -r "__ns:=$namespace" -p port:="$foxglove" >"$out/foxglove.log" 2>&1 & bridge=$!; pids+=($bridge)
+  until grep -q "serving" "$out/foxglove.log" 2>/dev/null; do
+    if ! kill -0 "$bridge" 2>/dev/null; then
+      code=0; wait "$bridge" || code=$?
+      echo "run_distributed.sh: shems-foxglove exited with $code: $(first_error "$out/foxglove.log")" >&2
+      exit 2
+    fi
+    sleep 0.1
+  done
+  echo "live view: open ws://127.0.0.1:$foxglove in Foxglove (Open connection > Foxglove WebSocket); layout: docs/foxglove/shems-layout.json"
+fi
 shems-recorder --ros-args -r "__ns:=$namespace" -p output:="$log" >"$out/recorder.log" 2>&1 & recorder=$!; pids+=($recorder)
 shems-controller --ros-args -r "__ns:=$namespace" -p law:="$law" >"$out/controller.log" 2>&1 & controller=$!; pids+=($controller)
 echo "domain $ROS_DOMAIN_ID, namespace $namespace: plant in $mode mode, law $law, $duration s -> $log"

@@ -400,3 +400,30 @@ def test_a_port_in_use_exits_2_with_one_line(ros_env):
         f"shems-foxglove: error: cannot listen on 127.0.0.1:{port}: Address already in use (os error 98)"
     )
     assert "Traceback" not in proc.stderr
+
+
+def test_run_distributed_with_the_bridge_on_a_port_in_use_exits_2_before_the_run(ros_env, tmp_path):
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        proc = subprocess.run(
+            [
+                "bash",
+                str(ROOT / "launch_scripts" / "run_distributed.sh"),
+                "--out",
+                str(tmp_path),
+                "--foxglove",
+                str(port),
+            ],
+            env=ros_env,
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
+    assert proc.returncode == 2 and "live view" not in proc.stdout
+    assert proc.stderr.strip() == (
+        f"run_distributed.sh: shems-foxglove exited with 2: shems-foxglove: error: cannot listen on "
+        f"127.0.0.1:{port}: Address already in use (os error 98)"
+    )
+    assert not list(tmp_path.glob("*.mcap"))  # nothing was run
