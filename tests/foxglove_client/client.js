@@ -4,7 +4,7 @@
 //
 // Each client subscribes to every channel as it is advertised (again after an unadvertise and a new advertise)
 // and records the server infos (session ids), the channels advertised and removed, and per topic how many
-// messages came with their timestamps; client 0 keeps the bytes (base64) of the messages of the --keep topics.
+// messages came with their timestamps and when the first and the last came (wall ms); client 0 keeps the bytes (base64) of the messages of the --keep topics.
 // Prints "connected N" once every client has its server info, "advertised TOPIC" and "unadvertised TOPIC" for client 0's
 // channels; writes OUT.json and exits when its standard
 // input closes, on SIGTERM, or after --max-seconds (default 60).
@@ -57,8 +57,10 @@ for (let n = 0; n < count; n++) {
   });
   client.on("message", ({ subscriptionId, timestamp, data }) => {
     const topic = topics.get(subscriptionId);
-    const entry = (record.messages[topic] ??= { count: 0, timestamps: [], data: [] });
+    const now = performance.now();
+    const entry = (record.messages[topic] ??= { count: 0, timestamps: [], data: [], firstMs: now, lastMs: now });
     entry.count++;
+    entry.lastMs = now;
     entry.timestamps.push(timestamp.toString());
     if (n === 0 && keep.has(topic)) {
       entry.data.push(Buffer.from(data.buffer, data.byteOffset, data.byteLength).toString("base64"));
