@@ -19,18 +19,13 @@ from typing import Protocol
 
 from shems_msgs_py import cdr
 from shems_msgs_py.contract import CLOCK, LAW, MESSAGE_DEFINITIONS, RUN_INFO, STATUS, TOPICS
+from shems_msgs_py.log import SAMPLE_TYPES
 from shems_msgs_py.run_info import parse_run_info
-from shems_msgs_py.samples import BodyAccel, DampingCommand, ExcitationSample, MountState
 
 #: Topics whose messages are documents (JSON in std_msgs/String): never decimated, every one is an event.
 DOCUMENTS = (RUN_INFO, STATUS, LAW)
 #: The sample codec of each array topic: its fixed prefix gives the offset of ``step`` and ``t``.
-_CODECS = {
-    "/shems/mount_state": MountState.codec,
-    "/shems/body_accel": BodyAccel.codec,
-    "/shems/excitation": ExcitationSample.codec,
-    "/shems/damping_cmd": DampingCommand.codec,
-}
+_CODECS = {topic: sample.codec for topic, sample in SAMPLE_TYPES.items()}
 _STEP_T = struct.Struct("<2d")
 
 
@@ -91,7 +86,7 @@ def run_of(data: bytes) -> tuple[str, int] | None:
     try:
         document = json.loads(cdr.decode_string(data))
         run = parse_run_info(document) if isinstance(document, dict) else None
-    except (cdr.CdrError, ValueError, RecursionError, TypeError, KeyError):
+    except (cdr.CdrError, ValueError, RecursionError):
         return None
     return None if run is None else (run.run_id, run.period_ns)
 
@@ -199,8 +194,8 @@ class Bridge:
 
     def account(self, state: str, clients: int) -> dict:
         """The bridge's status: per channel (open now or with messages in this run) what was received, forwarded,
-        decimated and missed in this run, and the
-        clients' outbox-full notices of the server (a client too slow to take what it subscribed to)."""
+        decimated and missed in this run, and the server's outbox-full notices per client address (a client too
+        slow to take what it subscribed to)."""
         return {
             "state": state,
             "run_id": self.run_id,

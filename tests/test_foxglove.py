@@ -12,17 +12,13 @@ import pytest
 from shems_foxglove.core import Bridge, BridgeError, check_address, schema, stamp
 from shems_msgs_py import cdr
 from shems_msgs_py.contract import BODY_ACCEL, CLOCK, LAW, MESSAGE_DEFINITIONS, RUN_INFO, STATUS, TOPICS
+from shems_msgs_py.log import SAMPLE_TYPES
 from shems_msgs_py.run_info import encode_json
-from shems_msgs_py.samples import BodyAccel, DampingCommand, ExcitationSample, MountState
+from shems_msgs_py.samples import BodyAccel, DampingCommand
 
 ROOT = Path(__file__).resolve().parents[1]
 LAYOUT = json.loads((ROOT / "docs" / "foxglove" / "shems-layout.json").read_text())
-CODECS = {
-    "/shems/mount_state": MountState.codec,
-    "/shems/body_accel": BodyAccel.codec,
-    "/shems/excitation": ExcitationSample.codec,
-    "/shems/damping_cmd": DampingCommand.codec,
-}
+CODECS = {topic: sample.codec for topic, sample in SAMPLE_TYPES.items()}
 PATH = re.compile(r"^(/[\w/]+)\.data\[(\d+)\]$")
 
 
@@ -214,3 +210,8 @@ def test_address(host, port, loopback, error):
 def test_bad_rate(rate):
     with pytest.raises(BridgeError, match="max_rate_hz"):
         Bridge(Sink(), {}, rate)
+
+
+def test_the_core_imports_without_the_sdk():
+    code = "import sys; sys.modules['foxglove'] = None; import shems_foxglove.core; assert 'rclpy' not in sys.modules"
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=60)

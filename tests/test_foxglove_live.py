@@ -427,3 +427,11 @@ def test_run_distributed_with_the_bridge_on_a_port_in_use_exits_2_before_the_run
         f"127.0.0.1:{port}: Address already in use (os error 98)"
     )
     assert not list(tmp_path.glob("*.mcap"))  # nothing was run
+
+
+def test_without_the_sdk_the_node_says_what_to_install(ros_env):
+    code = "import sys; sys.modules['foxglove'] = None; from shems_foxglove.node import main; sys.exit(main([]))"
+    proc = subprocess.run([str(BIN / "python"), "-c", code], env=ros_env, capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert proc.stderr.strip().startswith("shems-foxglove: error: the Foxglove SDK is missing")
+    assert proc.stderr.strip().endswith("pip install 'shems[live]'")
