@@ -4,6 +4,8 @@ The bridge against real nodes and the official client: tests/test_foxglove_live.
 
 import json
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
