@@ -19,7 +19,7 @@ from collections import Counter
 from collections.abc import Callable
 
 import foxglove
-from foxglove import Channel, Schema
+from foxglove import Channel, Schema, StatusLevel
 from foxglove.websocket import ChannelView, Client, ServerListener, WebSocketServer
 
 #: Messages queued per client before the oldest is dropped: the SDK's default, about 0.2 s of every channel.
@@ -110,7 +110,9 @@ class FoxgloveServer:
         self.channels[name].log(data, log_time=time_ns)
 
     def new_session(self, run_id: str) -> None:
+        """A new run: the clients reset (their session id is the run id) and are told."""
         self.server.clear_session(run_id)
+        self.server.publish_status(f"run {run_id}", StatusLevel.Info, id="shems_run")
 
     def stop(self) -> bool:
         """Stop serving; False when the SDK's server did not stop in STOP_TIMEOUT (it waits for ever on a client

@@ -278,6 +278,7 @@ def test_channels_come_and_go_with_their_publishers_and_a_new_run_is_a_new_sessi
     sessions = [info["sessionId"] for info in reader["serverInfo"]]
     first, second = read_log(live["log"]).run_info["run_id"], final_account(live["bridge"])["run_id"]
     assert sessions[1:] == [first, second] and first != second
+    assert reader["status"] == [f"run {first}", f"run {second}"]
     topics = [c["topic"] for c in reader["advertised"]]
     for topic in PLANT_DATA:
         assert topics.count(topic) == 2, topic  # once per run

@@ -3,11 +3,12 @@
 //   node client.js URL OUT.json [--clients N] [--keep TOPIC,...] [--max-seconds S]
 //
 // Each client subscribes to every channel as it is advertised (again after an unadvertise and a new advertise)
-// and records the server infos (session ids), the channels advertised and removed, and per topic how many
-// messages came with their timestamps and when the first and the last came (wall ms); client 0 keeps the bytes (base64) of the messages of the --keep topics.
-// Prints "connected N" once every client has its server info, "advertised TOPIC" and "unadvertised TOPIC" for client 0's
-// channels; writes OUT.json and exits when its standard
-// input closes, on SIGTERM, or after --max-seconds (default 60).
+// and records the server infos (session ids), status messages, the channels advertised and removed, and per
+// topic how many messages came, their timestamps and when the first and the last came (wall ms); client 0
+// keeps the bytes (base64) of the messages of the --keep topics.
+// Prints "connected N" once every client has its server info, and "advertised TOPIC" and "unadvertised TOPIC" for
+// client 0's channels; writes OUT.json and exits when its standard input closes, on SIGTERM, or after
+// --max-seconds (default 60).
 //
 // The SDK's server (foxglove-sdk) accepts only the subprotocol "foxglove.sdk.v1"; FoxgloveClient offers
 // FoxgloveClient.SUPPORTED_SUBPROTOCOL ("foxglove.websocket.v1", refused with HTTP 400) only when it opens the
@@ -30,7 +31,7 @@ const maxSeconds = Number(option("--max-seconds", "60"));
 const records = [];
 let connected = 0;
 for (let n = 0; n < count; n++) {
-  const record = { serverInfo: [], advertised: [], unadvertised: [], errors: [], messages: {}, closed: null };
+  const record = { serverInfo: [], status: [], advertised: [], unadvertised: [], errors: [], messages: {}, closed: null };
   records.push(record);
   const ws = new WebSocket(url, [SUBPROTOCOL]);
   ws.on("unexpected-response", (_req, res) => record.errors.push(`HTTP ${res.statusCode}`));
@@ -42,6 +43,7 @@ for (let n = 0; n < count; n++) {
     if (record.serverInfo.length === 0 && ++connected === count) console.log(`connected ${count}`);
     record.serverInfo.push({ sessionId: info.sessionId, name: info.name, at: record.advertised.length });
   });
+  client.on("status", (status) => record.status.push(status.message));
   client.on("advertise", (channels) => {
     for (const channel of channels) {
       record.advertised.push(channel);
