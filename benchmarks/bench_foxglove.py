@@ -3,9 +3,13 @@
 1. Lockstep fuzzy9, 4 s, with the bridge and one official client (``tests/foxglove_client``, every channel
    subscribed) against the same run without them, alternating ``ROUNDS`` times; steps per second of the plant's
    final status, medians compared. Goal: >= 0.9.
-2. A synthetic publisher (one rclpy process, BodyAccel messages of the contract's bytes on /shems/body_accel as
-   fast as it can for ``BURST_S``) through the bridge to one client: messages per second the client received
-   (first to last), and the bridge's CPU time (user + system, /proc) per message forwarded. Goal: >= 20,000/s.
+2. Forwarding: a synthetic source of ``FORWARD_N`` BodyAccel messages (the contract's bytes) handed to the bridge's
+   core as its ROS callback hands them (``Bridge.on_message``) in this process, through the SDK's server and the
+   WebSocket to one official client: messages per second the client received (first to last) and the CPU time of
+   this process (the core, the SDK and its WebSocket threads) per message. Goal: >= 20,000/s.
+3. End to end through DDS: a synthetic publisher (one rclpy process, BodyAccel messages on /shems/body_accel as
+   fast as it can for ``BURST_S``) through the bridge node to one client: offered, received (best effort: what
+   the bridge could not take is counted as missed), the client's rate, the bridge process's CPU (/proc) per message.
 
 Every process is an rclpy process or Node.js on this machine; the machine may be shared (say so with the numbers).
 """
@@ -19,6 +23,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -31,6 +36,7 @@ ROOT = Path(__file__).resolve().parents[1]
 CLIENT = ROOT / "tests" / "foxglove_client" / "client.js"
 ROUNDS = 3
 BURST_S = 5.0
+FORWARD_N = 100_000
 
 PUBLISHER = """
 import sys, time
@@ -112,6 +118,44 @@ class Bridge:
         return json.loads(re.search(r"stopped: (\{.*\})", (self.dir / f"bridge{self.port}.log").read_text()).group(1))
 
 
+def forwarding(directory: Path) -> None:
+    """Part 2: the bridge's core and the SDK's server in this process, one client."""
+    from shems_foxglove.core import Bridge as Core
+    from shems_foxglove.server import FoxgloveServer, SdkLog
+    from shems_msgs_py.contract import BODY_ACCEL, TOPICS
+    from shems_msgs_py.samples import BodyAccel
+
+    overflows: Counter = Counter()
+    server = FoxgloveServer("127.0.0.1", 0, "bench", SdkLog(lambda _level, _text: None, overflows))
+    core = Core(server, {topic: topic for topic in TOPICS})
+    core.advertise(BODY_ACCEL)
+    messages = [BodyAccel(k, 1e-3 * k, np.full(3, 0.1), np.zeros(3)).encode() for k in range(FORWARD_N)]
+    out = directory / "forwarding.json"
+    client = subprocess.Popen(
+        ["node", str(CLIENT), f"ws://127.0.0.1:{server.port}", str(out)], stdin=subprocess.PIPE, stdout=subprocess.PIPE
+    )
+    while b"advertised /shems/body_accel" not in client.stdout.readline():
+        pass
+    time.sleep(0.5)  # (the subscription reaches the server)
+    wall0, cpu0 = time.perf_counter(), time.process_time()
+    for data in messages:
+        core.on_message(BODY_ACCEL, data)
+    wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
+    time.sleep(1.0)
+    cpu_drain = time.process_time() - cpu0
+    client.stdin.close()
+    client.wait(timeout=60)
+    got = json.loads(out.read_text())["clients"][0]["messages"][BODY_ACCEL]
+    rate = (got["count"] - 1) / ((got["lastMs"] - got["firstMs"]) / 1e3)
+    server.stop()
+    print(
+        f"forwarding {FORWARD_N} messages: handed over at {FORWARD_N / wall:.0f}/s; the client received {got['count']} "
+        f"at {rate:.0f} messages/s (goal >= 20,000; outbox-full notices: {sum(overflows.values())}); CPU "
+        f"{1e6 * cpu / FORWARD_N:.1f} us per message (core + SDK + WebSocket threads; "
+        f"{1e6 * cpu_drain / FORWARD_N:.1f} us with the second after)"
+    )
+
+
 def main() -> None:
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
     env.setdefault("ROS_DOMAIN_ID", str(random.randint(101, 230)))
@@ -131,6 +175,7 @@ def main() -> None:
             f"lockstep fuzzy9 {name:21s} {median[name]:6.0f} steps/s  (rounds: {', '.join(f'{v:.0f}' for v in values)})"
         )
     print(f"ratio with/without: {median['with bridge + client'] / median['without']:.2f} (goal >= 0.9)")
+    forwarding(directory)
 
     with Bridge(env, directory) as bridge:
         cpu0 = cpu_s(bridge.proc.pid)
