@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import functools
 import json
+import os
 import sys
 import time
 from collections import Counter
@@ -32,6 +33,9 @@ from shems_msgs_py.node import init as ros_init
 from shems_msgs_py.run_info import encode_json
 
 NODE = "shems_foxglove"
+#: The bridge's scheduling priority (nice): below the plant, controller and recorder, so that on a busy machine it
+#: is the bridge that falls behind (and loses messages, counted) and not the lockstep run that waits for a core.
+NICE = 10
 #: The bridge's own account (JSON), not a contract topic: not recorded, not forwarded.
 BRIDGE_STATUS = "/shems/foxglove_status"
 #: Depth of a best-effort data subscription: 0.5 s at 1 kHz waiting to be taken before the oldest is lost
@@ -158,6 +162,7 @@ def main(argv: list[str] | None = None) -> int:
             "ros2msg/cdr channels); open ws://HOST:PORT in Foxglove. Stops on SIGINT or SIGTERM."
         )
         return 0
+    os.nice(NICE)  # (before rclpy and the SDK start their threads, which inherit it)
     try:
         stop = ros_init(argv)
     except RosArgumentError as exc:
