@@ -28,7 +28,15 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from shems_foxglove.core import DOCUMENTS, Bridge, check_address
 from shems_msgs_py.contract import RUN_INFO, STATUS, TOPICS, relative_name
-from shems_msgs_py.node import RosArgumentError, declare_typed, descriptor, make_executor, message_class, qos_profile
+from shems_msgs_py.node import (
+    RosArgumentError,
+    declare_typed,
+    descriptor,
+    make_executor,
+    message_class,
+    qos_profile,
+    undeclared_parameters,
+)
 from shems_msgs_py.node import init as ros_init
 from shems_msgs_py.run_info import encode_json
 
@@ -84,6 +92,11 @@ class FoxgloveNode(Node):
                 read_only=True,
             ),
         )
+        unknown = undeclared_parameters(self)
+        if unknown:  # (a mistyped name would leave the default in force without a word)
+            raise ValueError(
+                f"unknown parameter{'s' * (len(unknown) > 1)} {', '.join(unknown)} (host, port, max_rate_hz)"
+            )
         loopback = check_address(host, port)
         #: contract topic -> the name it resolves to here (namespace and remapping applied)
         self.names = {topic: self.resolve_topic_name(relative_name(topic)) for topic in TOPICS}

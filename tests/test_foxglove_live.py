@@ -373,6 +373,7 @@ def test_a_stalled_client_loses_messages_counted_while_another_reads(nodes, tmp_
         (["-p", "port:=http"], "port: expected an integer, got 'http'"),
         (["-p", "host:=my-laptop"], "host: 'my-laptop' is not an IP address"),
         (["-p", "max_rate_hz:=-5.0"], "max_rate_hz: -5.0 outside [0.0,"),
+        (["-p", "prot:=9000"], "unknown parameter prot (host, port, max_rate_hz)"),
     ],
 )
 def test_bad_parameters_exit_2_with_one_line(ros_env, args, message):
