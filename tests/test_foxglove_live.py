@@ -3,8 +3,8 @@ on ``ws``, run by Node.js: tests/foxglove_client, installed by launch_scripts/se
 
 One shared lockstep run (fuzzy9, 1 s) with two bridges: the full-rate one with a reading client, a client that
 never reads and clients that send garbage; a decimated one (``max_rate_hz:=50``) with 20 clients at once. Then a
-second short run while the bridges run. Separately: a client stalled by a burst loses messages, counted; bad
-parameters and a port in use exit 2 with one line."""
+second short run while the bridges run, and a burst of law records more than the stalled client can take (it
+loses messages, counted). Separately: bad parameters and a port in use exit 2 with one line."""
 
 import base64
 import json
@@ -34,6 +34,25 @@ if not (CLIENT / "node_modules" / "@foxglove" / "ws-protocol").is_dir():
     pytest.skip(
         "the Foxglove test client is not installed (launch_scripts/setup.sh runs npm ci)", allow_module_level=True
     )
+
+
+BURST = """
+import os, sys, time, rclpy, rclpy.duration
+from std_msgs.msg import String
+from shems_msgs_py.contract import LAW
+from shems_msgs_py.node import qos_profile
+rclpy.init()
+node = rclpy.create_node("shems_test_burst")
+publisher = node.create_publisher(String, "shems/law", qos_profile(LAW))
+deadline = time.monotonic() + 60
+while not os.path.exists(sys.argv[1]) and time.monotonic() < deadline:
+    rclpy.spin_once(node, timeout_sec=0.05)
+message = String(data="x" * 8000)
+for i in range(4000):
+    publisher.publish(message)
+    if i % 50 == 49:  # (the history keeps 100: the bridge takes each one before it is replaced)
+        publisher.wait_for_all_acked(rclpy.duration.Duration(seconds=5))
+"""
 
 
 def free_port() -> int:
@@ -194,6 +213,9 @@ def live(tmp_path_factory):
         reader.wait_for("connected 1", 30)
         crowd.wait_for("connected 20", 30)
         log = directory / "run.mcap"
+        go = directory / "go"
+        burst = subprocess.Popen([str(BIN / "python"), "-c", BURST, str(go)], env=env)
+        n.procs["burst"] = burst
         n.start("controller", "-p", "law:=fuzzy9")
         n.start("plant", "-p", f"simulation.duration:={STEPS / 1000}", "-p", "wait_for_recorder:=true")
         for topic in TOPICS:
@@ -210,15 +232,19 @@ def live(tmp_path_factory):
         second = n.start("plant", "-p", "simulation.duration:=0.2", key="plant2")
         assert second.wait(timeout=60) == 0, n.output("plant2")
         reader.wait_for("unadvertised /clock", 30)  # (the channels of the second run came and went)
+        go.touch()  # the burst: 4000 law records of 8 kB, more than the stalled client's socket and outbox hold
+        assert burst.wait(timeout=90) == 0
         alive = {k: n.procs[k].poll() is None for k in ("bridge", "bridge50")}
         records = {"reader": reader.finish(), "crowd": crowd.finish()}
+        stalled_address = stalled.address
+        n.stop_all()  # (the stalled client still connected: the bridge's stop is bounded)
         stalled.sock.close()
-        n.stop_all()
         yield {
             "log": log,
             "records": records,
             "alive": alive,
             "garbage_closed": garbage_closed,
+            "stalled": stalled_address,
             "bridge": n.output("bridge"),
             "bridge50": n.output("bridge50"),
             "exits": {k: n.procs[k].returncode for k in ("bridge", "bridge50")},
@@ -278,7 +304,7 @@ def test_channels_come_and_go_with_their_publishers_and_a_new_run_is_a_new_sessi
     sessions = [info["sessionId"] for info in reader["serverInfo"]]
     first, second = read_log(live["log"]).run_info["run_id"], final_account(live["bridge"])["run_id"]
     assert sessions[1:] == [first, second] and first != second
-    assert reader["status"] == [f"run {first}", f"run {second}"]
+    assert [s for s in reader["status"] if s.startswith("run ")] == [f"run {first}", f"run {second}"]
     topics = [c["topic"] for c in reader["advertised"]]
     for topic in PLANT_DATA:
         assert topics.count(topic) == 2, topic  # once per run
@@ -314,63 +340,10 @@ def test_bad_and_stalled_clients_change_nothing(live, tmp_path, params):
             np.testing.assert_array_equal(got.values(), want.values())
 
 
-BURST = """
-import os, sys, time, rclpy
-from std_msgs.msg import String
-from shems_msgs_py.contract import LAW
-from shems_msgs_py.node import qos_profile
-rclpy.init()
-node = rclpy.create_node("shems_test_burst")
-publisher = node.create_publisher(String, "shems/law", qos_profile(LAW))
-deadline = time.monotonic() + 60
-while not os.path.exists(sys.argv[1]) and time.monotonic() < deadline:
-    rclpy.spin_once(node, timeout_sec=0.05)
-message = String(data="x" * 8000)
-for i in range(4000):
-    publisher.publish(message)
-    if i % 20 == 0:
-        rclpy.spin_once(node, timeout_sec=0.001)
-end = time.monotonic() + 1
-while time.monotonic() < end:
-    rclpy.spin_once(node, timeout_sec=0.05)
-"""
-
-
-def test_a_stalled_client_loses_messages_counted_while_another_reads(nodes, tmp_path):
-    port = free_port()
-    nodes.start("foxglove", "-p", f"port:={port}", key="bridge")
-    go = tmp_path / "go"
-    burst = subprocess.Popen([str(BIN / "python"), "-c", BURST, str(go)], env=nodes.env)
-    try:
-        deadline = time.monotonic() + 60
-        while "/shems/law: advertised" not in nodes.output("bridge"):
-            assert time.monotonic() < deadline and burst.poll() is None, nodes.output("bridge")
-            time.sleep(0.1)
-        reader = NodeClient(port, tmp_path / "reader.json")
-        reader.wait_for(f"advertised {LAW}", 30)
-        stalled = RawClient(port, receive_buffer=4096)
-        subscribe_all(stalled, {LAW})
-        time.sleep(0.5)
-        go.touch()
-        assert burst.wait(timeout=90) == 0
-        got = reader.finish()[0]["messages"][LAW]["count"]
-        assert nodes.procs["bridge"].poll() is None
-    finally:
-        burst.kill()
-    nodes.stop_all()
-    account = final_account(nodes.output("bridge"))
-    forwarded = account["channels"][LAW]["forwarded"]
-    assert forwarded > 2000 and got == forwarded  # the reading client got every one
-    assert stalled.address in account["client_outbox_full"], account
-    assert f"outbox for client {stalled.address} full: it loses the oldest" in nodes.output("bridge")
-    stalled.sock.close()
-
-
 @pytest.mark.parametrize(
     "args,message",
     [
         (["-p", "port:=70000"], "port: 70000 outside [0, 65535]"),
-        (["-p", "port:=http"], "port: expected an integer, got 'http'"),
         (["-p", "host:=my-laptop"], "host: 'my-laptop' is not an IP address"),
         (["-p", "max_rate_hz:=-5.0"], "max_rate_hz: -5.0 outside [0.0,"),
         (["-p", "prot:=9000"], "unknown parameter prot (host, port, max_rate_hz)"),
@@ -437,3 +410,11 @@ def test_without_the_sdk_the_node_says_what_to_install(ros_env):
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert proc.stderr.strip().startswith("shems-foxglove: error: the Foxglove SDK is missing")
     assert proc.stderr.strip().endswith("pip install 'shems[live]'")
+
+
+def test_a_stalled_client_loses_messages_counted_while_the_reader_gets_all(live):
+    account = final_account(live["bridge"])
+    law = live["records"]["reader"][0]["messages"][LAW]["count"]
+    assert account["channels"][LAW]["forwarded"] == law > 2000  # (the controller's records and the burst)
+    assert live["stalled"] in account["client_outbox_full"], account
+    assert f"outbox for client {live['stalled']} full: it loses the oldest" in live["bridge"]

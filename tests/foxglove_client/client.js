@@ -31,7 +31,7 @@ const maxSeconds = Number(option("--max-seconds", "60"));
 const records = [];
 let connected = 0;
 for (let n = 0; n < count; n++) {
-  const record = { serverInfo: [], status: [], advertised: [], unadvertised: [], errors: [], messages: {}, closed: null };
+  const record = { serverInfo: [], status: [], resubscribed: [], advertised: [], unadvertised: [], errors: [], messages: {}, closed: null };
   records.push(record);
   const ws = new WebSocket(url, [SUBPROTOCOL]);
   ws.on("unexpected-response", (_req, res) => record.errors.push(`HTTP ${res.statusCode}`));
@@ -43,7 +43,18 @@ for (let n = 0; n < count; n++) {
     if (record.serverInfo.length === 0 && ++connected === count) console.log(`connected ${count}`);
     record.serverInfo.push({ sessionId: info.sessionId, name: info.name, at: record.advertised.length });
   });
-  client.on("status", (status) => record.status.push(status.message));
+  client.on("status", (status) => {
+    record.status.push(status.message);
+    // foxglove-sdk 0.30.3 sends a channel's advertisement before it enters the client's channel map
+    // (advertise_channels in connected_client.rs), so a subscription that comes back at once may be refused as
+    // "Unknown channel ID": subscribe again, once the channel is still advertised.
+    const refused = /^Unknown channel ID: (\d+)$/.exec(status.message);
+    const channel = refused && record.advertised.findLast((c) => c.id === Number(refused[1]));
+    if (channel && !record.unadvertised.includes(channel.id)) {
+      record.resubscribed.push(channel.topic);
+      setTimeout(() => topics.set(client.subscribe(channel.id), channel.topic), 20);
+    }
+  });
   client.on("advertise", (channels) => {
     for (const channel of channels) {
       record.advertised.push(channel);
