@@ -2,6 +2,7 @@
 
 The bridge against real nodes and the official client: tests/test_foxglove_live.py."""
 
+import ast
 import json
 import re
 import subprocess
@@ -217,3 +218,17 @@ def test_bad_rate(rate):
 def test_the_core_imports_without_the_sdk():
     code = "import sys; sys.modules['foxglove'] = None; import shems_foxglove.core; assert 'rclpy' not in sys.modules"
     subprocess.run([sys.executable, "-c", code], check=True, timeout=60)
+
+
+def test_the_sdk_only_in_server_py():
+    """The Foxglove SDK is imported by shems_foxglove/server.py alone (docs/architecture.md), anywhere in shems."""
+    offenders = []
+    for path in ROOT.glob("shems_*/**/*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else []
+            names += [node.module or ""] if isinstance(node, ast.ImportFrom) else []
+            if any(n.split(".")[0] == "foxglove" for n in names) and path.relative_to(ROOT).as_posix() != (
+                "shems_foxglove/server.py"
+            ):
+                offenders.append(f"{path.relative_to(ROOT)}:{node.lineno}")
+    assert not offenders
