@@ -4,10 +4,13 @@ The SDK's server speaks the subprotocol ``foxglove.sdk.v1`` only (a client offer
 ``foxglove.websocket.v1`` gets HTTP 400): the Foxglove app offers it; ``@foxglove/ws-protocol``'s
 ``FoxgloveClient`` is given a WebSocket opened with it (``tests/foxglove_client/client.js``).
 
-Every client has its own outbox of ``backlog`` messages in the SDK; a client that does not keep up loses the
+Every client has its own outbox of ``BACKLOG`` messages in the SDK; a client that does not keep up loses the
 oldest of them (``send_lossy`` in the SDK), so the bridge's ROS side never waits for a client. The SDK does not
 tell how many a client lost; it logs an ``outbox for client ADDRESS full`` notice (at most one every 30 s per
 process), which :class:`SdkLog` counts per client address.
+
+foxglove-sdk 0.30.3 sends a new channel's advertisement before the channel is in the client's map, so a client
+that subscribes at once is sometimes refused (``Unknown channel ID``) and has to subscribe again (docs/foxglove.md).
 """
 
 from __future__ import annotations
