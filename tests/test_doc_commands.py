@@ -123,7 +123,7 @@ def test_every_documented_command_line_parses(doc, argv, capsys):
 
 def node_parameters() -> set[str]:
     """Every ROS parameter a node declares: the plant's vehicle values and its own, the controller's law and
-    settings, the recorder's output."""
+    settings, the recorder's output, the Foxglove bridge's (its ``declare_typed`` calls)."""
     tree = ast.parse((ROOT / "shems_plant" / "node.py").read_text())
     table = next(
         n.value for n in tree.body if isinstance(n, ast.AnnAssign) and getattr(n.target, "id", "") == "NODE_PARAMETERS"
@@ -131,7 +131,13 @@ def node_parameters() -> set[str]:
     assert isinstance(table, ast.Dict)
     plant = set(flatten(default_dict())) | {ast.literal_eval(k) for k in table.keys}
     controller = {"law", "c_min", "c_max"} | {s.name for law in BUILTIN_LAWS.values() for s in law.SETTINGS}
-    return plant | controller | {"output"}
+    bridge = {
+        call.args[1].value
+        for call in ast.walk(ast.parse((ROOT / "shems_foxglove" / "node.py").read_text()))
+        if isinstance(call, ast.Call) and getattr(call.func, "id", "") == "declare_typed"
+    }
+    assert bridge == {"host", "port", "max_rate_hz"}
+    return plant | controller | {"output"} | bridge
 
 
 def test_every_documented_ros_parameter_exists():
