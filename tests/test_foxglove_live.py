@@ -145,15 +145,20 @@ class RawClient:
         n = code if code < 126 else struct.unpack_from(">H" if code == 126 else ">Q", self.buf, 2)[0]
         return self._header_length() + n
 
-    def closed_by_server(self, timeout: float) -> bool:
-        deadline = time.monotonic() + timeout
-        try:
-            while time.monotonic() < deadline:
-                if not self.sock.recv(65536):
-                    return True
-        except (ConnectionResetError, TimeoutError, OSError):
-            return True
+
+def closed_by_server(sock: socket.socket, timeout: float) -> bool:
+    """True when the server closes (or resets) the connection within ``timeout`` s."""
+    sock.settimeout(timeout)
+    deadline = time.monotonic() + timeout
+    try:
+        while time.monotonic() < deadline:
+            if not sock.recv(65536):
+                return True
+    except ConnectionResetError:
+        return True
+    except TimeoutError:
         return False
+    return False
 
 
 def subscribe_all(client: RawClient, topics) -> None:
@@ -170,7 +175,7 @@ def send_garbage(port: int) -> list[bool]:
     """Two bad clients; whether the server closed on each."""
     junk = socket.create_connection(("127.0.0.1", port), timeout=10)  # not even HTTP
     junk.sendall(os.urandom(3000))
-    closed = [RawClient.closed_by_server(type("C", (), {"sock": junk})(), 10)]
+    closed = [closed_by_server(junk, 10)]
     bad = RawClient(port)
     bad.send(1, b"{not json")
     bad.send(1, json.dumps({"op": "subscribe", "subscriptions": [{"id": 1, "channelId": 99999}]}).encode())
@@ -178,7 +183,7 @@ def send_garbage(port: int) -> list[bool]:
     bad.send(2, os.urandom(500))
     bad.send(2, b"\x01" + struct.pack("<I", 7) + os.urandom(40))  # message data on a channel it never advertised
     bad.send(1, b'{"op": "subscribe"}', mask=False)  # an unmasked client frame: a protocol violation
-    closed.append(bad.closed_by_server(10))
+    closed.append(closed_by_server(bad.sock, 10))
     return closed
 
 
