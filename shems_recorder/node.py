@@ -49,11 +49,10 @@ from shems_msgs_py.contract import (
     TOPICS,
     relative_name,
 )
-from shems_msgs_py.log import LogWriter
+from shems_msgs_py.log import SAMPLE_TYPES, LogWriter
 from shems_msgs_py.node import RosArgumentError, make_executor, message_class, qos_profile, spin_for
 from shems_msgs_py.node import init as ros_init
 from shems_msgs_py.run_info import encode_json, parse_run_info
-from shems_msgs_py.samples import BodyAccel, DampingCommand, ExcitationSample, MountState
 
 #: Chunk size: ~0.1 s of data at 1 kHz.
 CHUNK_BYTES = 64 * 1024
@@ -64,12 +63,7 @@ RECORDER_METADATA = "shems_recorder"
 
 
 #: The layout of each array topic of the contract: a message in it has its step and time at a fixed offset
-_CODECS = {
-    MOUNT_STATE: MountState.codec,
-    BODY_ACCEL: BodyAccel.codec,
-    EXCITATION: ExcitationSample.codec,
-    DAMPING_CMD: DampingCommand.codec,
-}
+_CODECS = {topic: sample.codec for topic, sample in SAMPLE_TYPES.items()}
 
 
 class MessageTimeError(ValueError):
