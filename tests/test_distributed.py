@@ -389,14 +389,11 @@ def test_run_distributed_interrupted_leaves_a_readable_log(ros_env, tmp_path):
     assert leftovers == ""  # nothing it started is still running
 
 
-def test_run_distributed_namespace_runs_beside_another_car_and_refuses_a_taken_one(nodes, ros_env, probe, tmp_path):
+def test_run_distributed_namespace_runs_beside_another_car_and_refuses_a_taken_one(nodes, ros_env, tmp_path):
     """``--namespace NS`` in a domain given by ROS_DOMAIN_ID: a namespace that already has a shems node is
     refused (exit 2, naming it); another one runs beside it, its topics under /NS/shems/..., its log and node
     logs under OUT/NS/."""
     nodes.start("controller", "-r", "__ns:=/car7", "-p", "law:=passive")  # another car's node in this domain
-    # in the graph before the script looks (a controller still starting up is no node of the domain yet: under
-    # load its start took longer than the script's 1.5 s look, and the taken namespace went unseen)
-    assert _spin_until(probe, lambda: ("shems_controller", "/car7") in probe.get_node_names_and_namespaces(), 60)
     script = ["bash", str(ROOT / "launch_scripts/run_distributed.sh"), "--law", "fuzzy3", "--duration", "0.3"]
     taken = subprocess.run(
         [*script, "--namespace", "car7", "--out", str(tmp_path / "car7")],
