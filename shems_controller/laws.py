@@ -19,9 +19,11 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from functools import cache
 from importlib import metadata
+from pathlib import Path
 from typing import Any, ClassVar, TypeAlias
 
 import numpy as np
+import yaml
 
 from shems_msgs_py.samples import MountState
 
@@ -33,6 +35,15 @@ from .rulebases import FUZZY3, FUZZY9
 #: averaged over the four mounts (measured with `shems-sim --law passive`, see tests/test_laws.py).
 Z_SCALE_DEFAULT = 1.8e-3  # m   (r.m.s. 5.95e-4 m; per mount 5.8e-4 .. 6.0e-4 m)
 V_SCALE_DEFAULT = 0.11  # m/s (r.m.s. 3.74e-2 m/s; per mount 3.66e-2 .. 3.78e-2 m/s)
+
+def _comfort_tuned() -> dict[str, float]:
+    """The settings of the ``comfort`` law that ``shems-study tune`` found (comfort_tuned.yaml, its header says
+    how), its defaults."""
+    document = yaml.safe_load((Path(__file__).parent / "comfort_tuned.yaml").read_text(encoding="utf-8"))
+    return {k: float(v) for k, v in document["law"].items() if k != "name"}
+
+
+COMFORT_TUNED = _comfort_tuned()
 
 #: The value of a ``float`` setting (and of c_min, c_max): one number, or in a law stacked by
 #: :func:`stack_laws` an (N, 1) column of the N scenarios' values.
@@ -117,6 +128,8 @@ class DampingLaw:
 
     name: ClassVar[str] = ""
     SETTINGS: ClassVar[tuple[Setting, ...]] = ()
+    #: float attributes :meth:`bind_run` sets from the run (stacked by :func:`stack_laws` like float settings)
+    RUN_VALUES: ClassVar[tuple[str, ...]] = ()
     stackable: ClassVar[bool] = True
     c_min: FloatValue
     c_max: FloatValue
@@ -139,6 +152,12 @@ class DampingLaw:
 
     def setup(self) -> None:
         """Derive defaults and check settings against each other (LawError); after ``__init__``'s checks."""
+
+    def bind_run(self, parameters: Mapping[str, Any]) -> None:
+        """Take what the law reads from the run: ``parameters`` as the run_info's ``parameters`` (the groups of
+        :class:`~shems_plant.params.VehicleParameters` as mappings). The batch runner and the study engine call
+        it before step 0, the controller node when the plant's run_info is in; LawError when a value the law
+        needs is missing or invalid. The default reads nothing."""
 
     def settings(self) -> dict[str, Any]:
         """All settings of the law, the range first (goes into the run information)."""
@@ -275,9 +294,86 @@ class Fuzzy9Law(FuzzyLaw):
     RULEBASE = FUZZY9
 
 
+class ComfortLaw(DampingLaw):
+    """Mount damping scheduled on the vehicle speed: little damping in a window of speeds, much outside it.
+
+    Why (docs/findings/FINDINGS.md): a semi-active law acts on a_wb almost like a constant damping, and a
+    constant damping hurts where the road input is strong in the 8-10 Hz band of the engine modes (the engine
+    on its mounts is a vibration absorber for the body, and damping fills its notch) and helps where it is
+    strong around wheel hop (12-16 Hz). On each track the rear wheel repeats the front's input after
+    (a + b) / v, so the vehicle speed v decides which band the road feeds: on our car damping hurts in a
+    window around 75 km/h and helps elsewhere. The law reads v from the run (``road.speed_kmh`` of the
+    run_info's parameters: in a car, the speed on its bus) and commands, on all four mounts,
+
+        c_semi = c_min + f (c_max - c_min),  f = window_damping if |v - window_center| <= window_half_width
+                                               else outside_damping,
+
+    so every command lies within [c_min, c_max] by construction. The defaults are the settings
+    ``shems-study tune`` found on training speeds and seeds (shems_controller/comfort_tuned.yaml says how).
+    """
+
+    name = "comfort"
+    RUN_VALUES = ("speed_kmh",)
+    window_center: FloatValue
+    window_half_width: FloatValue
+    window_damping: FloatValue
+    outside_damping: FloatValue
+    SETTINGS = (
+        Setting(
+            "window_center",
+            float,
+            COMFORT_TUNED["window_center"],
+            "centre of the speed window of low damping (engine-mode band fed by the road), km/h",
+            0.0,
+            400.0,
+        ),
+        Setting(
+            "window_half_width",
+            float,
+            COMFORT_TUNED["window_half_width"],
+            "half width of the speed window of low damping, km/h (0: a single speed)",
+            0.0,
+            400.0,
+        ),
+        Setting(
+            "window_damping",
+            float,
+            COMFORT_TUNED["window_damping"],
+            "c_semi inside the window as a fraction of [c_min, c_max] (0: c_min, 1: c_max)",
+            0.0,
+            1.0,
+        ),
+        Setting(
+            "outside_damping",
+            float,
+            COMFORT_TUNED["outside_damping"],
+            "c_semi outside the window as a fraction of [c_min, c_max] (0: c_min, 1: c_max)",
+            0.0,
+            1.0,
+        ),
+    )
+
+    def setup(self) -> None:
+        self.speed_kmh: FloatValue | None = None  # until bind_run
+
+    def bind_run(self, parameters: Mapping[str, Any]) -> None:
+        road = parameters.get("road")
+        speed = road.get("speed_kmh") if isinstance(road, Mapping) else None
+        if isinstance(speed, bool) or not isinstance(speed, (int, float)) or not math.isfinite(speed) or speed < 0:
+            raise LawError(f"comfort: the run's road.speed_kmh must be a finite speed >= 0 km/h, got {speed!r}")
+        self.speed_kmh = float(speed)
+
+    def damping_batch(self, z_rel: np.ndarray, zdot_rel: np.ndarray, zdot_engine: np.ndarray) -> np.ndarray:
+        if self.speed_kmh is None:
+            raise LawError("comfort: the vehicle speed is not known yet (bind_run with the run's parameters)")
+        inside = np.abs(self.speed_kmh - self.window_center) <= self.window_half_width
+        fraction = np.where(inside, self.window_damping, self.outside_damping)
+        return np.broadcast_to(self.c_min + fraction * (self.c_max - self.c_min), z_rel.shape).copy()
+
+
 #: The built-in laws; pyproject.toml registers the same classes in :data:`ENTRY_POINT_GROUP`.
 BUILTIN_LAWS: dict[str, type[DampingLaw]] = {
-    cls.name: cls for cls in (PassiveLaw, ConstantLaw, SkyhookLaw, Fuzzy3Law, Fuzzy9Law)
+    cls.name: cls for cls in (PassiveLaw, ConstantLaw, SkyhookLaw, Fuzzy3Law, Fuzzy9Law, ComfortLaw)
 }
 
 
@@ -391,7 +487,7 @@ def _stacked(members: list[DampingLaw]) -> DampingLaw:
     if len(members) == 1:
         return members[0]
     law = copy.copy(members[0])
-    for name in ("c_min", "c_max", *(s.name for s in type(law).SETTINGS if s.kind is float)):
+    for name in ("c_min", "c_max", *(s.name for s in type(law).SETTINGS if s.kind is float), *type(law).RUN_VALUES):
         values = [getattr(m, name) for m in members]
         if any(v != values[0] for v in values):
             setattr(law, name, np.array(values, dtype=float)[:, None])

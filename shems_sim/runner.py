@@ -115,9 +115,11 @@ def simulate(
     Raises:
         ParameterError: the run would exceed the step or memory limit (before anything is allocated).
         DivergenceError: the state diverged; the log holds every step before and a failed status.
+        LawError: the law cannot take what it reads from the run (:meth:`DampingLaw.bind_run`).
         OSError: the log cannot be written.
     """
     check_resources(params, RESULT_BYTES_PER_STEP)
+    law.bind_run(params.to_dict())
     start = time.perf_counter()
     plant = BatchPlant([params])  # one scenario: the study engine's plant with N = 1
     n = plant.n_steps

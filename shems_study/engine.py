@@ -79,7 +79,7 @@ class Case:
 
 
 def make_case_law(case: Case) -> DampingLaw:
-    """The case's law with its damping range; LawError when a setting is invalid or the range exceeds
+    """The case's law with its damping range, bound to the case's run (:meth:`DampingLaw.bind_run`); LawError when a setting is invalid or the range exceeds
     the mounts' (the plant would refuse the commands)."""
     settings = dict(case.law_settings)
     mounts = case.params.mounts
@@ -91,6 +91,7 @@ def make_case_law(case: Case) -> DampingLaw:
             f"{case.law}: damping range [{law.c_min}, {law.c_max}] N s/m outside the mounts' "
             f"[mounts.c_semi_min, mounts.c_semi_max] = [{mounts.c_semi_min}, {mounts.c_semi_max}]"
         )
+    law.bind_run(case.params.to_dict())
     return law
 
 
