@@ -3,12 +3,13 @@
 # on TRAINING conditions only (class C road, speeds 40-130 km/h every 5 km/h, 1780 rpm) and training seeds 1-4;
 # the test study of the findings report (shems_study/comfort_study.py) uses other speeds, road classes, engine
 # speeds and seeds. One road class suffices for training: a law that is a constant damping per run leaves the
-# model linear, so the class (a factor on the road's amplitude) scales every figure alike.
-# Run from the repository root; writes runs/tune_comfort/ (tuned.yaml, tuned_ros.yaml, tune.json). About 15 min.
+# model linear, so the class (a factor on the road's amplitude) scales every figure alike. outside_damping is not
+# tuned (it stays 1: c_max): wherever damping helps at all, the spectral prediction finds the most damping best
+# (docs/findings/FINDINGS.md), and a fourth variable would double the tuning's cost.
+# Run from the repository root; writes runs/tune_comfort/ (tuned.yaml, tuned_ros.yaml, tune.json). About 25 min on two loaded cores.
 set -euo pipefail
 speeds=$(seq -s, 40 5 130)
 exec nice -n 10 "${SHEMS_BIN:-.venv/bin}/shems-study" tune --law comfort \
     --vary law.window_center=50:110 --vary law.window_half_width=0:30 --vary law.window_damping=0:1 \
-    --vary law.outside_damping=0:1 \
     --grid "road.speed_kmh=${speeds}" --train-seeds 1-4 --test-seeds 5-6 --duration 5 \
-    --objective a_wb --maxiter 10 --popsize 5 --optimizer-seed 1 --out "${1:-runs/tune_comfort}"
+    --objective a_wb --maxiter 6 --popsize 5 --optimizer-seed 1 --out "${1:-runs/tune_comfort}"

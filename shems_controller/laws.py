@@ -36,6 +36,7 @@ from .rulebases import FUZZY3, FUZZY9
 Z_SCALE_DEFAULT = 1.8e-3  # m   (r.m.s. 5.95e-4 m; per mount 5.8e-4 .. 6.0e-4 m)
 V_SCALE_DEFAULT = 0.11  # m/s (r.m.s. 3.74e-2 m/s; per mount 3.66e-2 .. 3.78e-2 m/s)
 
+
 def _comfort_tuned() -> dict[str, float]:
     """The settings of the ``comfort`` law that ``shems-study tune`` found (comfort_tuned.yaml, its header says
     how), its defaults."""

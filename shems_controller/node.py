@@ -40,10 +40,14 @@ def law_parameters() -> dict[str, Setting]:
     return found
 
 
-def law_from(values: dict):
-    """Build the law named by ``values['law']`` from the flat ROS parameter values."""
+def law_from(values: dict, run_parameters: dict | None = None):
+    """Build the law named by ``values['law']`` from the flat ROS parameter values, bound to the run's
+    parameters (the plant's run_info ``parameters``) once they are known."""
     name = values["law"]
-    return make_law(name, values["c_min"], values["c_max"], **law_values(name, values))
+    law = make_law(name, values["c_min"], values["c_max"], **law_values(name, values))
+    if run_parameters is not None:
+        law.bind_run(run_parameters)
+    return law
 
 
 class ControllerNode(Node):
@@ -82,6 +86,10 @@ class ControllerNode(Node):
             )
         #: the plant's damping limits (c_semi_min, c_semi_max), N s/m, once its run_info is in
         self.plant_limits: tuple[float, float] | None = None
+        #: the parameters of the plant's run (its run_info), once it is in; a law that reads the run
+        #: (``RUN_VALUES``, e.g. comfort's vehicle speed) is bound to them and answers no state before
+        self.run_parameters: dict | None = None
+        self.held: MountState | None = None  #: a state that came before the run_info such a law needs
         self.law = law_from(self._values())
         self.rejected: Counter = Counter()  #: input -> messages rejected (mount_state, run_info)
         self.answered: int | None = None  #: step of the last mount state answered
@@ -142,7 +150,7 @@ class ControllerNode(Node):
         if not changes:
             return SetParametersResult(successful=True)
         try:
-            law = law_from(self._values(changes))
+            law = law_from(self._values(changes), self.run_parameters)
             self._check_limits(law.c_min, law.c_max)
         except (LawError, TypeError, ValueError) as exc:
             self.get_logger().warning(f"parameter change refused: {exc}")
@@ -162,19 +170,30 @@ class ControllerNode(Node):
             raise LawError(f"c_max: {c_max} N s/m above the plant's limit c_semi_max = {high} N s/m")
 
     def _on_run_info(self, data: bytes) -> None:
+        """:meth:`_adopt_run`, then answer a state held for it (a law that reads the run answers none before)."""
+        self._adopt_run(data)
+        if self.held is not None and self.run_parameters is not None:
+            state, self.held = self.held, None
+            self._answer(state)
+
+    def _adopt_run(self, data: bytes) -> None:
         """Learn the run answered: its id, step count and damping limits, from a complete, valid run_info (any
         other is rejected and counted). A run_info of a new run id is the plant of the next run (a controller
         may outlive a run): the controller answers that run from then on, with its step count and limits, and
         publishes the law record again for it (from step 0). A law outside the limits is clipped to them, both
         ends in one change, and the law record says so."""
         try:
-            run = parse_run_info(json.loads(cdr.decode_string(data)))
+            document = json.loads(cdr.decode_string(data))
+            run = parse_run_info(document)
+            if run.run_id != self.run_id:
+                self.law.bind_run(document["parameters"])  # (LawError: a ValueError)
         except (cdr.CdrError, ValueError, RecursionError) as exc:
             self.rejected["run_info"] += 1
             self.get_logger().warning(f"run_info ignored: {exc}", throttle_duration_sec=1.0)
             return
         if run.run_id == self.run_id:
             return
+        self.run_parameters = document["parameters"]
         new_run = self.run_id is not None
         if new_run:
             self.get_logger().info(
@@ -249,6 +268,13 @@ class ControllerNode(Node):
         state = self._newest(self._decode(data))
         if state is None:
             return
+        if type(self.law).RUN_VALUES and self.run_parameters is None:
+            self.held = state  # answered once the run_info is in (_on_run_info)
+            return
+        self._answer(state)
+
+    def _answer(self, state: MountState) -> None:
+        """Publish the law's command answering ``state``."""
         try:
             c_semi = self.law(state)
         except ValueError as exc:  # (a law of a plugin may refuse a state)

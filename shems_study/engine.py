@@ -79,8 +79,8 @@ class Case:
 
 
 def make_case_law(case: Case) -> DampingLaw:
-    """The case's law with its damping range, bound to the case's run (:meth:`DampingLaw.bind_run`); LawError when a setting is invalid or the range exceeds
-    the mounts' (the plant would refuse the commands)."""
+    """The case's law with its damping range, bound to the case's run (:meth:`DampingLaw.bind_run`); LawError
+    when a setting is invalid or the range exceeds the mounts' (the plant would refuse the commands)."""
     settings = dict(case.law_settings)
     mounts = case.params.mounts
     law = make_law(

@@ -55,6 +55,8 @@ from shems_plant.modes import Mode, modes
 from shems_plant.params import ParameterError, VehicleParameters, load
 from shems_sim.runner import simulate
 
+from . import comfort_study
+from .comfort_study import ComfortConfig
 from .engine import Case, run_cases
 from .summary import Estimate, estimate, paired_decrease
 
@@ -150,6 +152,7 @@ class ReportConfig:
     conditions: tuple[Condition, ...]
     scale_factors: tuple[float, ...]
     sweep_seeds: tuple[int, ...]
+    comfort: ComfortConfig = field(default_factory=ComfortConfig.full)  #: the section "A law that helps everywhere"
 
     @classmethod
     def full(cls) -> ReportConfig:
@@ -170,7 +173,7 @@ class ReportConfig:
 
     @classmethod
     def quick(cls) -> ReportConfig:
-        return cls(1.0, 1.0, (1, 2), (0, 2, 4), one_at_a_time(True), (1 / 6, 1), (1, 2))
+        return cls(1.0, 1.0, (1, 2), (0, 2, 4), one_at_a_time(True), (1 / 6, 1), (1, 2), ComfortConfig.quick())
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -1365,6 +1368,7 @@ def markdown(numbers: Mapping[str, Any], config: ReportConfig, figure_names: Seq
         "",
         *_sweep_text(numbers["scale_sweep"]),
         "",
+        *comfort_study.markdown(numbers["comfort"]),
         "## Limits",
         "",
         "- The vehicle and mount data are our assumptions (`shems_plant/defaults.yaml`), not the paper's "
@@ -1460,6 +1464,7 @@ def compute(
         "diagnostics": diagnostics_section(runs),
         "study": study_summary(params, rows, config.conditions),
         "scale_sweep": scale_sweep(params, config),
+        "comfort": comfort_study.compute(params, config.comfort)[0],
         "study_config": {
             "duration_s": config.study_duration,
             "seeds": list(config.seeds),

@@ -1,0 +1,293 @@
+"""The comfort law on conditions and seeds its tuning never saw: the findings report's section "A law that
+helps everywhere".
+
+The test conditions were fixed before the law was run on any of them, by a rule rather than by choice:
+speeds 43 + 15 k km/h (k = 0..5: none on the tuning's 5 km/h grid 40..130), road classes B, C, D and
+engine speeds 1200, 2400, 3300 rpm in turn (the tuning saw class C and 1780 rpm only), road seeds 7-10
+(the tuning trained on 1-4 and reported on 5-6; see ``launch_scripts/tune_comfort.sh``). On each, the
+comfort law runs against passive, Table 1 (fuzzy3), Table 2 (fuzzy9), skyhook and the best constant
+damping of the condition, which the spectral prediction picks from nine dampings across [c_min, c_max]
+before any simulation. Changes are paired by seed: ``100 (law - reference) / reference`` per seed, then
+the mean and its 95 % Student-t interval (positive = higher = worse, the sign of the goals).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from shems_analysis.spectral import predict_ride
+from shems_controller.laws import COMFORT_TUNED
+from shems_plant.params import VehicleParameters
+
+from .engine import Case, run_cases
+from .summary import Estimate, paired_decrease, per_seed
+
+#: Body figures of the section and their metric columns.
+FIGURES = (("a_wb", "a_wb_m_s2"), ("a_wphi", "a_wphi_rad_s2"), ("a_wtheta", "a_wtheta_rad_s2"))
+#: The references of the comfort law, in the table's order; ``best constant`` is the constant law at the
+#: condition's spectrally best damping.
+REFERENCES = ("passive", "fuzzy3", "fuzzy9", "skyhook", "best constant")
+LABELS = {
+    "passive": "passive",
+    "fuzzy3": "Table 1",
+    "fuzzy9": "Table 2",
+    "skyhook": "skyhook",
+    "best constant": "best constant",
+}
+#: The goals of issue 19 on the test conditions, % (change = positive is worse).
+GOAL_VS_PASSIVE = 0.5  # upper end of a_wb's interval against passive, every condition
+GOAL_MEAN_DECREASE = 8.0  # mean a_wb decrease against passive over the conditions
+GOAL_VS_FUZZY = 0.5  # upper end of a_wb's interval against the better of Table 1 and Table 2, every condition
+GOAL_PITCH_ROLL = 1.0  # mean a_wphi, a_wtheta change against passive, every condition
+#: Dampings the spectral prediction compares for the best constant: eighths of [c_min, c_max].
+BEST_CONSTANT_STEPS = 9
+
+
+@dataclass(frozen=True)
+class TestCondition:
+    """One test condition: vehicle speed (km/h), ISO 8608 road class, engine speed (1/min)."""
+
+    speed_kmh: float
+    road_class: str
+    rpm: float
+
+    @property
+    def name(self) -> str:
+        return f"{self.speed_kmh:g} km/h, class {self.road_class}, {self.rpm:g} rpm"
+
+    def apply(self, params: VehicleParameters) -> VehicleParameters:
+        return params.replace(
+            road={"speed_kmh": self.speed_kmh, "road_class": self.road_class}, excitation={"rpm": self.rpm}
+        )
+
+
+@dataclass(frozen=True)
+class ComfortConfig:
+    """What the section runs: the test conditions, test seeds and the simulated time per case (s)."""
+
+    conditions: tuple[TestCondition, ...]
+    seeds: tuple[int, ...]
+    duration: float
+
+    @classmethod
+    def full(cls) -> ComfortConfig:
+        # 6 conditions x 4 seeds x 6 laws = 144 cases of 8 s: well under a minute on two cores; the paired
+        # intervals of 4 seeds (t = 3.18) are a few tenths of a % on a_wb, below the goals' margins
+        return cls(test_conditions(), (7, 8, 9, 10), 8.0)
+
+    @classmethod
+    def quick(cls) -> ComfortConfig:
+        return cls(test_conditions()[1:3], (7, 8), 1.0)
+
+
+def test_conditions() -> tuple[TestCondition, ...]:
+    """The six test conditions of the module docstring's rule."""
+    classes, rpms = ("B", "C", "D"), (1200.0, 2400.0, 3300.0)
+    return tuple(TestCondition(43.0 + 15.0 * k, classes[k % 3], rpms[k % 3]) for k in range(6))
+
+
+def best_constant(params: VehicleParameters) -> float:
+    """The constant c_semi (N s/m) of least expected a_wb for the scenario of ``params``, among
+    :data:`BEST_CONSTANT_STEPS` dampings evenly across the mounts' range (spectral prediction)."""
+    m = params.mounts
+    dampings = np.linspace(m.c_semi_min, m.c_semi_max, BEST_CONSTANT_STEPS)
+    expected = [predict_ride(params, float(c)).rms["a_wb"] for c in dampings]
+    return float(dampings[int(np.argmin(expected))])
+
+
+def study_cases(params: VehicleParameters, config: ComfortConfig) -> tuple[list[Case], list[float]]:
+    """Every law of the section on every test condition and seed, and each condition's best constant."""
+    cases, constants = [], []
+    for condition in config.conditions:
+        p = condition.apply(params)
+        c_best = best_constant(p)
+        constants.append(c_best)
+        for seed in config.seeds:
+            run = p.replace(simulation={"duration": config.duration, "seed": seed})
+            labels = {"condition": condition.name}
+            for law in ("comfort", *REFERENCES):
+                if law == "best constant":
+                    cases.append(Case(run, "constant", {"c_constant": c_best}, labels))
+                else:
+                    cases.append(Case(run, law, {}, labels))
+    return cases, constants
+
+
+def run_study(params: VehicleParameters, config: ComfortConfig) -> tuple[list[dict[str, Any]], list[float]]:
+    """The study rows (law ``best constant`` for the constant at the best damping) and the best constants."""
+    cases, constants = study_cases(params, config)
+    rows = run_cases(cases)
+    for case, row in zip(cases, rows):
+        if case.law == "constant":
+            row["law"] = "best constant"
+    return rows, constants
+
+
+def change(rows: Sequence[Mapping[str, Any]], reference: str, law: str, column: str) -> Estimate:
+    """Per-seed change of ``law`` against ``reference`` in % (positive = higher = worse), mean and 95 %."""
+    d = paired_decrease(rows, reference, law, column)
+    return Estimate(-d.mean, d.half_width, d.n)
+
+
+def _dict(e: Estimate) -> dict[str, float]:
+    return {"mean": e.mean, "half_width": e.half_width, "upper": e.mean + e.half_width, "n": e.n}
+
+
+def summarize(rows: Sequence[Mapping[str, Any]], constants: Sequence[float], config: ComfortConfig) -> dict[str, Any]:
+    """The section's numbers from the study rows: per condition the laws' mean figures and the comfort law's
+    paired changes against each reference, and the goals' verdicts."""
+    out = []
+    for condition, c_best in zip(config.conditions, constants):
+        members = [r for r in rows if r["condition"] == condition.name]
+        means = {
+            law: {f: float(np.mean(list(per_seed(members, law, col).values()))) for f, col in FIGURES}
+            for law in ("comfort", *REFERENCES)
+        }
+        better = min(("fuzzy3", "fuzzy9"), key=lambda law: means[law]["a_wb"])
+        comfort_c = np.mean([r["c_semi_mean_N_s_m"] for r in members if r["law"] == "comfort"])
+        out.append(
+            {
+                "condition": condition.name,
+                "speed_kmh": condition.speed_kmh,
+                "road_class": condition.road_class,
+                "rpm": condition.rpm,
+                "best_constant_n_s_m": c_best,
+                "comfort_c_semi_n_s_m": float(comfort_c),
+                "means": means,
+                "better_fuzzy": better,
+                "change": {
+                    ref: {f: _dict(change(members, ref, "comfort", col)) for f, col in FIGURES} for ref in REFERENCES
+                },
+                "vs_better_fuzzy": _dict(change(members, better, "comfort", "a_wb_m_s2")),
+            }
+        )
+    wb = [c["change"]["passive"]["a_wb"] for c in out]
+    goals = {
+        "never_worse_than_passive": all(e["upper"] <= GOAL_VS_PASSIVE for e in wb),
+        "worst_upper_vs_passive": max(e["upper"] for e in wb),
+        "mean_decrease_vs_passive": -float(np.mean([e["mean"] for e in wb])),
+        "mean_decrease_met": -float(np.mean([e["mean"] for e in wb])) >= GOAL_MEAN_DECREASE,
+        "worst_upper_vs_better_fuzzy": max(c["vs_better_fuzzy"]["upper"] for c in out),
+        "never_worse_than_fuzzy": all(c["vs_better_fuzzy"]["upper"] <= GOAL_VS_FUZZY for c in out),
+        "worst_pitch_roll_vs_passive": max(
+            c["change"]["passive"][f]["mean"] for c in out for f in ("a_wphi", "a_wtheta")
+        ),
+    }
+    goals["pitch_roll_met"] = goals["worst_pitch_roll_vs_passive"] <= GOAL_PITCH_ROLL
+    return {
+        "conditions": out,
+        "goals": goals,
+        "seeds": list(config.seeds),
+        "duration_s": config.duration,
+        "settings": dict(COMFORT_TUNED),
+    }
+
+
+def compute(params: VehicleParameters, config: ComfortConfig) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """The section's numbers and the study rows behind them."""
+    rows, constants = run_study(params, config)
+    return summarize(rows, constants, config), rows
+
+
+def _ci(e: Mapping[str, float]) -> str:
+    if not np.isfinite(e["half_width"]):
+        return f"{e['mean']:+.2f}"
+    return f"{e['mean']:+.2f} ± {e['half_width']:.2f}"
+
+
+def _yes(ok: bool) -> str:
+    return "met" if ok else "NOT met"
+
+
+def markdown(numbers: Mapping[str, Any]) -> list[str]:
+    """The section "A law that helps everywhere" (markdown lines)."""
+    s = numbers["settings"]
+    conditions, goals = numbers["conditions"], numbers["goals"]
+    lines = [
+        "## A law that helps everywhere",
+        "",
+        "The sections above say what a law must do on this car: its mean damping is what counts, and whether "
+        "damping helps depends on the band the road feeds, which the wheelbase filter sets by the speed. The "
+        "`comfort` law (`shems-sim --law comfort`) schedules the damping on the vehicle speed, which it reads "
+        "from the run (`road.speed_kmh` of the run_info's parameters; in a car, the speed on its bus): "
+        f"{s['window_damping']:.3g} of the damping range within {s['window_center']:.4g} ± "
+        f"{s['window_half_width']:.3g} km/h, where the road feeds the engine-mode band and damping fills the "
+        f"absorber's notch, and {s['outside_damping']:.3g} of it elsewhere, where damping takes energy out of "
+        "wheel hop. The four numbers come from `shems-study tune` on training conditions only (class C, "
+        "40-130 km/h every 5 km/h, 1780 rpm, seeds 1-4; `launch_scripts/tune_comfort.sh`, "
+        "`shems_controller/comfort_tuned.yaml`).",
+        "",
+        "Test conditions fixed by a rule before any run (speeds 43 + 15 k km/h, off the training grid; classes "
+        "B, C, D and 1200, 2400, 3300 rpm in turn; the training saw class C and 1780 rpm only), test seeds "
+        f"{', '.join(map(str, numbers['seeds']))} (training 1-4), {numbers['duration_s']:g} s per case. Change (%) "
+        "of the comfort law against each reference, paired by seed, mean ± 95 % interval, positive = higher = "
+        "worse; 'best constant' is the constant damping the spectral prediction finds best for the condition "
+        "(of nine across the range).",
+        "",
+        "| condition | comfort c_semi (N s/m) | best constant (N s/m) | comfort a_wb (m/s^2) | "
+        + " | ".join(f"a_wb vs {LABELS[r]}" for r in REFERENCES)
+        + " | a_wphi vs passive | a_wtheta vs passive |",
+        "|---|---|---|---|" + "---|" * len(REFERENCES) + "---|---|",
+    ]
+    for c in conditions:
+        cells = [
+            c["condition"],
+            f"{c['comfort_c_semi_n_s_m']:.0f}",
+            f"{c['best_constant_n_s_m']:.0f}",
+            f"{c['means']['comfort']['a_wb']:.4f}",
+            *(_ci(c["change"][r]["a_wb"]) for r in REFERENCES),
+            _ci(c["change"]["passive"]["a_wphi"]),
+            _ci(c["change"]["passive"]["a_wtheta"]),
+        ]
+        lines.append("| " + " | ".join(cells) + " |")
+    worst_passive = max(conditions, key=lambda c: c["change"]["passive"]["a_wb"]["upper"])
+    worst_fuzzy = max(conditions, key=lambda c: c["vs_better_fuzzy"]["upper"])
+    worst_pr = max(
+        ((c, f) for c in conditions for f in ("a_wphi", "a_wtheta")),
+        key=lambda cf: cf[0]["change"]["passive"][cf[1]]["mean"],
+    )
+    lines += [
+        "",
+        "Goals on the test conditions:",
+        "",
+        f"- a_wb never worse than passive (upper end of the interval <= +{GOAL_VS_PASSIVE:g} %): "
+        f"{_yes(goals['never_worse_than_passive'])}; the highest upper end is {goals['worst_upper_vs_passive']:+.2f} % "
+        f"({worst_passive['condition']}).",
+        f"- a_wb at least {GOAL_MEAN_DECREASE:g} % below passive on average: {_yes(goals['mean_decrease_met'])}; "
+        f"{goals['mean_decrease_vs_passive']:.2f} % over the {len(conditions)} conditions.",
+        f"- never worse than the better of Table 1 and Table 2 by more than {GOAL_VS_FUZZY:g} % (upper end): "
+        f"{_yes(goals['never_worse_than_fuzzy'])}; the highest upper end is "
+        f"{goals['worst_upper_vs_better_fuzzy']:+.2f} % ({worst_fuzzy['condition']}, against "
+        f"{LABELS[worst_fuzzy['better_fuzzy']]}).",
+        f"- a_wphi and a_wtheta not worse than passive by more than {GOAL_PITCH_ROLL:g} %: "
+        f"{_yes(goals['pitch_roll_met'])}; the largest change is {goals['worst_pitch_roll_vs_passive']:+.2f} % "
+        f"({worst_pr[1]}, {worst_pr[0]['condition']}).",
+        "",
+    ]
+    lines += _where_it_loses(conditions)
+    return lines
+
+
+def _where_it_loses(conditions: Sequence[Mapping[str, Any]]) -> list[str]:
+    """Where the comfort law is beaten (mean a_wb higher than a reference's by more than its interval)."""
+    lost = [
+        (c, r)
+        for c in conditions
+        for r in REFERENCES
+        if c["change"][r]["a_wb"]["mean"] - c["change"][r]["a_wb"]["half_width"] > 0.0
+    ]
+    if not lost:
+        return ["On a_wb no reference beats the comfort law beyond its interval in any test condition.", ""]
+    text = "; ".join(f"{c['condition']}: {LABELS[r]} by {c['change'][r]['a_wb']['mean']:.2f} %" for c, r in lost)
+    return [
+        "Where it still loses on a_wb (beyond the interval): "
+        + text
+        + ". A law that is a constant damping per speed can at best equal the best constant of each "
+        "condition; it loses where its damping differs from that one (compare the two c_semi columns) and where "
+        "a law's timing beats any constant (skyhook or the fuzzy rules, whose c_semi follows the mount motion).",
+        "",
+    ]
