@@ -105,6 +105,37 @@ def test_lockstep_equals_batch(nodes, tmp_path, params, executor):
     np.testing.assert_array_equal([s.body for s in ordered], [s.body for s in batch.samples[BODY_ACCEL]])
 
 
+def test_lockstep_comfort_reads_the_speed_from_run_info_and_equals_batch(nodes, tmp_path, params):
+    """The comfort law's input from the plant (the vehicle speed, in run_info) reaches the controller node: at
+    a speed whose schedule value differs from the default speed's, every command is that value, and the run
+    equals the batch run number for number."""
+    speed = 110.0
+    law = make_law("comfort", 0.0, 2000.0)
+    law.bind_run({"road": {"speed_kmh": speed}})
+    expected = law(MountState(0, 0.0, np.zeros(4), np.zeros(4), np.zeros(4)))
+    law.bind_run(params.to_dict())
+    assert not np.array_equal(expected, law(MountState(0, 0.0, np.zeros(4), np.zeros(4), np.zeros(4))))
+    log = tmp_path / "dist.mcap"
+    nodes.start("recorder", "-p", f"output:={log}")
+    nodes.start("controller", "-p", "law:=comfort")
+    plant = nodes.start(
+        "plant", "-p", "simulation.duration:=0.5", "-p", f"road.speed_kmh:={speed}", "-p", "wait_for_recorder:=true"
+    )
+    assert plant.wait(timeout=120) == 0, nodes.output("plant")
+    assert nodes.procs["recorder"].wait(timeout=20) == 0
+    dist = read_log(log)
+    commands = sorted(dist.samples[DAMPING_CMD], key=lambda s: s.step)
+    assert [c.step for c in commands] == list(range(500))
+    np.testing.assert_array_equal([c.c_semi for c in commands], np.tile(expected, (500, 1)))
+    assert dist.statuses[-1]["counters"]["failsafe_steps"] == 0
+    batch_log = tmp_path / "batch.mcap"
+    p = params.replace(road={"speed_kmh": speed}, simulation={"duration": 0.5})
+    simulate(p, make_law("comfort", 0.0, 2000.0), batch_log)
+    _assert_same_figures(log, evaluate(batch_log))
+    ordered = sorted(dist.samples[BODY_ACCEL], key=lambda s: s.step)
+    np.testing.assert_array_equal([s.body for s in ordered], [s.body for s in read_log(batch_log).samples[BODY_ACCEL]])
+
+
 def _parameter_client(probe, node: str, service: str, srv_type):
     client = probe.create_client(srv_type, f"/{node}/{service}")
     assert client.wait_for_service(timeout_sec=20), f"{node}/{service}"
