@@ -140,7 +140,7 @@ def _dict(e: Estimate) -> dict[str, float]:
 def summarize(rows: Sequence[Mapping[str, Any]], constants: Sequence[float], config: ComfortConfig) -> dict[str, Any]:
     """The section's numbers from the study rows: per condition the laws' mean figures and the comfort law's
     paired changes against each reference, and the goals' verdicts."""
-    out = []
+    out: list[dict[str, Any]] = []
     for condition, c_best in zip(config.conditions, constants):
         members = [r for r in rows if r["condition"] == condition.name]
         means = {
@@ -166,7 +166,7 @@ def summarize(rows: Sequence[Mapping[str, Any]], constants: Sequence[float], con
             }
         )
     wb = [c["change"]["passive"]["a_wb"] for c in out]
-    goals = {
+    goals: dict[str, Any] = {
         "never_worse_than_passive": all(e["upper"] <= GOAL_VS_PASSIVE for e in wb),
         "worst_upper_vs_passive": max(e["upper"] for e in wb),
         "mean_decrease_vs_passive": -float(np.mean([e["mean"] for e in wb])),
