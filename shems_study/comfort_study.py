@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from shems_analysis.spectral import predict_ride
-from shems_controller.laws import COMFORT_TUNED
+from shems_controller.laws import COMFORT_TUNED, make_law
 from shems_plant.params import VehicleParameters
 
 from .engine import Case, run_cases
@@ -90,41 +90,62 @@ def test_conditions() -> tuple[TestCondition, ...]:
     return tuple(TestCondition(43.0 + 15.0 * k, classes[k % 3], rpms[k % 3]) for k in range(6))
 
 
-def best_constant(params: VehicleParameters) -> float:
-    """The constant c_semi (N s/m) of least expected a_wb for the scenario of ``params``, among
-    :data:`BEST_CONSTANT_STEPS` dampings evenly across the mounts' range (spectral prediction)."""
+def expectation(params: VehicleParameters) -> dict[str, float]:
+    """The spectral prediction of the scenario of ``params`` for constant dampings: the best of
+    :data:`BEST_CONSTANT_STEPS` evenly across the mounts' range (least expected a_wb), and the expected
+    changes (%) against c_min of a_wb and a_wphi at the comfort law's damping (its defaults at this speed) and at
+    the best constant; ``capped``: the damping of least a_wb among those that keep a_wphi and a_wtheta within
+    +:data:`GOAL_PITCH_ROLL` % of c_min's, with its a_wb change."""
     m = params.mounts
-    dampings = np.linspace(m.c_semi_min, m.c_semi_max, BEST_CONSTANT_STEPS)
-    expected = [predict_ride(params, float(c)).rms["a_wb"] for c in dampings]
-    return float(dampings[int(np.argmin(expected))])
+    dampings = [float(c) for c in np.linspace(m.c_semi_min, m.c_semi_max, BEST_CONSTANT_STEPS)]
+    law = make_law("comfort", m.c_semi_min, m.c_semi_max)
+    law.bind_run(params.to_dict())
+    c_law = float(law.damping_batch(np.zeros((1, 4)), np.zeros((1, 4)), np.zeros((1, 4)))[0, 0])
+    rms = {c: predict_ride(params, c).rms for c in {*dampings, c_law}}
+
+    def change(c: float, figure: str) -> float:
+        return 100.0 * (rms[c][figure] / rms[m.c_semi_min][figure] - 1.0)
+
+    best = min(dampings, key=lambda c: rms[c]["a_wb"])
+    within = [c for c in dampings if max(change(c, "a_wphi"), change(c, "a_wtheta")) <= GOAL_PITCH_ROLL]
+    capped = min(within, key=lambda c: rms[c]["a_wb"])  # c_min itself is always within
+    return {
+        "best_constant": best,
+        "best_a_wb_change": change(best, "a_wb"),
+        "comfort_damping": c_law,
+        "comfort_a_wb_change": change(c_law, "a_wb"),
+        "comfort_a_wphi_change": change(c_law, "a_wphi"),
+        "capped": capped,
+        "capped_a_wb_change": change(capped, "a_wb"),
+    }
 
 
-def study_cases(params: VehicleParameters, config: ComfortConfig) -> tuple[list[Case], list[float]]:
-    """Every law of the section on every test condition and seed, and each condition's best constant."""
-    cases, constants = [], []
+def study_cases(params: VehicleParameters, config: ComfortConfig) -> tuple[list[Case], list[dict[str, float]]]:
+    """Every law of the section on every test condition and seed, and each condition's :func:`expectation`."""
+    cases, expected = [], []
     for condition in config.conditions:
         p = condition.apply(params)
-        c_best = best_constant(p)
-        constants.append(c_best)
+        e = expectation(p)
+        expected.append(e)
         for seed in config.seeds:
             run = p.replace(simulation={"duration": config.duration, "seed": seed})
             labels = {"condition": condition.name}
             for law in ("comfort", *REFERENCES):
                 if law == "best constant":
-                    cases.append(Case(run, "constant", {"c_constant": c_best}, labels))
+                    cases.append(Case(run, "constant", {"c_constant": e["best_constant"]}, labels))
                 else:
                     cases.append(Case(run, law, {}, labels))
-    return cases, constants
+    return cases, expected
 
 
-def run_study(params: VehicleParameters, config: ComfortConfig) -> tuple[list[dict[str, Any]], list[float]]:
-    """The study rows (law ``best constant`` for the constant at the best damping) and the best constants."""
-    cases, constants = study_cases(params, config)
+def run_study(params: VehicleParameters, config: ComfortConfig) -> tuple[list[dict[str, Any]], list[dict[str, float]]]:
+    """The study rows (law ``best constant`` for the constant at the best damping) and the expectations."""
+    cases, expected = study_cases(params, config)
     rows = run_cases(cases)
     for case, row in zip(cases, rows):
         if case.law == "constant":
             row["law"] = "best constant"
-    return rows, constants
+    return rows, expected
 
 
 def change(rows: Sequence[Mapping[str, Any]], reference: str, law: str, column: str) -> Estimate:
@@ -137,11 +158,13 @@ def _dict(e: Estimate) -> dict[str, float]:
     return {"mean": e.mean, "half_width": e.half_width, "upper": e.mean + e.half_width, "n": e.n}
 
 
-def summarize(rows: Sequence[Mapping[str, Any]], constants: Sequence[float], config: ComfortConfig) -> dict[str, Any]:
+def summarize(
+    rows: Sequence[Mapping[str, Any]], expected: Sequence[Mapping[str, float]], config: ComfortConfig
+) -> dict[str, Any]:
     """The section's numbers from the study rows: per condition the laws' mean figures and the comfort law's
     paired changes against each reference, and the goals' verdicts."""
     out: list[dict[str, Any]] = []
-    for condition, c_best in zip(config.conditions, constants):
+    for condition, e in zip(config.conditions, expected):
         members = [r for r in rows if r["condition"] == condition.name]
         means = {
             law: {f: float(np.mean(list(per_seed(members, law, col).values()))) for f, col in FIGURES}
@@ -155,7 +178,8 @@ def summarize(rows: Sequence[Mapping[str, Any]], constants: Sequence[float], con
                 "speed_kmh": condition.speed_kmh,
                 "road_class": condition.road_class,
                 "rpm": condition.rpm,
-                "best_constant_n_s_m": c_best,
+                "best_constant_n_s_m": e["best_constant"],
+                "spectral": dict(e),
                 "comfort_c_semi_n_s_m": float(comfort_c),
                 "means": means,
                 "better_fuzzy": better,
@@ -163,6 +187,11 @@ def summarize(rows: Sequence[Mapping[str, Any]], constants: Sequence[float], con
                     ref: {f: _dict(change(members, ref, "comfort", col)) for f, col in FIGURES} for ref in REFERENCES
                 },
                 "vs_better_fuzzy": _dict(change(members, better, "comfort", "a_wb_m_s2")),
+                # the references' own pitch change against passive (do they keep the pitch goal where comfort does not?)
+                "reference_a_wphi": {
+                    law: _dict(change(members, "passive", law, "a_wphi_rad_s2")) for law in ("fuzzy3", "fuzzy9")
+                },
+                "better_fuzzy_a_wb": _dict(change(members, "passive", better, "a_wb_m_s2")),
             }
         )
     wb = [c["change"]["passive"]["a_wb"] for c in out]
@@ -189,8 +218,8 @@ def summarize(rows: Sequence[Mapping[str, Any]], constants: Sequence[float], con
 
 def compute(params: VehicleParameters, config: ComfortConfig) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """The section's numbers and the study rows behind them."""
-    rows, constants = run_study(params, config)
-    return summarize(rows, constants, config), rows
+    rows, expected = run_study(params, config)
+    return summarize(rows, expected, config), rows
 
 
 def _ci(e: Mapping[str, float]) -> str:
@@ -228,10 +257,11 @@ def markdown(numbers: Mapping[str, Any]) -> list[str]:
         "worse; 'best constant' is the constant damping the spectral prediction finds best for the condition "
         "(of nine across the range).",
         "",
-        "| condition | comfort c_semi (N s/m) | best constant (N s/m) | comfort a_wb (m/s^2) | "
-        + " | ".join(f"a_wb vs {LABELS[r]}" for r in REFERENCES)
-        + " | a_wphi vs passive | a_wtheta vs passive |",
-        "|---|---|---|---|" + "---|" * len(REFERENCES) + "---|---|",
+        "| condition | comfort c_semi (N s/m) | best constant (N s/m) | comfort a_wb (m/s^2) | a_wb vs passive "
+        "| expected | "
+        + " | ".join(f"a_wb vs {LABELS[r]}" for r in REFERENCES[1:])
+        + " | a_wphi vs passive | expected | a_wtheta vs passive |",
+        "|---|---|---|---|---|---|" + "---|" * (len(REFERENCES) - 1) + "---|---|---|",
     ]
     for c in conditions:
         cells = [
@@ -239,11 +269,19 @@ def markdown(numbers: Mapping[str, Any]) -> list[str]:
             f"{c['comfort_c_semi_n_s_m']:.0f}",
             f"{c['best_constant_n_s_m']:.0f}",
             f"{c['means']['comfort']['a_wb']:.4f}",
-            *(_ci(c["change"][r]["a_wb"]) for r in REFERENCES),
+            _ci(c["change"]["passive"]["a_wb"]),
+            f"{c['spectral']['comfort_a_wb_change']:+.2f}",
+            *(_ci(c["change"][r]["a_wb"]) for r in REFERENCES[1:]),
             _ci(c["change"]["passive"]["a_wphi"]),
+            f"{c['spectral']['comfort_a_wphi_change']:+.2f}",
             _ci(c["change"]["passive"]["a_wtheta"]),
         ]
         lines.append("| " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        "'expected': the spectral prediction's change against c_min at the comfort law's damping, free of the "
+        "seeds' spread.",
+    ]
     worst_passive = max(conditions, key=lambda c: c["change"]["passive"]["a_wb"]["upper"])
     worst_fuzzy = max(conditions, key=lambda c: c["vs_better_fuzzy"]["upper"])
     worst_pr = max(
@@ -273,21 +311,51 @@ def markdown(numbers: Mapping[str, Any]) -> list[str]:
 
 
 def _where_it_loses(conditions: Sequence[Mapping[str, Any]]) -> list[str]:
-    """Where the comfort law is beaten (mean a_wb higher than a reference's by more than its interval)."""
-    lost = [
-        (c, r)
-        for c in conditions
-        for r in REFERENCES
-        if c["change"][r]["a_wb"]["mean"] - c["change"][r]["a_wb"]["half_width"] > 0.0
-    ]
-    if not lost:
-        return ["On a_wb no reference beats the comfort law beyond its interval in any test condition.", ""]
-    text = "; ".join(f"{c['condition']}: {LABELS[r]} by {c['change'][r]['a_wb']['mean']:.2f} %" for c, r in lost)
-    return [
-        "Where it still loses on a_wb (beyond the interval): "
-        + text
-        + ". A law that is a constant damping per speed can at best equal the best constant of each "
-        "condition; it loses where its damping differs from that one (compare the two c_semi columns) and where "
-        "a law's timing beats any constant (skyhook or the fuzzy rules, whose c_semi follows the mount motion).",
-        "",
-    ]
+    """Where the comfort law misses a goal or is beaten on a_wb beyond the interval, each with its reason."""
+    out = []
+    for c in conditions:
+        e, wb = c["spectral"], c["change"]["passive"]["a_wb"]
+        if wb["upper"] > GOAL_VS_PASSIVE:
+            why = (
+                f"the law's damping costs that much: the spectral prediction expects "
+                f"{e['comfort_a_wb_change']:+.2f} % at its {e['comfort_damping']:.0f} N s/m"
+                if e["comfort_a_wb_change"] > GOAL_VS_PASSIVE
+                else f"an interval too wide to show the bound with {wb['n']} seeds: the spectral prediction expects "
+                f"{e['comfort_a_wb_change']:+.2f} % at the law's {e['comfort_damping']:.0f} N s/m"
+            )
+            out.append(
+                f"- {c['condition']}: against passive a_wb changes by {_ci(wb)} % (upper end "
+                f"{wb['upper']:+.2f} %): {why}, {e['best_a_wb_change']:+.2f} % at the best constant "
+                f"({e['best_constant']:.0f} N s/m)."
+            )
+        for r in REFERENCES[1:]:
+            d = c["change"][r]["a_wb"]
+            if d["mean"] - d["half_width"] > 0.0:
+                why = (
+                    f"its damping lies between the schedule's two levels: the best constant is "
+                    f"{e['best_constant']:.0f} N s/m, the law gives {e['comfort_damping']:.0f}"
+                    if e["best_constant"] != e["comfort_damping"]
+                    else "the reference's timing beats any constant damping here"
+                )
+                out.append(
+                    f"- {c['condition']}: {LABELS[r]} is lower by {d['mean']:.2f} ± {d['half_width']:.2f} %: {why}."
+                )
+        pitch = c["change"]["passive"]["a_wphi"]
+        if pitch["mean"] > GOAL_PITCH_ROLL:
+            fuzzy = ", ".join(f"{LABELS[law]} {_ci(c['reference_a_wphi'][law])} %" for law in ("fuzzy3", "fuzzy9"))
+            out.append(
+                f"- {c['condition']}: a_wphi rises by {_ci(pitch)} %: here every damping that lowers a_wb raises "
+                f"pitch. Keeping a_wphi and a_wtheta within +{GOAL_PITCH_ROLL:g} % would cap a constant damping at "
+                f"{e['capped']:.0f} N s/m (spectral prediction), where a_wb falls by {-e['capped_a_wb_change']:.2f} % "
+                f"instead of {-e['comfort_a_wb_change']:.2f} %; the fuzzy laws raise pitch too ({fuzzy})."
+                + (
+                    f" {LABELS[c['better_fuzzy']]} lowers a_wb by {-c['better_fuzzy_a_wb']['mean']:.2f} % here, so no "
+                    "constant damping meets both the pitch goal and the goal against Table 1 / Table 2 at this "
+                    "condition."
+                    if -e["capped_a_wb_change"] < -c["better_fuzzy_a_wb"]["mean"] - GOAL_VS_FUZZY
+                    else ""
+                )
+            )
+    if not out:
+        return ["The comfort law meets every goal in every test condition.", ""]
+    return ["Where it still loses, and why:", "", *out, ""]

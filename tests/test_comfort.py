@@ -134,18 +134,30 @@ def test_batch_equals_the_study_engine(params, tmp_path, speed):
 @pytest.fixture(scope="module")
 def quick_section(params):
     config = comfort_study.ComfortConfig.quick()
-    rows, constants = comfort_study.run_study(params, config)
-    return config, rows, constants, comfort_study.summarize(rows, constants, config)
+    rows, expected = comfort_study.run_study(params, config)
+    return config, rows, expected, comfort_study.summarize(rows, expected, config)
+
+
+def _interval(change):
+    """Mean and 95 % Student-t half-width of per-seed changes, recomputed here from the rows."""
+    return change.mean(), stats.t.ppf(0.975, change.size - 1) * change.std(ddof=1) / np.sqrt(change.size)
 
 
 def test_section_numbers_come_from_the_test_study(quick_section, params):
-    config, rows, constants, numbers = quick_section
+    from shems_analysis.spectral import predict_ride
+
+    config, rows, expected, numbers = quick_section
     lines = comfort_study.markdown(numbers)
     table = [line for line in lines if line.startswith("| ") and "km/h" in line]
     assert len(table) == len(config.conditions)
-    for condition, line, c_best in zip(config.conditions, table, constants):
-        # the best constant is the spectral argmin over the nine dampings
-        assert c_best == comfort_study.best_constant(condition.apply(params))
+    references = {"passive": 4, "fuzzy3": 6, "fuzzy9": 7, "skyhook": 8, "best constant": 9}  # table columns
+    for condition, line, e in zip(config.conditions, table, expected):
+        p = condition.apply(params)
+        # the best constant is the spectral argmin over nine dampings; 'expected' the prediction at the law's damping
+        dampings = np.linspace(0.0, 2000.0, 9)
+        predicted = [predict_ride(p, float(c)).rms["a_wb"] for c in dampings]
+        assert e["best_constant"] == dampings[int(np.argmin(predicted))]
+        at_law = predict_ride(p, e["comfort_damping"]).rms["a_wb"]
         members = [r for r in rows if r["condition"] == condition.name]
 
         def seeds(law, column="a_wb_m_s2", members=members):
@@ -153,15 +165,17 @@ def test_section_numbers_come_from_the_test_study(quick_section, params):
 
         cells = [c.strip() for c in line.strip("|").split("|")]
         assert cells[0] == condition.name
+        assert float(cells[1]) == pytest.approx(seeds("comfort", "c_semi_mean_N_s_m").mean(), abs=0.5)
         assert float(cells[3]) == pytest.approx(seeds("comfort").mean(), abs=1e-4)
-        for i, ref in enumerate(comfort_study.REFERENCES):
-            change = 100.0 * (seeds("comfort") - seeds(ref)) / seeds(ref)  # recomputed from the rows
-            half = stats.t.ppf(0.975, change.size - 1) * change.std(ddof=1) / np.sqrt(change.size)
-            mean = re.match(r"([+-][0-9.]+)", cells[4 + i]).group(1)
-            assert float(mean) == pytest.approx(change.mean(), abs=0.006), ref
-            assert float(cells[4 + i].split("±")[1]) == pytest.approx(half, abs=0.006), ref
+        assert float(cells[5]) == pytest.approx(100 * (at_law / predicted[0] - 1), abs=0.006)
+        for ref, column in references.items():
+            mean, half = _interval(100.0 * (seeds("comfort") - seeds(ref)) / seeds(ref))
+            assert float(re.match(r"([+-][0-9.]+)", cells[column]).group(1)) == pytest.approx(mean, abs=0.006), ref
+            assert float(cells[column].split("±")[1]) == pytest.approx(half, abs=0.006), ref
+        mean, half = _interval(100.0 * (seeds("comfort", "a_wphi_rad_s2") / seeds("passive", "a_wphi_rad_s2") - 1))
+        assert float(cells[10].split("±")[0]) == pytest.approx(mean, abs=0.006)
         # the 'best constant' rows are the constant law at that damping
-        assert np.all(seeds("best constant", "c_semi_mean_N_s_m") == pytest.approx(c_best))
+        assert seeds("best constant", "c_semi_mean_N_s_m") == pytest.approx(e["best_constant"])
     goals = numbers["goals"]
     worst = max(c["change"]["passive"]["a_wb"]["upper"] for c in numbers["conditions"])
     assert goals["worst_upper_vs_passive"] == worst
