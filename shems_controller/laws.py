@@ -303,7 +303,7 @@ class ComfortLaw(DampingLaw):
     on its mounts is a vibration absorber for the body, and damping fills its notch) and helps where it is
     strong around wheel hop (12-16 Hz). On each track the rear wheel repeats the front's input after
     (a + b) / v, so the vehicle speed v decides which band the road feeds: on our car damping hurts in a
-    window around 75 km/h and helps elsewhere. The law reads v from the run (``road.speed_kmh`` of the
+    window of roughly 70-85 km/h and helps elsewhere. The law reads v from the run (``road.speed_kmh`` of the
     run_info's parameters: in a car, the speed on its bus) and commands, on all four mounts,
 
         c_semi = c_min + f (c_max - c_min),  f = window_damping if |v - window_center| <= window_half_width

@@ -246,9 +246,10 @@ def markdown(numbers: Mapping[str, Any]) -> list[str]:
         f"{s['window_damping']:.3g} of the damping range within {s['window_center']:.4g} ± "
         f"{s['window_half_width']:.3g} km/h, where the road feeds the engine-mode band and damping fills the "
         f"absorber's notch, and {s['outside_damping']:.3g} of it elsewhere, where damping takes energy out of "
-        "wheel hop. The four numbers come from `shems-study tune` on training conditions only (class C, "
-        "40-130 km/h every 5 km/h, 1780 rpm, seeds 1-4; `launch_scripts/tune_comfort.sh`, "
-        "`shems_controller/comfort_tuned.yaml`).",
+        "wheel hop. The window's three numbers come from `shems-study tune` on training conditions only (class "
+        "C, 40-130 km/h every 5 km/h, 1780 rpm, seeds 1-4; `launch_scripts/tune_comfort.sh`, "
+        "`shems_controller/comfort_tuned.yaml`); the damping outside it is c_max, where the spectral prediction "
+        "puts the best constant damping wherever damping helps.",
         "",
         "Test conditions fixed by a rule before any run (speeds 43 + 15 k km/h, off the training grid; classes "
         "B, C, D and 1200, 2400, 3300 rpm in turn; the training saw class C and 1780 rpm only), test seeds "
