@@ -333,8 +333,9 @@ def _where_it_loses(conditions: Sequence[Mapping[str, Any]]) -> list[str]:
             d = c["change"][r]["a_wb"]
             if d["mean"] - d["half_width"] > 0.0:
                 why = (
-                    f"its damping lies between the schedule's two levels: the best constant is "
-                    f"{e['best_constant']:.0f} N s/m, the law gives {e['comfort_damping']:.0f}"
+                    f"the best constant damping here, {e['best_constant']:.0f} N s/m, lies between the schedule's "
+                    f"two levels and the law gives {e['comfort_damping']:.0f} (a schedule that ramps between its "
+                    "levels near the window's edges instead of stepping would follow it)"
                     if e["best_constant"] != e["comfort_damping"]
                     else "the reference's timing beats any constant damping here"
                 )
