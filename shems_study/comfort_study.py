@@ -48,7 +48,7 @@ BEST_CONSTANT_STEPS = 9
 
 
 @dataclass(frozen=True)
-class TestCondition:
+class HeldOutCondition:
     """One test condition: vehicle speed (km/h), ISO 8608 road class, engine speed (1/min)."""
 
     speed_kmh: float
@@ -69,25 +69,27 @@ class TestCondition:
 class ComfortConfig:
     """What the section runs: the test conditions, test seeds and the simulated time per case (s)."""
 
-    conditions: tuple[TestCondition, ...]
+    conditions: tuple[HeldOutCondition, ...]
     seeds: tuple[int, ...]
     duration: float
 
     @classmethod
     def full(cls) -> ComfortConfig:
-        # 6 conditions x 4 seeds x 6 laws = 144 cases of 8 s: well under a minute on two cores; the paired
-        # intervals of 4 seeds (t = 3.18) are a few tenths of a % on a_wb, below the goals' margins
-        return cls(test_conditions(), (7, 8, 9, 10), 8.0)
+        # 6 conditions x 4 seeds x 6 laws = 144 cases of 8 s: about 50 s on the two shared cores (the spectral
+        # prediction ~8 s of it). Paired by seed, the intervals (4 seeds, t = 3.18) are up to a few % against
+        # passive, where the seed-to-seed spread of the damping effect is largest, and about 1 % against
+        # the other laws
+        return cls(held_out_conditions(), (7, 8, 9, 10), 8.0)
 
     @classmethod
     def quick(cls) -> ComfortConfig:
-        return cls(test_conditions()[1:3], (7, 8), 1.0)
+        return cls(held_out_conditions()[1:3], (7, 8), 1.0)
 
 
-def test_conditions() -> tuple[TestCondition, ...]:
+def held_out_conditions() -> tuple[HeldOutCondition, ...]:
     """The six test conditions of the module docstring's rule."""
     classes, rpms = ("B", "C", "D"), (1200.0, 2400.0, 3300.0)
-    return tuple(TestCondition(43.0 + 15.0 * k, classes[k % 3], rpms[k % 3]) for k in range(6))
+    return tuple(HeldOutCondition(43.0 + 15.0 * k, classes[k % 3], rpms[k % 3]) for k in range(6))
 
 
 def expectation(params: VehicleParameters) -> dict[str, float]:
