@@ -56,6 +56,7 @@ def _assert_same_figures(log: Path, reference):
         ("plant", ["-p", "wait_for_recorder:=maybe"], "wait_for_recorder: expected true or false"),
         ("controller", ["-p", "law:=fuzzy27"], "unknown law 'fuzzy27'"),
         ("controller", ["-p", "law:=fuzzy9", "-p", "z_scale:=0"], "z_scale: 0.0 outside [1e-09, 1.0]"),
+        ("controller", ["-p", "law:=comfort", "-p", "window_damping:=1.5"], "window_damping: 1.5 outside [0.0, 1.0]"),
         ("recorder", ["-p", "output:=/dev/null/run.mcap"], "/dev/null"),
         ("recorder", ["-p", "output:=5"], "output: expected a file path"),
     ],
