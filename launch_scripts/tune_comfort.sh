@@ -6,10 +6,19 @@
 # model linear, so the class (a factor on the road's amplitude) scales every figure alike. outside_damping is not
 # tuned (it stays 1: c_max): wherever damping helps at all, the spectral prediction finds the most damping best
 # (docs/findings/FINDINGS.md), and a fourth variable would double the tuning's cost.
-# Run from the repository root; writes runs/tune_comfort/ (tuned.yaml, tuned_ros.yaml, tune.json). About 25 min on two loaded cores.
+# Writes OUT (default runs/tune_comfort/: tuned.yaml, tuned_ros.yaml, tune.json); about 8 min on two loaded cores.
+# Usage: tune_comfort.sh [OUT]
 set -euo pipefail
+case "${1:-}" in
+  -h|--help) sed -n 2,10p "$0"; exit 0 ;;
+  -*) echo "tune_comfort.sh: error: unknown option $1 (usage: tune_comfort.sh [OUT])" >&2; exit 2 ;;
+esac
+[ $# -le 1 ] || { echo "tune_comfort.sh: error: at most one argument, the output directory" >&2; exit 2; }
+out="${1:-}"
+[ -z "$out" ] || [ "${out#/}" != "$out" ] || out="$PWD/$out"  # a relative OUT is the caller's, not the root's
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
 speeds=$(seq -s, 40 5 130)
 exec nice -n 10 "${SHEMS_BIN:-.venv/bin}/shems-study" tune --law comfort \
     --vary law.window_center=50:110 --vary law.window_half_width=0:30 --vary law.window_damping=0:1 \
     --grid "road.speed_kmh=${speeds}" --train-seeds 1-4 --test-seeds 5-6 --duration 5 \
-    --objective a_wb --maxiter 6 --popsize 5 --optimizer-seed 1 --out "${1:-runs/tune_comfort}"
+    --objective a_wb --maxiter 6 --popsize 5 --optimizer-seed 1 --out "${out:-runs/tune_comfort}"
