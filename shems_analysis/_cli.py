@@ -1,18 +1,19 @@
-"""What the analysis commands (``shems-rms``, ``shems-frf``) share: option types, the ``--plot`` step and
-the quiet exit when the reader of stdout goes away."""
+"""What the analysis commands (``shems-rms``, ``shems-frf``) share: option types and the ``--plot`` step
+(the Unix conventions for output are :func:`shems_msgs_py.commands.guarded`'s)."""
 
 from __future__ import annotations
 
 import argparse
-import functools
 import importlib
 import math
 import os
 import sys
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from types import ModuleType
-from typing import Any, Protocol
+from typing import Any
+
+from shems_msgs_py.files import output_status
 
 
 def bounded(kind: type, minimum: float, *, strict: bool = False, unit: str = "") -> Callable[[str], Any]:
@@ -53,7 +54,7 @@ def check_plot_dir(option: str, out: str) -> None:
 def write_figures(prog: str, module: str, out: str, write: Callable[[ModuleType], Iterable[Path]]) -> int:
     """The ``--plot`` step: import the plotting ``module`` of this package (it needs matplotlib), call
     ``write(module)`` and name each file written on stderr. Exit status 0, or 2 with the reason on stderr
-    (matplotlib missing, ``out`` not writable)."""
+    (matplotlib missing, ``out`` not writable; 1 for a full disk, :func:`~shems_msgs_py.files.output_status`)."""
     try:
         plots = importlib.import_module(module, __package__)
     except ImportError as exc:
@@ -63,32 +64,7 @@ def write_figures(prog: str, module: str, out: str, write: Callable[[ModuleType]
         written = list(write(plots))
     except OSError as exc:
         print(f"{prog}: error: --plot: cannot write the figures to {out}: {exc.strerror or exc}", file=sys.stderr)
-        return 2
+        return output_status(exc)
     for path in written:
         print(f"{prog}: wrote {path}", file=sys.stderr)
     return 0
-
-
-class Main(Protocol):
-    """A command's ``main``: the arguments (None: ``sys.argv[1:]``) in, the exit status out."""
-
-    def __call__(self, argv: Sequence[str] | None = None) -> int: ...
-
-
-def quiet_on_closed_pipe(main: Main) -> Main:
-    """``main`` that ends quietly with status 1 when its reader closes stdout early (``| head``), the way
-    the Python documentation (signal module, "Note on SIGPIPE") recommends: stdout is pointed at devnull
-    so that the interpreter's final flush does not raise again."""
-
-    @functools.wraps(main)
-    def wrapper(argv: Sequence[str] | None = None) -> int:
-        try:
-            status = main(argv)
-            sys.stdout.flush()  # a pipe is block-buffered: the last write happens here
-            return status
-        except BrokenPipeError:
-            devnull = os.open(os.devnull, os.O_WRONLY)
-            os.dup2(devnull, sys.stdout.fileno())
-            return 1
-
-    return wrapper

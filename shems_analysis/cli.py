@@ -12,7 +12,7 @@ from typing import Any
 
 from shems_msgs_py.log import LogError
 
-from ._cli import PlotDirError, bounded, check_plot_dir, quiet_on_closed_pipe, write_figures
+from ._cli import PlotDirError, bounded, check_plot_dir, write_figures
 from .report import SIGNALS, Evaluation, ReportError, decrease_percent, evaluate
 
 _LABELS = {"passive": "PHEMs (passive)", "fuzzy3": "SHEMs[11] (Table 1)", "fuzzy9": "Improved SHEMs (Table 2)"}
@@ -196,7 +196,6 @@ def _json_ready(value: Any) -> Any:
     return value
 
 
-@quiet_on_closed_pipe
 def main(argv: Sequence[str] | None = None) -> int:
     args = parser().parse_args(argv)
     if args.plot:
@@ -257,4 +256,6 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from shems_msgs_py.commands import guarded
+
+    sys.exit(guarded("shems-rms", main))

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import io
 import json
 import math
 import sys
@@ -20,12 +21,13 @@ from typing import Any
 
 import numpy as np
 
+from shems_msgs_py.files import output_status, write_atomic
 from shems_plant.frequency import INPUTS, RIGID_BODY, FrequencyResponse, frequency_response, zero_by_symmetry
 from shems_plant.model import assemble
 from shems_plant.modes import modes
 from shems_plant.params import ParameterError, VehicleParameters, load
 
-from ._cli import PlotDirError, bounded, check_plot_dir, quiet_on_closed_pipe, write_figures
+from ._cli import PlotDirError, bounded, check_plot_dir, write_figures
 from .report import SIGNALS
 from .spectral import DEFAULT_POINTS, RidePrediction, band_comparison, predict_ride
 
@@ -265,7 +267,6 @@ def prediction_table(record: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-@quiet_on_closed_pipe
 def main(argv: Sequence[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
@@ -305,17 +306,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.json:
             print(json.dumps(frf_record(responses, params)))
         elif args.csv:
-            try:
-                if args.csv == "-":
-                    write_frf_csv(responses, sys.stdout)
-                else:
-                    with open(args.csv, "w", newline="") as stream:
-                        write_frf_csv(responses, stream)
-            except BrokenPipeError:
-                raise  # the reader of stdout went away: main's wrapper ends quietly
-            except OSError as exc:
-                print(f"shems-frf: error: --csv: cannot write {args.csv}: {exc.strerror}", file=sys.stderr)
-                return 2
+            if args.csv == "-":
+                write_frf_csv(responses, sys.stdout)
+            else:
+                text = io.StringIO(newline="")
+                write_frf_csv(responses, text)
+                try:
+                    write_atomic(args.csv, text.getvalue())
+                except OSError as exc:
+                    print(f"shems-frf: error: --csv: cannot write {args.csv}: {exc.strerror}", file=sys.stderr)
+                    return output_status(exc)
         else:
             print(frf_summary(responses, params))
     if args.plot:
@@ -329,4 +329,6 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from shems_msgs_py.commands import guarded
+
+    sys.exit(guarded("shems-frf", main))

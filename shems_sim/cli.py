@@ -1,23 +1,27 @@
 """``shems-sim``: batch simulation of one scenario under one damping law (no ROS).
 
-Exit status: 0 the run completed; 2 a bad option, parameter file or law setting (nothing is run, the
-message names the option, field or setting); 3 the run diverged (the message names the step and the
+Exit status: 0 the run completed; 1 the system failed to take the output (a full disk, a failing
+stdout; a partial log is removed); 2 a bad option, parameter file, law setting or output path (nothing
+is run, the message names the option, field or setting); 3 the run diverged (the message names the step and the
 quantity; the log keeps every step before it and a ``failed`` status).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import reprlib
 import sys
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from shems_controller.laws import DampingLaw, LawError, law_names
+from shems_msgs_py.files import EXIT_ENVIRONMENT, output_status
 from shems_plant.model import assemble
 from shems_plant.modes import modes
 from shems_plant.params import INT_MAX, ParameterError, VehicleParameters, from_document, read_yaml
@@ -148,8 +152,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 def run(
     params: VehicleParameters, law: DampingLaw, out: str | None = None, as_json: bool = False, quiet: bool = False
 ) -> int:
-    """Simulate, print the summary and return the exit status (0, 2 for a log that cannot be written or a
-    run beyond the limits, 3 for a run that diverged)."""
+    """Simulate, print the summary and return the exit status (0; 2 for a log path that cannot be written or
+    a run beyond the limits; 1 for a log the system failed to take, a full disk; 3 for a run that diverged)."""
     from shems_plant.plant import DivergenceError
 
     from .runner import simulate
@@ -165,8 +169,14 @@ def run(
         print(f"shems-sim: error: {exc}", file=sys.stderr)
         return 2
     except OSError as exc:
-        print(f"\nshems-sim: error: cannot write the log {out}: {exc}", file=sys.stderr)
-        return 2
+        status = output_status(exc)
+        removed = ""
+        if out and status == EXIT_ENVIRONMENT:  # opened and cut short (a full disk): not left looking like a log
+            with contextlib.suppress(OSError):
+                Path(out).unlink()
+                removed = " (the partial log is removed)"
+        print(f"\nshems-sim: error: cannot write the log {out}: {exc.strerror or exc}{removed}", file=sys.stderr)
+        return status
     except DivergenceError as exc:
         kept = f"; the log {out} keeps steps 0..{exc.step - 1} and a failed status" if out else ""
         print(f"\nshems-sim: error: {exc}{kept}", file=sys.stderr)
@@ -224,4 +234,6 @@ def _print_modes(params, as_json: bool) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from shems_msgs_py.commands import guarded
+
+    sys.exit(guarded("shems-sim", main))

@@ -250,4 +250,6 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from shems_msgs_py.commands import guarded
+
+    sys.exit(guarded("shems-study", main))
