@@ -22,6 +22,7 @@ import zstandard
 
 from . import cdr
 from .contract import MESSAGE_DEFINITIONS, RUN_INFO, STATUS, TOPICS, Qos, channel_metadata, contract_topic
+from .files import open_input
 from .mcap_scan import CHANNEL, CHUNK, DATA_END, FOOTER, HEADER, MAGIC, MESSAGE, SCHEMA, Note, scan
 from .run_info import encode_json
 from .samples import BodyAccel, DampingCommand, ExcitationSample, MountState, SampleError
@@ -417,7 +418,7 @@ def iter_raw(path: str | Path, problems: list[Note] | None = None) -> Iterator[t
     """
     path = Path(path)
     try:
-        with open(path, "rb") as file:  # the magic first, then a bounded read (a device or FIFO has no size)
+        with open_input(path) as file:  # a regular file only; the magic first, then a bounded read
             if file.read(len(MAGIC)) != MAGIC:
                 raise LogError(f"{path}: not an MCAP file (bad magic)")
             data = MAGIC + file.read(MAX_LOG_BYTES + 1 - len(MAGIC))

@@ -23,6 +23,8 @@ from typing import Any, Protocol
 
 import yaml
 
+from shems_msgs_py.files import read_input
+
 #: Geometric mean of the ISO 8608 displacement PSD Gd(n0) per road class, m^3 (n0 = 0.1 cycle/m).
 ISO8608_CLASS_GD: dict[str, float] = {c: 16e-6 * 4**i for i, c in enumerate("ABCDEFGH")}
 
@@ -132,13 +134,13 @@ _CheckedLoader.add_implicit_resolver(
 def read_yaml(path: str | Path) -> Any:
     """The YAML document of the file ``path``, checked at the edge; ParameterError naming file and position.
 
-    Refused: a file that cannot be read or exceeds :data:`MAX_FILE_BYTES` (checked before reading), text
-    that is not UTF-8, invalid YAML, nesting beyond :data:`MAX_DEPTH`, more than :data:`MAX_NODES`
-    values with aliases expanded, duplicate mapping keys, and tags outside YAML's safe schema.
+    Refused: a file that cannot be read, is not a regular file (a FIFO, socket or device: checked before it
+    is opened) or exceeds :data:`MAX_FILE_BYTES` (checked before reading), text that is not UTF-8,
+    invalid YAML, nesting beyond :data:`MAX_DEPTH`, more than :data:`MAX_NODES` values with aliases expanded,
+    duplicate mapping keys, and tags outside YAML's safe schema.
     """
     try:
-        with open(path, "rb") as stream:
-            data = stream.read(MAX_FILE_BYTES + 1)
+        data = read_input(path, MAX_FILE_BYTES)  # a FIFO or device refused before it is opened
     except OSError as exc:
         raise ParameterError(f"{path}: cannot read parameter file ({exc.strerror or exc})") from None
     if len(data) > MAX_FILE_BYTES:

@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import io
 import json
 import math
 import sys
@@ -49,6 +50,7 @@ import numpy as np
 from shems_analysis.report import SIGNALS, Evaluation, decrease_percent, evaluate
 from shems_analysis.spectral import RidePrediction, band_comparison, predict_ride, track_responses, weighting_response
 from shems_controller.laws import V_SCALE_DEFAULT, Z_SCALE_DEFAULT, make_law
+from shems_msgs_py.files import write_atomic
 from shems_plant.frequency import frequency_response
 from shems_plant.model import assemble
 from shems_plant.modes import Mode, modes
@@ -1480,12 +1482,14 @@ def write_report(out: Path, params: VehicleParameters, config: ReportConfig, qui
     figures_written = write_figures(out, params, numbers, predictions, runs)
     numbers["figures"] = [p.name for p in figures_written]
     numbers["wall_time_s"] = time.perf_counter() - start
-    with open(out / "study.csv", "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    (out / "findings.json").write_text(json.dumps(numbers, indent=1, default=float) + "\n")
-    (out / "FINDINGS.md").write_text(markdown(numbers, config, numbers["figures"]))
+    table = io.StringIO(newline="")
+    writer = csv.DictWriter(table, fieldnames=list(rows[0]))
+    writer.writeheader()
+    writer.writerows(rows)
+    # each file whole or not at all, FINDINGS.md last: a full disk leaves no report that looks complete
+    write_atomic(out / "study.csv", table.getvalue())
+    write_atomic(out / "findings.json", json.dumps(numbers, indent=1, default=float) + "\n")
+    write_atomic(out / "FINDINGS.md", markdown(numbers, config, numbers["figures"]))
     return numbers
 
 

@@ -8,6 +8,7 @@ them, named after it), so no line mixes conditions.
 from __future__ import annotations
 
 import itertools
+import math
 import re
 from collections.abc import Mapping, Sequence
 from importlib import resources
@@ -84,8 +85,19 @@ def axis_label(key: str) -> str:
     return f"{key} ({parameter_unit})" if parameter_unit else key
 
 
+def _number(value: Any) -> float | None:
+    """An axis label as a finite number (a results file holds labels as text: ``40``, ``1e-3``), else None."""
+    if isinstance(value, bool):
+        return None
+    try:
+        number = float(value)
+    except (TypeError, ValueError, OverflowError):
+        return None
+    return number if math.isfinite(number) else None
+
+
 def _numeric(values: Sequence[Any]) -> bool:
-    return all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values if v is not None)
+    return all(_number(v) is not None for v in values if v is not None)
 
 
 def _slug(condition: Mapping[str, Any]) -> str:
@@ -121,7 +133,7 @@ def plot_study(
                 constrained_layout=True,
             )
             for ax, column in zip(grid.flat, shown):
-                _metric_panel(ax, subset, x_axis, sorted(values[x_axis]), column)
+                _metric_panel(ax, subset, x_axis, sorted(values[x_axis], key=lambda v: _number(v) or 0.0), column)
             for ax in list(grid.flat)[len(shown) :]:
                 ax.set_visible(False)
             grid.flat[0].legend(fontsize=8)
@@ -147,7 +159,7 @@ def _metric_panel(ax, rows: Sequence[Mapping[str, Any]], x_axis: str, xs: list, 
             e = estimate(list(per_seed([r for r in rows if r.get(x_axis) in (x, None)], law, column).values()))
             if e.n:
                 half = e.half_width if np.isfinite(e.half_width) else 0.0
-                used.append(x)
+                used.append(_number(x))
                 means.append(e.mean)
                 lows.append(e.mean - half)
                 highs.append(e.mean + half)

@@ -25,8 +25,9 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from shems_msgs_py.files import read_input, write_atomic
 from shems_msgs_py.run_info import versions
-from shems_msgs_py.values import finite
+from shems_msgs_py.values import show
 
 from .engine import METRIC_COLUMNS
 from .spec import LAW_COLUMN, SEED_COLUMN, SpecError, StudyCase
@@ -63,20 +64,27 @@ def _cell(value: Any) -> str:
     return str(value)
 
 
-def _parse(text: str) -> Any:
-    if text == "":
-        return None
-    for kind in (int, float):
-        try:
-            return kind(text)
-        except ValueError:
-            pass
-    if text.startswith("["):
-        try:
-            return json.loads(text)
-        except json.JSONDecodeError:
-            pass
-    return text
+#: Largest results file read, bytes: MAX_CASES (1e5) rows of ~60 columns of at most 25 characters are ~150 MB.
+MAX_RESULTS_BYTES = 256 * 1024**2
+#: Largest magnitude of a metric cell. The engine stops a case whose state leaves 1e100 SI (divergence), so
+#: no finished case's figure comes near 1e120 (a VDV's T^(1/4) factor is below 1e3 for any run within the
+#: step limit); the summary's squares of such values stay within float64 (1e240 x 1e5 rows).
+MAX_METRIC = 1e120
+
+
+def _metric(text: str) -> float:
+    """A metric cell: a float within +-MAX_METRIC, else ValueError (an empty cell too)."""
+    value = float(text)
+    if not abs(value) <= MAX_METRIC:
+        raise ValueError(text)
+    return value
+
+
+def _seed(text: str) -> int:
+    """A seed cell: decimal digits only (``1e5`` or ``0x10`` is no seed the study writes), else ValueError."""
+    if not (text.isascii() and text.isdigit()):
+        raise ValueError(text)
+    return int(text)
 
 
 class ResultsWriter:
@@ -112,16 +120,24 @@ class ResultsWriter:
 
 
 def read_results(path: Path) -> tuple[list[str], list[dict[str, Any]]]:
-    """Header and rows of a results file, cells parsed (empty -> None, numbers -> int or float).
+    """Header and rows of a results file: the metric cells (:data:`~shems_study.engine.METRIC_COLUMNS`) as
+    floats, the seed as an int, every other cell (the case id, the law, the axes' labels) as its text; an
+    empty cell is None. A case id is text whatever it looks like (``1e5``, ``inf``, ``25913850e4725500``).
 
     Raises:
-        SpecError: the file is not UTF-8 text, lacks the law or seed column, or a row's law is not a name,
-            its seed not a seed, a metric (:data:`~shems_study.engine.METRIC_COLUMNS`) not a finite number or
-            any cell a non-finite number (the study writes only finite figures, so ``nan`` is damage), naming
-            the line and column.
+        SpecError: the file is not a regular file or not UTF-8 text, lacks the law or seed column, or a row's
+            law is empty, its seed not decimal digits, a metric not a finite number within
+            :data:`MAX_METRIC` (the study writes only finite figures, so ``nan`` or ``1e308`` is damage),
+            naming the line and column.
     """
     try:
-        text = path.read_bytes().decode()
+        data = read_input(path, MAX_RESULTS_BYTES)
+    except OSError as exc:
+        raise SpecError(f"{path}: cannot read the results ({exc.strerror or exc})") from None
+    if len(data) > MAX_RESULTS_BYTES:
+        raise SpecError(f"{path}: larger than the limit of {MAX_RESULTS_BYTES} bytes for a results file")
+    try:
+        text = data.decode()
     except UnicodeDecodeError as exc:
         raise SpecError(f"{path}: not UTF-8 text (at byte {exc.start}); a results file is CSV") from None
     reader = csv.reader(io.StringIO(text, newline=""))
@@ -133,36 +149,48 @@ def read_results(path: Path) -> tuple[list[str], list[dict[str, Any]]]:
     for cells in reader:
         if len(cells) != len(header):
             continue
-        row = dict(zip(header, map(_parse, cells)))
-        for column, value in row.items():
-            if column == LAW_COLUMN:
-                wrong = "is not a law name" if not isinstance(value, str) else ""
-            elif column == SEED_COLUMN:
-                wrong = "is not a seed" if isinstance(value, bool) or not isinstance(value, int) or value < 0 else ""
-            elif column in METRIC_COLUMNS or isinstance(value, float):
-                wrong = "is not a finite number" if finite(value) is None else ""
-            else:
-                continue
-            if wrong:
-                raise SpecError(f"{path}: line {reader.line_num}, column {column}: {value!r} {wrong}")
+        row: dict[str, Any] = {}
+        for column, text in zip(header, cells):
+            try:
+                if column in METRIC_COLUMNS:
+                    row[column] = _metric(text)
+                elif column == SEED_COLUMN:
+                    row[column] = _seed(text)
+                elif column == LAW_COLUMN and not text:
+                    raise ValueError(text)
+                else:
+                    row[column] = text or None  # text: ids such as 1e5 or inf stay ids, labels stay as written
+            except ValueError:
+                wrong = _WRONG.get(column, f"is not a finite number within {MAX_METRIC:g}")
+                raise SpecError(f"{path}: line {reader.line_num}, column {column}: {show(text)} {wrong}") from None
         rows.append(row)
     return header, rows
 
 
+_WRONG = {SEED_COLUMN: "is not a seed (decimal digits)", LAW_COLUMN: "is not a law name"}
+
+
 def prepare_resume(path: Path, header: Sequence[str]) -> set[str]:
     """Ids of the cases already in ``path`` (a results file of the same study), after dropping a last line
-    that an interruption left incomplete. SpecError if the file's columns are not this study's."""
-    if not path.exists() or path.stat().st_size == 0:
+    that an interruption left incomplete. SpecError if ``path`` is not a regular file or its first line is
+    not this study's header (an empty line included: rows appended to it would lose the header)."""
+    if not path.exists():
         return set()
-    data = path.read_bytes()
+    try:
+        data = read_input(path, MAX_RESULTS_BYTES)
+    except OSError as exc:
+        raise SpecError(f"{path}: cannot read the results ({exc.strerror or exc})") from None
     if not data.endswith(b"\n"):
         data = data[: data.rfind(b"\n") + 1]
-        path.write_bytes(data)
+        write_atomic(path, data)
+    if not data:
+        return set()
     found, rows = read_results(path)
-    if found and found != list(header):
+    if found != list(header):
+        what = "is empty" if not found else f"holds other columns ({show(', '.join(found[:6]))}, ...)"
         raise SpecError(
-            f"{path}: its columns are not this study's ({', '.join(found[:6])}, ...); "
-            "resume with the same study or choose another --out"
+            f"{path}: line 1 {what}, not this study's header; resume with the same study, remove the file to "
+            "start it again, or choose another --out"
         )
     return {r[ID_COLUMN] for r in rows}
 
@@ -175,9 +203,7 @@ def finalize(path: Path, order: Sequence[str]) -> int:
     by_id = {line.split(",", 1)[0]: line for line in body}
     rank = {cid: i for i, cid in enumerate(order)}
     ordered = sorted(by_id, key=lambda cid: rank.get(cid, len(rank)))
-    tmp = path.with_suffix(".csv.tmp")
-    tmp.write_text(header + "".join(by_id[cid] for cid in ordered))
-    tmp.replace(path)
+    write_atomic(path, header + "".join(by_id[cid] for cid in ordered))
     return len(ordered)
 
 
@@ -209,14 +235,29 @@ def _iso(t: float) -> str:
 
 def write_study(path: Path, info: Mapping[str, Any]) -> None:
     """Write ``study.json`` atomically."""
-    tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(info, indent=2) + "\n")
-    tmp.replace(path)
+    write_atomic(path, json.dumps(info, indent=2) + "\n")
+
+
+#: Largest study.json read, bytes: the record of a study with MAX_CASES explicit cases stays below 64 MiB.
+MAX_STUDY_BYTES = 64 * 1024**2
 
 
 def read_study(path: Path) -> dict[str, Any]:
-    """``study.json`` of a study directory; SpecError if missing or unreadable."""
+    """``study.json`` of a study directory; SpecError if missing, not a regular file, not JSON, or not a
+    record of a study (an object whose ``spec`` is an object), saying which."""
     try:
-        return json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError) as exc:
-        raise SpecError(f"{path}: cannot read the study record ({exc})") from None
+        data = read_input(path, MAX_STUDY_BYTES)
+    except OSError as exc:
+        raise SpecError(f"{path}: cannot read the study record ({exc.strerror or exc})") from None
+    if len(data) > MAX_STUDY_BYTES:
+        raise SpecError(f"{path}: larger than the limit of {MAX_STUDY_BYTES} bytes for a study record")
+    try:
+        record = json.loads(data)
+    except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
+        raise SpecError(f"{path}: cannot read the study record (not JSON: {show(str(exc))})") from None
+    if not isinstance(record, dict):
+        raise SpecError(f"{path}: not a study record (a JSON {type(record).__name__}, not an object)")
+    if not isinstance(record.get("spec"), dict):
+        what = "no spec" if "spec" not in record else f"its spec is a {type(record['spec']).__name__}"
+        raise SpecError(f"{path}: not a study record ({what}; shems-study run writes an object with a spec object)")
+    return record
