@@ -19,10 +19,11 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import re
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -32,10 +33,25 @@ import yaml
 from scipy.optimize import differential_evolution
 
 from shems_controller.laws import LawError, law_settings
+from shems_msgs_py.files import write_atomic
 from shems_msgs_py.run_info import versions
+from shems_msgs_py.values import show
+from shems_plant.params import INT_MAX
+from shems_plant.plausibility import MEMORY_LIMIT
 
 from .engine import BATCH_SIZE, METRIC_COLUMNS, Case, make_case_law, run_cases
-from .spec import LAW_COLUMN, LAW_PREFIX, SpecError, StudyCase, StudySpec, expand, parse_axis, parse_laws, parse_seeds
+from .spec import (
+    LAW_COLUMN,
+    LAW_PREFIX,
+    MAX_CASES,
+    SpecError,
+    StudyCase,
+    StudySpec,
+    expand,
+    parse_axis,
+    parse_laws,
+    parse_seeds,
+)
 from .summary import condition_table, conditions, metric_column
 
 #: Label of the tuned law's rows in the test report.
@@ -85,22 +101,46 @@ def parse_vary(text: str, law: str, c_semi_min: float, c_semi_max: float) -> Var
     return Variable(name, lo, hi)
 
 
+#: A weight of the objective: a decimal number (``0.5``, ``2``, ``1e-3``; no sign: every metric is lower-is-better,
+#: so a negative weight would reward discomfort).
+_WEIGHT = r"(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][-+]?[0-9]+)?"
+#: One term: ``METRIC`` or ``WEIGHT*METRIC``, spaces allowed around the ``*`` (only spaces: the objective is
+#: quoted in a comment line of tuned.yaml).
+_TERM = re.compile(rf" *(?:({_WEIGHT}) *\* *)?([A-Za-z_][A-Za-z0-9_]*) *")
+
+
 def parse_objective(text: str) -> list[tuple[float, str]]:
-    """``a_wb`` or ``a_wb+0.5*a_wphi`` -> [(weight, metric column)]; SpecError naming an unknown metric."""
+    """``a_wb`` or ``a_wb + 0.5*a_wphi`` -> [(weight, metric column)].
+
+    Grammar: ``TERM ('+' TERM)*``, ``TERM := [WEIGHT '*'] METRIC``, WEIGHT a decimal number, finite and > 0,
+    METRIC a metric name or column. SpecError naming the character where the text departs from the grammar,
+    a weight that is not finite and > 0, or an unknown metric.
+    """
     terms = []
-    for term in text.replace(" ", "").split("+"):
-        match = re.fullmatch(r"(?:([0-9.eE+-]+)\*)?([A-Za-z_][A-Za-z0-9_]*)", term)
+    pos = 0
+    while True:
+        match = _TERM.match(text, pos)
         if not match:
-            raise SpecError(f"--objective: {term!r} is not METRIC or WEIGHT*METRIC")
+            raise SpecError(
+                f"--objective: expected METRIC or WEIGHT*METRIC at character {pos + 1} of {show(text)} "
+                "(e.g. a_wb+0.5*a_wphi)"
+            )
         weight = float(match.group(1)) if match.group(1) else 1.0
+        if not (math.isfinite(weight) and weight > 0):
+            raise SpecError(f"--objective: the weight {show(match.group(1))} is not a finite number > 0")
         try:
             column = metric_column(match.group(2), METRIC_COLUMNS)
         except KeyError:
             raise SpecError(
-                f"--objective: unknown metric {match.group(2)!r} (metrics: {', '.join(METRIC_COLUMNS)})"
+                f"--objective: unknown metric {show(match.group(2))} (metrics: {', '.join(METRIC_COLUMNS)})"
             ) from None
         terms.append((weight, column))
-    return terms
+        pos = match.end()
+        if pos == len(text):
+            return terms
+        if text[pos] != "+":
+            raise SpecError(f"--objective: expected + or the end at character {pos + 1} of {show(text)}")
+        pos += 1
 
 
 def objective_of(rows: Sequence[dict], terms: Sequence[tuple[float, str]]) -> np.ndarray:
@@ -130,7 +170,7 @@ class Problem:
         """Objective of each member of the population ``x`` (D, S) -> (S,), one run_cases batch."""
         x = np.atleast_2d(np.asarray(x, dtype=float).T).T  # (D,) -> (D, 1)
         cases = self.cases(x)
-        rows = run_cases(cases, batch_size=max(BATCH_SIZE, len(cases)))
+        rows = run_cases(cases, batch_size=max(BATCH_SIZE, min(len(cases), MAX_TUNE_BATCH)))
         values = objective_of(rows, self.terms).reshape(x.shape[1], len(self.train)).mean(axis=1)
         best = int(np.argmin(values))
         self.history.append(
@@ -141,6 +181,30 @@ class Problem:
             }
         )
         return values
+
+
+#: Most case runs of one tuning, (generations + 1) x population members x training cases: ten studies at their
+#: case limit (MAX_CASES), about a CPU day at 0.1 CPU s per 10 s case; more is a mistyped --popsize or
+#: --maxiter, refused before scipy allocates the population.
+MAX_TUNE_CASES = 10 * MAX_CASES
+#: Most cases advanced together in one evaluation (a generation is split beyond it): ~1.2 MB each
+#: (shems_study.engine), so a batch stays within the memory limit of a run (plausibility.MEMORY_LIMIT).
+MAX_TUNE_BATCH = MEMORY_LIMIT // 1_200_000
+
+
+def _count(minimum: int) -> Callable[[str], int]:
+    """An argparse ``type``: an integer in [minimum, 2^63 - 1] (an int64, as a ROS parameter or seed)."""
+
+    def convert(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            value = minimum - 1
+        if not minimum <= value <= INT_MAX:
+            raise argparse.ArgumentTypeError(f"expected an integer in [{minimum}, 2^63 - 1], got {show(text)}")
+        return value
+
+    return convert
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -169,11 +233,17 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         metavar="KEY=V1,V2",
         help="conditions of the training and test cases (vehicle parameters only)",
     )
-    p.add_argument("--maxiter", type=int, default=20, help="generations of differential evolution (default 20)")
     p.add_argument(
-        "--popsize", type=int, default=10, help="population per tuned setting, as scipy's popsize (default 10)"
+        "--maxiter", type=_count(1), default=20, help="generations of differential evolution, >= 1 (default 20)"
     )
-    p.add_argument("--optimizer-seed", type=int, default=1, help="seed of the optimizer (default 1)")
+    p.add_argument(
+        "--popsize",
+        type=_count(1),
+        default=10,
+        help="population per tuned setting, as scipy's popsize, >= 1 (default 10); generations x members x "
+        f"training cases at most {MAX_TUNE_CASES}",
+    )
+    p.add_argument("--optimizer-seed", type=_count(0), default=1, help="seed of the optimizer, >= 0 (default 1)")
     p.add_argument("--out", required=True, metavar="DIR", help="directory for tuned.yaml, tuned_ros.yaml, tune.json")
 
 
@@ -189,8 +259,6 @@ def run_tune(args: argparse.Namespace) -> int:
     shared = sorted(set(train_seeds) & set(test_seeds))
     if shared:
         raise SpecError(f"--test-seeds: must be disjoint from --train-seeds (both have {shared})")
-    if args.maxiter < 1 or args.popsize < 1:
-        raise SpecError(f"--{'maxiter' if args.maxiter < 1 else 'popsize'}: must be >= 1")
     grid: dict[str, tuple] = {}
     for text in args.grid:
         key, values = parse_axis(text)
@@ -201,6 +269,13 @@ def run_tune(args: argparse.Namespace) -> int:
     train = _cases(law, grid, train_seeds, base, args.params)
     mounts = train[0].case.params.mounts
     variables = [parse_vary(text, law, mounts.c_semi_min, mounts.c_semi_max) for text in args.vary]
+    members = max(5, args.popsize * len(variables))  # scipy's population: popsize x settings, at least 5
+    runs = (args.maxiter + 1) * members * len(train)
+    if runs > MAX_TUNE_CASES:
+        raise SpecError(
+            f"--popsize, --maxiter: {args.maxiter + 1} generations x {members} members x {len(train)} training "
+            f"cases is {runs} case runs, above the limit of {MAX_TUNE_CASES} for a tuning"
+        )
     names = [v.name for v in variables]
     if len(set(names)) != len(names):
         raise SpecError(f"--vary: law.{next(n for n in names if names.count(n) > 1)} is given twice")
@@ -248,6 +323,8 @@ def run_tune(args: argparse.Namespace) -> int:
     )
     best = {v.name: float(x) for v, x in zip(variables, np.atleast_1d(result.x))}
     train_value = float(problem(np.array(list(best.values()))[:, None])[0])
+    if not np.isfinite(train_value):  # finite weights and metrics, but their sum may overflow (1e300*a_wb)
+        raise SpecError(f"--objective: {show(args.objective)} evaluates to {train_value} at the best settings")
 
     test = _cases(law, grid, test_seeds, base, args.params)
     rows = _test_rows(law, best, test, grid, test_seeds, base, args.params)
@@ -266,12 +343,13 @@ def run_tune(args: argparse.Namespace) -> int:
         print(condition_table(condition, members, column_names, comparisons))
     tuned = {"name": law, **best}
     header = (
-        f"# {law} tuned by shems-study tune: objective {args.objective} on seeds {args.train_seeds}, "
-        f"tested on seeds {args.test_seeds}\n"
+        f"# {law} tuned by shems-study tune: objective {args.objective} on seeds {' '.join(args.train_seeds.split())}, "
+        f"tested on seeds {' '.join(args.test_seeds.split())}\n"  # one comment line whatever the option's spaces
     )
-    (out / "tuned.yaml").write_text(header + yaml.safe_dump({"law": tuned}, sort_keys=False))
-    (out / "tuned_ros.yaml").write_text(
-        header + yaml.safe_dump({"shems_controller": {"ros__parameters": {"law": law, **best}}}, sort_keys=False)
+    write_atomic(out / "tuned.yaml", header + yaml.safe_dump({"law": tuned}, sort_keys=False))
+    write_atomic(
+        out / "tuned_ros.yaml",
+        header + yaml.safe_dump({"shems_controller": {"ros__parameters": {"law": law, **best}}}, sort_keys=False),
     )
     record = {
         "law": law,
@@ -297,7 +375,7 @@ def run_tune(args: argparse.Namespace) -> int:
         "versions": versions(),
         "wall_s": round(time.perf_counter() - started, 2),
     }
-    (out / "tune.json").write_text(json.dumps(record, indent=2) + "\n")
+    write_atomic(out / "tune.json", json.dumps(record, indent=2, allow_nan=False) + "\n")
     print(
         f"  written: {out / 'tuned.yaml'} (shems-sim --params), {out / 'tuned_ros.yaml'} "
         f"(shems-controller --ros-args --params-file)",
@@ -319,7 +397,7 @@ def _test_rows(
     references = expand(StudySpec(grid, (), ("passive", "fuzzy3", "fuzzy9"), seeds, base, params))
     tuned = [replace(c.case, law_settings={**c.case.law_settings, **best}, name="") for c in test]
     cases = [c.case for c in references] + tuned
-    rows = run_cases(cases, batch_size=max(BATCH_SIZE, len(cases)))
+    rows = run_cases(cases, batch_size=max(BATCH_SIZE, min(len(cases), MAX_TUNE_BATCH)))
     for row in rows[len(references) :]:
         row[LAW_COLUMN] = law + TUNED_SUFFIX
     return rows
