@@ -6,8 +6,10 @@ Commands:
   summary  print the summary (and --plot) of a finished or interrupted study directory
   tune     tune a law's float settings on training seeds, report them on held-out test seeds
 
-Exit status: 0 done, 1 a case failed or the cluster is unreachable, 2 invalid specification or command
-line (nothing runs), 130 interrupted (the finished rows are kept; ``--resume`` completes the study).
+Exit status: 0 done, 1 a case failed or the system failed to take the output (a full disk), 2 invalid
+specification, command line, study folder, output path or cluster (``--scheduler``: nothing listening, no
+Dask answer within 10 s, no worker within 30 s; nothing runs), 130 interrupted (the finished rows are
+kept; ``--resume`` completes the study).
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from .engine import METRIC_COLUMNS
-from .execute import ExecutionError, local_workers, run_study
+from .execute import ExecutionError, connect, local_workers, run_study
 from .results import (
     RESULTS_FILE,
     STUDY_FILE,
@@ -177,6 +179,7 @@ def _run(args: argparse.Namespace) -> int:
         raise SpecError(f"--out: cannot create {out} ({exc.strerror})") from None
     done = prepare_resume(results, header) if args.resume else set()
     todo = [c for c in cases if c.case_id not in done]
+    client = connect(args.scheduler) if args.scheduler and todo else None  # before anything is written
     started = time.time()
     executor: dict[str, Any] = {"kind": "dask" if args.scheduler else "local", "scheduler": args.scheduler}
     write_study(record, study_info(spec.to_dict(), len(cases), executor, started, None, len(done)))
@@ -193,7 +196,7 @@ def _run(args: argparse.Namespace) -> int:
                 todo,
                 on_rows,
                 workers=args.workers or local_workers(),
-                scheduler=args.scheduler,
+                client=client,
                 chunk=args.chunk_size,
                 keep_logs=str(out / "logs") if args.keep_logs else None,
                 quiet=args.quiet,

@@ -17,6 +17,8 @@ import math
 import multiprocessing
 import os
 import signal
+import socket
+import struct
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -24,8 +26,10 @@ from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wai
 from pathlib import Path
 from typing import Any
 
+from shems_msgs_py.values import show
+
 from .engine import Case, run_cases
-from .spec import StudyCase
+from .spec import SpecError, StudyCase
 
 #: Most cases per chunk. The engine's throughput grows with the batch up to a few dozen scenarios and
 #: then flattens (benchmarks/), while a larger chunk makes the progress coarser and an interruption lose
@@ -129,29 +133,105 @@ def _stop(pool: ProcessPoolExecutor) -> None:
         process.join(5.0)
 
 
+#: Seconds to reach the scheduler: the TCP connection and the first bytes of its handshake (a scheduler
+#: answers a connection at once, in milliseconds on a LAN; 10 s allow a loaded host).
+CONNECT_TIMEOUT = 10.0
+#: Seconds for the first worker to join a scheduler that has none (a worker started together with the
+#: scheduler registers within seconds).
+WORKERS_TIMEOUT = 30.0
+#: Largest first message of a Dask scheduler, bytes: its handshake (versions, compression, pickle protocol)
+#: is ~200 bytes; an HTTP or SSH server's first bytes read as a length of exabytes.
+MAX_HANDSHAKE_BYTES = 1024**2
+
+
+class ClusterError(SpecError):
+    """The scheduler of ``--scheduler`` cannot be used (exit 2, bad input); the message names the address and
+    the reason."""
+
+
+def _endpoint(scheduler: str) -> tuple[str, int]:
+    """(host, port) of ``tcp://HOST:PORT`` (or ``HOST:PORT``); ClusterError otherwise."""
+    rest = scheduler[len("tcp://") :] if scheduler.startswith("tcp://") else scheduler
+    host, colon, port = rest.rpartition(":")
+    host = host.strip("[]")  # an IPv6 address in brackets
+    if "://" in rest or not colon or not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise ClusterError(f"--scheduler: expected tcp://HOST:PORT, got {show(scheduler)}")
+    return host, int(port)
+
+
+def _probe(scheduler: str, timeout: float) -> None:
+    """Check that a Dask scheduler listens at ``scheduler``: the connection is made and the scheduler's first
+    message (it speaks first) is announced with a plausible length, all within ``timeout`` s. ClusterError
+    naming the address and what was found (nothing listening, no answer, a listener of another protocol).
+    Dask itself waits forever for a silent listener and allocates whatever length an HTTP answer's first
+    bytes read as."""
+    host, port = _endpoint(scheduler)
+    deadline = time.monotonic() + timeout
+    try:
+        with socket.create_connection((host, port), timeout=timeout) as conn:
+            head = b""
+            while len(head) < 8:
+                conn.settimeout(max(deadline - time.monotonic(), 1e-3))
+                part = conn.recv(8 - len(head))
+                if not part:
+                    raise ClusterError(f"cannot use the Dask scheduler {scheduler}: it closed the connection at once")
+                head += part
+    except TimeoutError:
+        raise ClusterError(
+            f"cannot use the Dask scheduler {scheduler}: no Dask answer within {timeout:g} s (CONNECT_TIMEOUT)"
+        ) from None
+    except OSError as exc:
+        raise ClusterError(f"cannot reach the Dask scheduler {scheduler}: {exc.strerror or exc}") from None
+    (length,) = struct.unpack("<Q", head)
+    if not 0 < length <= MAX_HANDSHAKE_BYTES:
+        raise ClusterError(
+            f"cannot use the Dask scheduler {scheduler}: the listener there is not a Dask scheduler "
+            f"(its first bytes {head!r} are no Dask message)"
+        )
+
+
+def connect(scheduler: str, timeout: float = CONNECT_TIMEOUT, workers_timeout: float = WORKERS_TIMEOUT) -> Any:
+    """A ``distributed.Client`` of the scheduler at ``scheduler`` with at least one worker.
+
+    Bounded in time: ``timeout`` s to connect (:func:`_probe`, then Dask's own connection), ``workers_timeout``
+    s for a first worker. ClusterError (exit 2) naming the address and the reason otherwise.
+    """
+    try:
+        from distributed import Client
+    except ImportError:
+        raise ClusterError("--scheduler needs dask distributed: pip install 'shems[study-dask]'") from None
+    _probe(scheduler, timeout)
+    try:
+        client = Client(scheduler, timeout=timeout)
+    except (OSError, TimeoutError, ValueError, MemoryError) as exc:
+        raise ClusterError(f"cannot reach the Dask scheduler {scheduler}: {show(str(exc))}") from None
+    try:
+        client.wait_for_workers(1, timeout=workers_timeout)
+    except (OSError, TimeoutError) as exc:
+        client.close()
+        raise ClusterError(
+            f"the Dask scheduler {scheduler} has no worker after {workers_timeout:g} s (WORKERS_TIMEOUT): "
+            f"start one with: dask worker {scheduler}"
+        ) from exc
+    return client
+
+
 def run_dask(
     cases: Sequence[StudyCase],
     on_rows: RowsCallback,
-    scheduler: str,
+    client: Any,
     chunk: int | None = None,
     keep_logs: str | None = None,
-    timeout: float = 30.0,
 ) -> dict[str, Any]:
-    """Run the cases in chunks as tasks on the Dask cluster at ``scheduler`` (``tcp://HOST:PORT``).
+    """Run the cases in chunks as tasks on the Dask cluster of ``client`` (from :func:`connect`; closed here).
 
     Without ``chunk`` the chunk size is chosen for the cluster's thread count. Dask re-runs the tasks of
     a worker that is lost; each chunk's rows reach ``on_rows`` once. Returns the cluster's description
     (workers, threads, chunking) for study.json. KeyboardInterrupt: the study's tasks are cancelled on
     the cluster, then the interrupt goes on.
     """
-    try:
-        from distributed import Client, as_completed
-    except ImportError:
-        raise ExecutionError("--scheduler needs dask distributed: pip install 'shems[study-dask]'") from None
-    try:
-        client = Client(scheduler, timeout=timeout)
-    except (OSError, TimeoutError, ValueError) as exc:
-        raise ExecutionError(f"cannot reach the Dask scheduler {scheduler}: {exc}") from None
+    from distributed import as_completed
+
     futures = []
     try:
         workers = client.scheduler_info().get("workers", {})
@@ -174,7 +254,7 @@ def run_dask(
             on_rows(by_key[future.key], _result(future, by_key[future.key]))
         return {
             "kind": "dask",
-            "scheduler": scheduler,
+            "scheduler": client.scheduler.address,
             "workers": len(workers),
             "threads": threads,
             "chunk_size": size,
@@ -192,14 +272,14 @@ def run_study(
     on_rows: RowsCallback,
     *,
     workers: int,
-    scheduler: str | None = None,
+    client: Any = None,
     chunk: int | None = None,
     keep_logs: str | None = None,
     quiet: bool = False,
 ) -> dict[str, Any]:
     """Run ``cases`` in chunks with a progress bar on stderr (cases done, simulated s per wall s, ETA;
     drawn only on a terminal, as tqdm decides, and never with ``quiet``). Returns the executor's
-    description for study.json."""
+    description for study.json. ``client``: a Dask client from :func:`connect` (run there), else local."""
     from tqdm import tqdm
 
     start = time.perf_counter()
@@ -214,7 +294,7 @@ def run_study(
         bar.update(len(done))
 
     try:
-        if scheduler is None:
+        if client is None:
             size = chunk or chunk_size(len(cases), workers)
             chunks = make_chunks(cases, size)
             info: dict[str, Any] = {
@@ -225,7 +305,7 @@ def run_study(
             }
             run_local(chunks, collect, workers, keep_logs)
         else:
-            info = run_dask(cases, collect, scheduler, chunk, keep_logs)
+            info = run_dask(cases, collect, client, chunk, keep_logs)
     finally:
         bar.close()
     wall = time.perf_counter() - start
