@@ -64,6 +64,13 @@ def _position(mark: _Mark | None) -> str:
     return f", line {mark.line + 1}, column {mark.column + 1}" if mark else ""
 
 
+def _where(first: yaml.Node, second: yaml.Node) -> str:
+    """``line L`` of ``first``, with its column when ``second`` is on the same line (``{a: 1, a: 2}``)."""
+    mark = first.start_mark
+    same = mark.line == second.start_mark.line
+    return f"line {mark.line + 1}" + (f", column {mark.column + 1}" if same else "")
+
+
 class _DocumentError(Exception):
     """A parameter document refused while it is composed; ``mark`` is its position."""
 
@@ -107,18 +114,24 @@ class _CheckedLoader(yaml.SafeLoader):
         return node
 
     def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
-        seen: dict[Any, int] = {}
+        seen: dict[Any, yaml.Node] = {}  # key -> its key node (a node built twice, through an alias, is no duplicate)
+        merge: yaml.Node | None = None
         for key_node, _ in node.value:
             if key_node.tag == "tag:yaml.org,2002:merge":
+                if merge is not None and merge is not key_node:
+                    raise _DocumentError(
+                        f"a second merge key << (first at {_where(merge, key_node)})", key_node.start_mark
+                    )
+                merge = key_node
                 continue
             key = self.construct_object(key_node, deep=True)
             try:
-                first = seen.setdefault(key, key_node.start_mark.line)
+                first = seen.setdefault(key, key_node)
             except TypeError:  # unhashable: the base class names it
                 continue
-            if first != key_node.start_mark.line:
+            if first is not key_node:
                 raise _DocumentError(
-                    f"duplicate key {_show.repr(key)} (first at line {first + 1})", key_node.start_mark
+                    f"duplicate key {_show.repr(key)} (first at {_where(first, key_node)})", key_node.start_mark
                 )
         return super().construct_mapping(node, deep=deep)
 
