@@ -35,6 +35,7 @@ so that two spellings of one case share an id; resume and de-duplication use it.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import itertools
 import json
@@ -45,6 +46,7 @@ from pathlib import Path
 from typing import Any
 
 from shems_controller.laws import DampingLaw, LawError, Setting, law_class, law_names, law_settings, make_law
+from shems_msgs_py.values import show
 from shems_plant.params import (
     ParameterError,
     VehicleParameters,
@@ -126,7 +128,8 @@ class StudySpec:
 
 
 def parse_seeds(text: Any, key: str = "seeds") -> tuple[int, ...]:
-    """Seeds from ``"1-8"``, ``"1,3,5-7"``, a list of integers or one integer; SpecError naming ``key``."""
+    """Seeds from ``"1-8"``, ``"1,3,5-7"``, a list of integers or one integer; SpecError naming ``key``, and
+    for more than MAX_CASES seeds, counted before a range is expanded."""
     if isinstance(text, bool):
         raise SpecError(f"{key}: expected seeds such as 1-8 or 1,3,5, got {text!r}")
     if isinstance(text, int):
@@ -155,7 +158,7 @@ def parse_seeds(text: Any, key: str = "seeds") -> tuple[int, ...]:
         if lo < 0:
             raise SpecError(f"{key}: seeds must be non-negative, got {lo}")
         if len(seeds) + hi - lo + 1 > MAX_CASES:
-            raise SpecError(f"{key}: more than {MAX_CASES} seeds (the case limit of a study) in {text!r}")
+            raise SpecError(f"{key}: more than {MAX_CASES} seeds (the case limit of a study) in {show(text)}")
         seeds += range(lo, hi + 1)
     if not seeds:
         raise SpecError(f"{key}: no seeds")
@@ -170,6 +173,8 @@ def parse_laws(text: Any, key: str = "laws") -> tuple[str, ...]:
     if not isinstance(names, (list, tuple)) or not names:
         raise SpecError(f"{key}: expected a list of laws ({', '.join(law_names())}), got {text!r}")
     for name in names:
+        if not isinstance(name, str):
+            raise SpecError(f"{key}: expected a law name ({', '.join(law_names())}), got {show(name)}")
         try:
             law_class(name)
         except LawError as exc:
@@ -179,7 +184,9 @@ def parse_laws(text: Any, key: str = "laws") -> tuple[str, ...]:
     return tuple(names)
 
 
+@functools.cache
 def _known_parameters() -> dict[str, Any]:
+    """The dotted parameter names and default values (read once: every axis value is coerced by it)."""
     return flatten(default_dict())
 
 
@@ -267,7 +274,7 @@ def from_mapping(data: Any, where: str = "spec") -> StudySpec:
         base["simulation.duration"] = data["duration"]
     grid_data = data.get("grid") or {}
     if not isinstance(grid_data, Mapping):
-        raise SpecError(f"grid: expected a mapping KEY: [values], got {grid_data!r}")
+        raise SpecError(f"grid: expected a mapping KEY: [values], got {show(grid_data)}")
     grid: dict[str, tuple[Any, ...]] = {}
     for key, values in grid_data.items():
         if not isinstance(values, (list, tuple)):
@@ -278,9 +285,14 @@ def from_mapping(data: Any, where: str = "spec") -> StudySpec:
     cases_data = data.get("cases") or []
     if not isinstance(cases_data, (list, tuple)) or not all(isinstance(c, Mapping) for c in cases_data):
         raise SpecError("cases: expected a list of mappings KEY: value")
+    for i, case in enumerate(cases_data):
+        if not all(isinstance(k, str) for k in case):
+            raise SpecError(
+                f"cases[{i}]: {show(next(k for k in case if not isinstance(k, str)))} is not a key (a name)"
+            )
     params_file = data.get("params")
     if params_file is not None and not isinstance(params_file, str):
-        raise SpecError(f"params: expected a file name, got {params_file!r}")
+        raise SpecError(f"params: expected a file name, got {show(params_file)}")
     return StudySpec(grid, tuple(dict(c) for c in cases_data), laws, seeds, base, params_file)
 
 
@@ -364,10 +376,27 @@ def expand(spec: StudySpec) -> list[StudyCase]:
     axes = spec.axes
     if not spec.grid and not spec.cases and not laws:
         raise SpecError("laws: the study has no case")
+    count = math.prod(len(values) for values in spec.grid.values()) * len(laws) * len(spec.seeds)
+
+    def check_count(count_cases: int) -> None:  # before any value is coerced or any list of cases built
+        if count + count_cases > MAX_CASES:
+            shape = " x ".join([*(f"{len(v)} {key}" for key, v in spec.grid.items()), f"{len(laws)} laws"])
+            raise SpecError(
+                f"grid: {shape} x {len(spec.seeds)} seeds is {count} cases, cases: {count_cases}, above the limit "
+                f"of {MAX_CASES} for a study"
+            )
+
+    check_count(0)
+    explicit = []  # (raw values, laws, seeds) of each explicit case
+    count_cases = 0
+    for i, raw in enumerate(spec.cases):
+        where = f"cases[{i}]"
+        case_laws = parse_laws([raw[LAW_COLUMN]], f"{where}.law") if LAW_COLUMN in raw else laws
+        case_seeds = parse_seeds(raw[SEED_COLUMN], f"{where}.seed") if SEED_COLUMN in raw else spec.seeds
+        count_cases += len(case_laws) * len(case_seeds)
+        check_count(count_cases)  # each case's seeds are at most MAX_CASES: at most twice that is ever built
+        explicit.append((raw, case_laws, case_seeds))
     grid = {k: tuple(coerce(k, v, laws) for v in values) for k, values in spec.grid.items()}
-    for key, axis in grid.items():
-        if not axis:
-            raise SpecError(f"{key}: empty axis")
     base = {k: coerce(k, v, laws) for k, v in spec.base.items()}
     if any(k.startswith(LAW_PREFIX) for k in base):
         raise SpecError(
@@ -378,22 +407,10 @@ def expand(spec: StudySpec) -> list[StudyCase]:
         base_data = load(spec.params_file).to_dict() if spec.params_file else default_dict()
     except ParameterError as exc:
         raise SpecError(f"params: {exc}") from None
-
-    explicit = []  # (values, laws, seeds) of each explicit case
-    for i, raw in enumerate(spec.cases):
-        where = f"cases[{i}]"
-        case_laws = parse_laws([raw[LAW_COLUMN]], f"{where}.law") if LAW_COLUMN in raw else laws
-        case_seeds = parse_seeds(raw[SEED_COLUMN], f"{where}.seed") if SEED_COLUMN in raw else spec.seeds
-        values = {k: coerce(k, v, case_laws) for k, v in raw.items() if k not in (LAW_COLUMN, SEED_COLUMN)}
-        explicit.append((values, case_laws, case_seeds))
-    count = math.prod(len(axis) for axis in grid.values()) * len(laws) * len(spec.seeds)
-    count_cases = sum(len(case_laws) * len(case_seeds) for _, case_laws, case_seeds in explicit)
-    if count + count_cases > MAX_CASES:
-        shape = " x ".join([*(f"{len(axis)} {key}" for key, axis in grid.items()), f"{len(laws)} laws"])
-        raise SpecError(
-            f"grid: {shape} x {len(spec.seeds)} seeds is {count} cases, cases: {count_cases}, above the limit of "
-            f"{MAX_CASES} for a study"
-        )
+    explicit = [
+        ({k: coerce(k, v, case_laws) for k, v in raw.items() if k not in (LAW_COLUMN, SEED_COLUMN)}, case_laws, seeds)
+        for raw, case_laws, seeds in explicit
+    ]
     entries: list[tuple[dict[str, Any], str, int]] = []
     for combo in itertools.product(*grid.values()):
         values = dict(zip(grid, combo))
