@@ -217,7 +217,8 @@ def body_series(content: LogContent, path: str | Path) -> BodySeries:
     further away is a corrupt step), so that no message's step number sizes the time base.
 
     Raises:
-        ReportError: no body samples, fewer than two usable, or a time base that does not increase.
+        ReportError: no body samples, fewer than two usable, a time base that does not increase, or the data
+            of more than one run (:attr:`LogContent.run_ids`).
     """
     samples = content.samples[BODY_ACCEL]
     damage = "" if content.complete else " (the log is damaged: " + "; ".join(content.warnings[:2]) + ")"
@@ -225,6 +226,13 @@ def body_series(content: LogContent, path: str | Path) -> BodySeries:
         raise ReportError(f"{path}: no {BODY_ACCEL} messages in the log{damage}")
     if not samples:
         raise ReportError(f"{path}: no decodable {BODY_ACCEL} message{damage}")
+    if len(content.run_ids) > 1:  # samples carry no run id: the runs cannot be told apart, only mixed
+        shown = ", ".join(content.run_ids[:3]) + (", ..." if len(content.run_ids) > 3 else "")
+        raise ReportError(
+            f"{path}: the log holds the data of {len(content.run_ids)} runs (run ids {shown} in its run_info and "
+            "statuses); their samples carry no run id, so they cannot be evaluated apart: record each run in its own "
+            "log (one namespace per car)"
+        )
     problems = list(content.warnings)
     info = checked_run_info(content.run_info, path, problems)
     n_steps = run_steps(info)

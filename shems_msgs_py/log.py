@@ -42,6 +42,11 @@ SAMPLE_TYPES: dict[str, type[MountState | BodyAccel | ExcitationSample | Damping
 #: memory (``shems_plant.plausibility.MEMORY_LIMIT``, 2 GiB); the default run's log is ~2 MB per simulated
 #: second (all topics at 1 kHz), so this is about 15 minutes of simulated driving, beyond any ride study.
 MAX_LOG_BYTES = 2 * 1024**3
+#: Most bytes the chunks of one log may decompress to, all together: four times the largest log. Our logs'
+#: zstd chunks hold 2.6 times their size (measured on a 5 s fuzzy9 run), so a log within MAX_LOG_BYTES stays
+#: within it; a few kB of zstd can declare gigabytes, and every chunk's declared size is checked against
+#: what is left before it is decompressed.
+MAX_UNCOMPRESSED_BYTES = 4 * MAX_LOG_BYTES
 
 
 class LogError(RuntimeError):
@@ -390,6 +395,8 @@ class LogContent:
         run_info: the run information of the run_info channel (a JSON object; sections that are not
             objects are dropped with a warning), or None.
         statuses: the status messages that are JSON objects, in order.
+        run_ids: the distinct run ids that the run_info and status messages name, in order (a recorder's log
+            holds one run; a batch log names none; more than one means the data of several runs are mixed).
         counts: topic -> number of messages read (decodable or not).
         warnings: every problem met while reading, each naming its layer (compression, CRC, record,
             schema, CDR, JSON, sample) and where.
@@ -402,6 +409,7 @@ class LogContent:
     samples: dict[str, list] = field(default_factory=dict)
     run_info: dict[str, Any] | None = None
     statuses: list[dict[str, Any]] = field(default_factory=list)
+    run_ids: list[str] = field(default_factory=list)
     counts: dict[str, int] = field(default_factory=dict)
     warnings: list[str] = field(default_factory=list)
     complete: bool = True
@@ -427,7 +435,8 @@ def iter_raw(path: str | Path, problems: list[Note] | None = None) -> Iterator[t
     if len(data) > MAX_LOG_BYTES:
         raise LogError(f"{path}: larger than the limit of {MAX_LOG_BYTES} bytes for a log (MAX_LOG_BYTES)")
     notes: list[Note] = [] if problems is None else problems
-    yield from scan(data, {topic: type_name for topic, (type_name, _qos) in TOPICS.items()}, notes)
+    schemas = {topic: type_name for topic, (type_name, _qos) in TOPICS.items()}
+    yield from scan(data, schemas, notes, MAX_UNCOMPRESSED_BYTES)
     if problems is None:
         for note in notes:
             warnings.warn(f"{path}: {note}", stacklevel=2)
@@ -448,16 +457,24 @@ def read_log(path: str | Path, sample_topics: Iterable[str] | None = None) -> Lo
 
     run_info_complete = False  # the run information taken has parameters and a law
 
+    def _note_run(document: dict[str, Any]) -> None:
+        run_id = document.get("run_id")
+        if isinstance(run_id, str) and run_id and run_id not in content.run_ids:
+            content.run_ids.append(run_id)
+
     def take(topic: str, time_ns: int, data: bytes) -> None:
         nonlocal run_info_complete
         content.counts[topic] = content.counts.get(topic, 0) + 1
         try:
             if topic in wanted:
                 content.samples[topic].append(SAMPLE_TYPES[topic].decode(data))
-            elif topic == RUN_INFO and (content.run_info is None or not run_info_complete):
+            elif topic == RUN_INFO:
                 # the first run_info, or the first with parameters and a law after strays without (a recorder
                 # keeps what anyone publishes there, e.g. ``ros2 topic pub`` of '{}' before the plant's)
                 document = _json_object(data, "run_info")
+                _note_run(document)
+                if content.run_info is not None and run_info_complete:
+                    return
                 complete = "parameters" in document and "law" in document
                 if content.run_info is not None and not complete:
                     return
@@ -465,6 +482,7 @@ def read_log(path: str | Path, sample_topics: Iterable[str] | None = None) -> Lo
                 remapped.update(_topic_map(content.run_info, notes))
             elif topic == STATUS:
                 content.statuses.append(_json_object(data, "status"))
+                _note_run(content.statuses[-1])
         except _Undecodable as exc:
             bad.setdefault((topic, exc.layer), []).append(f"{exc} at {time_ns / 1e9:.3f} s")
         except SampleError as exc:

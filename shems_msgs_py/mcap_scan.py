@@ -154,7 +154,7 @@ def _next_chunk(data: memoryview, pos: int) -> int | None:
         _opcode, length = _RECORD_HEAD.unpack_from(raw, pos)
         if pos + _RECORD_HEAD.size + length <= len(raw):
             try:
-                _chunk_records(data[pos + _RECORD_HEAD.size : pos + _RECORD_HEAD.size + length])
+                _chunk_records(data[pos + _RECORD_HEAD.size : pos + _RECORD_HEAD.size + length], MAX_CHUNK_BYTES)
                 return pos
             except (RecordError, _ChunkError):
                 pass
@@ -167,8 +167,10 @@ class _ChunkError(ValueError):
         self.layer = layer
 
 
-def _chunk_records(body: memoryview) -> tuple[int, int, bytes]:
-    """``(start_time, end_time, records)`` of a chunk body, decompressed and CRC-checked."""
+def _chunk_records(body: memoryview, budget: int) -> tuple[int, int, bytes]:
+    """``(start_time, end_time, records)`` of a chunk body, decompressed and CRC-checked. Its declared
+    uncompressed size is checked against MAX_CHUNK_BYTES and ``budget`` (what is left of the log's
+    uncompressed limit) before anything is decompressed, and decompression stops at that size."""
     b = _Body(body)
     start, stop, size, crc = b.unpack(_CHUNK_HEAD)
     compression = b.string()
@@ -178,6 +180,10 @@ def _chunk_records(body: memoryview) -> tuple[int, int, bytes]:
         raise RecordError(f"the record is {len(body) - b.pos} bytes longer than its content")
     if size > MAX_CHUNK_BYTES:
         raise _ChunkError("record", f"uncompressed size {size} bytes exceeds the limit of {MAX_CHUNK_BYTES}")
+    if size > budget:
+        raise _ChunkError(
+            "record", f"uncompressed size {size} bytes exceeds what is left ({budget}) of the log's uncompressed limit"
+        )
     if compression == "zstd":
         try:
             records = zstandard.ZstdDecompressor().decompress(payload, max_output_size=size)
@@ -187,7 +193,7 @@ def _chunk_records(body: memoryview) -> tuple[int, int, bytes]:
         try:
             import lz4.frame
 
-            records = lz4.frame.decompress(payload)
+            records = lz4.frame.LZ4FrameDecompressor().decompress(payload, max_length=size + 1)
         except ImportError:
             raise _ChunkError("compression", "lz4 chunk, but the lz4 package is not installed") from None
         except RuntimeError as exc:
@@ -224,7 +230,9 @@ def _summary_channels(data: memoryview) -> dict[int, Channel]:
     return channels
 
 
-def scan(data: bytes, expected_schemas: dict[str, str], notes: list[Note]) -> Iterator[tuple[str, int, bytes]]:
+def scan(
+    data: bytes, expected_schemas: dict[str, str], notes: list[Note], max_uncompressed: int
+) -> Iterator[tuple[str, int, bytes]]:
     """``(topic, log_time_ns, data)`` of every message that can be read from the bytes of an MCAP file.
 
     Args:
@@ -232,6 +240,8 @@ def scan(data: bytes, expected_schemas: dict[str, str], notes: list[Note]) -> It
         expected_schemas: topic -> schema name; a channel of such a topic with another schema or a message
             encoding other than ``cdr`` is refused (its messages skipped, noted).
         notes: problems are appended here.
+        max_uncompressed: most bytes all chunks together may decompress to; a chunk beyond it is skipped and
+            noted, unopened (a few kB of zstd can declare and hold gigabytes).
     """
     view = memoryview(data)
     channels: dict[int, Channel] = {}
@@ -280,10 +290,12 @@ def scan(data: bytes, expected_schemas: dict[str, str], notes: list[Note]) -> It
             except (RecordError, struct.error) as exc:
                 notes.append(Note("record", f"{context}{where(pos)}: malformed record 0x{opcode:02x} skipped ({exc})"))
 
+    budget = max_uncompressed
     for opcode, pos, body in _records(view, len(MAGIC), where, notes):
         if opcode == CHUNK:
             try:
-                start, stop, records = _chunk_records(body)
+                start, stop, records = _chunk_records(body, budget)
+                budget -= len(records)
             except RecordError as exc:
                 notes.append(Note("record", f"{where(pos)}: malformed chunk skipped ({exc})"))
                 continue

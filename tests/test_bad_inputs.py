@@ -172,12 +172,13 @@ def test_a_failsafe_count_that_is_no_step_count_marks_the_run(real, tmp_path):
     assert evaluate(rewrite(path, tmp_path / "fs.mcap", status=status)).run.failsafe_steps == 500
 
 
-def test_a_device_is_refused_by_its_first_bytes(tmp_path):
-    """Was: /dev/zero read whole (MemoryError) before the magic was checked."""
-    with pytest.raises(LogError, match="not an MCAP file"):
+def test_a_device_is_refused_before_it_is_read(tmp_path):
+    """Was: /dev/zero read whole (MemoryError) before the magic was checked; now a device is no regular file
+    (issue 22: refused before it is opened for reading)."""
+    with pytest.raises(LogError, match="not a regular file: a character device"):
         read_log("/dev/zero")
     code, _out, err = rms("/dev/zero")
-    assert code == 2 and "/dev/zero: not an MCAP file (bad magic)" in err
+    assert code == 2 and "/dev/zero: cannot open (not a regular file: a character device)" in err
 
 
 def _metadata_json_offset(data: bytes) -> int:
