@@ -35,29 +35,32 @@ from __future__ import annotations
 
 import argparse
 import csv
+import functools
 import io
 import json
 import math
 import sys
 import time
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from shems_analysis.report import SIGNALS, Evaluation, decrease_percent, evaluate
+from shems_analysis.report import SIGNALS, Evaluation, ReportError, decrease_percent, evaluate
 from shems_analysis.spectral import RidePrediction, band_comparison, predict_ride, track_responses, weighting_response
-from shems_controller.laws import V_SCALE_DEFAULT, Z_SCALE_DEFAULT, make_law
+from shems_controller.laws import V_SCALE_DEFAULT, Z_SCALE_DEFAULT, LawError, make_law
 from shems_msgs_py.files import write_atomic
 from shems_plant.frequency import frequency_response
 from shems_plant.model import assemble
 from shems_plant.modes import Mode, modes
 from shems_plant.params import ParameterError, VehicleParameters, load
+from shems_plant.plant import DivergenceError
+from shems_sim.cli import EXIT_DIVERGED
 from shems_sim.runner import simulate
 
-from .engine import Case, run_cases
+from .engine import Case, make_case_law, run_cases
 from .summary import Estimate, estimate, paired_decrease
 
 #: The paper's Table 3 (reference data, quoted from N. D. Tan, L. V. Quynh, V. T. Hien, "Fuzzy control for a
@@ -449,18 +452,51 @@ def run_study(params: VehicleParameters, config: ReportConfig) -> list[dict[str,
     return rows
 
 
-def scale_sweep(params: VehicleParameters, config: ReportConfig) -> list[dict[str, Any]]:
-    """Table 2 vs Table 1 on the default scenario with both fuzzy input scales times each factor of
-    ``config.scale_factors``: per factor the paired a_wb decrease (mean and 95 % interval over the sweep's
-    seeds), the laws' mean c_semi and the decrease the spectral prediction expects from those mean
-    dampings alone (where the two differ, the rules' timing matters)."""
+def sweep_cases(params: VehicleParameters, config: ReportConfig) -> list[Case]:
+    """fuzzy3 and fuzzy9 with both input scales times each factor of ``config.scale_factors``, per sweep seed."""
     cases = []
     for factor in config.scale_factors:
         settings = {"z_scale": factor * Z_SCALE_DEFAULT, "v_scale": factor * V_SCALE_DEFAULT}
         for seed in config.sweep_seeds:
             p = params.replace(simulation={"duration": config.study_duration, "seed": seed})
             cases += [Case(p, law, dict(settings), {"condition": f"{factor:g}"}) for law in FUZZY]
-    rows = run_cases(cases)
+    return cases
+
+
+def check_runs(params: VehicleParameters, config: ReportConfig) -> None:
+    """Build every parameter set and law the report runs, before any runs, so that parameters which
+    ``shems-sim`` accepts but one of the report's runs cannot use (its durations, speeds, engine speeds or
+    input scales: a control period that does not divide 1 s, a step too coarse for 110 km/h) are refused up
+    front. ParameterError naming the run and the reason."""
+
+    def default_cases() -> list[Case]:
+        p = params.replace(simulation={"duration": config.duration})
+        return [Case(p, law, {}, {}) for law in ("passive", *FUZZY)]
+
+    def condition_cases(condition: Condition) -> list[Case]:
+        params.replace(**condition.overrides)  # the spectral prediction of the condition
+        return study_cases(params, replace(config, conditions=(condition,)))
+
+    runs: list[tuple[str, Callable[[], list[Case]]]] = [(f"default runs ({config.duration:g} s)", default_cases)]
+    runs += [
+        (f"study condition {c.name!r} ({config.study_duration:g} s)", functools.partial(condition_cases, c))
+        for c in config.conditions
+    ]
+    runs.append((f"input-scale sweep ({config.study_duration:g} s)", lambda: sweep_cases(params, config)))
+    for what, build in runs:
+        try:
+            for case in build():
+                make_case_law(case)
+        except (ParameterError, LawError) as exc:
+            raise ParameterError(f"the report's {what} cannot use these parameters: {exc}") from None
+
+
+def scale_sweep(params: VehicleParameters, config: ReportConfig) -> list[dict[str, Any]]:
+    """Table 2 vs Table 1 on the default scenario with both fuzzy input scales times each factor of
+    ``config.scale_factors``: per factor the paired a_wb decrease (mean and 95 % interval over the sweep's
+    seeds), the laws' mean c_semi and the decrease the spectral prediction expects from those mean
+    dampings alone (where the two differ, the rules' timing matters)."""
+    rows = run_cases(sweep_cases(params, config))
     out = []
     for factor in config.scale_factors:
         members = [r for r in rows if r["condition"] == f"{factor:g}"]
@@ -1513,13 +1549,25 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"shems-report: error: --params: {exc}", file=sys.stderr)
         return 2
     config = ReportConfig.quick() if args.quick else ReportConfig.full()
+    try:
+        check_runs(params, config)
+    except ParameterError as exc:
+        print(f"shems-report: error: --params: {exc}", file=sys.stderr)
+        return 2
     out = Path(args.out)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         print(f"shems-report: error: --out: cannot create the output directory: {exc}", file=sys.stderr)
         return 2
-    numbers = write_report(out, params, config, args.quick)
+    try:
+        numbers = write_report(out, params, config, args.quick)
+    except DivergenceError as exc:  # as shems-sim's exit 3: the parameters make a run unstable
+        print(f"shems-report: error: a run of the report diverged: {exc}", file=sys.stderr)
+        return EXIT_DIVERGED
+    except (ReportError, ParameterError, LawError) as exc:
+        print(f"shems-report: error: these parameters give no report: {exc}", file=sys.stderr)
+        return 2
     print(numbers["main_finding"])
     print(
         f"shems-report: wrote {out / 'FINDINGS.md'} ({len(numbers['figures'])} figures) in "

@@ -418,7 +418,7 @@ def test_a_non_finite_results_cell_names_its_line_and_column(study, tmp_path, ca
         csv.writer(f, lineterminator="\n").writerows(rows)
     assert study_main(["summary", str(broken)]) == 2
     err = capsys.readouterr().err
-    assert err.startswith(f"shems-study: error: {broken / 'results.csv'}: line 3, column a_wb_m_s2: {float(cell)!r}")
+    assert err.startswith(f"shems-study: error: {broken / 'results.csv'}: line 3, column a_wb_m_s2: {cell!r} is not")
 
 
 # --- shems-report's messages (item 10) ---
