@@ -25,7 +25,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from shems_msgs_py.files import read_input, write_atomic
+from shems_msgs_py.files import named, read_input, write_atomic
 from shems_msgs_py.run_info import versions
 from shems_msgs_py.values import show
 
@@ -109,14 +109,20 @@ class ResultsWriter:
         fresh = [r for r in rows if r[ID_COLUMN] not in self.written]
         buffer = io.StringIO()
         csv.writer(buffer, lineterminator="\n").writerows([[_cell(r.get(c)) for c in self.header] for r in fresh])
-        self._file.write(buffer.getvalue())  # one write per chunk: a kill leaves at most one partial line
-        self._file.flush()
-        os.fsync(self._file.fileno())
+        try:
+            self._file.write(buffer.getvalue())  # one write per chunk: a kill leaves at most one partial line
+            self._file.flush()
+            os.fsync(self._file.fileno())
+        except OSError as exc:  # a full disk: the rows before stay, a partial line is dropped on --resume
+            raise named(exc, self.path) from None
         self.written.update(r[ID_COLUMN] for r in fresh)
         return len(fresh)
 
     def close(self) -> None:
-        self._file.close()
+        try:
+            self._file.close()
+        except OSError as exc:  # what a failed write left in the buffer fails again
+            raise named(exc, self.path) from None
 
 
 def read_results(path: Path) -> tuple[list[str], list[dict[str, Any]]]:

@@ -12,6 +12,7 @@ import http.server
 import json
 import os
 import resource
+import shutil
 import signal
 import socket
 import struct
@@ -59,7 +60,8 @@ SCHEMAS = {topic: type_name for topic, (type_name, _qos) in TOPICS.items()}
 def run(*argv: str, timeout: float = 120, **kwargs) -> subprocess.CompletedProcess:
     """``python -m MODULE ARGS`` as the user runs it (the module's ``__main__`` is the console command's
     ``guarded`` main), bounded in time; never a traceback."""
-    proc = subprocess.run([PYTHON, "-m", *argv], capture_output=True, text=True, timeout=timeout, **kwargs)
+    kwargs.setdefault("stdout", subprocess.PIPE)
+    proc = subprocess.run([PYTHON, "-m", *argv], stderr=subprocess.PIPE, text=True, timeout=timeout, **kwargs)
     assert "Traceback" not in proc.stderr, proc.stderr
     return proc
 
@@ -83,18 +85,22 @@ def log(params, tmp_path_factory) -> Path:
     ],
     ids=["sim", "frf", "study"],
 )
-def test_stdout_that_fails_or_is_closed_or_goes_away(tmp_path, argv):
-    """A full device: exit 1 (the system failed), one line naming standard output and the OS error. A closed
-    stdout (``>&-``): refused before anything runs, exit 2. A reader that goes away (``| head``): exit 1,
-    quietly (Python's documented convention for EPIPE)."""
+def test_stdout_that_fails(tmp_path, argv):
+    """A full device: exit 1 (the system failed), one line naming standard output and the OS error."""
     argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
     with open("/dev/full", "w") as full:
         proc = run(*argv, stdout=full)
     assert proc.returncode == 1 and proc.stderr.strip().endswith("error: standard output: No space left on device")
-    proc = run(*[a.replace("/s", "/s2") for a in argv], preexec_fn=lambda: os.close(1))
-    assert proc.returncode == 2 and "error: standard output is closed (>&-)" in proc.stderr
-    assert not (tmp_path / "s2").exists()  # nothing ran
-    closed = subprocess.Popen([PYTHON, "-m", *[a.replace("/s", "/s3") for a in argv]], stdout=subprocess.PIPE)
+
+
+def test_stdout_that_is_closed_or_goes_away(tmp_path):
+    """A closed stdout (``>&-``): refused before anything runs, exit 2. A reader that goes away (``| head``):
+    exit 1, quietly (Python's documented convention for EPIPE; shems-rms and shems-frf: test_report.py)."""
+    out = tmp_path / "s"
+    proc = run("shems_study.cli", "run", *STUDY, "--out", str(out), preexec_fn=lambda: os.close(1))
+    assert proc.returncode == 2 and "shems-study: error: standard output is closed (>&-)" in proc.stderr
+    assert not out.exists()  # nothing ran
+    closed = subprocess.Popen([PYTHON, "-m", "shems_sim.cli", "--duration", "0.02"], stdout=subprocess.PIPE)
     closed.stdout.close()
     assert closed.wait(timeout=120) == 1
 
@@ -123,7 +129,7 @@ def test_output_files_a_full_disk_cuts_or_a_folder_refuses(tmp_path):
 
     out = tmp_path / "study"
     argv = ["shems_study.cli", "run", *STUDY, "--workers", "1", "--chunk-size", "1", "--quiet", "--out", str(out)]
-    proc = run(*argv, preexec_fn=_file_size_limit(4000))
+    proc = run(*argv, preexec_fn=_file_size_limit(2500))  # the header (~700 bytes) and two or three rows
     assert proc.returncode == 1 and f"{out / 'results.csv'}: File too large" in proc.stderr
     header, rows = read_results(out / "results.csv")  # a partial last line is not a row
     assert header[0] == "case_id" and 1 <= len(rows) < 6
@@ -176,6 +182,14 @@ def test_a_fifo_or_socket_is_refused_before_it_is_opened(tmp_path, log, kind):
 # --- damaged study folders ---
 
 
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory) -> Path:
+    """A finished study folder of three 0.02 s cases."""
+    out = tmp_path_factory.mktemp("finished") / "s"
+    assert call(study_main, ["run", *STUDY[:6], "--seeds", "1", "--duration", "0.02", "--out", str(out)])[0] == 0
+    return out
+
+
 @pytest.mark.parametrize(
     "record, results, message",
     [
@@ -185,14 +199,14 @@ def test_a_fifo_or_socket_is_refused_before_it_is_opened(tmp_path, log, kind):
         ("{", None, "cannot read the study record (not JSON"),
         ("good", "dir", "results.csv: cannot read the results (not a regular file: a directory)"),
         ("good", "\n", "results.csv: line 1 is empty, not this study's header"),
-        ("good", "case_id,law\n", "results.csv: line 1 holds other columns"),
+        ("good", "case_id,law,seed\n", "results.csv: line 1 holds other columns"),
     ],
 )
-def test_resume_on_a_damaged_study_folder_says_what_is_wrong(tmp_path, record, results, message):
+def test_resume_on_a_damaged_study_folder_says_what_is_wrong(finished, tmp_path, record, results, message):
     """Was: a traceback for study.json {} or [] or a results.csv directory; one empty line in results.csv was
     resumed, lost the header and was marked complete."""
     out = tmp_path / "s"
-    assert call(study_main, ["run", *STUDY[:6], "--seeds", "1", "--duration", "0.02", "--out", str(out)])[0] == 0
+    shutil.copytree(finished, out)
     if record != "good":
         (out / "study.json").write_text(record)
     if results == "dir":
@@ -298,7 +312,7 @@ def test_compressed_chunks_are_bounded_before_and_while_decompressing(log, compr
         assert any(expect in n.text and n.layer in ("record", "compression") for n in notes), notes
     notes = []
     data = log.read_bytes()
-    messages = list(scan(data, SCHEMAS, notes, 300_000))  # about half of this log's chunks
+    messages = list(scan(data, SCHEMAS, notes, 60_000))  # a part of this log's chunks
     assert 0 < len(messages) < sum(1 for _ in iter_raw(log))
     assert any("of the log's uncompressed limit" in n.text and n.lost for n in notes), notes
 
