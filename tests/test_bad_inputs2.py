@@ -43,8 +43,9 @@ from shems_sim.runner import simulate
 from shems_study.cli import main as study_main
 from shems_study.engine import METRIC_COLUMNS
 from shems_study.execute import ClusterError, connect
-from shems_study.findings import ReportConfig, check_runs
 from shems_study.findings import main as report_main
+from shems_study.findings.config import ReportConfig
+from shems_study.findings.runs import check_runs
 from shems_study.results import ResultsWriter, columns, read_results
 from shems_study.spec import SpecError
 from shems_study.tune import parse_objective
