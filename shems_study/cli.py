@@ -56,6 +56,18 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _workers(text: str) -> int:
+    """Local worker processes: 1 .. 4 per core of this machine. A case is CPU-bound in one process, so more
+    processes than cores only add memory (each a Python process with NumPy and SciPy, ~0.1 GB); 4 per core
+    leaves room for oversubscribing a machine whose other load comes and goes, and refuses a mistyped count
+    (a pool of 100000 spawned one process per chunk)."""
+    value = _positive_int(text)
+    limit = 4 * local_workers()
+    if value > limit:
+        raise argparse.ArgumentTypeError(f"expected at most {limit} (4 per core of this machine), got {text!r}")
+    return value
+
+
 def _scenario_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--duration", type=float, metavar="S", help="simulated seconds per case (simulation.duration)")
     p.add_argument("--params", metavar="FILE", help="YAML over the shipped vehicle/scenario defaults (as shems-sim)")
@@ -65,10 +77,10 @@ def _scenario_options(p: argparse.ArgumentParser) -> None:
 def _execution_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--workers",
-        type=_positive_int,
+        type=_workers,
         default=None,
         metavar="N",
-        help="local worker processes (default: every core of this machine; 1 runs in this process)",
+        help="local worker processes, at most 4 per core (default: every core of this machine; 1 runs in this process)",
     )
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on this Dask distributed scheduler instead")
     p.add_argument(

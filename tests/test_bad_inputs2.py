@@ -319,7 +319,8 @@ def test_compressed_chunks_are_bounded_before_and_while_decompressing(log, compr
 
 
 def test_tune_sizes_are_checked_before_anything_is_allocated(tmp_path):
-    """Was: a huge --popsize hung (scipy's population of 1e9 members); a negative --optimizer-seed a traceback."""
+    """Was: a huge --popsize hung (scipy's population of 1e9 members); a negative --optimizer-seed a traceback;
+    ``run --workers 100000`` started a process per chunk."""
     base = ["tune", "--law", "fuzzy9", "--vary", "law.z_scale=1e-3:2e-3", "--out", str(tmp_path), "--duration", "0.02"]
     for options, message in (
         (["--popsize", "100000000"], "case runs, above the limit of 1000000 for a tuning"),
@@ -330,6 +331,8 @@ def test_tune_sizes_are_checked_before_anything_is_allocated(tmp_path):
         code, _out, err = call(study_main, [*base, *options])
         assert code == 2 and message in err, (options, err)
     assert list(tmp_path.iterdir()) == []
+    code, _out, err = call(study_main, ["run", *STUDY, "--out", str(tmp_path / "s"), "--workers", "100000"])
+    assert code == 2 and "argument --workers: expected at most" in err  # a pool spawns a process per chunk
 
 
 # --- tune's objective ---
