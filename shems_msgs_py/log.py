@@ -457,9 +457,12 @@ def read_log(path: str | Path, sample_topics: Iterable[str] | None = None) -> Lo
 
     run_info_complete = False  # the run information taken has parameters and a law
 
+    run_ids: set[str] = set()  # content.run_ids as a set (a crafted log may name many)
+
     def _note_run(document: dict[str, Any]) -> None:
         run_id = document.get("run_id")
-        if isinstance(run_id, str) and run_id and run_id not in content.run_ids:
+        if isinstance(run_id, str) and run_id and run_id not in run_ids:
+            run_ids.add(run_id)
             content.run_ids.append(run_id)
 
     def take(topic: str, time_ns: int, data: bytes) -> None:

@@ -87,6 +87,10 @@ def _seed(text: str) -> int:
     return int(text)
 
 
+#: What a bad cell of a column other than a metric is not (a metric's: a finite number within MAX_METRIC).
+_WRONG = {SEED_COLUMN: "is not a seed (decimal digits)", LAW_COLUMN: "is not a law name"}
+
+
 class ResultsWriter:
     """Appends rows to ``results.csv`` (header first if the file is new), flushed per :meth:`write`.
 
@@ -156,24 +160,21 @@ def read_results(path: Path) -> tuple[list[str], list[dict[str, Any]]]:
         if len(cells) != len(header):
             continue
         row: dict[str, Any] = {}
-        for column, text in zip(header, cells):
+        for column, cell in zip(header, cells):
             try:
                 if column in METRIC_COLUMNS:
-                    row[column] = _metric(text)
+                    row[column] = _metric(cell)
                 elif column == SEED_COLUMN:
-                    row[column] = _seed(text)
-                elif column == LAW_COLUMN and not text:
-                    raise ValueError(text)
+                    row[column] = _seed(cell)
+                elif column == LAW_COLUMN and not cell:
+                    raise ValueError(cell)
                 else:
-                    row[column] = text or None  # text: ids such as 1e5 or inf stay ids, labels stay as written
+                    row[column] = cell or None  # text: ids such as 1e5 or inf stay ids, labels stay as written
             except ValueError:
                 wrong = _WRONG.get(column, f"is not a finite number within {MAX_METRIC:g}")
-                raise SpecError(f"{path}: line {reader.line_num}, column {column}: {show(text)} {wrong}") from None
+                raise SpecError(f"{path}: line {reader.line_num}, column {column}: {show(cell)} {wrong}") from None
         rows.append(row)
     return header, rows
-
-
-_WRONG = {SEED_COLUMN: "is not a seed (decimal digits)", LAW_COLUMN: "is not a law name"}
 
 
 def prepare_resume(path: Path, header: Sequence[str]) -> set[str]:
