@@ -154,7 +154,7 @@ def _endpoint(scheduler: str) -> tuple[str, int]:
     rest = scheduler[len("tcp://") :] if scheduler.startswith("tcp://") else scheduler
     host, colon, port = rest.rpartition(":")
     host = host.strip("[]")  # an IPv6 address in brackets
-    if "://" in rest or not colon or not host or not port.isdigit() or not 0 < int(port) < 65536:
+    if "://" in rest or not colon or not host or not (port.isdigit() and len(port) <= 5 and 0 < int(port) < 65536):
         raise ClusterError(f"--scheduler: expected tcp://HOST:PORT, got {show(scheduler)}")
     return host, int(port)
 
