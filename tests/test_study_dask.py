@@ -57,8 +57,9 @@ class Cluster:
             )
         from distributed import Client
 
-        with Client(address, timeout=30) as client:
-            client.wait_for_workers(workers, timeout=60)
+        if workers:
+            with Client(address, timeout=30) as client:
+                client.wait_for_workers(workers, timeout=60)
         return address
 
     def _spawn(self, name: str, args: list[str]) -> None:
@@ -131,3 +132,19 @@ def test_a_worker_lost_mid_study_loses_and_duplicates_nothing(tmp_path, cluster,
     with open(results, newline="") as f:
         ids = [r["case_id"] for r in csv.DictReader(f)]
     assert len(ids) == len(set(ids)) == 8
+
+
+def test_a_scheduler_without_workers_is_exit_2_within_the_bound(tmp_path):
+    """Was: a scheduler without workers made the study wait forever. Now bounded (WORKERS_TIMEOUT, 2 s here)
+    and named with the address; the command's exit status for it is 2 (tests/test_bad_inputs2.py)."""
+    from shems_study.execute import ClusterError, connect
+
+    empty = Cluster(tmp_path)
+    try:
+        address = empty.start(0)
+        started = time.monotonic()
+        with pytest.raises(ClusterError, match=f"the Dask scheduler {address} has no worker after 2 s"):
+            connect(address, timeout=10.0, workers_timeout=2.0)
+        assert time.monotonic() - started < 15
+    finally:
+        empty.stop()
