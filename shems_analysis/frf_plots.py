@@ -13,6 +13,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from shems_msgs_py.files import save_figure
 from shems_plant.frequency import INPUTS, frequency_response, zero_by_symmetry
 from shems_plant.model import assemble
 from shems_plant.modes import modes
@@ -102,7 +103,7 @@ def _frf_figure(
     axes[0, 0].legend(fontsize=7, loc="lower left")
     fig.suptitle("body acceleration frequency responses (dotted: undamped modes)", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
     return path
 
@@ -124,7 +125,7 @@ def _cumulative_figure(predictions: Sequence[RidePrediction], path: Path) -> Pat
     axes[0].legend(fontsize=7)
     fig.suptitle("expected weighted r.m.s. of the content below f (ISO 8608 road + engine line, dotted)", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
     return path
 

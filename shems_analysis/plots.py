@@ -23,6 +23,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 import scipy.signal
 
+from shems_msgs_py.files import save_figure
+
 from .diagnostics import LawDiagnostics
 from .iso2631 import weighted
 from .report import SIGNALS, Evaluation, decrease_percent
@@ -231,6 +233,6 @@ def _diagnostics(d: LawDiagnostics, label: str, path: Path) -> Path:
 
 def _save(fig: plt.Figure, path: Path) -> Path:
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
     return path

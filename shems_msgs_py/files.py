@@ -16,10 +16,11 @@ from __future__ import annotations
 
 import contextlib
 import errno
+import io
 import os
 import stat
 from pathlib import Path
-from typing import BinaryIO
+from typing import Any, BinaryIO
 
 #: Exit status of an output the environment failed to take (1) and of a bad output path (2, bad input).
 EXIT_ENVIRONMENT, EXIT_BAD_PATH = 1, 2
@@ -111,3 +112,11 @@ def write_atomic(path: str | Path, data: str | bytes) -> None:
         with contextlib.suppress(OSError):  # a folder that refused the file refuses its removal: nothing made
             tmp.unlink(missing_ok=True)
         raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from None
+
+
+def save_figure(figure: Any, path: str | Path, **options: Any) -> None:
+    """``figure.savefig`` (a matplotlib Figure; ``options`` as its) into memory, then :func:`write_atomic`: a
+    full disk leaves no cut image behind."""
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format=Path(path).suffix.lstrip(".") or "png", **options)
+    write_atomic(path, buffer.getvalue())

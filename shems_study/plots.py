@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from shems_controller.laws import law_names, law_settings
+from shems_msgs_py.files import save_figure
 
 from .spec import LAW_PREFIX
 from .summary import (
@@ -143,7 +144,7 @@ def plot_study(
                 + " (mean over seeds, 95 % band)"
             )
             path = out / f"metrics_vs_{x_axis.split('.')[-1]}{'_' + _slug(condition) if condition else ''}.png"
-            fig.savefig(path, dpi=90)
+            save_figure(fig, path, dpi=90)
             plt.close(fig)
             written.append(path)
     laws = laws_in(rows)
@@ -207,7 +208,7 @@ def _heatmaps(plt, rows, axes, varied, values, metrics, out: Path) -> list[Path]
             + (f" at {', '.join(f'{k}={v}' for k, v in condition.items())}" if condition else "")
         )
         path = out / f"decrease_t2_vs_t1{'_' + _slug(condition) if condition else ''}.png"
-        fig.savefig(path, dpi=90)
+        save_figure(fig, path, dpi=90)
         plt.close(fig)
         written.append(path)
     return written

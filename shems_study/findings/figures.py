@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 
 from shems_analysis.spectral import predict_ride
+from shems_msgs_py.files import save_figure
 from shems_plant.params import VehicleParameters
 
 from .config import CONFIDENCE, FUZZY, NAMES, PAPER_DECREASE, UNITS
@@ -176,6 +177,6 @@ def _study_figure(plt, study: Sequence[Mapping[str, Any]], paper: float, path: P
 
 def _save(plt, fig, path: Path) -> Path:
     fig.tight_layout()
-    fig.savefig(path, dpi=110, bbox_inches="tight")  # keeps a legend placed below the axes
+    save_figure(fig, path, dpi=110, bbox_inches="tight")  # keeps a legend placed below the axes
     plt.close(fig)
     return path
