@@ -183,6 +183,8 @@ def _run(args: argparse.Namespace) -> int:
         )
     cases = expand(spec)
     header = columns(spec.axes, METRIC_COLUMNS)
+    if results.exists() and not results.is_file():  # a FIFO there would hold the appending writer forever
+        raise SpecError(f"{results}: not a regular file; the study writes its results there (choose another --out)")
     if not args.resume and results.exists() and results.stat().st_size > 0:
         raise SpecError(f"{results}: exists; --resume to complete that study, or choose another --out")
     try:

@@ -178,6 +178,8 @@ def test_a_fifo_or_socket_is_refused_before_it_is_opened(tmp_path, log, kind):
     with _special(kind, study, "results.csv"):
         code, _out, err = call(study_main, ["summary", str(study)])
         assert code == 2 and "results.csv: cannot read the results (not a regular file: a" in err, err
+        code, _out, err = call(study_main, ["run", *STUDY, "--out", str(study), "--quiet"])  # was: a hang
+        assert code == 2 and "results.csv: not a regular file; the study writes its results there" in err, err
 
 
 # --- damaged study folders ---
