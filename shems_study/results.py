@@ -21,7 +21,7 @@ import json
 import os
 import socket
 import time
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -151,12 +151,13 @@ def read_results(path: Path) -> tuple[list[str], list[dict[str, Any]]]:
     except UnicodeDecodeError as exc:
         raise SpecError(f"{path}: not UTF-8 text (at byte {exc.start}); a results file is CSV") from None
     reader = csv.reader(io.StringIO(text, newline=""))
-    header = next(reader, [])
+    lines = _lines(reader, path)
+    header = next(lines, [])
     missing = [c for c in (LAW_COLUMN, SEED_COLUMN) if c not in header]
     if header and missing:
         raise SpecError(f"{path}: no {missing[0]} column in the header (a study's results name it)")
     rows = []
-    for cells in reader:
+    for cells in lines:
         if len(cells) != len(header):
             continue
         row: dict[str, Any] = {}
@@ -175,6 +176,15 @@ def read_results(path: Path) -> tuple[list[str], list[dict[str, Any]]]:
                 raise SpecError(f"{path}: line {reader.line_num}, column {column}: {show(cell)} {wrong}") from None
         rows.append(row)
     return header, rows
+
+
+def _lines(reader: Any, path: Path) -> Iterator[list[str]]:
+    """The rows of a csv reader; SpecError naming the line where the text is not CSV the reader takes (a
+    cell beyond its field size limit of 128 KiB: no cell a study writes comes near)."""
+    try:
+        yield from reader
+    except csv.Error as exc:
+        raise SpecError(f"{path}: line {reader.line_num}: not a results row ({exc})") from None
 
 
 def prepare_resume(path: Path, header: Sequence[str]) -> set[str]:

@@ -203,6 +203,7 @@ def finished(tmp_path_factory) -> Path:
         ("good", "dir", "results.csv: cannot read the results (not a regular file: a directory)"),
         ("good", "\n", "results.csv: line 1 is empty, not this study's header"),
         ("good", "case_id,law,seed\n", "results.csv: line 1 holds other columns"),
+        ("good", "case_id,law,seed\n" + "x" * 140_000 + "\n", "results.csv: line 2: not a results row (field larger"),
     ],
 )
 def test_resume_on_a_damaged_study_folder_says_what_is_wrong(finished, tmp_path, record, results, message):
