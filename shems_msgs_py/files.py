@@ -59,6 +59,14 @@ def _kind(mode: int) -> str | None:
     return next((name for test, name in _KINDS if test(mode)), "not a regular file")
 
 
+def special_kind(path: str | Path) -> str | None:
+    """What ``path`` is when it exists and is not a regular file (``a FIFO``, ``a directory``), else None."""
+    try:
+        return _kind(os.stat(path).st_mode)
+    except OSError:
+        return None
+
+
 def open_input(path: str | Path) -> BinaryIO:
     """``path`` opened for binary reading, only if it is a regular file.
 

@@ -21,6 +21,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from shems_msgs_py.files import special_kind
+
 from .engine import METRIC_COLUMNS
 from .execute import ExecutionError, connect, local_workers, run_study
 from .results import (
@@ -183,8 +185,9 @@ def _run(args: argparse.Namespace) -> int:
         )
     cases = expand(spec)
     header = columns(spec.axes, METRIC_COLUMNS)
-    if results.exists() and not results.is_file():  # a FIFO there would hold the appending writer forever
-        raise SpecError(f"{results}: not a regular file; the study writes its results there (choose another --out)")
+    kind = special_kind(results)
+    if kind:  # a FIFO there would hold the appending writer forever
+        raise SpecError(f"{results}: not a regular file but {kind}; a study writes its results there")
     if not args.resume and results.exists() and results.stat().st_size > 0:
         raise SpecError(f"{results}: exists; --resume to complete that study, or choose another --out")
     try:

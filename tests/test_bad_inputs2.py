@@ -179,7 +179,7 @@ def test_a_fifo_or_socket_is_refused_before_it_is_opened(tmp_path, log, kind):
         code, _out, err = call(study_main, ["summary", str(study)])
         assert code == 2 and "results.csv: cannot read the results (not a regular file: a" in err, err
         code, _out, err = call(study_main, ["run", *STUDY, "--out", str(study), "--quiet"])  # was: a hang
-        assert code == 2 and "results.csv: not a regular file; the study writes its results there" in err, err
+        assert code == 2 and "results.csv: not a regular file but a" in err, err
 
 
 # --- damaged study folders ---
@@ -200,7 +200,7 @@ def finished(tmp_path_factory) -> Path:
         ("[]", None, "not a study record (a JSON list, not an object)"),
         ('{"spec": [1]}', None, "not a study record (its spec is a list;"),
         ("{", None, "cannot read the study record (not JSON"),
-        ("good", "dir", "results.csv: cannot read the results (not a regular file: a directory)"),
+        ("good", "dir", "results.csv: not a regular file but a directory; a study writes its results there"),
         ("good", "\n", "results.csv: line 1 is empty, not this study's header"),
         ("good", "case_id,law,seed\n", "results.csv: line 1 holds other columns"),
         ("good", "case_id,law,seed\n" + "x" * 140_000 + "\n", "results.csv: line 2: not a results row (field larger"),
