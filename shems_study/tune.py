@@ -346,11 +346,6 @@ def run_tune(args: argparse.Namespace) -> int:
         f"# {law} tuned by shems-study tune: objective {args.objective} on seeds {' '.join(args.train_seeds.split())}, "
         f"tested on seeds {' '.join(args.test_seeds.split())}\n"  # one comment line whatever the option's spaces
     )
-    write_atomic(out / "tuned.yaml", header + yaml.safe_dump({"law": tuned}, sort_keys=False))
-    write_atomic(
-        out / "tuned_ros.yaml",
-        header + yaml.safe_dump({"shems_controller": {"ros__parameters": {"law": law, **best}}}, sort_keys=False),
-    )
     record = {
         "law": law,
         "vary": [vars(v) for v in variables],
@@ -375,7 +370,16 @@ def run_tune(args: argparse.Namespace) -> int:
         "versions": versions(),
         "wall_s": round(time.perf_counter() - started, 2),
     }
-    write_atomic(out / "tune.json", json.dumps(record, indent=2, allow_nan=False) + "\n")
+    try:
+        text = json.dumps(record, indent=2, allow_nan=False) + "\n"  # a JSON reader takes no Infinity or NaN
+    except ValueError:
+        raise SpecError(f"--objective: {show(args.objective)} gives non-finite values; nothing is written") from None
+    write_atomic(out / "tuned.yaml", header + yaml.safe_dump({"law": tuned}, sort_keys=False))
+    write_atomic(
+        out / "tuned_ros.yaml",
+        header + yaml.safe_dump({"shems_controller": {"ros__parameters": {"law": law, **best}}}, sort_keys=False),
+    )
+    write_atomic(out / "tune.json", text)
     print(
         f"  written: {out / 'tuned.yaml'} (shems-sim --params), {out / 'tuned_ros.yaml'} "
         f"(shems-controller --ros-args --params-file)",
