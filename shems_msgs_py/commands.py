@@ -94,7 +94,8 @@ def guarded(prog: str, main: Callable[[], int], *, needs_stdout: bool = True) ->
         print(f"{prog}: error: standard output is closed (>&-); redirect it to a file or /dev/null", file=sys.stderr)
         return EXIT_BAD_PATH
     original = sys.stdout
-    sys.stdout = _Stdout(original)
+    # Python sets sys.stdout to None when fd 1 was closed at its start; a node then writes to /dev/null
+    sys.stdout = _Stdout(original if original is not None else open(os.devnull, "w"))
     try:
         status = main()
         sys.stdout.flush()  # a pipe or file is block-buffered: the last write happens here
@@ -103,9 +104,6 @@ def guarded(prog: str, main: Callable[[], int], *, needs_stdout: bool = True) ->
         _silence_stdout()
         if failure.error.errno != errno.EPIPE:
             print(f"{prog}: error: standard output: {failure}", file=sys.stderr)
-        return EXIT_ENVIRONMENT
-    except BrokenPipeError:  # stdout replaced meanwhile (a test's redirection): the same quiet end
-        _silence_stdout()
         return EXIT_ENVIRONMENT
     except OSError as exc:
         where = f"{exc.filename}: " if exc.filename else ""
