@@ -95,7 +95,7 @@ def guarded(prog: str, main: Callable[[], int], *, needs_stdout: bool = True) ->
         return EXIT_BAD_PATH
     original = sys.stdout
     # Python sets sys.stdout to None when fd 1 was closed at its start; a node then writes to /dev/null
-    sys.stdout = _Stdout(original if original is not None else open(os.devnull, "w"))
+    sys.stdout = _Stdout(original if original is not None else open(os.devnull, "w"))  # noqa: SIM115 (lives as long as the process)
     try:
         status = main()
         sys.stdout.flush()  # a pipe or file is block-buffered: the last write happens here
