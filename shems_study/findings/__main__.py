@@ -1,5 +1,7 @@
 import sys
 
+from shems_msgs_py.commands import guarded
+
 from .cli import main
 
-sys.exit(main())
+sys.exit(guarded("shems-report", main))
