@@ -122,12 +122,15 @@ def expectation(params: VehicleParameters) -> dict[str, float]:
     }
 
 
-def study_cases(params: VehicleParameters, config: ComfortConfig) -> tuple[list[Case], list[dict[str, float]]]:
-    """Every law of the section on every test condition and seed, and each condition's :func:`expectation`."""
+def study_cases(
+    params: VehicleParameters, config: ComfortConfig, spectral: bool = True
+) -> tuple[list[Case], list[dict[str, float]]]:
+    """Every law of the section on every test condition and seed, and each condition's :func:`expectation`
+    (``spectral=False``: none, and the best constant's case at c_min; the cases to check before a report)."""
     cases, expected = [], []
     for condition in config.conditions:
         p = condition.apply(params)
-        e = expectation(p)
+        e = expectation(p) if spectral else {"best_constant": p.mounts.c_semi_min}
         expected.append(e)
         for seed in config.seeds:
             run = p.replace(simulation={"duration": config.duration, "seed": seed})

@@ -16,6 +16,7 @@ from shems_controller.laws import V_SCALE_DEFAULT, Z_SCALE_DEFAULT, DampingLaw, 
 from shems_plant.params import ParameterError, VehicleParameters
 from shems_sim.runner import simulate
 
+from .. import comfort_study
 from ..engine import Case, make_case_law, run_cases
 from .config import FUZZY, NAMES, Condition, ReportConfig
 
@@ -119,6 +120,12 @@ def check_runs(params: VehicleParameters, config: ReportConfig) -> None:
         for c in config.conditions
     ]
     runs.append((f"input-scale sweep ({config.study_duration:g} s)", lambda: sweep_cases(params, config)))
+    runs.append(
+        (
+            f"comfort test study ({config.comfort.duration:g} s)",
+            lambda: comfort_study.study_cases(params, config.comfort, spectral=False)[0],
+        )
+    )
     for what, build in runs:
         try:
             for case in build():
