@@ -6,8 +6,10 @@ Commands:
   summary  print the summary (and --plot) of a finished or interrupted study directory
   tune     tune a law's float settings on training seeds, report them on held-out test seeds
 
-Exit status: 0 done, 1 a case failed or the cluster is unreachable, 2 invalid specification or command
-line (nothing runs), 130 interrupted (the finished rows are kept; ``--resume`` completes the study).
+Exit status: 0 done, 1 a case failed or the system failed to take the output (a full disk), 2 invalid
+specification, command line, study folder, output path or cluster (``--scheduler``: nothing listening, no
+Dask answer within 10 s, no worker within 30 s; nothing runs), 130 interrupted (the finished rows are
+kept; ``--resume`` completes the study).
 """
 
 from __future__ import annotations
@@ -19,8 +21,10 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from shems_msgs_py.files import special_kind
+
 from .engine import METRIC_COLUMNS
-from .execute import ExecutionError, local_workers, run_study
+from .execute import ExecutionError, connect, local_workers, run_study
 from .results import (
     RESULTS_FILE,
     STUDY_FILE,
@@ -54,6 +58,18 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _workers(text: str) -> int:
+    """Local worker processes: 1 .. 4 per core of this machine. A case is CPU-bound in one process, so more
+    processes than cores only add memory (each a Python process with NumPy and SciPy, ~0.1 GB); 4 per core
+    leaves room for oversubscribing a machine whose other load comes and goes, and refuses a mistyped count
+    (a pool of 100000 spawned one process per chunk)."""
+    value = _positive_int(text)
+    limit = 4 * local_workers()
+    if value > limit:
+        raise argparse.ArgumentTypeError(f"expected at most {limit} (4 per core of this machine), got {text!r}")
+    return value
+
+
 def _scenario_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--duration", type=float, metavar="S", help="simulated seconds per case (simulation.duration)")
     p.add_argument("--params", metavar="FILE", help="YAML over the shipped vehicle/scenario defaults (as shems-sim)")
@@ -63,10 +79,10 @@ def _scenario_options(p: argparse.ArgumentParser) -> None:
 def _execution_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--workers",
-        type=_positive_int,
+        type=_workers,
         default=None,
         metavar="N",
-        help="local worker processes (default: every core of this machine; 1 runs in this process)",
+        help="local worker processes, at most 4 per core (default: every core of this machine; 1 runs in this process)",
     )
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on this Dask distributed scheduler instead")
     p.add_argument(
@@ -169,6 +185,9 @@ def _run(args: argparse.Namespace) -> int:
         )
     cases = expand(spec)
     header = columns(spec.axes, METRIC_COLUMNS)
+    kind = special_kind(results)
+    if kind:  # a FIFO there would hold the appending writer forever
+        raise SpecError(f"{results}: not a regular file but {kind}; a study writes its results there")
     if not args.resume and results.exists() and results.stat().st_size > 0:
         raise SpecError(f"{results}: exists; --resume to complete that study, or choose another --out")
     try:
@@ -177,6 +196,7 @@ def _run(args: argparse.Namespace) -> int:
         raise SpecError(f"--out: cannot create {out} ({exc.strerror})") from None
     done = prepare_resume(results, header) if args.resume else set()
     todo = [c for c in cases if c.case_id not in done]
+    client = connect(args.scheduler) if args.scheduler and todo else None  # before anything is written
     started = time.time()
     executor: dict[str, Any] = {"kind": "dask" if args.scheduler else "local", "scheduler": args.scheduler}
     write_study(record, study_info(spec.to_dict(), len(cases), executor, started, None, len(done)))
@@ -193,7 +213,7 @@ def _run(args: argparse.Namespace) -> int:
                 todo,
                 on_rows,
                 workers=args.workers or local_workers(),
-                scheduler=args.scheduler,
+                client=client,
                 chunk=args.chunk_size,
                 keep_logs=str(out / "logs") if args.keep_logs else None,
                 quiet=args.quiet,
@@ -250,4 +270,6 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from shems_msgs_py.commands import guarded
+
+    sys.exit(guarded("shems-study", main))

@@ -1,0 +1,368 @@
+"""The comfort law on conditions and seeds its tuning never saw: the findings report's section "A law that
+helps everywhere".
+
+The test conditions were fixed before the law was run on any of them, by a rule rather than by choice:
+speeds 43 + 15 k km/h (k = 0..5: none on the tuning's 5 km/h grid 40..130), road classes B, C, D and
+engine speeds 1200, 2400, 3300 rpm in turn (the tuning saw class C and 1780 rpm only), road seeds 7-10
+(the tuning trained on 1-4 and reported on 5-6; see ``launch_scripts/tune_comfort.sh``). On each, the
+comfort law runs against passive, Table 1 (fuzzy3), Table 2 (fuzzy9), skyhook and the best constant
+damping of the condition, which the spectral prediction picks from nine dampings across [c_min, c_max]
+before any simulation. Changes are paired by seed: ``100 (law - reference) / reference`` per seed, then
+the mean and its 95 % Student-t interval (positive = higher = worse, the sign of the goals).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from shems_analysis.spectral import predict_ride
+from shems_controller.laws import COMFORT_TUNED, make_law
+from shems_plant.params import VehicleParameters
+
+from .engine import Case, run_cases
+from .summary import Estimate, paired_decrease, per_seed
+
+#: Body figures of the section and their metric columns.
+FIGURES = (("a_wb", "a_wb_m_s2"), ("a_wphi", "a_wphi_rad_s2"), ("a_wtheta", "a_wtheta_rad_s2"))
+#: The references of the comfort law, in the table's order; ``best constant`` is the constant law at the
+#: condition's spectrally best damping.
+REFERENCES = ("passive", "fuzzy3", "fuzzy9", "skyhook", "best constant")
+LABELS = {
+    "passive": "passive",
+    "fuzzy3": "Table 1",
+    "fuzzy9": "Table 2",
+    "skyhook": "skyhook",
+    "best constant": "best constant",
+}
+#: The goals of issue 19 on the test conditions, % (change = positive is worse).
+GOAL_VS_PASSIVE = 0.5  # upper end of a_wb's interval against passive, every condition
+GOAL_MEAN_DECREASE = 8.0  # mean a_wb decrease against passive over the conditions
+GOAL_VS_FUZZY = 0.5  # upper end of a_wb's interval against the better of Table 1 and Table 2, every condition
+GOAL_PITCH_ROLL = 1.0  # mean a_wphi, a_wtheta change against passive, every condition
+#: Dampings the spectral prediction compares for the best constant: eighths of [c_min, c_max].
+BEST_CONSTANT_STEPS = 9
+
+
+@dataclass(frozen=True)
+class HeldOutCondition:
+    """One test condition: vehicle speed (km/h), ISO 8608 road class, engine speed (1/min)."""
+
+    speed_kmh: float
+    road_class: str
+    rpm: float
+
+    @property
+    def name(self) -> str:
+        return f"{self.speed_kmh:g} km/h, class {self.road_class}, {self.rpm:g} rpm"
+
+    def apply(self, params: VehicleParameters) -> VehicleParameters:
+        return params.replace(
+            road={"speed_kmh": self.speed_kmh, "road_class": self.road_class}, excitation={"rpm": self.rpm}
+        )
+
+
+@dataclass(frozen=True)
+class ComfortConfig:
+    """What the section runs: the test conditions, test seeds and the simulated time per case (s)."""
+
+    conditions: tuple[HeldOutCondition, ...]
+    seeds: tuple[int, ...]
+    duration: float
+
+    @classmethod
+    def full(cls) -> ComfortConfig:
+        # 6 conditions x 4 seeds x 6 laws = 144 cases of 8 s: about 50 s on the two shared cores (the spectral
+        # prediction ~8 s of it). Paired by seed, the intervals (4 seeds, t = 3.18) are up to a few % against
+        # passive, where the seed-to-seed spread of the damping effect is largest, and about 1 % against
+        # the other laws
+        return cls(held_out_conditions(), (7, 8, 9, 10), 8.0)
+
+    @classmethod
+    def quick(cls) -> ComfortConfig:
+        return cls(held_out_conditions()[1:3], (7, 8), 1.0)
+
+
+def held_out_conditions() -> tuple[HeldOutCondition, ...]:
+    """The six test conditions of the module docstring's rule."""
+    classes, rpms = ("B", "C", "D"), (1200.0, 2400.0, 3300.0)
+    return tuple(HeldOutCondition(43.0 + 15.0 * k, classes[k % 3], rpms[k % 3]) for k in range(6))
+
+
+def expectation(params: VehicleParameters) -> dict[str, float]:
+    """The spectral prediction of the scenario of ``params`` for constant dampings: the best of
+    :data:`BEST_CONSTANT_STEPS` evenly across the mounts' range (least expected a_wb), and the expected
+    changes (%) against c_min of a_wb and a_wphi at the comfort law's damping (its defaults at this speed) and at
+    the best constant; ``capped``: the damping of least a_wb among those that keep a_wphi and a_wtheta within
+    +:data:`GOAL_PITCH_ROLL` % of c_min's, with its a_wb change."""
+    m = params.mounts
+    dampings = [float(c) for c in np.linspace(m.c_semi_min, m.c_semi_max, BEST_CONSTANT_STEPS)]
+    law = make_law("comfort", m.c_semi_min, m.c_semi_max)
+    law.bind_run(params.to_dict())
+    c_law = float(law.damping_batch(np.zeros((1, 4)), np.zeros((1, 4)), np.zeros((1, 4)))[0, 0])
+    rms = {c: predict_ride(params, c).rms for c in {*dampings, c_law}}
+
+    def change(c: float, figure: str) -> float:
+        return 100.0 * (rms[c][figure] / rms[m.c_semi_min][figure] - 1.0)
+
+    best = min(dampings, key=lambda c: rms[c]["a_wb"])
+    within = [c for c in dampings if max(change(c, "a_wphi"), change(c, "a_wtheta")) <= GOAL_PITCH_ROLL]
+    capped = min(within, key=lambda c: rms[c]["a_wb"])  # c_min itself is always within
+    return {
+        "best_constant": best,
+        "best_a_wb_change": change(best, "a_wb"),
+        "comfort_damping": c_law,
+        "comfort_a_wb_change": change(c_law, "a_wb"),
+        "comfort_a_wphi_change": change(c_law, "a_wphi"),
+        "capped": capped,
+        "capped_a_wb_change": change(capped, "a_wb"),
+    }
+
+
+def study_cases(
+    params: VehicleParameters, config: ComfortConfig, spectral: bool = True
+) -> tuple[list[Case], list[dict[str, float]]]:
+    """Every law of the section on every test condition and seed, and each condition's :func:`expectation`
+    (``spectral=False``: none, and the best constant's case at c_min; the cases to check before a report)."""
+    cases, expected = [], []
+    for condition in config.conditions:
+        p = condition.apply(params)
+        e = expectation(p) if spectral else {"best_constant": p.mounts.c_semi_min}
+        expected.append(e)
+        for seed in config.seeds:
+            run = p.replace(simulation={"duration": config.duration, "seed": seed})
+            labels = {"condition": condition.name}
+            for law in ("comfort", *REFERENCES):
+                if law == "best constant":
+                    cases.append(Case(run, "constant", {"c_constant": e["best_constant"]}, labels))
+                else:
+                    cases.append(Case(run, law, {}, labels))
+    return cases, expected
+
+
+def run_study(params: VehicleParameters, config: ComfortConfig) -> tuple[list[dict[str, Any]], list[dict[str, float]]]:
+    """The study rows (law ``best constant`` for the constant at the best damping) and the expectations."""
+    cases, expected = study_cases(params, config)
+    rows = run_cases(cases)
+    for case, row in zip(cases, rows):
+        if case.law == "constant":
+            row["law"] = "best constant"
+    return rows, expected
+
+
+def change(rows: Sequence[Mapping[str, Any]], reference: str, law: str, column: str) -> Estimate:
+    """Per-seed change of ``law`` against ``reference`` in % (positive = higher = worse), mean and 95 %."""
+    d = paired_decrease(rows, reference, law, column)
+    return Estimate(-d.mean, d.half_width, d.n)
+
+
+def _dict(e: Estimate) -> dict[str, float]:
+    return {"mean": e.mean, "half_width": e.half_width, "upper": e.mean + e.half_width, "n": e.n}
+
+
+def summarize(
+    rows: Sequence[Mapping[str, Any]], expected: Sequence[Mapping[str, float]], config: ComfortConfig
+) -> dict[str, Any]:
+    """The section's numbers from the study rows: per condition the laws' mean figures and the comfort law's
+    paired changes against each reference, and the goals' verdicts."""
+    out: list[dict[str, Any]] = []
+    for condition, e in zip(config.conditions, expected):
+        members = [r for r in rows if r["condition"] == condition.name]
+        means = {
+            law: {f: float(np.mean(list(per_seed(members, law, col).values()))) for f, col in FIGURES}
+            for law in ("comfort", *REFERENCES)
+        }
+        better = min(("fuzzy3", "fuzzy9"), key=lambda law: means[law]["a_wb"])
+        comfort_c = np.mean([r["c_semi_mean_N_s_m"] for r in members if r["law"] == "comfort"])
+        out.append(
+            {
+                "condition": condition.name,
+                "speed_kmh": condition.speed_kmh,
+                "road_class": condition.road_class,
+                "rpm": condition.rpm,
+                "best_constant_n_s_m": e["best_constant"],
+                "spectral": dict(e),
+                "comfort_c_semi_n_s_m": float(comfort_c),
+                "means": means,
+                "better_fuzzy": better,
+                "change": {
+                    ref: {f: _dict(change(members, ref, "comfort", col)) for f, col in FIGURES} for ref in REFERENCES
+                },
+                "vs_better_fuzzy": _dict(change(members, better, "comfort", "a_wb_m_s2")),
+                # the references' own pitch change against passive (do they keep the pitch goal where comfort does not?)
+                "reference_a_wphi": {
+                    law: _dict(change(members, "passive", law, "a_wphi_rad_s2")) for law in ("fuzzy3", "fuzzy9")
+                },
+                "better_fuzzy_a_wb": _dict(change(members, "passive", better, "a_wb_m_s2")),
+            }
+        )
+    wb = [c["change"]["passive"]["a_wb"] for c in out]
+    goals: dict[str, Any] = {
+        "never_worse_than_passive": all(e["upper"] <= GOAL_VS_PASSIVE for e in wb),
+        "worst_upper_vs_passive": max(e["upper"] for e in wb),
+        "mean_decrease_vs_passive": -float(np.mean([e["mean"] for e in wb])),
+        "mean_decrease_met": -float(np.mean([e["mean"] for e in wb])) >= GOAL_MEAN_DECREASE,
+        "worst_upper_vs_better_fuzzy": max(c["vs_better_fuzzy"]["upper"] for c in out),
+        "never_worse_than_fuzzy": all(c["vs_better_fuzzy"]["upper"] <= GOAL_VS_FUZZY for c in out),
+        "worst_pitch_roll_vs_passive": max(
+            c["change"]["passive"][f]["mean"] for c in out for f in ("a_wphi", "a_wtheta")
+        ),
+    }
+    goals["pitch_roll_met"] = goals["worst_pitch_roll_vs_passive"] <= GOAL_PITCH_ROLL
+    return {
+        "conditions": out,
+        "goals": goals,
+        "seeds": list(config.seeds),
+        "duration_s": config.duration,
+        "settings": dict(COMFORT_TUNED),
+    }
+
+
+def compute(params: VehicleParameters, config: ComfortConfig) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """The section's numbers and the study rows behind them."""
+    rows, expected = run_study(params, config)
+    return summarize(rows, expected, config), rows
+
+
+def _ci(e: Mapping[str, float]) -> str:
+    if not np.isfinite(e["half_width"]):
+        return f"{e['mean']:+.2f}"
+    return f"{e['mean']:+.2f} ± {e['half_width']:.2f}"
+
+
+def _yes(ok: bool) -> str:
+    return "met" if ok else "NOT met"
+
+
+def markdown(numbers: Mapping[str, Any]) -> list[str]:
+    """The section "A law that helps everywhere" (markdown lines)."""
+    s = numbers["settings"]
+    conditions, goals = numbers["conditions"], numbers["goals"]
+    lines = [
+        "## A law that helps everywhere",
+        "",
+        "The sections above say what a law must do on this car: its mean damping is what counts, and whether "
+        "damping helps depends on the band the road feeds, which the wheelbase filter sets by the speed. The "
+        "`comfort` law (`shems-sim --law comfort`) schedules the damping on the vehicle speed, which it reads "
+        "from the run (`road.speed_kmh` of the run_info's parameters; in a car, the speed on its bus): "
+        f"{s['window_damping']:.3g} of the damping range within {s['window_center']:.4g} ± "
+        f"{s['window_half_width']:.3g} km/h, where the road feeds the engine-mode band and damping fills the "
+        f"absorber's notch, and {s['outside_damping']:.3g} of it elsewhere, where damping takes energy out of "
+        "wheel hop. The window's three numbers come from `shems-study tune` on training conditions only (class "
+        "C, 40-130 km/h every 5 km/h, 1780 rpm, seeds 1-4; `launch_scripts/tune_comfort.sh`, "
+        "`shems_controller/comfort_tuned.yaml`); the damping outside it is c_max, where the spectral prediction "
+        "puts the best constant damping wherever damping helps.",
+        "",
+        "Test conditions fixed by a rule before any run (speeds 43 + 15 k km/h, off the training grid; classes "
+        "B, C, D and 1200, 2400, 3300 rpm in turn; the training saw class C and 1780 rpm only), test seeds "
+        f"{', '.join(map(str, numbers['seeds']))} (training 1-4), {numbers['duration_s']:g} s per case. Change (%) "
+        "of the comfort law against each reference, paired by seed, mean ± 95 % interval, positive = higher = "
+        "worse; 'best constant' is the constant damping the spectral prediction finds best for the condition "
+        "(of nine across the range).",
+        "",
+        "| condition | comfort c_semi (N s/m) | best constant (N s/m) | comfort a_wb (m/s^2) | a_wb vs passive "
+        "| expected | "
+        + " | ".join(f"a_wb vs {LABELS[r]}" for r in REFERENCES[1:])
+        + " | a_wphi vs passive | expected | a_wtheta vs passive |",
+        "|---|---|---|---|---|---|" + "---|" * (len(REFERENCES) - 1) + "---|---|---|",
+    ]
+    for c in conditions:
+        cells = [
+            c["condition"],
+            f"{c['comfort_c_semi_n_s_m']:.0f}",
+            f"{c['best_constant_n_s_m']:.0f}",
+            f"{c['means']['comfort']['a_wb']:.4f}",
+            _ci(c["change"]["passive"]["a_wb"]),
+            f"{c['spectral']['comfort_a_wb_change']:+.2f}",
+            *(_ci(c["change"][r]["a_wb"]) for r in REFERENCES[1:]),
+            _ci(c["change"]["passive"]["a_wphi"]),
+            f"{c['spectral']['comfort_a_wphi_change']:+.2f}",
+            _ci(c["change"]["passive"]["a_wtheta"]),
+        ]
+        lines.append("| " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        "'expected': the spectral prediction's change against c_min at the comfort law's damping, free of the "
+        "seeds' spread.",
+    ]
+    worst_passive = max(conditions, key=lambda c: c["change"]["passive"]["a_wb"]["upper"])
+    worst_fuzzy = max(conditions, key=lambda c: c["vs_better_fuzzy"]["upper"])
+    worst_pr = max(
+        ((c, f) for c in conditions for f in ("a_wphi", "a_wtheta")),
+        key=lambda cf: cf[0]["change"]["passive"][cf[1]]["mean"],
+    )
+    lines += [
+        "",
+        "Goals on the test conditions:",
+        "",
+        f"- a_wb never worse than passive (upper end of the interval <= +{GOAL_VS_PASSIVE:g} %): "
+        f"{_yes(goals['never_worse_than_passive'])}; the highest upper end is {goals['worst_upper_vs_passive']:+.2f} % "
+        f"({worst_passive['condition']}).",
+        f"- a_wb at least {GOAL_MEAN_DECREASE:g} % below passive on average: {_yes(goals['mean_decrease_met'])}; "
+        f"{goals['mean_decrease_vs_passive']:.2f} % over the {len(conditions)} conditions.",
+        f"- never worse than the better of Table 1 and Table 2 by more than {GOAL_VS_FUZZY:g} % (upper end): "
+        f"{_yes(goals['never_worse_than_fuzzy'])}; the highest upper end is "
+        f"{goals['worst_upper_vs_better_fuzzy']:+.2f} % ({worst_fuzzy['condition']}, against "
+        f"{LABELS[worst_fuzzy['better_fuzzy']]}).",
+        f"- a_wphi and a_wtheta not worse than passive by more than {GOAL_PITCH_ROLL:g} %: "
+        f"{_yes(goals['pitch_roll_met'])}; the largest change is {goals['worst_pitch_roll_vs_passive']:+.2f} % "
+        f"({worst_pr[1]}, {worst_pr[0]['condition']}).",
+        "",
+    ]
+    lines += _where_it_loses(conditions)
+    return lines
+
+
+def _where_it_loses(conditions: Sequence[Mapping[str, Any]]) -> list[str]:
+    """Where the comfort law misses a goal or is beaten on a_wb beyond the interval, each with its reason."""
+    out = []
+    for c in conditions:
+        e, wb = c["spectral"], c["change"]["passive"]["a_wb"]
+        if wb["upper"] > GOAL_VS_PASSIVE:
+            why = (
+                f"the law's damping costs that much: the spectral prediction expects "
+                f"{e['comfort_a_wb_change']:+.2f} % at its {e['comfort_damping']:.0f} N s/m"
+                if e["comfort_a_wb_change"] > GOAL_VS_PASSIVE
+                else f"an interval too wide to show the bound with {wb['n']} seeds: the spectral prediction expects "
+                f"{e['comfort_a_wb_change']:+.2f} % at the law's {e['comfort_damping']:.0f} N s/m"
+            )
+            out.append(
+                f"- {c['condition']}: against passive a_wb changes by {_ci(wb)} % (upper end "
+                f"{wb['upper']:+.2f} %): {why}, {e['best_a_wb_change']:+.2f} % at the best constant "
+                f"({e['best_constant']:.0f} N s/m)."
+            )
+        for r in REFERENCES[1:]:
+            d = c["change"][r]["a_wb"]
+            if d["mean"] - d["half_width"] > 0.0:
+                why = (
+                    f"the best constant damping here, {e['best_constant']:.0f} N s/m, lies between the schedule's "
+                    f"two levels and the law gives {e['comfort_damping']:.0f} (a schedule that ramps between its "
+                    "levels near the window's edges instead of stepping would follow it)"
+                    if e["best_constant"] != e["comfort_damping"]
+                    else "the reference's timing beats any constant damping here"
+                )
+                out.append(
+                    f"- {c['condition']}: {LABELS[r]} is lower by {d['mean']:.2f} ± {d['half_width']:.2f} %: {why}."
+                )
+        pitch = c["change"]["passive"]["a_wphi"]
+        if pitch["mean"] > GOAL_PITCH_ROLL:
+            fuzzy = ", ".join(f"{LABELS[law]} {_ci(c['reference_a_wphi'][law])} %" for law in ("fuzzy3", "fuzzy9"))
+            out.append(
+                f"- {c['condition']}: a_wphi rises by {_ci(pitch)} %: here every damping that lowers a_wb raises "
+                f"pitch. Keeping a_wphi and a_wtheta within +{GOAL_PITCH_ROLL:g} % would cap a constant damping at "
+                f"{e['capped']:.0f} N s/m (spectral prediction), where a_wb falls by {-e['capped_a_wb_change']:.2f} % "
+                f"instead of {-e['comfort_a_wb_change']:.2f} %; the fuzzy laws raise pitch too ({fuzzy})."
+                + (
+                    f" {LABELS[c['better_fuzzy']]} lowers a_wb by {-c['better_fuzzy_a_wb']['mean']:.2f} % here, so no "
+                    "constant damping meets both the pitch goal and the goal against Table 1 / Table 2 at this "
+                    "condition."
+                    if -e["capped_a_wb_change"] < -c["better_fuzzy_a_wb"]["mean"] - GOAL_VS_FUZZY
+                    else ""
+                )
+            )
+    if not out:
+        return ["The comfort law meets every goal in every test condition.", ""]
+    return ["Where it still loses, and why:", "", *out, ""]
