@@ -1,12 +1,27 @@
 #!/usr/bin/env bash
 # Set up if needed, then lint (ruff), check the formatting (ruff format), type-check (mypy, the packages
 # listed in pyproject.toml) and run the test suite (extra arguments go to pytest). Stops at the first failure.
+# The tests run on two pytest-xdist workers (SHEMS_TEST_WORKERS; 1: in this process), the tests of a module
+# with a shared fixture on one worker; a ROS test runs on a DDS domain of its worker's own slice of
+# SHEMS_TEST_DOMAINS (tests/ros_fixtures.py), so two never share one.
+# --quick: the pure tests only (no ROS, no fuzz), for the edit loop (about a minute on two cores).
+# Usage: test.sh [--quick] [PYTEST ARGUMENTS...]
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+quick=()
+if [ "${1:-}" = "--quick" ]; then
+  quick=(-m "not ros and not fuzz")
+  shift
+fi
 "$root/launch_scripts/setup.sh"
 cd "$root"
 bin="$root/.venv/bin"
 "$bin/ruff" check .
 "$bin/ruff" format --check .
 "$bin/mypy"
-exec "$bin/python" -m pytest "$@"
+workers="${SHEMS_TEST_WORKERS:-2}"
+parallel=()
+if [ "$workers" -gt 1 ]; then
+  parallel=(-n "$workers" --dist loadgroup)
+fi
+exec "$bin/python" -m pytest "${quick[@]}" "${parallel[@]}" "$@"

@@ -17,16 +17,39 @@ rclpy = pytest.importorskip("rclpy")
 
 BIN = Path(sys.executable).parent
 ROOT = Path(__file__).resolve().parents[1]
-# one domain per test, never reused in a session: a killed node's endpoints linger in discovery.
-# SHEMS_TEST_DOMAINS=LO-HI confines the tests to a range (two suites on one machine never share one).
-_LO, _HI = (int(v) for v in os.environ.get("SHEMS_TEST_DOMAINS", "101-230").split("-"))
+
+
+def worker_range(lo: int, hi: int, worker: str | None, count: int) -> tuple[int, int]:
+    """The domains [lo, hi] of one of ``count`` pytest-xdist workers (``worker`` "gw0", "gw1", ...; None: not
+    under xdist, the whole range): disjoint consecutive slices, so that workers never share a domain."""
+    if worker is None or count <= 1:
+        return lo, hi
+    index, size = int(worker.removeprefix("gw")), (hi - lo + 1) // count
+    if size < 1:
+        raise ValueError(f"SHEMS_TEST_DOMAINS {lo}-{hi}: fewer domains than the {count} test workers")
+    return lo + index * size, lo + (index + 1) * size - 1
+
+
+# one domain per test, not reused before the range is used up: a killed node's endpoints linger in discovery.
+# SHEMS_TEST_DOMAINS=LO-HI confines the tests to a range (two suites on one machine never share one); under
+# pytest-xdist each worker takes its own slice of it.
+_LO, _HI = worker_range(
+    *(int(v) for v in os.environ.get("SHEMS_TEST_DOMAINS", "101-230").split("-")),
+    os.environ.get("PYTEST_XDIST_WORKER"),
+    int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1")),
+)
 _DOMAINS = itertools.count(random.randrange(_HI - _LO + 1))
+
+
+def next_domain() -> str:
+    """The next domain id of this test process's range."""
+    return str(_LO + next(_DOMAINS) % (_HI - _LO + 1))
 
 
 @pytest.fixture()
 def ros_env(monkeypatch):
     """A fresh domain for this test, for the spawned nodes and for this process's own rclpy."""
-    domain = str(_LO + next(_DOMAINS) % (_HI - _LO + 1))
+    domain = next_domain()
     monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     monkeypatch.setenv("ROS_DOMAIN_ID", domain)
     env = dict(os.environ, PATH=f"{BIN}:{os.environ['PATH']}")
@@ -43,6 +66,10 @@ def probe(ros_env):
     rclpy.try_shutdown()
 
 
+#: The plants' discovery_settle in the tests that start nodes themselves, s.
+TEST_DISCOVERY_SETTLE = 0.5
+
+
 class Nodes:
     """Spawned node processes with their output in files; every one is ended by the test."""
 
@@ -52,6 +79,10 @@ class Nodes:
     def start(self, name: str, *ros_args: str, key: str | None = None) -> subprocess.Popen:
         """Start ``shems-<name>``; ``key`` (default ``name``) names it in ``procs`` and its output file."""
         key = key or name
+        if name == "plant" and not any(a.startswith("discovery_settle:=") for a in ros_args):
+            # a fresh domain holds no namesake: the plant's look for one (3 s by default) would only delay the
+            # start; the namesake tests give their own
+            ros_args = (*ros_args, "-p", f"discovery_settle:={TEST_DISCOVERY_SETTLE}")
         out = open(self.dir / f"{key}.out", "a")  # noqa: SIM115 (the process writes to it; closed by the OS)
         proc = subprocess.Popen(
             [str(BIN / f"shems-{name}"), "--ros-args", *ros_args],

@@ -3,6 +3,7 @@ and every logged command equal to the groundhook formula on the logged mount sta
 
 import importlib
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -21,17 +22,21 @@ DURATION = 1.0  # s
 
 
 @pytest.fixture(scope="module")
-def installed():
-    """The example package installed into this venv (its build backend from the package index, as any
-    install), uninstalled after."""
+def installed(tmp_path_factory):
+    """The example package installed (its build backend from the package index, as any install) into a
+    directory of its own on this process's sys.path, and the PYTHONPATH of the processes the tests start:
+    the venv itself stays as it is, so tests running beside these in other processes never see the plugin."""
+    target = tmp_path_factory.mktemp("plugin")
     pip = [sys.executable, "-m", "pip", "--disable-pip-version-check", "--quiet"]
-    subprocess.run([*pip, "install", "--no-deps", str(PACKAGE)], check=True, timeout=180)
+    subprocess.run([*pip, "install", "--no-deps", "--target", str(target), str(PACKAGE)], check=True, timeout=180)
+    sys.path.insert(0, str(target))
     importlib.invalidate_caches()
     laws.registry.cache_clear()
     try:
-        yield
+        yield {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, (str(target), os.environ.get("PYTHONPATH"))))}
     finally:
-        subprocess.run([*pip, "uninstall", "--yes", "shems-groundhook"], check=True, timeout=120)
+        sys.path.remove(str(target))
+        importlib.invalidate_caches()
         laws.registry.cache_clear()
 
 
@@ -64,6 +69,7 @@ def batch(installed, tmp_path_factory):
         capture_output=True,
         text=True,
         timeout=120,
+        env=installed,
     )
     assert done.returncode == 0, done.stderr
     return json.loads(done.stdout), read_log(path)
@@ -107,8 +113,9 @@ def test_batch_commands_are_the_formula_on_the_logged_state(batch):
     assert 0.2 < np.mean(got == 0.0) < 0.8 and np.mean((got > 0.0) & (got < 2000.0)) > 0.1
 
 
-def test_distributed_equals_batch(batch, nodes, tmp_path):
+def test_distributed_equals_batch(installed, batch, nodes, tmp_path):
     _summary, reference = batch
+    nodes.env = {**nodes.env, "PYTHONPATH": installed["PYTHONPATH"]}
     log = tmp_path / "dist.mcap"
     nodes.start("recorder", "-p", f"output:={log}")
     nodes.start("controller", "-p", "law:=groundhook", "-p", f"c_ground:={C_GROUND}")

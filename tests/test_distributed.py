@@ -359,11 +359,14 @@ def test_run_distributed_interrupted_leaves_a_readable_log(ros_env, tmp_path):
     assert leftovers == ""  # nothing it started is still running
 
 
-def test_run_distributed_namespace_runs_beside_another_car_and_refuses_a_taken_one(nodes, ros_env, tmp_path):
+def test_run_distributed_namespace_runs_beside_another_car_and_refuses_a_taken_one(nodes, probe, ros_env, tmp_path):
     """``--namespace NS`` in a domain given by ROS_DOMAIN_ID: a namespace that already has a shems node is
     refused (exit 2, naming it); another one runs beside it, its topics under /NS/shems/..., its log and node
     logs under OUT/NS/."""
     nodes.start("controller", "-r", "__ns:=/car7", "-p", "law:=passive")  # another car's node in this domain
+    # the other car is in the graph before the script looks (a loaded machine takes seconds to start a node)
+    listed = lambda: ("shems_controller", "/car7") in probe.get_node_names_and_namespaces()
+    assert _spin_until(probe, listed, 60), nodes.output("controller")
     script = ["bash", str(ROOT / "launch_scripts/run_distributed.sh"), "--law", "fuzzy3", "--duration", "0.3"]
     taken = subprocess.run(
         [*script, "--namespace", "car7", "--out", str(tmp_path / "car7")],

@@ -30,11 +30,17 @@ def test_agrees_with_pyfuzzylite(rb):
     assert np.max(np.abs(ours - theirs)) <= 2e-3 * width
 
 
+#: The scikit-fuzzy comparison's 200 inputs in this many parts, one test each, so that parallel test workers
+#: share them (scikit-fuzzy takes ~0.12 s per 9x9 evaluation: 500 inputs cost a minute of the suite).
+SKFUZZY_PARTS = 4
+
+
+@pytest.mark.parametrize("part", range(SKFUZZY_PARTS))
 @pytest.mark.parametrize("rb", [FUZZY3, FUZZY9], ids=lambda r: r.name)
-def test_agrees_with_scikit_fuzzy(rb):
+def test_agrees_with_scikit_fuzzy(rb, part):
     pytest.importorskip("skfuzzy")
     oracle = skfuzzy_simulation(rb)
-    pairs = _inputs(n=200, seed=8)  # (scikit-fuzzy takes ~0.12 s per 9x9 evaluation: 500 cost a minute of the suite)
+    pairs = _inputs(n=200, seed=8)[part::SKFUZZY_PARTS]
     ours = MamdaniEngine(rb).evaluate(pairs[:, 0], pairs[:, 1])
     # scikit-fuzzy has no shoulders: it gets the inputs clipped to the universe, as our engine does
     clipped = np.clip(pairs, -1, 1)

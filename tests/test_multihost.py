@@ -8,7 +8,6 @@ import random
 import re
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -24,10 +23,11 @@ from shems_controller.laws import make_law
 from shems_msgs_py.contract import BODY_ACCEL, DAMPING_CMD, EXCITATION, MOUNT_STATE
 from shems_msgs_py.log import read_log
 from shems_sim.runner import simulate
+from tests.ros_fixtures import BIN, next_domain
 
-BIN = Path(sys.executable).parent
 SCRIPT = Path(__file__).resolve().parents[1] / "launch_scripts" / "run_multihost.sh"
-_LO, _HI = (int(v) for v in os.environ.get("SHEMS_TEST_DOMAINS", "101-230").split("-"))
+#: the harness starts real nodes on DDS: a ROS test (tests/conftest.py)
+pytestmark = pytest.mark.ros
 
 
 def _probe(*commands: list[str]) -> str | None:
@@ -68,7 +68,7 @@ def _namespaces_of(pid: int) -> list[str]:
 
 def _harness(tmp_path: Path, *args: str, timeout: float = 150) -> subprocess.CompletedProcess:
     """Run the harness to its end on a domain of the test range; every namespace it made must be gone."""
-    env = dict(os.environ, PATH=f"{BIN}:{os.environ['PATH']}", ROS_DOMAIN_ID=str(random.randint(_LO, _HI)))
+    env = dict(os.environ, PATH=f"{BIN}:{os.environ['PATH']}", ROS_DOMAIN_ID=next_domain())
     proc = subprocess.Popen(
         ["bash", str(SCRIPT), "--out", str(tmp_path), *args],
         env=env,
