@@ -13,7 +13,15 @@ from rclpy.node import Node
 
 from shems_msgs_py import cdr
 from shems_msgs_py.contract import CONTROLLER_NODE, DAMPING_CMD, LAW, MOUNT_STATE, RUN_INFO, relative_name
-from shems_msgs_py.node import RosArgumentError, declare_typed, descriptor, make_executor, message_class, qos_profile
+from shems_msgs_py.node import (
+    RosArgumentError,
+    declare_typed,
+    descriptor,
+    make_executor,
+    message_class,
+    qos_profile,
+    take_values_as_declared,
+)
 from shems_msgs_py.node import init as ros_init
 from shems_msgs_py.run_info import encode_json, law_record, parse_run_info
 from shems_msgs_py.samples import DampingCommand, MountState, SampleError
@@ -71,7 +79,7 @@ class ControllerNode(Node):
                     choices=setting.choices,
                 )
                 d.type, d.dynamic_typing = ParameterType.PARAMETER_NOT_SET, True
-                declare_typed(self, name, None, d)
+                declare_typed(self, name, None, d, setting.kind)
                 continue
             value = setting.kind(range_defaults.get(name, setting.default))
             declare_typed(
@@ -80,6 +88,8 @@ class ControllerNode(Node):
                 value,
                 descriptor(name, value, setting.description, setting.minimum, setting.maximum, choices=setting.choices),
             )
+        unset = frozenset(n for n, s in self.parameters.items() if s.default is None and n not in range_defaults)
+        take_values_as_declared(self, {n: s.kind for n, s in self.parameters.items()}, unset)
         #: the plant's damping limits (c_semi_min, c_semi_max), N s/m, once its run_info is in
         self.plant_limits: tuple[float, float] | None = None
         self.law = law_from(self._values())
@@ -88,8 +98,8 @@ class ControllerNode(Node):
         self.revision = 0  #: law revisions published so far (0: the law of the start)
         self.run_id: str | None = None  #: the run id of the plant's run_info, once it is in
         self.change_reason = "parameter change"  #: the law record's reason for an accepted parameter change
+        # the law record of the start is published once the plant's run_info is in, with its run id
         self.law_pub = self.create_publisher(message_class(LAW), relative_name(LAW), qos_profile(LAW))
-        self._publish_law("start")
         self.add_on_set_parameters_callback(self._on_set)
         self.publisher = self.create_publisher(
             message_class(DAMPING_CMD), relative_name(DAMPING_CMD), qos_profile(DAMPING_CMD)
@@ -114,10 +124,16 @@ class ControllerNode(Node):
         self.skipped = 0  #: valid states not answered because a newer one was queued behind them
         self.spinner = make_executor(self)  #: the executor that runs this node's callbacks
 
-    def _publish_law(self, reason: str, changes: dict | None = None) -> None:
+    def _publish_law(self, reason: str, changes: dict | None = None, first: bool = False) -> None:
         """Publish the law on the law record: every command answering a step >= ``from_step`` is computed with
-        it (in lockstep, exactly from that step: the next state to answer is the one after the last answered)."""
-        from_step = 0 if self.answered is None else self.answered + 1
+        it (in lockstep, exactly from that step: the next state to answer is the one after the last answered).
+        The ``first`` record of a run is from step 0 (states answered before its run_info came in were answered
+        with this law too). Only with a run: a record names its run id; before any run there is nothing to
+        record (the start record carries the law in force then)."""
+        if self.run_id is None:
+            self.get_logger().info(f"law {self.law.name} {self.law.settings()} (no run yet)")
+            return
+        from_step = 0 if first or self.answered is None else self.answered + 1
         record = law_record(
             self.law.name,
             self.law.settings(),
@@ -138,7 +154,13 @@ class ControllerNode(Node):
         return values
 
     def _on_set(self, parameters) -> SetParametersResult:
-        changes = {p.name: p.value for p in parameters if p.name == "law" or p.name in self.parameters}
+        """A live change of the law or its settings: checked, taken and published on the law record. A change
+        to the values in force (``ros2 param load`` of a dump) changes nothing and publishes nothing."""
+        changes = {
+            p.name: p.value
+            for p in parameters
+            if (p.name == "law" or p.name in self.parameters) and p.value != self.get_parameter(p.name).value
+        }
         if not changes:
             return SetParametersResult(successful=True)
         try:
@@ -164,9 +186,9 @@ class ControllerNode(Node):
     def _on_run_info(self, data: bytes) -> None:
         """Learn the run answered: its id, step count and damping limits, from a complete, valid run_info (any
         other is rejected and counted). A run_info of a new run id is the plant of the next run (a controller
-        may outlive a run): the controller answers that run from then on, with its step count and limits, and
-        publishes the law record again for it (from step 0). A law outside the limits is clipped to them, both
-        ends in one change, and the law record says so."""
+        may outlive a run): the controller answers that run from then on, with its step count and limits. The
+        law record of a run's start (from step 0, with its run id) is published then. A law outside the limits
+        is clipped to them, both ends in one change, and the law record says so."""
         try:
             run = parse_run_info(json.loads(cdr.decode_string(data)))
         except (cdr.CdrError, ValueError, RecursionError) as exc:
@@ -183,6 +205,7 @@ class ControllerNode(Node):
             )
             self.answered, self.revision = None, 0  # (the law record of a run counts its revisions from 0)
         self.plant_limits, self.run_id, self.n_steps = (run.c_semi_min, run.c_semi_max), run.run_id, run.n_steps
+        self._publish_law("new run" if new_run else "start", first=True)
         c_min, c_max = max(self.law.c_min, run.c_semi_min), min(self.law.c_max, run.c_semi_max)
         if (c_min, c_max) == (self.law.c_min, self.law.c_max) or c_min > c_max:
             if c_min > c_max:  # (review: this was refused by _on_set after "clipped" had been logged)
@@ -190,8 +213,6 @@ class ControllerNode(Node):
                     f"damping range [{self.law.c_min}, {self.law.c_max}] N s/m lies outside the plant's limits "
                     f"[{run.c_semi_min}, {run.c_semi_max}]: not clipped; the plant rejects the commands"
                 )
-            if new_run:
-                self._publish_law("new run")
             return
         self.get_logger().warning(
             f"damping range [{self.law.c_min}, {self.law.c_max}] N s/m clipped to the "

@@ -186,31 +186,77 @@ def descriptor(
     return d
 
 
-def declare_typed(node: rclpy.node.Node, name: str, value: object, d) -> Any:
+#: The strings that stand for "not set" in a parameter given as text: ``ros2 param dump`` writes an unset
+#: parameter as YAML ``null``, which ``ros2 param load`` sends as the string 'None' and rcl's parameter-file
+#: parser gives as 'null'. (Only ever read for a number that may be unset, which no string can be.)
+UNSET_WORDS = frozenset({"none", "null", "~", ""})
+
+
+def as_declared(param, kind: type | None, unset_allowed: bool = False):
+    """``param`` (an rclpy Parameter) as a parameter of Python kind ``kind`` takes it, the way ``-p`` and
+    ``--params-file`` give values: an integer for a float (``c_max:=1500``), a list of integers for a list of
+    floats, and, where ``unset_allowed``, the unset words for "not set" (``ros2 param dump``'s ``null``, read
+    back). Any other value is returned unchanged, for rclpy or the node to refuse."""
+    from rclpy.parameter import Parameter
+
+    t = Parameter.Type
+    if kind is float and param.type_ == t.INTEGER:
+        return Parameter(param.name, t.DOUBLE, float(param.value))
+    if kind is list and param.type_ == t.INTEGER_ARRAY:
+        return Parameter(param.name, t.DOUBLE_ARRAY, [float(v) for v in param.value])
+    if unset_allowed and param.type_ == t.STRING and param.value.strip().lower() in UNSET_WORDS:
+        return Parameter(param.name)  # (type NOT_SET)
+    return param
+
+
+def take_values_as_declared(node: rclpy.node.Node, kinds: dict[str, type], unset: frozenset[str]) -> None:
+    """Make ``ros2 param set`` and ``ros2 param load`` take what ``-p`` and ``--params-file`` take at the start
+    (:func:`as_declared`): ``kinds`` maps parameter names to their Python kind, ``unset`` names the parameters
+    that may be unset (declared NOT_SET with dynamic typing: the law derives them).
+
+    rclpy deletes a parameter set to NOT_SET (an unset one loaded back would vanish from the node); the
+    parameter stays declared and unset here instead. Needs rclpy's pre- and post-set callbacks (Iron and later);
+    on Humble a live change must have the declared type (``1500.0``), as before.
+    """
+    from rclpy.parameter import Parameter
+
+    if not hasattr(node, "add_pre_set_parameters_callback"):  # Humble
+        return
+    descriptors = {name: node.describe_parameter(name) for name in unset}
+
+    def convert(parameters: list) -> list:
+        return [as_declared(p, kinds.get(p.name), p.name in unset) for p in parameters]
+
+    def keep_declared(parameters: list) -> None:
+        for p in parameters:
+            if p.name in unset and p.type_ == Parameter.Type.NOT_SET:
+                node._parameters[p.name] = Parameter(p.name)
+                node._descriptors[p.name] = descriptors[p.name]
+
+    node.add_pre_set_parameters_callback(convert)
+    node.add_post_set_parameters_callback(keep_declared)
+
+
+def declare_typed(node: rclpy.node.Node, name: str, value: object, d, kind: type | None = None) -> Any:
     """Declare parameter ``name`` with descriptor ``d`` and return its value.
 
     The value has the type of ``value`` (rclpy refuses any other; a list of floats comes back as an
     ``array.array``), or any parameter type when ``value`` is None: typed ``Any`` as rclpy's
-    ``Parameter.value`` is, the caller knows which it declared.
+    ``Parameter.value`` is, the caller knows which it declared. A parameter declared unset (``value`` None)
+    that may take a number of Python kind ``kind`` gets an integer as a float and the unset words as unset.
 
     An integer given for a float parameter (``-p c_max:=3000``) is taken as that float; any other value of
     the wrong type raises ValueError naming the parameter (rclpy would raise its own exception).
     """
     from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
-    from rclpy.parameter import Parameter
 
     override = node._parameter_overrides.get(name)  # rclpy keeps the --ros-args values here until declared
-    if (
-        override is not None
-        and isinstance(value, float)
-        and isinstance(override.value, int)
-        and not isinstance(override.value, bool)
-    ):
-        node._parameter_overrides[name] = Parameter(name, Parameter.Type.DOUBLE, float(override.value))
-    if override is not None and isinstance(value, list) and override.type_ == Parameter.Type.INTEGER_ARRAY:
-        node._parameter_overrides[name] = Parameter(
-            name, Parameter.Type.DOUBLE_ARRAY, [float(v) for v in override.value]
-        )
+    if override is not None:
+        taken = as_declared(override, type(value) if value is not None else kind, value is None)
+        if taken.value is None:
+            del node._parameter_overrides[name]  # "not set" given for a parameter declared unset
+        else:
+            node._parameter_overrides[name] = taken
     try:
         return node.declare_parameter(name, value, d).value
     except InvalidParameterTypeException:

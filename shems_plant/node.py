@@ -43,6 +43,7 @@ from shems_msgs_py.node import (
     make_executor,
     message_class,
     qos_profile,
+    take_values_as_declared,
     undeclared_parameters,
 )
 from shems_msgs_py.node import init as ros_init
@@ -179,6 +180,7 @@ class PlantNode(Node):
                 value,
                 descriptor(name, value, text, low, high, read_only=not live, choices=NODE_CHOICES.get(name, ())),
             )
+        take_values_as_declared(self, {n: type(v) for n, v in (flat | node_values).items()}, frozenset())
         unknown = undeclared_parameters(self)
         if unknown:
             raise ParameterError(
@@ -249,12 +251,14 @@ class PlantNode(Node):
     def _on_set(self, parameters) -> SetParametersResult:
         """A live change of a changeable node parameter: checked now, applied at the start of the next step (a
         wait in progress keeps the value it started with) and logged there, in the node's log and as a
-        ``parameters_changed`` status with that step as ``applies_from_step``."""
-        changes = {p.name: p.value for p in parameters if p.name in NODE_PARAMETERS}
+        ``parameters_changed`` status with that step as ``applies_from_step``. A change to the values in force
+        (``ros2 param load`` of a dump) changes nothing and is not logged."""
+        current = {name: self.get_parameter(name).value for name in NODE_PARAMETERS} | self._pending
+        changes = {p.name: p.value for p in parameters if p.name in NODE_PARAMETERS and p.value != current[p.name]}
         if not changes:
             return SetParametersResult(successful=True)
         try:
-            self._check({name: self.get_parameter(name).value for name in NODE_PARAMETERS} | self._pending | changes)
+            self._check(current | changes)
         except (ParameterError, ValueError, TypeError) as exc:
             return SetParametersResult(successful=False, reason=str(exc))
         self._pending |= changes
