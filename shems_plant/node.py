@@ -6,6 +6,7 @@ defaults.yaml), so ``--ros-args --params-file`` takes the standard ROS YAML layo
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import sys
@@ -47,8 +48,9 @@ from shems_msgs_py.node import (
     undeclared_parameters,
 )
 from shems_msgs_py.node import init as ros_init
-from shems_msgs_py.run_info import encode_json, run_info, status
+from shems_msgs_py.run_info import encode_json, parse_run_info, run_info, status
 from shems_msgs_py.samples import DampingCommand, SampleError
+from shems_msgs_py.values import show
 
 from .params import ParameterError, default_dict, flatten, from_dict, unflatten
 from .plant import DivergenceError, Plant, check_damping
@@ -141,15 +143,15 @@ def _descriptions() -> dict[str, str]:
     return out
 
 
-class NamesakeError(RuntimeError):
-    """Another node with the plant's fully qualified name is in the graph (a second plant in the namespace)."""
+class AnotherPlantError(RuntimeError):
+    """Another plant works on this plant's topics (a second plant in the namespace, whatever its node name)."""
 
-    def __init__(self, name: str) -> None:
+    def __init__(self, other: str) -> None:
         super().__init__(
-            f"another node {name} is already in the ROS graph (domain {os.environ.get('ROS_DOMAIN_ID', '0')}): "
-            "two plants in one namespace would take each other's commands and merge their runs in the log; "
-            "start this one in another namespace (--ros-args -r __ns:=/car2) or ROS domain (a plant that was "
-            "killed stays listed for about 20 s, until its DDS lease ends)"
+            f"another plant is on these topics: {other} (domain {os.environ.get('ROS_DOMAIN_ID', '0')}): two plants "
+            "on one set of topics would take each other's commands and merge their runs in the log; start this "
+            "one in another namespace (--ros-args -r __ns:=/car2) or ROS domain (a plant that was killed stays "
+            "listed for about 20 s, until its DDS lease ends)"
         )
 
 
@@ -227,6 +229,12 @@ class PlantNode(Node):
         self._rejection_logged = -math.inf  #: wall time (monotonic, s) of the last rejection logged
         self._arrived_at: float | None = None  #: wall time (monotonic, s) of the newest message (None: none since)
         self._pending: dict = {}  #: accepted live parameter changes, applied at the start of the next step
+        #: "run <id> of <node>": a complete, valid run_info of another run on this plant's run_info topic (a
+        #: running plant's is latched, so it comes as soon as the two match), whatever that plant's node name
+        self.other_run: str | None = None
+        self.create_subscription(
+            message_class(RUN_INFO), relative_name(RUN_INFO), self._on_run_info, qos_profile(RUN_INFO), raw=True
+        )
         self.spinner = make_executor(self)  #: the executor that runs this node's callbacks
         self.add_on_set_parameters_callback(self._on_set)
 
@@ -302,6 +310,16 @@ class PlantNode(Node):
             return self._reject(f"step {command.step} is from the past (plant at {k})")
         if self.latest is None or command.step >= self.latest.step:
             self.latest = command
+
+    def _on_run_info(self, data: bytes) -> None:
+        """Note a complete, valid run_info of another run (a stray String or this run's own is no plant)."""
+        try:
+            document = json.loads(cdr.decode_string(data))
+            run = parse_run_info(document)
+        except (cdr.CdrError, ValueError, RecursionError):
+            return
+        if run.run_id != self.run_id and self.other_run is None:
+            self.other_run = f"run {show(run.run_id)} of node {show(document['node'])}"
 
     # -- run --------------------------------------------------------------------------------------
     def _status(self, state: str, **extra) -> None:
@@ -401,22 +419,50 @@ class PlantNode(Node):
             and self.command_sub.get_publisher_count() >= len(writers)
         )
 
-    def namesake(self) -> bool:
-        """True when another node with this node's fully qualified name is in the ROS graph."""
-        return self.get_node_names_and_namespaces().count((self.get_name(), self.get_namespace())) > 1
+    def other_plant(self) -> str | None:
+        """Another plant on this plant's topics, named, or None: the run_info of another run (see
+        :meth:`_on_run_info`), or a node in the ROS graph that plays the plant's part, publishing the mount
+        state and taking the damping commands (by role, not name: ``-r __node:=shems_plant2`` is a plant too; a
+        ``ros2 topic pub`` or a recorder is not).
+
+        The part is looked up per DDS participant (a process), by the first 12 bytes of the endpoints' GIDs, its
+        GUID prefix (DDSI-RTPS 9.3.1): the graph lists an endpoint before its node's name (as
+        ``_NODE_NAME_UNKNOWN_``), so names would pair the endpoints of unrelated nodes."""
+        if self.other_run is not None:
+            return self.other_run
+
+        def participant(info) -> bytes:
+            return bytes(info.endpoint_gid[:12])
+
+        readers = {participant(i) for i in self.get_subscriptions_info_by_topic(self.command_sub.topic_name)}
+        writers = self.get_publishers_info_by_topic(self.pub[MOUNT_STATE].topic_name)
+        plants = {participant(i): i for i in writers if participant(i) in readers}  # this one among them
+        if len(plants) < 2:
+            return None
+        names = sorted(
+            "a node whose name is not discovered yet"
+            if i.node_name == "_NODE_NAME_UNKNOWN_"  # (rmw's placeholder)
+            else f"node {i.node_namespace.rstrip('/')}/{i.node_name}"
+            for i in plants.values()
+        )
+        if (mine := f"node {self.get_fully_qualified_name()}") in names:
+            names.remove(mine)  # (one of them: a namesake's is the other)
+        return ", ".join(names)
 
     def wait_for_controller(self, timeout: float) -> str | None:
         """Wait until the controller (and, with ``wait_for_recorder``, a recorder) is connected, at least
         ``discovery_settle`` s, and at most ``timeout`` s: None when they are, else what is missing.
 
         Raises:
-            NamesakeError: another node with this node's name is in the graph.
+            AnotherPlantError: another plant is on this plant's topics.
         """
         deadline = time.monotonic() + timeout
         while True:
-            # a namesake that comes later sees this node and refuses itself
-            if time.monotonic() - self.started <= self.discovery_settle and self.namesake():
-                raise NamesakeError(self.get_fully_qualified_name())
+            # a plant that comes later sees this one and refuses itself; the run_info of another run (that
+            # plant runs) is refused whenever it comes
+            other = self.other_plant() if time.monotonic() - self.started <= self.discovery_settle else self.other_run
+            if other is not None:
+                raise AnotherPlantError(other)
             missing = []
             if not self.controller_connected():
                 missing.append(
@@ -444,7 +490,7 @@ class PlantNode(Node):
     def run(self) -> int:
         try:
             missing = self.wait_for_controller(self.start_timeout)
-        except NamesakeError as exc:
+        except AnotherPlantError as exc:
             self.get_logger().error(str(exc))
             return 2
         if missing is not None:
@@ -472,6 +518,10 @@ class PlantNode(Node):
                 self.get_logger().info(f"stopped at step {self.plant.step}: {dict(self.counters)}")
                 self._final("failed", reason="interrupted")
                 return 130
+            if self.other_run is not None:  # (a plant that did not see this one start: both runs are void)
+                self.get_logger().error(f"stopped at step {self.plant.step}: {AnotherPlantError(self.other_run)}")
+                self._final("failed", reason="another plant", other_run=self.other_run)
+                return 1
             self._apply_pending()
             self._tick("running")
             k, t_ns = self.plant.step, self.plant.time_ns
