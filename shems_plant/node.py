@@ -201,9 +201,13 @@ class PlantNode(Node):
         self.discovery_settle = node_values["discovery_settle"]
         self._apply(node_values)
         self.plant = Plant(self.params)
-        self.counters = Counter(steps=0, commands=0, failsafe_steps=0, rejected=0)
+        self.counters = Counter(steps=0, commands=0, failsafe_steps=0, rejected=0, dropped=0)
+        #: reason -> commands rejected (invalid), and valid commands dropped (never applied), each one counted
+        self.rejections: Counter = Counter()
+        self.drops: Counter = Counter()
         self.ages: Counter = Counter()
         self.latest: DampingCommand | None = None  #: newest valid command received
+        self._latest_used = True  #: the newest valid command was applied (or counted as dropped)
         self._in_failsafe = False
         self._missed = 0  #: consecutive lockstep steps without a command
         self._lost_at: int | None = None  #: step at which the controller was declared lost (None: not lost)
@@ -216,14 +220,14 @@ class PlantNode(Node):
             topic: self.create_publisher(message_class(topic), relative_name(topic), qos_profile(topic))
             for topic in (CLOCK, MOUNT_STATE, BODY_ACCEL, EXCITATION, RUN_INFO, STATUS)
         }
-        # real time holds the newest command, so older ones need not queue up (depth 1); lockstep keeps all,
-        # so that no burst of bad messages can push the answer of the current step out of the history
-        realtime = self.mode == "realtime"
+        # keep all: no burst of bad messages can push the answer of the current step out of the history, and
+        # every command is taken and counted (real time holds only the newest, but a depth-1 history replaced
+        # the others unseen, so they were neither rejected nor dropped in the counts)
         self.command_sub = self.create_subscription(
             message_class(DAMPING_CMD),
             relative_name(DAMPING_CMD),
             self._on_command,
-            qos_profile(DAMPING_CMD, late_joiner=False, depth=1 if realtime else None, keep_all=not realtime),
+            qos_profile(DAMPING_CMD, late_joiner=False, keep_all=True),
             raw=True,
         )
         self._rejection_logged = -math.inf  #: wall time (monotonic, s) of the last rejection logged
@@ -283,11 +287,12 @@ class PlantNode(Node):
         self._status("running", event="parameters_changed", applies_from_step=step, changes=changes)
 
     # -- commands ---------------------------------------------------------------------------------
-    def _reject(self, reason: str) -> None:
-        """Count a rejected command; log at most one a second. (Throttled here, not by rclpy's
+    def _reject(self, kind: str, reason: str) -> None:
+        """Count a rejected command under ``kind``; log at most one a second. (Throttled here, not by rclpy's
         ``throttle_duration_sec``: rclpy looks up the caller's frame on every call, 0.6 ms of CPU against
         0.01 ms for the rejection itself, so a burst would be worked through 70 times slower.)"""
         self.counters["rejected"] += 1
+        self.rejections[kind] += 1
         now = time.monotonic()
         if now >= self._rejection_logged + 1.0:
             self._rejection_logged = now
@@ -297,19 +302,30 @@ class PlantNode(Node):
         self._arrived_at = time.monotonic()
         try:
             command = DampingCommand.decode(data)
+        except SampleError as exc:
+            return self._reject("undecodable", str(exc))
+        try:
             check_damping(command.c_semi, self.params.mounts.c_semi_min, self.params.mounts.c_semi_max)
-        except (SampleError, ValueError) as exc:
-            return self._reject(str(exc))
+        except ValueError as exc:
+            return self._reject("damping out of range", str(exc))
         k = self.plant.step
         if command.step > k:
-            return self._reject(f"step {command.step} is from the future (plant at {k})")
+            return self._reject("step from the future", f"step {command.step} is from the future (plant at {k})")
         if self.mode == "lockstep" and command.step < k:
             if self._lost_at is not None and command.step >= self._lost_at:
                 self._heard = True  # a late answer to a state published while lost: proof of life, not an error
                 return None
-            return self._reject(f"step {command.step} is from the past (plant at {k})")
-        if self.latest is None or command.step >= self.latest.step:
-            self.latest = command
+            return self._reject("step from the past", f"step {command.step} is from the past (plant at {k})")
+        if self.latest is not None and command.step < self.latest.step:
+            return self._drop("older than the newest held")  # (real time: it came after a newer one)
+        if not self._latest_used:
+            self._drop("superseded before it was applied")  # (real time: two commands within one period)
+        self.latest, self._latest_used = command, False
+
+    def _drop(self, reason: str) -> None:
+        """Count a valid command that is never applied (real time holds the newest command only)."""
+        self.counters["dropped"] += 1
+        self.drops[reason] += 1
 
     def _on_run_info(self, data: bytes) -> None:
         """Note a complete, valid run_info of another run (a stray String or this run's own is no plant)."""
@@ -325,7 +341,18 @@ class PlantNode(Node):
     def _status(self, state: str, **extra) -> None:
         """Publish the status (on every change of state or event, and at 1 Hz of wall time by ``_tick``)."""
         self.pub[STATUS].publish(
-            encode_json(status(state, self.plant.step, self.counters, mode=self.mode, run_id=self.run_id, **extra))
+            encode_json(
+                status(
+                    state,
+                    self.plant.step,
+                    self.counters,
+                    mode=self.mode,
+                    run_id=self.run_id,
+                    rejected_by_reason=dict(self.rejections),
+                    dropped_by_reason=dict(self.drops),
+                    **extra,
+                )
+            )
         )
         self._status_due = time.monotonic() + 1.0
 
@@ -581,6 +608,7 @@ class PlantNode(Node):
             self._in_failsafe = True
             return self.failsafe
         self.counters["commands"] += 1
+        self._latest_used = True  # (a command applied is self.latest)
         if self.mode == "realtime":
             self.ages[k - command.step] += 1
         if self._in_failsafe:
@@ -653,9 +681,12 @@ class PlantNode(Node):
             self.spinner.spin_once(timeout_sec=max(0.0, min(remaining, 0.01)))
             if remaining <= 0 or self.stop:
                 break
-        if self.latest is None or self.plant.step - self.latest.step > max(
-            1, math.ceil(self.command_timeout / self.plant.control_period)
-        ):
+        if self.latest is None:
+            return None
+        if self.plant.step - self.latest.step > max(1, math.ceil(self.command_timeout / self.plant.control_period)):
+            if not self._latest_used:  # (a command that came too late to be of use)
+                self._latest_used = True
+                self._drop("older than command_timeout")
             return None
         return self.latest
 
