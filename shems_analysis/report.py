@@ -25,6 +25,7 @@ import numpy as np
 
 from shems_msgs_py.contract import BODY_ACCEL, DAMPING_CMD, MOUNT_STATE
 from shems_msgs_py.log import LogContent, read_log
+from shems_msgs_py.run_info import RECORDER_LOSS
 from shems_msgs_py.values import finite, show
 from shems_plant.params import default_dict
 from shems_plant.plausibility import ENVELOPES, MAX_INTEGRATION_STEPS
@@ -329,11 +330,26 @@ def run_state(content: LogContent, series: BodySeries) -> RunState:
         marks.append(f"fail-safe damping on {failsafe} steps")
     if state == "finished" and n_steps is not None and series.t.size < n_steps:
         marks.append(f"incomplete: {series.t.size} of {n_steps} steps in the log")
+    for loss in (s for s in content.statuses if s.get("state") == RECORDER_LOSS):
+        marks.append(f"recorder lost samples the plant published: {_losses(loss.get('missing'))}")
     if not content.complete:
         marks.append("damaged log: messages lost (see the warnings)")
     elif content.damage:
         marks.append(f"damaged log, no message lost: {content.damage[0]}")
     return RunState(state, failsafe, marks, _command_ages(last.get("command_age_steps")))
+
+
+def _losses(missing: Any) -> str:
+    """The recorder's ``missing`` ({topic: {"steps": n, "first": k}}, untrusted) in words."""
+    if not isinstance(missing, dict) or not missing:
+        return f"unknown ({show(missing)})"
+    parts = [
+        f"{show(topic)}: {show(v.get('steps'))} steps from step {show(v.get('first'))}"
+        if isinstance(v, dict)
+        else f"{show(topic)}: {show(v)}"
+        for topic, v in list(missing.items())[:5]
+    ]
+    return "; ".join(parts) + ("; ..." if len(missing) > 5 else "")
 
 
 def _command_ages(value: Any) -> dict[int, int]:

@@ -93,11 +93,13 @@ class StopRequest:
 
     def __init__(self) -> None:
         self.signal: int | None = None
+        self.count = 0  #: signals received (a second one: stop now, without waiting for anything)
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, self._request)
 
     def _request(self, signum: int, _frame: object) -> None:
         self.signal = signum
+        self.count += 1
 
     def __bool__(self) -> bool:
         return self.signal is not None

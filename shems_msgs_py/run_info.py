@@ -90,6 +90,12 @@ def parse_run_info(document: object) -> RunIdentity:
     return RunIdentity(run_id, document["n_steps"], document["period_ns"], low_n, high_n)
 
 
+#: The state of the status a recorder writes into its log when it closes without samples that the plant's final
+#: status says were published (steps lost by a stalled recorder or a cut link; ``missing``: per topic, how many
+#: steps and the first one), so that the log itself carries the loss and analysis marks the run.
+RECORDER_LOSS = "recorder_loss"
+
+
 def status(state: str, step: int, counters: dict[str, int], **extra: Any) -> dict[str, Any]:
     """A lifecycle status: ``state`` is running, finished or failed."""
     return {"state": state, "step": step, "counters": dict(counters), **extra}

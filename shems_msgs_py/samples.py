@@ -26,6 +26,9 @@ class SampleError(ValueError):
     """A message that does not fit the contract (layout, length, NaN/inf, step)."""
 
 
+_STEP_TIME = struct.Struct("<2d")  # the first two values of every contract array
+
+
 class ArrayCodec:
     """Codec of one Float64MultiArray layout: ``fields`` is a sequence of ``(label, size)``."""
 
@@ -70,6 +73,18 @@ class ArrayCodec:
         if step < 0 or step != math.floor(step):
             raise SampleError(f"step must be a non-negative integer, got {step}")
         return np.array(values)
+
+    def step_time(self, buf: bytes) -> tuple[float, float]:
+        """``step`` and ``t`` (s) of a message of this layout, as they are (unchecked, as are the other values).
+
+        Raises:
+            SampleError: the bytes are not a message of this layout (labels, sizes, length).
+        """
+        if len(buf) == self._length and buf[: len(self._prefix)] == self._prefix:
+            step, t = _STEP_TIME.unpack_from(buf, len(self._prefix))
+            return step, t
+        values = self._parse(buf)
+        return values[0], values[1]
 
     def _parse(self, buf: bytes) -> list[float]:
         """The values of a message in any valid CDR encoding, checked against the layout."""

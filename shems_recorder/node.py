@@ -49,10 +49,11 @@ from shems_msgs_py.contract import (
     TOPICS,
     relative_name,
 )
-from shems_msgs_py.log import LogWriter
+from shems_msgs_py.log import SAMPLE_TYPES, LogWriter
 from shems_msgs_py.node import RosArgumentError, make_executor, message_class, qos_profile
 from shems_msgs_py.node import init as ros_init
-from shems_msgs_py.run_info import encode_json, parse_run_info
+from shems_msgs_py.run_info import RECORDER_LOSS, encode_json, parse_run_info
+from shems_msgs_py.samples import SampleError
 
 #: Chunk size: ~0.1 s of data at 1 kHz.
 CHUNK_BYTES = 64 * 1024
@@ -60,6 +61,11 @@ CHUNK_BYTES = 64 * 1024
 MAX_TIME_NS = 2**63 - 1
 #: Name of the MCAP metadata record with the recorder's own account (key ``json``).
 RECORDER_METADATA = "shems_recorder"
+#: Longest wait, wall s, after SIGINT / SIGTERM for the plant's final status (or the plant's leaving the graph):
+#: a terminal's Ctrl-C stops all three nodes at once, and the plant publishes its "interrupted" status within
+#: 0.1 s of its stop (its loops check the stop at every wait), delivered within a second on a loaded 2-core
+#: machine; 5 s bound the wait for a plant that hangs. A second signal closes at once.
+STOP_GRACE = 5.0
 
 
 class MessageTimeError(ValueError):
@@ -68,17 +74,18 @@ class MessageTimeError(ValueError):
 
 def message_stamp(topic: str, data: bytes) -> tuple[float | None, int]:
     """Step and simulation time (ns) of a data message of contract ``topic``: the array's ``step`` and ``t``, or
-    None and the clock's time.
+    None and the clock's time. An array's are read only when it has the topic's layout (labels and sizes): the
+    first two values of any other array are no step and time.
 
     Raises:
-        MessageTimeError: the bytes are not the topic's type, or ``t`` is not a time (NaN, negative, huge).
+        MessageTimeError: the bytes are not the topic's message (type, layout), or ``t`` is not a time (NaN,
+            negative, huge).
     """
     try:
         if topic == CLOCK:
             return None, cdr.decode_clock(data)
-        _dims, values = cdr.decode_float64_array(data)  # (step, t, ...) in every contract array
-        step, t = float(values[0]), float(values[1])
-    except (cdr.CdrError, IndexError, ValueError) as exc:
+        step, t = SAMPLE_TYPES[topic].codec.step_time(data)
+    except (cdr.CdrError, SampleError) as exc:
         raise MessageTimeError(f"undecodable ({exc})") from None
     if not 0.0 <= t <= MAX_TIME_NS / 1e9:
         raise MessageTimeError(f"t = {t} s is not a time")
@@ -373,6 +380,11 @@ class RecorderNode(Node):
             "missing": {self.names[t]: v for t, v in self.ledger.missing().items()},
         }
 
+    def may_stop(self) -> bool:
+        """True once a stopped recorder may close: the plant's final status is in (its last samples come before
+        it), or no node publishes the plant's status any more (the plant is gone, or there never was one)."""
+        return self.finished or self.count_publishers(self.names[STATUS]) == 0
+
     def publish_account(self, state: str = "recording") -> None:
         self.status_pub.publish(encode_json(self.account(state)))
 
@@ -381,6 +393,9 @@ class RecorderNode(Node):
             self.writer.write(self.names[topic], self.last_ns, data)
         self.pending = []
         account = self.account("closed")
+        if account["missing"]:  # (the log carries the loss itself: analysis marks the run)
+            loss = {key: account[key] for key in ("run_id", "node", "missing")}
+            self.writer.write(self.names[STATUS], self.last_ns, encode_json({"state": RECORDER_LOSS, **loss}))
         try:
             self.writer.add_metadata(RECORDER_METADATA, {"json": json.dumps(account, sort_keys=True)})
         finally:
@@ -429,7 +444,14 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         next_adapt = next_account = time.monotonic()
-        while not stop and not node.done():  # (after the final status: draining, see RecorderNode.done)
+        stopped_at: float | None = None  #: wall time (monotonic, s) of SIGINT / SIGTERM
+        while not node.done():  # (after the final status: draining, see RecorderNode.done)
+            if stop:
+                if stopped_at is None:
+                    stopped_at = time.monotonic()
+                    node.get_logger().info(f"stopping: closing after the plant's final status (at most {STOP_GRACE} s)")
+                if node.may_stop() or stop.count > 1 or time.monotonic() - stopped_at >= STOP_GRACE:
+                    break
             node.spinner.spin_once(timeout_sec=0.05)
             now = time.monotonic()
             if now >= next_adapt:
