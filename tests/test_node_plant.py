@@ -72,15 +72,21 @@ def test_missing_recorder_is_named(nodes, probe):
 
 
 def test_second_plant_in_the_namespace_is_refused(nodes, probe):
-    """A plant started while another /shems_plant is in the graph exits 2 naming it; the first goes on. (The
-    second looks for 20 s: under the full suite on 2 cores the default 3 s once did not see the first.)"""
+    """A plant started while another plant is on its topics exits 2 naming it, whatever its node name: the
+    guard looks for a process playing the plant's part (issue 22: ``-r __node:=shems_plant2`` took over the
+    controller and merged its samples into the first run's log); the first goes on. (The later ones look for
+    20 s: under the full suite on 2 cores the default 3 s once did not see the first.)"""
     first = nodes.start("plant", "-p", "start_timeout:=60.0", "-p", "discovery_settle:=1.0", key="first")
     assert spin_until(probe, lambda: (PLANT_NODE, "/") in probe.get_node_names_and_namespaces(), 40)
-    # the first has settled (it looks for namesakes only in its first discovery_settle s): it is the earlier one
+    # the first has settled (it looks for other plants only in its first discovery_settle s): it is the earlier one
     spin_until(probe, lambda: False, 1.0)
-    second = nodes.start("plant", "-p", "start_timeout:=60.0", "-p", "discovery_settle:=20.0", key="second")
-    assert second.wait(timeout=40) == 2, nodes.output("second")
-    assert "another node /shems_plant is already in the ROS graph" in nodes.output("second")
+    later = {
+        key: nodes.start("plant", "-p", "start_timeout:=60.0", "-p", "discovery_settle:=20.0", *args, key=key)
+        for key, args in (("renamed", ("-r", "__node:=shems_plant2")), ("namesake", ()))
+    }
+    for key, proc in later.items():
+        assert proc.wait(timeout=40) == 2, nodes.output(key)
+        assert "another plant is on these topics: " in nodes.output(key), nodes.output(key)
     assert first.poll() is None, nodes.output("first")
 
 

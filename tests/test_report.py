@@ -132,6 +132,27 @@ def test_interrupted_and_failsafe_runs_are_marked_and_strict_refuses(real, tmp_p
     assert evaluate(unfinished).run.state == "unfinished"
 
 
+def test_steps_the_recorder_lost_are_a_mark_and_strict_refuses(real, tmp_path):
+    """Issue 22: a recorder stalled for 6 s (SIGSTOP) lost 1,623 steps and the log carried no mark; now it writes
+    a recorder_loss status at close (tests/test_ros_names.py), which marks the run."""
+    path, content = real
+    loss = {"steps": 1623, "first": 402}
+    lossy = craft(
+        tmp_path / "loss.mcap",
+        content,
+        statuses=[
+            *content.statuses,
+            {"state": "recorder_loss", "run_id": "r", "node": "/shems_recorder", "missing": {BODY_ACCEL: loss}},
+        ],
+    )
+    run = evaluate(lossy).run
+    assert run.state == "finished" and run.marks == [
+        f"recorder lost samples the plant published: '{BODY_ACCEL}': 1623 steps from step 402"
+    ]
+    strict = rms_cli(lossy, "--strict")
+    assert strict.returncode == 2 and "recorder lost samples" in strict.stderr, strict.stderr
+
+
 def test_diagnostics_say_commanded_for_realtime_and_failsafe_runs(real, tmp_path):
     """Only a batch/lockstep run without fail-safe steps has its c_semi called applied; a real-time run
     (latest command held) and a run with fail-safe steps get a note in the text, JSON and CSV."""

@@ -100,3 +100,54 @@ def test_ros2_interface_show_in_the_environment_of_ros_env_sh(ros_env):
     shown = _ros2(env, "interface", "show", "std_msgs/msg/Float64MultiArray")
     assert shown.returncode == 0 and "MultiArrayLayout" in shown.stdout and "float64[]" in shown.stdout, shown.text
     assert str(BIN) in shown.args[0]  # the venv's ros2, found on the PATH ros_env.sh made
+
+
+def test_param_set_dump_load_and_params_file_round_trip_for_every_node(nodes, ros_env, tmp_path):
+    """Issue 22: ``ros2 param set /shems_controller c_max 1500`` (an integer, as the README shows it) is taken as
+    ``-p c_max:=1500`` is; a ``ros2 param dump`` of each node loads back (``ros2 param load``: only the read-only
+    parameters are refused, as on every ROS node; the unset c_constant / c_sky stay unset, not the string
+    'None') and restarts it (``--params-file``) with the same parameters; after the load, the laws that derive a
+    setting still work."""
+    import yaml
+
+    env = _sourced_env(ros_env)
+    names = {"controller": "/shems_controller", "plant": "/shems_plant", "recorder": "/rec/shems_recorder"}
+    args = {
+        "controller": (),
+        # waits for a recorder in its namespace (there is none): no run, so nothing changes its parameters
+        "plant": ("-p", "wait_for_recorder:=true", "-p", "start_timeout:=300.0"),
+        "recorder": ("-r", "__ns:=/rec", "-p", f"output:={tmp_path / 'r.mcap'}"),
+    }
+    for name, extra in args.items():
+        nodes.start(name, *extra)
+    found = lambda r: "Node not found" not in r.text and r.returncode == 0
+
+    for node, parameter, value, shown in (
+        ("controller", "c_max", "1500", "Double value is: 1500.0"),
+        ("plant", "command_timeout", "1", "Double value is: 1.0"),
+    ):
+        assert "Set parameter successful" in _until(env, found, "param", "set", names[node], parameter, value).text
+        assert shown in _ros2(env, "param", "get", names[node], parameter).text
+
+    dumps = {}
+    for node, name in names.items():
+        dumped = _until(env, found, "param", "dump", name)
+        dumps[node] = yaml.safe_load(dumped.stdout)
+        (tmp_path / f"{node}.yaml").write_text(dumped.stdout)
+        loaded = _ros2(env, "param", "load", name, str(tmp_path / f"{node}.yaml"))
+        lines = [line for line in loaded.stdout.splitlines() if line.startswith("Set parameter")]
+        refused = [line for line in lines if "successful" not in line]
+        assert lines and all("read-only" in line for line in refused), loaded.text
+        if node == "controller":  # (rclpy's own start_type_description_service is read-only)
+            assert [line.split()[2] for line in refused] == ["start_type_description_service"], loaded.text
+    assert dumps["controller"]["/shems_controller"]["ros__parameters"]["c_constant"] is None
+    for law in ("constant", "skyhook"):
+        assert "Set parameter successful" in _ros2(env, "param", "set", names["controller"], "law", law).text
+    assert "Parameter not set" in _ros2(env, "param", "get", names["controller"], "c_sky").text
+
+    nodes.stop_all()
+    for node, extra in args.items():
+        nodes.start(node, *extra, "--params-file", str(tmp_path / f"{node}.yaml"), key=f"{node}_again")
+    for node, name in names.items():
+        again = _until(env, found, "param", "dump", name)
+        assert yaml.safe_load(again.stdout) == dumps[node], (node, again.text, nodes.output(f"{node}_again"))

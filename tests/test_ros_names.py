@@ -242,6 +242,13 @@ def test_recorder_drains_until_the_final_steps_are_in(nodes, probe, tmp_path, pa
     assert account["missing"][BODY_ACCEL] == {"steps": 10, "first": 90}
     assert account["missing"][MOUNT_STATE] == {"steps": 100, "first": 0} and DAMPING_CMD not in account["missing"]
     assert "closed without samples the plant published" in nodes.output("recorder")
+    # the loss is in the log itself, after the plant's final status (issue 22: shems-rms marks it)
+    assert content.statuses[-1] == {
+        "state": "recorder_loss",
+        "run_id": run_id,
+        "node": "/shems_recorder",
+        "missing": account["missing"],
+    }
 
 
 def _law_records_under(log, name: str) -> list[dict]:
