@@ -135,7 +135,7 @@ def test_interrupted_and_failsafe_runs_are_marked_and_strict_refuses(real, tmp_p
 def test_steps_the_recorder_lost_are_a_mark_and_strict_refuses(real, tmp_path):
     """Issue 22: a recorder stalled for 6 s (SIGSTOP) lost 1,623 steps and the log carried no mark; now it writes
     a recorder_loss status at close (tests/test_ros_names.py), which marks the run."""
-    path, content = real
+    _, content = real
     loss = {"steps": 1623, "first": 402}
     lossy = craft(
         tmp_path / "loss.mcap",
