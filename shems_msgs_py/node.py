@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import itertools
 import os
 import signal
@@ -224,7 +225,8 @@ def take_values_as_declared(node: rclpy.node.Node, kinds: dict[str, type], unset
 
     if not hasattr(node, "add_pre_set_parameters_callback"):  # Humble
         return
-    descriptors = {name: node.describe_parameter(name) for name in unset}
+    # (copies: rclpy sets a dynamically typed parameter's descriptor type to each value's, in place)
+    descriptors = {name: copy.deepcopy(node.describe_parameter(name)) for name in unset}
 
     def convert(parameters: list) -> list:
         return [as_declared(p, kinds.get(p.name), p.name in unset) for p in parameters]
@@ -233,7 +235,7 @@ def take_values_as_declared(node: rclpy.node.Node, kinds: dict[str, type], unset
         for p in parameters:
             if p.name in unset and p.type_ == Parameter.Type.NOT_SET:
                 node._parameters[p.name] = Parameter(p.name)
-                node._descriptors[p.name] = descriptors[p.name]
+                node._descriptors[p.name] = copy.deepcopy(descriptors[p.name])
 
     node.add_pre_set_parameters_callback(convert)
     node.add_post_set_parameters_callback(keep_declared)
