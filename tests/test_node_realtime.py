@@ -99,4 +99,4 @@ def test_interrupted_realtime_run_counts_every_command_and_its_log_says_interrup
             next(m.metadata["json"] for m in make_reader(f).iter_metadata() if m.name == "shems_recorder")
         )
     untimed = account["recorded_at_latest_time"]
-    assert [v for k, v in untimed.items() if k.startswith(f"{BODY_ACCEL}: undecodable (unexpected layout")] == [1]
+    assert [v for k, v in untimed.items() if k.startswith(f"{BODY_ACCEL}: undecodable (wrong length")] == [1], untimed

@@ -135,7 +135,7 @@ def test_param_set_dump_load_and_params_file_round_trip_for_every_node(nodes, ro
         dumps[node] = yaml.safe_load(dumped.stdout)
         (tmp_path / f"{node}.yaml").write_text(dumped.stdout)
         loaded = _ros2(env, "param", "load", name, str(tmp_path / f"{node}.yaml"))
-        lines = [line for line in loaded.stdout.splitlines() if line.startswith("Set parameter")]
+        lines = [line for line in loaded.text.splitlines() if line.startswith("Set parameter")]
         refused = [line for line in lines if "successful" not in line]
         assert lines and all("read-only" in line for line in refused), loaded.text
         if node == "controller":  # (rclpy's own start_type_description_service is read-only)
