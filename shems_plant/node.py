@@ -83,7 +83,7 @@ NODE_PARAMETERS: dict[str, tuple] = {
     "wait_for_recorder": (False, "also wait until a recorder subscribes to every data topic", None, None, False),
     "discovery_settle": (
         3.0,
-        "wall s from the start during which the plant looks for another node with its name and starts no run",
+        "wall s from the start during which the plant looks for another plant on its topics and starts no run",
         0.0,
         600.0,
         False,
@@ -192,10 +192,10 @@ class PlantNode(Node):
         self.mode = node_values["mode"]
         self.start_timeout = node_values["start_timeout"]
         self.wait_for_recorder = node_values["wait_for_recorder"]
-        #: wall s from the node's start during which it looks for another node with its own name (a second plant
-        #: in the namespace, which would merge both runs) and starts no run. The default 3 s: on a loaded 2-core
-        #: machine (Fast DDS, one host) the graph listed an existing namesake 0.5-2.5 s after the start (the
-        #: node's name comes after its participant's and endpoints' discovery), but once more than 3 s under the
+        #: wall s from the node's start during which it looks for another plant on its topics (a second plant in
+        #: the namespace, which would merge both runs) and starts no run. The default 3 s: on a loaded 2-core
+        #: machine (Fast DDS, one host) the graph listed an existing plant 0.5-2.5 s after the start (measured
+        #: with the node names, which come after the endpoints' discovery), but once more than 3 s under the
         #: full test suite; the controller, discovered the same way, is waited for anyway, so a start costs at
         #: most the difference. A slower network wants more.
         self.discovery_settle = node_values["discovery_settle"]
