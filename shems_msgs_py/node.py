@@ -190,15 +190,15 @@ def descriptor(
 
 #: The strings that stand for "not set" in a parameter given as text: ``ros2 param dump`` writes an unset
 #: parameter as YAML ``null``, which ``ros2 param load`` sends as the string 'None' and rcl's parameter-file
-#: parser gives as 'null'. (Only ever read for a number that may be unset, which no string can be.)
+#: parser gives as 'null'. (Only read for a number that may be unset, which no string can be.)
 UNSET_WORDS = frozenset({"none", "null", "~", ""})
 
 
 def as_declared(param, kind: type | None, unset_allowed: bool = False):
     """``param`` (an rclpy Parameter) as a parameter of Python kind ``kind`` takes it, the way ``-p`` and
     ``--params-file`` give values: an integer for a float (``c_max:=1500``), a list of integers for a list of
-    floats, and, where ``unset_allowed``, the unset words for "not set" (``ros2 param dump``'s ``null``, read
-    back). Any other value is returned unchanged, for rclpy or the node to refuse."""
+    floats, and, where ``unset_allowed`` for a number, the unset words for "not set" (``ros2 param dump``'s
+    ``null``, read back). Any other value is returned unchanged, for rclpy or the node to refuse."""
     from rclpy.parameter import Parameter
 
     t = Parameter.Type
@@ -206,7 +206,8 @@ def as_declared(param, kind: type | None, unset_allowed: bool = False):
         return Parameter(param.name, t.DOUBLE, float(param.value))
     if kind is list and param.type_ == t.INTEGER_ARRAY:
         return Parameter(param.name, t.DOUBLE_ARRAY, [float(v) for v in param.value])
-    if unset_allowed and param.type_ == t.STRING and param.value.strip().lower() in UNSET_WORDS:
+    unset_word = param.type_ == t.STRING and param.value.strip().lower() in UNSET_WORDS
+    if unset_allowed and kind in (int, float) and unset_word:
         return Parameter(param.name)  # (type NOT_SET)
     return param
 

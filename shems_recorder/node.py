@@ -393,10 +393,10 @@ class RecorderNode(Node):
             self.writer.write(self.names[topic], self.last_ns, data)
         self.pending = []
         account = self.account("closed")
-        if account["missing"]:  # (the log carries the loss itself: analysis marks the run)
-            loss = {key: account[key] for key in ("run_id", "node", "missing")}
-            self.writer.write(self.names[STATUS], self.last_ns, encode_json({"state": RECORDER_LOSS, **loss}))
         try:
+            if account["missing"]:  # (the log carries the loss itself: analysis marks the run)
+                loss = {key: account[key] for key in ("run_id", "node", "missing")}
+                self.writer.write(self.names[STATUS], self.last_ns, encode_json({"state": RECORDER_LOSS, **loss}))
             self.writer.add_metadata(RECORDER_METADATA, {"json": json.dumps(account, sort_keys=True)})
         finally:
             self.writer.close()
