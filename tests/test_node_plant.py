@@ -1,7 +1,7 @@
 """The plant node on its own, with real processes (or, for the divergence handler, in this process): the
 periodic status and the step a live change applies from while it waits for a mute controller, what it names
-when the recorder is missing, a second plant in the namespace refused, parameter names and files refused,
-the ranges of the vehicle parameters."""
+when the recorder is missing, a second plant in the namespace refused (or stopped mid-run), parameter names
+and files refused, the ranges of the vehicle parameters."""
 
 import subprocess
 
@@ -88,6 +88,31 @@ def test_second_plant_in_the_namespace_is_refused(nodes, probe):
         assert proc.wait(timeout=40) == 2, nodes.output(key)
         assert "another plant is on these topics: " in nodes.output(key), nodes.output(key)
     assert first.poll() is None, nodes.output("first")
+
+
+def test_another_run_on_the_topics_mid_run_stops_the_plant(nodes, probe, params):
+    """A plant whose run is on when a complete run_info of another run comes (a plant that did not see this one
+    start: too short a discovery_settle) stops, failed with reason "another plant" (exit 1): neither run is
+    whole. (The run waits 8 s for the mute controller's answer to step 0; the run_info comes meanwhile.)"""
+    import json
+
+    from std_msgs.msg import String
+
+    from tests.test_ros_names import _run_info_document
+
+    mute = _mute_controller(probe)
+    try:
+        statuses = watch_status(probe)
+        plant = nodes.start("plant", "-p", "start_timeout:=8.0", "-p", "command_timeout:=8.0")
+        assert spin_until(probe, lambda: any(s.get("state") == "running" for s in statuses), 60)
+        other = probe.create_publisher(String, "/shems/run_info", qos_profile("/shems/run_info"))
+        other.publish(String(data=json.dumps(_run_info_document(params, "other-run", 10))))
+        assert plant.wait(timeout=60) == 1, nodes.output("plant")
+        assert spin_until(probe, lambda: statuses[-1].get("state") == "failed", 10)
+        assert statuses[-1]["reason"] == "another plant" and statuses[-1]["step"] <= 1, statuses[-1]
+        assert "another plant is on these topics: run 'other-run' of node '/x'" in nodes.output("plant")
+    finally:
+        mute.destroy_node()
 
 
 def _plant(env, *args: str) -> subprocess.CompletedProcess:
