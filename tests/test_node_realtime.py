@@ -10,8 +10,6 @@ import pytest
 
 rclpy = pytest.importorskip("rclpy")
 
-from mcap.reader import make_reader
-
 from shems_analysis.report import evaluate
 from shems_msgs_py import cdr
 from shems_msgs_py.contract import BODY_ACCEL, DAMPING_CMD, LAW
@@ -19,6 +17,7 @@ from shems_msgs_py.log import iter_raw, read_log
 from shems_msgs_py.node import qos_profile
 from shems_msgs_py.samples import ArrayCodec, DampingCommand
 from tests.ros_fixtures import nodes, probe, ros_env, spin_until, start_seen_run, watch_clock  # noqa: F401
+from tests.test_node_fuzz import _account
 
 
 def _set(probe, node: str, values: dict) -> list:
@@ -94,9 +93,5 @@ def test_interrupted_realtime_run_counts_every_command_and_its_log_says_interrup
     # the alien array: recorded at the latest time (not at its own 0.25 s) and counted
     (stamp,) = [time_ns for t, time_ns, d in iter_raw(log) if t == BODY_ACCEL and bytes(d) == alien]
     assert stamp >= 500_000_000, stamp  # (sent at 1 s or later; the recorder may lag the probe a little)
-    with open(log, "rb") as f:
-        account = json.loads(
-            next(m.metadata["json"] for m in make_reader(f).iter_metadata() if m.name == "shems_recorder")
-        )
-    untimed = account["recorded_at_latest_time"]
+    untimed = _account(log)["recorded_at_latest_time"]
     assert [v for k, v in untimed.items() if k.startswith(f"{BODY_ACCEL}: undecodable (wrong length")] == [1], untimed
