@@ -63,9 +63,10 @@ MAX_TIME_NS = 2**63 - 1
 RECORDER_METADATA = "shems_recorder"
 #: Longest wait, wall s, after SIGINT / SIGTERM for the plant's final status (or the plant's leaving the graph):
 #: a terminal's Ctrl-C stops all three nodes at once, and the plant publishes its "interrupted" status within
-#: 0.1 s of its stop (its loops check the stop at every wait), delivered within a second on a loaded 2-core
-#: machine; 5 s bound the wait for a plant that hangs. A second signal closes at once.
-STOP_GRACE = 5.0
+#: 0.1 s of its stop (its loops check the stop at every wait) and waits 3 s for its acknowledgement (1 s was seen
+#: too short on a loaded 2-core machine); 4 s cover that and stay below the 5 s after which run_distributed.sh
+#: kills what is left. A second signal closes at once.
+STOP_GRACE = 4.0
 
 
 class MessageTimeError(ValueError):
