@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import io
 import json
 import subprocess
 import sys
@@ -13,11 +14,17 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from shems_analysis.report import ReportError
+from shems_controller.laws import LawError
+from shems_msgs_py.files import write_atomic
 from shems_plant.params import ParameterError, VehicleParameters, load
+from shems_plant.plant import DivergenceError
+from shems_sim.cli import EXIT_DIVERGED
 
 from .config import ReportConfig
 from .figures import write_figures
 from .numbers import compute
+from .runs import check_runs
 from .sections import SECTIONS, name
 from .sections.main_finding import main_finding
 from .sections.summary import summary
@@ -56,13 +63,15 @@ def write_report(out: Path, params: VehicleParameters, config: ReportConfig, qui
     numbers["summary"] = summary(numbers)
     numbers["figures"] = [p.name for p in write_figures(out, numbers, inputs)]
     numbers["wall_time_s"] = time.perf_counter() - start
-    with open(out / "study.csv", "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(inputs.rows[0]))
-        writer.writeheader()
-        writer.writerows(inputs.rows)
+    table = io.StringIO(newline="")
+    writer = csv.DictWriter(table, fieldnames=list(inputs.rows[0]))
+    writer.writeheader()
+    writer.writerows(inputs.rows)
     text = json.dumps(numbers, indent=1, default=float) + "\n"
-    (out / "findings.json").write_text(text)
-    (out / "FINDINGS.md").write_text(markdown(json.loads(text)))
+    # each file whole or not at all, FINDINGS.md last: a full disk leaves no report that looks complete
+    write_atomic(out / "study.csv", table.getvalue())
+    write_atomic(out / "findings.json", text)
+    write_atomic(out / "FINDINGS.md", markdown(json.loads(text)))
     return numbers
 
 
@@ -86,13 +95,25 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"shems-report: error: --params: {exc}", file=sys.stderr)
         return 2
     config = ReportConfig.quick() if args.quick else ReportConfig.full()
+    try:
+        check_runs(params, config)
+    except ParameterError as exc:
+        print(f"shems-report: error: --params: {exc}", file=sys.stderr)
+        return 2
     out = Path(args.out)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         print(f"shems-report: error: --out: cannot create the output directory: {exc}", file=sys.stderr)
         return 2
-    numbers = write_report(out, params, config, args.quick)
+    try:
+        numbers = write_report(out, params, config, args.quick)
+    except DivergenceError as exc:  # as shems-sim's exit 3: the parameters make a run unstable
+        print(f"shems-report: error: a run of the report diverged: {exc}", file=sys.stderr)
+        return EXIT_DIVERGED
+    except (ReportError, ParameterError, LawError) as exc:
+        print(f"shems-report: error: these parameters give no report: {exc}", file=sys.stderr)
+        return 2
     print(numbers["main_finding"])
     print(
         f"shems-report: wrote {out / 'FINDINGS.md'} ({len(numbers['figures'])} figures) in "

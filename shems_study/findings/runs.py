@@ -3,18 +3,21 @@
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from shems_analysis.report import Evaluation, evaluate
-from shems_controller.laws import V_SCALE_DEFAULT, Z_SCALE_DEFAULT, DampingLaw, make_law
-from shems_plant.params import VehicleParameters
+from shems_controller.laws import V_SCALE_DEFAULT, Z_SCALE_DEFAULT, DampingLaw, LawError, make_law
+from shems_plant.params import ParameterError, VehicleParameters
 from shems_sim.runner import simulate
 
-from ..engine import Case, run_cases
-from .config import FUZZY, NAMES, ReportConfig
+from ..engine import Case, make_case_law, run_cases
+from .config import FUZZY, NAMES, Condition, ReportConfig
 
 
 def rms_figures(evaluation: Evaluation) -> list[float]:
@@ -82,10 +85,43 @@ def sweep_rows(params: VehicleParameters, config: ReportConfig) -> list[dict[str
     """The input-scale sweep's rows: fuzzy3 and fuzzy9 on the default scenario with both input scales
     (z_scale, v_scale) times each factor of ``config.scale_factors``, per sweep seed; ``condition`` is the
     factor (``f"{factor:g}"``)."""
+    return run_cases(sweep_cases(params, config))
+
+
+def sweep_cases(params: VehicleParameters, config: ReportConfig) -> list[Case]:
+    """The input-scale sweep's cases (see :func:`sweep_rows`)."""
     cases = []
     for factor in config.scale_factors:
         settings = {"z_scale": factor * Z_SCALE_DEFAULT, "v_scale": factor * V_SCALE_DEFAULT}
         for seed in config.sweep_seeds:
             p = params.replace(simulation={"duration": config.study_duration, "seed": seed})
             cases += [Case(p, law, dict(settings), {"condition": f"{factor:g}"}) for law in FUZZY]
-    return run_cases(cases)
+    return cases
+
+
+def check_runs(params: VehicleParameters, config: ReportConfig) -> None:
+    """Build every parameter set and law the report runs, before any runs, so that parameters which
+    ``shems-sim`` accepts but one of the report's runs cannot use (its durations, speeds, engine speeds or
+    input scales: a control period that does not divide 1 s, a step too coarse for 110 km/h) are refused up
+    front. ParameterError naming the run and the reason."""
+
+    def default_cases() -> list[Case]:
+        p = params.replace(simulation={"duration": config.duration})
+        return [Case(p, law, {}, {}) for law in ("passive", *FUZZY)]
+
+    def condition_cases(condition: Condition) -> list[Case]:
+        params.replace(**condition.overrides)  # the spectral prediction of the condition
+        return study_cases(params, replace(config, conditions=(condition,)))
+
+    runs: list[tuple[str, Callable[[], list[Case]]]] = [(f"default runs ({config.duration:g} s)", default_cases)]
+    runs += [
+        (f"study condition {c.name!r} ({config.study_duration:g} s)", functools.partial(condition_cases, c))
+        for c in config.conditions
+    ]
+    runs.append((f"input-scale sweep ({config.study_duration:g} s)", lambda: sweep_cases(params, config)))
+    for what, build in runs:
+        try:
+            for case in build():
+                make_case_law(case)
+        except (ParameterError, LawError) as exc:
+            raise ParameterError(f"the report's {what} cannot use these parameters: {exc}") from None
