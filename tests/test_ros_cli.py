@@ -120,21 +120,21 @@ def test_param_set_dump_load_and_params_file_round_trip_for_every_node(nodes, ro
     }
     for name, extra in args.items():
         nodes.start(name, *extra)
-    found = lambda r: "Node not found" not in r.text and r.returncode == 0
+    found = lambda r: "Node not found" not in r.text  # (the CLI's discovery of a node may lag: asked again)
 
     for node, parameter, value, shown in (
         ("controller", "c_max", "1500", "Double value is: 1500.0"),
         ("plant", "command_timeout", "1", "Double value is: 1.0"),
     ):
         assert "Set parameter successful" in _until(env, found, "param", "set", names[node], parameter, value).text
-        assert shown in _ros2(env, "param", "get", names[node], parameter).text
+        assert shown in _until(env, found, "param", "get", names[node], parameter).text
 
     dumps = {}
     for node, name in names.items():
         dumped = _until(env, found, "param", "dump", name)
         dumps[node] = yaml.safe_load(dumped.stdout)
         (tmp_path / f"{node}.yaml").write_text(dumped.stdout)
-        loaded = _ros2(env, "param", "load", name, str(tmp_path / f"{node}.yaml"))
+        loaded = _until(env, found, "param", "load", name, str(tmp_path / f"{node}.yaml"))
         lines = [line for line in loaded.text.splitlines() if line.startswith("Set parameter")]
         refused = [line for line in lines if "successful" not in line]
         assert lines and all("read-only" in line for line in refused), loaded.text
@@ -142,8 +142,8 @@ def test_param_set_dump_load_and_params_file_round_trip_for_every_node(nodes, ro
             assert [line.split()[2] for line in refused] == ["start_type_description_service"], loaded.text
     assert dumps["controller"]["/shems_controller"]["ros__parameters"]["c_constant"] is None
     for law in ("constant", "skyhook"):
-        assert "Set parameter successful" in _ros2(env, "param", "set", names["controller"], "law", law).text
-    assert "Parameter not set" in _ros2(env, "param", "get", names["controller"], "c_sky").text
+        assert "Set parameter successful" in _until(env, found, "param", "set", names["controller"], "law", law).text
+    assert "Parameter not set" in _until(env, found, "param", "get", names["controller"], "c_sky").text
 
     nodes.stop_all()
     for node, extra in args.items():
