@@ -13,6 +13,7 @@ from types import ModuleType
 
 from . import (
     bands,
+    comfort,
     diagnostics,
     figure_list,
     header,
@@ -39,6 +40,7 @@ SECTIONS: tuple[ModuleType, ...] = (
     diagnostics,
     study,
     scales,
+    comfort,
     limits,
     next_steps,
     figure_list,
