@@ -166,6 +166,10 @@ class RoadProfile:
         psi = self.phase - 2.0 * np.pi * np.array(delay_turns)
         self._coefficient = self.amplitude * np.exp(1j * psi)  # A_k exp(i psi_wk), (4, N)
 
+    def phasors(self) -> np.ndarray:
+        """(4, N) complex ``A_k exp(i psi_wk)``: wheel w's height is ``Re(sum_k phasor_wk exp(i omega_k t))``, m."""
+        return self._coefficient.copy()
+
     def _grid_turns(self, t: float, k: np.ndarray) -> np.ndarray:
         """``f_k t`` modulo 1, in [-1, 1], for the harmonics ``k`` (floats), within 7e-16 turns (:func:`_turns`)."""
         return _turns(_two_product(self.frequency_first, t), 1.0) + _turns(_two_product(self.frequency_step, t), k)
@@ -230,6 +234,13 @@ class EngineExcitation:
         self.force_amplitude = 4.0 * e.m_c * e.r * e.lam * self.omega0**2  #: N
         self.l = e.l
         self.M_e = e.M_e
+
+    def line_phasors(self) -> tuple[float, np.ndarray]:
+        """The engine line: its frequency 2 omega0 / 2 pi (Hz) and the complex amplitudes U (3,) of F_ez (N),
+        M_ex and M_ey (N m) with ``load(t) = mean + Re(U exp(2 i omega0 t))``: ``U = (F, -1.3 i M_e, F l)``
+        (the mean torque M_e is the static part)."""
+        F = self.force_amplitude
+        return 2.0 * self.omega0 / (2.0 * np.pi), np.array([F, -1.3j * self.M_e, F * self.l])
 
     def sample(self, t: np.ndarray) -> np.ndarray:
         """Columns F_ez (N), M_ex (N m), M_ey (N m) at times ``t`` (s), shape (len(t), 3)."""

@@ -154,6 +154,55 @@ def _generalised_force(
     return force
 
 
+def reference_damping(params: VehicleParameters) -> float:
+    """The constant semi-active damping (N s/m, every mount) whose stationary state a run starts in: the middle
+    of ``[mounts.c_semi_min, mounts.c_semi_max]``.
+
+    Choice: the plant core does not know the law, and a law's mean damping lies inside its range (the fuzzy
+    laws of Tables 1 and 2 average 700-1000 N s/m of the default 0-2000), so the middle is never more than half
+    the range from it. A law whose damping differs from it excites only the difference, whose transient lives
+    in the mount-damped modes (the engine's, ~10 Hz, decay time ~0.2 s): measured on the default car over 64
+    seeds it moves a 10 s run's a_wb by < 0.05 % for the passive law (c_semi = 0, the largest mismatch), against
+    the 0.7 % low bias of the start from rest it replaces (tests/test_stationary_start.py).
+    """
+    return 0.5 * (params.mounts.c_semi_min + params.mounts.c_semi_max)
+
+
+def stationary_state(
+    params: VehicleParameters, road: RoadProfile, engine: EngineExcitation, c_semi: float
+) -> np.ndarray:
+    """The state ``[q, q', q'']`` (30,) at t = 0 of the plant's steady state under the constant damping ``c_semi``
+    (N s/m): the discrete stationary response of the Newmark integrator to the whole excitation.
+
+    Why not start from rest: the road of eq. (12) and the engine loads of eqs. (13)-(15) are sums of harmonics
+    that have been acting forever; a run from rest lacks the response to their past and its figures read low
+    (on the default car by ~0.7 % on a_wb and ~2 % on roll over 10 s, shrinking as 1/T). Why not a lead-in
+    before t = 0: it costs simulated time on every run and leaves a decaying remainder, while the steady state
+    of a linear time-invariant step map under harmonic input is exact and costs one frequency response. For
+    the excitation ``Re(u e^{j omega t})`` the trapezoidal rule's steady state is ``q = Re(X u)``,
+    ``q' = Re(s X u)``, ``q'' = Re(s^2 X u)`` with ``s = j 2/h tan(omega h / 2)`` and X the warped frequency
+    response (:func:`shems_plant.frequency.frequency_response` with ``step = h``: equilibrium holds at every
+    step, so this is a fixed point of the step map); summed over the road lines of the four wheels, the
+    engine's 2nd-order line and the static part of the mean torque M_e. A run under constant ``c_semi``
+    stays in it: its figures have the spectral expectation at every instant.
+    """
+    from .frequency import ENGINE_INPUTS, ROAD_INPUTS, frequency_response  # frequency imports this module
+
+    h = params.simulation.step
+    f_engine, engine_u = engine.line_phasors()
+    frf = frequency_response(params, c_semi, np.append(road.omega / (2.0 * np.pi), [f_engine, 0.0]), h)
+    s = 1j * (2.0 / h) * np.tan(0.5 * 2.0 * np.pi * frf.f * h)  # (n,) warped j omega; 0 at the static line
+    X = frf.displacement  # (n, 10, 7)
+    lines = np.concatenate(
+        [
+            np.einsum("kiw,wk->ki", X[:-2, :, ROAD_INPUTS], road.phasors()),
+            (X[-2, :, ENGINE_INPUTS] @ engine_u)[None],
+            (X[-1, :, ENGINE_INPUTS] @ np.array([0.0, engine.M_e, 0.0]))[None],  # M_ex's mean: static
+        ]
+    )  # (n, 10): phasor of q per line at t = 0
+    return np.concatenate([np.sum(lines * s[:, None] ** power, axis=0).real for power in range(3)])
+
+
 #: Fields of a row of :attr:`BatchObservation.values`, in order: (name, size); SI units as in BatchObservation.
 OBSERVATION_FIELDS: tuple[tuple[str, int], ...] = (
     ("z_rel", 4),
@@ -231,8 +280,8 @@ class BatchPlant:
 
     ``observe()`` gives the samples of the current step k of every scenario; ``advance(c_semi)``
     integrates all from ``t_k`` to ``t_{k+1}`` with each scenario's c_semi (N, 4) held. Each run starts
-    at the static equilibrium of its inputs at t = 0 with the mean engine torque (zero velocities), and
-    the mount displacements are deviations from that equilibrium. Scenarios may differ in any vehicle,
+    in the stationary state of its excitation (:func:`stationary_state`), and the mount displacements
+    are deviations from the static equilibrium of the inputs at t = 0 with the mean engine torque. Scenarios may differ in any vehicle,
     road, excitation parameter or seed, but must share ``simulation.step``, ``simulation.control_period``
     and ``simulation.duration`` (group scenarios by these three before batching; ValueError otherwise).
     A non-finite state raises :class:`DivergenceError` naming the scenario, step and coordinate.
@@ -273,19 +322,18 @@ class BatchPlant:
         self.step = 0  #: current control step k
         self._chunk_start = 0
         self._chunk = self._inputs(0, self._chunk_length(0))  # inputs of the current chunk
-        force0, road0 = self._chunk[0, :, :N_DOF], self._chunk[:1, :, N_DOF : N_DOF + 4].transpose(1, 0, 2)
+        road0 = self._chunk[:1, :, N_DOF : N_DOF + 4].transpose(1, 0, 2)
         mean_engine = np.zeros((self.n_scenarios, 1, 3))
         mean_engine[:, 0, 1] = [p.excitation.M_e for p in self.params]
         static_load = _generalised_force(self._B_road, self._B_road_rate, road0, np.zeros_like(road0), mean_engine)
-        K, M = _stack(self.models, "K"), _stack(self.models, "M")
-        #: (N, 10) static equilibrium at t = 0
+        K = _stack(self.models, "K")
+        #: (N, 10) static equilibrium at t = 0: the reference of the published mount displacements
         self.q_static = np.linalg.solve(K, static_load.transpose(0, 2, 1))[..., 0]
-        a0 = np.linalg.solve(M, (force0 - (K @ self.q_static[..., None])[..., 0])[..., None])[..., 0]
         self._x = np.zeros((self.n_scenarios, 4 * N_DOF))  # [q, v, a, F_next] per scenario
-        self._x[:, :N_DOF] = self.q_static
+        for i, (p, road, engine) in enumerate(zip(self.params, self.roads, self.engines)):
+            self._x[i, : 3 * N_DOF] = stationary_state(p, road, engine, reference_damping(p))
         self._static_state = np.zeros((self.n_scenarios, 3 * N_DOF))  # [q_static, 0, 0]
         self._static_state[:, :N_DOF] = self.q_static
-        self._x[:, 2 * N_DOF : 3 * N_DOF] = a0
         self._newmark = NewmarkMap(self.models, self.h)
         self._block = np.empty((self.n_scenarios, 4, 4))  # D W of the step map, B = coef_PG D W
         self._c_semi = np.full((self.n_scenarios, 4), np.nan)  # the damping the block was built for
@@ -390,9 +438,10 @@ class Plant:
     """The vehicle plant of one scenario advanced in control periods: the N = 1 case of :class:`BatchPlant`.
 
     ``observe()`` gives the samples of the current step k; ``advance(c_semi)`` integrates from
-    ``t_k`` to ``t_{k+1}`` with c_semi held. The run has ``n_steps`` control periods; it starts at
-    the static equilibrium of the inputs at t = 0 with the mean engine torque (zero velocities), and
-    the published mount displacements are deviations from that equilibrium.
+    ``t_k`` to ``t_{k+1}`` with c_semi held. The run has ``n_steps`` control periods; it starts in the
+    stationary state of its excitation (:func:`stationary_state`), and the published mount
+    displacements are deviations from the static equilibrium of the inputs at t = 0 with the mean
+    engine torque.
     """
 
     def __init__(self, params: VehicleParameters) -> None:
