@@ -13,7 +13,7 @@ from typing import Any
 from shems_msgs_py.log import LogError
 
 from ._cli import PlotDirError, bounded, check_plot_dir, quiet_on_closed_pipe, write_figures
-from .report import SIGNALS, Evaluation, ReportError, decrease_percent, evaluate
+from .report import ROTATIONAL_WEIGHTINGS, SIGNALS, Evaluation, ReportError, decrease_percent, evaluate
 
 _LABELS = {"passive": "PHEMs (passive)", "fuzzy3": "SHEMs[11] (Table 1)", "fuzzy9": "Improved SHEMs (Table 2)"}
 _NAMES = tuple(name for name, *_ in SIGNALS) + ("a_v",)
@@ -37,6 +37,12 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("logs", nargs="+", metavar="LOG.mcap", help="one or more logs; the first is the reference")
     p.add_argument(
         "--skip", type=_SECONDS_FROM_ZERO, default=0.0, metavar="S", help="start-up seconds not evaluated (default 0)"
+    )
+    p.add_argument(
+        "--rotational-weighting",
+        choices=ROTATIONAL_WEIGHTINGS,
+        default="We",
+        help="weighting of the pitch and roll figures: ISO 2631-1 We (default) or none (unweighted accelerations)",
     )
     out = p.add_mutually_exclusive_group()
     out.add_argument("--json", action="store_true", help="JSON records (always with the law diagnostics)")
@@ -208,7 +214,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     evaluations: list[Evaluation] = []
     for path in args.logs:
         try:
-            evaluations.append(evaluate(path, args.skip))
+            evaluations.append(evaluate(path, args.skip, args.rotational_weighting))
         except (LogError, ReportError) as exc:
             print(f"shems-rms: error: {exc}", file=sys.stderr)
             return 2

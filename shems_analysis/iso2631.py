@@ -20,6 +20,8 @@ import numpy as np
 import scipy.signal
 
 INF = math.inf
+#: Name of the identity "weighting" (no filter): the r.m.s. of the acceleration as it is.
+UNWEIGHTED = "none"
 _Q_BUTTERWORTH = 1.0 / math.sqrt(2.0)
 
 
@@ -46,11 +48,15 @@ WEIGHTINGS: dict[str, Weighting] = {
     "We": Weighting("We", 0.4, 100.0, 1.0, 1.0, 0.63, INF, 1.0, INF, 1.0),  # rotational
     "Wj": Weighting("Wj", 0.4, 100.0, INF, INF, 1.0, 3.75, 0.91, 5.32, 0.91),  # head, x
     "Wf": Weighting("Wf", 0.08, 0.63, INF, 0.25, 0.86, 0.0625, 0.80, 0.10, 0.80),  # motion sickness
+    # not of ISO 2631-1: the signal itself (gain 1, no stage), for figures of unweighted accelerations
+    UNWEIGHTED: Weighting(UNWEIGHTED, INF, INF, INF, INF, 1.0, INF, 1.0, INF, 1.0),
 }
 
 
 def _stages(w: Weighting) -> list[tuple[np.ndarray, np.ndarray, float]]:
     """Analog stages as (b, a, prewarp angular frequency), coefficients in descending powers of s."""
+    if w.name == UNWEIGHTED:
+        return []
     two_pi = 2.0 * math.pi
     w1, w2 = two_pi * w.f1, two_pi * w.f2
     out = [
@@ -80,7 +86,7 @@ def lowest_sample_rate(weighting: str) -> float:
     """The sample rate (Hz) the weighting's time-domain filter needs to exceed: twice its highest stage
     frequency (the bilinear transform maps a stage only below the Nyquist frequency fs / 2); 200 Hz for the
     band limit f2 = 100 Hz of Wk, Wd, Wc, We and Wj."""
-    return 2.0 * max(w_c for _b, _a, w_c in _stages(WEIGHTINGS[weighting])) / (2.0 * math.pi)
+    return 2.0 * max((w_c for _b, _a, w_c in _stages(WEIGHTINGS[weighting])), default=0.0) / (2.0 * math.pi)
 
 
 def sos(weighting: str, fs: float) -> np.ndarray:
@@ -94,14 +100,14 @@ def sos(weighting: str, fs: float) -> np.ndarray:
         fs_warped = w_c / (2.0 * math.tan(w_c / (2.0 * fs)))  # bilinear exact at w_c
         bz, az = scipy.signal.bilinear(b, a, fs=fs_warped)
         sections.append(np.concatenate([np.pad(bz, (3 - bz.size, 0)), np.pad(az, (3 - az.size, 0))]) / az[0])
-    return np.array(sections)
+    return np.array(sections) if sections else np.array([[1.0, 0.0, 0.0, 1.0, 0.0, 0.0]])  # none: identity
 
 
 class WeightingFilter:
     """A weighting as a causal time-domain filter, usable chunk by chunk (state kept between calls).
 
     Args:
-        weighting: 'Wk', 'Wd', 'Wc', 'We', 'Wj' or 'Wf'.
+        weighting: 'Wk', 'Wd', 'Wc', 'We', 'Wj', 'Wf' or 'none' (unweighted).
         fs: sample rate, Hz.
     """
 

@@ -30,11 +30,29 @@ from shems_plant.params import default_dict
 from shems_plant.plausibility import ENVELOPES, MAX_INTEGRATION_STEPS
 
 from .diagnostics import DiagnosticsError, LawDiagnostics, diagnose, pairing_notes
-from .iso2631 import lowest_sample_rate, weighted
+from .iso2631 import UNWEIGHTED, lowest_sample_rate, weighted
 from .metrics import SignalMetrics, combined, comfort_bands, signal_metrics
 
-#: Body signals evaluated: name, column of BodyAccel.body, weighting, unit.
-SIGNALS = (("a_wb", 0, "Wk", "m/s^2"), ("a_wphi", 1, "We", "rad/s^2"), ("a_wtheta", 2, "We", "rad/s^2"))
+#: Weightings of the rotational (pitch, roll) figures: ISO 2631-1's We (the default), or none (unweighted).
+ROTATIONAL_WEIGHTINGS = ("We", UNWEIGHTED)
+
+
+def signals(rotational: str = "We") -> tuple[tuple[str, int, str, str], ...]:
+    """Body signals evaluated: name, column of BodyAccel.body, weighting, unit; the pitch and roll figures
+    with the weighting ``rotational`` (:data:`ROTATIONAL_WEIGHTINGS`; ValueError otherwise).
+
+    Why an option: the paper writes "weighted" for all three figures but its ratios of pitch and roll to
+    a_wb (1.51, 1.33) are out of reach with We and plausible car data; unweighted rotational accelerations
+    can give them (docs/findings, "Can the paper's Table 3 be reproduced?")."""
+    if rotational not in ROTATIONAL_WEIGHTINGS:
+        raise ValueError(
+            f"rotational weighting: expected one of {', '.join(ROTATIONAL_WEIGHTINGS)}, got {rotational!r}"
+        )
+    return (("a_wb", 0, "Wk", "m/s^2"), ("a_wphi", 1, rotational, "rad/s^2"), ("a_wtheta", 2, rotational, "rad/s^2"))
+
+
+#: Body signals evaluated by default: name, column of BodyAccel.body, weighting, unit.
+SIGNALS = signals()
 
 #: Physical magnitude limit of the body samples: |z_b''| <= 1000 m/s^2 (about 100 g), |phi''| and
 #: |theta''| <= 1000 rad/s^2. A car body on its suspension sees a few m/s^2 on a rough road and some tens
@@ -351,19 +369,21 @@ def _command_ages(value: Any) -> dict[int, int]:
     return out
 
 
-def evaluate(path: str | Path, skip: float = 0.0) -> Evaluation:
-    """The ISO 2631-1 figures of a log; ``skip`` seconds at the start are weighted but not evaluated.
+def evaluate(path: str | Path, skip: float = 0.0, rotational: str = "We") -> Evaluation:
+    """The ISO 2631-1 figures of a log; ``skip`` seconds at the start are weighted but not evaluated;
+    ``rotational`` the weighting of the pitch and roll figures (:func:`signals`).
 
     Raises:
         LogError: not a readable MCAP file. ReportError: nothing to evaluate (the message says why).
     """
+    chosen = signals(rotational)
     content = read_log(path, [BODY_ACCEL, MOUNT_STATE, DAMPING_CMD])
     series = body_series(content, path)
     evaluated = series.t >= series.t[0] + skip
     good = series.good[evaluated]
     if np.count_nonzero(good) < 2:
         raise ReportError(f"{path}: nothing left after skipping {skip} s")
-    needed = max(lowest_sample_rate(weighting) for _name, _column, weighting, _unit in SIGNALS)
+    needed = max(lowest_sample_rate(weighting) for _name, _column, weighting, _unit in chosen)
     if not series.fs > needed:
         raise ReportError(
             f"{path}: the body samples come at {series.fs:g} Hz (a control period of {1 / series.fs:g} s); the "
@@ -371,7 +391,7 @@ def evaluate(path: str | Path, skip: float = 0.0) -> Evaluation:
         )
     metrics = {}
     warnings = series.warnings
-    for name, column, weighting, _unit in SIGNALS:
+    for name, column, weighting, _unit in chosen:
         a_w = weighted(series.accel[:, column], weighting, series.fs)
         with np.errstate(invalid="ignore", divide="ignore"):  # crest factor 0/0 of a zero signal -> nan
             metrics[name] = signal_metrics(a_w[evaluated], series.fs, good)

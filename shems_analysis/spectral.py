@@ -51,7 +51,7 @@ from shems_plant.params import Road, VehicleParameters
 
 from .iso2631 import response, sos
 from .metrics import combined
-from .report import SIGNALS
+from .report import SIGNALS, signals
 
 Spectrum = Literal["continuous", "lines"]
 
@@ -253,6 +253,7 @@ def predict_ride(
     spectrum: Spectrum = "continuous",
     as_simulated: bool = False,
     points: int = DEFAULT_POINTS,
+    rotational: str = "We",
 ) -> RidePrediction:
     """Expected ISO 2631-1 weighted figures of the scenario of ``params`` with constant ``c_semi`` (N s/m).
 
@@ -264,6 +265,7 @@ def predict_ride(
             time-domain road).
         as_simulated: the Newmark integrator's steady state and the digital weighting filters.
         points: logarithmic grid points of the continuous integral (>= 2; the band edges are added).
+        rotational: weighting of the pitch and roll figures, ``We`` or ``none`` (:func:`signals`).
 
     Raises:
         ValueError: invalid c_semi, spectrum or points.
@@ -284,7 +286,7 @@ def predict_ride(
     step = params.simulation.step if as_simulated else None
     fs = 1.0 / params.simulation.control_period if as_simulated else None
     frf = frequency_response(params, c_semi, np.append(f, f_engine), step)
-    W = np.column_stack([weighting_response(w, frf.f, fs) for _, _, w, _ in SIGNALS])  # (n + 1, 3)
+    W = np.column_stack([weighting_response(w, frf.f, fs) for _, _, w, _ in signals(rotational)])  # (n + 1, 3)
     tracks = track_responses(params, frf)[:-1, :3]  # (n, 3, 2)
     power = np.sum(np.abs(W[:-1, :, None] * tracks) ** 2, axis=2)
     engine_h = frf.acceleration[-1, :3]

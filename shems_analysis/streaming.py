@@ -23,7 +23,7 @@ import scipy.signal
 
 from .iso2631 import sos
 from .metrics import K_PITCH, K_ROLL, K_VERTICAL
-from .report import SIGNALS
+from .report import SIGNALS, signals
 
 #: Running r.m.s. integration time of the MTVV, s (ISO 2631-1 recommends 1 s).
 MTVV_TAU = 1.0
@@ -147,16 +147,26 @@ class RunMetrics:
         fs: control rate, Hz (one sample per control step).
         k_en, c_en: (N,) mount stiffness (N/m) and passive damping (N s/m) of each run.
         c_min, c_max: (N,) damping limits of each run's law, N s/m.
+        rotational: weighting of the pitch and roll figures (:func:`shems_analysis.report.signals`).
     """
 
-    def __init__(self, fs: float, k_en: np.ndarray, c_en: np.ndarray, c_min: np.ndarray, c_max: np.ndarray) -> None:
+    def __init__(
+        self,
+        fs: float,
+        k_en: np.ndarray,
+        c_en: np.ndarray,
+        c_min: np.ndarray,
+        c_max: np.ndarray,
+        rotational: str = "We",
+    ) -> None:
         n = len(k_en)
         self._k_en = np.asarray(k_en, dtype=float)[:, None, None]
         self._c_en = np.asarray(c_en, dtype=float)[:, None, None]
         self._c_min = np.asarray(c_min, dtype=float)[:, None, None]
         self._c_max = np.asarray(c_max, dtype=float)[:, None, None]
-        self._body = {name: StreamingWeighted(weighting, fs, n) for name, _, weighting, _ in SIGNALS}
-        self._columns = {name: column for name, column, _, _ in SIGNALS}
+        chosen = signals(rotational)
+        self._body = {name: StreamingWeighted(weighting, fs, n) for name, _, weighting, _ in chosen}
+        self._columns = {name: column for name, column, _, _ in chosen}
         self._stroke = _RunningMoments((n, 4))
         self._force = _RunningMoments((n, 4))
         self._c_sum = np.zeros(n)

@@ -161,46 +161,75 @@ def reference_damping(params: VehicleParameters) -> float:
     Choice: the plant core does not know the law, and a law's mean damping lies inside its range (the fuzzy
     laws of Tables 1 and 2 average 700-1000 N s/m of the default 0-2000), so the middle is never more than half
     the range from it. A law whose damping differs from it excites only the difference, whose transient lives
-    in the mount-damped modes (the engine's, ~10 Hz, decay time ~0.2 s): measured on the default car over 64
-    seeds it moves a 10 s run's a_wb by < 0.05 % for the passive law (c_semi = 0, the largest mismatch), against
-    the 0.7 % low bias of the start from rest it replaces (tests/test_stationary_start.py).
+    in the mount-damped modes (the engine's, ~10 Hz, decay time ~0.2 s): measured on the default car over 8
+    seeds of 10 s, the passive law (c_semi = 0, the largest mismatch) reads its own stationary figures to
+    +0.02 % (a_wb), -0.10 % (pitch) and +0.006 % (roll), where the start from rest read 0.3-0.45 % (a_wb),
+    0.8 % (pitch) and 1.7 % (roll) low (tests/test_stationary_start.py).
     """
     return 0.5 * (params.mounts.c_semi_min + params.mounts.c_semi_max)
 
 
 def stationary_state(
-    params: VehicleParameters, road: RoadProfile, engine: EngineExcitation, c_semi: float
+    model: VehicleModel, road: RoadProfile, engine: EngineExcitation, h: float, c_semi: float
 ) -> np.ndarray:
     """The state ``[q, q', q'']`` (30,) at t = 0 of the plant's steady state under the constant damping ``c_semi``
-    (N s/m): the discrete stationary response of the Newmark integrator to the whole excitation.
+    (N s/m): the discrete stationary response of the Newmark integrator (step ``h``, s) to the whole excitation.
 
     Why not start from rest: the road of eq. (12) and the engine loads of eqs. (13)-(15) are sums of harmonics
     that have been acting forever; a run from rest lacks the response to their past and its figures read low
-    (on the default car by ~0.7 % on a_wb and ~2 % on roll over 10 s, shrinking as 1/T). Why not a lead-in
+    (on the default car by 0.3-0.45 % on a_wb, 0.8 % on pitch and 1.7 % on roll over 10 s against the
+    stationary figures of the same seed and samples, shrinking as 1/T). Why not a lead-in
     before t = 0: it costs simulated time on every run and leaves a decaying remainder, while the steady state
-    of a linear time-invariant step map under harmonic input is exact and costs one frequency response. For
-    the excitation ``Re(u e^{j omega t})`` the trapezoidal rule's steady state is ``q = Re(X u)``,
-    ``q' = Re(s X u)``, ``q'' = Re(s^2 X u)`` with ``s = j 2/h tan(omega h / 2)`` and X the warped frequency
-    response (:func:`shems_plant.frequency.frequency_response` with ``step = h``: equilibrium holds at every
-    step, so this is a fixed point of the step map); summed over the road lines of the four wheels, the
-    engine's 2nd-order line and the static part of the mean torque M_e. A run under constant ``c_semi``
-    stays in it: its figures have the spectral expectation at every instant.
+    of a linear time-invariant step map under harmonic input is exact and costs one solve per line. For the
+    excitation ``Re(u e^{j omega t})`` the trapezoidal rule's steady state is ``q = Re(X)``, ``q' = Re(s X)``,
+    ``q'' = Re(s^2 X)`` with ``s = j 2/h tan(omega h / 2)`` and ``(K + s C + s^2 M) X = B(j omega) u`` (the
+    warped frequency response of :mod:`shems_plant.frequency`; the road rate keeps its exact ``j omega``):
+    equilibrium holds at every step, so it is a fixed point of the step map. Summed over the road lines of the
+    four wheels, the engine's 2nd-order line and the static part of the mean torque M_e. A run under constant
+    ``c_semi`` stays in it (tests/test_stationary_start.py: its body samples are the stationary series to
+    6e-12 of the peak), so its samples have the spectral expectation from the first on. (The ISO 2631-1
+    weighting filters of the analysis still start from rest on them: a_wb reads ~0.1 %, pitch and roll
+    ~0.5-0.8 % low over 10 s; unweighted figures carry no start bias at all.)
     """
-    from .frequency import ENGINE_INPUTS, ROAD_INPUTS, frequency_response  # frequency imports this module
+    from .frequency import input_matrices  # frequency imports this module
 
-    h = params.simulation.step
     f_engine, engine_u = engine.line_phasors()
-    frf = frequency_response(params, c_semi, np.append(road.omega / (2.0 * np.pi), [f_engine, 0.0]), h)
-    s = 1j * (2.0 / h) * np.tan(0.5 * 2.0 * np.pi * frf.f * h)  # (n,) warped j omega; 0 at the static line
-    X = frf.displacement  # (n, 10, 7)
-    lines = np.concatenate(
-        [
-            np.einsum("kiw,wk->ki", X[:-2, :, ROAD_INPUTS], road.phasors()),
-            (X[-2, :, ENGINE_INPUTS] @ engine_u)[None],
-            (X[-1, :, ENGINE_INPUTS] @ np.array([0.0, engine.M_e, 0.0]))[None],  # M_ex's mean: static
-        ]
-    )  # (n, 10): phasor of q per line at t = 0
-    return np.concatenate([np.sum(lines * s[:, None] ** power, axis=0).real for power in range(3)])
+    omega = np.append(road.omega, [2.0 * np.pi * f_engine, 0.0])
+    s = 1j * (2.0 / h) * np.tan(0.5 * omega * h)  # warped j omega; 0 at the static line
+    B0, B1 = input_matrices(model)
+    B = B0[None] + (1j * omega)[:, None, None] * B1[None]  # (lines, 10, 7)
+    u = np.zeros((omega.size, 7), dtype=complex)
+    u[:-2, :4] = road.phasors().T
+    u[-2, 4:] = engine_u
+    u[-1, 5] = engine.M_e  # M_ex's mean: the static line
+    dynamic = (
+        model.K[None]
+        + s[:, None, None] * model.damping(np.full(4, c_semi))[None]
+        + (s**2)[:, None, None] * model.M[None]
+    )
+    X = _solve(dynamic, np.einsum("kij,kj->ki", B, u))  # (lines, 10): phasor of q per line at t = 0
+    return np.concatenate([np.sum(X * s[:, None] ** power, axis=0).real for power in range(3)])
+
+
+def _solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """x with ``A x = b`` for stacks A (n, m, m) and b (n, m): Gaussian elimination with partial pivoting in
+    element-wise NumPy. Not LAPACK: its complex solve rounds differently with the BLAS thread count (measured:
+    1e-16 apart with 1 and 2 OpenBLAS threads), and a run's figures must not depend on the process running it
+    (a study's rows equal bit for bit in and out of process)."""
+    A, b = A.copy(), b.copy()
+    n, m = b.shape
+    rows = np.arange(n)
+    for j in range(m):
+        p = j + np.argmax(np.abs(A[:, j:, j]), axis=1)
+        A[rows, j], A[rows, p] = A[rows, p], A[rows, j].copy()
+        b[rows, j], b[rows, p] = b[rows, p], b[rows, j].copy()
+        factor = A[:, j + 1 :, j] / A[:, j, j][:, None]
+        A[:, j + 1 :, j:] -= factor[:, :, None] * A[:, j, None, j:]
+        b[:, j + 1 :] -= factor * b[:, j, None]
+    x = np.empty_like(b)
+    for j in range(m - 1, -1, -1):
+        x[:, j] = (b[:, j] - np.sum(A[:, j, j + 1 :] * x[:, j + 1 :], axis=1)) / A[:, j, j]
+    return x
 
 
 #: Fields of a row of :attr:`BatchObservation.values`, in order: (name, size); SI units as in BatchObservation.
@@ -280,10 +309,12 @@ class BatchPlant:
 
     ``observe()`` gives the samples of the current step k of every scenario; ``advance(c_semi)``
     integrates all from ``t_k`` to ``t_{k+1}`` with each scenario's c_semi (N, 4) held. Each run starts
-    in the stationary state of its excitation (:func:`stationary_state`), and the mount displacements
-    are deviations from the static equilibrium of the inputs at t = 0 with the mean engine torque. Scenarios may differ in any vehicle,
-    road, excitation parameter or seed, but must share ``simulation.step``, ``simulation.control_period``
-    and ``simulation.duration`` (group scenarios by these three before batching; ValueError otherwise).
+    in the stationary state of its excitation under the reference damping (:func:`stationary_state`,
+    :func:`reference_damping`), not from rest, so its figures carry no start transient of the plant; the
+    mount displacements are deviations from the static equilibrium of the inputs at t = 0 with the mean
+    engine torque. Scenarios may differ in any vehicle, road, excitation parameter or seed, but must share
+    ``simulation.step``, ``simulation.control_period`` and ``simulation.duration`` (group scenarios by
+    these three before batching; ValueError otherwise).
     A non-finite state raises :class:`DivergenceError` naming the scenario, step and coordinate.
 
     Memory: the input chunk takes about 1.1 MB per scenario (see ``_CHUNK``); batch accordingly.
@@ -330,8 +361,8 @@ class BatchPlant:
         #: (N, 10) static equilibrium at t = 0: the reference of the published mount displacements
         self.q_static = np.linalg.solve(K, static_load.transpose(0, 2, 1))[..., 0]
         self._x = np.zeros((self.n_scenarios, 4 * N_DOF))  # [q, v, a, F_next] per scenario
-        for i, (p, road, engine) in enumerate(zip(self.params, self.roads, self.engines)):
-            self._x[i, : 3 * N_DOF] = stationary_state(p, road, engine, reference_damping(p))
+        for i, (p, model, road, engine) in enumerate(zip(self.params, self.models, self.roads, self.engines)):
+            self._x[i, : 3 * N_DOF] = stationary_state(model, road, engine, self.h, reference_damping(p))
         self._static_state = np.zeros((self.n_scenarios, 3 * N_DOF))  # [q_static, 0, 0]
         self._static_state[:, :N_DOF] = self.q_static
         self._newmark = NewmarkMap(self.models, self.h)

@@ -34,6 +34,7 @@ from typing import Any
 
 import numpy as np
 
+from shems_analysis.report import signals
 from shems_analysis.streaming import COLUMNS, RunMetrics
 from shems_controller.laws import DampingLaw, LawError, make_law, stack_laws
 from shems_msgs_py.contract import STATUS
@@ -99,6 +100,7 @@ def run_cases(
     keep_logs: Path | None = None,
     progress: Callable[[int], None] | None = None,
     batch_size: int = BATCH_SIZE,
+    rotational: str = "We",
 ) -> list[dict[str, Any]]:
     """Simulate ``cases`` and return one row per case, in input order (see the module docstring).
 
@@ -110,6 +112,7 @@ def run_cases(
             call (a batch of 64 cases advanced by 256 steps reports 16384); the total is
             ``sum(case.params.simulation.n_steps)``.
         batch_size: most cases advanced together (does not change any row).
+        rotational: weighting of the pitch and roll figures, ``We`` or ``none`` (:func:`shems_analysis.report.signals`).
 
     Raises:
         LawError: an invalid law or setting. DivergenceError: a case's state became non-finite
@@ -117,6 +120,7 @@ def run_cases(
     """
     if batch_size < 1:
         raise ValueError(f"batch_size must be >= 1, got {batch_size}")
+    signals(rotational)  # a bad weighting is refused before anything runs
     laws = [make_case_law(case) for case in cases]  # every setting checked before anything runs
     if keep_logs is not None:
         keep_logs = Path(keep_logs)
@@ -133,7 +137,7 @@ def run_cases(
             if keep_logs is not None:
                 paths = [keep_logs / f"{cases[i].name or f'case-{i}'}.mcap" for i in batch]
             try:
-                metrics = _run_batch([cases[i] for i in batch], [laws[i] for i in batch], paths, progress)
+                metrics = _run_batch([cases[i] for i in batch], [laws[i] for i in batch], paths, progress, rotational)
             except DivergenceError as exc:
                 raise DivergenceError(batch[exc.scenario], exc.step, exc.coordinate, exc.quantity) from None
             for i, values in zip(batch, metrics):
@@ -147,6 +151,7 @@ def _run_batch(
     laws: Sequence[DampingLaw],
     log_paths: Sequence[Path] | None,
     progress: Callable[[int], None] | None,
+    rotational: str = "We",
 ) -> list[dict[str, Any]]:
     """Metrics of one batch of cases that share step, control period and duration."""
     plant = BatchPlant([case.params for case in cases])
@@ -159,6 +164,7 @@ def _run_batch(
         np.array([m.c_en for m in mounts]),
         np.array([w.c_min for w in laws]),
         np.array([w.c_max for w in laws]),
+        rotational,
     )
     logs = _BatchLogs(cases, laws, log_paths) if log_paths is not None else None
     block_steps = min(_FLUSH, plant.n_steps)

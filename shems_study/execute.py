@@ -58,9 +58,10 @@ def make_chunks(cases: Sequence[StudyCase], size: int) -> list[list[StudyCase]]:
     return [group[i : i + size] for group in groups.values() for i in range(0, len(group), size)]
 
 
-def run_chunk(cases: Sequence[Case], keep_logs: str | None = None) -> list[dict]:
-    """The task of a worker: the engine's rows of ``cases`` (top level, so that it pickles by name)."""
-    return run_cases(list(cases), Path(keep_logs) if keep_logs else None)
+def run_chunk(cases: Sequence[Case], keep_logs: str | None = None, rotational: str = "We") -> list[dict]:
+    """The task of a worker: the engine's rows of ``cases`` (top level, so that it pickles by name);
+    ``rotational`` the weighting of the pitch and roll figures."""
+    return run_cases(list(cases), Path(keep_logs) if keep_logs else None, rotational=rotational)
 
 
 def _ignore_sigint() -> None:
@@ -77,7 +78,11 @@ def local_workers() -> int:
 
 
 def run_local(
-    chunks: Sequence[Sequence[StudyCase]], on_rows: RowsCallback, workers: int, keep_logs: str | None = None
+    chunks: Sequence[Sequence[StudyCase]],
+    on_rows: RowsCallback,
+    workers: int,
+    keep_logs: str | None = None,
+    rotational: str = "We",
 ) -> None:
     """Run the chunks on ``workers`` processes of this machine (``workers == 1``: in this process).
 
@@ -85,14 +90,14 @@ def run_local(
     """
     if workers == 1:
         for chunk in chunks:
-            on_rows(chunk, run_chunk([c.case for c in chunk], keep_logs))
+            on_rows(chunk, run_chunk([c.case for c in chunk], keep_logs, rotational))
         return
     # spawn, not fork: the client has threads (the progress bar's monitor, BLAS) that fork would copy
     # in whatever state they are
     pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"), initializer=_ignore_sigint)
     futures: dict[Future, Sequence[StudyCase]] = {}
     try:
-        futures = {pool.submit(run_chunk, [c.case for c in chunk], keep_logs): chunk for chunk in chunks}
+        futures = {pool.submit(run_chunk, [c.case for c in chunk], keep_logs, rotational): chunk for chunk in chunks}
         pending = set(futures)
         while pending:
             done, pending = wait(pending, return_when=FIRST_COMPLETED)
@@ -136,6 +141,7 @@ def run_dask(
     chunk: int | None = None,
     keep_logs: str | None = None,
     timeout: float = 30.0,
+    rotational: str = "We",
 ) -> dict[str, Any]:
     """Run the cases in chunks as tasks on the Dask cluster at ``scheduler`` (``tcp://HOST:PORT``).
 
@@ -165,6 +171,7 @@ def run_dask(
                 run_chunk,
                 [c.case for c in part],
                 keep_logs,
+                rotational,
                 pure=False,
                 key=f"shems-chunk-{part[0].case_id}-{len(part)}-{i}",
             )
@@ -196,10 +203,11 @@ def run_study(
     chunk: int | None = None,
     keep_logs: str | None = None,
     quiet: bool = False,
+    rotational: str = "We",
 ) -> dict[str, Any]:
     """Run ``cases`` in chunks with a progress bar on stderr (cases done, simulated s per wall s, ETA;
-    drawn only on a terminal, as tqdm decides, and never with ``quiet``). Returns the executor's
-    description for study.json."""
+    drawn only on a terminal, as tqdm decides, and never with ``quiet``); ``rotational`` the weighting of
+    the pitch and roll figures. Returns the executor's description for study.json."""
     from tqdm import tqdm
 
     start = time.perf_counter()
@@ -223,9 +231,9 @@ def run_study(
                 "chunk_size": size,
                 "chunks": len(chunks),
             }
-            run_local(chunks, collect, workers, keep_logs)
+            run_local(chunks, collect, workers, keep_logs, rotational)
         else:
-            info = run_dask(cases, collect, scheduler, chunk, keep_logs)
+            info = run_dask(cases, collect, scheduler, chunk, keep_logs, rotational=rotational)
     finally:
         bar.close()
     wall = time.perf_counter() - start

@@ -1,0 +1,97 @@
+"""The plant starts in the stationary state of its excitation (no start-from-rest transient).
+
+References: the exact stationary response of the Newmark step map as a sum of phasors (built here from the
+warped frequency response of ``shems_plant.frequency``, not from the plant's own code), and the spectral
+expectation of ``shems_analysis.spectral`` over many seeds, run by the study engine in one batch.
+"""
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from shems_analysis.spectral import engine_phasors, predict_ride
+from shems_plant.excitation import RoadProfile
+from shems_plant.frequency import frequency_response
+from shems_plant.plant import BatchPlant, Plant, reference_damping
+from shems_study.engine import Case, run_cases
+
+FIGURES = ("a_wb_m_s2", "a_wphi_rad_s2", "a_wtheta_rad_s2")
+
+
+def _stationary_body(p, c_semi, steps):
+    """Body accelerations (steps, 3) of the exact discrete steady state under constant ``c_semi``: per road line
+    and the engine line, the warped FRF times the input's phasor, summed at the control instants."""
+    road = RoadProfile(p.road, p.geometry.a + p.geometry.b, p.simulation.seed)
+    f_engine, engine_u = engine_phasors(p)  # sampled from the excitation itself
+    f = np.append(road.omega / (2 * np.pi), f_engine)
+    acc = frequency_response(p, c_semi, f, p.simulation.step).acceleration[:, :3]
+    phasor = np.empty((f.size, 3), complex)
+    phasor[:-1] = np.einsum("ksw,wk->ks", acc[:-1, :, :4], road.phasors())
+    phasor[-1] = acc[-1, :, 4:] @ engine_u
+    t = np.arange(steps) * p.simulation.control_period
+    return (np.exp(1j * np.outer(t, 2 * np.pi * f)) @ phasor).real
+
+
+def test_constant_damping_run_is_stationary_from_the_first_step(params):
+    """Under the reference damping held constant, every body sample of a batch (two cars, two seeds) is the
+    stationary response itself: no transient at all (measured 6e-12 of the peak; asserted 1e-9). A run from
+    rest differs from it by the decaying free response, ~1e-1 of the peak in the first second."""
+    cars = [
+        params.replace(simulation={"duration": 1.0, "seed": 3}),
+        params.replace(simulation={"duration": 1.0, "seed": 4}, body={"m_b": 1400.0}, mounts={"c_semi_max": 3000.0}),
+    ]
+    plant = BatchPlant(cars)
+    c = np.array([[reference_damping(p)] * 4 for p in cars])
+    rows = []
+    while not plant.finished:
+        rows.append(plant.observe().body.copy())
+        plant.advance(c)
+    body = np.array(rows)  # (steps, cars, 3)
+    for i, p in enumerate(cars):
+        exact = _stationary_body(p, reference_damping(p), p.simulation.n_steps)
+        scale = np.abs(exact).max(axis=0)
+        assert np.all(np.abs(body[:, i] - exact).max(axis=0) <= 1e-9 * scale), i
+    single = Plant(cars[1])  # the N = 1 case starts in the same state
+    np.testing.assert_array_equal(np.concatenate(single.state), np.concatenate([x[1] for x in BatchPlant(cars).state]))
+
+
+@pytest.mark.parametrize("law", ["passive", "constant"])
+def test_seed_mean_of_absolute_figures_is_the_spectral_expectation(params, law):
+    """64 seeds of one road-grid period (6.67 s: the cross terms of distinct harmonics integrate to zero) through
+    the study engine: the seed mean of each mean square lies in its 99 % interval (Bonferroni over the three
+    figures) around the simulated expectation (line spectrum, Newmark steady state, digital weighting), for
+    the reference damping and for the passive mount, the largest mismatch with the start's damping. The
+    rotational figures are taken unweighted here, so that no weighting filter starts from rest in them: the
+    plant's start alone is tested (the seed-by-seed test below resolves a bias ten times smaller)."""
+    r = params.road
+    period = params.simulation.control_period
+    duration = round(r.n_harmonics / ((r.n_max - r.n_min) * r.speed) / period) * period
+    c = 0.0 if law == "passive" else reference_damping(params)
+    settings = {} if law == "passive" else {"c_constant": c}
+    seeds = range(500, 564)
+    cases = [Case(params.replace(simulation={"duration": duration, "seed": s}), law, settings) for s in seeds]
+    rows = run_cases(cases, rotational="none")
+    ms = np.array([[row[name] ** 2 for name in FIGURES] for row in rows])
+    expected = predict_ride(params, c, spectrum="lines", as_simulated=True, rotational="none").mean_square
+    half = stats.t.ppf(1 - 0.01 / 6, len(ms) - 1) * ms.std(axis=0, ddof=1) / np.sqrt(len(ms))
+    assert np.all(np.abs(ms.mean(axis=0) - expected) <= half), (ms.mean(axis=0) / expected, half / expected)
+    assert np.all(half < 0.05 * expected), "too few seeds to test anything"
+
+
+def test_passive_run_reads_its_own_stationary_figures(params):
+    """Seed by seed, a 10 s passive run (c_semi = 0: the largest mismatch with the start's reference damping)
+    against the exact stationary figures of the same seed and samples: pitch and roll unweighted (no filter
+    starts from rest in them), a_wb through Wk's filter from rest. What is left is the mismatch's transient
+    in the mount-damped modes, measured +0.02 % (a_wb), -0.10 % (pitch), +0.006 % (roll) over these 8 seeds;
+    a start from rest read 0.3 % (a_wb) to 1.7 % (roll) low against the stationary figures."""
+    from shems_analysis.iso2631 import weighted
+
+    ratios = []
+    for seed in range(700, 708):
+        p = params.replace(simulation={"seed": seed})
+        rows = run_cases([Case(p, "passive")], rotational="none")[0]
+        exact = _stationary_body(p, 0.0, p.simulation.n_steps)
+        exact[:, 0] = weighted(exact[:, 0], "Wk", 1 / p.simulation.control_period)
+        ratios.append([rows[name] / np.sqrt(np.mean(exact[:, i] ** 2)) for i, name in enumerate(FIGURES)])
+    deviation = np.array(ratios).mean(axis=0) - 1
+    assert np.all(np.abs(deviation) < 2e-3), deviation
