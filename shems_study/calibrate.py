@@ -12,8 +12,8 @@ Method (system identification with a surrogate, then the time domain):
 - inner loop: a law's figures are those of a constant damping at the law's mean damping ``c_mean`` times a
   correction ``kappa`` per figure (a law acts almost like its mean damping: within 0.5 % in 7 of 11 study
   conditions, docs/findings), both taken from time-domain runs of the current car on the fit seeds. The
-  constant damping's figures are the exact expectation of a simulated run (:func:`predict_ride`, line
-  spectrum, Newmark steady state, digital weighting), ~10 ms per car, so SciPy's ``least_squares``
+  constant damping's figures are the spectral prediction (:func:`predict_ride`, the continuous ISO 8608
+  integral on a coarse grid), ~11 ms per car, so SciPy's ``least_squares``
   (trust-region reflective, bounds = the box) minimises ``sum_f log(kappa_f pred_f / target_f)^2 +
   regularisation |u - u0|^2``; then c_mean and kappa are measured again on the fitted car and the fit is
   repeated (``rounds`` times: a fixed point of the surrogate's correction);
@@ -46,7 +46,7 @@ from shems_controller.laws import V_SCALE_DEFAULT, Z_SCALE_DEFAULT
 from shems_plant.params import ParameterError, VehicleParameters, flatten, unflatten
 
 from .engine import Case
-from .spec import StudyCase
+from .spec import SpecError, StudyCase, parse_seeds
 
 #: The paper's Table 3 rows: Table 1 (SHEMs [11], law fuzzy3) and Table 2 (improved SHEMs, fuzzy9).
 PAPER_TABLE1: dict[str, dict[str, float]] = {"fuzzy3": {"a_wb": 0.4525, "a_wphi": 0.6816, "a_wtheta": 0.6013}}
@@ -64,7 +64,7 @@ LAWS = ("fuzzy3", "fuzzy9", "passive")
 LAW_DEFAULTS = {"law.z_scale": Z_SCALE_DEFAULT, "law.v_scale": V_SCALE_DEFAULT}
 
 
-class CalibrationError(ValueError):
+class CalibrationError(SpecError):
     """Bad calibration input (an unknown name, a range outside the plausible box, a bad target): exit 2."""
 
 
@@ -298,18 +298,32 @@ class Fit:
         """Largest |checked / target - 1| over the targets."""
         return max(abs(r) for figs in self.residuals(targets).values() for r in figs.values())
 
+    def good(self, targets: Mapping[str, Mapping[str, float]], tolerance: float) -> bool:
+        """Within ``tolerance`` of every target: the corrected surrogate (the expectation, free of the seeds'
+        realisation), and the time-domain check consistent with it (the target within tolerance plus the
+        check's 95 % half-width of its mean)."""
+        if not self.check or not self.surrogate_residuals:
+            return False
+        expected = all(abs(math.expm1(r)) <= tolerance for d in self.surrogate_residuals.values() for r in d.values())
+        return expected and all(
+            abs(self.check[law][f] - v) <= tolerance * v + self.check[law]["half_width"][f]
+            for law, figs in targets.items()
+            for f, v in figs.items()
+        )
+
+
+#: Grid points of the surrogate's continuous road integral: 120 (~11 ms per car against 62 ms for the exact
+#: simulated expectation); its grid and model error is a smooth factor of the car, which kappa takes out.
+SURROGATE_POINTS = 120
+
 
 def _surrogate(
     params: VehicleParameters, c_mean: Mapping[str, float], rotational: str, laws: Sequence[str]
 ) -> dict[str, np.ndarray]:
-    """Figures (3,) of a constant damping at each law's mean damping: the simulated expectation."""
+    """Figures (3,) of a constant damping at each law's mean damping (the spectral prediction)."""
     return {
         law: np.array(
-            list(
-                predict_ride(
-                    params, c_mean[law], spectrum="lines", as_simulated=True, rotational=rotational
-                ).rms.values()
-            )
+            list(predict_ride(params, c_mean[law], points=SURROGATE_POINTS, rotational=rotational).rms.values())
         )
         for law in laws
     }
@@ -368,8 +382,10 @@ def fit_start(
 
     keys = [k for k in vary if not k.startswith("law.")]
     nominal = flatten(base.to_dict())
-    u0 = np.array([vary[k].coordinate(nominal[k]) for k in keys])
     u = np.array([vary[k].coordinate(initial.get(k, nominal[k])) for k in keys])
+    # the nominal start is drawn towards the nominal car (of equally good fits the least changed); every other
+    # start towards itself, so that the starts find distinct members of the set of fits, not the same one
+    u0 = np.array([vary[k].coordinate(nominal[k]) for k in keys]) if start == 0 else u.copy()
     law_values = {k: float(initial.get(k, LAW_DEFAULTS[k])) for k in vary if k.startswith("law.")}
     objective = _Objective(base, keys, vary, law_values, targets, u0, s)
     laws, n = list(targets), len(s.fit_seeds)
@@ -380,16 +396,32 @@ def fit_start(
         rows = runner(law_cases(params, settings, laws, s.fit_seeds, s.duration))
         parts = {law: rows[i * n : (i + 1) * n] for i, law in enumerate(laws)}
         objective.c_mean = {law: float(np.mean([r["c_semi_mean_N_s_m"] for r in part])) for law, part in parts.items()}
-        measured = {law: _figures(part).mean(axis=0) for law, part in parts.items()}
-        predicted = _surrogate(params, objective.c_mean, s.rotational, laws)
-        objective.kappa = {law: measured[law] / predicted[law] for law in laws}
-        result = least_squares(objective, u, bounds=(0.0, 1.0), diff_step=1e-4, max_nfev=60 * len(keys))
+        # each law against a constant damping at its mean on the same seeds: a paired ratio, free of the seeds'
+        # realisation; times the exact simulated expectation over the surrogate's (grid and model) at that damping
+        constant = runner(
+            [
+                Case(p.params, "constant", {"c_constant": objective.c_mean[law]})
+                for law in laws
+                for p in law_cases(params, settings, (law,), s.fit_seeds, s.duration)
+            ]
+        )
+        surrogate = _surrogate(params, objective.c_mean, s.rotational, laws)
+        objective.kappa = {}
+        for i, law in enumerate(laws):
+            paired = _figures(parts[law]).mean(axis=0) / _figures(constant[i * n : (i + 1) * n]).mean(axis=0)
+            exact = predict_ride(
+                params, objective.c_mean[law], spectrum="lines", as_simulated=True, rotational=s.rotational
+            )
+            objective.kappa[law] = paired * np.array(list(exact.rms.values())) / surrogate[law]
+        result = least_squares(
+            objective, u, bounds=(0.0, 1.0), diff_step=1e-4, ftol=1e-6, xtol=1e-6, gtol=1e-6, max_nfev=30 * len(keys)
+        )
         u, success, message = result.x, bool(result.success), str(result.message)
         history.append(
             {
                 "round": round_,
-                "start_values": dict(zip(keys, map(float, (vary[k].value(x) for k, x in zip(keys, u))))),
-                "time_domain": {law: dict(zip(FIGURES, map(float, measured[law]))) for law in laws},
+                "fitted_values": objective.values(u),
+                "time_domain": {law: dict(zip(FIGURES, map(float, _figures(parts[law]).mean(axis=0)))) for law in laws},
                 "c_semi_mean_N_s_m": objective.c_mean,
                 "kappa": {law: dict(zip(FIGURES, map(float, objective.kappa[law]))) for law in laws},
                 "surrogate_cost": float(result.cost),
@@ -483,7 +515,7 @@ def calibrate(
         fit.check = check(runner, params, settings, s)
         fits.append(fit)
     checked = [f for f in fits if f.check]
-    good = [f for f in checked if f.worst(targets) <= s.tolerance]
+    good = [f for f in checked if f.good(targets, s.tolerance)]
     pool = good or checked
 
     def change(f: Fit) -> float:
@@ -560,3 +592,104 @@ def car_document(base: VehicleParameters, values: Mapping[str, float]) -> dict[s
     document: dict[str, Any] = unflatten(vehicle)
     document["law"] = {"name": "fuzzy3", **{k[4:]: float(values.get(k, d)) for k, d in LAW_DEFAULTS.items()}}
     return document
+
+
+def add_arguments(p: Any) -> None:
+    """The options of ``shems-study calibrate``."""
+    p.add_argument(
+        "--out", required=True, metavar="DIR", help="writes DIR/calibrated_car.yaml and DIR/calibration.json"
+    )
+    p.add_argument(
+        "--vary",
+        action="append",
+        metavar="KEY[=LO:HI],...",
+        help="declared parameters to fit (default: all of shems_plant/plausible.yaml); a range narrows its own",
+    )
+    p.add_argument(
+        "--targets",
+        default="paper-table1",
+        metavar="NAME|FILE",
+        help="paper-table1 (default) or a YAML {law: {figure: value}}",
+    )
+    p.add_argument("--rotational-weighting", choices=ROTATIONAL_WEIGHTINGS, default="We", help="pitch/roll weighting")
+    p.add_argument("--starts", type=int, default=Settings.starts, metavar="N", help="optimiser starts (default 12)")
+    p.add_argument(
+        "--tolerance", type=float, default=Settings.tolerance, metavar="SHARE", help="good fit (default 0.02)"
+    )
+    p.add_argument("--regularisation", type=float, default=Settings.regularisation, metavar="W", help="default 1e-3")
+    p.add_argument("--fit-seeds", default="101-104", metavar="SEEDS", help="seeds of the fit's corrections")
+    p.add_argument("--check-seeds", default="201-208", metavar="SEEDS", help="seeds of the time-domain check (>= 8)")
+    p.add_argument("--bound-samples", type=int, default=Settings.bound_samples, metavar="N", help="0: no upper bound")
+    p.add_argument("--params", metavar="FILE", help="YAML over the shipped defaults: the nominal car")
+    p.add_argument("--duration", type=float, default=Settings.duration, metavar="S", help="s per run (default 10)")
+    p.add_argument("--quiet", action="store_true", help="no progress output")
+    p.add_argument("--workers", type=int, default=None, metavar="N", help="local worker processes (default: all cores)")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on this Dask distributed scheduler instead")
+
+
+def run_calibrate(args: Any) -> int:
+    """``shems-study calibrate``: everything checked before anything runs; 0 when a good fit was found, 1 when
+    none was (the best found is written all the same and the JSON says so)."""
+    import json
+    import sys
+    import time
+    from pathlib import Path
+
+    from shems_plant.params import load
+
+    from .execute import ExecutionError, local_workers
+
+    for name in ("starts", "bound_samples"):
+        if getattr(args, name) < (1 if name == "starts" else 0):
+            raise CalibrationError(f"--{name.replace('_', '-')}: {getattr(args, name)} is too small")
+    for name in ("tolerance", "regularisation", "duration"):
+        value = getattr(args, name)
+        if not (math.isfinite(value) and value > 0):
+            raise CalibrationError(f"--{name}: need a finite value > 0, got {value!r}")
+    try:
+        base = load(args.params).replace(simulation={"duration": args.duration})
+    except ParameterError as exc:
+        raise CalibrationError(f"--params: {exc}") from None
+    vary = parse_vary(args.vary, plausible())
+    targets = load_targets(args.targets)
+    s = Settings(
+        fit_seeds=tuple(parse_seeds(args.fit_seeds)),
+        check_seeds=tuple(parse_seeds(args.check_seeds)),
+        duration=args.duration,
+        starts=args.starts,
+        regularisation=args.regularisation,
+        tolerance=args.tolerance,
+        rotational=args.rotational_weighting,
+        bound_samples=args.bound_samples,
+    )
+    out = Path(args.out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise CalibrationError(f"--out: cannot create {out} ({exc.strerror})") from None
+    runner = make_runner(args.workers or local_workers(), args.scheduler, args.quiet, s.rotational)
+    started = time.perf_counter()
+
+    def say(message: str) -> None:
+        if not args.quiet:
+            print(f"shems-study calibrate: {message} ({time.perf_counter() - started:.0f} s)", file=sys.stderr)
+
+    try:
+        record = calibrate(base, vary, targets, runner, s, say, bound=s.bound_samples > 0)
+    except ExecutionError as exc:
+        print(f"shems-study: error: {exc}", file=sys.stderr)
+        return 1
+    record["elapsed_s"] = time.perf_counter() - started
+    record["rotational_weighting"] = s.rotational
+    best = {k: v["value"] for k, v in record["best"]["parameters"].items()}
+    header = (
+        f"# shems-study calibrate: the best fit to {args.targets} ({record['message']}); rotational weighting "
+        f"{s.rotational}.\n# shems-sim --params this file runs fuzzy3 with the fitted input scales; for fuzzy9 add "
+        f"--law fuzzy9 --set z_scale=... --set v_scale=... with the law values below.\n"
+    )
+    (out / "calibrated_car.yaml").write_text(header + yaml.safe_dump(car_document(base, best), sort_keys=False))
+    (out / "calibration.json").write_text(json.dumps(record, indent=1) + "\n")
+    print(
+        f"shems-study calibrate: {record['message']}; wrote {out}/calibrated_car.yaml and calibration.json"
+    )
+    return 0 if record["converged"] else 1

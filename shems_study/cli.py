@@ -5,6 +5,8 @@ Commands:
   run      run a study (a YAML file and/or --grid/--laws/--seeds) into DIR/results.csv + DIR/study.json
   summary  print the summary (and --plot) of a finished or interrupted study directory
   tune     tune a law's float settings on training seeds, report them on held-out test seeds
+  calibrate  fit the declared uncertain car (shems_plant/plausible.yaml) to published figures (the paper's
+           Table 1 row), predict the held-out Table 2 row, the spread over many fits and the largest decrease
 
 Exit status: 0 done, 1 a case failed or the cluster is unreachable, 2 invalid specification or command
 line (nothing runs), 130 interrupted (the finished rows are kept; ``--resume`` completes the study).
@@ -128,6 +130,17 @@ def parser() -> argparse.ArgumentParser:
     )
     add_arguments(tune)
     _scenario_options(tune)
+
+    from . import calibrate
+
+    fit = sub.add_parser(
+        "calibrate",
+        help="fit the declared uncertain parameters to published figures",
+        description="Fit the parameters of shems_plant/plausible.yaml so that a law's figures match targets "
+        "(default: the paper's Table 1 row), check every fit in the time domain on held-out seeds, and report "
+        "the Table 2 prediction, its spread over the good fits and the largest decrease in the box.",
+    )
+    calibrate.add_arguments(fit)
     return p
 
 
@@ -241,6 +254,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _run(args)
         if args.command == "summary":
             return _show(Path(args.out), args.plot)
+        if args.command == "calibrate":
+            from .calibrate import run_calibrate
+
+            return run_calibrate(args)
         from .tune import run_tune
 
         return run_tune(args)
