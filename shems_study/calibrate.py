@@ -689,7 +689,5 @@ def run_calibrate(args: Any) -> int:
     )
     (out / "calibrated_car.yaml").write_text(header + yaml.safe_dump(car_document(base, best), sort_keys=False))
     (out / "calibration.json").write_text(json.dumps(record, indent=1) + "\n")
-    print(
-        f"shems-study calibrate: {record['message']}; wrote {out}/calibrated_car.yaml and calibration.json"
-    )
+    print(f"shems-study calibrate: {record['message']}; wrote {out}/calibrated_car.yaml and calibration.json")
     return 0 if record["converged"] else 1

@@ -55,6 +55,7 @@ from shems_plant.modes import Mode, modes
 from shems_plant.params import ParameterError, VehicleParameters, load
 from shems_sim.runner import simulate
 
+from .calibration_report import findings_lines
 from .engine import Case, run_cases
 from .summary import Estimate, estimate, paired_decrease
 
@@ -1394,6 +1395,7 @@ def markdown(numbers: Mapping[str, Any], config: ReportConfig, figure_names: Seq
         f"{config.duration:g} s of independent road, which widens the seed-to-seed spread (not the paired "
         "decreases between laws on the same road). More harmonics (`road.n_harmonics`) lengthen it in proportion.",
         "",
+        *findings_lines(),  # issue 18's section, from the calibration snapshot (launch_scripts/calibrate.sh)
         "## What to try next",
         "",
         "- `shems-frf --predict --c-semi 0,500,1000,2000 --params my_car.yaml`: with your vehicle data, whether "

@@ -1,0 +1,251 @@
+"""The findings report's section "Can the paper's Table 3 be reproduced?", computed from the calibration's JSON.
+
+``python -m shems_study.calibration_report MAIN.json [COMPARE.json] --elapsed S [--snapshot OUT.json]`` prints
+the section (Markdown) from the record of ``shems-study calibrate`` (MAIN: the preferred rotational weighting;
+COMPARE: the other one, whose best fit is quoted beside it) and writes the combined record as the snapshot the
+findings report reads (``docs/findings/calibration.json``, :func:`findings_lines`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from .calibrate import FIGURES, PAPER_TABLE1, PAPER_TABLE2
+
+#: The snapshot beside docs/findings/FINDINGS.md that the findings report renders the section from.
+SNAPSHOT = Path(__file__).resolve().parents[1] / "docs" / "findings" / "calibration.json"
+TITLE = "## Can the paper's Table 3 be reproduced?"
+#: The paper's printed decreases (Table 3) and those on its Table 1 basis, %.
+PAPER_PRINTED = {"a_wb": 8.69, "a_wphi": 7.52, "a_wtheta": 7.54}
+PAPER_T1_BASIS = {f: 100.0 * (1.0 - PAPER_TABLE2["fuzzy9"][f] / PAPER_TABLE1["fuzzy3"][f]) for f in FIGURES}
+
+
+def _pm(mean: float, half: float, decimals: int = 4) -> str:
+    return f"{mean:.{decimals}f} ± {half:.{decimals}f}"
+
+
+def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
+    return [
+        "| " + " | ".join(header) + " |",
+        "|" + "---|" * len(header),
+        *("| " + " | ".join(r) + " |" for r in rows),
+    ]
+
+
+def verdict(record: Mapping[str, Any]) -> str:
+    """One or two sentences from the numbers: does a good fit to Table 1 give Table 2's decrease?"""
+    held = record["held_out"]
+    spread = held["good_fit_decrease_range_percent"]
+    bound = record.get("upper_bound", {}).get("best", {}).get("check", {}).get("decrease_fuzzy9_vs_fuzzy3_percent")
+    paper = PAPER_T1_BASIS["a_wb"]
+    if not record["converged"]:
+        return (
+            f"No plausible car fits Table 1 within {100 * record['settings']['tolerance']:g} % with this model and "
+            f"weighting, so Table 3 is not reproduced; the best fit predicts a Table 2 decrease of a_wb of "
+            f"{held['best_decrease_percent']['a_wb']:.2f} % against the paper's {paper:.2f} %."
+        )
+    top = max(spread["a_wb"][1], bound["a_wb"] if bound else -math.inf)
+    reached = top >= paper
+    return (
+        ("Partly: " if reached else "No: ")
+        + f"plausible cars reproduce the paper's Table 1 row (within {100 * record['settings']['tolerance']:g} % on "
+        f"all three figures, {len(record['good_fits'])} distinct fits), but the held-out Table 2 row does not follow: "
+        f"the good fits predict a decrease of a_wb from {spread['a_wb'][0]:.2f} to {spread['a_wb'][1]:.2f} % "
+        f"(pitch {spread['a_wphi'][0]:.2f} to {spread['a_wphi'][1]:.2f} %, roll {spread['a_wtheta'][0]:.2f} to "
+        f"{spread['a_wtheta'][1]:.2f} %) where the paper reports {paper:.2f} % ({PAPER_PRINTED['a_wb']:.2f} % as "
+        f"printed), and the largest decrease found anywhere in the plausible box is "
+        + (f"{bound['a_wb']:.2f} %" if bound else "not searched")
+        + (". The paper's decrease lies within reach of this model only at the edge found." if reached else ".")
+    )
+
+
+def section(record: Mapping[str, Any], compare: Mapping[str, Any] | None = None) -> list[str]:
+    """The section's Markdown lines."""
+    td = record["time_domain"]
+    held = record["held_out"]
+    s = record["settings"]
+    weighting = record.get("rotational_weighting", "We")
+    elapsed = record.get("calibration_elapsed_s", record.get("elapsed_s", 0.0))
+    lines = [
+        TITLE,
+        "",
+        f"Calibration run time: {elapsed / 60:.1f} min ({record.get('machine', 'a shared 2-core machine')}); "
+        "`launch_scripts/calibrate.sh` reproduces it (snapshot: `docs/findings/calibration.json`, the best car: "
+        "`docs/findings/calibrated_car.yaml`).",
+        "",
+        f"The paper's vehicle data are not public. `shems_plant/plausible.yaml` declares every parameter the paper "
+        f"does not give with a plausible passenger-car range ({len(record['varied'])} of them, the fuzzy input "
+        f"scales and the road band of eq. 12 included); `shems-study calibrate` fits them to the paper's Table 1 "
+        f"row with a pull towards the nominal car, from {s['starts']} starts, and checks every fit in the time "
+        f"domain on {len(s['check_seeds'])} seeds the fit did not use ({s['duration']:g} s each). Table 2's row is "
+        f"held out. Rotational figures: {'unweighted' if weighting == 'none' else 'ISO 2631-1 We'}. " + verdict(record),
+        "",
+        "### The paper's six numbers beside the best fit (time domain, mean ± 95 % interval over "
+        f"{len(td['seeds'])} seeds {td['seeds'][0]}-{td['seeds'][-1]})",
+        "",
+    ]
+    rows = []
+    for law, paper, label in (
+        ("fuzzy3", PAPER_TABLE1["fuzzy3"], "Table 1 (fitted)"),
+        ("fuzzy9", PAPER_TABLE2["fuzzy9"], "Table 2 (held out)"),
+    ):
+        for f in FIGURES:
+            value, half = td[law][f], td[law]["half_width"][f]
+            rows.append([label, f, f"{paper[f]:.4f}", _pm(value, half), f"{100 * (value / paper[f] - 1):+.1f} %"])
+    lines += _table(["row", "figure", "paper", "best fit", "fit vs paper"], rows)
+    lines += [
+        "",
+        f"Passive mounts on the same car: a_wb {td['passive']['a_wb']:.4f}, a_wphi {td['passive']['a_wphi']:.4f}, "
+        f"a_wtheta {td['passive']['a_wtheta']:.4f}. Mean c_semi: fuzzy3 {td['fuzzy3']['c_semi_mean_N_s_m']:.0f}, "
+        f"fuzzy9 {td['fuzzy9']['c_semi_mean_N_s_m']:.0f} N s/m.",
+        "",
+        "Table 2 vs Table 1, decrease (%), paired over the same seeds:",
+        "",
+    ]
+    lines += _table(
+        ["figure", "paper as printed", "paper, Table 1 basis", "best fit (held out)", "range over good fits"],
+        [
+            [
+                f,
+                f"{PAPER_PRINTED[f]:.2f}",
+                f"{PAPER_T1_BASIS[f]:.2f}",
+                _pm(held["best_decrease_percent"][f], held["best_decrease_half_width_percent"][f], 2),
+                (
+                    "{:.2f} .. {:.2f}".format(*held["good_fit_decrease_range_percent"][f])
+                    if held["good_fit_decrease_range_percent"]
+                    else "no good fit"
+                ),
+            ]
+            for f in FIGURES
+        ],
+    )
+    best = record["best"]["parameters"]
+    lines += ["", "### The fitted car against nominal and range", ""]
+    lines += _table(
+        ["parameter", "fitted", "nominal", "range", "position in range"],
+        [
+            [k, f"{v['value']:.4g}", f"{v['nominal']:.4g}", f"{v['lo']:.4g} .. {v['hi']:.4g}", f"{_position(v):.2f}"]
+            for k, v in best.items()
+        ],
+    )
+    good = [f for f in record["fits"] if f["start"] in record["good_fits"]]
+    lines += [
+        "",
+        f"### How unique is the answer: {len(good)} of {len(record['fits'])} starts give a good fit "
+        f"(every figure within {100 * s['tolerance']:g} % of Table 1 in expectation and in the check)",
+        "",
+    ]
+    lines += _table(
+        ["start", "a_wb", "a_wphi", "a_wtheta", "T2 vs T1 a_wb (%)", "mean c_semi fuzzy3 / fuzzy9", "z_scale, v_scale"],
+        [
+            [
+                str(f["start"]),
+                *(f"{f['check']['fuzzy3'][n]:.4f}" for n in FIGURES),
+                _pm(
+                    f["check"]["decrease_fuzzy9_vs_fuzzy3_percent"]["a_wb"],
+                    f["check"]["decrease_half_width_percent"]["a_wb"],
+                    2,
+                ),
+                f"{f['check']['fuzzy3']['c_semi_mean_N_s_m']:.0f} / {f['check']['fuzzy9']['c_semi_mean_N_s_m']:.0f}",
+                _scales(f["parameters"]),
+            ]
+            for f in record["fits"]
+            if f["check"]
+        ],
+    )
+    bound = record.get("upper_bound")
+    if bound:
+        b = bound["best"]
+        decrease = b["check"]["decrease_fuzzy9_vs_fuzzy3_percent"]
+        half = b["check"]["decrease_half_width_percent"]
+        lines += [
+            "",
+            "### Upper bound: the largest Table 2 vs Table 1 decrease in the plausible box (fit or not)",
+            "",
+            f"Over {bound['samples']} Sobol points of the whole box (screened on seeds {bound['screen_seeds']}, the "
+            f"best {len(bound['confirmed'])} rerun on the check seeds), the largest decrease of a_wb is "
+            f"{_pm(decrease['a_wb'], half['a_wb'], 2)} % (pitch {decrease['a_wphi']:.2f} %, roll "
+            f"{decrease['a_wtheta']:.2f} %) against the paper's {PAPER_T1_BASIS['a_wb']:.2f} %; that car's Table 1 "
+            f"figures are a_wb {b['check']['fuzzy3']['a_wb']:.4f}, a_wphi {b['check']['fuzzy3']['a_wphi']:.4f}, "
+            f"a_wtheta {b['check']['fuzzy3']['a_wtheta']:.4f}. Its parameters: "
+            + ", ".join(f"{k} {v:.4g}" for k, v in b["values"].items())
+            + ". A sample, not a proof: the supremum over the box may lie a little higher.",
+        ]
+    if compare:
+        c = compare["time_domain"]["fuzzy3"]
+        lines += [
+            "",
+            "### Which rotational weighting the fit prefers",
+            "",
+            f"With the rotational figures {_weighting_words(compare.get('rotational_weighting', 'We'))} "
+            f"the best of {len(compare['fits'])} fits reaches a_wb {c['a_wb']:.4f}, a_wphi {c['a_wphi']:.4f}, "
+            f"a_wtheta {c['a_wtheta']:.4f} against the paper's {PAPER_TABLE1['fuzzy3']['a_wb']}, "
+            f"{PAPER_TABLE1['fuzzy3']['a_wphi']}, {PAPER_TABLE1['fuzzy3']['a_wtheta']} ({compare['message']}); "
+            f"the fit prefers {'unweighted' if weighting == 'none' else 'We-weighted'} rotational figures.",
+        ]
+    lines += [
+        "",
+        "Not varied: the road class (C), the speed and engine speed the paper gives, the left/right track coherence "
+        "(independent tracks, the model's only option so far) and the mount layout; see `shems_plant/plausible.yaml`.",
+        "",
+    ]
+    return lines
+
+
+def _scales(parameters: Mapping[str, Mapping[str, float]]) -> str:
+    if "law.z_scale" not in parameters:
+        return "defaults"
+    return f"{parameters['law.z_scale']['value'] * 1e3:.2f} mm, {parameters['law.v_scale']['value']:.3f} m/s"
+
+
+def _weighting_words(weighting: str) -> str:
+    return "weighted by We" if weighting == "We" else "unweighted"
+
+
+def _position(v: Mapping[str, float]) -> float:
+    lo, hi, x = v["lo"], v["hi"], v["value"]
+    if lo > 0:
+        return math.log(x / lo) / math.log(hi / lo)
+    return (x - lo) / (hi - lo)
+
+
+def findings_lines(path: Path = SNAPSHOT) -> list[str]:
+    """The section from the snapshot for the findings report; empty when the snapshot is missing."""
+    if not path.exists():
+        return []
+    record = json.loads(path.read_text(encoding="utf-8"))
+    return section(record, record.get("rotational_comparison"))
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m shems_study.calibration_report", description=__doc__)
+    p.add_argument("main", type=Path)
+    p.add_argument("compare", type=Path, nargs="?")
+    p.add_argument("--elapsed", type=float, required=True, metavar="S", help="the whole calibration's wall time, s")
+    p.add_argument("--machine", default="a shared 2-core machine", help="how the time was measured")
+    p.add_argument("--snapshot", type=Path, help="write the combined record here (docs/findings/calibration.json)")
+    args = p.parse_args(argv)
+    record = json.loads(args.main.read_text(encoding="utf-8"))
+    compare = json.loads(args.compare.read_text(encoding="utf-8")) if args.compare else None
+    record["calibration_elapsed_s"] = args.elapsed
+    record["machine"] = args.machine
+    if compare is not None:
+        record["rotational_comparison"] = {
+            k: compare[k] for k in ("time_domain", "message", "rotational_weighting", "best", "fits")
+        }
+        for fit in record["rotational_comparison"]["fits"]:
+            fit.pop("history", None)
+    if args.snapshot:
+        args.snapshot.write_text(json.dumps(record, indent=1) + "\n", encoding="utf-8")
+    print("\n".join(section(record, record.get("rotational_comparison"))))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,106 @@
+"""``shems-study calibrate``: bad input, recovery of a known car, and the committed calibration reproduced.
+
+The snapshot test reruns the calibrated car (docs/findings/calibrated_car.yaml) with ``shems-sim`` and
+``shems-rms``'s evaluation on seeds the calibration did not use and holds its Table 1 figures against
+docs/findings/calibration.json within the seeds' interval.
+"""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from scipy import stats
+
+from shems_analysis.report import evaluate
+from shems_sim.cli import main as sim_main
+from shems_study import calibrate as C
+from shems_study.cli import main as study_main
+from shems_study.engine import run_cases
+
+ROOT = Path(__file__).resolve().parents[1]
+SNAPSHOT = ROOT / "docs" / "findings" / "calibration.json"
+CAR = ROOT / "docs" / "findings" / "calibrated_car.yaml"
+
+
+@pytest.mark.parametrize(
+    "argv, named",
+    [
+        (["--vary", "body.m_bb"], "body.m_bb"),
+        (["--vary", "body.m_b=2000:3000"], "outside its plausible range"),
+        (["--vary", "body.m_b=1000:900"], "LO 1000 must be below HI 900"),
+        (["--vary", "tyre.c_t"], "tyre.c_t"),
+        (["--targets", "TARGETS", "--vary", "body.m_b"], "unknown law 'fuzzy7'"),
+        (["--check-seeds", "1-4"], "at least 8 seeds"),
+        (["--rotational-weighting", "Wk"], "invalid choice"),
+    ],
+)
+def test_bad_input_exits_2_naming_it_and_runs_nothing(tmp_path, capsys, argv, named):
+    targets = tmp_path / "t.yaml"
+    targets.write_text("fuzzy7: {a_wb: 0.4}\n")
+    out = tmp_path / "out"
+    argv = [str(targets) if a == "TARGETS" else a for a in argv]
+    try:
+        code = study_main(["calibrate", "--out", str(out), *argv])
+    except SystemExit as exc:  # argparse's own refusals
+        code = exc.code
+    assert code == 2
+    assert named in capsys.readouterr().err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("text, named", [("fuzzy3: {a_wb: .nan}", "finite"), ("fuzzy3: {a_wx: 1.0}", "a_wx")])
+def test_bad_targets_are_named(tmp_path, text, named):
+    path = tmp_path / "t.yaml"
+    path.write_text(text + "\n")
+    with pytest.raises(C.CalibrationError, match=named):
+        C.load_targets(str(path))
+
+
+def test_fit_recovers_a_known_car(params):
+    """Targets: the exact expected passive figures (a constant damping, so the spectral expectation is exact) of a
+    car with other suspension springs. Fitting only k_sf and k_sr from the nominal car finds that car's springs
+    (to 3 %: the regularisation pulls towards the nominal by ~1e-3 in log) and a good fit in the time-domain
+    check. Short runs (2 s), so that the test is cheap."""
+    from shems_analysis.spectral import predict_ride
+
+    truth = {"suspension.k_sf": 20000.0, "suspension.k_sr": 30000.0}
+    s = C.Settings(fit_seeds=(11, 12), check_seeds=tuple(range(21, 29)), duration=2.0, starts=1, rounds=1)
+    base = params.replace(simulation={"duration": s.duration})
+    car, _ = C.apply(base, truth)
+    expected = predict_ride(car, 0.0, spectrum="lines", as_simulated=True).rms
+    targets = {"passive": {f: expected[f] for f in C.FIGURES}}
+    vary = C.parse_vary(["suspension.k_sf,suspension.k_sr"], C.plausible())
+    record = C.calibrate(base, vary, targets, run_cases, s, bound=False)
+    assert record["converged"], record["message"]
+    fitted = record["best"]["parameters"]
+    for key, value in truth.items():
+        assert abs(fitted[key]["value"] / value - 1) < 0.03, (key, fitted[key])
+    assert record["time_domain"]["passive"]["a_wb"] == pytest.approx(expected["a_wb"], rel=0.1)
+
+
+@pytest.mark.skipif(not SNAPSHOT.exists(), reason="no calibration snapshot committed")
+def test_calibrated_car_reproduces_its_table1_figures_on_new_seeds(tmp_path):
+    """shems-sim with docs/findings/calibrated_car.yaml (fuzzy3 and its fitted scales) on 4 seeds neither the
+    fit nor its check used, evaluated as shems-rms does (with the snapshot's rotational weighting): the mean of
+    each figure lies within the 99 % interval (Bonferroni over the three) of the difference of two seed means
+    around the snapshot's fuzzy3 figures, with the seed spread the snapshot's half-widths give."""
+    record = json.loads(SNAPSHOT.read_text())
+    document = yaml.safe_load(CAR.read_text())
+    assert document["law"]["name"] == "fuzzy3"
+    used = set(record["settings"]["fit_seeds"]) | set(record["time_domain"]["seeds"])
+    seeds = [s for s in range(900, 920) if s not in used][:4]
+    figures = []
+    for seed in seeds:
+        log = tmp_path / f"s{seed}.mcap"
+        assert sim_main(["--params", str(CAR), "--seed", str(seed), "--out", str(log), "--quiet"]) == 0
+        ev = evaluate(log, rotational=record.get("rotational_weighting", "We"))
+        figures.append([ev.metrics[f].rms for f in C.FIGURES])
+    mean = np.mean(figures, axis=0)
+    td = record["time_domain"]["fuzzy3"]
+    n = len(record["time_domain"]["seeds"])
+    for i, f in enumerate(C.FIGURES):
+        sd = td["half_width"][f] * np.sqrt(n) / stats.t.ppf(0.975, n - 1)  # the seeds' spread of the snapshot
+        half = stats.t.ppf(1 - 0.01 / 6, n - 1) * sd * np.sqrt(1 / n + 1 / len(seeds))
+        assert abs(mean[i] - td[f]) <= half, (f, mean[i], td[f], half)
