@@ -207,7 +207,9 @@ def stationary_state(
         + s[:, None, None] * model.damping(np.full(4, c_semi))[None]
         + (s**2)[:, None, None] * model.M[None]
     )
-    X = _solve(dynamic, np.einsum("kij,kj->ki", B, u))  # (lines, 10): phasor of q per line at t = 0
+    # element-wise products and short sums only (einsum's and BLAS's kernels may round with the data's alignment or
+    # the thread count), so that a scenario's start is the same bits in any batch and process
+    X = _solve(dynamic, np.sum(B * u[:, None, :], axis=2))  # (lines, 10): phasor of q per line at t = 0
     return np.concatenate([np.sum(X * s[:, None] ** power, axis=0).real for power in range(3)])
 
 

@@ -21,6 +21,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from shems_analysis.report import ROTATIONAL_WEIGHTINGS
+
 from .engine import METRIC_COLUMNS
 from .execute import ExecutionError, local_workers, run_study
 from .results import (
@@ -113,6 +115,12 @@ def parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--plot", action="store_true", help="write PNG figures to DIR/plots/")
     run.add_argument("--keep-logs", action="store_true", help="write each case's MCAP log to DIR/logs/<case_id>.mcap")
+    run.add_argument(
+        "--rotational-weighting",
+        choices=ROTATIONAL_WEIGHTINGS,
+        default="We",
+        help="weighting of the pitch and roll figures: ISO 2631-1 We (default) or none (unweighted accelerations)",
+    )
     _scenario_options(run)
     _execution_options(run)
 
@@ -180,6 +188,12 @@ def _run(args: argparse.Namespace) -> int:
             f"{record}: --resume with another study than the one in {out}; give the same study "
             "(or none, to take it from study.json) or another --out"
         )
+    if args.resume and record.exists():
+        before = read_study(record).get("executor", {}).get("rotational_weighting", "We")
+        if before != args.rotational_weighting:
+            raise UsageError(
+                f"--rotational-weighting: {record} was run with {before}; resume it with the same weighting"
+            )
     cases = expand(spec)
     header = columns(spec.axes, METRIC_COLUMNS)
     if not args.resume and results.exists() and results.stat().st_size > 0:
@@ -192,6 +206,7 @@ def _run(args: argparse.Namespace) -> int:
     todo = [c for c in cases if c.case_id not in done]
     started = time.time()
     executor: dict[str, Any] = {"kind": "dask" if args.scheduler else "local", "scheduler": args.scheduler}
+    executor["rotational_weighting"] = args.rotational_weighting
     write_study(record, study_info(spec.to_dict(), len(cases), executor, started, None, len(done)))
     writer = ResultsWriter(results, header, done)
     print(f"{PROG}: {len(cases)} cases ({len(done)} done before), {len(todo)} to run -> {results}", file=sys.stderr)
@@ -202,7 +217,7 @@ def _run(args: argparse.Namespace) -> int:
     status = 0
     try:
         if todo:
-            executor = run_study(
+            executor = {"rotational_weighting": args.rotational_weighting} | run_study(
                 todo,
                 on_rows,
                 workers=args.workers or local_workers(),
@@ -210,6 +225,7 @@ def _run(args: argparse.Namespace) -> int:
                 chunk=args.chunk_size,
                 keep_logs=str(out / "logs") if args.keep_logs else None,
                 quiet=args.quiet,
+                rotational=args.rotational_weighting,
             )
     except KeyboardInterrupt:
         status = 130
