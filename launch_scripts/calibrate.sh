@@ -3,8 +3,11 @@
 # uncertain car (shems_plant/plausible.yaml) to the paper's Table 1 row with the rotational figures unweighted
 # (the choice the fit prefers) and with ISO 2631-1's We (the default, for comparison), checks every fit in the time
 # domain on held-out seeds, predicts Table 2, searches the largest decrease in the box, and writes
-#   runs/calibration/{none,We}/calibrated_car.yaml, calibration.json   and   runs/calibration/SECTION.md
-# Usage: launch_scripts/calibrate.sh [--workers N] [--scheduler tcp://HOST:PORT]   (about 10 min on 2 cores)
+#   runs/calibration/{none,We}/calibrated_car.yaml, calibration.json (each fit), runs/calibration/SECTION.md, and the
+#   snapshot the findings report renders: runs/calibration/calibration.json + calibrated_car.yaml (copy both to
+#   docs/findings/ to update the committed snapshot).
+# Usage: launch_scripts/calibrate.sh [--workers N] [--scheduler tcp://HOST:PORT]
+# Time: 29 min wall on the shared 2-core machine (load 12 from other jobs); see the section's header.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 [ -x .venv/bin/shems-study ] || bash launch_scripts/setup.sh
@@ -14,5 +17,6 @@ start=$(date +%s)
 .venv/bin/shems-study calibrate --out "$out/We" --rotational-weighting We --starts 3 --bound-samples 0 "$@" || true
 elapsed=$(( $(date +%s) - start ))
 .venv/bin/python -m shems_study.calibration_report "$out/none/calibration.json" "$out/We/calibration.json" \
-    --elapsed "$elapsed" > "$out/SECTION.md"
+    --elapsed "$elapsed" --snapshot "$out/calibration.json" > "$out/SECTION.md"
+cp "$out/none/calibrated_car.yaml" "$out/calibrated_car.yaml"
 echo "calibrate.sh: ${elapsed} s; $out/SECTION.md"

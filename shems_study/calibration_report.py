@@ -142,10 +142,20 @@ def section(record: Mapping[str, Any], compare: Mapping[str, Any] | None = None)
         "",
     ]
     lines += _table(
-        ["start", "a_wb", "a_wphi", "a_wtheta", "T2 vs T1 a_wb (%)", "mean c_semi fuzzy3 / fuzzy9", "z_scale, v_scale"],
+        [
+            "start",
+            "good",
+            "a_wb",
+            "a_wphi",
+            "a_wtheta",
+            "T2 vs T1 a_wb (%)",
+            "mean c_semi fuzzy3 / fuzzy9",
+            "z_scale, v_scale",
+        ],
         [
             [
                 str(f["start"]),
+                "yes" if f["start"] in record["good_fits"] else "no",
                 *(f"{f['check']['fuzzy3'][n]:.4f}" for n in FIGURES),
                 _pm(
                     f["check"]["decrease_fuzzy9_vs_fuzzy3_percent"]["a_wb"],
@@ -175,7 +185,8 @@ def section(record: Mapping[str, Any], compare: Mapping[str, Any] | None = None)
             f"figures are a_wb {b['check']['fuzzy3']['a_wb']:.4f}, a_wphi {b['check']['fuzzy3']['a_wphi']:.4f}, "
             f"a_wtheta {b['check']['fuzzy3']['a_wtheta']:.4f}. Its parameters: "
             + ", ".join(f"{k} {v:.4g}" for k, v in b["values"].items())
-            + ". A sample, not a proof: the supremum over the box may lie a little higher.",
+            + ". A sample of the box, not its maximum: corners and edges between the samples were not searched, so "
+            "the model may reach more there; the number is the largest decrease found, not a proven bound.",
         ]
     if compare:
         c = compare["time_domain"]["fuzzy3"]
