@@ -154,6 +154,22 @@ def _generalised_force(
     return force
 
 
+def input_matrices(model: VehicleModel) -> tuple[np.ndarray, np.ndarray]:
+    """Input matrices (10 x 7) ``B0`` and ``B1`` with ``B(j omega) = B0 + j omega B1`` for :data:`INPUTS`.
+
+    The inputs of :data:`shems_plant.frequency.INPUTS`: road heights (4) and engine F_ez, M_ex, M_ey (3). Built
+    with :func:`generalised_force`, so the mapping of each input to the coordinates cannot differ from the
+    time-domain model.
+    """
+    eye4, zero4, zero3 = np.eye(4), np.zeros((4, 4)), np.zeros((4, 3))
+    road = generalised_force(model, eye4, zero4, zero3).T  # (10, 4), N per m
+    road_rate = generalised_force(model, zero4, eye4, zero3).T  # (10, 4), N per m/s
+    engine = generalised_force(model, np.zeros((3, 4)), np.zeros((3, 4)), np.eye(3)).T  # (10, 3)
+    B0 = np.hstack([road, engine])
+    B1 = np.hstack([road_rate, np.zeros_like(engine)])
+    return B0, B1
+
+
 def reference_damping(params: VehicleParameters) -> float:
     """The constant semi-active damping (N s/m, every mount) whose stationary state a run starts in: the middle
     of ``[mounts.c_semi_min, mounts.c_semi_max]``.
@@ -191,8 +207,6 @@ def stationary_state(
     weighting filters of the analysis still start from rest on them: a_wb reads ~0.1 %, pitch and roll
     ~0.5-0.8 % low over 10 s; unweighted figures carry no start bias at all.)
     """
-    from .frequency import input_matrices  # frequency imports this module
-
     f_engine, engine_u = engine.line_phasors()
     omega = np.append(road.omega, [2.0 * np.pi * f_engine, 0.0])
     s = 1j * (2.0 / h) * np.tan(0.5 * omega * h)  # warped j omega; 0 at the static line

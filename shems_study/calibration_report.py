@@ -226,14 +226,6 @@ def _position(v: Mapping[str, float]) -> float:
     return (x - lo) / (hi - lo)
 
 
-def findings_lines(path: Path = SNAPSHOT) -> list[str]:
-    """The section from the snapshot for the findings report; empty when the snapshot is missing."""
-    if not path.exists():
-        return []
-    record = json.loads(path.read_text(encoding="utf-8"))
-    return section(record, record.get("rotational_comparison"))
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m shems_study.calibration_report", description=__doc__)
     p.add_argument("main", type=Path)
