@@ -95,7 +95,7 @@ def test_every_documented_option_exists(doc, argv):
     p = PARSERS[argv[0]]()
     known, words = options_of(p, argv[1:])
     if argv[0] == "shems-study" and argv[1:]:
-        assert argv[1] in ("run", "summary", "tune") or argv[1].startswith("-"), f"{doc}: {argv}"
+        assert argv[1] in ("run", "summary", "tune", "calibrate") or argv[1].startswith("-"), f"{doc}: {argv}"
     unknown = [w.split("=")[0] for w in words if w.startswith("--") and w.split("=")[0] not in known]
     assert not unknown, f"{doc}: {' '.join(argv)}: no option {unknown}"
 

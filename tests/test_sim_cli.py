@@ -163,11 +163,15 @@ def test_a_finite_state_beyond_the_limit_counts_as_diverged():
 
 
 def test_a_run_that_slips_through_the_checks_and_diverges_exits_3_and_keeps_its_log(tmp_path):
-    """A parameter set built in code without validation (m_b = 1e-300 kg: an engine torque on a body of no
-    mass) diverges; the run stops with exit 3 naming step and quantity, the log keeps a failed status."""
+    """A parameter set built in code without validation (M_e = 1e300 N m: a mean engine torque no engine has)
+    diverges; the run stops with exit 3 naming step and quantity, the log keeps a failed status. (m_b = 1e-300 kg
+    diverged only from rest: the stationary start is in equilibrium, and the unconditionally stable integrator
+    then keeps the state bounded.)"""
     p = defaults()
     bad = dataclasses.replace(
-        p, body=dataclasses.replace(p.body, m_b=1e-300), simulation=dataclasses.replace(p.simulation, duration=0.05)
+        p,
+        excitation=dataclasses.replace(p.excitation, M_e=1e300),
+        simulation=dataclasses.replace(p.simulation, duration=0.05),
     )
     law = make_law("passive", 0.0, 2000.0)
     log = tmp_path / "run.mcap"
