@@ -685,7 +685,8 @@ def run_calibrate(args: Any) -> int:
     header = (
         f"# shems-study calibrate: the best fit to {args.targets} ({record['message']}); rotational weighting "
         f"{s.rotational}.\n# shems-sim --params this file runs fuzzy3 with the fitted input scales; for fuzzy9 add "
-        f"--law fuzzy9 --set z_scale=... --set v_scale=... with the law values below.\n"
+        f"--law fuzzy9 --set z_scale=... --set v_scale=... with the law values below; evaluate with shems-rms "
+        f"--rotational-weighting {s.rotational}.\n"
     )
     (out / "calibrated_car.yaml").write_text(header + yaml.safe_dump(car_document(base, best), sort_keys=False))
     (out / "calibration.json").write_text(json.dumps(record, indent=1) + "\n")
