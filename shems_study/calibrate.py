@@ -445,15 +445,36 @@ def starts(vary: Mapping[str, Declared], base: VehicleParameters, n: int, seed: 
     return [first] + [{k: float(vary[k].value(x)) for k, x in zip(vary, row)} for row in points]
 
 
+#: The edge of the box where a large Table 2 vs Table 1 decrease is expected (issue 18's independent look): heavy
+#: unsprung masses, soft tyres and light suspension damping (a strong wheel hop, where mount damping helps), the
+#: other parameters nominal; tried with the four corners of the input scales besides the Sobol sample.
+EDGE = {"unsprung.m_f": "hi", "unsprung.m_r": "hi", "tyre.k_t": "lo", "suspension.c_sf": "lo", "suspension.c_sr": "lo"}
+
+
+def edge_cars(box: Mapping[str, Declared]) -> list[dict[str, float]]:
+    """The :data:`EDGE` car with each corner of (law.z_scale, law.v_scale), as values of the declared keys."""
+    edge = {k: getattr(box[k], side) for k, side in EDGE.items() if k in box}
+    scales = [box[k] for k in ("law.z_scale", "law.v_scale") if k in box]
+    corners = [dict(zip((d.key for d in scales), pick)) for pick in _corners(scales)]
+    return [{**edge, **corner} for corner in corners]
+
+
+def _corners(ranges: Sequence[Declared]) -> list[tuple[float, ...]]:
+    out: list[tuple[float, ...]] = [()]
+    for d in ranges:
+        out = [(*c, v) for c in out for v in (d.lo, d.hi)]
+    return out
+
+
 def upper_bound(base: VehicleParameters, box: Mapping[str, Declared], runner: Runner, s: Settings) -> dict[str, Any]:
-    """The largest paired decrease of a_wb (fuzzy9 vs fuzzy3) over a Sobol sample of the whole box, the best
-    ``bound_confirm`` points rerun on the check seeds; the car of the largest confirmed one."""
+    """The largest paired decrease of a_wb (fuzzy9 vs fuzzy3) over a Sobol sample of the whole box and the
+    :func:`edge_cars`, the best ``bound_confirm`` points rerun on the check seeds; the car of the largest
+    confirmed one (the largest found: a search, not a proof of the box's maximum)."""
     from scipy.stats import qmc
 
     points = qmc.Sobol(len(box), scramble=True, seed=s.sobol_seed + 1).random(s.bound_samples)
     candidates, cases = [], []
-    for row in points:
-        values = {k: float(box[k].value(x)) for k, x in zip(box, row)}
+    for values in [*({k: float(box[k].value(x)) for k, x in zip(box, row)} for row in points), *edge_cars(box)]:
         try:
             params, settings = apply(base, values)
         except ParameterError:
