@@ -10,6 +10,7 @@ from typing import Any, Protocol
 
 import yaml
 
+from .files import read_input
 from .values import show
 
 
@@ -40,6 +41,13 @@ class _Mark(Protocol):
 def _position(mark: _Mark | None) -> str:
     """``, line L, column C`` (1-based) of ``mark``; empty when the parser gave no position."""
     return f", line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+
+
+def _where(first: yaml.Node, second: yaml.Node) -> str:
+    """``line L`` of ``first``, with its column when ``second`` is on the same line (``{a: 1, a: 2}``)."""
+    mark = first.start_mark
+    same = mark.line == second.start_mark.line
+    return f"line {mark.line + 1}" + (f", column {mark.column + 1}" if same else "")
 
 
 class _DocumentError(Exception):
@@ -85,17 +93,25 @@ class _CheckedLoader(yaml.SafeLoader):
         return node
 
     def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
-        seen: dict[Any, int] = {}
+        seen: dict[Any, yaml.Node] = {}  # key -> its key node (a node built twice, through an alias, is no duplicate)
+        merge: yaml.Node | None = None
         for key_node, _ in node.value:
             if key_node.tag == "tag:yaml.org,2002:merge":
+                if merge is not None and merge is not key_node:
+                    raise _DocumentError(
+                        f"a second merge key << (first at {_where(merge, key_node)})", key_node.start_mark
+                    )
+                merge = key_node
                 continue
             key = self.construct_object(key_node, deep=True)
             try:
-                first = seen.setdefault(key, key_node.start_mark.line)
+                first = seen.setdefault(key, key_node)
             except TypeError:  # unhashable: the base class names it
                 continue
-            if first != key_node.start_mark.line:
-                raise _DocumentError(f"duplicate key {show(key)} (first at line {first + 1})", key_node.start_mark)
+            if first is not key_node:
+                raise _DocumentError(
+                    f"duplicate key {show(key)} (first at {_where(first, key_node)})", key_node.start_mark
+                )
         return super().construct_mapping(node, deep=deep)
 
 
@@ -110,13 +126,13 @@ _CheckedLoader.add_implicit_resolver(
 def read_yaml(path: str | Path) -> Any:
     """The YAML document of the file ``path``, checked at the edge; ParameterError naming file and position.
 
-    Refused: a file that cannot be read or exceeds :data:`MAX_FILE_BYTES` (checked before reading), text
-    that is not UTF-8, invalid YAML, nesting beyond :data:`MAX_DEPTH`, more than :data:`MAX_NODES`
-    values with aliases expanded, duplicate mapping keys, and tags outside YAML's safe schema.
+    Refused: a file that cannot be read, is not a regular file (a FIFO, socket or device: checked before it
+    is opened) or exceeds :data:`MAX_FILE_BYTES` (checked before reading), text that is not UTF-8, invalid
+    YAML, nesting beyond :data:`MAX_DEPTH`, more than :data:`MAX_NODES` values with aliases expanded,
+    duplicate mapping keys (on one line too) or merge keys ``<<``, and tags outside YAML's safe schema.
     """
     try:
-        with open(path, "rb") as stream:
-            data = stream.read(MAX_FILE_BYTES + 1)
+        data = read_input(path, MAX_FILE_BYTES)  # a FIFO or device refused before it is opened
     except OSError as exc:
         raise ParameterError(f"{path}: cannot read parameter file ({exc.strerror or exc})") from None
     if len(data) > MAX_FILE_BYTES:

@@ -204,11 +204,16 @@ Runner = Callable[[list[Case]], list[dict[str, Any]]]
 
 
 def make_runner(workers: int, scheduler: str | None, quiet: bool, rotational: str) -> Runner:
-    """A :data:`Runner` on the local pool (``workers``) or the Dask ``scheduler``, with tqdm's bar."""
-    from .execute import run_study
+    """A :data:`Runner` on the local pool (``workers``) or the Dask ``scheduler`` (connected for each call, as
+    :func:`~shems_study.execute.run_dask` closes its client), with tqdm's bar."""
+    from .execute import connect, run_study
+
+    calls = 0
 
     def run(cases: list[Case]) -> list[dict[str, Any]]:
-        keyed = [StudyCase(f"{i:016x}", c) for i, c in enumerate(cases)]
+        nonlocal calls
+        calls += 1  # ids unique over the calibration: a cluster never mistakes one call's chunk for another's
+        keyed = [StudyCase(f"{calls:06x}{i:010x}", c) for i, c in enumerate(cases)]
         order = {sc.case_id: i for i, sc in enumerate(keyed)}
         rows: list[dict[str, Any]] = [{} for _ in cases]
 
@@ -216,7 +221,8 @@ def make_runner(workers: int, scheduler: str | None, quiet: bool, rotational: st
             for sc, row in zip(done, got):
                 rows[order[sc.case_id]] = row
 
-        run_study(keyed, collect, workers=workers, scheduler=scheduler, quiet=quiet, rotational=rotational)
+        client = connect(scheduler) if scheduler else None
+        run_study(keyed, collect, workers=workers, client=client, quiet=quiet, rotational=rotational)
         return rows
 
     return run
@@ -658,7 +664,7 @@ def run_calibrate(args: Any) -> int:
 
     from shems_plant.params import load
 
-    from .execute import ExecutionError, local_workers
+    from .execute import ExecutionError, connect, local_workers
 
     for name in ("starts", "bound_samples"):
         if getattr(args, name) < (1 if name == "starts" else 0):
@@ -683,6 +689,8 @@ def run_calibrate(args: Any) -> int:
         rotational=args.rotational_weighting,
         bound_samples=args.bound_samples,
     )
+    if args.scheduler:
+        connect(args.scheduler).close()  # an unreachable cluster is named before anything is written (exit 2)
     out = Path(args.out)
     try:
         out.mkdir(parents=True, exist_ok=True)
