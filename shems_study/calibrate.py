@@ -11,20 +11,23 @@ Method (system identification with a surrogate, then the time domain):
   positive but excitation.l, which is linear); the nominal car at ``u0``;
 - inner loop: a law's figures are those of a constant damping at the law's mean damping ``c_mean`` times a
   correction ``kappa`` per figure (a law acts almost like its mean damping: within 0.5 % in 7 of 11 study
-  conditions, docs/findings), both taken from time-domain runs of the current car on the fit seeds. The
-  constant damping's figures are the spectral prediction (:func:`predict_ride`, the continuous ISO 8608
-  integral on a coarse grid), ~11 ms per car, so SciPy's ``least_squares``
-  (trust-region reflective, bounds = the box) minimises ``sum_f log(kappa_f pred_f / target_f)^2 +
-  regularisation |u - u0|^2``; then c_mean and kappa are measured again on the fitted car and the fit is
-  repeated (``rounds`` times: a fixed point of the surrogate's correction);
+  conditions, docs/findings). ``c_mean`` and the law-vs-constant ratio come from time-domain runs of the
+  current car on the fit seeds, the law and the constant on the same roads (paired: free of the seeds'
+  realisation), times the exact simulated expectation over the surrogate's at ``c_mean``. The surrogate is
+  the spectral prediction (:func:`predict_ride`, the continuous ISO 8608 integral on a coarse grid), ~11 ms
+  per car, so SciPy's ``least_squares`` (trust-region reflective, bounds = the box) minimises
+  ``sum_f log(kappa_f pred_f / target_f)^2 + regularisation |u - u0|^2``; then c_mean and kappa are measured
+  again on the fitted car and the fit is repeated (``rounds`` times). ``u0`` is the nominal car for the first
+  start and every other start's own point, so that the starts find distinct fits;
 - the law settings (``law.z_scale``, ``law.v_scale``) move a law's figures only through its damping, which
   the surrogate holds: they are not fitted but drawn per start (the nominal start keeps the defaults);
 - check: every fit is evaluated in the time domain on ``check_seeds`` seeds that the fit did not use, for
-  fuzzy3, fuzzy9 and passive; a fit is good when every target figure lies within ``tolerance`` of its target
-  there. Those checked figures, their 95 % intervals and the paired Table 2 vs Table 1 decrease are what the
+  fuzzy3, fuzzy9 and passive; a fit is good when its corrected surrogate is within ``tolerance`` of every
+  target and the check agrees (:meth:`Fit.good`). Those checked figures, their 95 % intervals and the paired Table 2 vs Table 1 decrease are what the
   report quotes;
 - upper bound: the largest paired decrease of a_wb of fuzzy9 against fuzzy3 over a quasi-random (Sobol)
-  sample of the whole box (fit or not), with the best few confirmed on the check seeds.
+  sample of the whole box (fit or not) and its wheel-hop edge (:func:`edge_cars`), the best few confirmed on
+  the check seeds: the largest found by that search, not a proof of the box's maximum.
 
 Every time-domain evaluation goes through the studies' executors (local process pool or a Dask scheduler).
 """
