@@ -23,8 +23,8 @@ Method (system identification with a surrogate, then the time domain):
   the surrogate holds: they are not fitted but drawn per start (the nominal start keeps the defaults);
 - check: every fit is evaluated in the time domain on ``check_seeds`` seeds that the fit did not use, for
   fuzzy3, fuzzy9 and passive; a fit is good when its corrected surrogate is within ``tolerance`` of every
-  target and the check agrees (:meth:`Fit.good`). Those checked figures, their 95 % intervals and the paired Table 2 vs Table 1 decrease are what the
-  report quotes;
+  target and the check agrees (:meth:`Fit.good`). Those checked figures, their 95 % intervals and the paired
+  Table 2 vs Table 1 decrease are what the report quotes;
 - upper bound: the largest paired decrease of a_wb of fuzzy9 against fuzzy3 over a quasi-random (Sobol)
   sample of the whole box (fit or not) and its wheel-hop edge (:func:`edge_cars`), the best few confirmed on
   the check seeds: the largest found by that search, not a proof of the box's maximum.
