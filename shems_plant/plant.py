@@ -155,7 +155,7 @@ def _generalised_force(
 
 
 def input_matrices(model: VehicleModel) -> tuple[np.ndarray, np.ndarray]:
-    """Input matrices (10 x 7) ``B0`` and ``B1`` with ``B(j omega) = B0 + j omega B1`` for :data:`INPUTS`.
+    """Input matrices (10 x 7) ``B0`` and ``B1`` with ``B(j omega) = B0 + j omega B1``.
 
     The inputs of :data:`shems_plant.frequency.INPUTS`: road heights (4) and engine F_ez, M_ex, M_ey (3). Built
     with :func:`generalised_force`, so the mapping of each input to the coordinates cannot differ from the
