@@ -178,13 +178,15 @@ def section(record: Mapping[str, Any], compare: Mapping[str, Any] | None = None)
             "",
             "### Upper bound: the largest Table 2 vs Table 1 decrease in the plausible box (fit or not)",
             "",
-            f"Over {bound['samples']} Sobol points of the whole box (screened on seeds {bound['screen_seeds']}, the "
+            f"Over {bound['samples']} cars (Sobol points of the whole box and the wheel-hop edge cars of "
+            f"`calibrate.edge_cars`; screened on seeds {bound['screen_seeds']}, the "
             f"best {len(bound['confirmed'])} rerun on the check seeds), the largest decrease of a_wb is "
             f"{_pm(decrease['a_wb'], half['a_wb'], 2)} % (pitch {decrease['a_wphi']:.2f} %, roll "
             f"{decrease['a_wtheta']:.2f} %) against the paper's {PAPER_T1_BASIS['a_wb']:.2f} %; that car's Table 1 "
             f"figures are a_wb {b['check']['fuzzy3']['a_wb']:.4f}, a_wphi {b['check']['fuzzy3']['a_wphi']:.4f}, "
             f"a_wtheta {b['check']['fuzzy3']['a_wtheta']:.4f}. Its parameters: "
             + ", ".join(f"{k} {v:.4g}" for k, v in b["values"].items())
+            + ("" if len(b["values"]) == len(record["varied"]) else " (the others nominal)")
             + ". A sample of the box, not its maximum: corners and edges between the samples were not searched, so "
             "the model may reach more there; the number is the largest decrease found, not a proven bound.",
         ]
