@@ -10,6 +10,7 @@ from typing import Any
 from shems_analysis.report import SIGNALS
 from shems_controller.laws import V_SCALE_DEFAULT, Z_SCALE_DEFAULT
 from shems_plant.params import VehicleParameters
+from shems_study.comfort_study import ComfortConfig
 
 #: The paper's Table 3 (reference data, quoted from N. D. Tan, L. V. Quynh, V. T. Hien, "Fuzzy control for a
 #: semi-active hydraulic engine mounting system of a passenger car", Table 3):
@@ -94,6 +95,7 @@ class ReportConfig:
         conditions: the study's conditions.
         scale_factors: factors on both fuzzy input scales (z_scale, v_scale) of the input-scale sweep.
         sweep_seeds: road seeds of the input-scale sweep.
+        comfort: the test study of the comfort law (section "A law that helps everywhere").
     """
 
     duration: float
@@ -103,6 +105,7 @@ class ReportConfig:
     conditions: tuple[Condition, ...]
     scale_factors: tuple[float, ...]
     sweep_seeds: tuple[int, ...]
+    comfort: ComfortConfig = field(default_factory=ComfortConfig.full)
 
     @classmethod
     def full(cls) -> ReportConfig:
@@ -123,7 +126,7 @@ class ReportConfig:
 
     @classmethod
     def quick(cls) -> ReportConfig:
-        return cls(1.0, 1.0, (1, 2), (0, 2, 4), one_at_a_time(True), (1 / 6, 1), (1, 2))
+        return cls(1.0, 1.0, (1, 2), (0, 2, 4), one_at_a_time(True), (1 / 6, 1), (1, 2), ComfortConfig.quick())
 
 
 def damping_values(params: VehicleParameters, quarters: Sequence[int]) -> list[float]:

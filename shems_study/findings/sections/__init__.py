@@ -14,6 +14,7 @@ from types import ModuleType
 from . import (
     bands,
     calibration,
+    comfort,
     diagnostics,
     figure_list,
     header,
@@ -40,6 +41,7 @@ SECTIONS: tuple[ModuleType, ...] = (
     diagnostics,
     study,
     scales,
+    comfort,
     limits,
     calibration,
     next_steps,
