@@ -13,6 +13,7 @@ from types import ModuleType
 
 from . import (
     bands,
+    calibration,
     comfort,
     diagnostics,
     figure_list,
@@ -42,6 +43,7 @@ SECTIONS: tuple[ModuleType, ...] = (
     scales,
     comfort,
     limits,
+    calibration,
     next_steps,
     figure_list,
 )
