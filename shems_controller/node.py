@@ -13,7 +13,15 @@ from rclpy.node import Node
 
 from shems_msgs_py import cdr
 from shems_msgs_py.contract import CONTROLLER_NODE, DAMPING_CMD, LAW, MOUNT_STATE, RUN_INFO, relative_name
-from shems_msgs_py.node import RosArgumentError, declare_typed, descriptor, make_executor, message_class, qos_profile
+from shems_msgs_py.node import (
+    RosArgumentError,
+    declare_typed,
+    descriptor,
+    make_executor,
+    message_class,
+    qos_profile,
+    take_values_as_declared,
+)
 from shems_msgs_py.node import init as ros_init
 from shems_msgs_py.run_info import encode_json, law_record, parse_run_info
 from shems_msgs_py.samples import DampingCommand, MountState, SampleError
@@ -40,10 +48,14 @@ def law_parameters() -> dict[str, Setting]:
     return found
 
 
-def law_from(values: dict):
-    """Build the law named by ``values['law']`` from the flat ROS parameter values."""
+def law_from(values: dict, run_parameters: dict | None = None):
+    """Build the law named by ``values['law']`` from the flat ROS parameter values, bound to the run's
+    parameters (the plant's run_info ``parameters``) once they are known."""
     name = values["law"]
-    return make_law(name, values["c_min"], values["c_max"], **law_values(name, values))
+    law = make_law(name, values["c_min"], values["c_max"], **law_values(name, values))
+    if run_parameters is not None:
+        law.bind_run(run_parameters)
+    return law
 
 
 class ControllerNode(Node):
@@ -71,7 +83,7 @@ class ControllerNode(Node):
                     choices=setting.choices,
                 )
                 d.type, d.dynamic_typing = ParameterType.PARAMETER_NOT_SET, True
-                declare_typed(self, name, None, d)
+                declare_typed(self, name, None, d, setting.kind)
                 continue
             value = setting.kind(range_defaults.get(name, setting.default))
             declare_typed(
@@ -80,16 +92,22 @@ class ControllerNode(Node):
                 value,
                 descriptor(name, value, setting.description, setting.minimum, setting.maximum, choices=setting.choices),
             )
+        unset = frozenset(n for n, s in self.parameters.items() if s.default is None and n not in range_defaults)
+        take_values_as_declared(self, {n: s.kind for n, s in self.parameters.items()}, unset)
         #: the plant's damping limits (c_semi_min, c_semi_max), N s/m, once its run_info is in
         self.plant_limits: tuple[float, float] | None = None
+        #: the parameters of the plant's run (its run_info), once it is in; a law that reads the run
+        #: (``RUN_VALUES``, e.g. comfort's vehicle speed) is bound to them and answers no state before
+        self.run_parameters: dict | None = None
+        self.held: MountState | None = None  #: a state that came before the run_info such a law needs
         self.law = law_from(self._values())
         self.rejected: Counter = Counter()  #: input -> messages rejected (mount_state, run_info)
         self.answered: int | None = None  #: step of the last mount state answered
         self.revision = 0  #: law revisions published so far (0: the law of the start)
         self.run_id: str | None = None  #: the run id of the plant's run_info, once it is in
         self.change_reason = "parameter change"  #: the law record's reason for an accepted parameter change
+        # the law record of the start is published once the plant's run_info is in, with its run id
         self.law_pub = self.create_publisher(message_class(LAW), relative_name(LAW), qos_profile(LAW))
-        self._publish_law("start")
         self.add_on_set_parameters_callback(self._on_set)
         self.publisher = self.create_publisher(
             message_class(DAMPING_CMD), relative_name(DAMPING_CMD), qos_profile(DAMPING_CMD)
@@ -114,10 +132,16 @@ class ControllerNode(Node):
         self.skipped = 0  #: valid states not answered because a newer one was queued behind them
         self.spinner = make_executor(self)  #: the executor that runs this node's callbacks
 
-    def _publish_law(self, reason: str, changes: dict | None = None) -> None:
+    def _publish_law(self, reason: str, changes: dict | None = None, first: bool = False) -> None:
         """Publish the law on the law record: every command answering a step >= ``from_step`` is computed with
-        it (in lockstep, exactly from that step: the next state to answer is the one after the last answered)."""
-        from_step = 0 if self.answered is None else self.answered + 1
+        it (in lockstep, exactly from that step: the next state to answer is the one after the last answered).
+        The ``first`` record of a run is from step 0 (states answered before its run_info came in were answered
+        with this law too). Only with a run: a record names its run id; before any run there is nothing to
+        record (the start record carries the law in force then)."""
+        if self.run_id is None:
+            self.get_logger().info(f"law {self.law.name} {self.law.settings()} (no run yet)")
+            return
+        from_step = 0 if first or self.answered is None else self.answered + 1
         record = law_record(
             self.law.name,
             self.law.settings(),
@@ -138,11 +162,17 @@ class ControllerNode(Node):
         return values
 
     def _on_set(self, parameters) -> SetParametersResult:
-        changes = {p.name: p.value for p in parameters if p.name == "law" or p.name in self.parameters}
+        """A live change of the law or its settings: checked, taken and published on the law record. A change
+        to the values in force (``ros2 param load`` of a dump) changes nothing and publishes nothing."""
+        changes = {
+            p.name: p.value
+            for p in parameters
+            if (p.name == "law" or p.name in self.parameters) and p.value != self.get_parameter(p.name).value
+        }
         if not changes:
             return SetParametersResult(successful=True)
         try:
-            law = law_from(self._values(changes))
+            law = law_from(self._values(changes), self.run_parameters)
             self._check_limits(law.c_min, law.c_max)
         except (LawError, TypeError, ValueError) as exc:
             self.get_logger().warning(f"parameter change refused: {exc}")
@@ -162,19 +192,30 @@ class ControllerNode(Node):
             raise LawError(f"c_max: {c_max} N s/m above the plant's limit c_semi_max = {high} N s/m")
 
     def _on_run_info(self, data: bytes) -> None:
+        """:meth:`_adopt_run`, then answer a state held for it (a law that reads the run answers none before)."""
+        self._adopt_run(data)
+        if self.held is not None and self.run_parameters is not None:
+            state, self.held = self.held, None
+            self._answer(state)
+
+    def _adopt_run(self, data: bytes) -> None:
         """Learn the run answered: its id, step count and damping limits, from a complete, valid run_info (any
         other is rejected and counted). A run_info of a new run id is the plant of the next run (a controller
-        may outlive a run): the controller answers that run from then on, with its step count and limits, and
-        publishes the law record again for it (from step 0). A law outside the limits is clipped to them, both
-        ends in one change, and the law record says so."""
+        may outlive a run): the controller answers that run from then on, with its step count and limits. The
+        law record of a run's start (from step 0, with its run id) is published then. A law outside the limits
+        is clipped to them, both ends in one change, and the law record says so."""
         try:
-            run = parse_run_info(json.loads(cdr.decode_string(data)))
+            document = json.loads(cdr.decode_string(data))
+            run = parse_run_info(document)
+            if run.run_id != self.run_id:
+                self.law.bind_run(document["parameters"])  # (LawError: a ValueError)
         except (cdr.CdrError, ValueError, RecursionError) as exc:
             self.rejected["run_info"] += 1
             self.get_logger().warning(f"run_info ignored: {exc}", throttle_duration_sec=1.0)
             return
         if run.run_id == self.run_id:
             return
+        self.run_parameters = document["parameters"]
         new_run = self.run_id is not None
         if new_run:
             self.get_logger().info(
@@ -183,6 +224,7 @@ class ControllerNode(Node):
             )
             self.answered, self.revision = None, 0  # (the law record of a run counts its revisions from 0)
         self.plant_limits, self.run_id, self.n_steps = (run.c_semi_min, run.c_semi_max), run.run_id, run.n_steps
+        self._publish_law("new run" if new_run else "start", first=True)
         c_min, c_max = max(self.law.c_min, run.c_semi_min), min(self.law.c_max, run.c_semi_max)
         if (c_min, c_max) == (self.law.c_min, self.law.c_max) or c_min > c_max:
             if c_min > c_max:  # (review: this was refused by _on_set after "clipped" had been logged)
@@ -190,8 +232,6 @@ class ControllerNode(Node):
                     f"damping range [{self.law.c_min}, {self.law.c_max}] N s/m lies outside the plant's limits "
                     f"[{run.c_semi_min}, {run.c_semi_max}]: not clipped; the plant rejects the commands"
                 )
-            if new_run:
-                self._publish_law("new run")
             return
         self.get_logger().warning(
             f"damping range [{self.law.c_min}, {self.law.c_max}] N s/m clipped to the "
@@ -249,6 +289,13 @@ class ControllerNode(Node):
         state = self._newest(self._decode(data))
         if state is None:
             return
+        if type(self.law).RUN_VALUES and self.run_parameters is None:
+            self.held = state  # answered once the run_info is in (_on_run_info)
+            return
+        self._answer(state)
+
+    def _answer(self, state: MountState) -> None:
+        """Publish the law's command answering ``state``."""
         try:
             c_semi = self.law(state)
         except ValueError as exc:  # (a law of a plugin may refuse a state)

@@ -5,9 +5,13 @@ Commands:
   run      run a study (a YAML file and/or --grid/--laws/--seeds) into DIR/results.csv + DIR/study.json
   summary  print the summary (and --plot) of a finished or interrupted study directory
   tune     tune a law's float settings on training seeds, report them on held-out test seeds
+  calibrate  fit the declared uncertain car (shems_plant/plausible.yaml) to published figures (the paper's
+           Table 1 row), predict the held-out Table 2 row, the spread over many fits and the largest decrease
 
-Exit status: 0 done, 1 a case failed or the cluster is unreachable, 2 invalid specification or command
-line (nothing runs), 130 interrupted (the finished rows are kept; ``--resume`` completes the study).
+Exit status: 0 done, 1 a case failed or the system failed to take the output (a full disk), 2 invalid
+specification, command line, study folder, output path or cluster (``--scheduler``: nothing listening, no
+Dask answer within 10 s, no worker within 30 s; nothing runs), 130 interrupted (the finished rows are
+kept; ``--resume`` completes the study).
 """
 
 from __future__ import annotations
@@ -19,8 +23,11 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from shems_analysis.report import ROTATIONAL_WEIGHTINGS
+from shems_msgs_py.files import special_kind
+
 from .engine import METRIC_COLUMNS
-from .execute import ExecutionError, local_workers, run_study
+from .execute import ExecutionError, connect, local_workers, run_study
 from .results import (
     RESULTS_FILE,
     STUDY_FILE,
@@ -54,6 +61,18 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _workers(text: str) -> int:
+    """Local worker processes: 1 .. 4 per core of this machine. A case is CPU-bound in one process, so more
+    processes than cores only add memory (each a Python process with NumPy and SciPy, ~0.1 GB); 4 per core
+    leaves room for oversubscribing a machine whose other load comes and goes, and refuses a mistyped count
+    (a pool of 100000 spawned one process per chunk)."""
+    value = _positive_int(text)
+    limit = 4 * local_workers()
+    if value > limit:
+        raise argparse.ArgumentTypeError(f"expected at most {limit} (4 per core of this machine), got {text!r}")
+    return value
+
+
 def _scenario_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--duration", type=float, metavar="S", help="simulated seconds per case (simulation.duration)")
     p.add_argument("--params", metavar="FILE", help="YAML over the shipped vehicle/scenario defaults (as shems-sim)")
@@ -63,10 +82,10 @@ def _scenario_options(p: argparse.ArgumentParser) -> None:
 def _execution_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--workers",
-        type=_positive_int,
+        type=_workers,
         default=None,
         metavar="N",
-        help="local worker processes (default: every core of this machine; 1 runs in this process)",
+        help="local worker processes, at most 4 per core (default: every core of this machine; 1 runs in this process)",
     )
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on this Dask distributed scheduler instead")
     p.add_argument(
@@ -111,6 +130,12 @@ def parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--plot", action="store_true", help="write PNG figures to DIR/plots/")
     run.add_argument("--keep-logs", action="store_true", help="write each case's MCAP log to DIR/logs/<case_id>.mcap")
+    run.add_argument(
+        "--rotational-weighting",
+        choices=ROTATIONAL_WEIGHTINGS,
+        default="We",
+        help="weighting of the pitch and roll figures: ISO 2631-1 We (default) or none (unweighted accelerations)",
+    )
     _scenario_options(run)
     _execution_options(run)
 
@@ -128,6 +153,17 @@ def parser() -> argparse.ArgumentParser:
     )
     add_arguments(tune)
     _scenario_options(tune)
+
+    from . import calibrate
+
+    fit = sub.add_parser(
+        "calibrate",
+        help="fit the declared uncertain parameters to published figures",
+        description="Fit the parameters of shems_plant/plausible.yaml so that a law's figures match targets "
+        "(default: the paper's Table 1 row), check every fit in the time domain on held-out seeds, and report "
+        "the Table 2 prediction, its spread over the good fits and the largest decrease in the box.",
+    )
+    calibrate.add_arguments(fit)
     return p
 
 
@@ -167,8 +203,17 @@ def _run(args: argparse.Namespace) -> int:
             f"{record}: --resume with another study than the one in {out}; give the same study "
             "(or none, to take it from study.json) or another --out"
         )
+    if args.resume and record.exists():
+        before = read_study(record).get("executor", {}).get("rotational_weighting", "We")
+        if before != args.rotational_weighting:
+            raise UsageError(
+                f"--rotational-weighting: {record} was run with {before}; resume it with the same weighting"
+            )
     cases = expand(spec)
     header = columns(spec.axes, METRIC_COLUMNS)
+    kind = special_kind(results)
+    if kind:  # a FIFO there would hold the appending writer forever
+        raise SpecError(f"{results}: not a regular file but {kind}; a study writes its results there")
     if not args.resume and results.exists() and results.stat().st_size > 0:
         raise SpecError(f"{results}: exists; --resume to complete that study, or choose another --out")
     try:
@@ -177,8 +222,10 @@ def _run(args: argparse.Namespace) -> int:
         raise SpecError(f"--out: cannot create {out} ({exc.strerror})") from None
     done = prepare_resume(results, header) if args.resume else set()
     todo = [c for c in cases if c.case_id not in done]
+    client = connect(args.scheduler) if args.scheduler and todo else None  # before anything is written
     started = time.time()
     executor: dict[str, Any] = {"kind": "dask" if args.scheduler else "local", "scheduler": args.scheduler}
+    executor["rotational_weighting"] = args.rotational_weighting
     write_study(record, study_info(spec.to_dict(), len(cases), executor, started, None, len(done)))
     writer = ResultsWriter(results, header, done)
     print(f"{PROG}: {len(cases)} cases ({len(done)} done before), {len(todo)} to run -> {results}", file=sys.stderr)
@@ -189,14 +236,15 @@ def _run(args: argparse.Namespace) -> int:
     status = 0
     try:
         if todo:
-            executor = run_study(
+            executor = {"rotational_weighting": args.rotational_weighting} | run_study(
                 todo,
                 on_rows,
                 workers=args.workers or local_workers(),
-                scheduler=args.scheduler,
+                client=client,
                 chunk=args.chunk_size,
                 keep_logs=str(out / "logs") if args.keep_logs else None,
                 quiet=args.quiet,
+                rotational=args.rotational_weighting,
             )
     except KeyboardInterrupt:
         status = 130
@@ -241,6 +289,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _run(args)
         if args.command == "summary":
             return _show(Path(args.out), args.plot)
+        if args.command == "calibrate":
+            from .calibrate import run_calibrate
+
+            return run_calibrate(args)
         from .tune import run_tune
 
         return run_tune(args)
@@ -250,4 +302,6 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from shems_msgs_py.commands import guarded
+
+    sys.exit(guarded("shems-study", main))

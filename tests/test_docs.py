@@ -54,6 +54,7 @@ LAYERS = {
     "shems_msgs_py": set(),
     "shems_plant": {"shems_msgs_py"},
     "shems_recorder": {"shems_msgs_py"},
+    "shems_foxglove": {"shems_msgs_py"},
     "shems_controller": {"shems_msgs_py", "shems_plant"},
     "shems_analysis": {"shems_msgs_py", "shems_plant", "shems_controller"},
     "shems_sim": {"shems_msgs_py", "shems_plant", "shems_controller"},

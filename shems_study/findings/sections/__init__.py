@@ -13,6 +13,8 @@ from types import ModuleType
 
 from . import (
     bands,
+    calibration,
+    comfort,
     diagnostics,
     figure_list,
     header,
@@ -39,7 +41,9 @@ SECTIONS: tuple[ModuleType, ...] = (
     diagnostics,
     study,
     scales,
+    comfort,
     limits,
+    calibration,
     next_steps,
     figure_list,
 )
