@@ -26,7 +26,7 @@ class SampleError(ValueError):
     """A message that does not fit the contract (layout, length, NaN/inf, step)."""
 
 
-_HEAD = struct.Struct("<2d")  #: the ``step`` and ``t`` that start every array of the contract
+_STEP_TIME = struct.Struct("<2d")  # the first two values of every contract array
 
 
 class ArrayCodec:
@@ -53,7 +53,7 @@ class ArrayCodec:
         float64 array, e.g. a slice of an observation row), without concatenating them first."""
         if values.shape != (self.size - 2,):
             raise SampleError(f"expected {self.size - 2} values after step and t, got shape {values.shape}")
-        return self._prefix + _HEAD.pack(step, t) + np.ascontiguousarray(values, dtype="<f8").tobytes()
+        return self._prefix + _STEP_TIME.pack(step, t) + np.ascontiguousarray(values, dtype="<f8").tobytes()
 
     def encode_rows(self, values: np.ndarray) -> np.ndarray:
         """The bytes of :meth:`encode` for every row of ``values`` (K, size), as rows (K, length) uint8."""
@@ -64,13 +64,6 @@ class ArrayCodec:
         data = np.ascontiguousarray(values, dtype="<f8")
         rows[:, len(self._prefix) :] = data.view(np.uint8).reshape(values.shape[0], 8 * self.size)
         return rows
-
-    def head(self, buf: bytes) -> tuple[float, float] | None:
-        """``(step, t)`` read at their fixed offset when ``buf`` is exactly the bytes this codec writes (its layout
-        prefix and length), unchecked; None for any other bytes (another encoding, layout or length)."""
-        if len(buf) == self._length and buf.startswith(self._prefix):
-            return _HEAD.unpack_from(buf, len(self._prefix))
-        return None
 
     def decode(self, buf: bytes) -> np.ndarray:
         """Validated values of a message."""
@@ -87,6 +80,18 @@ class ArrayCodec:
         if step < 0 or step != math.floor(step):
             raise SampleError(f"step must be a non-negative integer, got {step}")
         return np.array(values)
+
+    def step_time(self, buf: bytes) -> tuple[float, float]:
+        """``step`` and ``t`` (s) of a message of this layout, as they are (unchecked, as are the other values).
+
+        Raises:
+            SampleError: the bytes are not a message of this layout (labels, sizes, length).
+        """
+        if len(buf) == self._length and buf[: len(self._prefix)] == self._prefix:
+            step, t = _STEP_TIME.unpack_from(buf, len(self._prefix))
+            return step, t
+        values = self._parse(buf)
+        return values[0], values[1]
 
     def _parse(self, buf: bytes) -> list[float]:
         """The values of a message in any valid CDR encoding, checked against the layout."""

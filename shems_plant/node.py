@@ -47,11 +47,13 @@ from shems_msgs_py.node import (
     message_class,
     qos_profile,
     spin_for,
+    take_values_as_declared,
     undeclared_parameters,
 )
 from shems_msgs_py.node import init as ros_init
-from shems_msgs_py.run_info import encode_json, run_info, status
+from shems_msgs_py.run_info import encode_json, parse_run_info, run_info, status
 from shems_msgs_py.samples import DampingCommand, SampleError
+from shems_msgs_py.values import show
 
 from .params import ParameterError, default_dict, flatten, from_dict, unflatten
 from .plant import DivergenceError, Plant, check_damping
@@ -84,7 +86,7 @@ NODE_PARAMETERS: dict[str, tuple] = {
     "wait_for_recorder": (False, "also wait until a recorder subscribes to every data topic", None, None, False),
     "discovery_settle": (
         3.0,
-        "wall s from the start during which the plant looks for another node with its name and starts no run",
+        "wall s from the start during which the plant looks for another plant on its topics and starts no run",
         0.0,
         600.0,
         False,
@@ -168,15 +170,15 @@ def _descriptions() -> dict[str, str]:
     return out
 
 
-class NamesakeError(RuntimeError):
-    """Another node with the plant's fully qualified name is in the graph (a second plant in the namespace)."""
+class AnotherPlantError(RuntimeError):
+    """Another plant works on this plant's topics (a second plant in the namespace, whatever its node name)."""
 
-    def __init__(self, name: str) -> None:
+    def __init__(self, other: str) -> None:
         super().__init__(
-            f"another node {name} is already in the ROS graph (domain {os.environ.get('ROS_DOMAIN_ID', '0')}): "
-            "two plants in one namespace would take each other's commands and merge their runs in the log; "
-            "start this one in another namespace (--ros-args -r __ns:=/car2) or ROS domain (a plant that was "
-            "killed stays listed for about 20 s, until its DDS lease ends)"
+            f"another plant is on these topics: {other} (domain {os.environ.get('ROS_DOMAIN_ID', '0')}): two plants "
+            "on one set of topics would take each other's commands and merge their runs in the log; start this "
+            "one in another namespace (--ros-args -r __ns:=/car2) or ROS domain (a plant that was killed stays "
+            "listed for about 20 s, until its DDS lease ends)"
         )
 
 
@@ -207,6 +209,7 @@ class PlantNode(Node):
                 value,
                 descriptor(name, value, text, low, high, read_only=not live, choices=NODE_CHOICES.get(name, ())),
             )
+        take_values_as_declared(self, {n: type(v) for n, v in (flat | node_values).items()}, frozenset())
         unknown = undeclared_parameters(self)
         if unknown:
             raise ParameterError(
@@ -216,21 +219,25 @@ class PlantNode(Node):
         self.mode = node_values["mode"]
         self.start_timeout = node_values["start_timeout"]
         self.wait_for_recorder = node_values["wait_for_recorder"]
-        #: wall s from the node's start during which it looks for another node with its own name (a second plant
-        #: in the namespace, which would merge both runs) and starts no run. The default 3 s: on a loaded 2-core
-        #: machine (Fast DDS, one host) the graph listed an existing namesake 0.5-2.5 s after the start (the
-        #: node's name comes after its participant's and endpoints' discovery), but once more than 3 s under the
+        #: wall s from the node's start during which it looks for another plant on its topics (a second plant in
+        #: the namespace, which would merge both runs) and starts no run. The default 3 s: on a loaded 2-core
+        #: machine (Fast DDS, one host) the graph listed an existing plant 0.5-2.5 s after the start (measured
+        #: with the node names, which come after the endpoints' discovery), but once more than 3 s under the
         #: full test suite; the controller, discovered the same way, is waited for anyway, so a start costs at
         #: most the difference. A slower network wants more.
         self.discovery_settle = node_values["discovery_settle"]
         self._apply(node_values)
         self.plant = Plant(self.params)
-        self.counters = Counter(steps=0, commands=0, failsafe_steps=0, rejected=0)
+        self.counters = Counter(steps=0, commands=0, failsafe_steps=0, rejected=0, dropped=0)
+        #: reason -> commands rejected (invalid), and valid commands dropped (never applied), each one counted
+        self.rejections: Counter = Counter()
+        self.drops: Counter = Counter()
         self.max_lag = 0.0  #: real time: the furthest the plant fell behind its wall-clock tick, wall s
         if self.mode == "realtime":
             self.counters["late_steps"] = 0  # steps reached more than REALTIME_TOLERANCE after their tick
         self.ages: Counter = Counter()
         self.latest: DampingCommand | None = None  #: newest valid command received
+        self._latest_used = True  #: the newest valid command was applied (or counted as dropped)
         self._in_failsafe = False
         self._missed = 0  #: consecutive lockstep steps without a command
         self._lost_at: int | None = None  #: step at which the controller was declared lost (None: not lost)
@@ -244,14 +251,14 @@ class PlantNode(Node):
             topic: self.create_publisher(message_class(topic), relative_name(topic), qos_profile(topic))
             for topic in (CLOCK, MOUNT_STATE, BODY_ACCEL, EXCITATION, RUN_INFO, STATUS)
         }
-        # real time holds the newest command, so older ones need not queue up (depth 1); lockstep keeps all,
-        # so that no burst of bad messages can push the answer of the current step out of the history
-        realtime = self.mode == "realtime"
+        # keep all: no burst of bad messages can push the answer of the current step out of the history, and
+        # every command is taken and counted (real time holds only the newest, but a depth-1 history replaced
+        # the others unseen, so they were neither rejected nor dropped in the counts)
         self.command_sub = self.create_subscription(
             message_class(DAMPING_CMD),
             relative_name(DAMPING_CMD),
             self._on_command,
-            qos_profile(DAMPING_CMD, late_joiner=False, depth=1 if realtime else None, keep_all=not realtime),
+            qos_profile(DAMPING_CMD, late_joiner=False, keep_all=True),
             raw=True,
         )
         self._recorder_closed = False  #: a recorder of this run said it closed (it takes nothing more)
@@ -265,6 +272,12 @@ class PlantNode(Node):
         self._rejection_logged = -math.inf  #: wall time (monotonic, s) of the last rejection logged
         self._arrived_at: float | None = None  #: wall time (monotonic, s) of the newest message (None: none since)
         self._pending: dict = {}  #: accepted live parameter changes, applied at the start of the next step
+        #: "run <id> of <node>": a complete, valid run_info of another run on this plant's run_info topic (a
+        #: running plant's is latched, so it comes as soon as the two match), whatever that plant's node name
+        self.other_run: str | None = None
+        self.create_subscription(
+            message_class(RUN_INFO), relative_name(RUN_INFO), self._on_run_info, qos_profile(RUN_INFO), raw=True
+        )
         self.spinner = make_executor(self)  #: the executor that runs this node's callbacks
         self.add_on_set_parameters_callback(self._on_set)
 
@@ -289,12 +302,14 @@ class PlantNode(Node):
     def _on_set(self, parameters) -> SetParametersResult:
         """A live change of a changeable node parameter: checked now, applied at the start of the next step (a
         wait in progress keeps the value it started with) and logged there, in the node's log and as a
-        ``parameters_changed`` status with that step as ``applies_from_step``."""
-        changes = {p.name: p.value for p in parameters if p.name in NODE_PARAMETERS}
+        ``parameters_changed`` status with that step as ``applies_from_step``. A change to the values in force
+        (``ros2 param load`` of a dump) changes nothing and is not logged."""
+        current = {name: self.get_parameter(name).value for name in NODE_PARAMETERS} | self._pending
+        changes = {p.name: p.value for p in parameters if p.name in NODE_PARAMETERS and p.value != current[p.name]}
         if not changes:
             return SetParametersResult(successful=True)
         try:
-            self._check({name: self.get_parameter(name).value for name in NODE_PARAMETERS} | self._pending | changes)
+            self._check(current | changes)
         except (ParameterError, ValueError, TypeError) as exc:
             return SetParametersResult(successful=False, reason=str(exc))
         self._pending |= changes
@@ -311,11 +326,12 @@ class PlantNode(Node):
         self._status("running", event="parameters_changed", applies_from_step=step, changes=changes)
 
     # -- commands ---------------------------------------------------------------------------------
-    def _reject(self, reason: str) -> None:
-        """Count a rejected command; log at most one a second. (Throttled here, not by rclpy's
+    def _reject(self, kind: str, reason: str) -> None:
+        """Count a rejected command under ``kind``; log at most one a second. (Throttled here, not by rclpy's
         ``throttle_duration_sec``: rclpy looks up the caller's frame on every call, 0.6 ms of CPU against
         0.01 ms for the rejection itself, so a burst would be worked through 70 times slower.)"""
         self.counters["rejected"] += 1
+        self.rejections[kind] += 1
         now = time.monotonic()
         if now >= self._rejection_logged + 1.0:
             self._rejection_logged = now
@@ -325,19 +341,40 @@ class PlantNode(Node):
         self._arrived_at = time.monotonic()
         try:
             command = DampingCommand.decode(data)
+        except SampleError as exc:
+            return self._reject("undecodable", str(exc))
+        try:
             check_damping(command.c_semi, self.params.mounts.c_semi_min, self.params.mounts.c_semi_max)
-        except (SampleError, ValueError) as exc:
-            return self._reject(str(exc))
+        except ValueError as exc:
+            return self._reject("damping out of range", str(exc))
         k = self.plant.step
         if command.step > k:
-            return self._reject(f"step {command.step} is from the future (plant at {k})")
+            return self._reject("step from the future", f"step {command.step} is from the future (plant at {k})")
         if self.mode == "lockstep" and command.step < k:
             if self._lost_at is not None and command.step >= self._lost_at:
                 self._heard = True  # a late answer to a state published while lost: proof of life, not an error
                 return None
-            return self._reject(f"step {command.step} is from the past (plant at {k})")
-        if self.latest is None or command.step >= self.latest.step:
-            self.latest = command
+            return self._reject("step from the past", f"step {command.step} is from the past (plant at {k})")
+        if self.latest is not None and command.step < self.latest.step:
+            return self._drop("older than the newest held")  # (real time: it came after a newer one)
+        if not self._latest_used:
+            self._drop("superseded before it was applied")  # (real time: two commands within one period)
+        self.latest, self._latest_used = command, False
+
+    def _drop(self, reason: str) -> None:
+        """Count a valid command that is never applied (real time holds the newest command only)."""
+        self.counters["dropped"] += 1
+        self.drops[reason] += 1
+
+    def _on_run_info(self, data: bytes) -> None:
+        """Note a complete, valid run_info of another run (a stray String or this run's own is no plant)."""
+        try:
+            document = json.loads(cdr.decode_string(data))
+            run = parse_run_info(document)
+        except (cdr.CdrError, ValueError, RecursionError):
+            return
+        if run.run_id != self.run_id and self.other_run is None:
+            self.other_run = f"run {show(run.run_id)} of node {show(document['node'])}"
 
     # -- run --------------------------------------------------------------------------------------
     def _status(self, state: str, **extra) -> None:
@@ -345,7 +382,18 @@ class PlantNode(Node):
         if self.mode == "realtime":
             extra = {"max_lag_s": round(self.max_lag, 6), "lag_tolerance_s": REALTIME_TOLERANCE} | extra
         self.pub[STATUS].publish(
-            encode_json(status(state, self.plant.step, self.counters, mode=self.mode, run_id=self.run_id, **extra))
+            encode_json(
+                status(
+                    state,
+                    self.plant.step,
+                    self.counters,
+                    mode=self.mode,
+                    run_id=self.run_id,
+                    rejected_by_reason=dict(self.rejections),
+                    dropped_by_reason=dict(self.drops),
+                    **extra,
+                )
+            )
         )
         self._status_due = time.monotonic() + 1.0
 
@@ -462,22 +510,50 @@ class PlantNode(Node):
             and self.command_sub.get_publisher_count() >= len(writers)
         )
 
-    def namesake(self) -> bool:
-        """True when another node with this node's fully qualified name is in the ROS graph."""
-        return self.get_node_names_and_namespaces().count((self.get_name(), self.get_namespace())) > 1
+    def other_plant(self) -> str | None:
+        """Another plant on this plant's topics, named, or None: the run_info of another run (see
+        :meth:`_on_run_info`), or a node in the ROS graph that plays the plant's part, publishing the mount
+        state and taking the damping commands (by role, not name: ``-r __node:=shems_plant2`` is a plant too; a
+        ``ros2 topic pub`` or a recorder is not).
+
+        The part is looked up per DDS participant (a process), by the first 12 bytes of the endpoints' GIDs, its
+        GUID prefix (DDSI-RTPS 9.3.1): the graph lists an endpoint before its node's name (as
+        ``_NODE_NAME_UNKNOWN_``), so names would pair the endpoints of unrelated nodes."""
+        if self.other_run is not None:
+            return self.other_run
+
+        def participant(info) -> bytes:
+            return bytes(info.endpoint_gid[:12])
+
+        readers = {participant(i) for i in self.get_subscriptions_info_by_topic(self.command_sub.topic_name)}
+        writers = self.get_publishers_info_by_topic(self.pub[MOUNT_STATE].topic_name)
+        plants = {participant(i): i for i in writers if participant(i) in readers}  # this one among them
+        if len(plants) < 2:
+            return None
+        names = sorted(
+            "a node whose name is not discovered yet"
+            if i.node_name == "_NODE_NAME_UNKNOWN_"  # (rmw's placeholder)
+            else f"node {i.node_namespace.rstrip('/')}/{i.node_name}"
+            for i in plants.values()
+        )
+        if (mine := f"node {self.get_fully_qualified_name()}") in names:
+            names.remove(mine)  # (one of them: a namesake's is the other)
+        return ", ".join(names)
 
     def wait_for_controller(self, timeout: float) -> str | None:
         """Wait until the controller (and, with ``wait_for_recorder``, a recorder) is connected, at least
         ``discovery_settle`` s, and at most ``timeout`` s: None when they are, else what is missing.
 
         Raises:
-            NamesakeError: another node with this node's name is in the graph.
+            AnotherPlantError: another plant is on this plant's topics.
         """
         deadline = time.monotonic() + timeout
         while True:
-            # a namesake that comes later sees this node and refuses itself
-            if time.monotonic() - self.started <= self.discovery_settle and self.namesake():
-                raise NamesakeError(self.get_fully_qualified_name())
+            # a plant that comes later sees this one and refuses itself; the run_info of another run (that
+            # plant runs) is refused whenever it comes
+            other = self.other_plant() if time.monotonic() - self.started <= self.discovery_settle else self.other_run
+            if other is not None:
+                raise AnotherPlantError(other)
             missing = []
             if not self.controller_connected():
                 missing.append(
@@ -505,7 +581,7 @@ class PlantNode(Node):
     def run(self) -> int:
         try:
             missing = self.wait_for_controller(self.start_timeout)
-        except NamesakeError as exc:
+        except AnotherPlantError as exc:
             self.get_logger().error(str(exc))
             return 2
         if missing is not None:
@@ -533,6 +609,10 @@ class PlantNode(Node):
                 self.get_logger().info(f"stopped at step {self.plant.step}: {dict(self.counters)}")
                 self._final("failed", reason="interrupted")
                 return 130
+            if self.other_run is not None:  # (a plant that did not see this one start: both runs are void)
+                self.get_logger().error(f"stopped at step {self.plant.step}: {AnotherPlantError(self.other_run)}")
+                self._final("failed", reason="another plant", other_run=self.other_run)
+                return 1
             self._apply_pending()
             self._tick("running")
             if self._lost_at is not None and self.on_lost == "failsafe" and self.mode == "lockstep":
@@ -598,6 +678,7 @@ class PlantNode(Node):
             self._in_failsafe = True
             return self.failsafe
         self.counters["commands"] += 1
+        self._latest_used = True  # (a command applied is self.latest)
         if self.mode == "realtime":
             self.ages[k - command.step] += 1
         if self._in_failsafe:
@@ -703,9 +784,12 @@ class PlantNode(Node):
             self.spinner.spin_once(timeout_sec=max(0.0, min(remaining, 0.01)))
             if remaining <= 0 or self.stop:
                 break
-        if self.latest is None or self.plant.step - self.latest.step > max(
-            1, math.ceil(self.command_timeout / self.plant.control_period)
-        ):
+        if self.latest is None:
+            return None
+        if self.plant.step - self.latest.step > max(1, math.ceil(self.command_timeout / self.plant.control_period)):
+            if not self._latest_used:  # (a command that came too late to be of use)
+                self._latest_used = True
+                self._drop("older than command_timeout")
             return None
         return self.latest
 

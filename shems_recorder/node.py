@@ -52,7 +52,8 @@ from shems_msgs_py.contract import (
 from shems_msgs_py.log import SAMPLE_TYPES, LogWriter
 from shems_msgs_py.node import RosArgumentError, make_executor, message_class, qos_profile, spin_for
 from shems_msgs_py.node import init as ros_init
-from shems_msgs_py.run_info import encode_json, parse_run_info
+from shems_msgs_py.run_info import RECORDER_LOSS, encode_json, parse_run_info
+from shems_msgs_py.samples import SampleError
 
 #: Chunk size: ~0.1 s of data at 1 kHz.
 CHUNK_BYTES = 64 * 1024
@@ -60,10 +61,12 @@ CHUNK_BYTES = 64 * 1024
 MAX_TIME_NS = 2**63 - 1
 #: Name of the MCAP metadata record with the recorder's own account (key ``json``).
 RECORDER_METADATA = "shems_recorder"
-
-
-#: The layout of each array topic of the contract: a message in it has its step and time at a fixed offset
-_CODECS = {topic: sample.codec for topic, sample in SAMPLE_TYPES.items()}
+#: Longest wait, wall s, after SIGINT / SIGTERM for the plant's final status (or the plant's leaving the graph):
+#: a terminal's Ctrl-C stops all three nodes at once, and the plant publishes its "interrupted" status within
+#: 0.1 s of its stop (its loops check the stop at every wait) and waits 3 s for its acknowledgement (1 s was seen
+#: too short on a loaded 2-core machine); 4 s cover that and stay below the 5 s after which run_distributed.sh
+#: kills what is left. A second signal closes at once.
+STOP_GRACE = 4.0
 
 
 class MessageTimeError(ValueError):
@@ -72,23 +75,19 @@ class MessageTimeError(ValueError):
 
 def message_stamp(topic: str, data: bytes) -> tuple[float | None, int]:
     """Step and simulation time (ns) of a data message of contract ``topic``: the array's ``step`` and ``t``, or
-    None and the clock's time. An array in the contract's layout (the bytes the nodes publish) is read at the
-    fixed offset of ``step``; any other bytes are decoded in full (another valid encoding or layout is read too).
+    None and the clock's time. An array's are read only when it has the topic's layout (labels and sizes): the
+    first two values of any other array are no step and time.
 
     Raises:
-        MessageTimeError: the bytes are not the topic's type, or ``t`` is not a time (NaN, negative, huge).
+        MessageTimeError: the bytes are not the topic's message (type, layout), or ``t`` is not a time (NaN,
+            negative, huge).
     """
-    head = _CODECS[topic].head(data) if topic in _CODECS else None  # the contract's bytes: read, not decoded
-    if head is not None:
-        step, t = head
-    else:
-        try:
-            if topic == CLOCK:
-                return None, cdr.decode_clock(data)
-            _dims, values = cdr.decode_float64_array(data)  # (step, t, ...) in every contract array
-            step, t = float(values[0]), float(values[1])
-        except (cdr.CdrError, IndexError, ValueError) as exc:
-            raise MessageTimeError(f"undecodable ({exc})") from None
+    try:
+        if topic == CLOCK:
+            return None, cdr.decode_clock(data)
+        step, t = SAMPLE_TYPES[topic].codec.step_time(data)
+    except (cdr.CdrError, SampleError) as exc:
+        raise MessageTimeError(f"undecodable ({exc})") from None
     if not 0.0 <= t <= MAX_TIME_NS / 1e9:
         raise MessageTimeError(f"t = {t} s is not a time")
     return step, round(t * 1e9)
@@ -382,6 +381,11 @@ class RecorderNode(Node):
             "missing": {self.names[t]: v for t, v in self.ledger.missing().items()},
         }
 
+    def may_stop(self) -> bool:
+        """True once a stopped recorder may close: the plant's final status is in (its last samples come before
+        it), or no node publishes the plant's status any more (the plant is gone, or there never was one)."""
+        return self.finished or self.count_publishers(self.names[STATUS]) == 0
+
     def publish_account(self, state: str = "recording") -> None:
         self.status_pub.publish(encode_json(self.account(state)))
 
@@ -391,6 +395,9 @@ class RecorderNode(Node):
         self.pending = []
         account = self.account("closed")
         try:
+            if account["missing"]:  # (the log carries the loss itself: analysis marks the run)
+                loss = {key: account[key] for key in ("run_id", "node", "missing")}
+                self.writer.write(self.names[STATUS], self.last_ns, encode_json({"state": RECORDER_LOSS, **loss}))
             self.writer.add_metadata(RECORDER_METADATA, {"json": json.dumps(account, sort_keys=True)})
         finally:
             self.writer.close()
@@ -438,7 +445,14 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         next_adapt = next_account = time.monotonic()
-        while not stop and not node.done():  # (after the final status: draining, see RecorderNode.done)
+        stopped_at: float | None = None  #: wall time (monotonic, s) of SIGINT / SIGTERM
+        while not node.done():  # (after the final status: draining, see RecorderNode.done)
+            if stop:
+                if stopped_at is None:
+                    stopped_at = time.monotonic()
+                    node.get_logger().info(f"stopping: closing after the plant's final status (at most {STOP_GRACE} s)")
+                if node.may_stop() or stop.count > 1 or time.monotonic() - stopped_at >= STOP_GRACE:
+                    break
             spin_for(node.spinner, 0.05)
             now = time.monotonic()
             if now >= next_adapt:

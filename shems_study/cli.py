@@ -5,6 +5,8 @@ Commands:
   run      run a study (a YAML file and/or --grid/--laws/--seeds) into DIR/results.csv + DIR/study.json
   summary  print the summary (and --plot) of a finished or interrupted study directory
   tune     tune a law's float settings on training seeds, report them on held-out test seeds
+  calibrate  fit the declared uncertain car (shems_plant/plausible.yaml) to published figures (the paper's
+           Table 1 row), predict the held-out Table 2 row, the spread over many fits and the largest decrease
 
 Exit status: 0 done, 1 a case failed or the system failed to take the output (a full disk), 2 invalid
 specification, command line, study folder, output path or cluster (``--scheduler``: nothing listening, no
@@ -21,6 +23,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from shems_analysis.report import ROTATIONAL_WEIGHTINGS
 from shems_msgs_py.files import special_kind
 
 from .engine import METRIC_COLUMNS
@@ -127,6 +130,12 @@ def parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--plot", action="store_true", help="write PNG figures to DIR/plots/")
     run.add_argument("--keep-logs", action="store_true", help="write each case's MCAP log to DIR/logs/<case_id>.mcap")
+    run.add_argument(
+        "--rotational-weighting",
+        choices=ROTATIONAL_WEIGHTINGS,
+        default="We",
+        help="weighting of the pitch and roll figures: ISO 2631-1 We (default) or none (unweighted accelerations)",
+    )
     _scenario_options(run)
     _execution_options(run)
 
@@ -144,6 +153,17 @@ def parser() -> argparse.ArgumentParser:
     )
     add_arguments(tune)
     _scenario_options(tune)
+
+    from . import calibrate
+
+    fit = sub.add_parser(
+        "calibrate",
+        help="fit the declared uncertain parameters to published figures",
+        description="Fit the parameters of shems_plant/plausible.yaml so that a law's figures match targets "
+        "(default: the paper's Table 1 row), check every fit in the time domain on held-out seeds, and report "
+        "the Table 2 prediction, its spread over the good fits and the largest decrease in the box.",
+    )
+    calibrate.add_arguments(fit)
     return p
 
 
@@ -183,6 +203,12 @@ def _run(args: argparse.Namespace) -> int:
             f"{record}: --resume with another study than the one in {out}; give the same study "
             "(or none, to take it from study.json) or another --out"
         )
+    if args.resume and record.exists():
+        before = read_study(record).get("executor", {}).get("rotational_weighting", "We")
+        if before != args.rotational_weighting:
+            raise UsageError(
+                f"--rotational-weighting: {record} was run with {before}; resume it with the same weighting"
+            )
     cases = expand(spec)
     header = columns(spec.axes, METRIC_COLUMNS)
     kind = special_kind(results)
@@ -199,6 +225,7 @@ def _run(args: argparse.Namespace) -> int:
     client = connect(args.scheduler) if args.scheduler and todo else None  # before anything is written
     started = time.time()
     executor: dict[str, Any] = {"kind": "dask" if args.scheduler else "local", "scheduler": args.scheduler}
+    executor["rotational_weighting"] = args.rotational_weighting
     write_study(record, study_info(spec.to_dict(), len(cases), executor, started, None, len(done)))
     writer = ResultsWriter(results, header, done)
     print(f"{PROG}: {len(cases)} cases ({len(done)} done before), {len(todo)} to run -> {results}", file=sys.stderr)
@@ -209,7 +236,7 @@ def _run(args: argparse.Namespace) -> int:
     status = 0
     try:
         if todo:
-            executor = run_study(
+            executor = {"rotational_weighting": args.rotational_weighting} | run_study(
                 todo,
                 on_rows,
                 workers=args.workers or local_workers(),
@@ -217,6 +244,7 @@ def _run(args: argparse.Namespace) -> int:
                 chunk=args.chunk_size,
                 keep_logs=str(out / "logs") if args.keep_logs else None,
                 quiet=args.quiet,
+                rotational=args.rotational_weighting,
             )
     except KeyboardInterrupt:
         status = 130
@@ -261,6 +289,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _run(args)
         if args.command == "summary":
             return _show(Path(args.out), args.plot)
+        if args.command == "calibrate":
+            from .calibrate import run_calibrate
+
+            return run_calibrate(args)
         from .tune import run_tune
 
         return run_tune(args)
