@@ -3,14 +3,15 @@
 # on TRAINING conditions only (class C road, speeds 40-130 km/h every 5 km/h, 1780 rpm) and training seeds 1-4;
 # the test study of the findings report (shems_study/comfort_study.py) uses other speeds, road classes, engine
 # speeds and seeds. One road class suffices for training: a law that is a constant damping per run leaves the
-# model linear, so the class (a factor on the road's amplitude) scales every figure alike. outside_damping is not
-# tuned (it stays 1: c_max): wherever damping helps at all, the spectral prediction finds the most damping best
-# (docs/findings/FINDINGS.md), and a fourth variable would double the tuning's cost.
-# Writes OUT (default runs/tune_comfort/: tuned.yaml, tuned_ros.yaml, tune.json); about 8 min on two loaded cores.
+# model linear, so the class (a factor on the road's amplitude) scales every figure alike. Tuned: the two mount
+# pairs' windows and the ramp. Not tuned, by design: window_damping stays 0 (inside a window the law is the
+# passive law exactly; the spectral prediction finds c_min best there) and outside_damping 1 (c_max: wherever
+# damping helps at all, the spectral prediction finds the most damping best, docs/findings/FINDINGS.md).
+# Writes OUT (default runs/tune_comfort/: tuned.yaml, tuned_ros.yaml, tune.json); about 10 min on two loaded cores.
 # Usage: tune_comfort.sh [OUT]
 set -euo pipefail
 case "${1:-}" in
-  -h|--help) sed -n 2,10p "$0"; exit 0 ;;
+  -h|--help) sed -n 2,11p "$0"; exit 0 ;;
   -*) echo "tune_comfort.sh: error: unknown option $1 (usage: tune_comfort.sh [OUT])" >&2; exit 2 ;;
 esac
 [ $# -le 1 ] || { echo "tune_comfort.sh: error: at most one argument, the output directory" >&2; exit 2; }
@@ -19,6 +20,7 @@ out="${1:-}"
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 speeds=$(seq -s, 40 5 130)
 exec nice -n 10 "${SHEMS_BIN:-.venv/bin}/shems-study" tune --law comfort \
-    --vary law.window_center=50:110 --vary law.window_half_width=0:30 --vary law.window_damping=0:1 \
+    --vary law.front_window_center=60:100 --vary law.front_window_half_width=0:20 \
+    --vary law.rear_window_center=60:100 --vary law.rear_window_half_width=0:20 --vary law.window_ramp=0:15 \
     --grid "road.speed_kmh=${speeds}" --train-seeds 1-4 --test-seeds 5-6 --duration 5 \
-    --objective a_wb --maxiter 6 --popsize 5 --optimizer-seed 1 --out "${out:-runs/tune_comfort}"
+    --objective a_wb --maxiter 6 --popsize 4 --optimizer-seed 1 --out "${out:-runs/tune_comfort}"

@@ -296,43 +296,79 @@ class Fuzzy9Law(FuzzyLaw):
 
 
 class ComfortLaw(DampingLaw):
-    """Mount damping scheduled on the vehicle speed: little damping in a window of speeds, much outside it.
+    """Mount damping scheduled on the vehicle speed, per mount pair: passive in a window of speeds, c_max
+    outside it, with linear ramps between.
 
     Why (docs/findings/FINDINGS.md): a semi-active law acts on a_wb almost like a constant damping, and a
     constant damping hurts where the road input is strong in the 8-10 Hz band of the engine modes (the engine
     on its mounts is a vibration absorber for the body, and damping fills its notch) and helps where it is
     strong around wheel hop (12-16 Hz). On each track the rear wheel repeats the front's input after
-    (a + b) / v, so the vehicle speed v decides which band the road feeds: on our car damping hurts in a
-    window of roughly 70-85 km/h and helps elsewhere. The law reads v from the run (``road.speed_kmh`` of the
-    run_info's parameters: in a car, the speed on its bus) and commands, on all four mounts,
+    (a + b) / v, so the vehicle speed v decides which band the road feeds. The two mount pairs act on
+    different engine modes (the front pair ahead of the engine's CG, the rear pair behind it: their damping
+    enters bounce alike and pitch with opposite lever), and the spectral prediction finds their windows
+    apart: on the shipped car damping the front pair hurts from about 70 to 90 km/h, the rear pair only
+    around 75 km/h (its damping lowers a_wb at 80-90 km/h, where the front pair's raises it). The law reads
+    v from the run (``road.speed_kmh`` of the run_info's parameters: in a car, the speed on its bus) and
+    which mounts are the front pair from the run's mount layout (``mounts.x``: mounts 1 and 4 ahead of 2
+    and 3, the layout of the paper's eqs. 2-3, checked), and commands on each pair
 
-        c_semi = c_min + f (c_max - c_min),  f = window_damping if |v - window_center| <= window_half_width
-                                               else outside_damping,
+        c_semi = c_min + f (c_max - c_min),  f = window_damping + t (outside_damping - window_damping),
+        t = clip((|v - center| - half_width) / window_ramp, 0, 1)
 
-    so every command lies within [c_min, c_max] by construction. The defaults are the settings
+    with the pair's own ``center`` and ``half_width`` (t steps from 0 to 1 at the window's edge when
+    window_ramp is 0). With window_damping = 0 (the default) the law inside a window is the passive law
+    exactly (c_min); every command lies within [c_min, c_max] by construction. The defaults are the settings
     ``shems-study tune`` found on training speeds and seeds (shems_controller/comfort_tuned.yaml says how).
     """
 
     name = "comfort"
     RUN_VALUES = ("speed_kmh",)
-    window_center: FloatValue
-    window_half_width: FloatValue
+    front_window_center: FloatValue
+    front_window_half_width: FloatValue
+    rear_window_center: FloatValue
+    rear_window_half_width: FloatValue
+    window_ramp: FloatValue
     window_damping: FloatValue
     outside_damping: FloatValue
     SETTINGS = (
         Setting(
-            "window_center",
+            "front_window_center",
             float,
-            COMFORT_TUNED["window_center"],
-            "centre of the speed window of low damping (engine-mode band fed by the road), km/h",
+            COMFORT_TUNED["front_window_center"],
+            "centre of the speed window of low damping of the front mount pair (1, 4), km/h",
             0.0,
             400.0,
         ),
         Setting(
-            "window_half_width",
+            "front_window_half_width",
             float,
-            COMFORT_TUNED["window_half_width"],
-            "half width of the speed window of low damping, km/h (0: a single speed)",
+            COMFORT_TUNED["front_window_half_width"],
+            "half width of the front pair's window (low damping throughout), km/h (0: a single speed)",
+            0.0,
+            400.0,
+        ),
+        Setting(
+            "rear_window_center",
+            float,
+            COMFORT_TUNED["rear_window_center"],
+            "centre of the speed window of low damping of the rear mount pair (2, 3), km/h",
+            0.0,
+            400.0,
+        ),
+        Setting(
+            "rear_window_half_width",
+            float,
+            COMFORT_TUNED["rear_window_half_width"],
+            "half width of the rear pair's window (low damping throughout), km/h (0: a single speed)",
+            0.0,
+            400.0,
+        ),
+        Setting(
+            "window_ramp",
+            float,
+            COMFORT_TUNED["window_ramp"],
+            "speed span beyond each window edge over which the damping ramps linearly to the outside level, "
+            "km/h (0: a step)",
             0.0,
             400.0,
         ),
@@ -340,7 +376,7 @@ class ComfortLaw(DampingLaw):
             "window_damping",
             float,
             COMFORT_TUNED["window_damping"],
-            "c_semi inside the window as a fraction of [c_min, c_max] (0: c_min, 1: c_max)",
+            "c_semi inside a window as a fraction of [c_min, c_max] (0: c_min, the passive law; 1: c_max)",
             0.0,
             1.0,
         ),
@@ -348,27 +384,53 @@ class ComfortLaw(DampingLaw):
             "outside_damping",
             float,
             COMFORT_TUNED["outside_damping"],
-            "c_semi outside the window as a fraction of [c_min, c_max] (0: c_min, 1: c_max)",
+            "c_semi beyond a window's ramps as a fraction of [c_min, c_max] (0: c_min, 1: c_max)",
             0.0,
             1.0,
         ),
     )
+    #: mount columns of the front pair (mounts 1 and 4) and of the rear pair (mounts 2 and 3)
+    FRONT, REAR = (0, 3), (1, 2)
 
     def setup(self) -> None:
         self.speed_kmh: FloatValue | None = None  # until bind_run
 
     def bind_run(self, parameters: Mapping[str, Any]) -> None:
-        road = parameters.get("road")
+        road, mounts = parameters.get("road"), parameters.get("mounts")
         speed = road.get("speed_kmh") if isinstance(road, Mapping) else None
         if isinstance(speed, bool) or not isinstance(speed, (int, float)) or not math.isfinite(speed) or speed < 0:
             raise LawError(f"comfort: the run's road.speed_kmh must be a finite speed >= 0 km/h, got {speed!r}")
+        x = mounts.get("x") if isinstance(mounts, Mapping) else None
+        if not (isinstance(x, Sequence) and len(x) == 4 and all(isinstance(v, (int, float)) for v in x)):
+            raise LawError(f"comfort: the run's mounts.x must be the four mount positions, m, got {x!r}")
+        if min(x[i] for i in self.FRONT) <= max(x[i] for i in self.REAR):
+            raise LawError(
+                "comfort: needs mounts 1 and 4 ahead of mounts 2 and 3 (the front and rear pairs), got "
+                f"mounts.x={list(x)}"
+            )
         self.speed_kmh = float(speed)
 
-    def damping_batch(self, z_rel: np.ndarray, zdot_rel: np.ndarray, zdot_engine: np.ndarray) -> np.ndarray:
-        if self.speed_kmh is None:
+    def fractions(self) -> tuple[FloatValue, FloatValue]:
+        """The front and the rear pair's damping f as fractions of [c_min, c_max] at the bound speed."""
+        speed = self.speed_kmh
+        if speed is None:
             raise LawError("comfort: the vehicle speed is not known yet (bind_run with the run's parameters)")
-        inside = np.abs(self.speed_kmh - self.window_center) <= self.window_half_width
-        fraction = np.where(inside, self.window_damping, self.outside_damping)
+
+        def pair(center: FloatValue, half_width: FloatValue) -> FloatValue:
+            beyond = np.abs(speed - center) - half_width  # km/h past the window's edge
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t = np.where(beyond > 0.0, np.clip(beyond / self.window_ramp, 0.0, 1.0), 0.0)
+            return self.window_damping + t * (self.outside_damping - self.window_damping)
+
+        return (
+            pair(self.front_window_center, self.front_window_half_width),
+            pair(self.rear_window_center, self.rear_window_half_width),
+        )
+
+    def damping_batch(self, z_rel: np.ndarray, zdot_rel: np.ndarray, zdot_engine: np.ndarray) -> np.ndarray:
+        front, rear = self.fractions()
+        columns = np.broadcast_arrays(*(np.atleast_1d(f) for f in (front, rear, rear, front)))  # mounts 1, 2, 3, 4
+        fraction = np.concatenate(columns, axis=-1)
         return np.broadcast_to(self.c_min + fraction * (self.c_max - self.c_min), z_rel.shape).copy()
 
 

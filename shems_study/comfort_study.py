@@ -1,11 +1,14 @@
 """The comfort law on conditions and seeds its tuning never saw: the findings report's section "A law that
 helps everywhere".
 
-The test conditions were fixed before the law was run on any of them, by a rule rather than by choice:
-speeds 43 + 15 k km/h (k = 0..5: none on the tuning's 5 km/h grid 40..130), road classes B, C, D and
-engine speeds 1200, 2400, 3300 rpm in turn (the tuning saw class C and 1780 rpm only), road seeds 7-10
-(the tuning trained on 1-4 and reported on 5-6; see ``launch_scripts/tune_comfort.sh``). On each, the
-comfort law runs against passive, Table 1 (fuzzy3), Table 2 (fuzzy9), skyhook and the best constant
+The test conditions were fixed before the law was run on any of them, by a rule rather than by choice,
+written down here before the run: speeds 47 + 15 k km/h (k = 0..5: none on the tuning's 5 km/h grid
+40..130, none on round 1's test speeds 43 + 15 k), road classes C, D, B and engine speeds 3300, 1200,
+2400 rpm in turn (the tuning saw class C and 1780 rpm only; round 1 paired B-1200, C-2400, D-3300), road
+seeds 11-18 (the tuning trained on 1-4 and reported on 5-6; round 1 tested on 7-10; see
+``launch_scripts/tune_comfort.sh``). Round 1's test set (:data:`VALIDATION_CONDITIONS`, seeds 7-10) was
+looked at while this law was designed, so it is a validation set now, not a test. On each condition,
+the comfort law runs against passive, Table 1 (fuzzy3), Table 2 (fuzzy9), skyhook and the best constant
 damping of the condition, which the spectral prediction picks from nine dampings across [c_min, c_max]
 before any simulation. Changes are paired by seed: ``100 (law - reference) / reference`` per seed, then
 the mean and its 95 % Student-t interval (positive = higher = worse, the sign of the goals).
@@ -45,6 +48,9 @@ GOAL_VS_FUZZY = 0.5  # upper end of a_wb's interval against the better of Table 
 GOAL_PITCH_ROLL = 1.0  # mean a_wphi, a_wtheta change against passive, every condition
 #: Dampings the spectral prediction compares for the best constant: eighths of [c_min, c_max].
 BEST_CONSTANT_STEPS = 9
+#: Dampings per mount pair the spectral prediction compares where the law's expected pitch or roll change
+#: exceeds the goal (quarters of [c_min, c_max] on the front and on the rear pair: 25 pairs).
+PAIR_STEPS = 5
 
 
 @dataclass(frozen=True)
@@ -75,56 +81,85 @@ class ComfortConfig:
 
     @classmethod
     def full(cls) -> ComfortConfig:
-        # 6 conditions x 4 seeds x 6 laws = 144 cases of 8 s: about 50 s on the two shared cores (the spectral
-        # prediction ~8 s of it). Paired by seed, the intervals (4 seeds, t = 3.18) are up to a few % against
-        # passive, where the seed-to-seed spread of the damping effect is largest, and about 1 % against
-        # the other laws
-        return cls(held_out_conditions(), (7, 8, 9, 10), 8.0)
+        # 6 conditions x 8 seeds x 6 laws = 288 cases of 8 s: COST on the two shared cores. Eight seeds
+        # (t = 2.36) because round 1's four (t = 3.18) left intervals of a few % against passive
+        return cls(held_out_conditions(), tuple(range(11, 19)), 8.0)
 
     @classmethod
     def quick(cls) -> ComfortConfig:
-        return cls(held_out_conditions()[1:3], (7, 8), 1.0)
+        return cls(held_out_conditions()[1:3], (11, 12), 1.0)
 
 
 def held_out_conditions() -> tuple[HeldOutCondition, ...]:
     """The six test conditions of the module docstring's rule."""
-    classes, rpms = ("B", "C", "D"), (1200.0, 2400.0, 3300.0)
-    return tuple(HeldOutCondition(43.0 + 15.0 * k, classes[k % 3], rpms[k % 3]) for k in range(6))
+    classes, rpms = ("C", "D", "B"), (3300.0, 1200.0, 2400.0)
+    return tuple(HeldOutCondition(47.0 + 15.0 * k, classes[k % 3], rpms[k % 3]) for k in range(6))
 
 
-def expectation(params: VehicleParameters) -> dict[str, float]:
+#: Round 1's test conditions (speeds 43 + 15 k km/h; classes B, C, D with 1200, 2400, 3300 rpm in turn; its
+#: seeds were 7-10), used while designing this law: a validation set.
+VALIDATION_CONDITIONS = tuple(
+    HeldOutCondition(43.0 + 15.0 * k, ("B", "C", "D")[k % 3], (1200.0, 2400.0, 3300.0)[k % 3]) for k in range(6)
+)
+
+
+def expectation(params: VehicleParameters) -> dict[str, Any]:
     """The spectral prediction of the scenario of ``params`` for constant dampings: the best of
-    :data:`BEST_CONSTANT_STEPS` evenly across the mounts' range (least expected a_wb), and the expected
-    changes (%) against c_min of a_wb and a_wphi at the comfort law's damping (its defaults at this speed) and at
-    the best constant; ``capped``: the damping of least a_wb among those that keep a_wphi and a_wtheta within
-    +:data:`GOAL_PITCH_ROLL` % of c_min's, with its a_wb change."""
+    :data:`BEST_CONSTANT_STEPS` evenly across the mounts' range on all mounts (least expected a_wb), and the
+    expected changes (%) against c_min of a_wb, a_wphi and a_wtheta at the comfort law's dampings (its defaults at
+    this speed; front pair, rear pair) and at the best constant; ``capped``: the damping of least a_wb among those
+    that keep a_wphi and a_wtheta within +:data:`GOAL_PITCH_ROLL` % of c_min's, with its a_wb change; where the
+    law's expected pitch or roll change exceeds that, also ``pair_capped``: the same over front/rear pairs of
+    :data:`PAIR_STEPS` dampings each (can damping per mount pair escape the trade-off?)."""
     m = params.mounts
     dampings = [float(c) for c in np.linspace(m.c_semi_min, m.c_semi_max, BEST_CONSTANT_STEPS)]
     law = make_law("comfort", m.c_semi_min, m.c_semi_max)
     law.bind_run(params.to_dict())
-    c_law = float(law.damping_batch(np.zeros((1, 4)), np.zeros((1, 4)), np.zeros((1, 4)))[0, 0])
-    rms = {c: predict_ride(params, c).rms for c in {*dampings, c_law}}
+    c_law = law.damping_batch(np.zeros((1, 4)), np.zeros((1, 4)), np.zeros((1, 4)))[0]
+    front, rear = float(c_law[0]), float(c_law[1])
+    rms = {(c, c): predict_ride(params, c).rms for c in dampings}
+    rms[front, rear] = predict_ride(params, [front, rear, rear, front]).rms
 
-    def change(c: float, figure: str) -> float:
-        return 100.0 * (rms[c][figure] / rms[m.c_semi_min][figure] - 1.0)
+    def change(pair: tuple[float, float], figure: str) -> float:
+        return 100.0 * (rms[pair][figure] / rms[m.c_semi_min, m.c_semi_min][figure] - 1.0)
 
-    best = min(dampings, key=lambda c: rms[c]["a_wb"])
-    within = [c for c in dampings if max(change(c, "a_wphi"), change(c, "a_wtheta")) <= GOAL_PITCH_ROLL]
-    capped = min(within, key=lambda c: rms[c]["a_wb"])  # c_min itself is always within
-    return {
-        "best_constant": best,
+    def capped(pairs: list[tuple[float, float]]) -> tuple[float, float]:
+        within = [c for c in pairs if max(change(c, "a_wphi"), change(c, "a_wtheta")) <= GOAL_PITCH_ROLL]
+        return min(within, key=lambda c: rms[c]["a_wb"])  # c_min itself is always within
+
+    best = min(((c, c) for c in dampings), key=lambda c: rms[c]["a_wb"])
+    cap = capped([(c, c) for c in dampings])
+    law_pair = (front, rear)
+    out: dict[str, Any] = {
+        "best_constant": best[0],
         "best_a_wb_change": change(best, "a_wb"),
-        "comfort_damping": c_law,
-        "comfort_a_wb_change": change(c_law, "a_wb"),
-        "comfort_a_wphi_change": change(c_law, "a_wphi"),
-        "capped": capped,
-        "capped_a_wb_change": change(capped, "a_wb"),
+        "comfort_front": front,
+        "comfort_rear": rear,
+        "comfort_a_wb_change": change(law_pair, "a_wb"),
+        "comfort_a_wphi_change": change(law_pair, "a_wphi"),
+        "comfort_a_wtheta_change": change(law_pair, "a_wtheta"),
+        "capped": cap[0],
+        "capped_a_wb_change": change(cap, "a_wb"),
     }
+    if max(out["comfort_a_wphi_change"], out["comfort_a_wtheta_change"]) > GOAL_PITCH_ROLL:
+        levels = [float(c) for c in np.linspace(m.c_semi_min, m.c_semi_max, PAIR_STEPS)]
+        pairs = [(f, r) for f in levels for r in levels]
+        for f, r in pairs:
+            if (f, r) not in rms:
+                rms[f, r] = predict_ride(params, [f, r, r, f]).rms
+        pair_cap = capped(pairs)
+        out |= {
+            "pair_capped_front": pair_cap[0],
+            "pair_capped_rear": pair_cap[1],
+            "pair_capped_a_wb_change": change(pair_cap, "a_wb"),
+            "pair_capped_a_wphi_change": change(pair_cap, "a_wphi"),
+        }
+    return out
 
 
 def study_cases(
     params: VehicleParameters, config: ComfortConfig, spectral: bool = True
-) -> tuple[list[Case], list[dict[str, float]]]:
+) -> tuple[list[Case], list[dict[str, Any]]]:
     """Every law of the section on every test condition and seed, and each condition's :func:`expectation`
     (``spectral=False``: none, and the best constant's case at c_min; the cases to check before a report)."""
     cases, expected = [], []
@@ -143,7 +178,7 @@ def study_cases(
     return cases, expected
 
 
-def run_study(params: VehicleParameters, config: ComfortConfig) -> tuple[list[dict[str, Any]], list[dict[str, float]]]:
+def run_study(params: VehicleParameters, config: ComfortConfig) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
     """The study rows (law ``best constant`` for the constant at the best damping) and the expectations."""
     cases, expected = study_cases(params, config)
     rows = run_cases(cases)
@@ -164,7 +199,7 @@ def _dict(e: Estimate) -> dict[str, float]:
 
 
 def summarize(
-    rows: Sequence[Mapping[str, Any]], expected: Sequence[Mapping[str, float]], config: ComfortConfig
+    rows: Sequence[Mapping[str, Any]], expected: Sequence[Mapping[str, Any]], config: ComfortConfig
 ) -> dict[str, Any]:
     """The section's numbers from the study rows: per condition the laws' mean figures and the comfort law's
     paired changes against each reference, and the goals' verdicts."""
@@ -192,9 +227,11 @@ def summarize(
                     ref: {f: _dict(change(members, ref, "comfort", col)) for f, col in FIGURES} for ref in REFERENCES
                 },
                 "vs_better_fuzzy": _dict(change(members, better, "comfort", "a_wb_m_s2")),
-                # the references' own pitch change against passive (do they keep the pitch goal where comfort does not?)
-                "reference_a_wphi": {
-                    law: _dict(change(members, "passive", law, "a_wphi_rad_s2")) for law in ("fuzzy3", "fuzzy9")
+                # the references' own pitch and roll changes against passive (do they keep the goal where comfort
+                # does not?)
+                "reference_motion": {
+                    f: {law: _dict(change(members, "passive", law, col)) for law in ("fuzzy3", "fuzzy9")}
+                    for f, col in FIGURES[1:]
                 },
                 "better_fuzzy_a_wb": _dict(change(members, "passive", better, "a_wb_m_s2")),
             }
@@ -247,24 +284,30 @@ def markdown(numbers: Mapping[str, Any]) -> list[str]:
         "The sections above say what a law must do on this car: its mean damping is what counts, and whether "
         "damping helps depends on the band the road feeds, which the wheelbase filter sets by the speed. The "
         "`comfort` law (`shems-sim --law comfort`) schedules the damping on the vehicle speed, which it reads "
-        "from the run (`road.speed_kmh` of the run_info's parameters; in a car, the speed on its bus): "
-        f"{s['window_damping']:.3g} of the damping range within {s['window_center']:.4g} ± "
-        f"{s['window_half_width']:.3g} km/h, where the road feeds the engine-mode band and damping fills the "
-        f"absorber's notch, and {s['outside_damping']:.3g} of it elsewhere, where damping takes energy out of "
-        "wheel hop. The window's three numbers come from `shems-study tune` on training conditions only (class "
-        "C, 40-130 km/h every 5 km/h, 1780 rpm, seeds 1-4; `launch_scripts/tune_comfort.sh`, "
-        "`shems_controller/comfort_tuned.yaml`); the damping outside it is c_max, where the spectral prediction "
-        "puts the best constant damping wherever damping helps.",
+        "from the run (`road.speed_kmh` of the run_info's parameters; in a car, the speed on its bus), and it "
+        "does so per mount pair, because the spectral prediction finds the two pairs' harmful speeds apart: the "
+        "front pair (mounts 1 and 4, ahead of the engine's centre of gravity) is left at "
+        f"{s['window_damping']:.3g} of the damping range (c_min: the passive law exactly) within "
+        f"{s['front_window_center']:.4g} ± {s['front_window_half_width']:.3g} km/h, the rear pair (mounts 2 and 3) "
+        f"within {s['rear_window_center']:.4g} ± {s['rear_window_half_width']:.3g} km/h, where the road feeds the "
+        "engine-mode band and damping fills the absorber's notch; beyond each window the damping ramps linearly "
+        f"over {s['window_ramp']:.3g} km/h to {s['outside_damping']:.3g} of the range (c_max), where damping takes "
+        "energy out of wheel hop. The windows and the ramp come from `shems-study tune` on training conditions "
+        "only (class C, 40-130 km/h every 5 km/h, 1780 rpm, seeds 1-4; `launch_scripts/tune_comfort.sh`, "
+        "`shems_controller/comfort_tuned.yaml`); the two levels are set by design, where the spectral prediction "
+        "puts the best damping (c_min where damping hurts, c_max wherever it helps).",
         "",
-        "Test conditions fixed by a rule before any run (speeds 43 + 15 k km/h, off the training grid; classes "
-        "B, C, D and 1200, 2400, 3300 rpm in turn; the training saw class C and 1780 rpm only), test seeds "
-        f"{', '.join(map(str, numbers['seeds']))} (training 1-4), {numbers['duration_s']:g} s per case. Change (%) "
-        "of the comfort law against each reference, paired by seed, mean ± 95 % interval, positive = higher = "
-        "worse; 'best constant' is the constant damping the spectral prediction finds best for the condition "
-        "(of nine across the range).",
+        "Test conditions fixed by a rule written down before the run (speeds 47 + 15 k km/h, off the training "
+        "grid; classes C, D, B with 3300, 1200, 2400 rpm in turn; the training saw class C and 1780 rpm only), "
+        f"test seeds {', '.join(map(str, numbers['seeds']))} (training 1-4), {numbers['duration_s']:g} s per case. "
+        "The first round's test set (speeds 43 + 15 k km/h, seeds 7-10) was looked at while this design was "
+        "made, so it is a validation set and not reported as a test here. Change (%) of the comfort law "
+        "against each reference, paired by seed, mean ± 95 % interval, positive = higher = worse; 'best "
+        "constant' is the constant damping the spectral prediction finds best for the condition (of nine across "
+        "the range, on all mounts).",
         "",
-        "| condition | comfort c_semi (N s/m) | best constant (N s/m) | comfort a_wb (m/s^2) | a_wb vs passive "
-        "| expected | "
+        "| condition | comfort c_semi front / rear (N s/m) | best constant (N s/m) | comfort a_wb (m/s^2) "
+        "| a_wb vs passive | expected | "
         + " | ".join(f"a_wb vs {LABELS[r]}" for r in REFERENCES[1:])
         + " | a_wphi vs passive | expected | a_wtheta vs passive |",
         "|---|---|---|---|---|---|" + "---|" * (len(REFERENCES) - 1) + "---|---|---|",
@@ -272,7 +315,7 @@ def markdown(numbers: Mapping[str, Any]) -> list[str]:
     for c in conditions:
         cells = [
             c["condition"],
-            f"{c['comfort_c_semi_n_s_m']:.0f}",
+            f"{c['spectral']['comfort_front']:.0f} / {c['spectral']['comfort_rear']:.0f}",
             f"{c['best_constant_n_s_m']:.0f}",
             f"{c['means']['comfort']['a_wb']:.4f}",
             _ci(c["change"]["passive"]["a_wb"]),
@@ -285,7 +328,7 @@ def markdown(numbers: Mapping[str, Any]) -> list[str]:
         lines.append("| " + " | ".join(cells) + " |")
     lines += [
         "",
-        "'expected': the spectral prediction's change against c_min at the comfort law's damping, free of the "
+        "'expected': the spectral prediction's change against c_min at the comfort law's dampings, free of the "
         "seeds' spread.",
     ]
     worst_passive = max(conditions, key=lambda c: c["change"]["passive"]["a_wb"]["upper"])
@@ -316,6 +359,13 @@ def markdown(numbers: Mapping[str, Any]) -> list[str]:
     return lines
 
 
+def _dampings(e: Mapping[str, Any]) -> str:
+    """The law's dampings of a condition: one number when both pairs agree, else front / rear (N s/m)."""
+    if e["comfort_front"] == e["comfort_rear"]:
+        return f"{e['comfort_front']:.0f} N s/m"
+    return f"{e['comfort_front']:.0f} / {e['comfort_rear']:.0f} N s/m (front / rear)"
+
+
 def _where_it_loses(conditions: Sequence[Mapping[str, Any]]) -> list[str]:
     """Where the comfort law misses a goal or is beaten on a_wb beyond the interval, each with its reason."""
     out = []
@@ -324,10 +374,10 @@ def _where_it_loses(conditions: Sequence[Mapping[str, Any]]) -> list[str]:
         if wb["upper"] > GOAL_VS_PASSIVE:
             why = (
                 f"the law's damping costs that much: the spectral prediction expects "
-                f"{e['comfort_a_wb_change']:+.2f} % at its {e['comfort_damping']:.0f} N s/m"
+                f"{e['comfort_a_wb_change']:+.2f} % at its {_dampings(e)}"
                 if e["comfort_a_wb_change"] > GOAL_VS_PASSIVE
                 else f"an interval too wide to show the bound with {wb['n']} seeds: the spectral prediction expects "
-                f"{e['comfort_a_wb_change']:+.2f} % at the law's {e['comfort_damping']:.0f} N s/m"
+                f"{e['comfort_a_wb_change']:+.2f} % at the law's {_dampings(e)}"
             )
             out.append(
                 f"- {c['condition']}: against passive a_wb changes by {_ci(wb)} % (upper end "
@@ -338,31 +388,44 @@ def _where_it_loses(conditions: Sequence[Mapping[str, Any]]) -> list[str]:
             d = c["change"][r]["a_wb"]
             if d["mean"] - d["half_width"] > 0.0:
                 why = (
-                    f"the best constant damping here, {e['best_constant']:.0f} N s/m, lies between the schedule's "
-                    f"two levels and the law gives {e['comfort_damping']:.0f} (a schedule that ramps between its "
-                    "levels near the window's edges instead of stepping would follow it)"
-                    if e["best_constant"] != e["comfort_damping"]
+                    f"the spectral prediction expects {e['comfort_a_wb_change']:+.2f} % against c_min at the law's "
+                    f"{_dampings(e)}, {e['best_a_wb_change']:+.2f} % at the best constant "
+                    f"({e['best_constant']:.0f} N s/m): the schedule misses this condition's best damping"
+                    if e["best_a_wb_change"] < e["comfort_a_wb_change"]
                     else "the reference's timing beats any constant damping here"
                 )
                 out.append(
                     f"- {c['condition']}: {LABELS[r]} is lower by {d['mean']:.2f} ± {d['half_width']:.2f} %: {why}."
                 )
-        pitch = c["change"]["passive"]["a_wphi"]
-        if pitch["mean"] > GOAL_PITCH_ROLL:
-            fuzzy = ", ".join(f"{LABELS[law]} {_ci(c['reference_a_wphi'][law])} %" for law in ("fuzzy3", "fuzzy9"))
-            out.append(
-                f"- {c['condition']}: a_wphi rises by {_ci(pitch)} %: here every damping that lowers a_wb raises "
-                f"pitch. Keeping a_wphi and a_wtheta within +{GOAL_PITCH_ROLL:g} % would cap a constant damping at "
-                f"{e['capped']:.0f} N s/m (spectral prediction), where a_wb falls by {-e['capped_a_wb_change']:.2f} % "
-                f"instead of {-e['comfort_a_wb_change']:.2f} %; the fuzzy laws raise pitch too ({fuzzy})."
-                + (
-                    f" {LABELS[c['better_fuzzy']]} lowers a_wb by {-c['better_fuzzy_a_wb']['mean']:.2f} % here, so no "
-                    "constant damping meets both the pitch goal and the goal against Table 1 / Table 2 at this "
-                    "condition."
-                    if -e["capped_a_wb_change"] < -c["better_fuzzy_a_wb"]["mean"] - GOAL_VS_FUZZY
-                    else ""
-                )
+        for figure in ("a_wphi", "a_wtheta"):
+            motion = c["change"]["passive"][figure]
+            if motion["mean"] <= GOAL_PITCH_ROLL:
+                continue
+            name = {"a_wphi": "pitch", "a_wtheta": "roll"}[figure]
+            fuzzy = ", ".join(
+                f"{LABELS[law]} {_ci(c['reference_motion'][figure][law])} %" for law in ("fuzzy3", "fuzzy9")
             )
+            line = (
+                f"- {c['condition']}: {figure} ({name}) rises by {_ci(motion)} %: here every damping that lowers a_wb "
+                f"raises {name}. Keeping a_wphi and a_wtheta within +{GOAL_PITCH_ROLL:g} % would cap a constant "
+                f"damping at {e['capped']:.0f} N s/m (spectral prediction), where a_wb falls by "
+                f"{-e['capped_a_wb_change']:.2f} % instead of {-e['comfort_a_wb_change']:.2f} %"
+            )
+            if "pair_capped_front" in e:
+                line += (
+                    f"; damping the pairs apart does not escape it: the best of {PAIR_STEPS} x {PAIR_STEPS} front / "
+                    f"rear dampings within the cap, {e['pair_capped_front']:.0f} / {e['pair_capped_rear']:.0f} N s/m, "
+                    f"lowers a_wb by {-e['pair_capped_a_wb_change']:.2f} % (a_wphi "
+                    f"{e['pair_capped_a_wphi_change']:+.2f} %)"
+                )
+            line += f"; the fuzzy laws raise {name} too ({fuzzy})."
+            if -e["capped_a_wb_change"] < -c["better_fuzzy_a_wb"]["mean"] - GOAL_VS_FUZZY:
+                line += (
+                    f" {LABELS[c['better_fuzzy']]} lowers a_wb by {-c['better_fuzzy_a_wb']['mean']:.2f} % here, so no "
+                    f"constant damping meets both the {name} goal and the goal against Table 1 / Table 2 at this "
+                    "condition; the law keeps the a_wb goals."
+                )
+            out.append(line)
     if not out:
         return ["The comfort law meets every goal in every test condition.", ""]
     return ["Where it still loses, and why:", "", *out, ""]

@@ -1,5 +1,6 @@
-"""The comfort law: settings and run inputs validated, commands within range, the speed schedule, stacking,
-batch = study engine, the tuned defaults, and the findings section's numbers from its test study."""
+"""The comfort law: settings and run inputs validated, commands within range, the speed schedule per mount pair
+(passive inside a window, ramps, continuity), stacking, batch = study engine, the tuned defaults, and the findings
+section's numbers from its test study."""
 
 import re
 from pathlib import Path
@@ -21,10 +22,27 @@ from shems_study.engine import Case, run_cases
 ROOT = Path(__file__).resolve().parents[1]
 
 
+#: the shipped mount layout: mounts 1 and 4 ahead of the engine's CG (the front pair), 2 and 3 behind
+MOUNTS = {"x": [0.30, -0.30, -0.30, 0.30]}
+SETTING_NAMES = (
+    "front_window_center",
+    "front_window_half_width",
+    "rear_window_center",
+    "rear_window_half_width",
+    "window_ramp",
+    "window_damping",
+    "outside_damping",
+)
+
+
 def _bound(speed_kmh, c_min=0.0, c_max=2000.0, **settings):
     law = make_law("comfort", c_min, c_max, **settings)
-    law.bind_run({"road": {"speed_kmh": speed_kmh}})
+    law.bind_run({"road": {"speed_kmh": speed_kmh}, "mounts": MOUNTS})
     return law
+
+
+def _command(law):
+    return law.damping_batch(np.zeros((1, 4)), np.zeros((1, 4)), np.zeros((1, 4)))[0]
 
 
 @pytest.mark.parametrize(
@@ -32,9 +50,11 @@ def _bound(speed_kmh, c_min=0.0, c_max=2000.0, **settings):
     [
         ({"window_damping": 1.5}, r"comfort: window_damping: 1.5 outside \[0.0, 1.0\]"),
         ({"outside_damping": -0.1}, r"comfort: outside_damping: -0.1 outside \[0.0, 1.0\]"),
-        ({"window_half_width": -1.0}, r"comfort: window_half_width: -1.0 outside"),
-        ({"window_center": float("nan")}, "comfort: window_center: must be finite"),
-        ({"window_center": "fast"}, "comfort: window_center: expected a number, got 'fast'"),
+        ({"front_window_half_width": -1.0}, r"comfort: front_window_half_width: -1.0 outside"),
+        ({"window_ramp": -2.0}, r"comfort: window_ramp: -2.0 outside"),
+        ({"rear_window_center": float("nan")}, "comfort: rear_window_center: must be finite"),
+        ({"front_window_center": "fast"}, "comfort: front_window_center: expected a number, got 'fast'"),
+        ({"window_center": 70.0}, "comfort: unknown setting 'window_center'"),
         ({"gain": 1.0}, "comfort: unknown setting 'gain'"),
     ],
 )
@@ -47,9 +67,25 @@ def test_bad_settings_are_refused_naming_the_setting(settings, message):
 def test_the_run_must_give_a_speed(road):
     law = make_law("comfort", 0.0, 2000.0)
     with pytest.raises(LawError, match="comfort: the run's road.speed_kmh"):
-        law.bind_run({"road": road})
+        law.bind_run({"road": road, "mounts": MOUNTS})
     with pytest.raises(LawError, match="speed is not known yet"):
         law(_state())
+
+
+@pytest.mark.parametrize(
+    "mounts,message",
+    [
+        (None, r"the run's mounts.x must be the four mount positions"),
+        ({"x": [0.3, -0.3, 0.3]}, r"the run's mounts.x must be the four mount positions"),
+        ({"x": [-0.3, 0.3, 0.3, -0.3]}, r"needs mounts 1 and 4 ahead of mounts 2 and 3"),
+        ({"x": [0.3, 0.3, -0.3, -0.3]}, r"needs mounts 1 and 4 ahead of mounts 2 and 3"),
+    ],
+)
+def test_the_run_must_give_the_front_and_rear_pairs(mounts, message):
+    """The law damps the pairs apart, so it must know which mounts are ahead: from the run's layout."""
+    law = make_law("comfort", 0.0, 2000.0)
+    with pytest.raises(LawError, match=message):
+        law.bind_run({"road": {"speed_kmh": 80.0}, **({} if mounts is None else {"mounts": mounts})})
 
 
 def _state():
@@ -59,27 +95,40 @@ def _state():
 finite = st.floats(-1e3, 1e3, allow_nan=False)
 
 
+def _schedule(speed, center, half, ramp, inside, outside):
+    """The pair's fraction, an independent reference: linear interpolation over |v - center| between the
+    window's edge and the ramp's end (a step at the edge when the ramp is 0)."""
+    distance = abs(speed - center)
+    if ramp == 0.0:
+        return inside if distance <= half else outside
+    return float(np.interp(distance, [half, half + ramp], [inside, outside]))
+
+
 @settings(max_examples=60, deadline=None)
 @given(
     c_min=st.floats(0.0, 3000.0),
     span=st.floats(0.0, 3000.0),
     speed=st.floats(0.0, 300.0),
-    center=st.floats(0.0, 400.0),
-    half=st.floats(0.0, 400.0),
+    centers=st.tuples(st.floats(0.0, 400.0), st.floats(0.0, 400.0)),
+    halves=st.tuples(st.floats(0.0, 400.0), st.floats(0.0, 400.0)),
+    ramp=st.one_of(st.just(0.0), st.floats(0.0, 400.0)),
     inside=st.floats(0.0, 1.0),
     outside=st.floats(0.0, 1.0),
     states=st.lists(st.tuples(finite, finite, finite), min_size=4, max_size=12),
 )
 def test_commands_lie_within_the_range_and_follow_the_schedule(
-    c_min, span, speed, center, half, inside, outside, states
+    c_min, span, speed, centers, halves, ramp, inside, outside, states
 ):
     c_max = c_min + span
     law = _bound(
         speed,
         c_min,
         c_max,
-        window_center=center,
-        window_half_width=half,
+        front_window_center=centers[0],
+        front_window_half_width=halves[0],
+        rear_window_center=centers[1],
+        rear_window_half_width=halves[1],
+        window_ramp=ramp,
         window_damping=inside,
         outside_damping=outside,
     )
@@ -87,8 +136,34 @@ def test_commands_lie_within_the_range_and_follow_the_schedule(
     c = law.damping_batch(rows[..., 0], rows[..., 1], rows[..., 2])
     assert c.shape == rows.shape[:2]
     assert np.all((c >= c_min) & (c <= c_max))
-    fraction = inside if abs(speed - center) <= half else outside
-    np.testing.assert_allclose(c, c_min + fraction * span, rtol=1e-12, atol=1e-9)
+    front, rear = (_schedule(speed, centers[i], halves[i], ramp, inside, outside) for i in (0, 1))
+    expected = c_min + np.array([front, rear, rear, front]) * span  # mounts 1 and 4 are the front pair
+    np.testing.assert_allclose(c, np.tile(expected, (len(c), 1)), rtol=1e-12, atol=1e-9)
+
+
+def test_inside_a_window_the_law_is_the_passive_law_exactly():
+    """With the default window_damping (0) a pair's command inside its window is c_min, bit for bit the passive
+    law's, and c_max beyond the window's ramp."""
+    law = make_law("comfort", 0.0, 2000.0)
+    passive = make_law("passive", 0.0, 2000.0)(_state())
+    assert law.window_damping == 0.0 and law.outside_damping == 1.0
+    for mounts, center, half in (
+        ([0, 3], law.front_window_center, law.front_window_half_width),
+        ([1, 2], law.rear_window_center, law.rear_window_half_width),
+    ):
+        for speed in np.linspace(center - half, center + half, 5):
+            np.testing.assert_array_equal(_command(_bound(float(speed)))[mounts], passive[mounts])
+        for speed in (center - half - law.window_ramp - 0.1, center + half + law.window_ramp + 0.1):
+            np.testing.assert_array_equal(_command(_bound(float(speed)))[mounts], [2000.0, 2000.0])
+
+
+@settings(max_examples=40, deadline=None)
+@given(speed=st.floats(5.0, 250.0), dv=st.floats(-5.0, 5.0), ramp=st.floats(0.5, 30.0))
+def test_the_schedule_is_continuous_with_a_ramp(speed, dv, ramp):
+    """With a ramp the command changes by at most (c_max - c_min) |dv| / ramp over dv km/h: no step anywhere
+    (round 1's step at the window's edge gave 2000 N s/m where the best damping was ~750)."""
+    a, b = (_command(_bound(v, window_ramp=ramp)) for v in (speed, speed + dv))
+    assert np.all(np.abs(a - b) <= 2000.0 * abs(dv) / ramp * (1 + 1e-9) + 1e-9)
 
 
 def test_stacked_laws_at_different_speeds_equal_each_alone():
@@ -105,16 +180,18 @@ def test_defaults_are_the_tuned_settings_and_the_file_names_its_command():
     text = (ROOT / "shems_controller" / "comfort_tuned.yaml").read_text()
     document = yaml.safe_load(text)["law"]
     law = make_law("comfort", 0.0, 2000.0)
-    for name in ("window_center", "window_half_width", "window_damping", "outside_damping"):
+    for name in SETTING_NAMES:
         assert getattr(law, name) == COMFORT_TUNED[name] == float(document[name])
     assert "launch_scripts/tune_comfort.sh" in text
     script = (ROOT / "launch_scripts" / "tune_comfort.sh").read_text()
     assert 'shems-study" tune --law comfort' in script
-    for name in ("window_center", "window_half_width", "window_damping"):
+    for name in SETTING_NAMES[:5]:
         assert f"--vary law.{name}=" in script  # the tuned settings are those the tuning varies
+    for name in SETTING_NAMES[5:]:
+        assert f"law.{name}=" not in script  # the two levels are set by design (the script says why)
 
 
-@pytest.mark.parametrize("speed", [76.6, 110.0])
+@pytest.mark.parametrize("speed", [85.0, 110.0])
 def test_batch_equals_the_study_engine(params, tmp_path, speed):
     p = params.replace(road={"speed_kmh": speed}, simulation={"duration": 0.5, "seed": 3})
     log = tmp_path / "comfort.mcap"
@@ -123,12 +200,18 @@ def test_batch_equals_the_study_engine(params, tmp_path, speed):
     row = run_cases([Case(p, "comfort")])[0]
     for name, column in (("a_wb", "a_wb_m_s2"), ("a_wphi", "a_wphi_rad_s2"), ("a_wtheta", "a_wtheta_rad_s2")):
         assert row[column] == pytest.approx(reference[name], rel=1e-9), name
-    # the speed reached the law: the command is the schedule's value at this speed
-    law = _bound(speed)
-    inside = abs(speed - law.window_center) <= law.window_half_width
-    expected = 2000.0 * (law.window_damping if inside else law.outside_damping)
-    np.testing.assert_allclose(result.c_semi, expected)
-    assert row["c_semi_mean_N_s_m"] == pytest.approx(expected)
+    # the speed and the mount layout reached the law: the commands are the schedule's values at this speed
+    law = make_law("comfort", 0.0, 2000.0)
+    front, rear = (
+        _schedule(speed, center, half, law.window_ramp, law.window_damping, law.outside_damping)
+        for center, half in (
+            (law.front_window_center, law.front_window_half_width),
+            (law.rear_window_center, law.rear_window_half_width),
+        )
+    )
+    expected = 2000.0 * np.array([front, rear, rear, front])
+    np.testing.assert_allclose(result.c_semi, np.tile(expected, (len(result.c_semi), 1)))
+    assert row["c_semi_mean_N_s_m"] == pytest.approx(expected.mean())
 
 
 @pytest.fixture(scope="module")
@@ -157,7 +240,8 @@ def test_section_numbers_come_from_the_test_study(quick_section, params):
         dampings = np.linspace(0.0, 2000.0, 9)
         predicted = [predict_ride(p, float(c)).rms["a_wb"] for c in dampings]
         assert e["best_constant"] == dampings[int(np.argmin(predicted))]
-        at_law = predict_ride(p, e["comfort_damping"]).rms["a_wb"]
+        at_law = predict_ride(p, [e["comfort_front"], e["comfort_rear"], e["comfort_rear"], e["comfort_front"]])
+        at_law = at_law.rms["a_wb"]
         members = [r for r in rows if r["condition"] == condition.name]
 
         def seeds(law, column="a_wb_m_s2", members=members):
@@ -165,7 +249,10 @@ def test_section_numbers_come_from_the_test_study(quick_section, params):
 
         cells = [c.strip() for c in line.strip("|").split("|")]
         assert cells[0] == condition.name
-        assert float(cells[1]) == pytest.approx(seeds("comfort", "c_semi_mean_N_s_m").mean(), abs=0.5)
+        # the law's front / rear dampings at this speed, whose mean is the simulated mean command
+        front, rear = (float(v) for v in cells[1].split(" / "))
+        np.testing.assert_allclose(_command(_bound(condition.speed_kmh))[:2], [front, rear], atol=0.5)
+        assert (front + rear) / 2 == pytest.approx(seeds("comfort", "c_semi_mean_N_s_m").mean(), abs=0.5)
         assert float(cells[3]) == pytest.approx(seeds("comfort").mean(), abs=1e-4)
         assert float(cells[5]) == pytest.approx(100 * (at_law / predicted[0] - 1), abs=0.006)
         for ref, column in references.items():
