@@ -106,14 +106,19 @@ def test_lockstep_equals_batch(nodes, tmp_path, params, executor):
     np.testing.assert_array_equal([s.body for s in ordered], [s.body for s in batch.samples[BODY_ACCEL]])
 
 
+#: a speed at which the tuned comfort law damps the front and rear pairs apart (between the two windows' edges)
+SPEED_APART = 85.0
+
+
 def test_lockstep_comfort_reads_the_speed_from_run_info_and_equals_batch(nodes, tmp_path, params):
-    """The comfort law's input from the plant (the vehicle speed, in run_info) reaches the controller node: at
-    a speed whose schedule value differs from the default speed's, every command is that value, and the run
-    equals the batch run number for number."""
-    speed = 110.0
+    """The comfort law's inputs from the plant (the vehicle speed and the mount layout, in run_info) reach the
+    controller node: at a speed whose schedule values differ from the default speed's and between the front and
+    rear pairs, every command is those values, and the run equals the batch run number for number."""
+    speed = SPEED_APART
     law = make_law("comfort", 0.0, 2000.0)
-    law.bind_run({"road": {"speed_kmh": speed}})
+    law.bind_run(params.replace(road={"speed_kmh": speed}).to_dict())
     expected = law(MountState(0, 0.0, np.zeros(4), np.zeros(4), np.zeros(4)))
+    assert expected[0] != expected[1]  # the pairs differ here: the layout reached the law, not a trivial pass
     law.bind_run(params.to_dict())
     assert not np.array_equal(expected, law(MountState(0, 0.0, np.zeros(4), np.zeros(4), np.zeros(4))))
     log = tmp_path / "dist.mcap"

@@ -17,7 +17,7 @@
 
 Run time of the full report: one to two minutes on two cores (10 s default runs; the study: 11 conditions x
 6 seeds x 5 laws of 10 s; the sweep: 5 factors x 3 seeds x 2 laws; the comfort law's test study: 6 conditions x
-4 seeds x 6 laws of 8 s, :mod:`shems_study.comfort_study`); the report states its own. ``--quick``
+8 seeds x 6 laws of 8 s, :mod:`shems_study.comfort_study`); the report states its own. ``--quick``
 (1 s runs, 2 seeds, two study conditions, two sweep factors, three dampings) takes seconds and is what the
 tests run.
 """
