@@ -287,11 +287,11 @@ def markdown(numbers: Mapping[str, Any]) -> list[str]:
         "from the run (`road.speed_kmh` of the run_info's parameters; in a car, the speed on its bus), and it "
         "does so per mount pair, because the spectral prediction finds the two pairs' harmful speeds apart: the "
         "front pair (mounts 1 and 4, ahead of the engine's centre of gravity) is left at "
-        f"{s['window_damping']:.3g} of the damping range (c_min: the passive law exactly) within "
+        f"{_level(s['window_damping'])} within "
         f"{s['front_window_center']:.4g} ± {s['front_window_half_width']:.3g} km/h, the rear pair (mounts 2 and 3) "
         f"within {s['rear_window_center']:.4g} ± {s['rear_window_half_width']:.3g} km/h, where the road feeds the "
         "engine-mode band and damping fills the absorber's notch; beyond each window the damping ramps linearly "
-        f"over {s['window_ramp']:.3g} km/h to {s['outside_damping']:.3g} of the range (c_max), where damping takes "
+        f"over {s['window_ramp']:.3g} km/h to {_level(s['outside_damping'])}, where damping takes "
         "energy out of wheel hop. The windows and the ramp come from `shems-study tune` on training conditions "
         "only (class C, 40-130 km/h every 5 km/h, 1780 rpm, seeds 1-4; `launch_scripts/tune_comfort.sh`, "
         "`shems_controller/comfort_tuned.yaml`); the two levels are set by design, where the spectral prediction "
@@ -359,6 +359,15 @@ def markdown(numbers: Mapping[str, Any]) -> list[str]:
     return lines
 
 
+def _level(fraction: float) -> str:
+    """A damping level of the law's settings (a fraction of [c_min, c_max]) in words."""
+    if fraction == 0.0:
+        return "c_min (the passive law exactly)"
+    if fraction == 1.0:
+        return "c_max"
+    return f"{fraction:.3g} of the damping range"
+
+
 def _dampings(e: Mapping[str, Any]) -> str:
     """The law's dampings of a condition: one number when both pairs agree, else front / rear (N s/m)."""
     if e["comfort_front"] == e["comfort_rear"]:
@@ -419,11 +428,18 @@ def _where_it_loses(conditions: Sequence[Mapping[str, Any]]) -> list[str]:
                     f"{e['pair_capped_a_wphi_change']:+.2f} %)"
                 )
             line += f"; the fuzzy laws raise {name} too ({fuzzy})."
-            if -e["capped_a_wb_change"] < -c["better_fuzzy_a_wb"]["mean"] - GOAL_VS_FUZZY:
+            fuzzy_decrease = -c["better_fuzzy_a_wb"]["mean"]
+            if -e["capped_a_wb_change"] < fuzzy_decrease - GOAL_VS_FUZZY:
                 line += (
-                    f" {LABELS[c['better_fuzzy']]} lowers a_wb by {-c['better_fuzzy_a_wb']['mean']:.2f} % here, so no "
-                    f"constant damping meets both the {name} goal and the goal against Table 1 / Table 2 at this "
-                    "condition; the law keeps the a_wb goals."
+                    f" {LABELS[c['better_fuzzy']]} lowers a_wb by {fuzzy_decrease:.2f} % here, so no constant "
+                    f"damping meets both the {name} goal and the goal against Table 1 / Table 2 at this condition; "
+                    "the law keeps the a_wb goals."
+                )
+            else:
+                line += (
+                    f" {LABELS[c['better_fuzzy']]} lowers a_wb by {fuzzy_decrease:.2f} % here, so the capped damping "
+                    "would meet both goals at this condition: the law does not cap (it is tuned on a_wb alone; a "
+                    "cap that falls with the speed is the next step, though it cannot save the highest speeds)."
                 )
             out.append(line)
     if not out:
