@@ -151,7 +151,8 @@ def test_inside_a_window_the_law_is_the_passive_law_exactly():
         ([0, 3], law.front_window_center, law.front_window_half_width),
         ([1, 2], law.rear_window_center, law.rear_window_half_width),
     ):
-        for speed in np.linspace(center - half, center + half, 5):
+        # the window's edges 1e-9 km/h inside (at the edge itself |v - center| - half_width is 0 only up to rounding)
+        for speed in np.linspace(center - half + 1e-9, center + half - 1e-9, 5):
             np.testing.assert_array_equal(_command(_bound(float(speed)))[mounts], passive[mounts])
         for speed in (center - half - law.window_ramp - 0.1, center + half + law.window_ramp + 0.1):
             np.testing.assert_array_equal(_command(_bound(float(speed)))[mounts], [2000.0, 2000.0])
