@@ -25,16 +25,35 @@ import numpy as np
 
 from shems_msgs_py.contract import BODY_ACCEL, DAMPING_CMD, MOUNT_STATE
 from shems_msgs_py.log import LogContent, read_log
+from shems_msgs_py.run_info import RECORDER_LOSS
 from shems_msgs_py.values import finite, show
 from shems_plant.params import default_dict
 from shems_plant.plausibility import ENVELOPES, MAX_INTEGRATION_STEPS
 
 from .diagnostics import DiagnosticsError, LawDiagnostics, diagnose, pairing_notes
-from .iso2631 import lowest_sample_rate, weighted
+from .iso2631 import UNWEIGHTED, lowest_sample_rate, weighted
 from .metrics import SignalMetrics, combined, comfort_bands, signal_metrics
 
-#: Body signals evaluated: name, column of BodyAccel.body, weighting, unit.
-SIGNALS = (("a_wb", 0, "Wk", "m/s^2"), ("a_wphi", 1, "We", "rad/s^2"), ("a_wtheta", 2, "We", "rad/s^2"))
+#: Weightings of the rotational (pitch, roll) figures: ISO 2631-1's We (the default), or none (unweighted).
+ROTATIONAL_WEIGHTINGS = ("We", UNWEIGHTED)
+
+
+def signals(rotational: str = "We") -> tuple[tuple[str, int, str, str], ...]:
+    """Body signals evaluated: name, column of BodyAccel.body, weighting, unit; the pitch and roll figures
+    with the weighting ``rotational`` (:data:`ROTATIONAL_WEIGHTINGS`; ValueError otherwise).
+
+    Why an option: the paper writes "weighted" for all three figures but its ratios of pitch and roll to
+    a_wb (1.51, 1.33) are out of reach with We and plausible car data; unweighted rotational accelerations
+    can give them (docs/findings, "Can the paper's Table 3 be reproduced?")."""
+    if rotational not in ROTATIONAL_WEIGHTINGS:
+        raise ValueError(
+            f"rotational weighting: expected one of {', '.join(ROTATIONAL_WEIGHTINGS)}, got {rotational!r}"
+        )
+    return (("a_wb", 0, "Wk", "m/s^2"), ("a_wphi", 1, rotational, "rad/s^2"), ("a_wtheta", 2, rotational, "rad/s^2"))
+
+
+#: Body signals evaluated by default: name, column of BodyAccel.body, weighting, unit.
+SIGNALS = signals()
 
 #: Physical magnitude limit of the body samples: |z_b''| <= 1000 m/s^2 (about 100 g), |phi''| and
 #: |theta''| <= 1000 rad/s^2. A car body on its suspension sees a few m/s^2 on a rough road and some tens
@@ -337,11 +356,26 @@ def run_state(content: LogContent, series: BodySeries) -> RunState:
         marks.append(f"fail-safe damping on {failsafe} steps")
     if state == "finished" and n_steps is not None and series.t.size < n_steps:
         marks.append(f"incomplete: {series.t.size} of {n_steps} steps in the log")
+    for loss in (s for s in content.statuses if s.get("state") == RECORDER_LOSS):
+        marks.append(f"recorder lost samples the plant published: {_losses(loss.get('missing'))}")
     if not content.complete:
         marks.append("damaged log: messages lost (see the warnings)")
     elif content.damage:
         marks.append(f"damaged log, no message lost: {content.damage[0]}")
     return RunState(state, failsafe, marks, _command_ages(last.get("command_age_steps")))
+
+
+def _losses(missing: Any) -> str:
+    """The recorder's ``missing`` ({topic: {"steps": n, "first": k}}, untrusted) in words."""
+    if not isinstance(missing, dict) or not missing:
+        return f"unknown ({show(missing)})"
+    parts = [
+        f"{show(topic)}: {show(v.get('steps'))} steps from step {show(v.get('first'))}"
+        if isinstance(v, dict)
+        else f"{show(topic)}: {show(v)}"
+        for topic, v in list(missing.items())[:5]
+    ]
+    return "; ".join(parts) + ("; ..." if len(missing) > 5 else "")
 
 
 def _command_ages(value: Any) -> dict[int, int]:
@@ -359,19 +393,21 @@ def _command_ages(value: Any) -> dict[int, int]:
     return out
 
 
-def evaluate(path: str | Path, skip: float = 0.0) -> Evaluation:
-    """The ISO 2631-1 figures of a log; ``skip`` seconds at the start are weighted but not evaluated.
+def evaluate(path: str | Path, skip: float = 0.0, rotational: str = "We") -> Evaluation:
+    """The ISO 2631-1 figures of a log; ``skip`` seconds at the start are weighted but not evaluated;
+    ``rotational`` the weighting of the pitch and roll figures (:func:`signals`).
 
     Raises:
         LogError: not a readable MCAP file. ReportError: nothing to evaluate (the message says why).
     """
+    chosen = signals(rotational)
     content = read_log(path, [BODY_ACCEL, MOUNT_STATE, DAMPING_CMD])
     series = body_series(content, path)
     evaluated = series.t >= series.t[0] + skip
     good = series.good[evaluated]
     if np.count_nonzero(good) < 2:
         raise ReportError(f"{path}: nothing left after skipping {skip} s")
-    needed = max(lowest_sample_rate(weighting) for _name, _column, weighting, _unit in SIGNALS)
+    needed = max(lowest_sample_rate(weighting) for _name, _column, weighting, _unit in chosen)
     if not series.fs > needed:
         raise ReportError(
             f"{path}: the body samples come at {series.fs:g} Hz (a control period of {1 / series.fs:g} s); the "
@@ -379,7 +415,7 @@ def evaluate(path: str | Path, skip: float = 0.0) -> Evaluation:
         )
     metrics = {}
     warnings = series.warnings
-    for name, column, weighting, _unit in SIGNALS:
+    for name, column, weighting, _unit in chosen:
         a_w = weighted(series.accel[:, column], weighting, series.fs)
         with np.errstate(invalid="ignore", divide="ignore"):  # crest factor 0/0 of a zero signal -> nan
             metrics[name] = signal_metrics(a_w[evaluated], series.fs, good)

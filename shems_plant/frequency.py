@@ -30,9 +30,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .model import BODY, ENGINE, VehicleModel, assemble
+from .model import BODY, ENGINE, assemble
 from .params import VehicleParameters
-from .plant import generalised_force
+from .plant import input_matrices  # the plant owns the input mapping; used here as is
 
 #: Input names, in column order: road heights under the wheels (m), engine force (N) and moments (N m).
 INPUTS = ("road_fl", "road_fr", "road_rl", "road_rr", "F_ez", "M_ex", "M_ey")
@@ -57,21 +57,6 @@ def zero_by_symmetry(acceleration: np.ndarray) -> np.ndarray:
     a = np.abs(acceleration)
     peak = a.reshape(-1, *a.shape[-2:]).max(axis=0)  # (6, inputs): largest over dampings and frequencies
     return peak < SYMMETRY_ZERO * peak.max(axis=0)
-
-
-def input_matrices(model: VehicleModel) -> tuple[np.ndarray, np.ndarray]:
-    """Input matrices (10 x 7) ``B0`` and ``B1`` with ``B(j omega) = B0 + j omega B1`` for :data:`INPUTS`.
-
-    Built with the plant's own :func:`~shems_plant.plant.generalised_force`, so the mapping of each
-    input to the coordinates cannot differ from the time-domain model.
-    """
-    eye4, zero4, zero3 = np.eye(4), np.zeros((4, 4)), np.zeros((4, 3))
-    road = generalised_force(model, eye4, zero4, zero3).T  # (10, 4), N per m
-    road_rate = generalised_force(model, zero4, eye4, zero3).T  # (10, 4), N per m/s
-    engine = generalised_force(model, np.zeros((3, 4)), np.zeros((3, 4)), np.eye(3)).T  # (10, 3)
-    B0 = np.hstack([road, engine])
-    B1 = np.hstack([road_rate, np.zeros_like(engine)])
-    return B0, B1
 
 
 def as_damping(c_semi: float | Sequence[float] | np.ndarray) -> np.ndarray:

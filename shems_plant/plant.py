@@ -154,6 +154,100 @@ def _generalised_force(
     return force
 
 
+def input_matrices(model: VehicleModel) -> tuple[np.ndarray, np.ndarray]:
+    """Input matrices (10 x 7) ``B0`` and ``B1`` with ``B(j omega) = B0 + j omega B1``.
+
+    The inputs of :data:`shems_plant.frequency.INPUTS`: road heights (4) and engine F_ez, M_ex, M_ey (3). Built
+    with :func:`generalised_force`, so the mapping of each input to the coordinates cannot differ from the
+    time-domain model.
+    """
+    eye4, zero4, zero3 = np.eye(4), np.zeros((4, 4)), np.zeros((4, 3))
+    road = generalised_force(model, eye4, zero4, zero3).T  # (10, 4), N per m
+    road_rate = generalised_force(model, zero4, eye4, zero3).T  # (10, 4), N per m/s
+    engine = generalised_force(model, np.zeros((3, 4)), np.zeros((3, 4)), np.eye(3)).T  # (10, 3)
+    B0 = np.hstack([road, engine])
+    B1 = np.hstack([road_rate, np.zeros_like(engine)])
+    return B0, B1
+
+
+def reference_damping(params: VehicleParameters) -> float:
+    """The constant semi-active damping (N s/m, every mount) whose stationary state a run starts in: the middle
+    of ``[mounts.c_semi_min, mounts.c_semi_max]``.
+
+    Choice: the plant core does not know the law, and a law's mean damping lies inside its range (the fuzzy
+    laws of Tables 1 and 2 average 700-1000 N s/m of the default 0-2000), so the middle is never more than half
+    the range from it. A law whose damping differs from it excites only the difference, whose transient lives
+    in the mount-damped modes (the engine's, ~10 Hz, decay time ~0.2 s): measured on the default car over 8
+    seeds of 10 s, the passive law (c_semi = 0, the largest mismatch) reads its own stationary figures to
+    +0.02 % (a_wb), -0.10 % (pitch) and +0.006 % (roll), where the start from rest read 0.3-0.45 % (a_wb),
+    0.8 % (pitch) and 1.7 % (roll) low (tests/test_stationary_start.py).
+    """
+    return 0.5 * (params.mounts.c_semi_min + params.mounts.c_semi_max)
+
+
+def stationary_state(
+    model: VehicleModel, road: RoadProfile, engine: EngineExcitation, h: float, c_semi: float
+) -> np.ndarray:
+    """The state ``[q, q', q'']`` (30,) at t = 0 of the plant's steady state under the constant damping ``c_semi``
+    (N s/m): the discrete stationary response of the Newmark integrator (step ``h``, s) to the whole excitation.
+
+    Why not start from rest: the road of eq. (12) and the engine loads of eqs. (13)-(15) are sums of harmonics
+    that have been acting forever; a run from rest lacks the response to their past and its figures read low
+    (on the default car by 0.3-0.45 % on a_wb, 0.8 % on pitch and 1.7 % on roll over 10 s against the
+    stationary figures of the same seed and samples, shrinking as 1/T). Why not a lead-in
+    before t = 0: it costs simulated time on every run and leaves a decaying remainder, while the steady state
+    of a linear time-invariant step map under harmonic input is exact and costs one solve per line. For the
+    excitation ``Re(u e^{j omega t})`` the trapezoidal rule's steady state is ``q = Re(X)``, ``q' = Re(s X)``,
+    ``q'' = Re(s^2 X)`` with ``s = j 2/h tan(omega h / 2)`` and ``(K + s C + s^2 M) X = B(j omega) u`` (the
+    warped frequency response of :mod:`shems_plant.frequency`; the road rate keeps its exact ``j omega``):
+    equilibrium holds at every step, so it is a fixed point of the step map. Summed over the road lines of the
+    four wheels, the engine's 2nd-order line and the static part of the mean torque M_e. A run under constant
+    ``c_semi`` stays in it (tests/test_stationary_start.py: its body samples are the stationary series to
+    6e-12 of the peak), so its samples have the spectral expectation from the first on. (The ISO 2631-1
+    weighting filters of the analysis still start from rest on them: a_wb reads ~0.1 %, pitch and roll
+    ~0.5-0.8 % low over 10 s; unweighted figures carry no start bias at all.)
+    """
+    f_engine, engine_u = engine.line_phasors()
+    omega = np.append(road.omega, [2.0 * np.pi * f_engine, 0.0])
+    s = 1j * (2.0 / h) * np.tan(0.5 * omega * h)  # warped j omega; 0 at the static line
+    B0, B1 = input_matrices(model)
+    B = B0[None] + (1j * omega)[:, None, None] * B1[None]  # (lines, 10, 7)
+    u = np.zeros((omega.size, 7), dtype=complex)
+    u[:-2, :4] = road.phasors().T
+    u[-2, 4:] = engine_u
+    u[-1, 5] = engine.M_e  # M_ex's mean: the static line
+    dynamic = (
+        model.K[None]
+        + s[:, None, None] * model.damping(np.full(4, c_semi))[None]
+        + (s**2)[:, None, None] * model.M[None]
+    )
+    # element-wise products and short sums only (einsum's and BLAS's kernels may round with the data's alignment or
+    # the thread count), so that a scenario's start is the same bits in any batch and process
+    X = _solve(dynamic, np.sum(B * u[:, None, :], axis=2))  # (lines, 10): phasor of q per line at t = 0
+    return np.concatenate([np.sum(X * s[:, None] ** power, axis=0).real for power in range(3)])
+
+
+def _solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """x with ``A x = b`` for stacks A (n, m, m) and b (n, m): Gaussian elimination with partial pivoting in
+    element-wise NumPy. Not LAPACK: its complex solve rounds differently with the BLAS thread count (measured:
+    1e-16 apart with 1 and 2 OpenBLAS threads), and a run's figures must not depend on the process running it
+    (a study's rows equal bit for bit in and out of process)."""
+    A, b = A.copy(), b.copy()
+    n, m = b.shape
+    rows = np.arange(n)
+    for j in range(m):
+        p = j + np.argmax(np.abs(A[:, j:, j]), axis=1)
+        A[rows, j], A[rows, p] = A[rows, p], A[rows, j].copy()
+        b[rows, j], b[rows, p] = b[rows, p], b[rows, j].copy()
+        factor = A[:, j + 1 :, j] / A[:, j, j][:, None]
+        A[:, j + 1 :, j:] -= factor[:, :, None] * A[:, j, None, j:]
+        b[:, j + 1 :] -= factor * b[:, j, None]
+    x = np.empty_like(b)
+    for j in range(m - 1, -1, -1):
+        x[:, j] = (b[:, j] - np.sum(A[:, j, j + 1 :] * x[:, j + 1 :], axis=1)) / A[:, j, j]
+    return x
+
+
 #: Fields of a row of :attr:`BatchObservation.values`, in order: (name, size); SI units as in BatchObservation.
 OBSERVATION_FIELDS: tuple[tuple[str, int], ...] = (
     ("z_rel", 4),
@@ -231,10 +325,12 @@ class BatchPlant:
 
     ``observe()`` gives the samples of the current step k of every scenario; ``advance(c_semi)``
     integrates all from ``t_k`` to ``t_{k+1}`` with each scenario's c_semi (N, 4) held. Each run starts
-    at the static equilibrium of its inputs at t = 0 with the mean engine torque (zero velocities), and
-    the mount displacements are deviations from that equilibrium. Scenarios may differ in any vehicle,
-    road, excitation parameter or seed, but must share ``simulation.step``, ``simulation.control_period``
-    and ``simulation.duration`` (group scenarios by these three before batching; ValueError otherwise).
+    in the stationary state of its excitation under the reference damping (:func:`stationary_state`,
+    :func:`reference_damping`), not from rest, so its figures carry no start transient of the plant; the
+    mount displacements are deviations from the static equilibrium of the inputs at t = 0 with the mean
+    engine torque. Scenarios may differ in any vehicle, road, excitation parameter or seed, but must share
+    ``simulation.step``, ``simulation.control_period`` and ``simulation.duration`` (group scenarios by
+    these three before batching; ValueError otherwise).
     A non-finite state raises :class:`DivergenceError` naming the scenario, step and coordinate.
 
     Memory: the input chunk takes about 1.1 MB per scenario (see ``_CHUNK``); batch accordingly.
@@ -273,19 +369,18 @@ class BatchPlant:
         self.step = 0  #: current control step k
         self._chunk_start = 0
         self._chunk = self._inputs(0, self._chunk_length(0))  # inputs of the current chunk
-        force0, road0 = self._chunk[0, :, :N_DOF], self._chunk[:1, :, N_DOF : N_DOF + 4].transpose(1, 0, 2)
+        road0 = self._chunk[:1, :, N_DOF : N_DOF + 4].transpose(1, 0, 2)
         mean_engine = np.zeros((self.n_scenarios, 1, 3))
         mean_engine[:, 0, 1] = [p.excitation.M_e for p in self.params]
         static_load = _generalised_force(self._B_road, self._B_road_rate, road0, np.zeros_like(road0), mean_engine)
-        K, M = _stack(self.models, "K"), _stack(self.models, "M")
-        #: (N, 10) static equilibrium at t = 0
+        K = _stack(self.models, "K")
+        #: (N, 10) static equilibrium at t = 0: the reference of the published mount displacements
         self.q_static = np.linalg.solve(K, static_load.transpose(0, 2, 1))[..., 0]
-        a0 = np.linalg.solve(M, (force0 - (K @ self.q_static[..., None])[..., 0])[..., None])[..., 0]
         self._x = np.zeros((self.n_scenarios, 4 * N_DOF))  # [q, v, a, F_next] per scenario
-        self._x[:, :N_DOF] = self.q_static
+        for i, (p, model, road, engine) in enumerate(zip(self.params, self.models, self.roads, self.engines)):
+            self._x[i, : 3 * N_DOF] = stationary_state(model, road, engine, self.h, reference_damping(p))
         self._static_state = np.zeros((self.n_scenarios, 3 * N_DOF))  # [q_static, 0, 0]
         self._static_state[:, :N_DOF] = self.q_static
-        self._x[:, 2 * N_DOF : 3 * N_DOF] = a0
         self._newmark = NewmarkMap(self.models, self.h)
         self._block = np.empty((self.n_scenarios, 4, 4))  # D W of the step map, B = coef_PG D W
         self._c_semi = np.full((self.n_scenarios, 4), np.nan)  # the damping the block was built for
@@ -390,9 +485,10 @@ class Plant:
     """The vehicle plant of one scenario advanced in control periods: the N = 1 case of :class:`BatchPlant`.
 
     ``observe()`` gives the samples of the current step k; ``advance(c_semi)`` integrates from
-    ``t_k`` to ``t_{k+1}`` with c_semi held. The run has ``n_steps`` control periods; it starts at
-    the static equilibrium of the inputs at t = 0 with the mean engine torque (zero velocities), and
-    the published mount displacements are deviations from that equilibrium.
+    ``t_k`` to ``t_{k+1}`` with c_semi held. The run has ``n_steps`` control periods; it starts in the
+    stationary state of its excitation (:func:`stationary_state`), and the published mount
+    displacements are deviations from the static equilibrium of the inputs at t = 0 with the mean
+    engine torque.
     """
 
     def __init__(self, params: VehicleParameters) -> None:

@@ -1,7 +1,7 @@
 """The plant node on its own, with real processes (or, for the divergence handler, in this process): the
 periodic status and the step a live change applies from while it waits for a mute controller, what it names
-when the recorder is missing, a second plant in the namespace refused, parameter names and files refused,
-the ranges of the vehicle parameters."""
+when the recorder is missing, a second plant in the namespace refused (or stopped mid-run), parameter names
+and files refused, the ranges of the vehicle parameters."""
 
 import subprocess
 
@@ -72,16 +72,47 @@ def test_missing_recorder_is_named(nodes, probe):
 
 
 def test_second_plant_in_the_namespace_is_refused(nodes, probe):
-    """A plant started while another /shems_plant is in the graph exits 2 naming it; the first goes on. (The
-    second looks for 20 s: under the full suite on 2 cores the default 3 s once did not see the first.)"""
+    """A plant started while another plant is on its topics exits 2 naming it, whatever its node name: the
+    guard looks for a process playing the plant's part (issue 22: ``-r __node:=shems_plant2`` took over the
+    controller and merged its samples into the first run's log); the first goes on. (The later ones look for
+    20 s: under the full suite on 2 cores the default 3 s once did not see the first.)"""
     first = nodes.start("plant", "-p", "start_timeout:=60.0", "-p", "discovery_settle:=1.0", key="first")
     assert spin_until(probe, lambda: (PLANT_NODE, "/") in probe.get_node_names_and_namespaces(), 40)
-    # the first has settled (it looks for namesakes only in its first discovery_settle s): it is the earlier one
+    # the first has settled (it looks for other plants only in its first discovery_settle s): it is the earlier one
     spin_until(probe, lambda: False, 1.0)
-    second = nodes.start("plant", "-p", "start_timeout:=60.0", "-p", "discovery_settle:=20.0", key="second")
-    assert second.wait(timeout=40) == 2, nodes.output("second")
-    assert "another node /shems_plant is already in the ROS graph" in nodes.output("second")
+    later = {
+        key: nodes.start("plant", "-p", "start_timeout:=60.0", "-p", "discovery_settle:=20.0", *args, key=key)
+        for key, args in (("renamed", ("-r", "__node:=shems_plant2")), ("namesake", ()))
+    }
+    for key, proc in later.items():
+        assert proc.wait(timeout=40) == 2, nodes.output(key)
+        assert "another plant is on these topics: " in nodes.output(key), nodes.output(key)
     assert first.poll() is None, nodes.output("first")
+
+
+def test_another_run_on_the_topics_mid_run_stops_the_plant(nodes, probe, params):
+    """A plant whose run is on when a complete run_info of another run comes (a plant that did not see this one
+    start: too short a discovery_settle) stops, failed with reason "another plant" (exit 1): neither run is
+    whole. (The run waits 8 s for the mute controller's answer to step 0; the run_info comes meanwhile.)"""
+    import json
+
+    from std_msgs.msg import String
+
+    from tests.test_ros_names import _run_info_document
+
+    mute = _mute_controller(probe)
+    try:
+        statuses = watch_status(probe)
+        plant = nodes.start("plant", "-p", "start_timeout:=8.0", "-p", "command_timeout:=8.0")
+        assert spin_until(probe, lambda: any(s.get("state") == "running" for s in statuses), 60)
+        other = probe.create_publisher(String, "/shems/run_info", qos_profile("/shems/run_info"))
+        other.publish(String(data=json.dumps(_run_info_document(params, "other-run", 10))))
+        assert plant.wait(timeout=60) == 1, nodes.output("plant")
+        assert spin_until(probe, lambda: statuses[-1].get("state") == "failed", 10)
+        assert statuses[-1]["reason"] == "another plant" and statuses[-1]["step"] <= 1, statuses[-1]
+        assert "another plant is on these topics: run 'other-run' of node '/x'" in nodes.output("plant")
+    finally:
+        mute.destroy_node()
 
 
 def _plant(env, *args: str) -> subprocess.CompletedProcess:
