@@ -81,8 +81,8 @@ class ComfortConfig:
 
     @classmethod
     def full(cls) -> ComfortConfig:
-        # 6 conditions x 8 seeds x 6 laws = 288 cases of 8 s: 33 s wall on the two shared cores (2026-12-22, the
-        # spectral prediction included; round 1's 144 cases took ~50 s under heavier load). Eight seeds (t = 2.36)
+        # 6 conditions x 8 seeds x 6 laws = 288 cases of 8 s: 33 s wall on the two shared cores, 88 s beside a test
+        # run (2026-12-22, the spectral prediction included; round 1's 144 cases took ~50 s). Eight seeds (t = 2.36)
         # because round 1's four (t = 3.18) left intervals of a few % against passive; with eight they are
         # about 1-2 % against passive and below 1 % against the other laws
         return cls(held_out_conditions(), tuple(range(11, 19)), 8.0)
