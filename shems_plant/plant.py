@@ -220,29 +220,42 @@ def stationary_state(
     """
     f_engine, engine_u = engine.line_phasors()
     omega = np.append(road.omega, [2.0 * np.pi * f_engine, 0.0])
-    s = 1j * (2.0 / h) * np.tan(0.5 * omega * h)  # warped j omega; 0 at the static line
+    sigma = (2.0 / h) * np.tan(0.5 * omega * h)  # warped omega: s = j sigma; 0 at the static line
     B0, B1 = input_matrices(model)
-    B = B0[None] + (1j * omega)[:, None, None] * B1[None]  # (lines, 10, 7)
     u = np.zeros((omega.size, 7), dtype=complex)
     u[:-2, :4] = road.phasors().T
     u[-2, 4:] = engine_u
     u[-1, 5] = engine.M_e  # M_ex's mean: the static line
-    dynamic = (
-        model.K[None]
-        + s[:, None, None] * model.damping(np.full(4, c_semi))[None]
-        + (s**2)[:, None, None] * model.M[None]
+    # In real arithmetic only: NumPy's complex products and quotients round differently in its SIMD loops and in
+    # their scalar remainders, so their bits depend on the data's alignment (measured: 1 process in 12 gave a
+    # start 1e-16 apart), while a scenario's start must be the same bits in any batch and process (a study's
+    # rows equal bit for bit in and out of process). Element-wise real products and short sums round alike
+    # everywhere. (K - sigma^2 M + j sigma C) X = (B0 + j omega B1) u, as the real system of twice the size:
+    u_re, u_im = u.real[:, None, :], u.imag[:, None, :]
+    w = omega[:, None]
+    rhs = np.concatenate(
+        [
+            np.sum(B0[None] * u_re, axis=2) - w * np.sum(B1[None] * u_im, axis=2),
+            np.sum(B0[None] * u_im, axis=2) + w * np.sum(B1[None] * u_re, axis=2),
+        ],
+        axis=1,
+    )  # (lines, 20): real and imaginary parts of the load phasors
+    stiffness = model.K[None] - (sigma**2)[:, None, None] * model.M[None]  # (lines, 10, 10)
+    damping = sigma[:, None, None] * model.damping(np.full(4, c_semi))[None]
+    dynamic = np.block([[stiffness, -damping], [damping, stiffness]])  # (lines, 20, 20)
+    X = _solve(dynamic, rhs)  # (lines, 20): real and imaginary parts of the phasor of q per line at t = 0
+    X_re, X_im = X[:, :N_DOF], X[:, N_DOF:]
+    # q = Re(X), q' = Re(j sigma X) = -sigma Im(X), q'' = Re(-sigma^2 X) = -sigma^2 Re(X), summed over the lines
+    return np.concatenate(
+        [np.sum(X_re, axis=0), -np.sum(sigma[:, None] * X_im, axis=0), -np.sum((sigma**2)[:, None] * X_re, axis=0)]
     )
-    # element-wise products and short sums only (einsum's and BLAS's kernels may round with the data's alignment or
-    # the thread count), so that a scenario's start is the same bits in any batch and process
-    X = _solve(dynamic, np.sum(B * u[:, None, :], axis=2))  # (lines, 10): phasor of q per line at t = 0
-    return np.concatenate([np.sum(X * s[:, None] ** power, axis=0).real for power in range(3)])
 
 
 def _solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """x with ``A x = b`` for stacks A (n, m, m) and b (n, m): Gaussian elimination with partial pivoting in
-    element-wise NumPy. Not LAPACK: its complex solve rounds differently with the BLAS thread count (measured:
-    1e-16 apart with 1 and 2 OpenBLAS threads), and a run's figures must not depend on the process running it
-    (a study's rows equal bit for bit in and out of process)."""
+    """x with ``A x = b`` for real stacks A (n, m, m) and b (n, m): Gaussian elimination with partial pivoting in
+    element-wise NumPy. Not LAPACK: it rounds differently with the BLAS thread count (measured on the complex
+    solve: 1e-16 apart with 1 and 2 OpenBLAS threads), and a run's figures must not depend on the process
+    running it (a study's rows equal bit for bit in and out of process)."""
     A, b = A.copy(), b.copy()
     n, m = b.shape
     rows = np.arange(n)
