@@ -19,6 +19,7 @@ import rclpy
 from rcl_interfaces.msg import SetParametersResult
 from rcl_interfaces.srv import GetParameters
 from rclpy.node import Node
+from rclpy.qos import ReliabilityPolicy
 
 from shems_msgs_py import cdr
 from shems_msgs_py.contract import (
@@ -83,7 +84,13 @@ NODE_PARAMETERS: dict[str, tuple] = {
         True,
     ),
     "start_timeout": (30.0, "wall s to wait for the controller (and the recorder) at the start", 0.0, 86400.0, False),
-    "wait_for_recorder": (False, "also wait until a recorder subscribes to every data topic", None, None, False),
+    "wait_for_recorder": (
+        False,
+        "also wait until a recorder (a reliable subscriber) reads every data topic",
+        None,
+        None,
+        False,
+    ),
     "discovery_settle": (
         3.0,
         "wall s from the start during which the plant looks for another plant on its topics and starts no run",
@@ -540,6 +547,16 @@ class PlantNode(Node):
             names.remove(mine)  # (one of them: a namesake's is the other)
         return ", ".join(names)
 
+    def reliably_read(self, topic: str) -> bool:
+        """True when a node other than this plant subscribes to ``topic`` with reliable delivery: a recorder
+        (ours, ``ros2 bag record``). A best-effort reader, such as the Foxglove bridge, is a live view that may
+        lose samples: it does not hold the run, so it does not count."""
+        me = (self.get_name(), self.get_namespace())
+        return any(
+            (r.node_name, r.node_namespace) != me and r.qos_profile.reliability == ReliabilityPolicy.RELIABLE
+            for r in self.get_subscriptions_info_by_topic(topic)
+        )
+
     def wait_for_controller(self, timeout: float) -> str | None:
         """Wait until the controller (and, with ``wait_for_recorder``, a recorder) is connected, at least
         ``discovery_settle`` s, and at most ``timeout`` s: None when they are, else what is missing.
@@ -562,14 +579,15 @@ class PlantNode(Node):
                 )
             if self.wait_for_recorder:
                 recorded = [self.pub[t] for t in (CLOCK, BODY_ACCEL, EXCITATION, STATUS)]
-                unread = [pub.topic_name for pub in recorded if pub.get_subscription_count() == 0]
-                # (the plant's own command subscription is in the graph too: it is no recorder)
-                me = (self.get_name(), self.get_namespace())
-                readers = self.get_subscriptions_info_by_topic(self.command_sub.topic_name)
-                if not any((r.node_name, r.node_namespace) != me for r in readers):
+                unread = [
+                    p.topic_name
+                    for p in recorded
+                    if not (p.get_subscription_count() and self.reliably_read(p.topic_name))
+                ]
+                if not self.reliably_read(self.command_sub.topic_name):  # (the plant's own subscription is no recorder)
                     unread.append(self.command_sub.topic_name)
                 if unread:
-                    missing.append(f"no recorder (wait_for_recorder): no subscriber of {', '.join(unread)}")
+                    missing.append(f"no recorder (wait_for_recorder): no reliable subscriber of {', '.join(unread)}")
             settled = time.monotonic() - self.started >= self.discovery_settle
             if settled and not missing:
                 return None

@@ -10,6 +10,7 @@ rclpy = pytest.importorskip("rclpy")
 
 from shems_msgs_py.contract import DAMPING_CMD
 from shems_msgs_py.log import read_log
+from shems_msgs_py.run_info import RECORDER_LOSS
 from tests.ros_fixtures import (  # noqa: F401
     BIN,
     ROOT,
@@ -48,8 +49,13 @@ def test_dead_controller_detected_and_run_completes(nodes, probe, tmp_path, on_l
     assert time.monotonic() - killed < 30.0, nodes.output("plant")
     assert nodes.procs["recorder"].wait(timeout=20) == 0
     content = read_log(log)
-    final = content.statuses[-1]
+    final = next(s for s in reversed(content.statuses) if s.get("state") in ("finished", "failed"))
     counters = final["counters"]
+    # SIGKILL can land between the controller's last command reaching the plant and reaching the recorder
+    # (reliable delivery dies with the writer): the recorder then waits DRAIN_TIMEOUT for it and marks the log
+    # with that one loss, and nothing else (seen once in the full suite: the loss record was the last status)
+    losses = [s["missing"] for s in content.statuses if s.get("state") == RECORDER_LOSS]
+    assert losses in ([], [{DAMPING_CMD: {"steps": 1, "first": final["last_command_step"]}}]), losses
     lost = [s for s in content.statuses if s.get("event") == "controller_lost"]
     assert len(lost) == 1 and nodes.output("plant").count("controller lost") == 1 + (on_lost == "stop")
     # a SIGKILLed controller stays listed in the graph until its discovery lease ends (20 s): declared lost
@@ -59,8 +65,7 @@ def test_dead_controller_detected_and_run_completes(nodes, probe, tmp_path, on_l
         assert code == 0 and final["state"] == "finished" and counters["steps"] == 5000
         assert counters["commands"] + counters["failsafe_steps"] == 5000
         assert counters["failsafe_steps"] >= 5000 - lost[0]["step"]
-        # SIGKILL can land between the controller's last command reaching the plant and reaching the
-        # recorder (reliable delivery dies with the writer): that one command may be missing from the log
+        # (the command SIGKILL may take from the log, as above)
         assert counters["commands"] - 1 <= len(content.samples[DAMPING_CMD]) <= counters["commands"]
     else:
         assert code == 1 and final["state"] == "failed" and final["reason"] == "controller lost"

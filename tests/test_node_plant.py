@@ -63,12 +63,23 @@ def test_waiting_plant_publishes_status_at_1hz_and_a_live_change_applies_from_th
 
 def test_missing_recorder_is_named(nodes, probe):
     """wait_for_recorder with a running controller and no recorder: the plant says the recorder is missing
-    (before: 'no controller /shems_controller ...')."""
+    (before: 'no controller /shems_controller ...'). A best-effort reader of every topic (a live view such as
+    the Foxglove bridge, which may lose samples) is no recorder: it started the run before the recorder came."""
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    from shems_msgs_py.contract import BODY_ACCEL, CLOCK, DAMPING_CMD, EXCITATION, STATUS
+    from shems_msgs_py.node import message_class
+
+    view = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+    for topic in (CLOCK, BODY_ACCEL, EXCITATION, STATUS, DAMPING_CMD):
+        probe.create_subscription(message_class(topic), topic, lambda _: None, view, raw=True)
     nodes.start("controller", "-p", "law:=fuzzy3")
     plant = nodes.start("plant", "-p", "wait_for_recorder:=true", "-p", "start_timeout:=6.0")
-    assert plant.wait(timeout=60) == 1
+    assert spin_until(probe, lambda: plant.poll() is not None, 60) and plant.returncode == 1
     out = nodes.output("plant")
-    assert "no recorder (wait_for_recorder): no subscriber of /clock" in out and "no controller" not in out, out
+    assert "no recorder (wait_for_recorder): no reliable subscriber of /clock" in out and "no controller" not in out, (
+        out
+    )
 
 
 def test_second_plant_in_the_namespace_is_refused(nodes, probe):
