@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Reproduces the findings report's section "Can the paper's Table 3 be reproduced?" (issue 18): fits the declared
 # uncertain car (shems_plant/plausible.yaml) to the paper's Table 1 row with the rotational figures unweighted
-# (the choice the fit prefers) and with ISO 2631-1's We (the default, for comparison), checks every fit in the time
-# domain on held-out seeds, predicts Table 2, searches the largest decrease in the box, and writes
-#   runs/calibration/{none,We}/calibrated_car.yaml, calibration.json (each fit), runs/calibration/SECTION.md, and the
+# (the choice the fit prefers) and with ISO 2631-1's We (the default, for comparison), and unweighted again with the
+# isotropic left/right track coherence (road.track_coherence) instead of independent tracks; checks every fit in the
+# time domain on held-out seeds, predicts Table 2, searches the largest decrease in the box, and writes
+#   runs/calibration/{none,We,isotropic}/calibrated_car.yaml, calibration.json (each fit), runs/calibration/SECTION.md, and the
 #   snapshot the findings report renders: runs/calibration/calibration.json + calibrated_car.yaml (copy both to
 #   docs/findings/ to update the committed snapshot).
 # Usage: launch_scripts/calibrate.sh [--workers N] [--scheduler tcp://HOST:PORT]
@@ -15,8 +16,10 @@ out=runs/calibration
 start=$(date +%s)
 .venv/bin/shems-study calibrate --out "$out/none" --rotational-weighting none --starts 8 --bound-samples 24 "$@" || true
 .venv/bin/shems-study calibrate --out "$out/We" --rotational-weighting We --starts 3 --bound-samples 0 "$@" || true
+.venv/bin/shems-study calibrate --out "$out/isotropic" --rotational-weighting none --track-coherence isotropic \
+    --starts 3 --bound-samples 0 "$@" || true
 elapsed=$(( $(date +%s) - start ))
 .venv/bin/python -m shems_study.calibration_report "$out/none/calibration.json" "$out/We/calibration.json" \
-    --elapsed "$elapsed" --snapshot "$out/calibration.json" > "$out/SECTION.md"
+    --coherence "$out/isotropic/calibration.json" --elapsed "$elapsed" --snapshot "$out/calibration.json" > "$out/SECTION.md"
 cp "$out/none/calibrated_car.yaml" "$out/calibrated_car.yaml"
 echo "calibrate.sh: ${elapsed} s; $out/SECTION.md"

@@ -5,10 +5,11 @@ signal (z_b'' with Wk, pitch phi'' and roll theta'' with We, eq. 16) is the road
 part, uncorrelated (the road phases are random, the engine lines deterministic):
 
 - road (eq. 12, ISO 8608): temporal PSD ``G(f) = Gd(f / v) / v`` (m^2/Hz) on each track over
-  ``n_min v .. n_max v``; the left and right tracks independent; on a track the rear wheel sees the
-  front input delayed by ``(a + b) / v``, so a track's response is ``H_front + H_rear e^{-j omega tau}``
-  (:class:`~shems_plant.excitation.RoadProfile` defines tracks, delay and lines, used here as is);
-  ``ms_road = sum_tracks integral G(f) |W(f) H_track(f)|^2 df``;
+  ``n_min v .. n_max v``; on a track the rear wheel sees the front input delayed by ``(a + b) / v``, so a
+  track's response is ``H_front + H_rear e^{-j omega tau}`` (:class:`~shems_plant.excitation.RoadProfile`
+  defines tracks, delay, lines and the tracks' coherence ``rho``, used here as is);
+  ``ms_road = integral G(f) (|W H_L|^2 + |W H_R|^2 + 2 rho(f / v) Re(W H_L conj(W H_R))) df`` (the last
+  term 0 for independent tracks, the default);
 - engine (eqs. 13-15): one line at ``2 omega0`` with the coherent phasors of F_ez, M_ey (cos) and M_ex
   (sin) taken from :class:`~shems_plant.excitation.EngineExcitation` itself; the mean torque is static
   and drops out; ``ms_engine = |W Y|^2 / 2``.
@@ -45,7 +46,7 @@ import numpy as np
 import scipy.integrate
 import scipy.signal
 
-from shems_plant.excitation import EngineExcitation, RoadProfile, iso8608_psd
+from shems_plant.excitation import EngineExcitation, iso8608_psd, road_profile, track_coherence
 from shems_plant.frequency import ENGINE_INPUTS, FrequencyResponse, as_damping, frequency_response
 from shems_plant.params import Road, VehicleParameters
 
@@ -63,7 +64,7 @@ Spectrum = Literal["continuous", "lines"]
 #: per damping value.
 DEFAULT_POINTS = 500
 
-#: Wheels of each track, rows of :attr:`RoadProfile.phase` that share phases: left (FL, RL), right (FR, RR).
+#: Wheels of each track (rows of :attr:`~shems_plant.excitation.RoadProfile.phase`): left (FL, RL), right (FR, RR).
 TRACKS = ((0, 2), (1, 3))
 #: Samples per period used to take the engine line's phasors from :meth:`EngineExcitation.sample`
 #: (the discrete Fourier coefficient of a sampled sinusoid over one whole period is exact for > 2).
@@ -189,7 +190,7 @@ class RidePrediction:
 def track_responses(params: VehicleParameters, frf: FrequencyResponse) -> np.ndarray:
     """(n, 6, 2) rigid-body accelerations per m of the left and right track profiles (m/s^2 or rad/s^2 per m):
     ``H_front + H_rear e^{-j omega tau}`` with the rear wheels' delays of :class:`RoadProfile`."""
-    delay = RoadProfile(params.road, params.geometry.a + params.geometry.b, seed=0).delay  # (4,), s
+    delay = road_profile(params, seed=0).delay  # (4,), s
     shift = np.exp(-2j * np.pi * frf.f[:, None] * delay[None, :])  # (n, 4)
     return np.stack(
         [np.einsum("nsw,nw->ns", frf.acceleration[:, :, list(wheels)], shift[:, list(wheels)]) for wheels in TRACKS],
@@ -274,7 +275,7 @@ def predict_ride(
         raise ValueError(f"spectrum: expected 'continuous' or 'lines', got {spectrum!r}")
     if isinstance(points, bool) or not isinstance(points, (int, np.integer)) or points < 2:
         raise ValueError(f"points: need an integer >= 2, got {points!r}")
-    road = RoadProfile(params.road, params.geometry.a + params.geometry.b, seed=0)  # lines and delays only
+    road = road_profile(params, seed=0)  # lines and delays only
     v = road.speed
     if spectrum == "continuous":
         f_lo, f_hi = params.road.n_min * v, params.road.n_max * v
@@ -287,8 +288,11 @@ def predict_ride(
     fs = 1.0 / params.simulation.control_period if as_simulated else None
     frf = frequency_response(params, c_semi, np.append(f, f_engine), step)
     W = np.column_stack([weighting_response(w, frf.f, fs) for _, _, w, _ in signals(rotational)])  # (n + 1, 3)
-    tracks = track_responses(params, frf)[:-1, :3]  # (n, 3, 2)
-    power = np.sum(np.abs(W[:-1, :, None] * tracks) ** 2, axis=2)
+    weighted = W[:-1, :, None] * track_responses(params, frf)[:-1, :3]  # (n, 3, 2): left, right track
+    rho = track_coherence(f / v, params.road, road.track)[:, None]
+    cross = 2.0 * rho * np.real(weighted[..., 0] * np.conj(weighted[..., 1]))
+    # (>= 0 for |rho| <= 1; identical tracks cancel a symmetric car's roll to rounding, which may be below 0)
+    power = np.maximum(np.sum(np.abs(weighted) ** 2, axis=2) + cross, 0.0)
     engine_h = frf.acceleration[-1, :3]
     if spectrum == "continuous":
         cumulative = road_cumulative(params.road, f, power)

@@ -53,6 +53,10 @@ road:                     # ISO 8608 roughness, eq. (12)
   n_max: 2.83             # cycle/m, highest spatial frequency (wavelength 0.35 m)
   n_harmonics: 400        # number of uniform intervals N of eq. (12)
   speed_kmh: 76.6         # km/h, vehicle speed of the paper's scenario
+  # left/right tracks (the paper does not say): independent phases (the model's choice so far; fully incoherent),
+  # identical (fully coherent: no roll input), or isotropic (coherence of an isotropic surface, Dodds and Robson
+  # 1973: 1 at long wavelengths, falling with wavelength / track; no free parameter)
+  track_coherence: independent
 simulation:
   control_period: 0.001   # s, damping command period (1 kHz controller)
   step: 0.0005            # s, integration step; must divide the control period

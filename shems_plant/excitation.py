@@ -7,8 +7,9 @@ import math
 from typing import Any, NamedTuple
 
 import numpy as np
+import scipy.special
 
-from .vehicle import Excitation, Road
+from .vehicle import Excitation, Road, VehicleData
 
 
 def iso8608_psd(n: np.ndarray, road: Road) -> np.ndarray:
@@ -23,6 +24,38 @@ def iso8608_band_power(n_lo: np.ndarray, n_hi: np.ndarray, road: Road) -> np.nda
         return c * np.log(n_hi / n_lo)
     e = 1.0 - road.w
     return c * (n_hi**e - n_lo**e) / e
+
+
+def track_coherence(n: np.ndarray, road: Road, track: float) -> np.ndarray:
+    """Coherence ``rho(n)`` in [0, 1] of the left and right tracks' profiles at spatial frequency ``n``
+    (cycle/m), by ``road.track_coherence``: the real ratio of their cross-spectral density to the PSD, so that
+    the squared coherence is ``rho^2``.
+
+    - ``independent``: 0 (independent phases, the model's choice before the option existed);
+    - ``identical``: 1 (one profile under both tracks: the road feeds no roll);
+    - ``isotropic``: the surface whose every straight line has the ISO 8608 PSD ``Gd ~ n^-w`` (Dodds and
+      Robson, J. Sound Vib. 31 (1973) 175-183; Kamash and Robson, J. Sound Vib. 57 (1978) 89-100). Its 2-D
+      spectrum is ``~ kappa^-(w + 1)``, and the cross-spectrum of two lines ``track`` apart, the integral
+      over the lateral wavenumber, gives ``rho = 2 / Gamma(w/2) (pi n track)^(w/2) K_{w/2}(2 pi n track)``
+      (K the modified Bessel function of the second kind; for w = 2, ``x K_1(x)`` with ``x = 2 pi n
+      track``): 1 at wavelengths long against the track, about 0.5 where the wavelength is 5 tracks, below
+      0.05 at 1.3 tracks. It has no free parameter.
+
+    Args:
+        n: spatial frequencies, cycle/m (> 0).
+        road: the road (its ``track_coherence`` and waviness ``w``).
+        track: distance of the two tracks, m (the vehicle's track width).
+    """
+    n = np.asarray(n, dtype=float)
+    if road.track_coherence == "independent":
+        return np.zeros_like(n)
+    if road.track_coherence == "identical":
+        return np.ones_like(n)
+    nu, x = 0.5 * road.w, 2.0 * np.pi * n * track
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # x -> 0: K -> inf; the limit is 1
+        rho = 2.0 / scipy.special.gamma(nu) * (0.5 * x) ** nu * scipy.special.kv(nu, x)
+    # (clipped: rounding must not put rho above 1, where sqrt(1 - rho^2) fails)
+    return np.where(np.isfinite(rho), np.clip(rho, 0.0, 1.0), 1.0)
 
 
 #: Veltkamp's splitter 2^27 + 1: cuts a float64 into two 26-bit halves whose pairwise products are exact.
@@ -138,6 +171,11 @@ class RoadProfile:
     Left and right tracks have independent phases; a rear wheel sees its track's front profile
     delayed by ``(a + b) / v``. Heights and rates are evaluated analytically.
 
+    Left and right: independent phases by default; with a coherence ``rho_k`` (:func:`track_coherence`,
+    ``road.track_coherence``) the right track's harmonic k is ``A_k (rho_k e^{i phase_Lk} + sqrt(1 - rho_k^2)
+    e^{i phase_Rk})``: the expected power of each track stays ``A_k^2`` and the expected cross-power is
+    ``rho_k A_k^2`` (the right track's amplitude then varies with the seed, as the sum of two phasors).
+
     The temporal frequencies are the uniform grid ``f_k = frequency_first + k frequency_step`` (Hz), exactly
     (``v n_k`` to rounding): wheel w's height is ``sum_k A_k cos(2 pi f_k (t - delay_w) + phase_wk)`` with
     these ``f_k`` and the float ``delay_w``, ``t`` and phases.
@@ -145,16 +183,19 @@ class RoadProfile:
     Args:
         road: road parameters.
         wheelbase: a + b, m.
-        seed: seed of the phases (``numpy.random.default_rng``).
+        seed: seed of the phases (``numpy.random.default_rng``); the same seed gives the same left track
+            whatever the coherence.
+        track: distance of the left and right tracks, m (needed by the ``isotropic`` coherence only).
     """
 
-    def __init__(self, road: Road, wheelbase: float, seed: int) -> None:
+    def __init__(self, road: Road, wheelbase: float, seed: int, track: float | None = None) -> None:
         n_edges = np.linspace(road.n_min, road.n_max, road.n_harmonics + 1)
         self.n = 0.5 * (n_edges[:-1] + n_edges[1:])  #: centre spatial frequencies, cycle/m
         self.amplitude = np.sqrt(2.0 * iso8608_band_power(n_edges[:-1], n_edges[1:], road))  #: m
         phases = np.random.default_rng(seed).uniform(0.0, 2.0 * np.pi, size=(2, road.n_harmonics))
         self.phase = phases[[0, 1, 0, 1]]  #: (4, N) phases of FL, FR, RL, RR (left, right, left, right)
         self.speed = road.speed
+        self.track = track  #: distance of the left and right tracks, m (None: not given)
         self.delay = np.array([0.0, 0.0, 1.0, 1.0]) * wheelbase / road.speed  #: s, per wheel
         self.frequency_step = road.speed * (road.n_max - road.n_min) / road.n_harmonics  #: v dn, Hz
         self.frequency_first = road.speed * road.n_min + 0.5 * self.frequency_step  #: f_0 = v n_0, Hz
@@ -165,6 +206,14 @@ class RoadProfile:
         delay_turns = [self._grid_turns(d, k) for d in self.delay]
         psi = self.phase - 2.0 * np.pi * np.array(delay_turns)
         self._coefficient = self.amplitude * np.exp(1j * psi)  # A_k exp(i psi_wk), (4, N)
+        if road.track_coherence != "independent":
+            if track is None and road.track_coherence == "isotropic":
+                raise ValueError("RoadProfile: the isotropic track coherence needs the track width")
+            rho = track_coherence(self.n, road, track or 0.0)
+            # the right wheels (rows 1, 3): rho x the left track's phase at their own delay + the rest their own
+            shared = np.exp(1j * (phases[0] - 2.0 * np.pi * np.array(delay_turns[1::2])))
+            own = np.exp(1j * psi[1::2])
+            self._coefficient[1::2] = self.amplitude * (rho * shared + np.sqrt(1.0 - rho**2) * own)
 
     def phasors(self) -> np.ndarray:
         """(4, N) complex ``A_k exp(i psi_wk)``: wheel w's height is ``Re(sum_k phasor_wk exp(i omega_k t))``, m."""
@@ -220,6 +269,13 @@ class RoadProfile:
                 out[1, s] = lagged[4:].real.T
         heights, rate = out.reshape(2, -1, 4)[:, :count]  # both (count, 4), contiguous
         return heights, rate
+
+
+def road_profile(p: VehicleData, seed: int | None = None) -> RoadProfile:
+    """The road of a parameter set: wheelbase ``a + b``, the tracks ``(B_f + B_r) / 2`` apart (the model's
+    rear wheels run in the front wheels' tracks), and ``simulation.seed`` unless ``seed`` is given."""
+    g = p.geometry
+    return RoadProfile(p.road, g.a + g.b, p.simulation.seed if seed is None else seed, 0.5 * (g.B_f + g.B_r))
 
 
 class EngineExcitation:

@@ -26,6 +26,7 @@ from shems_msgs_py.yaml_file import MAX_DEPTH, MAX_FILE_BYTES, MAX_NODES, Parame
 from . import plausibility, vehicle
 from .vehicle import (
     ISO8608_CLASS_GD,
+    TRACK_COHERENCES,
     Body,
     Engine,
     Excitation,
@@ -45,6 +46,7 @@ __all__ = [
     "MAX_DEPTH",
     "MAX_FILE_BYTES",
     "MAX_NODES",
+    "TRACK_COHERENCES",
     "Body",
     "Engine",
     "Excitation",
@@ -176,6 +178,11 @@ def validate(p: VehicleData) -> None:
         raise ParameterError(f"mounts.c_semi_max: must be >= mounts.c_semi_min ({m.c_semi_min}), got {m.c_semi_max}")
     if p.road.road_class not in ISO8608_CLASS_GD:
         raise ParameterError(f"road.road_class: unknown ISO 8608 class {_show.repr(p.road.road_class)} (A..H)")
+    if p.road.track_coherence not in TRACK_COHERENCES:
+        raise ParameterError(
+            f"road.track_coherence: unknown {_show.repr(p.road.track_coherence)} (choose from "
+            f"{', '.join(TRACK_COHERENCES)})"
+        )
     if p.road.n_max <= p.road.n_min:
         raise ParameterError(f"road.n_max: must be > road.n_min ({p.road.n_min}), got {p.road.n_max}")
     if not 1 <= p.road.n_harmonics <= plausibility.MAX_HARMONICS:

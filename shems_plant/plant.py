@@ -23,7 +23,7 @@ import numpy as np
 
 from shems_msgs_py.samples import BodyAccel, ExcitationSample, MountState
 
-from .excitation import EngineExcitation, RoadProfile
+from .excitation import EngineExcitation, RoadProfile, road_profile
 from .model import BODY, COORDINATES, ENGINE, N_DOF, VehicleModel, assemble
 from .params import VehicleParameters
 
@@ -388,7 +388,7 @@ class BatchPlant:
         self.control_period = sim.control_period
         self.period_ns = round(sim.control_period * 1e9)
         self.n_steps = sim.n_steps
-        self.roads = [RoadProfile(p.road, p.geometry.a + p.geometry.b, p.simulation.seed) for p in self.params]
+        self.roads = [road_profile(p) for p in self.params]
         self.engines = [EngineExcitation(p.excitation) for p in self.params]
         self.c_semi_min = np.array([m.c_semi_min for m in self.models])  #: (N,) N s/m
         self.c_semi_max = np.array([m.c_semi_max for m in self.models])  #: (N,) N s/m

@@ -56,3 +56,6 @@ options:
   rotational_weighting:
     choices: [We, none]
     reason: "ISO 2631-1 weights rotational seat-back/floor accelerations with We; the paper says 'weighted' for all three but its pitch/roll ratios to a_wb (1.51, 1.33) point to unweighted rotational figures"
+  road.track_coherence:
+    choices: [independent, isotropic, identical]
+    reason: "eq. 12 gives one profile and says nothing of the other track; independent phases were the model's choice; a real road's tracks are coherent at wavelengths long against the track (the isotropic surface of Dodds and Robson 1973, no free parameter, is the standard model); identical tracks feed no roll, so cannot give the paper's roll figure, and are not fitted"

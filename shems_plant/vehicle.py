@@ -11,6 +11,10 @@ from typing import Any
 
 #: Geometric mean of the ISO 8608 displacement PSD Gd(n0) per road class, m^3 (n0 = 0.1 cycle/m).
 ISO8608_CLASS_GD: dict[str, float] = {c: 16e-6 * 4**i for i, c in enumerate("ABCDEFGH")}
+#: How the left and right tracks' roughness relate (``road.track_coherence``; eq. 12 leaves it open):
+#: independent phases, identical tracks, or the isotropic surface of Dodds and Robson (1973), see
+#: :func:`shems_plant.excitation.track_coherence`.
+TRACK_COHERENCES = ("independent", "identical", "isotropic")
 
 
 @dataclass(frozen=True)
@@ -86,6 +90,7 @@ class Road:
     n_max: float  #: cycle/m
     n_harmonics: int  #: intervals N of eq. (12)
     speed_kmh: float  #: km/h
+    track_coherence: str  #: left/right tracks: one of TRACK_COHERENCES
 
     @property
     def speed(self) -> float:

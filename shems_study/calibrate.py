@@ -46,7 +46,7 @@ import yaml
 from shems_analysis.report import ROTATIONAL_WEIGHTINGS
 from shems_analysis.spectral import predict_ride
 from shems_controller.laws import V_SCALE_DEFAULT, Z_SCALE_DEFAULT
-from shems_plant.params import ParameterError, VehicleParameters, flatten, unflatten
+from shems_plant.params import TRACK_COHERENCES, ParameterError, VehicleParameters, flatten, unflatten
 
 from .engine import Case
 from .spec import SpecError, StudyCase, parse_seeds
@@ -617,7 +617,8 @@ def _fit_record(
 def car_document(base: VehicleParameters, values: Mapping[str, float]) -> dict[str, Any]:
     """The fitted car as a ``shems-sim --params`` document: the changed vehicle groups and a ``law:`` group
     (fuzzy3 with the fitted input scales)."""
-    vehicle = {k: float(v) for k, v in values.items() if not k.startswith("law.")}
+    vehicle: dict[str, Any] = {k: float(v) for k, v in values.items() if not k.startswith("law.")}
+    vehicle["road.track_coherence"] = base.road.track_coherence  # (not fitted: the fit's model choice)
     apply(base, values)  # validated
     document: dict[str, Any] = unflatten(vehicle)
     document["law"] = {"name": "fuzzy3", **{k[4:]: float(values.get(k, d)) for k, d in LAW_DEFAULTS.items()}}
@@ -642,6 +643,11 @@ def add_arguments(p: Any) -> None:
         help="paper-table1 (default) or a YAML {law: {figure: value}}",
     )
     p.add_argument("--rotational-weighting", choices=ROTATIONAL_WEIGHTINGS, default="We", help="pitch/roll weighting")
+    p.add_argument(
+        "--track-coherence",
+        choices=TRACK_COHERENCES,
+        help="left/right tracks of the nominal car (road.track_coherence; default: the nominal car's, independent)",
+    )
     p.add_argument("--starts", type=int, default=Settings.starts, metavar="N", help="optimiser starts (default 12)")
     p.add_argument(
         "--tolerance", type=float, default=Settings.tolerance, metavar="SHARE", help="good fit (default 0.02)"
@@ -678,6 +684,8 @@ def run_calibrate(args: Any) -> int:
             raise CalibrationError(f"--{name}: need a finite value > 0, got {value!r}")
     try:
         base = load(args.params).replace(simulation={"duration": args.duration})
+        if args.track_coherence:
+            base = base.replace(road={"track_coherence": args.track_coherence})
     except ParameterError as exc:
         raise CalibrationError(f"--params: {exc}") from None
     vary = parse_vary(args.vary, plausible())
@@ -713,10 +721,12 @@ def run_calibrate(args: Any) -> int:
         return 1
     record["elapsed_s"] = time.perf_counter() - started
     record["rotational_weighting"] = s.rotational
+    record["track_coherence"] = base.road.track_coherence
     best = {k: v["value"] for k, v in record["best"]["parameters"].items()}
     header = (
         f"# shems-study calibrate: the best fit to {args.targets} ({record['message']}); rotational weighting "
-        f"{s.rotational}.\n# shems-sim --params this file runs fuzzy3 with the fitted input scales; for fuzzy9 add "
+        f"{s.rotational}; tracks {base.road.track_coherence}.\n# shems-sim --params this file runs fuzzy3 with the "
+        f"fitted input scales; for fuzzy9 add "
         f"--law fuzzy9 --set z_scale=... --set v_scale=... with the law values below; evaluate with shems-rms "
         f"--rotational-weighting {s.rotational}.\n"
     )

@@ -1,9 +1,10 @@
 """The findings report's section "Can the paper's Table 3 be reproduced?", computed from the calibration's JSON.
 
-``python -m shems_study.calibration_report MAIN.json [COMPARE.json] --elapsed S [--snapshot OUT.json]`` prints
-the section (Markdown) from the record of ``shems-study calibrate`` (MAIN: the preferred rotational weighting;
-COMPARE: the other one, whose best fit is quoted beside it) and writes the combined record as the snapshot the
-findings report reads (``docs/findings/calibration.json``, :func:`findings_lines`).
+``python -m shems_study.calibration_report MAIN.json [COMPARE.json] [--coherence OTHER.json ...] --elapsed S
+[--snapshot OUT.json]`` prints the section (Markdown) from the record of ``shems-study calibrate`` (MAIN: the
+preferred rotational weighting; COMPARE: the other one, whose best fit is quoted beside it; each OTHER: MAIN's
+weighting with another left/right track coherence, ``--track-coherence``) and writes the combined record as the
+snapshot the findings report reads (``docs/findings/calibration.json``).
 """
 
 from __future__ import annotations
@@ -65,8 +66,10 @@ def verdict(record: Mapping[str, Any]) -> str:
     )
 
 
-def section(record: Mapping[str, Any], compare: Mapping[str, Any] | None = None) -> list[str]:
-    """The section's Markdown lines."""
+def section(record: Mapping[str, Any]) -> list[str]:
+    """The section's Markdown lines (with the other weighting's and the other coherences' fits when the record
+    holds them: ``rotational_comparison``, ``coherence_comparison``)."""
+    compare = record.get("rotational_comparison")
     td = record["time_domain"]
     held = record["held_out"]
     s = record["settings"]
@@ -202,13 +205,60 @@ def section(record: Mapping[str, Any], compare: Mapping[str, Any] | None = None)
             f"{PAPER_TABLE1['fuzzy3']['a_wphi']}, {PAPER_TABLE1['fuzzy3']['a_wtheta']} ({compare['message']}); "
             f"the fit prefers {'unweighted' if weighting == 'none' else 'We-weighted'} rotational figures.",
         ]
+    lines += _coherence_lines(record)
     lines += [
         "",
-        "Not varied: the road class (C), the speed and engine speed the paper gives, the left/right track coherence "
-        "(independent tracks, the model's only option so far) and the mount layout; see `shems_plant/plausible.yaml`.",
+        "Not varied: the road class (C), the speed and engine speed the paper gives, and the mount layout; see "
+        "`shems_plant/plausible.yaml`.",
         "",
     ]
     return lines
+
+
+def _worst(record: Mapping[str, Any]) -> float:
+    """Largest |checked / target - 1| of a calibration's best fit."""
+    return max(abs(r) for figures in record["best"]["residuals"].values() for r in figures.values())
+
+
+def _coherence_lines(record: Mapping[str, Any]) -> list[str]:
+    """The fits of the track coherences compared (none: no lines): which one fits Table 1 best, and what each
+    predicts for Table 2."""
+    others = record.get("coherence_comparison") or []
+    if not others:
+        return []
+    rows = []
+    for r in (record, *others):
+        check, held = r["time_domain"]["fuzzy3"], r["held_out"]
+        rows.append(
+            [
+                r.get("track_coherence", "independent"),
+                f"{len(r['good_fits'])} of {len(r['fits'])}",
+                *(f"{check[f]:.4f}" for f in FIGURES),
+                f"{100 * _worst(r):.1f} %",
+                _pm(held["best_decrease_percent"]["a_wb"], held["best_decrease_half_width_percent"]["a_wb"], 2),
+            ]
+        )
+    preferred = min((record, *others), key=_worst)
+    name = preferred.get("track_coherence", "independent")
+    return [
+        "",
+        "### Which left/right track coherence the fit prefers",
+        "",
+        "Eq. (12) does not say how the left and right tracks relate; `road.track_coherence` offers independent "
+        "phases (the default), identical tracks and the coherence of an isotropic surface (Dodds and Robson 1973: "
+        "coherent at wavelengths long against the track, incoherent at short ones; no free parameter). Each was "
+        f"fitted as above ({_weighting_words(record.get('rotational_weighting', 'We'))} rotational figures); "
+        "identical tracks feed no roll (a_wtheta is the engine line's alone, 1e-4 of the paper's) and are not "
+        "fitted. Best fit of each, time-domain check of Table 1 and the held-out Table 2 vs Table 1 decrease:",
+        "",
+        *_table(
+            ["tracks", "good fits", "a_wb", "a_wphi", "a_wtheta", "worst vs paper", "T2 vs T1 a_wb (%)"],
+            rows,
+        ),
+        "",
+        f"The fit prefers {name} tracks (the smallest worst residual against Table 1); the sections above are for "
+        f"{record.get('track_coherence', 'independent')} tracks.",
+    ]
 
 
 def _scales(parameters: Mapping[str, Mapping[str, float]]) -> str:
@@ -228,10 +278,22 @@ def _position(v: Mapping[str, float]) -> float:
     return (x - lo) / (hi - lo)
 
 
+def _compact(other: Mapping[str, Any]) -> dict[str, Any]:
+    """What the section quotes of another calibration's record, without the optimiser histories."""
+    keys = ("time_domain", "held_out", "message", "rotational_weighting", "track_coherence", "best", "fits")
+    out = {k: other[k] for k in (*keys, "good_fits") if k in other}
+    out["fits"] = [{k: v for k, v in fit.items() if k != "history"} for fit in out.get("fits", [])]
+    out["best"] = {k: v for k, v in out["best"].items() if k != "history"}
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m shems_study.calibration_report", description=__doc__)
     p.add_argument("main", type=Path)
     p.add_argument("compare", type=Path, nargs="?")
+    p.add_argument(
+        "--coherence", type=Path, action="append", default=[], metavar="OTHER", help="a fit with other track coherence"
+    )
     p.add_argument("--elapsed", type=float, required=True, metavar="S", help="the whole calibration's wall time, s")
     p.add_argument("--machine", default="a shared 2-core machine", help="how the time was measured")
     p.add_argument("--snapshot", type=Path, help="write the combined record here (docs/findings/calibration.json)")
@@ -241,14 +303,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     record["calibration_elapsed_s"] = args.elapsed
     record["machine"] = args.machine
     if compare is not None:
-        record["rotational_comparison"] = {
-            k: compare[k] for k in ("time_domain", "message", "rotational_weighting", "best", "fits")
-        }
-        for fit in record["rotational_comparison"]["fits"]:
-            fit.pop("history", None)
+        record["rotational_comparison"] = _compact(compare)
+    record["coherence_comparison"] = [_compact(json.loads(path.read_text(encoding="utf-8"))) for path in args.coherence]
     if args.snapshot:
         args.snapshot.write_text(json.dumps(record, indent=1) + "\n", encoding="utf-8")
-    print("\n".join(section(record, record.get("rotational_comparison"))))
+    print("\n".join(section(record)))
     return 0
 
 

@@ -34,6 +34,7 @@ CAR = ROOT / "docs" / "findings" / "calibrated_car.yaml"
         (["--targets", "TARGETS", "--vary", "body.m_b"], "unknown law 'fuzzy7'"),
         (["--check-seeds", "1-4"], "at least 8 seeds"),
         (["--rotational-weighting", "Wk"], "invalid choice"),
+        (["--track-coherence", "partial"], "invalid choice"),
     ],
 )
 def test_bad_input_exits_2_naming_it_and_runs_nothing(tmp_path, capsys, argv, named):
@@ -104,3 +105,36 @@ def test_calibrated_car_reproduces_its_table1_figures_on_new_seeds(tmp_path):
         sd = td["half_width"][f] * np.sqrt(n) / stats.t.ppf(0.975, n - 1)  # the seeds' spread of the snapshot
         half = stats.t.ppf(1 - 0.01 / 6, n - 1) * sd * np.sqrt(1 / n + 1 / len(seeds))
         assert abs(mean[i] - td[f]) <= half, (f, mean[i], td[f], half)
+
+
+def test_fitted_car_file_keeps_the_track_coherence_it_was_fitted_with(tmp_path):
+    """A car fitted with isotropic tracks is a ``--params`` file that runs with isotropic tracks (the fitted
+    values over the nominal car, the fuzzy3 law with its scales)."""
+    from shems_plant.params import defaults, from_document
+    from shems_sim.cli import _file_law
+
+    base = defaults().replace(road={"track_coherence": "isotropic"})
+    values = {"body.m_b": 1150.0, "law.z_scale": 0.004, "law.v_scale": 0.2}
+    path = tmp_path / "car.yaml"
+    path.write_text(yaml.safe_dump(C.car_document(base, values)))
+    vehicle, law, settings = _file_law(yaml.safe_load(path.read_text()), str(path))
+    car = from_document(vehicle)
+    assert car.road.track_coherence == "isotropic" and car.body.m_b == 1150.0
+    assert (law, settings) == ("fuzzy3", {"z_scale": 0.004, "v_scale": 0.2})
+
+
+def test_section_names_the_coherence_whose_best_fit_is_closest_to_table1():
+    """The section's preference among track coherences follows the best fits' worst residuals against Table 1
+    (the committed snapshot as one fit, the same with its residuals scaled as the other)."""
+    from shems_study.calibration_report import section
+
+    record = json.loads(SNAPSHOT.read_text())
+    record.pop("coherence_comparison", None)
+    assert not any("track coherence" in line for line in section(record))
+    for scale, preferred in ((0.5, "isotropic"), (2.0, record.get("track_coherence", "independent"))):
+        other = json.loads(json.dumps(record)) | {"track_coherence": "isotropic"}
+        other["best"]["residuals"] = {
+            law: {f: scale * r for f, r in figures.items()} for law, figures in record["best"]["residuals"].items()
+        }
+        text = "\n".join(section(record | {"coherence_comparison": [other]}))
+        assert f"The fit prefers {preferred} tracks" in text

@@ -5,11 +5,13 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
+import scipy.integrate
 import scipy.signal
+import scipy.special
 
 from shems_plant import excitation
-from shems_plant.excitation import EngineExcitation, RoadProfile, iso8608_band_power, iso8608_psd
-from shems_plant.params import ParameterError
+from shems_plant.excitation import EngineExcitation, RoadProfile, iso8608_band_power, iso8608_psd, road_profile
+from shems_plant.params import TRACK_COHERENCES, ParameterError
 from shems_plant.plausibility import LENGTH, MAX_HARMONICS, SPATIAL_FREQUENCY, SPEED_KMH, STEPS_PER_PERIOD
 
 
@@ -168,8 +170,10 @@ def test_psd_and_variance_match_iso8608(params, road_class):
         assert abs(10 * np.log10(measured / expected)) < 1.0, (lo, hi)
 
 
-def test_rear_wheels_see_front_profile_delayed(params):
-    profile = RoadProfile(params.road, params.geometry.a + params.geometry.b, seed=2)
+@pytest.mark.parametrize("coherence", TRACK_COHERENCES)
+def test_rear_wheels_see_front_profile_delayed(params, coherence):
+    params = params.replace(road={"track_coherence": coherence})
+    profile = road_profile(params, seed=2)
     tau = (params.geometry.a + params.geometry.b) / params.road.speed
     h = 1e-3
     heights, _ = profile.sample(0.0, h, 1000)
@@ -177,7 +181,60 @@ def test_rear_wheels_see_front_profile_delayed(params):
     np.testing.assert_allclose(later[:, 2], heights[:, 0], atol=1e-12)  # RL(t + tau) = FL(t)
     np.testing.assert_allclose(later[:, 3], heights[:, 1], atol=1e-12)  # RR(t + tau) = FR(t)
     assert not np.allclose(later[:, 0], heights[:, 0])  # the front has moved on
-    assert np.corrcoef(heights[:, 0], heights[:, 1])[0, 1] < 0.5  # left and right independent
+    left_right = np.corrcoef(heights[:, 0], heights[:, 1])[0, 1]
+    if coherence == "identical":
+        np.testing.assert_allclose(heights[:, 1], heights[:, 0], rtol=0, atol=1e-15 * np.abs(heights).max())
+    elif coherence == "independent":
+        assert left_right < 0.5  # left and right independent
+    else:  # (1 s of road, 21 m: its height is the long wavelengths, which the isotropic surface shares)
+        assert left_right > 0.5
+
+
+@pytest.mark.parametrize("w", [1.6, 2.0, 2.5, 3.0])
+def test_isotropic_coherence_is_the_integral_over_the_lateral_wavenumber(params, w):
+    """rho(n) of the isotropic surface against its definition, by quadrature: the 2-D spectrum ~ kappa^-(w+1)
+    integrated over the lateral wavenumber m, with ``cos(2 pi m B)`` (the cross-spectrum of two lines B apart)
+    and without (the profile's PSD); for w = 2 also Dodds and Robson's closed form ``x K_1(x)``."""
+    road = params.replace(road={"track_coherence": "isotropic", "w": w}).road
+    track = 1.5
+    n = np.array([0.002, 0.01, 0.05, 0.15, 0.4, 1.0]) / track  # n B from long to short wavelengths
+    rho = excitation.track_coherence(n, road, track)
+    spectrum = lambda u: (1.0 + u * u) ** (-(w + 1) / 2)  # the 2-D spectrum along m = n u
+    psd = scipy.integrate.quad(spectrum, 0.0, np.inf)[0]
+    for nb, value in zip(n * track, rho):
+        cross = scipy.integrate.quad(spectrum, 0.0, np.inf, weight="cos", wvar=2 * np.pi * nb)[0]
+        assert value == pytest.approx(cross / psd, rel=1e-6, abs=1e-9), nb
+    assert np.all(np.diff(rho) < 0) and rho[0] > 0.95 and rho[-1] < 0.05
+    if w == 2.0:
+        x = 2 * np.pi * n * track
+        np.testing.assert_allclose(rho, x * scipy.special.k1(x), rtol=1e-12)
+    independent = params.replace(road={"track_coherence": "independent"}).road
+    identical = params.replace(road={"track_coherence": "identical"}).road
+    assert not excitation.track_coherence(n, independent, track).any()
+    assert (excitation.track_coherence(n, identical, track) == 1).all()
+
+
+def test_tracks_cross_power_is_the_coherence_over_seeds(params):
+    """Over 1000 seeds, each harmonic's right track keeps the power of the left (A_k^2) and their mean
+    cross-power is rho_k A_k^2: within 5 standard errors of the mean (Re(u_L conj u_R) has variance
+    (1 - rho^2) / 2, |u_R|^2 has 2 rho^2 (1 - rho^2), for u = phasor / A_k), at every one of the 400 harmonics."""
+    params = params.replace(road={"track_coherence": "isotropic"})
+    seeds = 1000
+    profiles = [road_profile(params, seed) for seed in range(seeds)]
+    rho = excitation.track_coherence(profiles[0].n, params.road, profiles[0].track)
+    assert rho.max() > 0.9 and rho.min() < 1e-3  # the band spans coherent and incoherent wavelengths
+    u = np.array([p.phasors()[:2] / p.amplitude for p in profiles])  # (seeds, FL | FR, N), front: no delay
+    cross = np.mean(np.real(u[:, 0] * np.conj(u[:, 1])), axis=0)
+    power = np.mean(np.abs(u) ** 2, axis=0)
+    np.testing.assert_allclose(power[0], 1.0, rtol=1e-12)  # the left track: unit phasors
+    assert np.all(np.abs(cross - rho) <= 5 * np.sqrt((1 - rho**2) / (2 * seeds)) + 1e-12)
+    assert np.all(np.abs(power[1] - 1) <= 5 * np.sqrt(2 * rho**2 * (1 - rho**2) / seeds) + 1e-12)
+
+
+def test_isotropic_road_needs_the_track_width(params):
+    road = params.replace(road={"track_coherence": "isotropic"}).road
+    with pytest.raises(ValueError, match="track width"):
+        RoadProfile(road, 2.6, seed=1)
 
 
 def test_different_seed_gives_different_road(params):

@@ -42,15 +42,14 @@ def grid_period(params) -> float:
     return r.n_harmonics / ((r.n_max - r.n_min) * r.speed)
 
 
-@pytest.fixture(scope="module")
-def seed_runs(params):
+def seed_mean_squares(params, dampings) -> dict[float, np.ndarray]:
     """Weighted mean squares (seeds, 3) per damping over one T_grid after SKIP, by the path of
     ``shems_analysis.report.evaluate``."""
     c_min, c_max = params.mounts.c_semi_min, params.mounts.c_semi_max
     period = params.simulation.control_period
     duration = (round(SKIP / period) + round(grid_period(params) / period)) * period  # whole control periods
     out = {}
-    for c in DAMPINGS:
+    for c in dampings:
         law = make_law("passive", c_min, c_max) if c == c_min else make_law("constant", c_min, c_max, c_constant=c)
         rows = []
         for seed in range(SEEDS):
@@ -66,6 +65,11 @@ def seed_runs(params):
             )
         out[c] = np.array(rows)
     return out
+
+
+@pytest.fixture(scope="module")
+def seed_runs(params):
+    return seed_mean_squares(params, DAMPINGS)
 
 
 def _half_width(samples: np.ndarray, comparisons: int) -> np.ndarray:
@@ -87,6 +91,32 @@ def test_prediction_equals_seed_average_of_time_domain_runs(params, seed_runs):
         mean = ms.mean(axis=0)
         assert np.all(np.abs(mean - predicted) <= half), (c, mean, predicted, half)
         assert np.all(half < 0.25 * mean) and half[0] < 0.1 * mean[0], "too few seeds to test anything"
+
+
+def test_coherent_tracks_prediction_equals_seed_average_of_time_domain_runs(params):
+    """The same with the isotropic coherence of the tracks (``road.track_coherence``), which moves the passive
+    car's a_wb by +10 %, a_wphi by +25 % and a_wtheta by -46 % against independent tracks (more than the
+    intervals: a cross term lost or doubled fails)."""
+    coherent = params.replace(road={"track_coherence": "isotropic"})
+    ms = seed_mean_squares(coherent, DAMPINGS[:1])[DAMPINGS[0]]
+    predicted = predict_ride(coherent, DAMPINGS[0], spectrum="lines", as_simulated=True).mean_square
+    independent = predict_ride(params, DAMPINGS[0], spectrum="lines", as_simulated=True).mean_square
+    half = _half_width(ms, 3)
+    assert np.all(np.abs(ms.mean(axis=0) - predicted) <= half), (ms.mean(axis=0), predicted, half)
+    assert np.all(np.abs(independent - predicted) > half), "the coherence is not resolved by the seeds"
+
+
+def test_identical_tracks_double_bounce_and_pitch_and_feed_no_roll(params):
+    """A car symmetric left/right (the defaults') on one profile under both tracks: the road's bounce and
+    pitch inputs add in phase, so their mean squares are twice those of independent tracks, and the road
+    feeds no roll at all (what remains of a_wtheta is the engine line)."""
+    assert params.mounts.y[0] == -params.mounts.y[3] and params.geometry.B_f == params.geometry.B_r
+    for c in (0.0, 2000.0):
+        independent = predict_ride(params, c)
+        identical = predict_ride(params.replace(road={"track_coherence": "identical"}), c)
+        np.testing.assert_allclose(identical.road_mean_square[:2], 2 * independent.road_mean_square[:2], rtol=1e-9)
+        assert identical.road_mean_square[2] <= 1e-12 * independent.road_mean_square[2]
+        np.testing.assert_array_equal(identical.engine_mean_square, independent.engine_mean_square)
 
 
 def test_predicted_effect_of_damping_equals_paired_seed_average(params, seed_runs):

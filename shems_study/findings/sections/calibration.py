@@ -34,7 +34,7 @@ def text(numbers: Mapping[str, Any]) -> list[str]:
             "",
             "No calibration snapshot (`docs/findings/calibration.json`): `launch_scripts/calibrate.sh` makes it.",
         ]
-    lines = section(record, record.get("rotational_comparison"))
+    lines = section(record)
     while lines and not lines[-1]:
         lines.pop()
     return lines
