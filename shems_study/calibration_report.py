@@ -17,6 +17,9 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from shems_analysis.spectral import predict_ride
+from shems_plant.params import defaults
+
 from .calibrate import FIGURES, PAPER_TABLE1, PAPER_TABLE2
 
 #: The snapshot beside docs/findings/FINDINGS.md that the findings report renders the section from.
@@ -238,8 +241,14 @@ def _coherence_lines(record: Mapping[str, Any]) -> list[str]:
                 _pm(held["best_decrease_percent"]["a_wb"], held["best_decrease_half_width_percent"]["a_wb"], 2),
             ]
         )
+    weighting = record.get("rotational_weighting", "We")
+    identical = defaults().replace(road={"track_coherence": "identical"})
+    roll = predict_ride(identical, 0.0, rotational=weighting).rms["a_wtheta"] / PAPER_TABLE1["fuzzy3"]["a_wtheta"]
     preferred = min((record, *others), key=_worst)
     name = preferred.get("track_coherence", "independent")
+    runner_up = min(_worst(r) for r in (record, *others) if r is not preferred)
+    td = preferred["time_domain"]["fuzzy3"]
+    resolved = max(td["half_width"][f] / v for f, v in PAPER_TABLE1["fuzzy3"].items())  # the check's 95 %
     return [
         "",
         "### Which left/right track coherence the fit prefers",
@@ -247,8 +256,8 @@ def _coherence_lines(record: Mapping[str, Any]) -> list[str]:
         "Eq. (12) does not say how the left and right tracks relate; `road.track_coherence` offers independent "
         "phases (the default), identical tracks and the coherence of an isotropic surface (Dodds and Robson 1973: "
         "coherent at wavelengths long against the track, incoherent at short ones; no free parameter). Each was "
-        f"fitted as above ({_weighting_words(record.get('rotational_weighting', 'We'))} rotational figures); "
-        "identical tracks feed no roll (a_wtheta is the engine line's alone, 1e-4 of the paper's) and are not "
+        f"fitted as above ({_weighting_words(weighting)} rotational figures); identical tracks feed no roll "
+        f"(a_wtheta is the engine line's alone: {roll:.1g} of the paper's on the nominal car, passive) and are not "
         "fitted. Best fit of each, time-domain check of Table 1 and the held-out Table 2 vs Table 1 decrease:",
         "",
         *_table(
@@ -256,8 +265,15 @@ def _coherence_lines(record: Mapping[str, Any]) -> list[str]:
             rows,
         ),
         "",
-        f"The fit prefers {name} tracks (the smallest worst residual against Table 1); the sections above are for "
-        f"{record.get('track_coherence', 'independent')} tracks.",
+        f"The fit prefers {name} tracks (the smallest worst residual against Table 1, {100 * _worst(preferred):.1f} "
+        f"against {100 * runner_up:.1f} %"
+        + (
+            f"; a difference within the check's 95 % half-width of {100 * resolved:.1f} %, so the seeds do not "
+            "tell the two apart)"
+            if runner_up - _worst(preferred) <= resolved
+            else ")"
+        )
+        + f"; the sections above are for {record.get('track_coherence', 'independent')} tracks.",
     ]
 
 
