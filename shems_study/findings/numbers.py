@@ -231,6 +231,18 @@ def road_repeat(params: VehicleParameters) -> dict[str, float]:
     }
 
 
+def track_coherence_effect(params: VehicleParameters) -> dict[str, dict[str, float]]:
+    """Change (%) of the expected passive figures (spectral prediction at c_min) when the left and right tracks
+    are those of another ``road.track_coherence`` than the report's (independent by default)."""
+    c_min = params.mounts.c_semi_min
+    base = predict_ride(params, c_min).rms
+    out = {}
+    for choice in ("isotropic", "identical"):
+        other = predict_ride(params.replace(road={"track_coherence": choice}), c_min).rms
+        out[choice] = {f: 100.0 * (other[f] / base[f] - 1.0) for f in ("a_wb", "a_wphi", "a_wtheta")}
+    return out
+
+
 def mean_damping_check(params: VehicleParameters, runs: Mapping[str, Evaluation]) -> list[dict[str, Any]]:
     """Per fuzzy law: its mean c_semi, its figures, those of the constant law at that mean on the same
     road, the difference in %, and the spectral expectation at that constant damping."""
@@ -371,6 +383,8 @@ def compute(params: VehicleParameters, config: ReportConfig, out: Path) -> tuple
             "c_max": params.mounts.c_semi_max,
         },
         "road_repeat": road_repeat(params),
+        "track_coherence": params.road.track_coherence,
+        "track_coherence_effect": track_coherence_effect(params),
         "engine_line_hz": predictions[0].engine_frequency,
         "engine_mass_kg": params.engine.m_e,
         "k_en_n_m": params.mounts.k_en,

@@ -23,9 +23,8 @@ def text(numbers: Mapping[str, Any]) -> list[str]:
         "(see the sweep "
         "figure); the decreases between laws on the same road are much more precise than that, since the road is "
         "shared (the study's intervals).",
-        "- Modelling assumptions: the left and right tracks are fully incoherent (independent phases; a real "
-        "road's tracks are partly coherent at long wavelengths, which would shift input from roll to bounce and "
-        f"pitch below a few Hz); the engine's rigid-body modes are bunched at {bands['engine_mode_hz'][0]:.1f}-"
+        f"- Modelling assumptions: the left and right tracks are {_tracks(numbers)}; the engine's rigid-body "
+        f"modes are bunched at {bands['engine_mode_hz'][0]:.1f}-"
         f"{bands['engine_mode_hz'][1]:.1f} Hz, just below wheel hop ({bands['wheel_hop_hz'][0]:.1f}-"
         f"{bands['wheel_hop_hz'][1]:.1f} Hz), which is what makes the absorber effect and its interplay with wheel "
         f"hop decisive; the engine line ({numbers['engine_line_hz']:.1f} Hz) carries "
@@ -40,3 +39,17 @@ def text(numbers: Mapping[str, Any]) -> list[str]:
         f"{duration:g} s of independent road, which widens the seed-to-seed spread (not the paired "
         "decreases between laws on the same road). More harmonics (`road.n_harmonics`) lengthen it in proportion.",
     ]
+
+
+def _tracks(numbers: Mapping[str, Any]) -> str:
+    """The report's track coherence, and what the other choices of ``road.track_coherence`` would change."""
+    words = {"independent": "fully incoherent (independent phases)", "identical": "identical"}
+    iso, same = numbers["track_coherence_effect"]["isotropic"], numbers["track_coherence_effect"]["identical"]
+    return (
+        f"{words.get(numbers['track_coherence'], 'coherent as an isotropic surface')}; a real road's tracks are "
+        "coherent at wavelengths long against the track, which shifts input from roll to bounce and pitch: with "
+        "the isotropic surface's coherence (`road.track_coherence: isotropic`) the passive car's expected a_wb "
+        f"changes by {iso['a_wb']:+.1f} %, a_wphi by {iso['a_wphi']:+.1f} % and a_wtheta by {iso['a_wtheta']:+.1f} "
+        f"%, with identical tracks by {same['a_wb']:+.1f}, {same['a_wphi']:+.1f} and {same['a_wtheta']:+.1f} % "
+        "(the calibration section fits the isotropic coherence too)"
+    )
