@@ -8,7 +8,8 @@
 #   snapshot the findings report renders: runs/calibration/calibration.json + calibrated_car.yaml (copy both to
 #   docs/findings/ to update the committed snapshot).
 # Usage: launch_scripts/calibrate.sh [--workers N] [--scheduler tcp://HOST:PORT]
-# Time: 29 min wall on the shared 2-core machine (load 12 from other jobs); see the section's header.
+# Time: 23.4 min wall on 2026-12-22 at commit 49dc0e4 on the 2-core machine shared with three other jobs (load ~5);
+# see the section's header.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 [ -x .venv/bin/shems-study ] || bash launch_scripts/setup.sh

@@ -185,11 +185,17 @@ def paper_table(rows: list[dict[str, Any]]) -> str:
 
 def _footer(rows: list[dict[str, Any]], ref: dict[str, Any]) -> list[str]:
     lines = [
-        f"(ISO 2631-1 Wk / We weighted r.m.s.; class {ref['road_class']} road, {ref['speed_kmh']} km/h, "
+        f"(ISO 2631-1 Wk / We weighted r.m.s.; class {ref['road_class']} road{_tracks(ref)}, {ref['speed_kmh']} km/h, "
         f"{ref['rpm']} rpm, {ref['duration_s']} s; comfort of {ref['law']} (a_v): {ref['comfort']})"
     ]
     lines += [f"* {r['law']} ({r['log']}): {r['marks']}" for r in rows if r.get("marks")]
     return lines
+
+
+def _tracks(ref: dict[str, Any]) -> str:
+    """`` (isotropic tracks)`` when the left and right tracks are not the default independent ones."""
+    coherence = ref.get("track_coherence")
+    return "" if coherence in (None, "independent") else f" ({coherence} tracks)"
 
 
 def _json_ready(value: Any) -> Any:

@@ -136,6 +136,7 @@ class Evaluation:
             "law": self.law,
             "mode": self.info.get("mode", "unknown"),
             "road_class": p.get("road", {}).get("road_class"),
+            "track_coherence": p.get("road", {}).get("track_coherence"),
             "speed_kmh": p.get("road", {}).get("speed_kmh"),
             "rpm": p.get("excitation", {}).get("rpm"),
             "duration_s": round(self.series.t.size / self.series.fs, 6),
@@ -158,14 +159,20 @@ class Evaluation:
 
 
 #: Text fields of the run information the reports print: (path of keys, field name).
-_TEXT_FIELDS = ((("law",), "name"), ((), "mode"), (("parameters", "road"), "road_class"))
+_TEXT_FIELDS = (
+    (("law",), "name"),
+    ((), "mode"),
+    (("parameters", "road"), "road_class"),
+    (("parameters", "road"), "track_coherence"),
+)
 
 
 def checked_run_info(info: dict[str, Any] | None, path: str | Path, problems: list[str]) -> dict[str, Any]:
     """The run information with every field the reports read checked by type and range; a field that fails
     is dropped (read as unknown) with a warning naming it, so no report computes with or prints it.
 
-    Checked: ``law.name``, ``mode``, ``parameters.road.road_class`` are strings; every number of
+    Checked: ``law.name``, ``mode``, ``parameters.road.road_class``, ``parameters.road.track_coherence`` are
+    strings; every number of
     ``parameters`` with a physical envelope (:data:`shems_plant.plausibility.ENVELOPES`, e.g.
     ``road.speed_kmh``, ``simulation.control_period``) is a finite number inside it; and the run's control
     steps ``simulation.duration / simulation.control_period`` are at most
