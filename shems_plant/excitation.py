@@ -168,10 +168,10 @@ class RoadProfile:
     Eq. (12) takes ``P_k = Gd(n_k) dn``; we take ``P_k`` as the exact integral of Gd over interval k
     (equal to second order), because on the steep ``n^-2`` spectrum the midpoint rule under-states
     the lowest intervals by up to 6 % and the profile variance by ~3.5 % for the defaults.
-    Left and right tracks have independent phases; a rear wheel sees its track's front profile
-    delayed by ``(a + b) / v``. Heights and rates are evaluated analytically.
+    A rear wheel sees its track's front profile delayed by ``(a + b) / v``. Heights and rates are evaluated
+    analytically.
 
-    Left and right: independent phases by default; with a coherence ``rho_k`` (:func:`track_coherence`,
+    Left and right tracks have independent phases by default; with a coherence ``rho_k`` (:func:`track_coherence`,
     ``road.track_coherence``) the right track's harmonic k is ``A_k (rho_k e^{i phase_Lk} + sqrt(1 - rho_k^2)
     e^{i phase_Rk})``: the expected power of each track stays ``A_k^2`` and the expected cross-power is
     ``rho_k A_k^2`` (the right track's amplitude then varies with the seed, as the sum of two phasors).
@@ -193,7 +193,9 @@ class RoadProfile:
         self.n = 0.5 * (n_edges[:-1] + n_edges[1:])  #: centre spatial frequencies, cycle/m
         self.amplitude = np.sqrt(2.0 * iso8608_band_power(n_edges[:-1], n_edges[1:], road))  #: m
         phases = np.random.default_rng(seed).uniform(0.0, 2.0 * np.pi, size=(2, road.n_harmonics))
-        self.phase = phases[[0, 1, 0, 1]]  #: (4, N) phases of FL, FR, RL, RR (left, right, left, right)
+        #: (4, N) phases of FL, FR, RL, RR (left, right, left, right); with a track coherence the right
+        #: track's harmonics mix in the left's (:meth:`phasors` holds the result)
+        self.phase = phases[[0, 1, 0, 1]]
         self.speed = road.speed
         self.track = track  #: distance of the left and right tracks, m (None: not given)
         self.delay = np.array([0.0, 0.0, 1.0, 1.0]) * wheelbase / road.speed  #: s, per wheel
