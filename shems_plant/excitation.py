@@ -26,7 +26,7 @@ def iso8608_band_power(n_lo: np.ndarray, n_hi: np.ndarray, road: Road) -> np.nda
     return c * (n_hi**e - n_lo**e) / e
 
 
-def track_coherence(n: np.ndarray, road: Road, track: float) -> np.ndarray:
+def track_coherence(n: np.ndarray, road: Road, track: float | None) -> np.ndarray:
     """Coherence ``rho(n)`` in [0, 1] of the left and right tracks' profiles at spatial frequency ``n``
     (cycle/m), by ``road.track_coherence``: the real ratio of their cross-spectral density to the PSD, so that
     the squared coherence is ``rho^2``.
@@ -44,13 +44,19 @@ def track_coherence(n: np.ndarray, road: Road, track: float) -> np.ndarray:
     Args:
         n: spatial frequencies, cycle/m (> 0).
         road: the road (its ``track_coherence`` and waviness ``w``).
-        track: distance of the two tracks, m (the vehicle's track width).
+        track: distance of the two tracks, m (the vehicle's track width; None only when the coherence does not
+            depend on it).
+
+    Raises:
+        ValueError: the isotropic coherence without a track width.
     """
     n = np.asarray(n, dtype=float)
     if road.track_coherence == "independent":
         return np.zeros_like(n)
     if road.track_coherence == "identical":
         return np.ones_like(n)
+    if track is None:
+        raise ValueError("track_coherence: the isotropic track coherence needs the track width")
     nu, x = 0.5 * road.w, 2.0 * np.pi * n * track
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # x -> 0: K -> inf; the limit is 1
         rho = 2.0 / scipy.special.gamma(nu) * (0.5 * x) ** nu * scipy.special.kv(nu, x)
@@ -209,9 +215,7 @@ class RoadProfile:
         psi = self.phase - 2.0 * np.pi * np.array(delay_turns)
         self._coefficient = self.amplitude * np.exp(1j * psi)  # A_k exp(i psi_wk), (4, N)
         if road.track_coherence != "independent":
-            if track is None and road.track_coherence == "isotropic":
-                raise ValueError("RoadProfile: the isotropic track coherence needs the track width")
-            rho = track_coherence(self.n, road, track or 0.0)
+            rho = track_coherence(self.n, road, track)
             # the right wheels (rows 1, 3): rho x the left track's phase at their own delay + the rest their own
             shared = np.exp(1j * (phases[0] - 2.0 * np.pi * np.array(delay_turns[1::2])))
             own = np.exp(1j * psi[1::2])
