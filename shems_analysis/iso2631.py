@@ -103,21 +103,62 @@ def sos(weighting: str, fs: float) -> np.ndarray:
     return np.array(sections) if sections else np.array([[1.0, 0.0, 0.0, 1.0, 0.0, 0.0]])  # none: identity
 
 
+def stationary_zi(
+    sections: np.ndarray, omega: np.ndarray, period: float, u_re: np.ndarray, u_im: np.ndarray, start: int = 0
+) -> np.ndarray:
+    """The state of the second-order ``sections`` (n, 6) before sample ``start`` of the input
+    ``x_m = sum_k Re(U_k e^{j omega_k m period})`` (lines k: angular frequencies ``omega`` (lines,), rad/s, and
+    phasors U_k of real and imaginary parts ``u_re``, ``u_im`` (lines, ...), any channels after the first axis)
+    that has acted forever: filtered from it, the output is the stationary response from the first sample on.
+    Layout of ``scipy.signal.sosfilt``'s ``zi``: (n, ..., 2); ``period`` in s.
+
+    Per section (transposed direct form II, ``y = b0 x + z1``, ``z1' = b1 x - a1 y + z2``, ``z2' = b2 x - a2 y``)
+    with response ``H = H(e^{j omega T})`` and input phasor U at the sample: ``z1 = Re((H - b0) U)``,
+    ``z2 = Re((b2 - a2 H) U e^{-j omega T})``; the next section's input phasor is ``H U``. A line at omega = 0
+    is handled alike (H is then the DC gain). In real arithmetic only, as :func:`shems_plant.plant.stationary_lines`
+    (NumPy's complex loops round by the data's alignment; a study's rows must be the same bits in any process).
+    """
+    omega = np.asarray(omega, dtype=float)
+    u_re, u_im = np.asarray(u_re, dtype=float), np.asarray(u_im, dtype=float)
+    expand = (slice(None),) + (None,) * (u_re.ndim - 1)  # omega's lines against the channels
+    phase = (omega * (start * period))[expand]
+    c0, s0 = np.cos(phase), np.sin(phase)
+    u_re, u_im = u_re * c0 - u_im * s0, u_re * s0 + u_im * c0  # U e^{j omega start T}
+    c1, s1 = np.cos(omega * period)[expand], np.sin(omega * period)[expand]
+    c2, s2 = np.cos(2.0 * omega * period)[expand], np.sin(2.0 * omega * period)[expand]
+    zi = np.empty((sections.shape[0], *u_re.shape[1:], 2))
+    for i, (b0, b1, b2, _a0, a1, a2) in enumerate(sections):  # a0 = 1 (sos normalises)
+        # H = (b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2) at z^-1 = e^{-j omega T}
+        n_re, n_im = b0 + b1 * c1 + b2 * c2, -(b1 * s1 + b2 * s2)
+        d_re, d_im = 1.0 + a1 * c1 + a2 * c2, -(a1 * s1 + a2 * s2)
+        d2 = d_re * d_re + d_im * d_im
+        h_re, h_im = (n_re * d_re + n_im * d_im) / d2, (n_im * d_re - n_re * d_im) / d2
+        zi[i, ..., 0] = np.sum((h_re - b0) * u_re - h_im * u_im, axis=0)
+        v_re, v_im = b2 - a2 * h_re, -a2 * h_im  # b2 - a2 H
+        w_re, w_im = u_re * c1 + u_im * s1, u_im * c1 - u_re * s1  # U e^{-j omega T}
+        zi[i, ..., 1] = np.sum(v_re * w_re - v_im * w_im, axis=0)
+        u_re, u_im = h_re * u_re - h_im * u_im, h_re * u_im + h_im * u_re  # the next section's input: H U
+    return zi
+
+
 class WeightingFilter:
     """A weighting as a causal time-domain filter, usable chunk by chunk (state kept between calls).
 
     Args:
         weighting: 'Wk', 'Wd', 'Wc', 'We', 'Wj', 'Wf' or 'none' (unweighted).
         fs: sample rate, Hz.
+        zi: the sections' state before the first sample ((n, 2), e.g. :func:`stationary_zi`); None: from rest.
     """
 
-    def __init__(self, weighting: str, fs: float) -> None:
+    def __init__(self, weighting: str, fs: float, zi: np.ndarray | None = None) -> None:
         if weighting not in WEIGHTINGS:
             raise ValueError(f"unknown weighting {weighting!r} (choose from {', '.join(WEIGHTINGS)})")
         self.weighting = weighting
         self.fs = fs
         self.sos = sos(weighting, fs)
-        self._zi = np.zeros((self.sos.shape[0], 2))
+        self._zi = np.zeros((self.sos.shape[0], 2)) if zi is None else np.array(zi, dtype=float)
+        if self._zi.shape != (self.sos.shape[0], 2):
+            raise ValueError(f"{weighting}: zi of shape {self._zi.shape}, expected ({self.sos.shape[0]}, 2)")
 
     def process(self, x: np.ndarray) -> np.ndarray:
         """Weighted samples of the next chunk ``x`` (any length, including 1)."""
@@ -125,6 +166,7 @@ class WeightingFilter:
         return y
 
 
-def weighted(x: np.ndarray, weighting: str, fs: float) -> np.ndarray:
-    """The whole signal ``x`` (sampled at fs, Hz) filtered by the weighting, from rest."""
-    return WeightingFilter(weighting, fs).process(x)
+def weighted(x: np.ndarray, weighting: str, fs: float, zi: np.ndarray | None = None) -> np.ndarray:
+    """The whole signal ``x`` (sampled at fs, Hz) filtered by the weighting, from the state ``zi`` (see
+    :class:`WeightingFilter`; None: from rest)."""
+    return WeightingFilter(weighting, fs, zi).process(x)

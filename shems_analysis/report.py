@@ -13,6 +13,12 @@ the weighting stresses):
   evaluated duration, i.e. their sum scaled by (n_total / n_good)^(1/4), so a gap does not lower it;
 - MTVV: 1 s windows on the uniform time base (a window spanning a gap still covers 1 s of time), each
   window's mean square over its good samples; windows less than half good are not evaluated.
+
+The weighting filters start where the plant started: in the stationary state of the run's harmonic excitation
+under the reference damping (:func:`filter_start`), recomputed from the run_info's parameters, so that the
+figures carry no start-from-rest bias and equal the study engine's (:mod:`shems_analysis.streaming`). A log
+that cannot give that state (no ``plant_start``, as in logs of runs that started from rest, or parameters that
+do not rebuild the run) is weighted from rest, with a warning.
 """
 
 from __future__ import annotations
@@ -27,11 +33,12 @@ from shems_msgs_py.contract import BODY_ACCEL, DAMPING_CMD, MOUNT_STATE
 from shems_msgs_py.log import LogContent, read_log
 from shems_msgs_py.run_info import RECORDER_LOSS
 from shems_msgs_py.values import finite, show
-from shems_plant.params import default_dict
+from shems_plant.params import ParameterError, default_dict, from_dict
+from shems_plant.plant import PLANT_START, stationary_body
 from shems_plant.plausibility import ENVELOPES, MAX_INTEGRATION_STEPS
 
 from .diagnostics import DiagnosticsError, LawDiagnostics, diagnose, pairing_notes
-from .iso2631 import UNWEIGHTED, lowest_sample_rate, weighted
+from .iso2631 import UNWEIGHTED, lowest_sample_rate, sos, stationary_zi, weighted
 from .metrics import SignalMetrics, combined, comfort_bands, signal_metrics
 
 #: Weightings of the rotational (pitch, roll) figures: ISO 2631-1's We (the default), or none (unweighted).
@@ -103,6 +110,7 @@ class BodySeries:
     good: np.ndarray  #: (n,) bool
     info: dict[str, Any]
     warnings: list[str] = field(default_factory=list)
+    first_step: int = 0  #: control step of the first sample
 
 
 @dataclass
@@ -311,7 +319,7 @@ def body_series(content: LogContent, path: str | Path) -> BodySeries:
             f"{path}: {bridged} of {grid.size} body samples missing or rejected ({100 * share:.2f} %), "
             f"bridged for the weighting filter, figures from the others{approximate}"
         )
-    return BodySeries(start + (grid - steps[0]) * period, accel, 1.0 / period, good, info, problems)
+    return BodySeries(start + (grid - steps[0]) * period, accel, 1.0 / period, good, info, problems, int(steps[0]))
 
 
 def _count_rejected(before: list[Any], after: list[Any], why: str, path: str | Path, problems: list[str]) -> None:
@@ -435,8 +443,15 @@ def evaluate(path: str | Path, skip: float = 0.0, rotational: str = "We") -> Eva
         )
     metrics = {}
     warnings = series.warnings
+    lines = filter_start(series, path, warnings)
     for name, column, weighting, _unit in chosen:
-        a_w = weighted(series.accel[:, column], weighting, series.fs)
+        zi = None
+        if lines is not None:
+            omega, a_re, a_im = lines
+            zi = stationary_zi(
+                sos(weighting, series.fs), omega, 1.0 / series.fs, a_re[:, column], a_im[:, column], series.first_step
+            )
+        a_w = weighted(series.accel[:, column], weighting, series.fs, zi)
         with np.errstate(invalid="ignore", divide="ignore"):  # crest factor 0/0 of a zero signal -> nan
             metrics[name] = signal_metrics(a_w[evaluated], series.fs, good)
         if metrics[name].rms == 0.0:
@@ -446,6 +461,46 @@ def evaluate(path: str | Path, skip: float = 0.0, rotational: str = "We") -> Eva
     evaluation = Evaluation(str(path), series.info, metrics, a_v, comfort_bands(a_v), warnings, series, run)
     evaluation.diagnostics = law_diagnostics(content, series.info, skip, warnings, path, run)
     return evaluation
+
+
+def filter_start(
+    series: BodySeries, path: str | Path, warnings: list[str]
+) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """The body accelerations the run started with, as the lines ``(omega, A_re, A_im)`` of
+    :func:`shems_plant.plant.stationary_body` recomputed from the run_info's parameters (seed included), so that
+    the weighting filters start in their stationary state; None, with a warning, when the log cannot give them:
+    its run_info does not say the plant started stationary, its parameters do not rebuild the run, its control
+    period is not the samples', or its first body sample is not that state's (to 1e-9 of the lines' summed
+    amplitudes: a log of another build or a crafted one, or one whose first step is missing and whose damping
+    had left the reference by then). The first sample is the plant's own at the state's step, so a log from
+    its start (or from a later step under the constant reference damping) passes."""
+    plant_start = series.info.get("plant_start")
+    fallback = "the weighting filters start from rest (10 s runs then read up to ~0.5 % low)"
+    if plant_start != PLANT_START:
+        warnings.append(f"{path}: run_info: plant_start {show(plant_start)}, not {PLANT_START!r}: {fallback}")
+        return None
+    try:
+        params = from_dict(series.info.get("parameters", {}))
+    except ParameterError as exc:
+        warnings.append(f"{path}: run_info: the parameters do not rebuild the run's excitation ({exc}): {fallback}")
+        return None
+    if abs(params.simulation.control_period * series.fs - 1.0) > 1e-6:
+        warnings.append(
+            f"{path}: run_info: control period {params.simulation.control_period:g} s, the samples' "
+            f"{1.0 / series.fs:g} s: {fallback}"
+        )
+        return None
+    omega, a_re, a_im = stationary_body(params)
+    phase = omega * (series.first_step * params.simulation.control_period)
+    first = np.sum(a_re * np.cos(phase)[:, None] - a_im * np.sin(phase)[:, None], axis=0)  # (3,) at the first step
+    scale = np.sum(np.hypot(a_re, a_im), axis=0)
+    if not np.all(np.abs(series.accel[0] - first) <= 1e-9 * scale):
+        warnings.append(
+            f"{path}: the body sample of step {series.first_step} is not the stationary start's that run_info "
+            f"gives (z_b'' {series.accel[0, 0]:.6g} m/s^2, expected {first[0]:.6g}): {fallback}"
+        )
+        return None
+    return omega, a_re, a_im
 
 
 def law_diagnostics(

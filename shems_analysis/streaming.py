@@ -6,7 +6,11 @@ r.m.s., tau = 1 s, as :func:`shems_analysis.metrics.running_rms` defines it) and
 (:func:`shems_analysis.metrics.combined`). The weighting filters are the second-order sections of
 :func:`shems_analysis.iso2631.sos`, run over all N channels at once with their state carried between
 chunks (``scipy.signal.sosfilt`` along the time axis, so each channel sees exactly the recursion of a
-single-channel :class:`~shems_analysis.iso2631.WeightingFilter`). Memory: the filter states, running
+single-channel :class:`~shems_analysis.iso2631.WeightingFilter`). They start in the stationary state of the
+harmonic excitation the plant started in (``start``, :func:`shems_plant.plant.stationary_body` and
+:func:`~shems_analysis.iso2631.stationary_zi`), as :func:`shems_analysis.report.evaluate` does on the run's
+log, so the weighted figures carry no start-from-rest bias (from rest, 10 s runs read ~0.1 % low on a_wb
+and ~0.5-0.8 % on pitch and roll). Memory: the filter states, running
 sums and a 1-s ring of squared weighted samples per channel.
 
 Layout: time is the last axis of every chunk, so each channel's sums are reductions over its own
@@ -16,12 +20,13 @@ fed with it.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 import scipy.signal
 
-from .iso2631 import sos
+from .iso2631 import sos, stationary_zi
 from .metrics import K_PITCH, K_ROLL, K_VERTICAL
 from .report import SIGNALS, signals
 
@@ -36,12 +41,26 @@ class StreamingWeighted:
         weighting: ISO 2631-1 weighting name ('Wk', 'We', ...).
         fs: sample rate, Hz.
         channels: number of channels C.
+        lines: per channel the lines of its stationary start ``(omega, u_re, u_im)`` (rad/s, and the
+            phasors' real and imaginary parts, each (lines,)): the filters start in the stationary state of
+            that input (:func:`~shems_analysis.iso2631.stationary_zi`); None: from rest.
     """
 
-    def __init__(self, weighting: str, fs: float, channels: int) -> None:
+    def __init__(
+        self,
+        weighting: str,
+        fs: float,
+        channels: int,
+        lines: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray]] | None = None,
+    ) -> None:
         self.fs = fs
         self.sos = sos(weighting, fs)
         self._zi = np.zeros((self.sos.shape[0], channels, 2))
+        if lines is not None:
+            if len(lines) != channels:
+                raise ValueError(f"lines: {len(lines)} channels, expected {channels}")
+            for c, (omega, u_re, u_im) in enumerate(lines):  # per channel: its own lines, the same bits in any batch
+                self._zi[:, c] = stationary_zi(self.sos, omega, 1.0 / fs, u_re, u_im)
         self._window = max(1, round(MTVV_TAU * fs))  # samples of the running r.m.s. (metrics.running_rms)
         self._tail = np.zeros((channels, 0))  # squared weighted samples of the last window - 1 steps
         self.count = 0
@@ -148,6 +167,9 @@ class RunMetrics:
         k_en, c_en: (N,) mount stiffness (N/m) and passive damping (N s/m) of each run.
         c_min, c_max: (N,) damping limits of each run's law, N s/m.
         rotational: weighting of the pitch and roll figures (:func:`shems_analysis.report.signals`).
+        start: per run the body accelerations of its start as lines ``(omega, A_re, A_im)``
+            (:func:`shems_plant.plant.stationary_body`: (lines,), (lines, 3), (lines, 3)): the weighting
+            filters start in their stationary state; None: from rest.
     """
 
     def __init__(
@@ -158,6 +180,7 @@ class RunMetrics:
         c_min: np.ndarray,
         c_max: np.ndarray,
         rotational: str = "We",
+        start: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray]] | None = None,
     ) -> None:
         n = len(k_en)
         self._k_en = np.asarray(k_en, dtype=float)[:, None, None]
@@ -165,7 +188,15 @@ class RunMetrics:
         self._c_min = np.asarray(c_min, dtype=float)[:, None, None]
         self._c_max = np.asarray(c_max, dtype=float)[:, None, None]
         chosen = signals(rotational)
-        self._body = {name: StreamingWeighted(weighting, fs, n) for name, _, weighting, _ in chosen}
+        self._body = {
+            name: StreamingWeighted(
+                weighting,
+                fs,
+                n,
+                None if start is None else [(omega, a_re[:, column], a_im[:, column]) for omega, a_re, a_im in start],
+            )
+            for name, column, weighting, _ in chosen
+        }
         self._columns = {name: column for name, column, _, _ in chosen}
         self._stroke = _RunningMoments((n, 4))
         self._force = _RunningMoments((n, 4))

@@ -24,7 +24,8 @@ def versions() -> dict[str, str]:
 
 
 def run_info(parameters: dict[str, Any], law: dict[str, Any], mode: str, **extra: Any) -> dict[str, Any]:
-    """The run information: every parameter, the law (name and settings), the mode, versions."""
+    """The run information: every parameter, the law (name and settings), the mode, versions, and the ``extra``
+    fields (e.g. ``plant_start``: how the plant started, :data:`shems_plant.plant.PLANT_START`)."""
     return {
         "parameters": parameters,
         "seed": parameters["simulation"]["seed"],

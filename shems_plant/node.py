@@ -57,7 +57,7 @@ from shems_msgs_py.samples import DampingCommand, SampleError
 from shems_msgs_py.values import show
 
 from .params import ParameterError, default_dict, flatten, from_dict, unflatten
-from .plant import DivergenceError, Plant, check_damping
+from .plant import PLANT_START, DivergenceError, Plant, check_damping
 from .plausibility import ENVELOPES
 
 #: Node parameters: (default, description, minimum, maximum, changeable while running).
@@ -612,6 +612,7 @@ class PlantNode(Node):
             self.params.to_dict(),
             self._law_info(),
             self.mode,
+            plant_start=PLANT_START,
             node=self.get_fully_qualified_name(),
             run_id=self.run_id,
             n_steps=self.plant.n_steps,

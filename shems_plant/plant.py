@@ -212,12 +212,28 @@ def stationary_state(
     ``q'' = Re(s^2 X)`` with ``s = j 2/h tan(omega h / 2)`` and ``(K + s C + s^2 M) X = B(j omega) u`` (the
     warped frequency response of :mod:`shems_plant.frequency`; the road rate keeps its exact ``j omega``):
     equilibrium holds at every step, so it is a fixed point of the step map. Summed over the road lines of the
-    four wheels, the engine's 2nd-order line and the static part of the mean torque M_e. A run under constant
-    ``c_semi`` stays in it (tests/test_stationary_start.py: its body samples are the stationary series to
-    6e-12 of the peak), so its samples have the spectral expectation from the first on. (The ISO 2631-1
-    weighting filters of the analysis still start from rest on them: a_wb reads ~0.1 %, pitch and roll
-    ~0.5-0.8 % low over 10 s; unweighted figures carry no start bias at all.)
+    four wheels, the engine's 2nd-order line and the static part of the mean torque M_e
+    (:func:`stationary_lines`). A run under constant ``c_semi`` stays in it (tests/test_stationary_start.py: its
+    body samples are the stationary series to 6e-12 of the peak), so its samples have the spectral expectation
+    from the first on. The ISO 2631-1 weighting filters of the analysis start in the same stationary state
+    (:func:`stationary_body`, :func:`shems_analysis.iso2631.stationary_zi`), so the weighted figures carry no
+    start bias either.
     """
+    _omega, sigma, X_re, X_im = stationary_lines(model, road, engine, h, c_semi)
+    # q = Re(X), q' = Re(j sigma X) = -sigma Im(X), q'' = Re(-sigma^2 X) = -sigma^2 Re(X), summed over the lines
+    return np.concatenate(
+        [np.sum(X_re, axis=0), -np.sum(sigma[:, None] * X_im, axis=0), -np.sum((sigma**2)[:, None] * X_re, axis=0)]
+    )
+
+
+def stationary_lines(
+    model: VehicleModel, road: RoadProfile, engine: EngineExcitation, h: float, c_semi: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The lines of :func:`stationary_state`: ``(omega, sigma, X_re, X_im)``, per line its true angular
+    frequency omega (rad/s; the road lines, the engine's 2nd order, then the static line omega = 0), the warped
+    one ``sigma = 2/h tan(omega h / 2)`` (rad/s) and the real and imaginary parts (lines, 10) of the phasor X of
+    q at t = 0 (SI units of :data:`~shems_plant.model.COORDINATES`): at integration step j the steady state is
+    ``q = Re(X e^{j omega j h})``, ``q'' = Re(-sigma^2 X e^{j omega j h})``."""
     f_engine, engine_u = engine.line_phasors()
     omega = np.append(road.omega, [2.0 * np.pi * f_engine, 0.0])
     sigma = (2.0 / h) * np.tan(0.5 * omega * h)  # warped omega: s = j sigma; 0 at the static line
@@ -244,11 +260,30 @@ def stationary_state(
     damping = sigma[:, None, None] * model.damping(np.full(4, c_semi))[None]
     dynamic = np.block([[stiffness, -damping], [damping, stiffness]])  # (lines, 20, 20)
     X = _solve(dynamic, rhs)  # (lines, 20): real and imaginary parts of the phasor of q per line at t = 0
-    X_re, X_im = X[:, :N_DOF], X[:, N_DOF:]
-    # q = Re(X), q' = Re(j sigma X) = -sigma Im(X), q'' = Re(-sigma^2 X) = -sigma^2 Re(X), summed over the lines
-    return np.concatenate(
-        [np.sum(X_re, axis=0), -np.sum(sigma[:, None] * X_im, axis=0), -np.sum((sigma**2)[:, None] * X_re, axis=0)]
+    return omega, sigma, X[:, :N_DOF], X[:, N_DOF:]
+
+
+def stationary_body(params: VehicleParameters) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The body accelerations of the run's start as lines: ``(omega, A_re, A_im)``, per line of
+    :func:`stationary_lines` its angular frequency (rad/s) and the real and imaginary parts (lines, 3) of the
+    phasor ``A = -sigma^2 X`` of z_b'' (m/s^2), phi'', theta'' (rad/s^2) under :func:`reference_damping`: the
+    run's body sample n (at t = n control_period) is ``sum_k Re(A_k e^{j omega_k t})`` while the damping stays
+    at the reference (the weighting filters' stationary start, :func:`shems_analysis.iso2631.stationary_zi`)."""
+    omega, sigma, X_re, X_im = stationary_lines(
+        assemble(params),
+        road_profile(params),
+        EngineExcitation(params.excitation),
+        params.simulation.step,
+        reference_damping(params),
     )
+    gain = -(sigma**2)[:, None]
+    return omega, gain * X_re[:, BODY], gain * X_im[:, BODY]
+
+
+#: How every run's plant starts, recorded in its run_info as ``plant_start``: in the stationary state of its
+#: excitation under :func:`reference_damping` (:func:`stationary_state`); the analysis starts the weighting
+#: filters in the same state only for a log that says so (older logs started from rest).
+PLANT_START = "stationary"
 
 
 def _solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:

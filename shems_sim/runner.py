@@ -17,7 +17,7 @@ from shems_msgs_py.log import LogWriter
 from shems_msgs_py.run_info import encode_json, law_record, run_info, status
 from shems_msgs_py.samples import BodyAccel, DampingCommand, ExcitationSample, MountState
 from shems_plant.params import VehicleParameters
-from shems_plant.plant import OBSERVATION_SIZE, OBSERVATION_SLICES, BatchPlant, DivergenceError
+from shems_plant.plant import OBSERVATION_SIZE, OBSERVATION_SLICES, PLANT_START, BatchPlant, DivergenceError
 from shems_plant.plausibility import check_resources
 
 #: Bytes the run keeps per control step: body accelerations (3) and commands (4), float64.
@@ -128,7 +128,7 @@ def simulate(
     observations = np.empty((min(BLOCK_STEPS, n), OBSERVATION_SIZE))  # the steps not yet in the log
     body = OBSERVATION_SLICES["body"]
     writer = LogWriter(out) if out is not None else None
-    info = run_info(params.to_dict(), {"name": law.name, "settings": law.settings()}, "batch")
+    info = run_info(params.to_dict(), {"name": law.name, "settings": law.settings()}, "batch", plant_start=PLANT_START)
     if writer:
         writer.write_run_info(0, info)
         # the law record of the run (revision 0), as the controller node publishes it in a distributed run

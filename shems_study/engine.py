@@ -41,7 +41,14 @@ from shems_msgs_py.contract import STATUS
 from shems_msgs_py.log import LogWriter
 from shems_msgs_py.run_info import encode_json, run_info, status
 from shems_plant.params import VehicleParameters
-from shems_plant.plant import OBSERVATION_SIZE, OBSERVATION_SLICES, BatchPlant, DivergenceError
+from shems_plant.plant import (
+    OBSERVATION_SIZE,
+    OBSERVATION_SLICES,
+    PLANT_START,
+    BatchPlant,
+    DivergenceError,
+    stationary_body,
+)
 from shems_sim.runner import write_steps
 
 #: Metric columns of every row, units in the names: ``_m_s2`` m/s^2, ``_rad_s2`` rad/s^2, ``_s1_75``
@@ -166,6 +173,7 @@ def _run_batch(
         np.array([w.c_min for w in laws]),
         np.array([w.c_max for w in laws]),
         rotational,
+        [stationary_body(case.params) for case in cases],  # the filters start where the plant started
     )
     logs = _BatchLogs(cases, laws, log_paths) if log_paths is not None else None
     block_steps = min(_FLUSH, plant.n_steps)
@@ -230,7 +238,12 @@ class _BatchLogs:
         for case, law, path in zip(cases, laws, paths):
             writer = LogWriter(path)
             self.writers.append(writer)
-            info = run_info(case.params.to_dict(), {"name": law.name, "settings": law.settings()}, "study")
+            info = run_info(
+                case.params.to_dict(),
+                {"name": law.name, "settings": law.settings()},
+                "study",
+                plant_start=PLANT_START,
+            )
             writer.write_run_info(0, info)
             writer.write(STATUS, 0, encode_json(status("running", 0, {})))
 

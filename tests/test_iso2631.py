@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import scipy.signal
 
-from shems_analysis.iso2631 import WeightingFilter, response, sos, weighted
+from shems_analysis.iso2631 import WeightingFilter, response, sos, stationary_zi, weighted
 from shems_analysis.metrics import comfort_bands, crest_factor, mtvv, rms, running_rms, signal_metrics, vdv
 from shems_analysis.report import evaluate
 
@@ -169,13 +169,19 @@ def batch_log(params, tmp_path_factory):
     return path, result
 
 
-def test_log_replay_equals_in_process(batch_log):
+def test_log_replay_equals_in_process(batch_log, params):
+    """The log's figures are the in-process samples' weighted from the stationary start the run_info gives."""
+    from shems_plant.plant import stationary_body
+
     path, result = batch_log
     e = evaluate(path)
+    omega, a_re, a_im = stationary_body(params.replace(simulation={"duration": 3.0}))
     for name, column, weighting in (("a_wb", 0, "Wk"), ("a_wphi", 1, "We"), ("a_wtheta", 2, "We")):
+        zi = stationary_zi(sos(weighting, 1000.0), omega, 1e-3, a_re[:, column], a_im[:, column])
         assert e.metrics[name].rms == pytest.approx(
-            rms(weighted(result.body_accel[:, column], weighting, 1000.0)), rel=1e-12
+            rms(weighted(result.body_accel[:, column], weighting, 1000.0, zi)), rel=1e-12
         )
+    assert not any("start from rest" in w for w in e.warnings)
     assert e.row()["law"] == "fuzzy9" and e.row()["road_class"] == "C"
 
 

@@ -13,6 +13,8 @@ import numpy as np
 import pytest
 
 from shems_analysis.cli import main, table
+from shems_analysis.iso2631 import sos, stationary_zi, weighted
+from shems_analysis.metrics import rms
 from shems_analysis.report import ReportError, evaluate
 from shems_controller.laws import make_law
 from shems_msgs_py import cdr
@@ -249,6 +251,49 @@ def test_all_zero_accelerations_give_zero_not_a_crash(real, tmp_path):
     record = json.loads(proc.stdout)[0]
     assert record["a_wb"] == 0.0 and record["a_wb_crest"] is None and record["additional_methods"] is False
     assert "zero throughout" in proc.stderr
+    assert "is not the stationary start's" in proc.stderr  # its first sample is not the run_info's start
+
+
+def _figures_from(series, start: int | None) -> list[float]:
+    """a_wb, a_wphi, a_wtheta of a body series weighted from rest (None) or from the stationary state of the
+    default run's lines at control step ``start``."""
+    from shems_analysis.report import SIGNALS
+    from shems_plant.params import from_dict
+    from shems_plant.plant import stationary_body
+
+    lines = stationary_body(from_dict(series.info["parameters"]))
+    out = []
+    for _name, column, weighting, _unit in SIGNALS:
+        zi = None
+        if start is not None:
+            zi = stationary_zi(
+                sos(weighting, series.fs), lines[0], 1 / series.fs, *(a[:, column] for a in lines[1:]), start
+            )
+        out.append(rms(weighted(series.accel[:, column], weighting, series.fs, zi)))
+    return out
+
+
+def test_filters_start_where_the_plant_started_unless_the_log_cannot_say(real, tmp_path):
+    """A log of this build starts its filters in the stationary state of the run_info's run (its figures
+    differ from those from rest); a log without ``plant_start`` (an older run, from rest) or with a first
+    sample that is not the start's (its step 0 lost, under a law that moved the damping) is weighted from rest,
+    with a warning saying so."""
+    path, content = real
+    e = evaluate(path)
+    assert not any("from rest" in w for w in e.warnings)
+    stationary, rest = _figures_from(e.series, 0), _figures_from(e.series, None)
+    assert [e.metrics[name].rms for name in ("a_wb", "a_wphi", "a_wtheta")] == pytest.approx(stationary, rel=1e-12)
+    assert all(abs(a / b - 1) > 1e-4 for a, b in zip(stationary, rest))
+    older = {k: v for k, v in content.run_info.items() if k != "plant_start"}
+    for log, why in (
+        (craft(tmp_path / "older.mcap", content, run_info=older), "plant_start None"),
+        (craft(tmp_path / "late.mcap", content, drop=range(40)), "body sample of step 40 is not"),
+    ):
+        e = evaluate(log)
+        assert any(why in w and "start from rest" in w for w in e.warnings), e.warnings
+        assert [e.metrics[name].rms for name in ("a_wb", "a_wphi", "a_wtheta")] == pytest.approx(
+            _figures_from(e.series, None), rel=1e-12
+        )
 
 
 @pytest.mark.parametrize(
@@ -263,8 +308,10 @@ def test_run_info_of_the_wrong_shape_is_named_and_the_log_evaluated(real, tmp_pa
     bad = craft(tmp_path / "info.mcap", content, run_info=info)
     proc = rms_cli(bad, "--json")
     assert proc.returncode == 0 and message in proc.stderr and "Traceback" not in proc.stderr
+    assert "weighting filters start from rest" in proc.stderr  # no parameters: no stationary start to rebuild
     record = json.loads(proc.stdout)[0]
-    assert record["a_wb"] == pytest.approx(evaluate(path).metrics["a_wb"].rms, rel=1e-12)
+    series = evaluate(path).series
+    assert record["a_wb"] == pytest.approx(rms(weighted(series.accel[:, 0], "Wk", series.fs)), rel=1e-12)
 
 
 @pytest.mark.parametrize(
