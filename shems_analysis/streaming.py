@@ -168,7 +168,7 @@ class RunMetrics:
         c_min, c_max: (N,) damping limits of each run's law, N s/m.
         rotational: weighting of the pitch and roll figures (:func:`shems_analysis.report.signals`).
         start: per run the body accelerations of its start as lines ``(omega, A_re, A_im)``
-            (:func:`shems_plant.plant.stationary_body`: (lines,), (lines, 3), (lines, 3)): the weighting
+            (:func:`shems_plant.plant.body_lines`: (lines,), (lines, 3), (lines, 3)): the weighting
             filters start in their stationary state; None: from rest.
     """
 

@@ -216,10 +216,14 @@ def stationary_state(
     (:func:`stationary_lines`). A run under constant ``c_semi`` stays in it (tests/test_stationary_start.py: its
     body samples are the stationary series to 6e-12 of the peak), so its samples have the spectral expectation
     from the first on. The ISO 2631-1 weighting filters of the analysis start in the same stationary state
-    (:func:`stationary_body`, :func:`shems_analysis.iso2631.stationary_zi`), so the weighted figures carry no
+    (:func:`body_lines`, :func:`shems_analysis.iso2631.stationary_zi`), so the weighted figures carry no
     start bias either.
     """
-    _omega, sigma, X_re, X_im = stationary_lines(model, road, engine, h, c_semi)
+    return _summed_state(*stationary_lines(model, road, engine, h, c_semi))
+
+
+def _summed_state(_omega: np.ndarray, sigma: np.ndarray, X_re: np.ndarray, X_im: np.ndarray) -> np.ndarray:
+    """The state [q, q', q''] (30,) at t = 0 of the lines of :func:`stationary_lines`."""
     # q = Re(X), q' = Re(j sigma X) = -sigma Im(X), q'' = Re(-sigma^2 X) = -sigma^2 Re(X), summed over the lines
     return np.concatenate(
         [np.sum(X_re, axis=0), -np.sum(sigma[:, None] * X_im, axis=0), -np.sum((sigma**2)[:, None] * X_re, axis=0)]
@@ -264,18 +268,21 @@ def stationary_lines(
 
 
 def stationary_body(params: VehicleParameters) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The body accelerations of the run's start as lines: ``(omega, A_re, A_im)``, per line of
-    :func:`stationary_lines` its angular frequency (rad/s) and the real and imaginary parts (lines, 3) of the
-    phasor ``A = -sigma^2 X`` of z_b'' (m/s^2), phi'', theta'' (rad/s^2) under :func:`reference_damping`: the
-    run's body sample n (at t = n control_period) is ``sum_k Re(A_k e^{j omega_k t})`` while the damping stays
-    at the reference (the weighting filters' stationary start, :func:`shems_analysis.iso2631.stationary_zi`)."""
-    omega, sigma, X_re, X_im = stationary_lines(
-        assemble(params),
-        road_profile(params),
-        EngineExcitation(params.excitation),
-        params.simulation.step,
-        reference_damping(params),
-    )
+    """The body accelerations of the run's start as lines (:func:`body_lines` of the run's
+    :func:`stationary_lines` under :func:`reference_damping`), rebuilt from its parameters (e.g. a log's)."""
+    model, road, engine = assemble(params), road_profile(params), EngineExcitation(params.excitation)
+    return body_lines(stationary_lines(model, road, engine, params.simulation.step, reference_damping(params)))
+
+
+def body_lines(
+    lines: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The body accelerations of :func:`stationary_lines`' ``lines`` as ``(omega, A_re, A_im)``: per line its
+    angular frequency (rad/s) and the real and imaginary parts (lines, 3) of the phasor ``A = -sigma^2 X`` of
+    z_b'' (m/s^2), phi'', theta'' (rad/s^2): the run's body sample n (at t = n control_period) is
+    ``sum_k Re(A_k e^{j omega_k t})`` while the damping stays at the one of the lines (the weighting filters'
+    stationary start, :func:`shems_analysis.iso2631.stationary_zi`)."""
+    omega, sigma, X_re, X_im = lines
     gain = -(sigma**2)[:, None]
     return omega, gain * X_re[:, BODY], gain * X_im[:, BODY]
 
@@ -442,8 +449,13 @@ class BatchPlant:
         #: (N, 10) static equilibrium at t = 0: the reference of the published mount displacements
         self.q_static = np.linalg.solve(K, static_load.transpose(0, 2, 1))[..., 0]
         self._x = np.zeros((self.n_scenarios, 4 * N_DOF))  # [q, v, a, F_next] per scenario
-        for i, (p, model, road, engine) in enumerate(zip(self.params, self.models, self.roads, self.engines)):
-            self._x[i, : 3 * N_DOF] = stationary_state(model, road, engine, self.h, reference_damping(p))
+        #: per scenario the lines of its start (:func:`stationary_lines` under :func:`reference_damping`)
+        self.start_lines = [
+            stationary_lines(model, road, engine, self.h, reference_damping(p))
+            for p, model, road, engine in zip(self.params, self.models, self.roads, self.engines)
+        ]
+        for i, lines in enumerate(self.start_lines):
+            self._x[i, : 3 * N_DOF] = _summed_state(*lines)  # stationary_state
         self._static_state = np.zeros((self.n_scenarios, 3 * N_DOF))  # [q_static, 0, 0]
         self._static_state[:, :N_DOF] = self.q_static
         self._newmark = NewmarkMap(self.models, self.h)

@@ -47,7 +47,7 @@ from shems_plant.plant import (
     PLANT_START,
     BatchPlant,
     DivergenceError,
-    stationary_body,
+    body_lines,
 )
 from shems_sim.runner import write_steps
 
@@ -173,7 +173,7 @@ def _run_batch(
         np.array([w.c_min for w in laws]),
         np.array([w.c_max for w in laws]),
         rotational,
-        [stationary_body(case.params) for case in cases],  # the filters start where the plant started
+        [body_lines(lines) for lines in plant.start_lines],  # the filters start where the plant started
     )
     logs = _BatchLogs(cases, laws, log_paths) if log_paths is not None else None
     block_steps = min(_FLUSH, plant.n_steps)

@@ -40,6 +40,8 @@ def _batch_figures(params, law: str, duration: float, tmp_path: Path):
 
 def _assert_same_figures(log: Path, reference):
     e = evaluate(log)
+    # both weighted from the plant's stationary start, rebuilt from their run_info (not from rest)
+    assert not any("start from rest" in w for w in e.warnings + reference.warnings), e.warnings + reference.warnings
     for name in ("a_wb", "a_wphi", "a_wtheta"):
         assert abs(e.metrics[name].rms - reference.metrics[name].rms) <= 1e-9, name
 

@@ -11,11 +11,12 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from shems_analysis.iso2631 import weighted
+from shems_analysis.iso2631 import sos, stationary_zi, weighted
 from shems_analysis.metrics import signal_metrics
 from shems_analysis.report import SIGNALS
 from shems_analysis.spectral import engine_phasors, predict_ride
 from shems_controller.laws import make_law
+from shems_plant.plant import stationary_body
 from shems_sim.runner import simulate
 
 #: Seed-averaged runs. The road of eq. (12) is N harmonics at the centres of uniform intervals dn, so the
@@ -23,16 +24,13 @@ from shems_sim.runner import simulate
 #: T_grid = N / ((n_max - n_min) v) (6.67 s by default), the cross terms between different harmonics
 #: integrate to zero and a run's mean square varies from seed to seed only by the left/right phase terms
 #: of each harmonic. A longer window adds nothing (the road repeats), a shorter one keeps cross terms: per
-#: CPU second this window gives 1.6 (a_wb) to 2.2 (a_wtheta) times the information of the 4 s windows of
-#: 32 x 5 s runs used before; 16 seeds x (SKIP + T_grid) give the same interval half-widths (a_wb 6 %,
-#: a_wphi 11 %, a_wtheta 16 % of the mean, against 6, 11, 19 %; of the paired a_wb change 20-22 % against
-#: 20-23 %) from 77 % of the simulated time (123 s per damping instead of 160 s). The first
-#: SKIP seconds are weighted but not evaluated (as ``shems-rms --skip``): the run starts from the static
-#: equilibrium and the weighting filters from rest, and the slowest of their transients is the 0.4 Hz
-#: Butterworth high-pass of Wk/We (decay rate 2 pi 0.4 / sqrt 2 = 1.8 1/s; the plant's slowest mode decays
-#: faster): after 1 s its amplitude is e^-1.8 = 0.17 of the start, so what is left of its energy in the
-#: window is ~0.1 % of a signal's mean square, well inside the confidence intervals.
-SEEDS, SKIP = 16, 1.0
+#: CPU second this window gave 1.6 (a_wb) to 2.2 (a_wtheta) times the information of the 4 s windows of
+#: 32 x 5 s runs used before. The runs start in the stationary state of their excitation under the reference
+#: damping and the weighting filters in theirs (``shems_plant.plant.stationary_body``,
+#: ``shems_analysis.iso2631.stationary_zi``, the path of ``shems_analysis.report.evaluate``), so the whole
+#: run is evaluated: what is left of a start transient is the law's mismatch with the reference damping in
+#: the mount-damped modes (~0.1 % of a mean square, tests/test_stationary_start.py), well inside the intervals.
+SEEDS = 16
 DAMPINGS = (0.0, 1000.0, 2000.0)  # N s/m: the passive law and two constants
 
 
@@ -43,11 +41,12 @@ def grid_period(params) -> float:
 
 
 def seed_mean_squares(params, dampings) -> dict[float, np.ndarray]:
-    """Weighted mean squares (seeds, 3) per damping over one T_grid after SKIP, by the path of
-    ``shems_analysis.report.evaluate``."""
+    """Weighted mean squares (seeds, 3) per damping over one T_grid, by the path of
+    ``shems_analysis.report.evaluate`` (filters from the stationary start)."""
     c_min, c_max = params.mounts.c_semi_min, params.mounts.c_semi_max
     period = params.simulation.control_period
-    duration = (round(SKIP / period) + round(grid_period(params) / period)) * period  # whole control periods
+    duration = round(grid_period(params) / period) * period  # whole control periods
+    fs = 1.0 / period
     out = {}
     for c in dampings:
         law = make_law("passive", c_min, c_max) if c == c_min else make_law("constant", c_min, c_max, c_constant=c)
@@ -55,14 +54,12 @@ def seed_mean_squares(params, dampings) -> dict[float, np.ndarray]:
         for seed in range(SEEDS):
             p = params.replace(simulation={"duration": duration, "seed": seed})
             run = simulate(p, law)
-            fs = 1.0 / period
-            keep = np.arange(run.steps) >= round(SKIP * fs)
-            rows.append(
-                [
-                    signal_metrics(weighted(run.body_accel[:, column], w, fs)[keep], fs).rms ** 2
-                    for _, column, w, _ in SIGNALS
-                ]
-            )
+            omega, a_re, a_im = stationary_body(p)
+            row = []
+            for _, column, w, _ in SIGNALS:
+                zi = stationary_zi(sos(w, fs), omega, period, a_re[:, column], a_im[:, column])
+                row.append(signal_metrics(weighted(run.body_accel[:, column], w, fs, zi), fs).rms ** 2)
+            rows.append(row)
         out[c] = np.array(rows)
     return out
 
