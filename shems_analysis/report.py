@@ -35,7 +35,7 @@ from shems_msgs_py.run_info import RECORDER_LOSS
 from shems_msgs_py.values import finite, show
 from shems_plant.params import ParameterError, default_dict, from_dict
 from shems_plant.plant import PLANT_START, stationary_body
-from shems_plant.plausibility import ENVELOPES, MAX_INTEGRATION_STEPS
+from shems_plant.plausibility import ENVELOPES, MAX_INTEGRATION_STEPS, check_resources
 
 from .diagnostics import DiagnosticsError, LawDiagnostics, diagnose, pairing_notes
 from .iso2631 import UNWEIGHTED, lowest_sample_rate, sos, stationary_zi, weighted
@@ -469,18 +469,20 @@ def filter_start(
     """The body accelerations the run started with, as the lines ``(omega, A_re, A_im)`` of
     :func:`shems_plant.plant.stationary_body` recomputed from the run_info's parameters (seed included), so that
     the weighting filters start in their stationary state; None, with a warning, when the log cannot give them:
-    its run_info does not say the plant started stationary, its parameters do not rebuild the run, its control
+    its run_info does not say the plant started stationary, its parameters do not rebuild a run the plant can
+    run (:func:`shems_plant.params.from_dict`, :func:`shems_plant.plausibility.check_resources`), its control
     period is not the samples', or its first body sample is not that state's (to 1e-9 of the lines' summed
     amplitudes: a log of another build or a crafted one, or one whose first step is missing and whose damping
     had left the reference by then). The first sample is the plant's own at the state's step, so a log from
     its start (or from a later step under the constant reference damping) passes."""
     plant_start = series.info.get("plant_start")
-    fallback = "the weighting filters start from rest (10 s runs then read up to ~0.5 % low)"
+    fallback = "the weighting filters start from rest (10 s runs then read up to ~0.7 % low)"
     if plant_start != PLANT_START:
         warnings.append(f"{path}: run_info: plant_start {show(plant_start)}, not {PLANT_START!r}: {fallback}")
         return None
     try:
         params = from_dict(series.info.get("parameters", {}))
+        check_resources(params)  # a run the plant can run (a crafted run_info sizes no allocation)
     except ParameterError as exc:
         warnings.append(f"{path}: run_info: the parameters do not rebuild the run's excitation ({exc}): {fallback}")
         return None

@@ -19,7 +19,8 @@ import pytest
 from shems_analysis.cli import main as rms_main
 from shems_analysis.frf_cli import FRF_BAND
 from shems_analysis.frf_cli import main as frf_main
-from shems_analysis.iso2631 import WEIGHTINGS, lowest_sample_rate, sos
+from shems_analysis.iso2631 import WEIGHTINGS, lowest_sample_rate, sos, weighted
+from shems_analysis.metrics import rms as rms_of
 from shems_analysis.report import ReportError, evaluate
 from shems_controller.laws import make_law
 from shems_msgs_py import cdr
@@ -147,12 +148,19 @@ def _info(real, edit):
 def test_run_info_fields_are_checked_by_type_and_range(real, tmp_path, edit, field, row_key):
     """Was: law.name a list -> TypeError (unhashable), duration 1e308 / control_period 1e-308 ->
     OverflowError, speed_kmh 'abc' printed as is. Now each is named and read as unknown; the figures are
-    the clean log's."""
+    the clean log's, or, when a parameter was dropped (the run's stationary start cannot be rebuilt without
+    it), the clean log's samples weighted from rest, said so."""
     path = real[0]
     bad = rewrite(path, tmp_path / "info.mcap", run_info=_info(real, edit))
     e = evaluate(bad)
     assert any(f"run_info: {field}" in w and w.endswith("ignored") for w in e.warnings), e.warnings
-    assert e.metrics["a_wb"].rms == evaluate(path).metrics["a_wb"].rms
+    clean = evaluate(path)
+    from_rest = any("weighting filters start from rest" in w for w in e.warnings)
+    assert from_rest == field.startswith("parameters."), e.warnings
+    expected = (
+        rms_of(weighted(clean.series.accel[:, 0], "Wk", clean.series.fs)) if from_rest else clean.metrics["a_wb"].rms
+    )
+    assert e.metrics["a_wb"].rms == expected
     if row_key:
         assert e.row()[row_key] in (None, "unknown")
     code, _out, err = rms(bad, "--csv")
