@@ -4,7 +4,10 @@
 
 The building blocks that ``shems-rms`` combines: :func:`read_log` (typed samples per topic), the
 frequency weightings (Wk vertical, We rotational, ISO 2631-1), the metrics of a weighted signal
-(r.m.s., VDV, MTVV, crest factor) and the point vibration total value a_v. Prints ``name = value``.
+(r.m.s., VDV, MTVV, crest factor) and the point vibration total value a_v. The weighting filters start in
+the stationary state the plant started in, rebuilt from the run_info's parameters (the run's excitation
+lines, :func:`stationary_body`, through :func:`stationary_zi`), as ``shems-rms`` does; a log without
+``plant_start`` is weighted from rest. Prints ``name = value``.
 """
 
 from __future__ import annotations
@@ -13,10 +16,12 @@ import sys
 
 import numpy as np
 
-from shems_analysis.iso2631 import weighted
+from shems_analysis.iso2631 import sos, stationary_zi, weighted
 from shems_analysis.metrics import combined, signal_metrics
 from shems_msgs_py.contract import BODY_ACCEL
 from shems_msgs_py.log import read_log
+from shems_plant.params import from_dict
+from shems_plant.plant import PLANT_START, stationary_body
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -33,9 +38,15 @@ def main(argv: list[str] | None = None) -> None:
         f"{path}: law {law['name']}, {len(samples)} body samples at {fs:g} Hz, {sum(content.counts.values())} messages"
     )
 
+    info = content.run_info or {}
+    start = stationary_body(from_dict(info["parameters"])) if info.get("plant_start") == PLANT_START else None
     figures = {}
     for name, column, weighting in (("a_wb", 0, "Wk"), ("a_wphi", 1, "We"), ("a_wtheta", 2, "We")):
-        m = signal_metrics(weighted(body[:, column], weighting, fs), fs)
+        zi = None  # from rest
+        if start is not None:  # the run's lines: (omega rad/s, real and imaginary parts of the phasors)
+            omega, a_re, a_im = start
+            zi = stationary_zi(sos(weighting, fs), omega, 1.0 / fs, a_re[:, column], a_im[:, column], samples[0].step)
+        m = signal_metrics(weighted(body[:, column], weighting, fs, zi), fs)
         figures[name] = m.rms
         print(f"{name} = {m.rms:.12g}")
         print(f"{name}_vdv = {m.vdv:.12g}")
