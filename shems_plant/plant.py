@@ -212,12 +212,32 @@ def stationary_state(
     ``q'' = Re(s^2 X)`` with ``s = j 2/h tan(omega h / 2)`` and ``(K + s C + s^2 M) X = B(j omega) u`` (the
     warped frequency response of :mod:`shems_plant.frequency`; the road rate keeps its exact ``j omega``):
     equilibrium holds at every step, so it is a fixed point of the step map. Summed over the road lines of the
-    four wheels, the engine's 2nd-order line and the static part of the mean torque M_e. A run under constant
-    ``c_semi`` stays in it (tests/test_stationary_start.py: its body samples are the stationary series to
-    6e-12 of the peak), so its samples have the spectral expectation from the first on. (The ISO 2631-1
-    weighting filters of the analysis still start from rest on them: a_wb reads ~0.1 %, pitch and roll
-    ~0.5-0.8 % low over 10 s; unweighted figures carry no start bias at all.)
+    four wheels, the engine's 2nd-order line and the static part of the mean torque M_e
+    (:func:`stationary_lines`). A run under constant ``c_semi`` stays in it (tests/test_stationary_start.py: its
+    body samples are the stationary series to 6e-12 of the peak), so its samples have the spectral expectation
+    from the first on. The ISO 2631-1 weighting filters of the analysis start in the same stationary state
+    (:func:`body_lines`, :func:`shems_analysis.iso2631.stationary_zi`), so the weighted figures carry no
+    start bias either.
     """
+    return _summed_state(*stationary_lines(model, road, engine, h, c_semi))
+
+
+def _summed_state(_omega: np.ndarray, sigma: np.ndarray, X_re: np.ndarray, X_im: np.ndarray) -> np.ndarray:
+    """The state [q, q', q''] (30,) at t = 0 of the lines of :func:`stationary_lines`."""
+    # q = Re(X), q' = Re(j sigma X) = -sigma Im(X), q'' = Re(-sigma^2 X) = -sigma^2 Re(X), summed over the lines
+    return np.concatenate(
+        [np.sum(X_re, axis=0), -np.sum(sigma[:, None] * X_im, axis=0), -np.sum((sigma**2)[:, None] * X_re, axis=0)]
+    )
+
+
+def stationary_lines(
+    model: VehicleModel, road: RoadProfile, engine: EngineExcitation, h: float, c_semi: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The lines of :func:`stationary_state`: ``(omega, sigma, X_re, X_im)``, per line its true angular
+    frequency omega (rad/s; the road lines, the engine's 2nd order, then the static line omega = 0), the warped
+    one ``sigma = 2/h tan(omega h / 2)`` (rad/s) and the real and imaginary parts (lines, 10) of the phasor X of
+    q at t = 0 (SI units of :data:`~shems_plant.model.COORDINATES`): at integration step j the steady state is
+    ``q = Re(X e^{j omega j h})``, ``q'' = Re(-sigma^2 X e^{j omega j h})``."""
     f_engine, engine_u = engine.line_phasors()
     omega = np.append(road.omega, [2.0 * np.pi * f_engine, 0.0])
     sigma = (2.0 / h) * np.tan(0.5 * omega * h)  # warped omega: s = j sigma; 0 at the static line
@@ -244,11 +264,33 @@ def stationary_state(
     damping = sigma[:, None, None] * model.damping(np.full(4, c_semi))[None]
     dynamic = np.block([[stiffness, -damping], [damping, stiffness]])  # (lines, 20, 20)
     X = _solve(dynamic, rhs)  # (lines, 20): real and imaginary parts of the phasor of q per line at t = 0
-    X_re, X_im = X[:, :N_DOF], X[:, N_DOF:]
-    # q = Re(X), q' = Re(j sigma X) = -sigma Im(X), q'' = Re(-sigma^2 X) = -sigma^2 Re(X), summed over the lines
-    return np.concatenate(
-        [np.sum(X_re, axis=0), -np.sum(sigma[:, None] * X_im, axis=0), -np.sum((sigma**2)[:, None] * X_re, axis=0)]
-    )
+    return omega, sigma, X[:, :N_DOF], X[:, N_DOF:]
+
+
+def stationary_body(params: VehicleParameters) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The body accelerations of the run's start as lines (:func:`body_lines` of the run's
+    :func:`stationary_lines` under :func:`reference_damping`), rebuilt from its parameters (e.g. a log's)."""
+    model, road, engine = assemble(params), road_profile(params), EngineExcitation(params.excitation)
+    return body_lines(stationary_lines(model, road, engine, params.simulation.step, reference_damping(params)))
+
+
+def body_lines(
+    lines: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The body accelerations of :func:`stationary_lines`' ``lines`` as ``(omega, A_re, A_im)``: per line its
+    angular frequency (rad/s) and the real and imaginary parts (lines, 3) of the phasor ``A = -sigma^2 X`` of
+    z_b'' (m/s^2), phi'', theta'' (rad/s^2): the run's body sample n (at t = n control_period) is
+    ``sum_k Re(A_k e^{j omega_k t})`` while the damping stays at the one of the lines (the weighting filters'
+    stationary start, :func:`shems_analysis.iso2631.stationary_zi`)."""
+    omega, sigma, X_re, X_im = lines
+    gain = -(sigma**2)[:, None]
+    return omega, gain * X_re[:, BODY], gain * X_im[:, BODY]
+
+
+#: How every run's plant starts, recorded in its run_info as ``plant_start``: in the stationary state of its
+#: excitation under :func:`reference_damping` (:func:`stationary_state`); the analysis starts the weighting
+#: filters in the same state only for a log that says so (older logs started from rest).
+PLANT_START = "stationary"
 
 
 def _solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -407,8 +449,13 @@ class BatchPlant:
         #: (N, 10) static equilibrium at t = 0: the reference of the published mount displacements
         self.q_static = np.linalg.solve(K, static_load.transpose(0, 2, 1))[..., 0]
         self._x = np.zeros((self.n_scenarios, 4 * N_DOF))  # [q, v, a, F_next] per scenario
-        for i, (p, model, road, engine) in enumerate(zip(self.params, self.models, self.roads, self.engines)):
-            self._x[i, : 3 * N_DOF] = stationary_state(model, road, engine, self.h, reference_damping(p))
+        #: per scenario the lines of its start (:func:`stationary_lines` under :func:`reference_damping`)
+        self.start_lines = [
+            stationary_lines(model, road, engine, self.h, reference_damping(p))
+            for p, model, road, engine in zip(self.params, self.models, self.roads, self.engines)
+        ]
+        for i, lines in enumerate(self.start_lines):
+            self._x[i, : 3 * N_DOF] = _summed_state(*lines)  # stationary_state
         self._static_state = np.zeros((self.n_scenarios, 3 * N_DOF))  # [q_static, 0, 0]
         self._static_state[:, :N_DOF] = self.q_static
         self._newmark = NewmarkMap(self.models, self.h)
