@@ -312,13 +312,19 @@ class ComfortLaw(DampingLaw):
     which mounts are the front pair from the run's mount layout (``mounts.x``: mounts 1 and 4 ahead of 2
     and 3, the layout of the paper's eqs. 2-3, checked), and commands on each pair
 
-        c_semi = c_min + f (c_max - c_min),  f = window_damping + t (outside_damping - window_damping),
-        t = clip((|v - center| - half_width) / window_ramp, 0, 1)
+        c_semi = c_min + f (c_max - c_min),
+        f = min(window_damping + t (outside_damping - window_damping), cap),
+        t = clip((|v - center| - half_width) / window_ramp, 0, 1),
+        cap = 1 - u + u cap_damping,  u = clip((v - cap_speed) / cap_ramp, 0, 1)
 
     with the pair's own ``center`` and ``half_width`` (t steps from 0 to 1 at the window's edge when
-    window_ramp is 0). With window_damping = 0 (the default) the law inside a window is the passive law
-    exactly (c_min); every command lies within [c_min, c_max] by construction. The defaults are the settings
-    ``shems-study tune`` found on training speeds and seeds (shems_controller/comfort_tuned.yaml says how).
+    window_ramp is 0, u at cap_speed when cap_ramp is 0). The cap, common to both pairs, is there because at
+    high speed the damping that lowers a_wb raises pitch (a_wphi; by +3 % at 120 km/h with c_max on all
+    mounts, where the goal allows +1 %), the more the faster: it is 1 (no cap) up to cap_speed and falls
+    with the speed to cap_damping. With window_damping = 0 (the default) the law inside a window is the
+    passive law exactly (c_min); every command lies within [c_min, c_max] by construction. The defaults are
+    the settings ``shems-study tune`` found on training speeds and seeds, the cap with pitch and roll held
+    within +1 % of passive (shems_controller/comfort_tuned.yaml says how).
     """
 
     name = "comfort"
@@ -330,6 +336,9 @@ class ComfortLaw(DampingLaw):
     window_ramp: FloatValue
     window_damping: FloatValue
     outside_damping: FloatValue
+    cap_speed: FloatValue
+    cap_ramp: FloatValue
+    cap_damping: FloatValue
     SETTINGS = (
         Setting(
             "front_window_center",
@@ -388,6 +397,30 @@ class ComfortLaw(DampingLaw):
             0.0,
             1.0,
         ),
+        Setting(
+            "cap_speed",
+            float,
+            COMFORT_TUNED["cap_speed"],
+            "speed above which the cap on both pairs' damping falls from 1 (no cap) towards cap_damping, km/h",
+            0.0,
+            400.0,
+        ),
+        Setting(
+            "cap_ramp",
+            float,
+            COMFORT_TUNED["cap_ramp"],
+            "speed span above cap_speed over which the cap falls linearly to cap_damping, km/h (0: a step)",
+            0.0,
+            400.0,
+        ),
+        Setting(
+            "cap_damping",
+            float,
+            COMFORT_TUNED["cap_damping"],
+            "the cap beyond cap_speed + cap_ramp as a fraction of [c_min, c_max] (1: no cap at any speed)",
+            0.0,
+            1.0,
+        ),
     )
     #: mount columns of the front pair (mounts 1 and 4) and of the rear pair (mounts 2 and 3)
     FRONT, REAR = (0, 3), (1, 2)
@@ -410,17 +443,25 @@ class ComfortLaw(DampingLaw):
             )
         self.speed_kmh = float(speed)
 
+    def cap(self) -> FloatValue:
+        """The cap on both pairs' damping fraction at the bound speed: 1 up to cap_speed, falling linearly over
+        cap_ramp to cap_damping, then cap_damping."""
+        speed = self.speed_kmh
+        if speed is None:
+            raise LawError("comfort: the vehicle speed is not known yet (bind_run with the run's parameters)")
+        t = _ramp(speed - self.cap_speed, self.cap_ramp)
+        return (1.0 - t) + t * self.cap_damping  # 1 at t = 0 and cap_damping at t = 1, exactly
+
     def fractions(self) -> tuple[FloatValue, FloatValue]:
         """The front and the rear pair's damping f as fractions of [c_min, c_max] at the bound speed."""
         speed = self.speed_kmh
         if speed is None:
             raise LawError("comfort: the vehicle speed is not known yet (bind_run with the run's parameters)")
+        cap = self.cap()
 
         def pair(center: FloatValue, half_width: FloatValue) -> FloatValue:
-            beyond = np.abs(speed - center) - half_width  # km/h past the window's edge
-            with np.errstate(divide="ignore", invalid="ignore"):
-                t = np.where(beyond > 0.0, np.clip(beyond / self.window_ramp, 0.0, 1.0), 0.0)
-            return self.window_damping + t * (self.outside_damping - self.window_damping)
+            t = _ramp(np.abs(speed - center) - half_width, self.window_ramp)  # km/h past the window's edge
+            return np.minimum(self.window_damping + t * (self.outside_damping - self.window_damping), cap)
 
         return (
             pair(self.front_window_center, self.front_window_half_width),
@@ -432,6 +473,14 @@ class ComfortLaw(DampingLaw):
         columns = np.broadcast_arrays(*(np.atleast_1d(f) for f in (front, rear, rear, front)))  # mounts 1, 2, 3, 4
         fraction = np.concatenate(columns, axis=-1)
         return np.broadcast_to(self.c_min + fraction * (self.c_max - self.c_min), z_rel.shape).copy()
+
+
+def _ramp(beyond: FloatValue, span: FloatValue) -> FloatValue:
+    """0 where ``beyond`` <= 0, rising linearly to 1 at ``beyond`` = ``span`` (km/h), 1 past it (a step at 0 when
+    ``span`` is 0)."""
+    beyond = np.asarray(beyond, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(beyond > 0.0, np.clip(beyond / span, 0.0, 1.0), 0.0)
 
 
 #: The built-in laws; pyproject.toml registers the same classes in :data:`ENTRY_POINT_GROUP`.

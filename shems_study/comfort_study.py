@@ -109,7 +109,8 @@ def expectation(params: VehicleParameters) -> dict[str, Any]:
     """The spectral prediction of the scenario of ``params`` for constant dampings: the best of
     :data:`BEST_CONSTANT_STEPS` evenly across the mounts' range on all mounts (least expected a_wb), and the
     expected changes (%) against c_min of a_wb, a_wphi and a_wtheta at the comfort law's dampings (its defaults at
-    this speed; front pair, rear pair) and at the best constant; ``capped``: the damping of least a_wb among those
+    this speed; front pair, rear pair) and at the best constant (a_wb, and the larger of a_wphi's and a_wtheta's
+    as ``best_pitch_roll_change``); ``capped``: the damping of least a_wb among those
     that keep a_wphi and a_wtheta within +:data:`GOAL_PITCH_ROLL` % of c_min's, with its a_wb change; where the
     law's expected pitch or roll change exceeds that, also ``pair_capped``: the same over front/rear pairs of
     :data:`PAIR_STEPS` dampings each (can damping per mount pair escape the trade-off?)."""
@@ -135,6 +136,7 @@ def expectation(params: VehicleParameters) -> dict[str, Any]:
     out: dict[str, Any] = {
         "best_constant": best[0],
         "best_a_wb_change": change(best, "a_wb"),
+        "best_pitch_roll_change": max(change(best, "a_wphi"), change(best, "a_wtheta")),
         "comfort_front": front,
         "comfort_rear": rear,
         "comfort_a_wb_change": change(law_pair, "a_wb"),
@@ -294,10 +296,14 @@ def markdown(numbers: Mapping[str, Any]) -> list[str]:
         f"within {s['rear_window_center']:.4g} ± {s['rear_window_half_width']:.3g} km/h, where the road feeds the "
         "engine-mode band and damping fills the absorber's notch; beyond each window the damping ramps linearly "
         f"over {s['window_ramp']:.3g} km/h to {_level(s['outside_damping'])}, where damping takes "
-        "energy out of wheel hop. The windows and the ramp come from `shems-study tune` on training conditions "
-        "only (class C, 40-130 km/h every 5 km/h, 1780 rpm, seeds 1-4; `launch_scripts/tune_comfort.sh`, "
+        "energy out of wheel hop. At high speed that damping raises pitch (the goal allows +1 %), so the law caps "
+        f"both pairs' damping above {s['cap_speed']:.4g} km/h: the cap falls linearly over {s['cap_ramp']:.3g} "
+        f"km/h to {_level(s['cap_damping'])} and stays there. The windows, the ramp and the cap come from "
+        "`shems-study tune` on training conditions only (class C, 40-130 km/h every 5 km/h, 1780 rpm, seeds 1-4; "
+        "mean a_wb, with a_wphi and a_wtheta held within +1 % of passive on every training speed by "
+        "`--limit a_wphi=1 --limit a_wtheta=1`; `launch_scripts/tune_comfort.sh`, "
         "`shems_controller/comfort_tuned.yaml`); the two levels are set by design, where the spectral prediction "
-        "puts the best damping (c_min where damping hurts, c_max wherever it helps).",
+        "puts the best damping (c_min where damping hurts, c_max wherever it helps and pitch allows).",
         "",
         "Test conditions fixed by a rule written down before the run (speeds 47 + 15 k km/h, off the training "
         "grid; classes C, D, B with 3300, 1200, 2400 rpm in turn; the training saw class C and 1780 rpm only), "
@@ -401,10 +407,24 @@ def _where_it_loses(conditions: Sequence[Mapping[str, Any]]) -> list[str]:
                 why = (
                     f"the spectral prediction expects {e['comfort_a_wb_change']:+.2f} % against c_min at the law's "
                     f"{_dampings(e)}, {e['best_a_wb_change']:+.2f} % at the best constant "
-                    f"({e['best_constant']:.0f} N s/m): the schedule misses this condition's best damping"
-                    if e["best_a_wb_change"] < e["comfort_a_wb_change"]
-                    else "the reference's timing beats any constant damping here"
+                    f"({e['best_constant']:.0f} N s/m)"
                 )
+                if e["best_a_wb_change"] >= e["comfort_a_wb_change"]:
+                    why = "the reference's timing beats any constant damping here"
+                elif e["best_pitch_roll_change"] > GOAL_PITCH_ROLL:
+                    why += (
+                        f", which would raise pitch or roll by {e['best_pitch_roll_change']:+.2f} %: the law's cap "
+                        f"holds pitch and roll instead, and within +{GOAL_PITCH_ROLL:g} % a constant damping lowers "
+                        f"a_wb by at most {-e['capped_a_wb_change']:.2f} % ({e['capped']:.0f} N s/m)"
+                    )
+                    if -e["capped_a_wb_change"] < -c["better_fuzzy_a_wb"]["mean"] - GOAL_VS_FUZZY:
+                        why += (
+                            f" while {LABELS[c['better_fuzzy']]} lowers it by "
+                            f"{-c['better_fuzzy_a_wb']['mean']:.2f} %: no constant damping meets both this goal "
+                            "and the pitch and roll goal here (the fuzzy laws break the pitch and roll goal to win)"
+                        )
+                else:
+                    why += ": the schedule misses this condition's best damping"
                 out.append(
                     f"- {c['condition']}: {LABELS[r]} is lower by {d['mean']:.2f} ± {d['half_width']:.2f} %: {why}."
                 )
@@ -431,18 +451,19 @@ def _where_it_loses(conditions: Sequence[Mapping[str, Any]]) -> list[str]:
                 )
             line += f"; the fuzzy laws raise {name} too ({fuzzy})."
             fuzzy_decrease = -c["better_fuzzy_a_wb"]["mean"]
-            if -e["capped_a_wb_change"] < fuzzy_decrease - GOAL_VS_FUZZY:
-                line += (
-                    f" {LABELS[c['better_fuzzy']]} lowers a_wb by {fuzzy_decrease:.2f} % here, so no constant "
-                    f"damping meets both the {name} goal and the goal against Table 1 / Table 2 at this condition; "
-                    "the law keeps the a_wb goals."
+            both = -e["capped_a_wb_change"] >= fuzzy_decrease - GOAL_VS_FUZZY
+            line += (
+                f" {LABELS[c['better_fuzzy']]} lowers a_wb by {fuzzy_decrease:.2f} % here, so "
+                + (
+                    "the capped damping would meet both goals"
+                    if both
+                    else f"no constant damping meets both the {name} goal and the goal against Table 1 / Table 2"
                 )
-            else:
-                line += (
-                    f" {LABELS[c['better_fuzzy']]} lowers a_wb by {fuzzy_decrease:.2f} % here, so the capped damping "
-                    "would meet both goals at this condition: the law does not cap (it is tuned on a_wb alone; a "
-                    "cap that falls with the speed is the next step, though it cannot save the highest speeds)."
-                )
+                + " at this condition. The law's cap, tuned to keep pitch and roll within "
+                f"+{GOAL_PITCH_ROLL:g} % on the training speeds, gives {_dampings(e)} here, where the spectral "
+                f"prediction expects a_wphi {e['comfort_a_wphi_change']:+.2f} % and a_wtheta "
+                f"{e['comfort_a_wtheta_change']:+.2f} %."
+            )
             out.append(line)
     if not out:
         return ["The comfort law meets every goal in every test condition.", ""]

@@ -2,7 +2,12 @@
 
 The objective is the mean over the training cases (each training seed on each condition of ``--grid``,
 default the single scenario of the parameters) of one metric column (``a_wb``) or a weighted sum of
-metric columns (``a_wb+0.5*a_wphi``). ``scipy.optimize.differential_evolution`` minimizes it with
+metric columns (``a_wb+0.5*a_wphi``), plus a penalty for each ``--limit METRIC=PCT`` that a member breaks:
+on every training condition the mean paired change of METRIC against passive over the training seeds
+(``100 (law - passive) / passive`` per seed, the sign of a goal: positive is worse) may be at most PCT %;
+each % beyond it on a condition adds passive's objective on the training cases (:data:`PENALTY_PER_PERCENT`
+times it), so a member that keeps every limit beats one that breaks any by more than a few hundredths of a
+%. ``scipy.optimize.differential_evolution`` minimizes it with
 ``vectorized=True``: each generation's population x training cases is ONE
 :func:`~shems_study.engine.run_cases` batch (the engine stacks one law with differing float settings in
 one evaluation). The optimizer has a fixed seed, so a run is reproducible; it is not polished (a
@@ -148,14 +153,77 @@ def objective_of(rows: Sequence[dict], terms: Sequence[tuple[float, str]]) -> np
     return np.array([sum(w * r[c] for w, c in terms) for r in rows])
 
 
+#: Penalty of a broken ``--limit``: this many times passive's objective per % beyond the limit on a condition.
+PENALTY_PER_PERCENT = 1.0
+
+
+def parse_limit(text: str) -> tuple[str, float]:
+    """``a_wphi=1`` -> (metric column, the largest allowed change against passive, %); SpecError unless
+    METRIC is a metric and PCT a finite number."""
+    name, sep, value = text.partition("=")
+    try:
+        column = metric_column(name.strip(), METRIC_COLUMNS)
+    except KeyError:
+        raise SpecError(
+            f"--limit: unknown metric {show(name.strip())} in {show(text)} (metrics: {', '.join(METRIC_COLUMNS)})"
+        ) from None
+    try:
+        percent = float(value)
+    except ValueError:
+        percent = math.nan
+    if not sep or not math.isfinite(percent):
+        raise SpecError(f"--limit: expected METRIC=PCT with PCT a finite number of %, got {show(text)}")
+    return column, percent
+
+
+def condition_changes(
+    rows: Sequence[dict], reference: Sequence[dict], train: Sequence[StudyCase], column: str
+) -> np.ndarray:
+    """Mean paired change (%) of ``column`` against ``reference`` (the same cases run with passive) over the
+    seeds of each training condition, for each member: (members, conditions), rows member by member."""
+    keys = [tuple(c.case.labels.items()) for c in train]
+    groups = [np.array([i for i, k in enumerate(keys) if k == key]) for key in dict.fromkeys(keys)]
+    law = np.array([r[column] for r in rows]).reshape(-1, len(train))
+    passive = np.array([r[column] for r in reference])
+    change = 100.0 * (law / passive - 1.0)
+    return np.stack([change[:, g].mean(axis=1) for g in groups], axis=1)
+
+
 class Problem:
     """The training cases and the objective; evaluates a population in one engine batch."""
 
     def __init__(
-        self, law: str, variables: Sequence[Variable], train: Sequence[StudyCase], terms: Sequence[tuple[float, str]]
+        self,
+        law: str,
+        variables: Sequence[Variable],
+        train: Sequence[StudyCase],
+        terms: Sequence[tuple[float, str]],
+        limits: Sequence[tuple[str, float]] = (),
     ) -> None:
         self.law, self.variables, self.train, self.terms = law, list(variables), list(train), list(terms)
+        self.limits = list(limits)
         self.history: list[dict[str, Any]] = []
+        self.reference: list[dict] = []  # passive on the training cases, for the limits
+        self.penalty_scale = 0.0
+        if self.limits:
+            cases = [replace(c.case, law="passive", law_settings={}, name="") for c in self.train]
+            self.reference = run_cases(cases, batch_size=max(BATCH_SIZE, min(len(cases), MAX_TUNE_BATCH)))
+            self.penalty_scale = PENALTY_PER_PERCENT * float(objective_of(self.reference, self.terms).mean())
+
+    def worst_changes(self, rows: Sequence[dict]) -> np.ndarray:
+        """Each member's largest condition change (%) against passive of each limited metric: (members, limits)."""
+        return np.stack(
+            [condition_changes(rows, self.reference, self.train, column).max(axis=1) for column, _ in self.limits],
+            axis=1,
+        )
+
+    def penalty(self, rows: Sequence[dict]) -> np.ndarray:
+        """Each member's penalty for the limits it breaks (0 if none)."""
+        excess = [
+            np.clip(condition_changes(rows, self.reference, self.train, column) - percent, 0.0, None).sum(axis=1)
+            for column, percent in self.limits
+        ]
+        return self.penalty_scale * np.sum(excess, axis=0)
 
     def cases(self, x: np.ndarray) -> list[Case]:
         """Training cases of each column of ``x`` (D, S), member by member."""
@@ -172,14 +240,18 @@ class Problem:
         cases = self.cases(x)
         rows = run_cases(cases, batch_size=max(BATCH_SIZE, min(len(cases), MAX_TUNE_BATCH)))
         values = objective_of(rows, self.terms).reshape(x.shape[1], len(self.train)).mean(axis=1)
+        if self.limits:
+            values = values + self.penalty(rows)
         best = int(np.argmin(values))
-        self.history.append(
-            {
-                "members": x.shape[1],
-                "best": float(values[best]),
-                "best_settings": dict(zip((v.name for v in self.variables), map(float, x[:, best]))),
-            }
-        )
+        entry = {
+            "members": x.shape[1],
+            "best": float(values[best]),
+            "best_settings": dict(zip((v.name for v in self.variables), map(float, x[:, best]))),
+        }
+        if self.limits:
+            worst = self.worst_changes(rows)[best]
+            entry["best_worst_change_pct"] = {column: float(w) for (column, _), w in zip(self.limits, worst)}
+        self.history.append(entry)
         return values
 
 
@@ -223,6 +295,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         default="a_wb",
         help="metric column or weighted sum, e.g. a_wb or "
         "a_wb+0.4*a_wphi+0.63*a_wtheta (default a_wb); the mean over the training cases is minimized",
+    )
+    p.add_argument(
+        "--limit",
+        action="append",
+        default=[],
+        metavar="METRIC=PCT",
+        help="keep METRIC within PCT %% of passive on every training condition (the mean paired change over the "
+        "training seeds); a member beyond it is penalized by passive's objective per %%; repeat for each",
     )
     p.add_argument("--train-seeds", default="1-4", metavar="SEEDS", help="training road seeds (default 1-4)")
     p.add_argument("--test-seeds", default="5-12", metavar="SEEDS", help="held-out test seeds (default 5-12)")
@@ -290,13 +370,17 @@ def run_tune(args: argparse.Namespace) -> int:
         except LawError as exc:
             raise SpecError(f"--vary: the {corner} corner of the intervals is not a valid {law} law: {exc}") from None
     terms = parse_objective(args.objective)
+    limits = [parse_limit(text) for text in args.limit]
+    limited = [column for column, _ in limits]
+    if len(set(limited)) != len(limited):
+        raise SpecError(f"--limit: {next(c for c in limited if limited.count(c) > 1)} is limited twice")
     out = Path(args.out)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise SpecError(f"--out: cannot create {out} ({exc.strerror})") from None
 
-    problem = Problem(law, variables, train, terms)
+    problem = Problem(law, variables, train, terms, limits)
     started = time.perf_counter()
 
     def report(intermediate_result) -> None:  # scipy passes an OptimizeResult to a parameter of this name
@@ -338,6 +422,9 @@ def run_tune(args: argparse.Namespace) -> int:
         f"objective {args.objective} = {train_value:.6g}"
     )
     print("  best settings: " + ", ".join(f"{k} = {v:.6g}" for k, v in best.items()))
+    worst = problem.history[-1].get("best_worst_change_pct", {})
+    for (column, percent), value in zip(limits, worst.values()):
+        print(f"  limit {column} <= {percent:+g} % vs passive: largest training change {value:+.3f} %")
     print(f"on the held-out test seeds {args.test_seeds}:")
     for condition, members in conditions(rows, axes):
         print(condition_table(condition, members, column_names, comparisons))
@@ -350,6 +437,8 @@ def run_tune(args: argparse.Namespace) -> int:
         "law": law,
         "vary": [vars(v) for v in variables],
         "objective": args.objective,
+        "limits": [{"metric": column, "max_change_pct": percent} for column, percent in limits],
+        "penalty_per_percent": PENALTY_PER_PERCENT,
         "train_seeds": list(train_seeds),
         "test_seeds": list(test_seeds),
         "grid": {k: list(v) for k, v in grid.items()},

@@ -30,9 +30,14 @@ SETTING_NAMES = (
     "rear_window_center",
     "rear_window_half_width",
     "window_ramp",
+    "cap_speed",
+    "cap_ramp",
+    "cap_damping",
     "window_damping",
     "outside_damping",
 )
+#: the settings the tuning varies; the two levels (the last two) are set by design
+TUNED_NAMES = SETTING_NAMES[:8]
 
 
 def _bound(speed_kmh, c_min=0.0, c_max=2000.0, **settings):
@@ -52,6 +57,9 @@ def _command(law):
         ({"outside_damping": -0.1}, r"comfort: outside_damping: -0.1 outside \[0.0, 1.0\]"),
         ({"front_window_half_width": -1.0}, r"comfort: front_window_half_width: -1.0 outside"),
         ({"window_ramp": -2.0}, r"comfort: window_ramp: -2.0 outside"),
+        ({"cap_damping": 1.2}, r"comfort: cap_damping: 1.2 outside \[0.0, 1.0\]"),
+        ({"cap_ramp": -1.0}, r"comfort: cap_ramp: -1.0 outside"),
+        ({"cap_speed": float("inf")}, "comfort: cap_speed: must be finite"),
         ({"rear_window_center": float("nan")}, "comfort: rear_window_center: must be finite"),
         ({"front_window_center": "fast"}, "comfort: front_window_center: expected a number, got 'fast'"),
         ({"window_center": 70.0}, "comfort: unknown setting 'window_center'"),
@@ -104,6 +112,26 @@ def _schedule(speed, center, half, ramp, inside, outside):
     return float(np.interp(distance, [half, half + ramp], [inside, outside]))
 
 
+def _cap(speed, cap_speed, cap_ramp, cap_damping):
+    """The cap, an independent reference: 1 up to cap_speed, linear to cap_damping over cap_ramp (a step at
+    cap_speed when the ramp is 0)."""
+    if cap_ramp == 0.0:
+        return 1.0 if speed <= cap_speed else cap_damping
+    return float(np.interp(speed, [cap_speed, cap_speed + cap_ramp], [1.0, cap_damping]))
+
+
+def _expected_fractions(speed, law):
+    """The front and rear pair's fractions of the law's settings at ``speed``, from the references above."""
+    cap = _cap(speed, law.cap_speed, law.cap_ramp, law.cap_damping)
+    return tuple(
+        min(_schedule(speed, center, half, law.window_ramp, law.window_damping, law.outside_damping), cap)
+        for center, half in (
+            (law.front_window_center, law.front_window_half_width),
+            (law.rear_window_center, law.rear_window_half_width),
+        )
+    )
+
+
 @settings(max_examples=60, deadline=None)
 @given(
     c_min=st.floats(0.0, 3000.0),
@@ -114,10 +142,11 @@ def _schedule(speed, center, half, ramp, inside, outside):
     ramp=st.one_of(st.just(0.0), st.floats(0.0, 400.0)),
     inside=st.floats(0.0, 1.0),
     outside=st.floats(0.0, 1.0),
+    cap=st.tuples(st.floats(0.0, 400.0), st.one_of(st.just(0.0), st.floats(0.0, 400.0)), st.floats(0.0, 1.0)),
     states=st.lists(st.tuples(finite, finite, finite), min_size=4, max_size=12),
 )
 def test_commands_lie_within_the_range_and_follow_the_schedule(
-    c_min, span, speed, centers, halves, ramp, inside, outside, states
+    c_min, span, speed, centers, halves, ramp, inside, outside, cap, states
 ):
     c_max = c_min + span
     law = _bound(
@@ -131,19 +160,23 @@ def test_commands_lie_within_the_range_and_follow_the_schedule(
         window_ramp=ramp,
         window_damping=inside,
         outside_damping=outside,
+        cap_speed=cap[0],
+        cap_ramp=cap[1],
+        cap_damping=cap[2],
     )
     rows = np.array(states[: len(states) // 4 * 4]).reshape(-1, 4, 3)
     c = law.damping_batch(rows[..., 0], rows[..., 1], rows[..., 2])
     assert c.shape == rows.shape[:2]
     assert np.all((c >= c_min) & (c <= c_max))
-    front, rear = (_schedule(speed, centers[i], halves[i], ramp, inside, outside) for i in (0, 1))
+    front, rear = _expected_fractions(speed, law)
+    assert max(front, rear) <= _cap(speed, *cap)  # the cap holds on both pairs
     expected = c_min + np.array([front, rear, rear, front]) * span  # mounts 1 and 4 are the front pair
     np.testing.assert_allclose(c, np.tile(expected, (len(c), 1)), rtol=1e-12, atol=1e-9)
 
 
 def test_inside_a_window_the_law_is_the_passive_law_exactly():
     """With the default window_damping (0) a pair's command inside its window is c_min, bit for bit the passive
-    law's, and c_max beyond the window's ramp."""
+    law's, and beyond the window's ramp c_max, or the cap where the speed is above cap_speed."""
     law = make_law("comfort", 0.0, 2000.0)
     passive = make_law("passive", 0.0, 2000.0)(_state())
     assert law.window_damping == 0.0 and law.outside_damping == 1.0
@@ -155,16 +188,44 @@ def test_inside_a_window_the_law_is_the_passive_law_exactly():
         for speed in np.linspace(center - half + 1e-9, center + half - 1e-9, 5):
             np.testing.assert_array_equal(_command(_bound(float(speed)))[mounts], passive[mounts])
         for speed in (center - half - law.window_ramp - 0.1, center + half + law.window_ramp + 0.1):
-            np.testing.assert_array_equal(_command(_bound(float(speed)))[mounts], [2000.0, 2000.0])
+            cap = _cap(speed, law.cap_speed, law.cap_ramp, law.cap_damping)
+            np.testing.assert_allclose(_command(_bound(float(speed)))[mounts], [2000.0 * cap] * 2, rtol=1e-12)
 
 
 @settings(max_examples=40, deadline=None)
-@given(speed=st.floats(5.0, 250.0), dv=st.floats(-5.0, 5.0), ramp=st.floats(0.5, 30.0))
-def test_the_schedule_is_continuous_with_a_ramp(speed, dv, ramp):
-    """With a ramp the command changes by at most (c_max - c_min) |dv| / ramp over dv km/h: no step anywhere
-    (round 1's step at the window's edge gave 2000 N s/m where the best damping was ~750)."""
-    a, b = (_command(_bound(v, window_ramp=ramp)) for v in (speed, speed + dv))
-    assert np.all(np.abs(a - b) <= 2000.0 * abs(dv) / ramp * (1 + 1e-9) + 1e-9)
+@given(speed=st.floats(5.0, 250.0), dv=st.floats(-5.0, 5.0), ramp=st.floats(0.5, 30.0), cap_ramp=st.floats(0.5, 30.0))
+def test_the_schedule_is_continuous_with_a_ramp(speed, dv, ramp, cap_ramp):
+    """With ramps the command changes by at most (c_max - c_min) |dv| / min(ramp, cap_ramp) over dv km/h (the
+    lesser of two such functions changes no faster than the faster of them): no step anywhere (round 1's step
+    at the window's edge gave 2000 N s/m where the best damping was ~750)."""
+    a, b = (_command(_bound(v, window_ramp=ramp, cap_ramp=cap_ramp)) for v in (speed, speed + dv))
+    assert np.all(np.abs(a - b) <= 2000.0 * abs(dv) / min(ramp, cap_ramp) * (1 + 1e-9) + 1e-9)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    speeds=st.tuples(st.floats(0.0, 300.0), st.floats(0.0, 300.0)),
+    cap=st.tuples(st.floats(0.0, 400.0), st.one_of(st.just(0.0), st.floats(0.0, 400.0)), st.floats(0.0, 1.0)),
+)
+def test_the_cap_never_rises_with_the_speed(speeds, cap):
+    """The cap is 1 up to cap_speed and falls monotonically to cap_damping: at the higher of two speeds no pair
+    whose window lies below both speeds is damped more (outside the windows the law is then the cap)."""
+    lo, hi = sorted(speeds)
+    settings = dict(
+        zip(("cap_speed", "cap_ramp", "cap_damping"), cap),
+        front_window_center=0.0,
+        rear_window_center=0.0,
+        front_window_half_width=0.0,
+        rear_window_half_width=0.0,
+        window_ramp=0.0,
+    )
+    caps = [_bound(v, **settings).cap() for v in (lo, hi)]
+    tol = 1e-15  # one rounding of (1 - t) + t cap_damping
+    assert cap[2] - tol <= caps[1] <= caps[0] + tol <= 1.0 + tol
+    if lo > 0.0:  # both speeds beyond the windows (at 0 km/h)
+        a, b = (_command(_bound(v, **settings)) for v in (lo, hi))
+        assert np.all(b <= a * (1 + tol))
+        np.testing.assert_allclose(a, 2000.0 * caps[0], rtol=1e-12)
 
 
 def test_stacked_laws_at_different_speeds_equal_each_alone():
@@ -186,13 +247,14 @@ def test_defaults_are_the_tuned_settings_and_the_file_names_its_command():
     assert "launch_scripts/tune_comfort.sh" in text
     script = (ROOT / "launch_scripts" / "tune_comfort.sh").read_text()
     assert 'shems-study" tune --law comfort' in script
-    for name in SETTING_NAMES[:5]:
+    for name in TUNED_NAMES:
         assert f"--vary law.{name}=" in script  # the tuned settings are those the tuning varies
-    for name in SETTING_NAMES[5:]:
+    assert "--limit a_wphi=1 --limit a_wtheta=1" in script  # pitch and roll held to the goal's +1 %
+    for name in SETTING_NAMES[8:]:
         assert f"law.{name}=" not in script  # the two levels are set by design (the script says why)
 
 
-@pytest.mark.parametrize("speed", [85.0, 110.0])
+@pytest.mark.parametrize("speed", [85.0, 110.0, 125.0])
 def test_batch_equals_the_study_engine(params, tmp_path, speed):
     p = params.replace(road={"speed_kmh": speed}, simulation={"duration": 0.5, "seed": 3})
     log = tmp_path / "comfort.mcap"
@@ -202,14 +264,7 @@ def test_batch_equals_the_study_engine(params, tmp_path, speed):
     for name, column in (("a_wb", "a_wb_m_s2"), ("a_wphi", "a_wphi_rad_s2"), ("a_wtheta", "a_wtheta_rad_s2")):
         assert row[column] == pytest.approx(reference[name], rel=1e-9), name
     # the speed and the mount layout reached the law: the commands are the schedule's values at this speed
-    law = make_law("comfort", 0.0, 2000.0)
-    front, rear = (
-        _schedule(speed, center, half, law.window_ramp, law.window_damping, law.outside_damping)
-        for center, half in (
-            (law.front_window_center, law.front_window_half_width),
-            (law.rear_window_center, law.rear_window_half_width),
-        )
-    )
+    front, rear = _expected_fractions(speed, make_law("comfort", 0.0, 2000.0))
     expected = 2000.0 * np.array([front, rear, rear, front])
     np.testing.assert_allclose(result.c_semi, np.tile(expected, (len(result.c_semi), 1)))
     assert row["c_semi_mean_N_s_m"] == pytest.approx(expected.mean())

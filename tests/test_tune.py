@@ -1,5 +1,6 @@
 """shems-study tune: the optimum of a 1-D problem located independently by a fine scan, the reported best
-re-evaluated, the train/test split, the written parameter files, bad --vary ranges."""
+re-evaluated, the train/test split, the written parameter files, a --limit against passive kept, bad --vary
+ranges and limits."""
 
 import json
 
@@ -74,6 +75,41 @@ def test_parameter_files(tuned):
     assert ros == {"shems_controller": {"ros__parameters": {"law": "constant", "c_constant": law["c_constant"]}}}
 
 
+#: a speed at which every damping that lowers a_wb raises pitch (the findings report: above ~100 km/h)
+LIMIT_SPEED = 120.0
+
+
+def _figures(c_constant, seed):
+    p = defaults().replace(road={"speed_kmh": LIMIT_SPEED}, simulation={"duration": 1.0, "seed": seed})
+    cases = [Case(p, "passive")] + [Case(p, "constant", {"c_constant": float(c)}) for c in c_constant]
+    rows = run_cases(cases)
+    return rows[0], rows[1:]
+
+
+def test_a_limit_against_passive_is_kept_at_the_least_a_wb_within_it(tmp_path):
+    """a_wb falls and pitch rises with the damping at 120 km/h, so the constrained best is the highest damping whose
+    pitch stays within the limit: found by a fine scan, independently of the optimizer."""
+    limit = 0.5
+    out = tmp_path / "limited"
+    args = [*TUNE, "--grid", f"road.speed_kmh={LIMIT_SPEED}", "--limit", f"a_wphi={limit}", "--out", str(out)]
+    args[args.index("--duration") + 1] = "1.0"
+    assert main(args) == 0
+    record = json.loads((out / "tune.json").read_text())
+    assert record["limits"] == [{"metric": "a_wphi_rad_s2", "max_change_pct": limit}]
+    passive, (best,) = _figures([record["best"]["c_constant"]], 1)
+    pitch = 100.0 * (best["a_wphi_rad_s2"] / passive["a_wphi_rad_s2"] - 1.0)
+    assert pitch <= limit
+    assert record["history"][-1]["best_worst_change_pct"]["a_wphi_rad_s2"] == pytest.approx(pitch, abs=1e-9)
+    scan = np.linspace(0.0, 2000.0, 41)
+    _, rows = _figures(scan, 1)
+    changes = np.array([100.0 * (r["a_wphi_rad_s2"] / passive["a_wphi_rad_s2"] - 1.0) for r in rows])
+    a_wb = np.array([r["a_wb_m_s2"] for r in rows])
+    assert changes[-1] > limit  # the limit binds: unconstrained, the most damping would be best
+    feasible = changes <= limit
+    assert record["train_objective"] <= a_wb[feasible].min() * (1 + 1e-3)  # no penalty, no worse than the scan
+    assert abs(record["best"]["c_constant"] - scan[feasible][np.argmin(a_wb[feasible])]) <= 100.0
+
+
 @pytest.mark.parametrize(
     "args, key",
     [
@@ -86,6 +122,13 @@ def test_parameter_files(tuned):
         (["--law", "fuzzy9", "--vary", "law.z_scale=1e-3:2e-3", "--test-seeds", "3-5"], "--test-seeds"),
         (["--law", "fuzzy9", "--vary", "law.z_scale=1e-3:2e-3", "--objective", "comfort"], "--objective"),
         (["--law", "nope", "--vary", "law.z_scale=1e-3:2e-3"], "--law"),
+        (["--law", "fuzzy9", "--vary", "law.z_scale=1e-3:2e-3", "--limit", "pitch=1"], "--limit: unknown metric"),
+        (["--law", "fuzzy9", "--vary", "law.z_scale=1e-3:2e-3", "--limit", "a_wphi"], "--limit: expected METRIC=PCT"),
+        (["--law", "fuzzy9", "--vary", "law.z_scale=1e-3:2e-3", "--limit", "a_wphi=nan"], "--limit: expected"),
+        (
+            ["--law", "fuzzy9", "--vary", "law.z_scale=1e-3:2e-3", "--limit", "a_wphi=1", "--limit", "a_wphi=2"],
+            "--limit: a_wphi_rad_s2 is limited twice",
+        ),
     ],
 )
 def test_bad_vary_exits_2_naming_the_key(tmp_path, capsys, args, key):
