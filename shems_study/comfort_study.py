@@ -238,6 +238,17 @@ def summarize(
                     for f, col in FIGURES[1:]
                 },
                 "better_fuzzy_a_wb": _dict(change(members, "passive", better, "a_wb_m_s2")),
+                # the references against passive, and against the best constant (does a reference beat every
+                # constant damping here, by its timing?)
+                "reference_a_wb": {
+                    law: _dict(change(members, "passive", law, "a_wb_m_s2")) for law in REFERENCES[1:-1]
+                },
+                "reference_pitch": {
+                    law: _dict(change(members, "passive", law, "a_wphi_rad_s2")) for law in REFERENCES[1:-1]
+                },
+                "best_constant_vs": {
+                    law: _dict(change(members, law, "best constant", "a_wb_m_s2")) for law in REFERENCES[1:-1]
+                },
             }
         )
     wb = [c["change"]["passive"]["a_wb"] for c in out]
@@ -403,31 +414,34 @@ def _where_it_loses(conditions: Sequence[Mapping[str, Any]]) -> list[str]:
             )
         for r in REFERENCES[1:]:
             d = c["change"][r]["a_wb"]
-            if d["mean"] - d["half_width"] > 0.0:
-                why = (
-                    f"the spectral prediction expects {e['comfort_a_wb_change']:+.2f} % against c_min at the law's "
-                    f"{_dampings(e)}, {e['best_a_wb_change']:+.2f} % at the best constant "
-                    f"({e['best_constant']:.0f} N s/m)"
+            if d["mean"] - d["half_width"] <= 0.0:
+                continue
+            why = (
+                f"the spectral prediction expects {e['comfort_a_wb_change']:+.2f} % against c_min at the law's "
+                f"{_dampings(e)}, {e['best_a_wb_change']:+.2f} % at the best constant ({e['best_constant']:.0f} N s/m)"
+            )
+            if e["best_pitch_roll_change"] > GOAL_PITCH_ROLL and e["best_a_wb_change"] < e["comfort_a_wb_change"]:
+                why += (
+                    f", which would raise pitch or roll by {e['best_pitch_roll_change']:+.2f} %: the law's cap holds "
+                    f"pitch and roll instead, and within +{GOAL_PITCH_ROLL:g} % a constant damping lowers a_wb by at "
+                    f"most {-e['capped_a_wb_change']:.2f} % ({e['capped']:.0f} N s/m)"
                 )
-                if e["best_a_wb_change"] >= e["comfort_a_wb_change"]:
-                    why = "the reference's timing beats any constant damping here"
-                elif e["best_pitch_roll_change"] > GOAL_PITCH_ROLL:
+                if r != "best constant" and -e["capped_a_wb_change"] < -c["reference_a_wb"][r]["mean"] - GOAL_VS_FUZZY:
                     why += (
-                        f", which would raise pitch or roll by {e['best_pitch_roll_change']:+.2f} %: the law's cap "
-                        f"holds pitch and roll instead, and within +{GOAL_PITCH_ROLL:g} % a constant damping lowers "
-                        f"a_wb by at most {-e['capped_a_wb_change']:.2f} % ({e['capped']:.0f} N s/m)"
+                        f" while {LABELS[r]} lowers it by {-c['reference_a_wb'][r]['mean']:.2f} % (raising pitch by "
+                        f"{_ci(c['reference_pitch'][r])} %): no constant damping keeps pitch and roll within "
+                        f"+{GOAL_PITCH_ROLL:g} % and comes within {GOAL_VS_FUZZY:g} % of it here"
                     )
-                    if -e["capped_a_wb_change"] < -c["better_fuzzy_a_wb"]["mean"] - GOAL_VS_FUZZY:
-                        why += (
-                            f" while {LABELS[c['better_fuzzy']]} lowers it by "
-                            f"{-c['better_fuzzy_a_wb']['mean']:.2f} %: no constant damping meets both this goal "
-                            "and the pitch and roll goal here (the fuzzy laws break the pitch and roll goal to win)"
-                        )
-                else:
-                    why += ": the schedule misses this condition's best damping"
-                out.append(
-                    f"- {c['condition']}: {LABELS[r]} is lower by {d['mean']:.2f} ± {d['half_width']:.2f} %: {why}."
-                )
+            elif e["best_a_wb_change"] < e["comfort_a_wb_change"]:
+                why += ": the schedule misses this condition's best damping"
+            if r != "best constant":
+                bc = c["best_constant_vs"][r]
+                if bc["mean"] - bc["half_width"] > 0.0:
+                    why += (
+                        f"; {LABELS[r]} beats the best constant too, by {_ci(bc)} % (upper end {bc['upper']:+.2f} %): "
+                        "its timing, which no constant damping has"
+                    )
+            out.append(f"- {c['condition']}: {LABELS[r]} is lower by {d['mean']:.2f} ± {d['half_width']:.2f} %: {why}.")
         for figure in ("a_wphi", "a_wtheta"):
             motion = c["change"]["passive"][figure]
             if motion["mean"] <= GOAL_PITCH_ROLL:

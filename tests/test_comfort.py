@@ -2,6 +2,7 @@
 (passive inside a window, ramps, continuity), stacking, batch = study engine, the tuned defaults, and the findings
 section's numbers from its test study."""
 
+import copy
 import re
 from pathlib import Path
 
@@ -324,3 +325,34 @@ def test_section_numbers_come_from_the_test_study(quick_section, params):
     assert goals["worst_upper_vs_passive"] == worst
     assert goals["never_worse_than_passive"] == (worst <= comfort_study.GOAL_VS_PASSIVE)
     assert f"{worst:+.2f} %" in "\n".join(lines)
+
+
+def _estimate(mean, half_width=0.1):
+    return {"mean": mean, "half_width": half_width, "upper": mean + half_width, "n": 8}
+
+
+def test_where_it_loses_names_the_trade_off_and_the_timing(quick_section):
+    """A condition where the pitch cap costs a_wb against Table 1 beyond what any constant damping within the pitch
+    goal gives, and where Table 1 beats even the best constant: the text says both, from the numbers."""
+    numbers = quick_section[3]
+    c = copy.deepcopy(numbers["conditions"][0])
+    c["spectral"] |= {
+        "comfort_a_wb_change": -9.0,
+        "best_a_wb_change": -19.0,
+        "best_pitch_roll_change": 2.8,
+        "capped": 500.0,
+        "capped_a_wb_change": -10.3,
+    }
+    for figure in ("a_wb", "a_wphi", "a_wtheta"):
+        for ref in comfort_study.REFERENCES:
+            c["change"][ref][figure] = _estimate(-1.0)
+    c["change"]["fuzzy3"]["a_wb"] = _estimate(6.9)
+    c["reference_a_wb"]["fuzzy3"] = _estimate(-14.9)
+    c["reference_pitch"]["fuzzy3"] = _estimate(1.86)
+    c["best_constant_vs"]["fuzzy3"] = _estimate(0.6)
+    text = "\n".join(comfort_study._where_it_loses([c]))
+    assert f"{c['condition']}: Table 1 is lower by 6.90 ± 0.10 %" in text
+    assert "which would raise pitch or roll by +2.80 %: the law's cap holds pitch and roll instead" in text
+    assert "lowers it by 14.90 % (raising pitch by +1.86 ± 0.10 %): no constant damping keeps pitch" in text
+    assert "Table 1 beats the best constant too, by +0.60 ± 0.10 %" in text
+    assert "Table 2 is lower" not in text  # the other references do not beat the law here
