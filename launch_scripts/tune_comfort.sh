@@ -5,10 +5,10 @@
 # speeds and seeds. One road class suffices for training: a law that is a constant damping per run leaves the
 # model linear, so the class (a factor on the road's amplitude) scales every figure alike. Tuned: the two mount
 # pairs' windows and the ramp, and the cap on both pairs that falls with the speed (cap_speed, cap_ramp,
-# cap_damping), with pitch and roll held within +1 % of passive on every training speed (--limit: issue 19's
-# goal; above ~100 km/h every damping that lowers a_wb raises pitch). Not tuned, by design: window_damping
-# stays 0 (inside a window the law is the passive law exactly; the spectral prediction finds c_min best there)
-# and outside_damping 1 (c_max: wherever damping helps at all and pitch allows, the spectral prediction finds
+# cap_damping), with a_wb held to passive's and pitch and roll within +1 % of passive on every training speed
+# (--limit: issue 19's goals; above ~100 km/h every damping that lowers a_wb raises pitch). Not tuned, by
+# design: window_damping stays 0 (inside a window the law is the passive law exactly; the spectral prediction
+# finds c_min best there) and outside_damping 1 (c_max: wherever damping helps at all and pitch allows, the spectral prediction finds
 # the most damping best, docs/findings/FINDINGS.md).
 # Writes OUT (default runs/tune_comfort/: tuned.yaml, tuned_ros.yaml, tune.json); about 15 min on two loaded cores.
 # Usage: tune_comfort.sh [OUT]

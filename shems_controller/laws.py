@@ -479,7 +479,7 @@ def _ramp(beyond: FloatValue, span: FloatValue) -> FloatValue:
     """0 where ``beyond`` <= 0, rising linearly to 1 at ``beyond`` = ``span`` (km/h), 1 past it (a step at 0 when
     ``span`` is 0)."""
     beyond = np.asarray(beyond, dtype=float)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # a span of 0 or tiny: a step (clipped to 1)
         return np.where(beyond > 0.0, np.clip(beyond / span, 0.0, 1.0), 0.0)
 
 

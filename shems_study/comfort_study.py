@@ -311,8 +311,8 @@ def markdown(numbers: Mapping[str, Any]) -> list[str]:
         f"both pairs' damping above {s['cap_speed']:.4g} km/h: the cap falls linearly over {s['cap_ramp']:.3g} "
         f"km/h to {_level(s['cap_damping'])} and stays there. The windows, the ramp and the cap come from "
         "`shems-study tune` on training conditions only (class C, 40-130 km/h every 5 km/h, 1780 rpm, seeds 1-4; "
-        "mean a_wb, with a_wphi and a_wtheta held within +1 % of passive on every training speed by "
-        "`--limit a_wphi=1 --limit a_wtheta=1`; `launch_scripts/tune_comfort.sh`, "
+        "mean a_wb, with a_wb held to passive's and a_wphi and a_wtheta within +1 % of passive on every training "
+        "speed by `--limit a_wb=0 --limit a_wphi=1 --limit a_wtheta=1`; `launch_scripts/tune_comfort.sh`, "
         "`shems_controller/comfort_tuned.yaml`); the two levels are set by design, where the spectral prediction "
         "puts the best damping (c_min where damping hurts, c_max wherever it helps and pitch allows).",
         "",
@@ -431,6 +431,11 @@ def _where_it_loses(conditions: Sequence[Mapping[str, Any]]) -> list[str]:
                         f" while {LABELS[r]} lowers it by {-c['reference_a_wb'][r]['mean']:.2f} % (raising pitch by "
                         f"{_ci(c['reference_pitch'][r])} %): no constant damping keeps pitch and roll within "
                         f"+{GOAL_PITCH_ROLL:g} % and comes within {GOAL_VS_FUZZY:g} % of it here"
+                    )
+                elif r != "best constant" and e["capped_a_wb_change"] < e["comfort_a_wb_change"]:
+                    why += (
+                        f", enough against {LABELS[r]} ({-c['reference_a_wb'][r]['mean']:.2f} %): the tuned cap is "
+                        "lower here than pitch and roll require"
                     )
             elif e["best_a_wb_change"] < e["comfort_a_wb_change"]:
                 why += ": the schedule misses this condition's best damping"

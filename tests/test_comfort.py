@@ -250,7 +250,7 @@ def test_defaults_are_the_tuned_settings_and_the_file_names_its_command():
     assert 'shems-study" tune --law comfort' in script
     for name in TUNED_NAMES:
         assert f"--vary law.{name}=" in script  # the tuned settings are those the tuning varies
-    assert "--limit a_wphi=1 --limit a_wtheta=1" in script  # pitch and roll held to the goal's +1 %
+    assert "--limit a_wb=0 --limit a_wphi=1 --limit a_wtheta=1" in script  # the goals, held on the training
     for name in SETTING_NAMES[8:]:
         assert f"law.{name}=" not in script  # the two levels are set by design (the script says why)
 
@@ -356,3 +356,19 @@ def test_where_it_loses_names_the_trade_off_and_the_timing(quick_section):
     assert "lowers it by 14.90 % (raising pitch by +1.86 ± 0.10 %): no constant damping keeps pitch" in text
     assert "Table 1 beats the best constant too, by +0.60 ± 0.10 %" in text
     assert "Table 2 is lower" not in text  # the other references do not beat the law here
+
+
+def test_the_shipped_settings_keep_the_goals_on_the_training_speeds(params):
+    """The tuning held a_wb to passive and pitch and roll to +1 % of passive on its training speeds (class C,
+    1780 rpm, 40-130 km/h, in the time domain on four seeds); the spectral prediction, free of the seeds' spread
+    and independent of the tuning's runs, agrees at the law's dampings on every training speed."""
+    from shems_analysis.spectral import predict_ride
+
+    for speed in np.arange(40.0, 131.0, 5.0):
+        p = params.replace(road={"speed_kmh": float(speed), "road_class": "C"}, excitation={"rpm": 1780.0})
+        law = make_law("comfort", 0.0, 2000.0)
+        law.bind_run(p.to_dict())
+        ride, passive = predict_ride(p, [float(c) for c in _command(law)]).rms, predict_ride(p, 0.0).rms
+        change = {f: 100.0 * (ride[f] / passive[f] - 1.0) for f in ("a_wb", "a_wphi", "a_wtheta")}
+        assert change["a_wb"] <= comfort_study.GOAL_VS_PASSIVE, (speed, change)
+        assert max(change["a_wphi"], change["a_wtheta"]) <= comfort_study.GOAL_PITCH_ROLL, (speed, change)

@@ -107,7 +107,7 @@ def test_lockstep_equals_batch(nodes, tmp_path, params, executor):
 
 
 #: a speed at which the tuned comfort law damps the front and rear pairs apart (between the two windows' edges)
-SPEED_APART = 85.0
+SPEED_APART = 90.0
 
 
 def test_lockstep_comfort_reads_the_speed_from_run_info_and_equals_batch(nodes, tmp_path, params):
