@@ -3,9 +3,10 @@
 Integration uses Newmark's average-acceleration method (trapezoidal rule, gamma = 1/2, beta = 1/4):
 second order, unconditionally stable and exactly energy-conserving for the undamped linear model,
 which matters because the road reaches 60 Hz and the engine orders 59 Hz at the default speeds. For
-a damping set c_semi held over the control period (zero-order hold) one integration step is the
-linear map ``s_{j+1} = T(c_semi) [s_j; F_{j+1}]`` on the state ``s = [q, q', q'']``, applied in factored
-form whose damping block (4 x 4 per scenario) is rebuilt only when c_semi changes.
+a damping set c_semi held over the control period (zero-order hold) the period's integration steps are
+one linear map ``s_{k+1} = T(c_semi) [s_k; F_0 .. F_m]`` on the state ``s = [q, q', f]`` (the acceleration
+is the equilibrium's, f the semi-active mount forces), applied in factored form whose damping block
+(4 x 4 per scenario) is rebuilt only when c_semi changes.
 
 :class:`BatchPlant` advances N scenarios together (each with its own parameters, road, engine speed
 and damping); :class:`Plant` is its N = 1 case with per-scenario samples. Every operation of a batch
@@ -61,7 +62,7 @@ class DivergenceError(ArithmeticError):
         scenario: index of the scenario in its batch (0 for :class:`Plant`).
         step: control step k whose state diverged.
         coordinate: name of the first such generalised coordinate (``model.COORDINATES``).
-        quantity: 'q', "q'" or "q''" (displacement, velocity or acceleration).
+        quantity: 'q' or "q'" (displacement or velocity; the acceleration follows from them and the input).
     """
 
     def __init__(self, scenario: int, step: int, coordinate: str, quantity: str) -> None:
@@ -79,72 +80,121 @@ def _stack(models: Sequence[VehicleModel], name: str) -> np.ndarray:
     return np.stack([getattr(m, name) for m in models])
 
 
-class NewmarkMap:
-    """The (30 x 40) average-acceleration step maps ``[q; v; a]_{j+1} = T(c_semi) [q; v; a; F_{j+1}]``.
+#: Columns of the carried state [q, q', f] per scenario: displacements and velocities (N_DOF each) and the
+#: semi-active mount forces f = c_semi G q' (4) of the damping that produced it.
+_STATE = 2 * N_DOF + 4
 
-    Newmark (beta = 1/4, gamma = 1/2): ``S q_{j+1} = F_{j+1} + M (4/h^2 q + 4/h v + a) + C (2/h q + v)``
-    with ``S = K + 2/h C + 4/h^2 M``, then ``a_{j+1} = 4/h^2 (q_{j+1} - q) - 4/h v - a`` and
-    ``v_{j+1} = v + h/2 (a + a_{j+1})``. The semi-active damping enters only through the rank-4 term
-    ``G^T D G``, D = diag(c_semi), of the mount dampers: ``S = S0 + G^T D (2/h) G`` and the right-hand
-    side is ``(R0 + G^T D E) x``. With P = S0^-1, H = 2/h G P G^T and W = (I + H D)^-1, the Woodbury
-    identity gives ``S^-1 (R0 + G^T D E) = P R0 + P G^T D W (E - 2/h G P R0)``: a new damping costs a
-    4 x 4 inverse instead of a 10 x 10 factorisation (the controller changes c_semi every period).
-    The plant applies T in factored form, ``T x = T(0) x + B(c_semi) (E' x)`` with ``E' = E - 2/h G P R0``
-    (4 x 40) and ``B = (coef P G^T) (D W)`` (30 x 4 times 4 x 4): per integration step one (34 x 40) product
-    with the fixed ``[T(0); E']`` and the 4 x 4 and 30 x 4 ones, instead of rebuilding the 30 x 40 T (or
-    the 30 x 4 B) every control period.
-    ``D W = D^1/2 (I + D^1/2 H D^1/2)^-1 D^1/2``: the matrix inverted is symmetric positive definite with
-    eigenvalues >= 1 (H is), so it is well conditioned for any damping >= 0.
+
+class NewmarkMap:
+    """The average-acceleration map of one control period, ``substeps`` (m) integration steps of h with c_semi held:
+    ``[q; v; f]_{k+1} = T(c_semi) [q; v; f; sigma_1; ...; sigma_m]_k``, ``sigma_i = F_{i-1} + F_i`` the sum of the
+    generalised forces at the ends of the period's step i (F_0 at t_k).
+
+    Newmark (beta = 1/4, gamma = 1/2) imposes equilibrium ``M a + C v + K q = F`` at every step, so the acceleration
+    is no state of its own: ``a = M^-1 (F - K q - C0 v - G^T f)`` with ``f = D' G v``, D' = diag(c_semi) of the
+    damping in force during the step that produced the state (the previous control period's; the reference damping
+    at t = 0). The state is [q, v, f] (24) instead of [q, v, a] (30), and the m steps of a period are composed into
+    one map (issue 18). One step from (q, v) with ``S = K + 2/h C + 4/h^2 M``: ``S q_{i+1} = R_i + G^T D e_i`` and
+    ``v_{i+1} = 2/h (q_{i+1} - q_i) - v_i``, where ``R_i = F_i + F_{i+1} + (4/h^2 M + 2/h C0 - K) q_i + 4/h M v_i``
+    (``F_i + F_{i+1}`` is sigma_{i+1}; ``- G^T f`` in the first step) and ``e_i = G (2/h q_i + v_i)`` in the first step, ``2/h G q_i`` in the later ones
+    (their ``G^T D G v_i`` cancels against the acceleration's, both of the same D). The semi-active damping enters only
+    through the rank-4 term ``G^T D G`` of the mount dampers, ``S = S0 + G^T D (2/h) G``; with P = S0^-1,
+    H = 2/h G P G^T and W = (I + H D)^-1 the Woodbury identity gives ``S^-1 (R + G^T D e) = P R + P G^T s`` with
+    ``s = D W (e - 2/h G P R)``: a new damping costs a 4 x 4 inverse instead of a 10 x 10 factorisation (the
+    controller changes c_semi every period). ``D W = D^1/2 (I + D^1/2 H D^1/2)^-1 D^1/2``: the matrix inverted is
+    symmetric positive definite with eigenvalues >= 1 (H is), so it is well conditioned for any damping >= 0.
+
+    Composed over the period, the end state and the m Woodbury arguments are affine in the period's inputs x and
+    the earlier s: one product of the fixed ``[T(0); r]`` ((24 + 4m) x (24 + 10 m), :attr:`fixed`), then per
+    step ``s_i = D W (r_i + Z_i s_{<i})`` (Z = :attr:`coupling`), i.e. ``s = Lambda r`` with the (4m x 4m) block
+    of :meth:`damping_block` built once per damping from the 4 x 4 D W, and the rank-4m correction
+    ``[q; v; G v] += U s`` (:attr:`correction`); f = c_semi G v of the end state closes the period. Per period of
+    two steps that is about 1,700 multiply-adds (and 11 kB of matrix per scenario read) against 3,000 (22 kB) of the
+    two (34 x 40) steps on [q; v; a; F] it replaces; the observation's q'' costs 6 rows of (10 + 24) instead of 6
+    selections.
 
     Args:
         model: assembled vehicle model, or a sequence of N models (one per scenario).
         h: integration step, s.
+        substeps: integration steps per control period (m >= 1).
     """
 
-    def __init__(self, model: VehicleModel | Sequence[VehicleModel], h: float) -> None:
+    def __init__(self, model: VehicleModel | Sequence[VehicleModel], h: float, substeps: int = 1) -> None:
+        if substeps < 1:
+            raise ValueError(f"substeps must be >= 1, got {substeps}")
         self._single = isinstance(model, VehicleModel)
         models = [model] if isinstance(model, VehicleModel) else list(model)
-        n, G = N_DOF, _stack(models, "G_mount")  # G (N, 4, 10)
+        n, m, G = N_DOF, substeps, _stack(models, "G_mount")  # G (N, 4, 10)
         M, C0, K = _stack(models, "M"), _stack(models, "C_passive"), _stack(models, "K")
-        eye, zero = np.broadcast_to(np.eye(n), M.shape), np.zeros_like(G)
         Gt = G.transpose(0, 2, 1)
         S0 = K + (2.0 / h) * C0 + (4.0 / h**2) * M
-        R0 = np.concatenate([(4.0 / h**2) * M + (2.0 / h) * C0, (4.0 / h) * M + C0, M, eye], axis=2)
-        E = np.concatenate([(2.0 / h) * G, G, zero, zero], axis=2)
-        solved = np.linalg.solve(S0, np.concatenate([R0, Gt], axis=2))
-        PR0, PG = solved[..., : 4 * n], solved[..., 4 * n :]  # P R0 (N, 10, 40), P G^T (N, 10, 4)
-        self._H = (2.0 / h) * G @ PG
-        self._E_corrected = E - (2.0 / h) * G @ PR0
-        # v_{j+1} and a_{j+1} are affine in q_{j+1}: T = coef * q_row + offset, block by block; T(0) and the
-        # rank-4 factor P G^T scaled alike
-        eye1, zero1 = np.eye(n), np.zeros((n, n))
-        a_offset = np.hstack([-(4.0 / h**2) * eye1, -(4.0 / h) * eye1, -eye1, zero1])
-        v_offset = 0.5 * h * a_offset + np.hstack([zero1, eye1, 0.5 * h * eye1, zero1])
-        coef = np.repeat([1.0, 2.0 / h, 4.0 / h**2], n)[:, None]
-        offset = np.vstack([np.zeros((n, 4 * n)), v_offset, a_offset])
-        T_zero = coef * np.concatenate([PR0, PR0, PR0], axis=1) + offset
-        #: (N, 34, 40): T(0) over E', the fixed part of every step
-        self.fixed = np.ascontiguousarray(np.concatenate([T_zero, self._E_corrected], axis=1))
-        #: (N, 30, 4) coef P G^T: B(c_semi) = coef_PG (D W)
-        self.coef_PG = coef * np.concatenate([PG, PG, PG], axis=1)
-        self._H = 0.5 * (self._H + self._H.transpose(0, 2, 1))  # symmetric to rounding: make it exactly so
+        PG = np.linalg.solve(S0, Gt)  # P G^T (N, 10, 4)
+        H = (2.0 / h) * G @ PG
+        self._H = 0.5 * (H + H.transpose(0, 2, 1))  # symmetric to rounding: make it exactly so
+        self.substeps = m
+        self.width = _STATE + n * m  #: columns of x = [q; v; f; sigma_1 .. sigma_m]
+        # every quantity of the period as a linear form in [x; s_0 .. s_{m-1}]
+        basis = np.eye(self.width + 4 * m)
+        sigma = [basis[_STATE + i * n : _STATE + (i + 1) * n] for i in range(m)]
+        q, v, f = basis[:n], basis[n : 2 * n], basis[2 * n : _STATE]
+        stiffness, mass = (4.0 / h**2) * M + (2.0 / h) * C0 - K, (4.0 / h) * M
+        arguments = []
+        for i in range(m):
+            R = sigma[i] + stiffness @ q + mass @ v
+            e = (2.0 / h) * G @ q
+            if i == 0:
+                R, e = R - Gt @ f, e + G @ v
+            PR = np.linalg.solve(S0, R)
+            arguments.append(e - (2.0 / h) * G @ PR)  # r_i: s_i = D W r_i
+            q_next = PR + PG @ basis[self.width + 4 * i : self.width + 4 * (i + 1)]
+            q, v = q_next, (2.0 / h) * (q_next - q) - v
+        end = np.concatenate([q, v, G @ v], axis=1)  # (N, 24, width + 4m): [q; v; G v] at the period's end
+        r = np.concatenate(arguments, axis=1)  # (N, 4m, width + 4m)
+        #: (N, 24 + 4m, width): [q; v; G v] of T(0) over the Woodbury arguments r, the fixed part of every period
+        self.fixed = np.ascontiguousarray(np.concatenate([end, r], axis=1)[..., : self.width])
+        #: (N, 24, 4m) U: the end state's part P G^T s of each step, carried through the later steps
+        self.correction = np.ascontiguousarray(end[..., self.width :])
+        #: (N, 4m, 4m) Z: r_i's dependence on the earlier s (strictly lower block triangular)
+        self.coupling = np.ascontiguousarray(r[..., self.width :])
+        #: (N, 10, 10 + 24) the acceleration of equilibrium, a = M^-1 (F - K q - C0 v - G^T f), on [F; q; v; f]
+        self.acceleration = np.linalg.solve(M, np.concatenate([np.broadcast_to(np.eye(n), M.shape), -K, -C0, -Gt], 2))
 
     def __call__(self, c_semi: np.ndarray) -> np.ndarray:
-        """T for the semi-active damping ``c_semi`` >= 0, N s/m: (4,) -> (30, 40) for a single model,
-        (N, 4) -> (N, 30, 40) for a sequence."""
+        """T for the semi-active damping ``c_semi`` >= 0, N s/m, dense: (4,) -> (24, width) for a single model,
+        (N, 4) -> (N, 24, width) for a sequence; ``[q; v; f]_{k+1} = T [q; v; f; sigma_1; ...; sigma_m]_k``."""
         c = np.asarray(c_semi, dtype=float)
         c2 = c[None] if self._single else c
-        T = self.fixed[:, : 3 * N_DOF] + self.coef_PG @ (self.damping_block(c2) @ self._E_corrected)
+        identity = np.broadcast_to(np.eye(self.width), (len(c2), self.width, self.width))
+        T = self.apply(identity, self.damping_block(c2))
+        T[:, 2 * N_DOF :] *= c2[:, :, None]  # f = c_semi G v
         return T[0] if self._single else T
 
+    def apply(self, x: np.ndarray, block: np.ndarray | None) -> np.ndarray:
+        """``[q; v; G v]`` (N, 24, k) at the end of the period from k columns x (N, width, k) of
+        ``[q; v; f; sigma_1 .. sigma_m]``, with the damping block (N, 4m, 4m) of :meth:`damping_block` (None:
+        c_semi = 0, so s = 0 exactly)."""
+        y = self.fixed @ x
+        if block is None:
+            return y[:, :_STATE]
+        return y[:, :_STATE] + self.correction @ (block @ y[:, _STATE:])
+
     def damping_block(self, c_semi: np.ndarray) -> np.ndarray:
-        """D W (N, 4, 4) for ``c_semi`` (N, 4) >= 0, N s/m: B = coef P G^T (D W), applied as two products."""
+        """The damping block (N, 4m, 4m) with ``s = block r`` for ``c_semi`` (N, 4) >= 0, N s/m: block lower
+        triangular, D W on the diagonal, ``D W Z_i block`` below it (``s_i = D W (r_i + Z_i s)``, see the class)."""
         root = np.sqrt(c_semi)
         outer = root[:, :, None] * root[:, None, :]  # D^1/2 (.) D^1/2 as an element-wise factor
         A = self._H * outer
         A.reshape(-1, 16)[:, ::5] += 1.0  # + I
         # one LAPACK inverse per scenario (numpy loops over the stack): a scenario's block is its own
-        return _inverse(A) * outer
+        DW = _inverse(A) * outer
+        if self.substeps == 1:
+            return DW
+        block = np.zeros((len(DW), 4 * self.substeps, 4 * self.substeps))
+        for i in range(0, 4 * self.substeps, 4):
+            block[:, i : i + 4, i : i + 4] = DW
+            if i:
+                block[:, i : i + 4, :i] = DW @ (self.coupling[:, i : i + 4, :i] @ block[:, :i, :i])
+        return block
 
 
 def generalised_force(model: VehicleModel, road: np.ndarray, road_rate: np.ndarray, engine: np.ndarray) -> np.ndarray:
@@ -336,17 +386,17 @@ class BatchObservation:
     engine_load = _Column()
 
 
-def _observation_matrix(G_mount: np.ndarray, G_engine_point: np.ndarray) -> np.ndarray:
-    """(N, 18, 30) map of the state [q - q_static, q', q''] onto the first 18 observation columns:
-    G q (z_rel), G q' (zdot_rel), G_e q' (zdot_engine), then q'' of BODY and ENGINE (exact selections)."""
+def _observation_matrix(G_mount: np.ndarray, G_engine_point: np.ndarray, acceleration: np.ndarray) -> np.ndarray:
+    """(N, 18, 34) map of [F, q, q', f] (:class:`NewmarkMap`) onto the first 18 observation columns: G q (z_rel, still
+    to be taken from the static equilibrium's), G q' (zdot_rel), G_e q' (zdot_engine), then q'' of BODY and ENGINE
+    (rows of ``acceleration``, (N, 10, 34), the equilibrium's)."""
     n_scenarios, n = G_mount.shape[0], N_DOF
-    observer = np.zeros((n_scenarios, _STATE_OUTPUTS, 3 * n))
-    observer[:, OBSERVATION_SLICES["z_rel"], :n] = G_mount
-    observer[:, OBSERVATION_SLICES["zdot_rel"], n : 2 * n] = G_mount
-    observer[:, OBSERVATION_SLICES["zdot_engine"], n : 2 * n] = G_engine_point
+    observer = np.zeros((n_scenarios, _STATE_OUTPUTS, n + _STATE))
+    observer[:, OBSERVATION_SLICES["z_rel"], n : 2 * n] = G_mount
+    observer[:, OBSERVATION_SLICES["zdot_rel"], 2 * n : 3 * n] = G_mount
+    observer[:, OBSERVATION_SLICES["zdot_engine"], 2 * n : 3 * n] = G_engine_point
     for name, coordinates in (("body", BODY), ("engine_accel", ENGINE)):
-        rows = np.arange(OBSERVATION_SLICES[name].start, OBSERVATION_SLICES[name].stop)
-        observer[:, rows, 2 * n + np.arange(n)[coordinates]] = 1.0
+        observer[:, OBSERVATION_SLICES[name]] = acceleration[:, np.arange(n)[coordinates]]
     return observer
 
 
@@ -395,7 +445,6 @@ class BatchPlant:
         self._c_semi_min_column, self._c_semi_max_column = self.c_semi_min[:, None], self.c_semi_max[:, None]
         self._B_road, self._B_road_rate = _stack(self.models, "B_road"), _stack(self.models, "B_road_rate")
         self._road_rates = [bool(m.B_road_rate.any()) for m in self.models]  # rates only with tyre damping
-        self._observer = _observation_matrix(_stack(self.models, "G_mount"), _stack(self.models, "G_engine_point"))
         self.step = 0  #: current control step k
         self._chunk_start = 0
         self._chunk = self._inputs(0, self._chunk_length(0))  # inputs of the current chunk
@@ -406,15 +455,23 @@ class BatchPlant:
         K = _stack(self.models, "K")
         #: (N, 10) static equilibrium at t = 0: the reference of the published mount displacements
         self.q_static = np.linalg.solve(K, static_load.transpose(0, 2, 1))[..., 0]
-        self._x = np.zeros((self.n_scenarios, 4 * N_DOF))  # [q, v, a, F_next] per scenario
+        self._newmark = NewmarkMap(self.models, self.h, self.substeps)
+        n = N_DOF
+        #: [F, q, v, f, sigma_1, ..., sigma_m] per scenario: the input and state of step k (the observation's columns,
+        #: its acceleration the equilibrium's), then the force sums of its period's steps (NewmarkMap: x[:, 10:])
+        self._x = np.zeros((self.n_scenarios, n + self._newmark.width))
+        self._sigma = self._x[:, n + _STATE :].reshape(self.n_scenarios, self.substeps, n).transpose(1, 0, 2)  # a view
         for i, (p, model, road, engine) in enumerate(zip(self.params, self.models, self.roads, self.engines)):
-            self._x[i, : 3 * N_DOF] = stationary_state(model, road, engine, self.h, reference_damping(p))
-        self._static_state = np.zeros((self.n_scenarios, 3 * N_DOF))  # [q_static, 0, 0]
-        self._static_state[:, :N_DOF] = self.q_static
-        self._newmark = NewmarkMap(self.models, self.h)
-        self._block = np.empty((self.n_scenarios, 4, 4))  # D W of the step map, B = coef_PG D W
+            state = stationary_state(model, road, engine, self.h, reference_damping(p))
+            self._x[i, n : 3 * n] = state[: 2 * n]  # its acceleration is the equilibrium's under the reference damping:
+            self._x[i, 3 * n : n + _STATE] = reference_damping(p) * (model.G_mount @ state[n : 2 * n])  # f of it
+        self._x[:, :n] = self._chunk[0, :, :n]
+        G = _stack(self.models, "G_mount")
+        self._observer = _observation_matrix(G, _stack(self.models, "G_engine_point"), self._newmark.acceleration)
+        self._observer_offset = np.zeros((self.n_scenarios, _STATE_OUTPUTS))  # z_rel from the static equilibrium
+        self._observer_offset[:, OBSERVATION_SLICES["z_rel"]] = (G @ self.q_static[..., None])[..., 0]
+        self._block: np.ndarray | None = None  # damping block of the period map (None: no semi-active damping)
         self._c_semi = np.full((self.n_scenarios, 4), np.nan)  # the damping the block was built for
-        self._damped = True  # any c_semi > 0 in it
 
     @property
     def t(self) -> float:
@@ -432,8 +489,8 @@ class BatchPlant:
         return self.step >= self.n_steps
 
     def _chunk_length(self, j0: int) -> int:
-        """Input steps to compute from integration step j0: a chunk, or what is left of the run."""
-        return min(_CHUNK, self.n_steps * self.substeps + 1 - j0)
+        """Input steps to compute from integration step j0: a chunk (at least a period's), or what is left of the run."""
+        return min(max(_CHUNK, self.substeps + 1), self.n_steps * self.substeps + 1 - j0)
 
     def _inputs(self, j0: int, count: int) -> np.ndarray:
         """Inputs (count, N, 17) at integration steps j0..j0+count-1, step-major: per scenario the generalised
@@ -447,21 +504,24 @@ class BatchPlant:
             inputs[:, i, :N_DOF] = _generalised_force(self._B_road[i], self._B_road_rate[i], road, rate, engine)
         return inputs
 
-    def _input_at(self, j: int) -> np.ndarray:
-        """Inputs (N, 17) at integration step j (see :meth:`_inputs`)."""
+    def _inputs_from(self, j: int, count: int) -> np.ndarray:
+        """Inputs (count, N, 17) at integration steps j..j+count-1 (see :meth:`_inputs`)."""
         i = j - self._chunk_start
-        if not 0 <= i < len(self._chunk):
+        if not (0 <= i and i + count <= len(self._chunk)):
             self._chunk = np.empty((0, self.n_scenarios, _INPUTS))  # free the old chunk before the next one
             self._chunk_start, i = j, 0
             self._chunk = self._inputs(j, self._chunk_length(j))
-        return self._chunk[i]
+        return self._chunk[i : i + count]
 
     def observe(self) -> BatchObservation:
         """Samples of the current step k of every scenario (a new array each call)."""
-        state = self._x[:, : 3 * N_DOF] - self._static_state  # z_rel from the static equilibrium
         values = np.empty((self.n_scenarios, OBSERVATION_SIZE))
-        values[:, :_STATE_OUTPUTS] = (self._observer @ state[..., None])[..., 0]
-        values[:, _STATE_OUTPUTS:] = self._input_at(self.step * self.substeps)[:, N_DOF:]  # road, engine loads
+        np.subtract(
+            (self._observer @ self._x[:, : N_DOF + _STATE, None])[..., 0],
+            self._observer_offset,
+            out=values[:, :_STATE_OUTPUTS],
+        )
+        values[:, _STATE_OUTPUTS:] = self._inputs_from(self.step * self.substeps, 1)[0, :, N_DOF:]  # road, engine
         return BatchObservation(self.step, self.t, values)
 
     def advance(self, c_semi: np.ndarray) -> None:
@@ -481,22 +541,20 @@ class BatchPlant:
         if self.finished:
             raise RuntimeError("the run is finished")
         if not (c_semi == self._c_semi).all():  # rebuilt for all: per-row arithmetic, same values
-            self._block = self._newmark.damping_block(c_semi)
+            # no semi-active damping anywhere (the passive mount): s = 0 exactly, so T = T(0)
+            self._block = self._newmark.damping_block(c_semi) if c_semi.any() else None
             self._c_semi = c_semi.copy()
-            # no semi-active damping anywhere (the passive mount): B = 0 exactly, so T = T(0)
-            self._damped = bool(c_semi.any())
-        x, n, fixed, coef_PG = self._x, N_DOF, self._newmark.fixed, self._newmark.coef_PG
-        j0 = self.step * self.substeps
-        for j in range(j0 + 1, j0 + self.substeps + 1):
-            x[:, 3 * n :] = self._input_at(j)[:, :n]
-            y = (fixed @ x[..., None])[..., 0]  # [T(0) x; E' x]
-            x[:, : 3 * n] = y[:, : 3 * n]
-            if self._damped:
-                x[:, : 3 * n] += (coef_PG @ (self._block @ y[:, 3 * n :, None]))[..., 0]
+        x, n = self._x, N_DOF
+        forces = self._inputs_from(self.step * self.substeps, self.substeps + 1)[:, :, :n]  # F_0 .. F_m of the period
+        np.add(forces[:-1], forces[1:], out=self._sigma)
+        end = self._newmark.apply(x[:, n:, None], self._block)[..., 0]  # [q; v; G v] at t_{k+1}
+        x[:, :n] = forces[-1]
+        x[:, n : 3 * n] = end[:, : 2 * n]
+        np.multiply(c_semi, end[:, 2 * n :], out=x[:, 3 * n : n + _STATE])  # f of the damping that produced the state
         self.step += 1
-        if not np.abs(x[:, : 3 * n]).max() <= DIVERGENCE_LIMIT:  # max is NaN if any value is; NaN fails <=
-            scenario, index = np.argwhere(~(np.abs(x[:, : 3 * n]) <= DIVERGENCE_LIMIT))[0]
-            raise DivergenceError(int(scenario), self.step, COORDINATES[index % n], ("q", "q'", "q''")[index // n])
+        if not np.abs(x[:, n : 3 * n]).max() <= DIVERGENCE_LIMIT:  # max is NaN if any value is; NaN fails <=
+            scenario, index = np.argwhere(~(np.abs(x[:, n : 3 * n]) <= DIVERGENCE_LIMIT))[0]
+            raise DivergenceError(int(scenario), self.step, COORDINATES[index % n], ("q", "q'")[index // n])
 
     def check_damping(self, c_semi: np.ndarray) -> None:
         """ValueError naming the scenario unless ``c_semi`` is (N, 4) finite values within each range."""
@@ -510,9 +568,11 @@ class BatchPlant:
 
     @property
     def state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Copies of (q, q', q'') (N, 10) each at the current step (SI units, see :mod:`shems_plant.model`)."""
+        """Copies of (q, q', q'') (N, 10) each at the current step (SI units, see :mod:`shems_plant.model`); q'' is
+        the equilibrium's under the damping in force during the step that produced the state (:class:`NewmarkMap`)."""
         n = N_DOF
-        return self._x[:, :n].copy(), self._x[:, n : 2 * n].copy(), self._x[:, 2 * n : 3 * n].copy()
+        a = (self._newmark.acceleration @ self._x[:, : n + _STATE, None])[..., 0]
+        return self._x[:, n : 2 * n].copy(), self._x[:, 2 * n : 3 * n].copy(), a
 
 
 class Plant:

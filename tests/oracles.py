@@ -103,3 +103,74 @@ def skfuzzy_simulation(rb: RuleBase, points: int = 2001, cache: bool = True):
         return float(sim.output["u"])
 
     return evaluate
+
+
+class PreviousBatchPlant:
+    """The plant engine before issue 18 (test-only oracle): every integration step the (30 x 40) Newmark map
+    ``[q; v; a]_{j+1} = T(c_semi) [q; v; a; F_{j+1}]`` of the textbook average-acceleration step (beta = 1/4,
+    gamma = 1/2) on the 30-state [q, q', q''], c_semi held over the control period, factorised afresh for each new
+    damping (no Woodbury, no composition); the same start (:func:`shems_plant.plant.stationary_state`), inputs and
+    observation columns as :class:`shems_plant.plant.BatchPlant`, whose input sampler it borrows."""
+
+    def __init__(self, params):
+        from shems_plant.model import N_DOF
+        from shems_plant.plant import BatchPlant, reference_damping, stationary_state
+
+        self._plant = BatchPlant(params)  # inputs, static equilibrium, checks: not what this oracle checks
+        self.n, self.h, p = N_DOF, self._plant.h, self._plant
+        self.x = np.zeros((p.n_scenarios, 4 * N_DOF))  # [q, v, a, F_{j+1}]
+        for i, (par, model, road, engine) in enumerate(zip(p.params, p.models, p.roads, p.engines)):
+            self.x[i, : 3 * N_DOF] = stationary_state(model, road, engine, self.h, reference_damping(par))
+        self._c_semi, self._T = None, None
+        self.step = 0
+
+    @property
+    def finished(self):
+        return self.step >= self._plant.n_steps
+
+    def step_map(self, c_semi):
+        """(N, 30, 40) T of the textbook step for c_semi (N, 4): S(c_semi) = K + 2/h C + 4/h^2 M solved afresh."""
+        n, h, maps = self.n, self.h, []
+        for model, c in zip(self._plant.models, c_semi):
+            M, C, K = model.M, model.damping(c), model.K
+            S = K + (2 / h) * C + (4 / h**2) * M
+            rhs = np.hstack([(4 / h**2) * M + (2 / h) * C, (4 / h) * M + C, M, np.eye(n)])  # S q_{j+1} = rhs x
+            q1 = np.linalg.solve(S, rhs)
+            a1 = (4 / h**2) * (q1 - np.hstack([np.eye(n), np.zeros((n, 3 * n))]))
+            a1 -= np.hstack([np.zeros((n, n)), (4 / h) * np.eye(n), np.eye(n), np.zeros((n, n))])
+            v1 = np.hstack([np.zeros((n, n)), np.eye(n), (h / 2) * np.eye(n), np.zeros((n, n))]) + (h / 2) * a1
+            maps.append(np.vstack([q1, v1, a1]))
+        return np.array(maps)
+
+    def observe(self):
+        """The observation rows (N, 25) of the current step: the new engine's columns from the old state."""
+        from shems_plant.plant import _STATE_OUTPUTS, OBSERVATION_SIZE, OBSERVATION_SLICES
+
+        n, p = self.n, self._plant
+        q, v, a = self.x[:, :n] - p.q_static, self.x[:, n : 2 * n], self.x[:, 2 * n : 3 * n]
+        G, Ge = np.array([m.G_mount for m in p.models]), np.array([m.G_engine_point for m in p.models])
+        values = np.empty((p.n_scenarios, OBSERVATION_SIZE))
+        values[:, OBSERVATION_SLICES["z_rel"]] = np.einsum("nij,nj->ni", G, q)
+        values[:, OBSERVATION_SLICES["zdot_rel"]] = np.einsum("nij,nj->ni", G, v)
+        values[:, OBSERVATION_SLICES["zdot_engine"]] = np.einsum("nij,nj->ni", Ge, v)
+        values[:, OBSERVATION_SLICES["body"]] = a[:, :3]  # z_b, phi, theta
+        values[:, OBSERVATION_SLICES["engine_accel"]] = a[:, 3:6]  # z_e, phi_e, theta_e
+        values[:, _STATE_OUTPUTS:] = p._inputs_from(self.step * p.substeps, 1)[0, :, n:]
+        return values
+
+    def advance(self, c_semi):
+        """One control period of ``substeps`` textbook steps with c_semi (N, 4) held."""
+        n, p = self.n, self._plant
+        if self._c_semi is None or not np.array_equal(c_semi, self._c_semi):
+            self._T, self._c_semi = self.step_map(c_semi), np.array(c_semi, dtype=float)
+        forces = p._inputs_from(self.step * p.substeps + 1, p.substeps)[:, :, :n]
+        for force in forces:
+            self.x[:, 3 * n :] = force
+            self.x[:, : 3 * n] = np.einsum("nij,nj->ni", self._T, self.x)
+        self.step += 1
+
+    @property
+    def state(self):
+        """(q, q', q'') (N, 10) each."""
+        n = self.n
+        return self.x[:, :n].copy(), self.x[:, n : 2 * n].copy(), self.x[:, 2 * n : 3 * n].copy()

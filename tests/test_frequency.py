@@ -93,15 +93,16 @@ def _newmark_steady_state(params, c_semi, f, periods=4):
     t = np.arange(n + 1) * h
     B0, B1 = input_matrices(model)
     forces = np.cos(w * t)[:, None, None] * B0[None] - (w * np.sin(w * t))[:, None, None] * B1[None]  # (n+1, 10, 7)
-    T = NewmarkMap(model, h)(c_semi)
-    x = np.zeros((4 * N_DOF, len(INPUTS)))
-    x[2 * N_DOF : 3 * N_DOF] = np.linalg.solve(model.M, forces[0])  # at rest, a0 = M^-1 F(0)
+    step_map = NewmarkMap(model, h)
+    T = step_map(c_semi)
+    x = np.zeros((3 * N_DOF + 4, len(INPUTS)))  # [q; v; f; sigma], at rest (a0 = M^-1 F(0), the equilibrium's)
     history = np.empty((periods * samples, 3 * N_DOF, len(INPUTS)))
     for j in range(1, n + 1):
-        x[3 * N_DOF :] = forces[j]
-        x[: 3 * N_DOF] = T @ x
+        x[2 * N_DOF + 4 :] = forces[j - 1] + forces[j]
+        x[: 2 * N_DOF + 4] = T @ x
         if j > settle:
-            history[j - settle - 1] = x[: 3 * N_DOF]
+            a = step_map.acceleration[0] @ np.concatenate([forces[j], x[: 2 * N_DOF + 4]])
+            history[j - settle - 1] = np.concatenate([x[: 2 * N_DOF], a])
     phase = np.exp(-1j * w * t[settle + 1 :])
     amplitude = (2 / history.shape[0]) * np.einsum("j,jsi->si", phase, history)
     return amplitude[:N_DOF], amplitude[N_DOF : 2 * N_DOF], amplitude[2 * N_DOF :]

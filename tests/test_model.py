@@ -128,24 +128,33 @@ def test_modes_in_expected_bands_and_match_independent_eigenvalues(params):
     assert len(wheel_hop) == 4 and all(12.0 <= f <= 14.0 for f in wheel_hop)
 
 
-def test_rank4_step_map_equals_the_direct_newmark_step(params):
-    """The Woodbury step map against the textbook step with S(c_semi) factorised afresh."""
+@pytest.mark.parametrize("substeps", [1, 2, 3])
+def test_period_map_equals_the_direct_newmark_steps(params, substeps):
+    """The composed Woodbury map of a control period against ``substeps`` textbook steps on [q, v, a] with
+    S(c_semi) factorised afresh, from a state whose acceleration is the equilibrium's under another damping
+    (the previous period's), as the plant's is; the acceleration of every state stays the equilibrium's."""
     m = assemble(params)
     h = params.simulation.step
-    step_map = NewmarkMap(m, h)
+    step_map = NewmarkMap(m, h, substeps)
     rng = np.random.default_rng(3)
     c_max = params.mounts.c_semi_max
     for c_semi in (np.zeros(4), np.full(4, c_max), np.array([0.0, c_max, 0.3 * c_max, 1e-3]), rng.uniform(0, c_max, 4)):
-        x = rng.normal(size=40) * np.repeat([1e-2, 1e-1, 1.0, 1e3], 10)  # q, v, a, F_{j+1}
-        q, v, a, force = np.split(x, 4)
+        c_before = rng.uniform(0, c_max, 4)
+        q, v = rng.normal(size=10) * 1e-2, rng.normal(size=10) * 1e-1
+        forces = rng.normal(size=(substeps + 1, 10)) * 1e3  # F_0 .. F_m
+        a = np.linalg.solve(m.M, forces[0] - m.damping(c_before) @ v - m.K @ q)
         C = m.damping(c_semi)
         S = m.K + (2 / h) * C + (4 / h**2) * m.M
-        q1 = np.linalg.solve(S, force + m.M @ (4 / h**2 * q + 4 / h * v + a) + C @ (2 / h * q + v))
-        a1 = 4 / h**2 * (q1 - q) - 4 / h * v - a
-        v1 = v + h / 2 * (a + a1)
+        x = np.concatenate([q, v, c_before * (m.G_mount @ v), *(forces[:-1] + forces[1:])])
+        for force in forces[1:]:
+            q1 = np.linalg.solve(S, force + m.M @ (4 / h**2 * q + 4 / h * v + a) + C @ (2 / h * q + v))
+            a1 = 4 / h**2 * (q1 - q) - 4 / h * v - a
+            q, v, a = q1, v + h / 2 * (a + a1), a1
         got = step_map(c_semi) @ x
-        for part, want in zip(np.split(got, 3), (q1, v1, a1)):
+        for part, want in zip(np.split(got, [10, 20]), (q, v, c_semi * (m.G_mount @ v))):
             np.testing.assert_allclose(part, want, rtol=1e-9, atol=1e-9 * np.abs(want).max())
+        state = np.concatenate([forces[-1], got])  # [F; q; v; f] at the period's end
+        np.testing.assert_allclose(step_map.acceleration[0] @ state, a, rtol=1e-9, atol=1e-9 * np.abs(a).max())
 
 
 def test_energy_conserved_without_damping_or_input(params):
@@ -155,12 +164,12 @@ def test_energy_conserved_without_damping_or_input(params):
     T = NewmarkMap(m, h)(np.zeros(4))
     rng = np.random.default_rng(0)
     q = rng.normal(scale=1e-2, size=10)
-    x = np.concatenate([q, np.zeros(10), np.linalg.solve(m.M, -m.K @ q), np.zeros(10)])
+    x = np.concatenate([q, np.zeros(10 + 4 + 10)])  # [q; v; f; sigma]: at rest, no input
     energy = lambda x: 0.5 * x[10:20] @ m.M @ x[10:20] + 0.5 * x[:10] @ m.K @ x[:10]
     e0 = energy(x)
     worst = 0.0
     for _ in range(round(10.0 / h)):
-        x[:30] = T @ x
+        x[:24] = T @ x
         worst = max(worst, abs(energy(x) / e0 - 1))
     assert worst < 1e-6
     assert np.abs(x[:10]).max() > 1e-4  # it did move

@@ -227,11 +227,11 @@ def test_trapezoidal_period_error_at_the_excitation_limit():
         assemble(defaults()), M=np.eye(10), K=np.eye(10) * omega**2, C_passive=np.zeros((10, 10))
     )
     T = NewmarkMap(model, h)(np.zeros(4))
-    x = np.zeros(40)
-    x[0], x[20] = 1.0, -(omega**2)  # q = 1, a = -omega^2 q
+    x = np.zeros(34)  # [q; v; f; sigma]: q = 1 at rest (a = -omega^2 q, the equilibrium's), no input
+    x[0] = 1.0
     q = []
     for _ in range(400):
-        x[:30] = T @ x
+        x[:24] = T @ x
         q.append(x[0])
     # the discrete solution is cos(Omega j h): Omega from the one-step recurrence q_{j+1} + q_{j-1} = 2 cos(Omega h) q_j
     cos_Oh = (q[2] + q[0]) / (2 * q[1])
