@@ -96,8 +96,9 @@ class NewmarkMap:
     at t = 0). The state is [q, v, f] (24) instead of [q, v, a] (30), and the m steps of a period are composed into
     one map (issue 18). One step from (q, v) with ``S = K + 2/h C + 4/h^2 M``: ``S q_{i+1} = R_i + G^T D e_i`` and
     ``v_{i+1} = 2/h (q_{i+1} - q_i) - v_i``, where ``R_i = F_i + F_{i+1} + (4/h^2 M + 2/h C0 - K) q_i + 4/h M v_i``
-    (``F_i + F_{i+1}`` is sigma_{i+1}; ``- G^T f`` in the first step) and ``e_i = G (2/h q_i + v_i)`` in the first step, ``2/h G q_i`` in the later ones
-    (their ``G^T D G v_i`` cancels against the acceleration's, both of the same D). The semi-active damping enters only
+    (``F_i + F_{i+1}`` is sigma_{i+1}; ``- G^T f`` in the first step) and ``e_i = G (2/h q_i + v_i)`` in the first
+    step, ``2/h G q_i`` in the later ones (their ``G^T D G v_i`` cancels against the acceleration's, both of the
+    same D). The semi-active damping enters only
     through the rank-4 term ``G^T D G`` of the mount dampers, ``S = S0 + G^T D (2/h) G``; with P = S0^-1,
     H = 2/h G P G^T and W = (I + H D)^-1 the Woodbury identity gives ``S^-1 (R + G^T D e) = P R + P G^T s`` with
     ``s = D W (e - 2/h G P R)``: a new damping costs a 4 x 4 inverse instead of a 10 x 10 factorisation (the
@@ -489,7 +490,7 @@ class BatchPlant:
         return self.step >= self.n_steps
 
     def _chunk_length(self, j0: int) -> int:
-        """Input steps to compute from integration step j0: a chunk (at least a period's), or what is left of the run."""
+        """Input steps to compute from integration step j0: a chunk (at least a period), or what is left of the run."""
         return min(max(_CHUNK, self.substeps + 1), self.n_steps * self.substeps + 1 - j0)
 
     def _inputs(self, j0: int, count: int) -> np.ndarray:
@@ -507,7 +508,7 @@ class BatchPlant:
     def _inputs_from(self, j: int, count: int) -> np.ndarray:
         """Inputs (count, N, 17) at integration steps j..j+count-1 (see :meth:`_inputs`)."""
         i = j - self._chunk_start
-        if not (0 <= i and i + count <= len(self._chunk)):
+        if i < 0 or i + count > len(self._chunk):
             self._chunk = np.empty((0, self.n_scenarios, _INPUTS))  # free the old chunk before the next one
             self._chunk_start, i = j, 0
             self._chunk = self._inputs(j, self._chunk_length(j))

@@ -143,8 +143,8 @@ class PreviousBatchPlant:
         return np.array(maps)
 
     def observe(self):
-        """The observation rows (N, 25) of the current step: the new engine's columns from the old state."""
-        from shems_plant.plant import _STATE_OUTPUTS, OBSERVATION_SIZE, OBSERVATION_SLICES
+        """The observation of the current step: the engine's columns from the old state (a BatchObservation)."""
+        from shems_plant.plant import _STATE_OUTPUTS, OBSERVATION_SIZE, OBSERVATION_SLICES, BatchObservation
 
         n, p = self.n, self._plant
         q, v, a = self.x[:, :n] - p.q_static, self.x[:, n : 2 * n], self.x[:, 2 * n : 3 * n]
@@ -156,7 +156,7 @@ class PreviousBatchPlant:
         values[:, OBSERVATION_SLICES["body"]] = a[:, :3]  # z_b, phi, theta
         values[:, OBSERVATION_SLICES["engine_accel"]] = a[:, 3:6]  # z_e, phi_e, theta_e
         values[:, _STATE_OUTPUTS:] = p._inputs_from(self.step * p.substeps, 1)[0, :, n:]
-        return values
+        return BatchObservation(self.step, self.step * p.control_period, values)
 
     def advance(self, c_semi):
         """One control period of ``substeps`` textbook steps with c_semi (N, 4) held."""
