@@ -1,7 +1,7 @@
 """The console commands of ``[project.scripts]``: each runs its module's ``main`` in a process whose BLAS is
 single-threaded unless the user chose otherwise, under :func:`guarded` (the Unix conventions for output).
 
-Every product shems computes per step is small (at most 34 x 40 per scenario); a multi-threaded BLAS
+Every product shems computes per step is small (at most 32 x 44 per scenario); a multi-threaded BLAS
 wakes its threads for them and, on the 2-core machine, cost the 10 s batch run 60 % more CPU time
 (0.72 against 0.45 s for the plant's steps, ``benchmarks/README.md``) and takes cores from the other nodes
 of a distributed run. The variable must be set before NumPy is first imported, so each command imports

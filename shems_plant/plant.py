@@ -338,7 +338,7 @@ _ENDS = np.cumsum([size for _, size in OBSERVATION_FIELDS]).tolist()
 OBSERVATION_SLICES = {name: slice(end - size, end) for (name, size), end in zip(OBSERVATION_FIELDS, _ENDS)}
 #: Width of an observation row.
 OBSERVATION_SIZE: int = _ENDS[-1]
-#: Columns of a row computed from the state [q, q', q''] by the observation matrix (the rest are inputs).
+#: Columns of a row computed from [F, q, q', f] by the observation matrix (the rest are inputs).
 _STATE_OUTPUTS = OBSERVATION_SLICES["engine_accel"].stop
 
 

@@ -17,6 +17,7 @@ import pytest
 from shems_controller.laws import make_law
 from shems_msgs_py.contract import BODY_ACCEL
 from shems_msgs_py.log import read_log
+from shems_plant.model import N_DOF
 from shems_plant.params import defaults
 from shems_plant.plant import DIVERGENCE_LIMIT, DivergenceError, Plant
 from shems_sim import cli
@@ -157,7 +158,7 @@ def test_a_finite_state_beyond_the_limit_counts_as_diverged():
     """A state whose squares would overflow r.m.s. sums diverges although it is finite."""
     p = defaults().replace(simulation={"duration": 0.01})
     plant = Plant(p)
-    plant._batch._x[0, 3] = 10 * DIVERGENCE_LIMIT  # z_e: far beyond any car, but finite
+    plant._batch._x[0, N_DOF + 3] = 10 * DIVERGENCE_LIMIT  # q of z_e (after F): far beyond any car, but finite
     with pytest.raises(DivergenceError, match="diverged at step 1: .* of .* is not finite or beyond 1e"):
         plant.advance(np.zeros(4))
 
