@@ -11,7 +11,7 @@ process time, N default-scenario cars (seeds 1..N) in one batch:
 
 Best of ``--rounds`` alternating rounds. BLAS single-threaded, as the commands run it.
 
-    .venv/bin/python benchmarks/bench_step.py --sizes 1 64 512
+    .venv/bin/python benchmarks/bench_step.py --sizes 1 128 1024
 """
 
 from __future__ import annotations
@@ -102,7 +102,7 @@ def measure(engines: dict[str, ModuleType], n: int, periods: int, rounds: int) -
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--before", default="4e88d4f", help="base commit of the previous engine (default 4e88d4f)")
-    parser.add_argument("--sizes", type=int, nargs="+", default=[1, 64, 512], help="batch sizes N")
+    parser.add_argument("--sizes", type=int, nargs="+", default=[1, 128, 1024], help="batch sizes N")
     parser.add_argument("--periods", type=int, default=1000, help="control periods per measurement (N = 1)")
     parser.add_argument("--rounds", type=int, default=5)
     args = parser.parse_args()
@@ -110,7 +110,7 @@ def main() -> None:
     print(f"per control period, process time, best of {args.rounds} alternating rounds; previous = {args.before}")
     print(f"{'N':>5} {'run':<28} {'previous, us':>13} {'now, us':>9} {'ratio':>6}")
     for n in args.sizes:
-        periods = max(50, args.periods // n)
+        periods = max(200, args.periods // n)
         best = measure(engines, n, periods, args.rounds)
         for kind in dict.fromkeys(kind for kind, _ in best):
             before, now = best[(kind, "previous")], best[(kind, "now")]
