@@ -85,6 +85,18 @@ def test_a_batch_of_different_cars_runs_as_under_the_textbook_engine(params):
     _assert_same_runs(cases)
 
 
+@pytest.mark.parametrize(
+    "simulation",
+    [{"step": 1e-3}, {"step": 1e-3 / 3}, {"step": 2.5e-4}],
+    ids=["1 step per period", "3 steps", "4 steps"],
+)
+def test_other_step_counts_per_period_run_as_under_the_textbook_engine(params, simulation):
+    """The composed map for 1, 3 and 4 integration steps per control period (0.5 s, fuzzy9)."""
+    case = Case(params.replace(simulation={"duration": 0.5, **simulation}), "fuzzy9", {}, {})
+    assert case.params.simulation.substeps == round(1e-3 / simulation["step"])
+    _assert_same_runs([case])
+
+
 def test_the_acceleration_is_the_equilibrium_of_the_damping_in_force(params):
     """q'' of the state is M^-1 (F - C(c_semi) q' - K q) with the c_semi of the period that produced it."""
     p = params.replace(simulation={"duration": 0.01}, tyre={"c_t": 150.0})
