@@ -170,14 +170,17 @@ class NewmarkMap:
         T[:, 2 * N_DOF :] *= c2[:, :, None]  # f = c_semi G v
         return T[0] if self._single else T
 
-    def apply(self, x: np.ndarray, block: np.ndarray | None) -> np.ndarray:
+    def apply(self, x: np.ndarray, block: np.ndarray | None, out: np.ndarray | None = None) -> np.ndarray:
         """``[q; v; G v]`` (N, 24, k) at the end of the period from k columns x (N, width, k) of
         ``[q; v; f; sigma_1 .. sigma_m]``, with the damping block (N, 4m, 4m) of :meth:`damping_block` (None:
-        c_semi = 0, so s = 0 exactly)."""
+        c_semi = 0, so s = 0 exactly); written into ``out`` (N, 24, k) if given."""
         y = self.fixed @ x
-        if block is None:
+        if block is not None:
+            return np.add(y[:, :_STATE], self.correction @ (block @ y[:, _STATE:]), out=out)
+        if out is None:
             return y[:, :_STATE]
-        return y[:, :_STATE] + self.correction @ (block @ y[:, _STATE:])
+        out[...] = y[:, :_STATE]
+        return out
 
     def damping_block(self, c_semi: np.ndarray) -> np.ndarray:
         """The damping block (N, 4m, 4m) with ``s = block r`` for ``c_semi`` (N, 4) >= 0, N s/m: block lower
@@ -194,7 +197,7 @@ class NewmarkMap:
         for i in range(0, 4 * self.substeps, 4):
             block[:, i : i + 4, i : i + 4] = DW
             if i:
-                block[:, i : i + 4, :i] = DW @ (self.coupling[:, i : i + 4, :i] @ block[:, :i, :i])
+                np.matmul(DW, self.coupling[:, i : i + 4, :i] @ block[:, :i, :i], out=block[:, i : i + 4, :i])
         return block
 
 
@@ -548,10 +551,10 @@ class BatchPlant:
         x, n = self._x, N_DOF
         forces = self._inputs_from(self.step * self.substeps, self.substeps + 1)[:, :, :n]  # F_0 .. F_m of the period
         np.add(forces[:-1], forces[1:], out=self._sigma)
-        end = self._newmark.apply(x[:, n:, None], self._block)[..., 0]  # [q; v; G v] at t_{k+1}
+        state = x[:, n : n + _STATE, None]
+        self._newmark.apply(x[:, n:, None], self._block, out=state)  # [q; v; G v] at t_{k+1} (x read before written)
         x[:, :n] = forces[-1]
-        x[:, n : 3 * n] = end[:, : 2 * n]
-        np.multiply(c_semi, end[:, 2 * n :], out=x[:, 3 * n : n + _STATE])  # f of the damping that produced the state
+        x[:, 3 * n : n + _STATE] *= c_semi  # f of the damping that produced the state
         self.step += 1
         if not np.abs(x[:, n : 3 * n]).max() <= DIVERGENCE_LIMIT:  # max is NaN if any value is; NaN fails <=
             scenario, index = np.argwhere(~(np.abs(x[:, n : 3 * n]) <= DIVERGENCE_LIMIT))[0]
