@@ -305,6 +305,31 @@ def stationary_lines(
     # start 1e-16 apart), while a scenario's start must be the same bits in any batch and process (a study's
     # rows equal bit for bit in and out of process). Element-wise real products and short sums round alike
     # everywhere. (K - sigma^2 M + j sigma C) X = (B0 + j omega B1) u, as the real system of twice the size:
+    damper = model.damping(np.full(4, c_semi))
+    X = np.concatenate(  # (lines, 20): real and imaginary parts of the phasor of q per line at t = 0
+        [
+            _line_phasors(model, damper, B0, B1, omega[i : i + _LINES], sigma[i : i + _LINES], u[i : i + _LINES])
+            for i in range(0, omega.size, _LINES)
+        ]
+    )
+    return omega, sigma, X[:, :N_DOF], X[:, N_DOF:]
+
+
+#: Lines solved at a time by :func:`stationary_lines`: bounds its temporaries (a few MB) at any n_harmonics; a
+#: line's arithmetic is its own, so the blocks give the same bits as one solve.
+_LINES = 1024
+
+
+def _line_phasors(
+    model: VehicleModel,
+    damper: np.ndarray,
+    B0: np.ndarray,
+    B1: np.ndarray,
+    omega: np.ndarray,
+    sigma: np.ndarray,
+    u: np.ndarray,
+) -> np.ndarray:
+    """(lines, 20) real and imaginary parts of X for the lines ``omega`` (warped ``sigma``) with inputs ``u``."""
     u_re, u_im = u.real[:, None, :], u.imag[:, None, :]
     w = omega[:, None]
     rhs = np.concatenate(
@@ -315,10 +340,9 @@ def stationary_lines(
         axis=1,
     )  # (lines, 20): real and imaginary parts of the load phasors
     stiffness = model.K[None] - (sigma**2)[:, None, None] * model.M[None]  # (lines, 10, 10)
-    damping = sigma[:, None, None] * model.damping(np.full(4, c_semi))[None]
+    damping = sigma[:, None, None] * damper[None]
     dynamic = np.block([[stiffness, -damping], [damping, stiffness]])  # (lines, 20, 20)
-    X = _solve(dynamic, rhs)  # (lines, 20): real and imaginary parts of the phasor of q per line at t = 0
-    return omega, sigma, X[:, :N_DOF], X[:, N_DOF:]
+    return _solve(dynamic, rhs)
 
 
 def stationary_body(params: VehicleParameters) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -136,3 +136,18 @@ def test_passive_run_reads_its_own_stationary_figures(params, rotational):
         ratios.append([rows[name] / np.sqrt(np.mean(exact[:, i] ** 2)) for i, name in enumerate(FIGURES)])
     deviation = np.array(ratios).mean(axis=0) - 1
     assert np.all(np.abs(deviation) < (2e-3 if rotational == "none" else 1e-3)), deviation
+
+
+def test_lines_solved_in_blocks_are_the_same_bits_as_in_one(params, monkeypatch):
+    """stationary_lines solves its lines in blocks (bounded memory at the largest n_harmonics): blocks of 7 lines
+    give exactly the phasors of one block of all 403."""
+    from shems_plant import plant as plant_module
+    from shems_plant.excitation import EngineExcitation, road_profile
+    from shems_plant.model import assemble
+
+    args = (assemble(params), road_profile(params), EngineExcitation(params.excitation), params.simulation.step, 600.0)
+    monkeypatch.setattr(plant_module, "_LINES", 10**6)
+    whole = plant_module.stationary_lines(*args)
+    monkeypatch.setattr(plant_module, "_LINES", 7)
+    for a, b in zip(plant_module.stationary_lines(*args), whole):
+        np.testing.assert_array_equal(a, b)
