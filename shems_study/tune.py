@@ -12,6 +12,8 @@ times it), so a member that keeps every limit beats one that breaks any by more 
 :func:`~shems_study.engine.run_cases` batch (the engine stacks one law with differing float settings in
 one evaluation). The optimizer has a fixed seed, so a run is reproducible; it is not polished (a
 polish evaluates one point at a time and would refine the training seeds' noise, not the law).
+A tuning in stages: ``--settings FILE`` (an earlier stage's tuned.yaml) holds the settings it does not vary
+at that file's values, and its tuned.yaml holds them with the varied best.
 
 Reported: the best settings, their training objective (re-evaluated), and their metrics on the test
 seeds (disjoint from the training seeds) against passive and the default fuzzy3 and fuzzy9 on the
@@ -52,6 +54,7 @@ from .spec import (
     SpecError,
     StudyCase,
     StudySpec,
+    case_id,
     expand,
     parse_axis,
     parse_laws,
@@ -324,7 +327,40 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         f"training cases at most {MAX_TUNE_CASES}",
     )
     p.add_argument("--optimizer-seed", type=_count(0), default=1, help="seed of the optimizer, >= 0 (default 1)")
+    p.add_argument(
+        "--settings",
+        metavar="FILE",
+        help="a tuned.yaml of an earlier tuning of the same law (a top-level law: mapping): its settings that "
+        "are not varied are held at its values (a tuning in stages); the varied ones are searched",
+    )
     p.add_argument("--out", required=True, metavar="DIR", help="directory for tuned.yaml, tuned_ros.yaml, tune.json")
+
+
+def load_settings(path: str, law: str, varied: Sequence[str]) -> dict[str, Any]:
+    """The settings of ``law`` in the tuned.yaml ``path`` that are not ``varied`` (held fixed in a second stage);
+    SpecError naming --settings for an unreadable file, another law or an unknown or invalid setting."""
+    try:
+        document = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+        raise SpecError(f"--settings: cannot read {path} ({exc})") from None
+    section = document.get("law") if isinstance(document, dict) else None
+    if not isinstance(document, dict) or set(document) != {"law"} or not isinstance(section, dict):
+        raise SpecError(f"--settings: {path} must hold only a law: mapping (as a tuned.yaml)")
+    if section.get("name") != law:
+        raise SpecError(f"--settings: {path} is a {show(section.get('name'))} law, not {law}")
+    applicable = {s.name: s for s in law_settings(law)}
+    fixed = {}
+    for name, value in section.items():
+        if name == "name" or name in varied:
+            continue
+        if name not in applicable:
+            raise SpecError(f"--settings: {law} has no setting {name!r} ({path})")
+        try:
+            applicable[name].check(law, value)
+        except LawError as exc:
+            raise SpecError(f"--settings: {name}: {exc} ({path})") from None
+        fixed[name] = value
+    return fixed
 
 
 def _cases(law: str, grid: dict, seeds: tuple[int, ...], base: dict, params: str | None) -> list[StudyCase]:
@@ -349,6 +385,8 @@ def run_tune(args: argparse.Namespace) -> int:
     train = _cases(law, grid, train_seeds, base, args.params)
     mounts = train[0].case.params.mounts
     variables = [parse_vary(text, law, mounts.c_semi_min, mounts.c_semi_max) for text in args.vary]
+    fixed = load_settings(args.settings, law, [v.name for v in variables]) if args.settings else {}
+    train = [_with_settings(c, fixed) for c in train]
     members = max(5, args.popsize * len(variables))  # scipy's population: popsize x settings, at least 5
     runs = (args.maxiter + 1) * members * len(train)
     if runs > MAX_TUNE_CASES:
@@ -410,7 +448,7 @@ def run_tune(args: argparse.Namespace) -> int:
     if not np.isfinite(train_value):  # finite weights and metrics, but their sum may overflow (1e300*a_wb)
         raise SpecError(f"--objective: {show(args.objective)} evaluates to {train_value} at the best settings")
 
-    test = _cases(law, grid, test_seeds, base, args.params)
+    test = [_with_settings(c, fixed) for c in _cases(law, grid, test_seeds, base, args.params)]
     rows = _test_rows(law, best, test, grid, test_seeds, base, args.params)
     column_names = [metric_column(m, METRIC_COLUMNS) for m in ("a_wb", "a_wphi", "a_wtheta", "a_v")]
     tuned_label = law + TUNED_SUFFIX
@@ -428,7 +466,7 @@ def run_tune(args: argparse.Namespace) -> int:
     print(f"on the held-out test seeds {args.test_seeds}:")
     for condition, members in conditions(rows, axes):
         print(condition_table(condition, members, column_names, comparisons))
-    tuned = {"name": law, **best}
+    tuned = {"name": law, **fixed, **best}  # complete: an earlier stage's settings too
     header = (
         f"# {law} tuned by shems-study tune: objective {args.objective} on seeds {' '.join(args.train_seeds.split())}, "
         f"tested on seeds {' '.join(args.test_seeds.split())}\n"  # one comment line whatever the option's spaces
@@ -444,6 +482,7 @@ def run_tune(args: argparse.Namespace) -> int:
         "grid": {k: list(v) for k, v in grid.items()},
         "base": base,
         "params": args.params,
+        "settings": {"file": args.settings, "fixed": fixed},
         "optimizer": {
             "maxiter": args.maxiter,
             "popsize": args.popsize,
@@ -466,7 +505,8 @@ def run_tune(args: argparse.Namespace) -> int:
     write_atomic(out / "tuned.yaml", header + yaml.safe_dump({"law": tuned}, sort_keys=False))
     write_atomic(
         out / "tuned_ros.yaml",
-        header + yaml.safe_dump({"shems_controller": {"ros__parameters": {"law": law, **best}}}, sort_keys=False),
+        header
+        + yaml.safe_dump({"shems_controller": {"ros__parameters": {"law": law, **fixed, **best}}}, sort_keys=False),
     )
     write_atomic(out / "tune.json", text)
     print(
@@ -475,6 +515,15 @@ def run_tune(args: argparse.Namespace) -> int:
         file=sys.stderr,
     )
     return 0
+
+
+def _with_settings(case: StudyCase, fixed: dict[str, Any]) -> StudyCase:
+    """``case`` with the law settings ``fixed`` (a tuning's held settings), its id that of the settings run."""
+    if not fixed:
+        return case
+    run = replace(case.case, law_settings={**case.case.law_settings, **fixed})
+    cid = case_id(run.params, make_case_law(run))
+    return StudyCase(cid, replace(run, name=cid))
 
 
 def _test_rows(

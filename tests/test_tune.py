@@ -136,3 +136,41 @@ def test_bad_vary_exits_2_naming_the_key(tmp_path, capsys, args, key):
     err = capsys.readouterr().err
     assert err.startswith(f"shems-study: error: {key}"), err
     assert not (tmp_path / "t" / "tuned.yaml").exists()
+
+
+def test_a_second_stage_holds_the_earlier_stages_settings(tmp_path):
+    """--settings: the settings of an earlier tuned.yaml that are not varied are those the training runs use (the
+    objective re-evaluated with them, not with the law's defaults) and are written with the varied best."""
+    earlier = tmp_path / "stage1.yaml"
+    held = {"cap_speed": 40.0, "cap_ramp": 0.0}  # at 60 km/h (outside both windows: c_max) the cap binds
+    earlier.write_text(yaml.safe_dump({"law": {"name": "comfort", **held, "cap_damping": 0.9}}))
+    out = tmp_path / "stage2"
+    args = ["tune", "--law", "comfort", "--vary", "law.cap_damping=0:1", *TUNE[5:], "--settings", str(earlier)]
+    args += ["--grid", "road.speed_kmh=60", "--maxiter", "1", "--popsize", "2", "--out", str(out)]  # the last counts
+    assert main(args) == 0
+    record = json.loads((out / "tune.json").read_text())
+    assert record["settings"]["fixed"] == held  # the varied cap_damping is the search's, not the file's
+    law = yaml.safe_load((out / "tuned.yaml").read_text())["law"]
+    assert law == {"name": "comfort", **held, "cap_damping": record["best"]["cap_damping"]}
+    p = defaults().replace(road={"speed_kmh": 60.0}, simulation={"duration": 0.5, "seed": 1})
+    settings = {k: v for k, v in law.items() if k != "name"}
+    rows = run_cases([Case(p, "comfort", settings), Case(p, "comfort", {"cap_damping": law["cap_damping"]})])
+    assert record["train_objective"] == rows[0]["a_wb_m_s2"] != rows[1]["a_wb_m_s2"]  # held, and it matters
+
+
+@pytest.mark.parametrize(
+    "document, message",
+    [
+        ({"law": {"name": "fuzzy9", "z_scale": 1e-3}}, "is a 'fuzzy9' law, not comfort"),
+        ({"law": {"name": "comfort", "nope": 1.0}}, "comfort has no setting 'nope'"),
+        ({"law": {"name": "comfort", "cap_damping": 2.0}}, "cap_damping"),
+        ({"law": {"name": "comfort"}, "road": {"speed_kmh": 60}}, "must hold only a law: mapping"),
+    ],
+)
+def test_bad_settings_file_exits_2(tmp_path, capsys, document, message):
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(document))
+    args = ["tune", "--law", "comfort", "--vary", "law.cap_ramp=0:30", "--settings", str(path)]
+    assert main([*args, "--out", str(tmp_path / "t"), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("shems-study: error: --settings") and message in err, err
