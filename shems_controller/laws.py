@@ -323,8 +323,9 @@ class ComfortLaw(DampingLaw):
     mounts, where the goal allows +1 %), the more the faster: it is 1 (no cap) up to cap_speed and falls
     with the speed to cap_damping. With window_damping = 0 (the default) the law inside a window is the
     passive law exactly (c_min); every command lies within [c_min, c_max] by construction. The defaults are
-    the settings ``shems-study tune`` found on training speeds and seeds, the cap with pitch and roll held
-    within +1 % of passive (shems_controller/comfort_tuned.yaml says how).
+    the settings ``shems-study tune`` found on training speeds and seeds, the cap (tuned again alone on the
+    speeds from 90 km/h) with pitch and roll held within +1 % of passive (shems_controller/comfort_tuned.yaml
+    says how).
     """
 
     name = "comfort"

@@ -311,6 +311,7 @@ def markdown(numbers: Mapping[str, Any]) -> list[str]:
         f"both pairs' damping above {s['cap_speed']:.4g} km/h: the cap falls linearly over {s['cap_ramp']:.3g} "
         f"km/h to {_level(s['cap_damping'])} and stays there. The windows, the ramp and the cap come from "
         "`shems-study tune` on training conditions only (class C, 40-130 km/h every 5 km/h, 1780 rpm, seeds 1-4; "
+        "then the cap alone again on 90-130 km/h, the windows and the ramp held; "
         "mean a_wb, with a_wb held to passive's and a_wphi and a_wtheta within +1 % of passive on every training "
         "speed by `--limit a_wb=0 --limit a_wphi=1 --limit a_wtheta=1`; `launch_scripts/tune_comfort.sh`, "
         "`shems_controller/comfort_tuned.yaml`); the two levels are set by design, where the spectral prediction "
