@@ -8,7 +8,8 @@
 #   snapshot the findings report renders: runs/calibration/calibration.json + calibrated_car.yaml (copy both to
 #   docs/findings/ to update the committed snapshot).
 # Usage: launch_scripts/calibrate.sh [--workers N] [--scheduler tcp://HOST:PORT]
-# Time: 23.4 min wall on 2026-12-22 at commit 49dc0e4 on the 2-core machine shared with three other jobs (load ~5);
+# Time: 5.7 min wall on 2026-12-22 at commit a0b01cc on the quiet 2-core machine (23.4 min at 49dc0e4 while three
+# other jobs shared it, load ~5);
 # see the section's header.
 set -euo pipefail
 cd "$(dirname "$0")/.."
