@@ -140,12 +140,7 @@ def read_results(path: Path) -> tuple[list[str], list[dict[str, Any]]]:
             :data:`MAX_METRIC` (the study writes only finite figures, so ``nan`` or ``1e308`` is damage),
             naming the line and column.
     """
-    try:
-        data = read_input(path, MAX_RESULTS_BYTES)
-    except OSError as exc:
-        raise SpecError(f"{path}: cannot read the results ({exc.strerror or exc})") from None
-    if len(data) > MAX_RESULTS_BYTES:
-        raise SpecError(f"{path}: larger than the limit of {MAX_RESULTS_BYTES} bytes for a results file")
+    data = _read_limited(path, MAX_RESULTS_BYTES, "the results", "a results file")
     try:
         text = data.decode()
     except UnicodeDecodeError as exc:
@@ -259,15 +254,22 @@ def write_study(path: Path, info: Mapping[str, Any]) -> None:
 MAX_STUDY_BYTES = 64 * 1024**2
 
 
+def _read_limited(path: Path, limit: int, what: str, kind: str) -> bytes:
+    """The bytes of the regular file ``path``; SpecError naming ``what`` when it cannot be read, or ``kind``
+    and the limit when it holds more than ``limit`` bytes."""
+    try:
+        data = read_input(path, limit)
+    except OSError as exc:
+        raise SpecError(f"{path}: cannot read {what} ({exc.strerror or exc})") from None
+    if len(data) > limit:
+        raise SpecError(f"{path}: larger than the limit of {limit} bytes for {kind}")
+    return data
+
+
 def read_study(path: Path) -> dict[str, Any]:
     """``study.json`` of a study directory; SpecError if missing, not a regular file, not JSON, or not a
     record of a study (an object whose ``spec`` is an object), saying which."""
-    try:
-        data = read_input(path, MAX_STUDY_BYTES)
-    except OSError as exc:
-        raise SpecError(f"{path}: cannot read the study record ({exc.strerror or exc})") from None
-    if len(data) > MAX_STUDY_BYTES:
-        raise SpecError(f"{path}: larger than the limit of {MAX_STUDY_BYTES} bytes for a study record")
+    data = _read_limited(path, MAX_STUDY_BYTES, "the study record", "a study record")
     try:
         record = json.loads(data)
     except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
