@@ -188,10 +188,7 @@ def prepare_resume(path: Path, header: Sequence[str]) -> set[str]:
     not this study's header (an empty line included: rows appended to it would lose the header)."""
     if not path.exists():
         return set()
-    try:
-        data = read_input(path, MAX_RESULTS_BYTES)
-    except OSError as exc:
-        raise SpecError(f"{path}: cannot read the results ({exc.strerror or exc})") from None
+    data = _read_limited(path, MAX_RESULTS_BYTES, "the results", "a results file")  # (never cut a larger one)
     if not data.endswith(b"\n"):
         data = data[: data.rfind(b"\n") + 1]
         write_atomic(path, data)

@@ -277,3 +277,18 @@ def test_an_interrupted_study_keeps_each_logged_step_once(tmp_path):
         content = read_log(tmp_path / f"{case.name}.mcap")
         steps = [s.step for s in content.samples[MOUNT_STATE]]
         assert content.complete and steps == list(range(len(steps))) and len(steps) >= 256
+
+
+def test_resume_refuses_a_results_file_beyond_its_limit_and_leaves_it_whole(tmp_path, monkeypatch):
+    """A results file larger than the limit is refused before anything is rewritten: the resume's repair of an
+    incomplete last line must not cut it at the limit (it did: it read at most the limit and wrote that back)."""
+    from shems_study import results
+    from shems_study.spec import SpecError
+
+    path = tmp_path / "results.csv"
+    data = b"case_id,law,seed\n" + b"a,passive,1\n" * 20 + b"b,passive"  # (an interrupted last line)
+    path.write_bytes(data)
+    monkeypatch.setattr(results, "MAX_RESULTS_BYTES", 95)  # (the first 96 bytes end inside a line)
+    with pytest.raises(SpecError, match="larger than the limit of 95 bytes"):
+        results.prepare_resume(path, ["case_id", "law", "seed"])
+    assert path.read_bytes() == data
