@@ -107,6 +107,11 @@ def _account(log) -> dict:
         )
 
 
+#: Simulated s of the fuzzed run: long enough at ~1,000-2,000 lockstep steps/s that the 1500 messages are all
+#: sent, and taken, before it ends.
+FUZZ_RUN_S = 5.0
+
+
 def _start_run(nodes, probe, log, duration: float, matched=lambda: True, plant_args: tuple[str, ...] = ()):
     """Recorder, controller and, once ``matched()`` holds (the probe's publishers have discovered them: each
     endpoint's discovery comes on its own; the recorder then records the probe's topics volatile from the
@@ -165,7 +170,7 @@ def test_random_messages_into_every_input_are_rejected_and_counted(nodes, probe,
     publishers = [(arrays[topic], count) for topic, count in readers.items()]
     publishers += [(strings[STATUS], 1), (strings[RUN_INFO], 1), (clocks, 1)]
     plant = _start_run(
-        nodes, probe, log, 2.0, lambda: all(pub.get_subscription_count() >= count for pub, count in publishers)
+        nodes, probe, log, FUZZ_RUN_S, lambda: all(pub.get_subscription_count() >= count for pub, count in publishers)
     )
     assert spin_until(probe, lambda: arrays[DAMPING_CMD].get_subscription_count() >= 2, 30)  # and the plant
     sent: Counter = Counter()
@@ -185,11 +190,14 @@ def test_random_messages_into_every_input_are_rejected_and_counted(nodes, probe,
             sent[topic] += 1
         if rng.random() < 0.2:
             rclpy.spin_once(probe, timeout_sec=0.001)
+    # every message sent while the run goes on, so that the plant takes (and counts) every one of them: a
+    # command that comes after the last step is never taken (a 2 s run once ended first: 131 of 250 counted)
+    assert plant.poll() is None and sum(sent.values()) == 1500, "the run ended before the fuzz was sent"
     assert plant.wait(timeout=60) == 0, nodes.output("plant")
     assert nodes.procs["recorder"].wait(timeout=30) == 0, nodes.output("recorder")
     other_run = sent[STATUS, "other run"] + sent[RUN_INFO, "other run"]
     assert sent[DAMPING_CMD] > 100 and sent[MOUNT_STATE] > 100 and other_run > 10 and sent[STATUS, "no object"] > 10
-    final = _assert_equals_batch(log, params, 2.0, tmp_path)
+    final = _assert_equals_batch(log, params, FUZZ_RUN_S, tmp_path)
     # the plant: every probe command is one it must refuse, and the controller's answers to the probe's
     # states that it could decode (steps no run has) are refused too
     assert final["counters"]["rejected"] >= sent[DAMPING_CMD]
