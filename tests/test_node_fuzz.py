@@ -125,11 +125,11 @@ def _start_run(nodes, probe, log, duration: float, matched=lambda: True, plant_a
     nodes.start("recorder", "-p", f"output:={log}")
     nodes.start("controller", "-p", "law:=fuzzy3")
     assert spin_until(probe, matched, 30)
-    plant = nodes.start("plant", "-p", f"simulation.duration:={duration}", "-p", "wait_for_recorder:=true", *plant_args)
-    started = []
+    started = []  # (watched before the plant starts: a run can end, and its plant exit, before a late reader matches)
     watch = probe.create_subscription(
         String, STATUS, lambda m: started.append('"running"' in m.data or '"finished"' in m.data), qos_profile(STATUS)
     )
+    plant = nodes.start("plant", "-p", f"simulation.duration:={duration}", "-p", "wait_for_recorder:=true", *plant_args)
     assert spin_until(probe, lambda: any(started), 60)
     probe.destroy_subscription(watch)  # the fuzz publishes statuses of its own
     return plant
