@@ -112,27 +112,43 @@ def _account(log) -> dict:
 FUZZ_RUN_S = 5.0
 
 
-def _start_run(nodes, probe, log, duration: float, matched=lambda: True, plant_args: tuple[str, ...] = ()):
-    """Recorder, controller and, once ``matched()`` holds (the probe's publishers have discovered them: each
-    endpoint's discovery comes on its own; the recorder then records the probe's topics volatile from the
-    start, with no QoS switch mid-run), the plant (lockstep, waiting for the recorder); returns the plant
-    once the run is on.
+def _start_run(
+    nodes,
+    probe,
+    log,
+    duration: float,
+    matched=lambda: True,
+    plant_args: tuple[str, ...] = (),
+    plant_first: bool = False,
+):
+    """Recorder, controller and the plant (lockstep, waiting for the recorder); returns the plant once the run
+    is on. ``matched()`` (the probe's publishers have discovered their readers: each endpoint's discovery comes
+    on its own) is waited for before the plant starts, so that the recorder records the probe's topics
+    volatile from the start, with no QoS switch mid-run; or, with ``plant_first``, before the recorder starts
+    (the plant waits for it), so that the probe reaches the plant from the run's first step: a probe that
+    discovered the plant late once found a 3 s run over before its burst went out.
 
     The start is seen on the plant's latched status: a probe that discovers the plant late still gets it,
     where it could miss every /clock of a short run."""
     from std_msgs.msg import String
 
-    nodes.start("recorder", "-p", f"output:={log}")
-    nodes.start("controller", "-p", "law:=fuzzy3")
-    assert spin_until(probe, matched, 30)
     started = []  # (watched before the plant starts: a run can end, and its plant exit, before a late reader matches)
     watch = probe.create_subscription(
         String, STATUS, lambda m: started.append('"running"' in m.data or '"finished"' in m.data), qos_profile(STATUS)
     )
-    plant = nodes.start("plant", "-p", f"simulation.duration:={duration}", "-p", "wait_for_recorder:=true", *plant_args)
+    plant_cmd = ("plant", "-p", f"simulation.duration:={duration}", "-p", "wait_for_recorder:=true", *plant_args)
+    first, last = (
+        (plant_cmd, ("recorder", "-p", f"output:={log}"))
+        if plant_first
+        else (("recorder", "-p", f"output:={log}"), plant_cmd)
+    )
+    nodes.start(*first)
+    nodes.start("controller", "-p", "law:=fuzzy3")
+    assert spin_until(probe, matched, 30)
+    nodes.start(*last)
     assert spin_until(probe, lambda: any(started), 60)
     probe.destroy_subscription(watch)  # the fuzz publishes statuses of its own
-    return plant
+    return nodes.procs["plant"]
 
 
 def _assert_equals_batch(log, params, duration: float, tmp_path) -> dict:
@@ -229,10 +245,13 @@ def test_burst_of_bad_commands_causes_no_failsafe_step(nodes, probe, tmp_path, p
         Float64MultiArray, DAMPING_CMD, qos_profile(DAMPING_CMD, late_joiner=False, depth=n)
     )
     messages = [random_array(rng) for _ in range(n)]
-    plant = _start_run(nodes, probe, log, 3.0, plant_args=("-p", "command_timeout:=2.0"))
-    assert spin_until(probe, lambda: publisher.get_subscription_count() >= 1, 30)  # the plant's (the run is on)
+    # the plant's reader is the only match (the recorder's is transient local, which a volatile writer cannot serve)
+    plant = _start_run(
+        nodes, probe, log, 3.0, lambda: publisher.get_subscription_count() >= 1, ("-p", "command_timeout:=2.0"), True
+    )
     for message in messages:
         publisher.publish(message)
+    assert plant.poll() is None, "the run ended before the burst was sent"
     assert plant.wait(timeout=120) == 0, nodes.output("plant")
     assert nodes.procs["recorder"].wait(timeout=30) == 0
     final = _assert_equals_batch(log, params, 3.0, tmp_path)
