@@ -28,9 +28,10 @@ if [ -z "${ROS_DISTRO:-}" ]; then
   source "$root/launch_scripts/ros_env.sh"
 fi
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
-# the ROS graph of a domain as "namespace/name" lines, after 1.5 s of discovery
+# the ROS graph of a domain as "namespace/name" lines, after 3 s of discovery (the plant's own look for a
+# namesake, discovery_settle; 1.5 s missed a node of the domain on a loaded 2-core machine)
 graph() { python3 -c 'import sys, time, rclpy
-rclpy.init(); n = rclpy.create_node("shems_domain_probe"); end = time.monotonic() + 1.5
+rclpy.init(); n = rclpy.create_node("shems_domain_probe"); end = time.monotonic() + 3.0
 while time.monotonic() < end: rclpy.spin_once(n, timeout_sec=0.1)
 print("\n".join(f"{ns.rstrip(chr(47))}/{name}" for name, ns in n.get_node_names_and_namespaces() if name != "shems_domain_probe"))
 n.destroy_node(); rclpy.try_shutdown()'; }

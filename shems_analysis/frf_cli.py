@@ -174,26 +174,29 @@ def write_frf_csv(responses: Sequence[FrequencyResponse], stream) -> None:
     writer.writerow(["c_semi_n_s_m", "f_hz", "quantity", "output", "input", "re", "im", "abs", "phase_deg", "unit"])
     for r in responses:
         c = r.c_semi[0] if np.all(r.c_semi == r.c_semi[0]) else ";".join(f"{v:g}" for v in r.c_semi)
+        frequencies = [f"{f:.6g}" for f in r.f]
         for name, attribute, outputs, _ in QUANTITIES:
-            values = getattr(r, attribute)
-            for j, f in enumerate(r.f):
-                for k, o in enumerate(outputs):
-                    for n, i in enumerate(INPUTS):
-                        v = values[j, k, n]
-                        writer.writerow(
-                            [
-                                c,
-                                f"{f:.6g}",
-                                name,
-                                o,
-                                i,
-                                f"{v.real:.9g}",
-                                f"{v.imag:.9g}",
-                                f"{abs(v):.9g}",
-                                f"{np.degrees(np.angle(v)):.4f}",
-                                response_unit(name, o, i),
-                            ]
-                        )
+            values = getattr(r, attribute)  # (frequency, output, input), as plain floats: formatted per row
+            parts = (values.real.tolist(), values.imag.tolist(), np.abs(values).tolist())
+            phases = np.degrees(np.angle(values)).tolist()
+            units = [[response_unit(name, o, i) for i in INPUTS] for o in outputs]
+            writer.writerows(
+                [
+                    c,
+                    f,
+                    name,
+                    o,
+                    i,
+                    f"{re[k][n]:.9g}",
+                    f"{im[k][n]:.9g}",
+                    f"{ab[k][n]:.9g}",
+                    f"{ph[k][n]:.4f}",
+                    units[k][n],
+                ]
+                for f, re, im, ab, ph in zip(frequencies, *parts, phases)
+                for k, o in enumerate(outputs)
+                for n, i in enumerate(INPUTS)
+            )
 
 
 def frf_summary(responses: Sequence[FrequencyResponse], params: VehicleParameters) -> str:

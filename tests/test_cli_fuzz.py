@@ -116,7 +116,9 @@ def test_random_shems_rms_command_lines(logs, which, options):
 
 frf_option = st.one_of(
     st.tuples(st.sampled_from(["--f-min", "--f-max", "--points"]), numbers),
-    st.tuples(st.just("--points"), st.integers(2, 3000).map(str)),
+    # valid grids up to 500 points: 2525 points as CSV (1.2 million rows, 124 MB) took over the 60 s limit
+    # under the fuzzer's tracing on a loaded machine; the limit on larger grids is in `numbers`' reach
+    st.tuples(st.just("--points"), st.integers(2, 500).map(str)),
     st.tuples(st.just("--c-semi"), st.lists(numbers, min_size=1, max_size=4).map(",".join)),
     st.tuples(st.sampled_from(["--predict", "--json"])),
     st.tuples(st.just("--csv"), st.sampled_from(["-", "/proc/x.csv"])),
