@@ -2,12 +2,13 @@
 helps everywhere".
 
 The test conditions were fixed before the law was run on any of them, by a rule rather than by choice,
-written down here before the run: speeds 47 + 15 k km/h (k = 0..5: none on the tuning's 5 km/h grid
-40..130, none on round 1's test speeds 43 + 15 k), road classes C, D, B and engine speeds 3300, 1200,
-2400 rpm in turn (the tuning saw class C and 1780 rpm only; round 1 paired B-1200, C-2400, D-3300), road
-seeds 11-18 (the tuning trained on 1-4 and reported on 5-6; round 1 tested on 7-10; see
-``launch_scripts/tune_comfort.sh``). Round 1's test set (:data:`VALIDATION_CONDITIONS`, seeds 7-10) was
-looked at while this law was designed, so it is a validation set now, not a test. On each condition,
+written down here before the run: speeds 51 + 15 k km/h (k = 0..5: none on the tuning's grids, 40..130 every
+5 km/h and 60..100 every 2.5 km/h, none on the earlier rounds' test speeds), road classes B, C, D and engine
+speeds 3300, 1200, 2400 rpm in turn (the tuning saw class C and 1780 rpm only; round 1 paired B-1200, C-2400,
+D-3300, round 2 C-3300, D-1200, B-2400), road seeds 21-28 (the tuning trained on 1-4 and reported on 5-6; see
+``launch_scripts/tune_comfort.sh``). The earlier rounds' test sets (round 1: speeds 43 + 15 k km/h, seeds 7-10;
+round 2: speeds 47 + 15 k km/h, seeds 11-18) were looked at while this law was designed and tuned, so they are
+validation sets now, not tests. On each condition,
 the comfort law runs against passive, Table 1 (fuzzy3), Table 2 (fuzzy9), skyhook and the best constant
 damping of the condition, which the spectral prediction picks from nine dampings across [c_min, c_max]
 before any simulation. Changes are paired by seed: ``100 (law - reference) / reference`` per seed, then
@@ -85,24 +86,17 @@ class ComfortConfig:
         # run (2026-12-22, the spectral prediction included; round 1's 144 cases took ~50 s). Eight seeds (t = 2.36)
         # because round 1's four (t = 3.18) left intervals of a few % against passive; with eight they are
         # about 1-2 % against passive and below 1 % against the other laws
-        return cls(held_out_conditions(), tuple(range(11, 19)), 8.0)
+        return cls(held_out_conditions(), tuple(range(21, 29)), 8.0)
 
     @classmethod
     def quick(cls) -> ComfortConfig:
-        return cls(held_out_conditions()[1:3], (11, 12), 1.0)
+        return cls(held_out_conditions()[1:3], (21, 22), 1.0)
 
 
 def held_out_conditions() -> tuple[HeldOutCondition, ...]:
     """The six test conditions of the module docstring's rule."""
-    classes, rpms = ("C", "D", "B"), (3300.0, 1200.0, 2400.0)
-    return tuple(HeldOutCondition(47.0 + 15.0 * k, classes[k % 3], rpms[k % 3]) for k in range(6))
-
-
-#: Round 1's test conditions (speeds 43 + 15 k km/h; classes B, C, D with 1200, 2400, 3300 rpm in turn; its
-#: seeds were 7-10), used while designing this law: a validation set.
-VALIDATION_CONDITIONS = tuple(
-    HeldOutCondition(43.0 + 15.0 * k, ("B", "C", "D")[k % 3], (1200.0, 2400.0, 3300.0)[k % 3]) for k in range(6)
-)
+    classes, rpms = ("B", "C", "D"), (3300.0, 1200.0, 2400.0)
+    return tuple(HeldOutCondition(51.0 + 15.0 * k, classes[k % 3], rpms[k % 3]) for k in range(6))
 
 
 def expectation(params: VehicleParameters) -> dict[str, Any]:
@@ -311,17 +305,19 @@ def markdown(numbers: Mapping[str, Any]) -> list[str]:
         f"both pairs' damping above {s['cap_speed']:.4g} km/h: the cap falls linearly over {s['cap_ramp']:.3g} "
         f"km/h to {_level(s['cap_damping'])} and stays there. The windows, the ramp and the cap come from "
         "`shems-study tune` on training conditions only (class C, 40-130 km/h every 5 km/h, 1780 rpm, seeds 1-4; "
-        "then the cap alone again on 90-130 km/h, the windows and the ramp held; "
+        "then the cap alone again on 90-130 km/h, the windows and the ramp held; then the windows and the ramp "
+        "again on 60-100 km/h every 2.5 km/h, the cap held; "
         "mean a_wb, with a_wb held to passive's and a_wphi and a_wtheta within +1 % of passive on every training "
         "speed by `--limit a_wb=0 --limit a_wphi=1 --limit a_wtheta=1`; `launch_scripts/tune_comfort.sh`, "
         "`shems_controller/comfort_tuned.yaml`); the two levels are set by design, where the spectral prediction "
         "puts the best damping (c_min where damping hurts, c_max wherever it helps and pitch allows).",
         "",
-        "Test conditions fixed by a rule written down before the run (speeds 47 + 15 k km/h, off the training "
-        "grid; classes C, D, B with 3300, 1200, 2400 rpm in turn; the training saw class C and 1780 rpm only), "
+        "Test conditions fixed by a rule written down before the run (speeds 51 + 15 k km/h, off the training "
+        "grids; classes B, C, D with 3300, 1200, 2400 rpm in turn; the training saw class C and 1780 rpm only), "
         f"test seeds {', '.join(map(str, numbers['seeds']))} (training 1-4), {numbers['duration_s']:g} s per case. "
-        "The first round's test set (speeds 43 + 15 k km/h, seeds 7-10) was looked at while this design was "
-        "made, so it is a validation set and not reported as a test here. Change (%) of the comfort law "
+        "The earlier rounds' test sets (speeds 43 + 15 k km/h, seeds 7-10; 47 + 15 k km/h, seeds 11-18) were "
+        "looked at while this design was made and tuned, so they are validation sets and not reported as tests "
+        "here. Change (%) of the comfort law "
         "against each reference, paired by seed, mean ± 95 % interval, positive = higher = worse; 'best "
         "constant' is the constant damping the spectral prediction finds best for the condition (of nine across "
         "the range, on all mounts).",
