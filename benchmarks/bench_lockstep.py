@@ -37,6 +37,7 @@ from pathlib import Path
 
 import numpy as np
 import rclpy
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64MultiArray, String
 
@@ -178,8 +179,14 @@ def node_run(
 
     node.create_subscription(String, STATUS, on_status, qos_profile(STATUS))
     clock = [0]
-    if kill_controller_at is not None:  # (a reader of /clock only where the kill needs it)
-        node.create_subscription(Clock, CLOCK, lambda m: clock.__setitem__(0, m.clock.sec + m.clock.nanosec * 1e-9), 10)
+    if kill_controller_at is not None:
+        # a reader of /clock only where the kill needs it, and best effort: a reliable one in this Python process
+        # falls behind the fail-safe steps, and the plant waits for every reliable reader's acknowledgements every
+        # 1000 steps (up to 1 s each; measured: exits 6.1-11.5 s after the kill with it, 6.3-6.4 s without)
+        best_effort = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+        node.create_subscription(
+            Clock, CLOCK, lambda m: clock.__setitem__(0, m.clock.sec + m.clock.nanosec * 1e-9), best_effort
+        )
     plant_args = ["-p", f"mode:={mode}", "-p", f"simulation.duration:={duration}", "-p", "wait_for_recorder:=true"]
     procs["plant"] = subprocess.Popen([str(BIN / "shems-plant"), "--ros-args", *plant_args], **quiet)
     killed = exited = None

@@ -108,7 +108,7 @@ class ControllerNode(Node):
         self.run_id: str | None = None  #: the run id of the plant's run_info, once it is in
         self.change_reason = "parameter change"  #: the law record's reason for an accepted parameter change
         # the law record of the start is published once the plant's run_info is in, with its run id
-        self.law_pub = self.create_publisher(message_class(LAW), relative_name(LAW), qos_profile(LAW))
+        self.law_pub = self.create_publisher(message_class(LAW), relative_name(LAW), qos_profile(LAW, liveliness=True))
         self.add_on_set_parameters_callback(self._on_set)
         self.publisher = self.create_publisher(
             message_class(DAMPING_CMD), relative_name(DAMPING_CMD), qos_profile(DAMPING_CMD)

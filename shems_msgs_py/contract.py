@@ -12,6 +12,9 @@ class Qos:
     depth: int
     reliable: bool = True
     transient_local: bool = False
+    #: wall s within which the writer's participant asserts that it is alive (DDS automatic liveliness);
+    #: None: infinite, the rmw default
+    liveliness_lease: float | None = None
 
 
 #: Data topics: reliable so that lockstep and the recorder lose nothing; transient-local with 2 s of
@@ -25,8 +28,12 @@ LATCHED_QOS = Qos(depth=1, transient_local=True)
 #: recent history (the last one is the current state).
 STATUS_QOS = Qos(depth=100, transient_local=True)
 #: The controller's law record: one message per accepted law (at the start and at each live change); 100 keep
-#: every revision of a run for a late-joined recorder.
-LAW_QOS = Qos(depth=100, transient_local=True)
+#: every revision of a run for a late-joined recorder. Its writer offers a liveliness lease of 0.5 s, which DDS
+#: asserts on its own for a running process: a plant that watches it learns of a killed controller about a lease
+#: later (measured with Fast DDS on one host: 0.84-0.91 s after SIGKILL), where the ROS graph lists a killed
+#: process until its discovery lease ends (20 s). Readers that do not watch ask for the infinite default, which
+#: any writer matches.
+LAW_QOS = Qos(depth=100, transient_local=True, liveliness_lease=0.5)
 
 CLOCK = "/clock"
 MOUNT_STATE = "/shems/mount_state"
@@ -143,10 +150,12 @@ def rosbag2_qos_yaml(qos: Qos) -> str:
     liveliness, liveliness_lease_duration, avoid_ros_namespace_conventions, with the policies as
     ``rmw_qos_*_policy_to_str`` strings from storage version 9 on, and durations as ``{sec, nsec}``.
     """
+    lease = qos.liveliness_lease
+    lease_text = _INFINITE if lease is None else f"{{sec: {int(lease)}, nsec: {round((lease % 1) * 1e9)}}}"
     return (
         f"- history: keep_last\n  depth: {qos.depth}\n  reliability: {'reliable' if qos.reliable else 'best_effort'}\n"
         f"  durability: {'transient_local' if qos.transient_local else 'volatile'}\n  deadline: {_INFINITE}\n"
-        f"  lifespan: {_INFINITE}\n  liveliness: automatic\n  liveliness_lease_duration: {_INFINITE}\n"
+        f"  lifespan: {_INFINITE}\n  liveliness: automatic\n  liveliness_lease_duration: {lease_text}\n"
         f"  avoid_ros_namespace_conventions: false\n"
     )
 

@@ -13,6 +13,7 @@ import rclpy
 import rclpy.executors
 import rclpy.node
 import rclpy.task
+from rclpy.duration import Duration
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
@@ -21,21 +22,29 @@ from .contract import TOPICS
 from .yaml_file import ParameterError, read_yaml
 
 
-def qos_profile(topic: str, late_joiner: bool = True, depth: int | None = None, keep_all: bool = False) -> QoSProfile:
+def qos_profile(
+    topic: str, late_joiner: bool = True, depth: int | None = None, keep_all: bool = False, liveliness: bool = False
+) -> QoSProfile:
     """The rclpy QoS profile of a contract topic: what publishers offer and the recorder asks for.
 
     ``late_joiner=False`` gives the volatile profile of a subscriber that wants only new samples
     (the controller, the plant). ``depth`` overrides the history depth of a subscriber; ``keep_all`` makes
     it keep every sample until taken (reliable delivery then holds the sender back instead of dropping).
+    ``liveliness`` adds the topic's liveliness lease (``Qos.liveliness_lease``): what its writer offers, and
+    what a reader that watches the writer's liveliness asks for (a reader with a finite lease gets liveliness
+    events; one that asks for less than a writer offers does not match it).
     """
     qos = TOPICS[topic][1]
     durable = qos.transient_local and late_joiner
-    return QoSProfile(
+    profile = QoSProfile(
         history=HistoryPolicy.KEEP_ALL if keep_all else HistoryPolicy.KEEP_LAST,
         depth=qos.depth if depth is None else depth,
         reliability=ReliabilityPolicy.RELIABLE if qos.reliable else ReliabilityPolicy.BEST_EFFORT,
         durability=DurabilityPolicy.TRANSIENT_LOCAL if durable else DurabilityPolicy.VOLATILE,
     )
+    if liveliness and qos.liveliness_lease is not None:
+        profile.liveliness_lease_duration = Duration(seconds=qos.liveliness_lease)
+    return profile
 
 
 #: Environment variable that picks the executor of the nodes: ``events`` (the default where rclpy has

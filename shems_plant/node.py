@@ -21,6 +21,11 @@ from rcl_interfaces.srv import GetParameters
 from rclpy.node import Node
 from rclpy.qos import ReliabilityPolicy
 
+try:
+    from rclpy.event_handler import SubscriptionEventCallbacks
+except ImportError:  # Humble
+    from rclpy.qos_event import SubscriptionEventCallbacks
+
 from shems_msgs_py import cdr
 from shems_msgs_py.contract import (
     BODY_ACCEL,
@@ -30,6 +35,7 @@ from shems_msgs_py.contract import (
     DRAIN_TIMEOUT,
     EXCITATION,
     HEARTBEAT_PERIOD,
+    LAW,
     LAW_PARAMETER_NAMES,
     MOUNT_STATE,
     PLANT_NODE,
@@ -119,12 +125,13 @@ NODE_PARAMETERS: dict[str, tuple] = {
 }
 NODE_CHOICES = {"mode": ("lockstep", "realtime"), "on_controller_lost": ("failsafe", "stop")}
 
-#: A controller still listed in the ROS graph counts as lost only after this many times
-#: ``controller_lost_after`` missed steps. A SIGKILLed process stays listed until its DDS participant lease
-#: ends (20 s with Fast DDS), so waiting for it to leave would cost 40 command timeouts; a listed controller
-#: silent for 2 x 3 timeouts in a row (3 s at the default) is twice as far from a hiccup as one gone from the
-#: graph needs to be, and the dead-controller run stays near the 10 s of issue 11 (measured: lost 3 s after
-#: the kill, then ~4000 steps at full speed in 3-5.5 s on a loaded 2-core machine).
+#: A controller still listed in the ROS graph, and not known dead by its liveliness lease, counts as lost only
+#: after this many times ``controller_lost_after`` missed steps. A SIGKILLed process stays listed until its DDS
+#: participant lease ends (20 s with Fast DDS), so waiting for it to leave would cost 40 command timeouts; our
+#: controller's law record offers a lease of 0.5 s (LAW_QOS), which lapses within about a second of a kill, so
+#: it is lost after ``controller_lost_after`` timeouts as one gone from the graph is (1.5 s at the defaults). A
+#: controller that publishes no law record (another make) and is still listed: silent for 2 x 3 timeouts in a
+#: row (3 s at the default), twice as far from a hiccup as one gone from the graph needs to be.
 LISTED_FACTOR = 2
 
 #: Longest wait for one step's command, in command timeouts, while messages keep coming (a burst being worked
@@ -275,6 +282,17 @@ class PlantNode(Node):
             self._on_recorder_account,
             qos_profile(RUN_INFO),
             raw=True,
+        )
+        #: writers of the controller's law record alive by their liveliness lease (None: none seen yet, e.g. a
+        #: controller of another make that publishes no law record; then only the ROS graph tells)
+        self._controller_alive: int | None = None
+        self.create_subscription(
+            message_class(LAW),
+            relative_name(LAW),
+            lambda _data: None,  # (watched for its writer's liveliness only; the recorder keeps the records)
+            qos_profile(LAW, late_joiner=False, depth=1, liveliness=True),
+            raw=True,
+            event_callbacks=SubscriptionEventCallbacks(liveliness=self._on_controller_liveliness),
         )
         self._rejection_logged = -math.inf  #: wall time (monotonic, s) of the last rejection logged
         self._arrived_at: float | None = None  #: wall time (monotonic, s) of the newest message (None: none since)
@@ -464,6 +482,10 @@ class PlantNode(Node):
             return
         if isinstance(account, dict) and account.get("state") == "closed" and account.get("run_id") == self.run_id:
             self._recorder_closed = True
+
+    def _on_controller_liveliness(self, info) -> None:
+        """The law record's writers alive (``alive_count``): 0 once a controller's liveliness lease has lapsed."""
+        self._controller_alive = info.alive_count
 
     def _tick(self, state: str) -> None:
         """The periodic status: the counters as they are now, once a second of wall time."""
@@ -713,7 +735,7 @@ class PlantNode(Node):
         self._missed = 0 if command is not None else self._missed + 1
         if self._missed >= self.lost_after:
             in_graph = self.controller_in_graph()
-            if not in_graph or self._missed >= LISTED_FACTOR * self.lost_after:
+            if not in_graph or self._controller_alive == 0 or self._missed >= LISTED_FACTOR * self.lost_after:
                 self._controller_lost(k, in_graph)
         return command
 
@@ -747,16 +769,24 @@ class PlantNode(Node):
 
     def _controller_lost(self, k: int, in_graph: bool) -> None:
         """Declare the controller lost at step k: ``controller_lost_after`` steps in a row without a command and
-        the controller gone from the ROS graph, or LISTED_FACTOR times as many steps while it is still listed
+        the controller gone from the ROS graph or its liveliness lease lapsed (the writer of its law record,
+        ``/shems/law``), or LISTED_FACTOR times as many steps while it is still listed and alive or not watched
         (a killed process stays listed until its discovery lease ends). Logged and in the status, once."""
-        where = (
-            "gone from the ROS graph"
-            if not in_graph
-            else "still listed in the ROS graph (a killed process stays listed until its discovery lease ends)"
-        )
+        if not in_graph:
+            where = "gone from the ROS graph"
+        elif self._controller_alive == 0:
+            where = "its liveliness lease lapsed (a killed process stays listed in the ROS graph a while)"
+        else:
+            where = "still listed in the ROS graph (a killed process stays listed until its discovery lease ends)"
         action = "stopping" if self.on_lost == "stop" else "fail-safe damping without waiting per step"
         self.get_logger().error(f"step {k}: controller lost: no command for {self._missed} steps, {where}; {action}")
-        self._status("running", event="controller_lost", controller_in_graph=in_graph, missed_steps=self._missed)
+        self._status(
+            "running",
+            event="controller_lost",
+            controller_in_graph=in_graph,
+            controller_alive=self._controller_alive,
+            missed_steps=self._missed,
+        )
         self._lost_at = k - self._missed + 1  # an answer to any missed step shows the controller is back
         self._acknowledged_step = k
 
