@@ -7,9 +7,10 @@
    core as its ROS callback hands them (``Bridge.on_message``) in this process, through the SDK's server and the
    WebSocket to one official client: messages per second the client received (first to last) and the CPU time of
    this process (the core, the SDK and its WebSocket threads) per message. Goal: >= 20,000/s.
-3. End to end through DDS: a synthetic publisher (one rclpy process, BodyAccel messages on /shems/body_accel as
-   fast as it can for ``BURST_S``) through the bridge node to one client: offered, received (best effort: what
-   the bridge could not take is counted as missed), the client's rate, the bridge process's CPU (/proc) per message.
+3. End to end through DDS: a synthetic publisher (one rclpy process, BodyAccel messages on /shems/body_accel at
+   25,000/s and as fast as it can, each for ``BURST_S``) through the bridge node to one client: offered, received
+   (best effort: what the bridge could not take is counted as missed), the client's rate, the bridge process's CPU
+   (/proc) per message.
 
 Every process is an rclpy process or Node.js on this machine; the machine may be shared (say so with the numbers).
 """
@@ -34,8 +35,12 @@ from bench_lockstep import BIN, plant_run, steps_per_second
 
 ROOT = Path(__file__).resolve().parents[1]
 CLIENT = ROOT / "tests" / "foxglove_client" / "client.js"
-ROUNDS = 3
+ROUNDS = int(os.environ.get("BENCH_ROUNDS", "3"))
 BURST_S = 5.0
+#: Rates of the synthetic publisher, messages/s: 25,000 paced (the goal's 20,000 with a margin: is it carried
+#: end to end?) and as fast as one Python process publishes (~30,000-100,000/s: the bridge's saturation, every
+#: sample the publisher offers also costs the bridge's DDS threads its receipt, taken or dropped)
+PUBLISH_RATES = (25_000.0, 0.0)
 FORWARD_N = 100_000
 
 PUBLISHER = """
@@ -52,12 +57,15 @@ while publisher.get_subscription_count() == 0:
     rclpy.spin_once(node, timeout_sec=0.05)
 time.sleep(2.0)  # the client subscribes to the channel the bridge advertised
 prefix = BodyAccel.codec.encode(np.zeros(8))[: -8 * 8]
+duration, rate = float(sys.argv[1]), float(sys.argv[2])  # rate 0: as fast as it can
 start = time.perf_counter()
 k = 0
-while time.perf_counter() - start < float(sys.argv[1]):
+while time.perf_counter() - start < duration:
     for _ in range(100):
         publisher.publish(prefix + np.array([k, 1e-3 * k, 0.1, 0.2, 0.3, 0, 0, 0], dtype="<f8").tobytes())
         k += 1
+    while rate and time.perf_counter() < start + k / rate:
+        pass
 print(k, time.perf_counter() - start, flush=True)
 time.sleep(1.0)
 """
@@ -156,6 +164,34 @@ def forwarding(directory: Path) -> None:
     )
 
 
+def end_to_end(env: dict, directory: Path, rate: float) -> None:
+    """The synthetic publisher at ``rate`` messages/s (0: as fast as it can) for BURST_S through the bridge node to
+    one client: what was offered, taken, missed and forwarded, the client's rate and the bridge's CPU."""
+    with Bridge(env, directory) as bridge:
+        cpu0 = cpu_s(bridge.proc.pid)
+        publisher = subprocess.run(
+            [sys.executable, "-c", PUBLISHER, str(BURST_S), str(rate)],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
+        published, publish_s = publisher.stdout.split()
+        cpu = cpu_s(bridge.proc.pid) - cpu0
+        got = bridge.received()["messages"]["/shems/body_accel"]
+    account = bridge.account()["channels"].get("/shems/body_accel") or {}
+    client_rate = (got["count"] - 1) / ((got["lastMs"] - got["firstMs"]) / 1e3)
+    forwarded = account.get("forwarded", 0)
+    print(
+        f"synthetic publisher ({f'paced at {rate:.0f}/s' if rate else 'as fast as it can'}): "
+        f"{int(published) / float(publish_s):.0f} messages/s offered for {float(publish_s):.1f} s; bridge received "
+        f"{account.get('received')}, missed {account.get('missed')} (best effort), forwarded {forwarded}; the client "
+        f"received {got['count']} at {client_rate:.0f} messages/s (goal >= 20,000); bridge CPU {cpu:.2f} s = "
+        f"{1e6 * cpu / max(forwarded, 1):.1f} us per message (its whole process over the burst: ROS intake, SDK, "
+        "WebSocket)"
+    )
+
+
 def main() -> None:
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
     env.setdefault("ROS_DOMAIN_ID", str(random.randint(101, 230)))
@@ -177,24 +213,8 @@ def main() -> None:
     print(f"ratio with/without: {median['with bridge + client'] / median['without']:.2f} (goal >= 0.9)")
     forwarding(directory)
 
-    with Bridge(env, directory) as bridge:
-        cpu0 = cpu_s(bridge.proc.pid)
-        publisher = subprocess.run(
-            [sys.executable, "-c", PUBLISHER, str(BURST_S)], env=env, capture_output=True, text=True, timeout=120
-        )
-        published, publish_s = publisher.stdout.split()
-        cpu = cpu_s(bridge.proc.pid) - cpu0
-        got = bridge.received()["messages"]["/shems/body_accel"]
-    account = bridge.account()["channels"].get("/shems/body_accel") or {}
-    rate = (got["count"] - 1) / ((got["lastMs"] - got["firstMs"]) / 1e3)
-    forwarded = account.get("forwarded", 0)
-    print(
-        f"synthetic publisher: {int(published) / float(publish_s):.0f} messages/s offered for "
-        f"{float(publish_s):.1f} s; bridge received {account.get('received')}, missed {account.get('missed')} "
-        f"(best effort), forwarded {forwarded}; the client received {got['count']} at {rate:.0f} messages/s "
-        f"(goal >= 20,000); bridge CPU {cpu:.2f} s = {1e6 * cpu / max(forwarded, 1):.1f} us per message "
-        "(its whole process over the burst: ROS intake, SDK, WebSocket)"
-    )
+    for rate in PUBLISH_RATES:
+        end_to_end(env, directory, rate)
     rclpy.shutdown()
 
 

@@ -35,6 +35,7 @@ from shems_msgs_py.node import (
     make_executor,
     message_class,
     qos_profile,
+    spin_for,
     undeclared_parameters,
 )
 from shems_msgs_py.node import init as ros_init
@@ -194,7 +195,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         next_adapt = next_account = time.monotonic()
         while not stop:
-            node.spinner.spin_once(timeout_sec=0.05)
+            spin_for(node.spinner, 0.05)  # (every message of 50 ms in one call: less CPU per message than spin_once)
             now = time.monotonic()
             if now >= next_adapt:
                 node.adapt()
