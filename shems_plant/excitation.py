@@ -7,7 +7,6 @@ import math
 from typing import Any, NamedTuple
 
 import numpy as np
-import scipy.special
 
 from .vehicle import Excitation, Road, VehicleData
 
@@ -57,6 +56,8 @@ def track_coherence(n: np.ndarray, road: Road, track: float | None) -> np.ndarra
         return np.ones_like(n)
     if track is None:
         raise ValueError("track_coherence: the isotropic track coherence needs the track width")
+    import scipy.special  # (here: the isotropic coherence alone needs it, and it costs every node 0.1 s to import)
+
     nu, x = 0.5 * road.w, 2.0 * np.pi * n * track
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # x -> 0: K -> inf; the limit is 1
         rho = 2.0 / scipy.special.gamma(nu) * (0.5 * x) ** nu * scipy.special.kv(nu, x)

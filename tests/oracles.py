@@ -73,7 +73,8 @@ def pyfuzzylite_engine(rb: RuleBase, resolution: int = 2001):
 
 
 def skfuzzy_simulation(rb: RuleBase, points: int = 2001, cache: bool = True):
-    """A scikit-fuzzy ControlSystemSimulation of the rule base; inputs must lie in [-1, 1].
+    """A scikit-fuzzy ControlSystemSimulation of the rule base as ``evaluate(z, zdot) -> outputs``; inputs must
+    lie in [-1, 1].
 
     ``cache=False`` makes every evaluation compute (scikit-fuzzy otherwise reuses results of inputs it
     has seen, which a benchmark must not count)."""
@@ -96,11 +97,14 @@ def skfuzzy_simulation(rb: RuleBase, points: int = 2001, cache: bool = True):
     rules = [ctrl.Rule(zd[a] & z[b], u[rb.rule(a, b)]) for a in rb.input_labels for b in rb.input_labels]
     sim = ctrl.ControlSystemSimulation(ctrl.ControlSystem(rules), cache=cache)
 
-    def evaluate(z_value: float, zdot_value: float) -> float:
-        sim.input["z"] = z_value
-        sim.input["zd"] = zdot_value
+    def evaluate(z_values, zdot_values) -> np.ndarray:
+        """The outputs of scikit-fuzzy's simulation for the inputs (floats or equal-length arrays), in one
+        compute: scikit-fuzzy 0.5 takes arrays, each element evaluated as alone (on 2026-12-22 the same bits as
+        50 inputs one at a time)."""
+        sim.input["z"] = np.atleast_1d(np.asarray(z_values, dtype=float))
+        sim.input["zd"] = np.atleast_1d(np.asarray(zdot_values, dtype=float))
         sim.compute()
-        return float(sim.output["u"])
+        return np.atleast_1d(np.asarray(sim.output["u"], dtype=float))
 
     return evaluate
 

@@ -30,21 +30,18 @@ def test_agrees_with_pyfuzzylite(rb):
     assert np.max(np.abs(ours - theirs)) <= 2e-3 * width
 
 
-#: The scikit-fuzzy comparison's 200 inputs in this many parts, one test each, so that parallel test workers
-#: share them (scikit-fuzzy takes ~0.12 s per 9x9 evaluation: 500 inputs cost a minute of the suite).
-SKFUZZY_PARTS = 4
-
-
-@pytest.mark.parametrize("part", range(SKFUZZY_PARTS))
 @pytest.mark.parametrize("rb", [FUZZY3, FUZZY9], ids=lambda r: r.name)
-def test_agrees_with_scikit_fuzzy(rb, part):
+def test_agrees_with_scikit_fuzzy(rb):
+    """200 inputs in one array (scikit-fuzzy 0.5 evaluates each element as alone; building its control system of
+    81 rules takes seconds, evaluating 0.12 s per input one at a time, 0.01 s in the array)."""
     pytest.importorskip("skfuzzy")
     oracle = skfuzzy_simulation(rb)
-    pairs = _inputs(n=200, seed=8)[part::SKFUZZY_PARTS]
+    pairs = _inputs(n=200, seed=8)
     ours = MamdaniEngine(rb).evaluate(pairs[:, 0], pairs[:, 1])
     # scikit-fuzzy has no shoulders: it gets the inputs clipped to the universe, as our engine does
     clipped = np.clip(pairs, -1, 1)
-    theirs = np.array([oracle(z, zd) for z, zd in clipped])
+    theirs = oracle(clipped[:, 0], clipped[:, 1])
+    assert theirs.shape == ours.shape
     width = rb.output_range[1] - rb.output_range[0]
     assert np.max(np.abs(ours - theirs)) <= 2e-3 * width
 
