@@ -26,6 +26,8 @@ from tests.ros_fixtures import _DOMAINS, _HI, _LO, BIN, ROOT, nodes, ros_env  # 
 from tests.test_distributed import _batch_figures
 from tests.test_foxglove import CODECS, plotted
 
+#: every test here starts real nodes (the shared run's fixture builds its own Nodes, without ros_env)
+pytestmark = pytest.mark.ros
 CLIENT = ROOT / "tests" / "foxglove_client"
 SUBPROTOCOL = "foxglove.sdk.v1"
 PLANT_DATA = (CLOCK, MOUNT_STATE, BODY_ACCEL, EXCITATION)
