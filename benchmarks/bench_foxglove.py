@@ -64,8 +64,8 @@ while time.perf_counter() - start < duration:
     for _ in range(100):
         publisher.publish(prefix + np.array([k, 1e-3 * k, 0.1, 0.2, 0.3, 0, 0, 0], dtype="<f8").tobytes())
         k += 1
-    while rate and time.perf_counter() < start + k / rate:
-        pass
+    if rate:  # (asleep, not spinning: the bridge and the client share the two cores)
+        time.sleep(max(0.0, start + k / rate - time.perf_counter()))
 print(k, time.perf_counter() - start, flush=True)
 time.sleep(1.0)
 """

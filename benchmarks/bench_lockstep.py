@@ -182,7 +182,7 @@ def node_run(
     if kill_controller_at is not None:
         # a reader of /clock only where the kill needs it, and best effort: a reliable one in this Python process
         # falls behind the fail-safe steps, and the plant waits for every reliable reader's acknowledgements every
-        # 1000 steps (up to 1 s each; measured: exits 6.1-11.5 s after the kill with it, 6.3-6.4 s without)
+        # 1000 steps (up to 1 s each; measured before the liveliness watch: exits 6.1-11.5 s after the kill)
         best_effort = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
         node.create_subscription(
             Clock, CLOCK, lambda m: clock.__setitem__(0, m.clock.sec + m.clock.nanosec * 1e-9), best_effort

@@ -3,7 +3,7 @@
 # on TRAINING conditions only (class C road, 1780 rpm, training seeds 1-4); the test study of the findings
 # report (shems_study/comfort_study.py) uses other speeds, road classes, engine speeds and seeds. One road class
 # suffices for training: a law that is a constant damping per run leaves the model linear, so the class (a
-# factor on the road's amplitude) scales every figure alike. Two stages, both with a_wb held to passive's and
+# factor on the road's amplitude) scales every figure alike. Four stages, each with a_wb held to passive's and
 # pitch and roll within +1 % of passive on every training speed (--limit: issue 19's goals; above ~100 km/h
 # every damping that lowers a_wb raises pitch):
 #   1. speeds 40-130 km/h every 5 km/h: the two mount pairs' windows, the ramp and the cap on both pairs that
@@ -18,8 +18,8 @@
 # Not tuned, by design: window_damping stays 0 (inside a window the law is the passive law exactly; the
 # spectral prediction finds c_min best there) and outside_damping 1 (c_max: wherever damping helps at all and
 # pitch allows, the spectral prediction finds the most damping best, docs/findings/FINDINGS.md).
-# Writes OUT (default runs/tune_comfort/): stage1/ and, from stage 2, tuned.yaml (every tuned setting),
-# tuned_ros.yaml, tune.json (and stage2/, stage3/); about 20 + 4 + 8 + 7 min on two loaded cores. --stage1 FILE
+# Writes OUT (default runs/tune_comfort/): stage1/, stage2/, stage3/ and, from stage 4, tuned.yaml (every tuned
+# setting), tuned_ros.yaml, tune.json; about 20 + 4 + 8 + 7 min on two loaded cores. --stage1 FILE
 # runs stages 2-4 from stage 1's tuned.yaml FILE.
 # Usage: tune_comfort.sh [--stage1 FILE] [OUT]
 set -euo pipefail
@@ -54,7 +54,7 @@ fi
 "${tune[@]}" --settings "$stage1" \
     --vary law.cap_speed=90:130 --vary law.cap_ramp=0:30 --vary law.cap_damping=0:1 \
     --grid "road.speed_kmh=$(seq -s, 90 5 130)" --maxiter 10 --popsize 5 --out "$out/stage2"
-fine="road.speed_kmh=$(seq -s, 60 2.5 100)"
+fine="road.speed_kmh=$(LC_ALL=C seq -s, 60 2.5 100)"  # (C: a decimal point, not the locale's comma)
 "${tune[@]}" --settings "$out/stage2/tuned.yaml" \
     --vary law.front_window_center=70:90 --vary law.front_window_half_width=5:20 \
     --vary law.rear_window_center=65:85 --vary law.rear_window_half_width=5:20 --vary law.window_ramp=0:8 \

@@ -1,7 +1,7 @@
 # The comfort law's defaults (shems_controller.laws.ComfortLaw reads this file), as shems-study tune found them
-# in two stages:
+# in four stages:
 #
-#   launch_scripts/tune_comfort.sh      # = two runs of shems-study tune --law comfort
+#   launch_scripts/tune_comfort.sh      # = four runs of shems-study tune --law comfort
 #       --limit a_wb=0 --limit a_wphi=1 --limit a_wtheta=1
 #       --train-seeds 1-4 --test-seeds 5-6 --duration 5 --objective a_wb --optimizer-seed 1
 #     stage 1 (OUT/stage1):
@@ -31,9 +31,9 @@
 # largest training changes against passive a_wb -6.070 %, a_wphi +0.984 %, a_wtheta +0.019 %. Stage 3: 17 speeds,
 # 68 training cases, 181 settings evaluated, 493 s beside a test run; mean a_wb 0.636952 m/s^2 on them. Stage 4:
 # 166 settings, 449 s; mean a_wb 0.636329, the largest training changes against passive a_wb +0.000 %, a_wphi
-# +0.419 %, a_wtheta +0.039 %. By the spectral prediction the law is now within 0.5 % of the best of 3 x 3
-# front/rear dampings at every speed of 60-100 km/h (at 2 km/h steps), where stage 2's windows lost up to 2.6 %
-# (64-68 km/h, 80-94 km/h). The values below are stage 4's tuned.yaml (2026-12-22; the three cap values are stage
+# +0.419 %, a_wtheta +0.039 %. By the spectral prediction (class C, 1780 rpm) the law is now within 0.6 % of the best
+# of 3 x 3 front/rear dampings of 0, 1000, 2000 N s/m at every 2 km/h of 60-100 km/h (0.51 % at 80 km/h, 0.55 %
+# at 100, where the cap holds pitch), where stage 2's windows lost up to 4.6 % (0.4-4.6 % at 64-68 and 80-94 km/h). The values below are stage 4's tuned.yaml (2026-12-22; the three cap values are stage
 # 2's, the rear window stage 3's; stages 3 and 4 run from the stage 2 settings committed before them).
 # window_damping (0: c_min, the passive law) and outside_damping (1: c_max) are not tuned, see the script.
 # Front pair (mounts 1, 4) passive from 70.1 to 89.5 km/h, rear pair (2, 3) from 67.1 to 79.7 km/h; each ramps to

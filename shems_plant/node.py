@@ -22,9 +22,9 @@ from rclpy.node import Node
 from rclpy.qos import ReliabilityPolicy
 
 try:
-    from rclpy.event_handler import SubscriptionEventCallbacks
+    from rclpy.event_handler import SubscriptionEventCallbacks, UnsupportedEventTypeError
 except ImportError:  # Humble
-    from rclpy.qos_event import SubscriptionEventCallbacks
+    from rclpy.qos_event import SubscriptionEventCallbacks, UnsupportedEventTypeError
 
 from shems_msgs_py import cdr
 from shems_msgs_py.contract import (
@@ -286,14 +286,17 @@ class PlantNode(Node):
         #: writers of the controller's law record alive by their liveliness lease (None: none seen yet, e.g. a
         #: controller of another make that publishes no law record; then only the ROS graph tells)
         self._controller_alive: int | None = None
-        self.create_subscription(
-            message_class(LAW),
-            relative_name(LAW),
-            lambda _data: None,  # (watched for its writer's liveliness only; the recorder keeps the records)
-            qos_profile(LAW, late_joiner=False, depth=1, liveliness=True),
-            raw=True,
-            event_callbacks=SubscriptionEventCallbacks(liveliness=self._on_controller_liveliness),
-        )
+        try:
+            self.create_subscription(
+                message_class(LAW),
+                relative_name(LAW),
+                lambda _data: None,  # (watched for its writer's liveliness only; the recorder keeps the records)
+                qos_profile(LAW, late_joiner=False, depth=1, liveliness=True),
+                raw=True,
+                event_callbacks=SubscriptionEventCallbacks(liveliness=self._on_controller_liveliness),
+            )
+        except UnsupportedEventTypeError:  # (an rmw without liveliness events)
+            self.get_logger().info("no liveliness events in this rmw: a killed controller is told by the ROS graph")
         self._rejection_logged = -math.inf  #: wall time (monotonic, s) of the last rejection logged
         self._arrived_at: float | None = None  #: wall time (monotonic, s) of the newest message (None: none since)
         self._pending: dict = {}  #: accepted live parameter changes, applied at the start of the next step

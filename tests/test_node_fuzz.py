@@ -245,10 +245,10 @@ def test_burst_of_bad_commands_causes_no_failsafe_step(nodes, probe, tmp_path, p
         Float64MultiArray, DAMPING_CMD, qos_profile(DAMPING_CMD, late_joiner=False, depth=n)
     )
     messages = [random_array(rng) for _ in range(n)]
-    # the plant's reader is the only match (the recorder's is transient local, which a volatile writer cannot serve)
-    plant = _start_run(
-        nodes, probe, log, 3.0, lambda: publisher.get_subscription_count() >= 1, ("-p", "command_timeout:=2.0"), True
-    )
+    # the plant's reader is the only one to match before the recorder starts; start_timeout 90 s: the plant waits
+    # for the recorder while the probe discovers it (up to 30 s on a loaded machine) and the recorder starts
+    plant_args = ("-p", "command_timeout:=2.0", "-p", "start_timeout:=90.0")
+    plant = _start_run(nodes, probe, log, 3.0, lambda: publisher.get_subscription_count() >= 1, plant_args, True)
     for message in messages:
         publisher.publish(message)
     assert plant.poll() is None, "the run ended before the burst was sent"
