@@ -487,8 +487,10 @@ class PlantNode(Node):
             self._recorder_closed = True
 
     def _on_controller_liveliness(self, info) -> None:
-        """The law record's writers alive (``alive_count``): 0 once a controller's liveliness lease has lapsed."""
-        self._controller_alive = info.alive_count
+        """The law record's writers alive (``alive_count``): 0 once a controller's liveliness lease has lapsed; None
+        again once no writer is known at all (a dead one is unmatched when its discovery lease ends, and a
+        controller of another make that replaces it publishes no law record: the ROS graph tells then)."""
+        self._controller_alive = info.alive_count if info.alive_count or info.not_alive_count else None
 
     def _tick(self, state: str) -> None:
         """The periodic status: the counters as they are now, once a second of wall time."""
