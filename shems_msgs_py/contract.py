@@ -29,7 +29,7 @@ LATCHED_QOS = Qos(depth=1, transient_local=True)
 STATUS_QOS = Qos(depth=100, transient_local=True)
 #: The controller's law record: one message per accepted law (at the start and at each live change); 100 keep
 #: every revision of a run for a late-joined recorder. Its writer offers a liveliness lease of 0.5 s, which DDS's
-#: own threads assert for a running process (every 2/3 of the lease with rmw_fastrtps), busy Python or not: a
+#: own threads assert for a running process, busy Python or not: a
 #: plant that watches it learns of a killed controller about a lease later (measured with Fast DDS on one host:
 #: 0.84-0.91 s after SIGKILL), where the ROS graph lists a killed process until its discovery lease ends (20 s).
 #: A controller process starved of all CPU (or stopped) for longer than the lease reads as dead too: if it then

@@ -214,13 +214,13 @@ class RoadProfile:
         # is 2 pi n_k (a + b), up to 1e6 rad within the plausibility envelope, too large to round directly
         delay_turns = [self._grid_turns(d, k) for d in self.delay]
         psi = self.phase - 2.0 * np.pi * np.array(delay_turns)
-        self._coefficient = self.amplitude * np.exp(1j * psi)  # A_k exp(i psi_wk), (4, N)
+        unit = np.exp(1j * psi)
+        self._coefficient = self.amplitude * unit  # A_k exp(i psi_wk), (4, N)
         if road.track_coherence != "independent":
             rho = track_coherence(self.n, road, track)
-            # the right wheels (rows 1, 3): rho x the left track's phase at their own delay + the rest their own
-            shared = np.exp(1j * (phases[0] - 2.0 * np.pi * np.array(delay_turns[1::2])))
-            own = np.exp(1j * psi[1::2])
-            self._coefficient[1::2] = self.amplitude * (rho * shared + np.sqrt(1.0 - rho**2) * own)
+            # the right wheels (rows 1, 3): rho x the left track's phase at their own delay (a right wheel's delay is
+            # its left neighbour's, so that is the left wheel's unit phasor) + the rest their own
+            self._coefficient[1::2] = self.amplitude * (rho * unit[0::2] + np.sqrt(1.0 - rho**2) * unit[1::2])
 
     def phasors(self) -> np.ndarray:
         """(4, N) complex ``A_k exp(i psi_wk)``: wheel w's height is ``Re(sum_k phasor_wk exp(i omega_k t))``, m."""

@@ -531,12 +531,12 @@ class BatchPlant:
         #: its acceleration the equilibrium's), then the force sums of its period's steps (NewmarkMap: x[:, 10:])
         self._x = np.zeros((self.n_scenarios, n + self._newmark.width))
         self._sigma = self._x[:, n + _STATE :].reshape(self.n_scenarios, self.substeps, n).transpose(1, 0, 2)  # a view
-        #: per scenario the lines of its start (:func:`stationary_lines` under :func:`reference_damping`)
-        self.start_lines = [
-            stationary_lines(model, road, engine, self.h, reference_damping(p))
-            for p, model, road, engine in zip(self.params, self.models, self.roads, self.engines)
-        ]
-        for i, (p, model, lines) in enumerate(zip(self.params, self.models, self.start_lines)):
+        #: per scenario the body accelerations of its start as lines (:func:`body_lines` of its
+        #: :func:`stationary_lines` under :func:`reference_damping`; the lines of every coordinate are not kept)
+        self.start_body = []
+        for i, (p, model, road, engine) in enumerate(zip(self.params, self.models, self.roads, self.engines)):
+            lines = stationary_lines(model, road, engine, self.h, reference_damping(p))
+            self.start_body.append(body_lines(lines))
             state = _summed_state(*lines)  # stationary_state
             self._x[i, n : 3 * n] = state[: 2 * n]  # its acceleration is the equilibrium's under the reference damping:
             self._x[i, 3 * n : n + _STATE] = reference_damping(p) * (model.G_mount @ state[n : 2 * n])  # f of it

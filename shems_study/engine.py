@@ -47,7 +47,6 @@ from shems_plant.plant import (
     PLANT_START,
     BatchPlant,
     DivergenceError,
-    body_lines,
 )
 from shems_sim.runner import write_steps
 
@@ -173,7 +172,7 @@ def _run_batch(
         np.array([w.c_min for w in laws]),
         np.array([w.c_max for w in laws]),
         rotational,
-        [body_lines(lines) for lines in plant.start_lines],  # the filters start where the plant started
+        plant.start_body,  # the filters start where the plant started
     )
     logs = _BatchLogs(cases, laws, log_paths) if log_paths is not None else None
     block_steps = min(_FLUSH, plant.n_steps)

@@ -137,11 +137,8 @@ def _start_run(
         String, STATUS, lambda m: started.append('"running"' in m.data or '"finished"' in m.data), qos_profile(STATUS)
     )
     plant_cmd = ("plant", "-p", f"simulation.duration:={duration}", "-p", "wait_for_recorder:=true", *plant_args)
-    first, last = (
-        (plant_cmd, ("recorder", "-p", f"output:={log}"))
-        if plant_first
-        else (("recorder", "-p", f"output:={log}"), plant_cmd)
-    )
+    recorder_cmd = ("recorder", "-p", f"output:={log}")
+    first, last = (plant_cmd, recorder_cmd) if plant_first else (recorder_cmd, plant_cmd)
     nodes.start(*first)
     nodes.start("controller", "-p", "law:=fuzzy3")
     assert spin_until(probe, matched, 30)
