@@ -43,7 +43,7 @@ from shems_controller.laws import LawError, law_settings
 from shems_msgs_py.files import write_atomic
 from shems_msgs_py.run_info import versions
 from shems_msgs_py.values import show
-from shems_plant.params import INT_MAX
+from shems_plant.params import INT_MAX, ParameterError, read_yaml
 from shems_plant.plausibility import MEMORY_LIMIT
 
 from .engine import BATCH_SIZE, METRIC_COLUMNS, Case, make_case_law, run_cases
@@ -338,11 +338,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def load_settings(path: str, law: str, varied: Sequence[str]) -> dict[str, Any]:
     """The settings of ``law`` in the tuned.yaml ``path`` that are not ``varied`` (held fixed in a second stage);
-    SpecError naming --settings for an unreadable file, another law or an unknown or invalid setting."""
+    SpecError naming --settings for an unreadable file (read with the parameter files' checks: size, FIFO, UTF-8,
+    depth, aliases, duplicate keys), another law or an unknown or invalid setting."""
     try:
-        document = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
-        raise SpecError(f"--settings: cannot read {path} ({exc})") from None
+        document = read_yaml(path)
+    except ParameterError as exc:
+        raise SpecError(f"--settings: {exc}") from None
     section = document.get("law") if isinstance(document, dict) else None
     if not isinstance(document, dict) or set(document) != {"law"} or not isinstance(section, dict):
         raise SpecError(f"--settings: {path} must hold only a law: mapping (as a tuned.yaml)")

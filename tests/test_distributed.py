@@ -108,7 +108,8 @@ def test_lockstep_equals_batch(nodes, tmp_path, params, executor):
     np.testing.assert_array_equal([s.body for s in ordered], [s.body for s in batch.samples[BODY_ACCEL]])
 
 
-#: a speed at which the tuned comfort law damps the front and rear pairs apart (between the two windows' edges)
+#: a speed at which the tuned comfort law damps the front and rear pairs apart (90 km/h: the front pair on its ramp
+#: out of its window, 293 N s/m; the rear pair past its window, at c_max)
 SPEED_APART = 90.0
 
 

@@ -31,7 +31,7 @@ def _event(statuses: list[dict], name: str) -> dict | None:
 @pytest.mark.parametrize("on_lost", ["failsafe", "stop"])
 def test_dead_controller_detected_and_run_completes(nodes, probe, tmp_path, on_lost):
     """SIGKILL the controller at 1 s of a 5 s lockstep run: the plant declares it lost once, goes on with
-    fail-safe damping at full speed (or stops), and the run ends within 10 s of wall time."""
+    fail-safe damping at full speed (or stops), and the plant exits within 30 s of wall time after the kill."""
     log = tmp_path / "dead.mcap"
     clock = watch_clock(probe)
     nodes.start("controller", "-p", "law:=fuzzy9")
@@ -44,8 +44,9 @@ def test_dead_controller_detected_and_run_completes(nodes, probe, tmp_path, on_l
     # steps would take 2000 s. Now: lost after 3 waits (1.5 s; the killed controller is still listed, but its
     # liveliness lease has lapsed), the rest at full speed, then up to a heartbeat period (3 s) for the dead
     # reader's acknowledgement at the end.
-    # Measured from the kill to the plant's exit with the load average at 6 on 2 cores: 13.9 and 14.4 s
-    # (failsafe), 9.3 and 7.2 s (stop); 30 s leaves twice that
+    # Measured from the kill to the plant's exit, before the liveliness watch, with the load average at 6 on 2
+    # cores: 13.9 and 14.4 s (failsafe), 9.3 and 7.2 s (stop); 30 s leaves twice that (the quiet machine's
+    # benchmark, with the watch: 5.5 s)
     code = plant.wait(timeout=90)
     assert time.monotonic() - killed < 30.0, nodes.output("plant")
     assert nodes.procs["recorder"].wait(timeout=20) == 0
