@@ -224,9 +224,9 @@ def test_link_conditions_without_netem_exit_2_before_any_node(tmp_path):
     if NETNS is not None:
         pytest.skip(NETNS)
     proc = _harness(tmp_path, "--delay", "2ms", "--loss", "1%", "--duration", "1")
-    assert proc.returncode == 2 and "need the netem qdisc" in proc.stderr and "Traceback" not in proc.stderr, (
-        proc.stderr
-    )
+    # (the script's message for a machine without tc on the PATH, and for a kernel without netem)
+    expected = "need the netem qdisc" if shutil.which("tc") else "need 'tc'"
+    assert proc.returncode == 2 and expected in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
     assert not list(tmp_path.glob("*.log")) and not list(tmp_path.glob("*.mcap"))  # no node was started
 
 

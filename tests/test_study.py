@@ -218,6 +218,9 @@ def test_sigint_keeps_the_finished_rows_and_resume_completes(tmp_path, reference
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        # SIGINT as a terminal gives it: a test run started as a background job of a script inherits SIGINT
+        # ignored, and Python then leaves it ignored (seen: the study ran to its end, exit 0)
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     try:
         deadline = time.monotonic() + 60
