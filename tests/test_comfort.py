@@ -106,17 +106,18 @@ finite = st.floats(-1e3, 1e3, allow_nan=False)
 
 def _schedule(speed, center, half, ramp, inside, outside):
     """The pair's fraction, an independent reference: linear interpolation over |v - center| between the
-    window's edge and the ramp's end (a step at the edge when the ramp is 0)."""
+    window's edge and the ramp's end (a step at the edge when the ramp is 0, or too short to move the edge: a
+    subnormal ramp once made np.interp's two points one)."""
     distance = abs(speed - center)
-    if ramp == 0.0:
+    if half + ramp == half:
         return inside if distance <= half else outside
     return float(np.interp(distance, [half, half + ramp], [inside, outside]))
 
 
 def _cap(speed, cap_speed, cap_ramp, cap_damping):
     """The cap, an independent reference: 1 up to cap_speed, linear to cap_damping over cap_ramp (a step at
-    cap_speed when the ramp is 0)."""
-    if cap_ramp == 0.0:
+    cap_speed when the ramp is 0, or too short to move it)."""
+    if cap_speed + cap_ramp == cap_speed:
         return 1.0 if speed <= cap_speed else cap_damping
     return float(np.interp(speed, [cap_speed, cap_speed + cap_ramp], [1.0, cap_damping]))
 
