@@ -230,9 +230,10 @@ def test_burst_of_bad_commands_causes_no_failsafe_step(nodes, probe, tmp_path, p
     """20,000 bad commands as fast as the probe can publish (issue 11's burst), during a lockstep run: the plant
     works through them (each rejected and counted) and never misses the controller's answer (before, at the
     default command_timeout: 2999 fail-safe steps of 3000, the answer queued behind the burst declared missing,
-    then the controller lost). command_timeout 2 s: on 2 cores the probe, plant and recorder busy with the
+    then the controller lost). command_timeout 5 s: on 2 cores the probe, plant and recorder busy with the
     burst can starve the controller itself, whose answer to one step once came 1.5 s after the burst's last
-    message (2 fail-safe steps under the full suite), a late controller and no fault of the plant's."""
+    message (2 fail-safe steps under the full suite at 1 s) and once over 2 s (1 fail-safe step in a fresh
+    clone's CI run at 2 s), a late controller and no fault of the plant's."""
     from std_msgs.msg import Float64MultiArray
 
     rng = random.Random(7)
@@ -244,7 +245,7 @@ def test_burst_of_bad_commands_causes_no_failsafe_step(nodes, probe, tmp_path, p
     messages = [random_array(rng) for _ in range(n)]
     # the plant's reader is the only one to match before the recorder starts; start_timeout 90 s: the plant waits
     # for the recorder while the probe discovers it (up to 30 s on a loaded machine) and the recorder starts
-    plant_args = ("-p", "command_timeout:=2.0", "-p", "start_timeout:=90.0")
+    plant_args = ("-p", "command_timeout:=5.0", "-p", "start_timeout:=90.0")
     plant = _start_run(nodes, probe, log, 3.0, lambda: publisher.get_subscription_count() >= 1, plant_args, True)
     for message in messages:
         publisher.publish(message)
