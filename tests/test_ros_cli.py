@@ -3,6 +3,7 @@
 import os
 import shutil
 import subprocess
+from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 
@@ -48,13 +49,29 @@ def _ros2(env, *args: str, timeout: float = 60) -> subprocess.CompletedProcess:
     return result
 
 
+def _ros2_at_once(env, *calls: tuple[str, ...], timeout: float = 60) -> list[subprocess.CompletedProcess]:
+    """``ros2 args`` for each of ``calls``, all started at once (each CLI process mostly waits for discovery: the
+    calls one after the other took most of this module's time), in the order of ``calls``."""
+    with ThreadPoolExecutor(len(calls)) as pool:
+        return list(pool.map(lambda args: _ros2(env, *args, timeout=timeout), calls))
+
+
 def _until(env, check, *args: str, attempts: int = 20) -> subprocess.CompletedProcess:
     """Run ``ros2 args`` until ``check(result)`` (discovery of fresh nodes takes a few seconds)."""
+    return _until_each(env, check, args, attempts=attempts)[0]
+
+
+def _until_each(env, check, *calls: tuple[str, ...], attempts: int = 20) -> list[subprocess.CompletedProcess]:
+    """Each of ``calls`` as :func:`_until` runs one, all at once: the last result of each, in their order."""
+    results: dict[int, subprocess.CompletedProcess] = {}
+    pending = list(range(len(calls)))
     for _ in range(attempts):
-        result = _ros2(env, *args)
-        if check(result):
-            return result
-    return result
+        for i, result in zip(pending, _ros2_at_once(env, *[calls[i] for i in pending])):
+            results[i] = result
+        pending = [i for i in pending if not check(results[i])]
+        if not pending:
+            break
+    return [results[i] for i in range(len(calls))]
 
 
 def test_ros2_cli_sees_two_cars_their_parameters_and_topics(nodes, ros_env, tmp_path):
@@ -80,15 +97,19 @@ def test_ros2_cli_sees_two_cars_their_parameters_and_topics(nodes, ros_env, tmp_
     text = described.stdout
     assert "Parameter name: c_max" in text and "Parameter name: law" in text and "Type: double" in text, described.text
     assert "Type: string" in text and "Min value: 1e-09" in text and "Max value: 1.0" in text, text
-    refused = _ros2(env, "param", "set", "/car2/shems_plant", "mode", "realtime")
+    refused, refused_duration, accepted = _ros2_at_once(
+        env,
+        ("param", "set", "/car2/shems_plant", "mode", "realtime"),
+        ("param", "set", "/car2/shems_plant", "simulation.duration", "5.0"),
+        ("param", "set", "/car2/shems_plant", "command_timeout", "0.25"),
+    )
     assert "Setting parameter failed" in refused.text and "read-only parameter: mode" in refused.text, refused.text
-    refused = _ros2(env, "param", "set", "/car2/shems_plant", "simulation.duration", "5.0")
-    assert "read-only" in refused.text, refused.text
-    accepted = _ros2(env, "param", "set", "/car2/shems_plant", "command_timeout", "0.25")
+    assert "read-only" in refused_duration.text, refused_duration.text
     assert "Set parameter successful" in accepted.text, accepted.text
 
-    for topic in TOPICS:  # (echo matches our reliable, transient-local publishers; see docs/nodes.md, the ros2 CLI)
-        echoed = _ros2(env, "topic", "echo", "--once", f"/car1{topic}", timeout=60)
+    # (echo matches our reliable, transient-local publishers; see docs/nodes.md, the ros2 CLI)
+    echoes = _ros2_at_once(env, *[("topic", "echo", "--once", f"/car1{topic}") for topic in TOPICS])
+    for topic, echoed in zip(TOPICS, echoes):
         assert echoed.returncode == 0 and echoed.stdout.strip(), (topic, echoed.stderr)
 
 
@@ -122,19 +143,25 @@ def test_param_set_dump_load_and_params_file_round_trip_for_every_node(nodes, ro
         nodes.start(name, *extra)
     found = lambda r: "Node not found" not in r.text  # (the CLI's discovery of a node may lag: asked again)
 
-    for node, parameter, value, shown in (
+    changes = (
         ("controller", "c_max", "1500", "Double value is: 1500.0"),
         ("plant", "command_timeout", "1", "Double value is: 1.0"),
-    ):
-        assert "Set parameter successful" in _until(env, found, "param", "set", names[node], parameter, value).text
-        assert shown in _until(env, found, "param", "get", names[node], parameter).text
+    )
+    for result in _until_each(env, found, *[("param", "set", names[node], p, value) for node, p, value, _ in changes]):
+        assert "Set parameter successful" in result.text, result.text
+    shown = _until_each(env, found, *[("param", "get", names[node], p) for node, p, _, _ in changes])
+    for (*_, expected), result in zip(changes, shown):
+        assert expected in result.text, result.text
 
+    dump_calls = [("param", "dump", name) for name in names.values()]
     dumps = {}
-    for node, name in names.items():
-        dumped = _until(env, found, "param", "dump", name)
+    for node, dumped in zip(names, _until_each(env, found, *dump_calls)):
         dumps[node] = yaml.safe_load(dumped.stdout)
         (tmp_path / f"{node}.yaml").write_text(dumped.stdout)
-        loaded = _until(env, found, "param", "load", name, str(tmp_path / f"{node}.yaml"))
+    loads = _until_each(
+        env, found, *[("param", "load", name, str(tmp_path / f"{node}.yaml")) for node, name in names.items()]
+    )
+    for node, loaded in zip(names, loads):
         lines = [line for line in loaded.text.splitlines() if line.startswith("Set parameter")]
         refused = [line for line in lines if "successful" not in line]
         assert lines and all("read-only" in line for line in refused), loaded.text
@@ -148,6 +175,5 @@ def test_param_set_dump_load_and_params_file_round_trip_for_every_node(nodes, ro
     nodes.stop_all()
     for node, extra in args.items():
         nodes.start(node, *extra, "--params-file", str(tmp_path / f"{node}.yaml"), key=f"{node}_again")
-    for node, name in names.items():
-        again = _until(env, found, "param", "dump", name)
+    for node, again in zip(names, _until_each(env, found, *dump_calls)):
         assert yaml.safe_load(again.stdout) == dumps[node], (node, again.text, nodes.output(f"{node}_again"))
