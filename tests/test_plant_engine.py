@@ -80,8 +80,13 @@ def test_one_car_runs_as_under_the_textbook_engine(params, law):
 
 
 def test_a_batch_of_different_cars_runs_as_under_the_textbook_engine(params):
-    """Cars, roads, tyre damping (road rates) and laws differ within the batch; a full default run."""
-    cases = [Case(params.replace(**overrides), law, {}, {"i": i}) for i, (overrides, law) in enumerate(MIXED)]
+    """Cars, roads, tyre damping (road rates) and laws differ within the batch; 2 s (2,000 control periods: the
+    full default run's agreement over 10 s is the single-car tests'; a batch of four took 27 s of the suite)."""
+    short = {"duration": 2.0}
+    cases = [
+        Case(params.replace(**(overrides | {"simulation": overrides["simulation"] | short})), law, {}, {"i": i})
+        for i, (overrides, law) in enumerate(MIXED)
+    ]
     _assert_same_runs(cases)
 
 
