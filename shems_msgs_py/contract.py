@@ -48,12 +48,10 @@ LAW = "/shems/law"
 #: The recorder's own account (written, recorded at the latest time, dropped by reason); not recorded.
 RECORDER_STATUS = "/shems/recorder_status"
 
-#: Wall s between the heartbeats of a reliable writer of Fast DDS (its default, ``WriterTimes::heartbeat_period``):
-#: once the last sample is written, a reader that missed some gets them repaired within one period.
-HEARTBEAT_PERIOD = 3.0
 #: Wall s a node waits after the run's end for its reliable data: the plant until the readers have acknowledged
 #: every sample it wrote, the recorder until it has the final step's samples on every data topic. 10 s outlasts
-#: three heartbeats: a reader that still misses samples then is cut off, not slow.
+#: three heartbeats of Fast DDS's default period (3 s; the nodes' own writers beat every 0.1 s, see
+#: ``shems_msgs_py.node.heartbeat_period``): a reader that still misses samples then is cut off, not slow.
 DRAIN_TIMEOUT = 10.0
 
 FLOAT64_MULTI_ARRAY = "std_msgs/msg/Float64MultiArray"

@@ -7,6 +7,7 @@ import itertools
 import os
 import signal
 import sys
+from pathlib import Path
 from typing import Any
 
 import rclpy
@@ -153,8 +154,34 @@ def undeclared_parameters(node: rclpy.node.Node) -> list[str]:
     return sorted(set(node._parameter_overrides) - set(node._parameters))
 
 
+#: The nodes' Fast DDS writer profile: a reliable writer's heartbeat every WRITER_HEARTBEAT_PERIOD (see the file)
+WRITER_PROFILE = Path(__file__).with_name("fastdds_writer.xml")
+#: The variables by which a user gives Fast DDS a profile file of their own (then ours is not loaded)
+PROFILE_VARIABLES = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE")
+#: Wall s between the heartbeats of a reliable writer: ours (WRITER_PROFILE), and Fast DDS's own default
+#: (``WriterTimes::heartbeatPeriod``). Once the last sample is written, a reader that missed some gets them
+#: repaired, and a reader that has them all acknowledges, within one period.
+WRITER_HEARTBEAT_PERIOD, FASTDDS_HEARTBEAT_PERIOD = 0.1, 3.0
+
+
+def use_writer_profile() -> None:
+    """Have Fast DDS load WRITER_PROFILE for this process's writers, unless the user gives a profile file of their
+    own or the rmw is not Fast DDS (the ROS default, also when RMW_IMPLEMENTATION is unset). Before rclpy.init."""
+    rmw = os.environ.get("RMW_IMPLEMENTATION") or "rmw_fastrtps_cpp"
+    if rmw.startswith("rmw_fastrtps") and not any(os.environ.get(name) for name in PROFILE_VARIABLES):
+        os.environ[PROFILE_VARIABLES[0]] = str(WRITER_PROFILE)
+
+
+def heartbeat_period() -> float:
+    """Wall s between the heartbeats of this process's reliable writers (after :func:`init`): WRITER_HEARTBEAT_PERIOD
+    with our profile, else Fast DDS's default (a user's profile may set another: the default is the safe guess)."""
+    ours = os.environ.get(PROFILE_VARIABLES[0]) == str(WRITER_PROFILE)
+    return WRITER_HEARTBEAT_PERIOD if ours else FASTDDS_HEARTBEAT_PERIOD
+
+
 def init(argv: list[str] | None) -> StopRequest:
-    """``rclpy.init`` without rclpy's own signal handlers, and the stop flag that replaces them.
+    """``rclpy.init`` without rclpy's own signal handlers, and the stop flag that replaces them; the nodes'
+    writer profile in force (:func:`use_writer_profile`).
 
     Raises:
         RosArgumentError: a parameter file or another ROS argument that rcl refuses.
@@ -163,6 +190,7 @@ def init(argv: list[str] | None) -> StopRequest:
     for flag, value in itertools.pairwise(args):
         if flag == "--params-file":
             check_params_file(value)
+    use_writer_profile()
     try:
         rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     except _rclpy.RCLError as exc:

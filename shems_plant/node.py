@@ -34,7 +34,6 @@ from shems_msgs_py.contract import (
     DAMPING_CMD,
     DRAIN_TIMEOUT,
     EXCITATION,
-    HEARTBEAT_PERIOD,
     LAW,
     LAW_PARAMETER_NAMES,
     MOUNT_STATE,
@@ -50,6 +49,7 @@ from shems_msgs_py.node import (
     StopRequest,
     declare_typed,
     descriptor,
+    heartbeat_period,
     make_executor,
     message_class,
     qos_profile,
@@ -443,16 +443,17 @@ class PlantNode(Node):
 
         The mount state is waited for on its own, and only while a reader may still need some of it
         (:meth:`_state_delivered`): a reader acknowledges what it has only when a heartbeat asks, every
-        HEARTBEAT_PERIOD, so waiting for a controller that has answered every state (nothing to repair) held each
-        run 2.6 s after its end. Once the controller is lost, its reader of the mount state may be a killed
-        process, matched until its discovery lease ends (20 s): the mount state then gets at most one heartbeat
-        period after the other topics are acknowledged, time enough for the recorder's reader, whose link the
+        heartbeat period (:func:`~shems_msgs_py.node.heartbeat_period`), so waiting for a controller that has
+        answered every state (nothing to repair) held each run 2.6 s after its end at Fast DDS's 3 s. Once the
+        controller is lost, its reader of the mount state may be a killed process, matched until its discovery
+        lease ends (20 s): the mount state then gets at most one heartbeat period after the other topics are
+        acknowledged, time enough for the recorder's reader, whose link the
         others show up, and no wait at all once a recorder of this run says it closed (``shems/recorder_status``).
         """
         deadline = time.monotonic() + timeout
         state = self.pub[MOUNT_STATE]
         waiting = self._wait_acknowledged([pub for pub in self.pub.values() if pub is not state], timeout)
-        until = min(deadline, time.monotonic() + HEARTBEAT_PERIOD) if self._lost_at is not None else deadline
+        until = min(deadline, time.monotonic() + heartbeat_period()) if self._lost_at is not None else deadline
         pending = [state]
         while pending and not self._state_delivered() and time.monotonic() < until:
             pending = self._wait_acknowledged(pending, 0.05)
