@@ -92,8 +92,8 @@ def test_profile_loaded_unless_the_user_gives_one_or_another_rmw(monkeypatch, en
         assert ros_node.os.environ[ros_node.PROFILE_VARIABLES[0]] == ours
         assert ros_node.heartbeat_period() == ros_node.WRITER_HEARTBEAT_PERIOD
     else:
-        unset = dict.fromkeys(ros_node.PROFILE_VARIABLES)
-        assert {name: ros_node.os.environ.get(name) for name in unset} == unset | environment  # the user's, as given
+        expected = dict.fromkeys(ros_node.PROFILE_VARIABLES) | environment  # the user's, as given
+        assert {name: ros_node.os.environ.get(name) for name in expected} == expected
         assert ros_node.heartbeat_period() == ros_node.FASTDDS_HEARTBEAT_PERIOD
 
 
