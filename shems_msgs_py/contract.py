@@ -29,11 +29,14 @@ LATCHED_QOS = Qos(depth=1, transient_local=True)
 STATUS_QOS = Qos(depth=100, transient_local=True)
 #: The controller's law record: one message per accepted law (at the start and at each live change); 100 keep
 #: every revision of a run for a late-joined recorder. Its writer offers a liveliness lease of 0.5 s, which DDS's
-#: own threads assert for a running process: the plant watches it and reports it with a lost controller (a killed
-#: one lapses about a lease later, measured with Fast DDS on one host: 0.84-0.91 s after SIGKILL, where the ROS
-#: graph lists it for 20 s). Readers that do not watch ask for the infinite default, which any writer matches; a
-#: writer offering that default (a replay of a log made before the lease) does not match the plant's watch (rclpy
-#: warns of the incompatible QoS).
+#: own threads assert for a running process, busy Python or not: a
+#: plant that watches it learns of a killed controller about a lease later (measured with Fast DDS on one host:
+#: 0.84-0.91 s after SIGKILL), where the ROS graph lists a killed process until its discovery lease ends (20 s).
+#: A controller process starved of all CPU (or stopped) for longer than the lease reads as dead too: if it then
+#: also misses controller_lost_after commands it is lost sooner than before, and resumes lockstep when it
+#: answers (controller_back). Readers that do not watch ask for the infinite default, which any writer matches;
+#: a writer offering that default (a replay of a log made before the lease) does not match the plant's watch
+#: (rclpy warns of the incompatible QoS; the plant then goes by the graph).
 LAW_QOS = Qos(depth=100, transient_local=True, liveliness_lease=0.5)
 
 CLOCK = "/clock"

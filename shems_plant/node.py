@@ -125,13 +125,13 @@ NODE_PARAMETERS: dict[str, tuple] = {
 }
 NODE_CHOICES = {"mode": ("lockstep", "realtime"), "on_controller_lost": ("failsafe", "stop")}
 
-#: A controller still listed in the ROS graph counts as lost only after this many times
-#: ``controller_lost_after`` missed steps. A SIGKILLed process stays listed until its DDS participant lease
-#: ends (20 s with Fast DDS), so waiting for it to leave would cost 40 command timeouts; a listed controller
-#: silent for 2 x 3 timeouts in a row (3 s at the default) is twice as far from a hiccup as one gone from the
-#: graph needs to be. Its liveliness (the law record's lease, LAW_QOS) is reported with the loss, not used to
-#: decide it: deciding on it after 3 timeouts (1.5 s) made a controller restarted right after the loss miss its
-#: return in 2 of about 14 runs of test_restarted_controller_resumes_lockstep (0 of 8 with this rule).
+#: A controller still listed in the ROS graph, and not known dead by its liveliness lease, counts as lost only
+#: after this many times ``controller_lost_after`` missed steps. A SIGKILLed process stays listed until its DDS
+#: participant lease ends (20 s with Fast DDS), so waiting for it to leave would cost 40 command timeouts; our
+#: controller's law record offers a lease of 0.5 s (LAW_QOS), which lapses within about a second of a kill, so
+#: it is lost after ``controller_lost_after`` timeouts as one gone from the graph is (1.5 s at the defaults). A
+#: controller that publishes no law record (another make) and is still listed: silent for 2 x 3 timeouts in a
+#: row (3 s at the default), twice as far from a hiccup as one gone from the graph needs to be.
 LISTED_FACTOR = 2
 
 #: Longest wait for one step's command, in command timeouts, while messages keep coming (a burst being worked
@@ -755,7 +755,7 @@ class PlantNode(Node):
         self._missed = 0 if command is not None else self._missed + 1
         if self._missed >= self.lost_after:
             in_graph = self.controller_in_graph()
-            if not in_graph or self._missed >= LISTED_FACTOR * self.lost_after:
+            if not in_graph or self._controller_alive == 0 or self._missed >= LISTED_FACTOR * self.lost_after:
                 self._controller_lost(k, in_graph)
         return command
 
@@ -789,14 +789,15 @@ class PlantNode(Node):
 
     def _controller_lost(self, k: int, in_graph: bool) -> None:
         """Declare the controller lost at step k: ``controller_lost_after`` steps in a row without a command and
-        the controller gone from the ROS graph, or LISTED_FACTOR times as many steps while it is still listed
-        (a killed process stays listed until its discovery lease ends), with its liveliness (the law record's
-        lease: 0 alive once it lapsed, None when not watched). Logged and in the status, once."""
+        the controller gone from the ROS graph or its liveliness lease lapsed (the writer of its law record,
+        ``/shems/law``), or LISTED_FACTOR times as many steps while it is still listed and alive or not watched
+        (a killed process stays listed until its discovery lease ends). Logged and in the status, once."""
         if not in_graph:
             where = "gone from the ROS graph"
+        elif self._controller_alive == 0:
+            where = "its liveliness lease lapsed (a killed process stays listed in the ROS graph a while)"
         else:
             where = "still listed in the ROS graph (a killed process stays listed until its discovery lease ends)"
-            where += ", its liveliness lease lapsed" if self._controller_alive == 0 else ""
         action = "stopping" if self.on_lost == "stop" else "fail-safe damping without waiting per step"
         self.get_logger().error(f"step {k}: controller lost: no command for {self._missed} steps, {where}; {action}")
         self._status(

@@ -41,10 +41,12 @@ def test_dead_controller_detected_and_run_completes(nodes, probe, tmp_path, on_l
     nodes.procs["controller"].kill()
     killed = time.monotonic()
     # waiting command_timeout (0.5 s) per step, as before the controller-lost detection, the remaining ~4000
-    # steps would take 2000 s. Now: lost after 6 waits (3 s; the killed controller is still listed), the rest
-    # at full speed, then up to a heartbeat period (3 s) for the dead reader's acknowledgement at the end.
-    # Measured from the kill to the plant's exit with the load average at 6 on 2 cores: 13.9 and 14.4 s
-    # (failsafe), 9.3 and 7.2 s (stop); 30 s leaves twice that (the quiet machine's benchmark: 8.7 s)
+    # steps would take 2000 s. Now: lost after 3 waits (1.5 s; the killed controller is still listed, but its
+    # liveliness lease has lapsed), the rest at full speed, then up to a heartbeat period (0.1 s, the nodes'
+    # writer profile) for the dead reader's acknowledgement at the end.
+    # Measured from the kill to the plant's exit, before the liveliness watch, with the load average at 6 on 2
+    # cores: 13.9 and 14.4 s (failsafe), 9.3 and 7.2 s (stop); 30 s leaves twice that (the quiet machine's
+    # benchmark, with the watch and the profile: 4.1-4.8 s)
     code = plant.wait(timeout=90)
     assert time.monotonic() - killed < 30.0, nodes.output("plant")
     assert nodes.procs["recorder"].wait(timeout=20) == 0
@@ -58,11 +60,11 @@ def test_dead_controller_detected_and_run_completes(nodes, probe, tmp_path, on_l
     assert losses in ([], [{DAMPING_CMD: {"steps": 1, "first": final["last_command_step"]}}]), losses
     lost = [s for s in content.statuses if s.get("event") == "controller_lost"]
     assert len(lost) == 1 and nodes.output("plant").count("controller lost") == 1 + (on_lost == "stop")
-    # a SIGKILLed controller stays listed in the graph until its discovery lease ends (20 s): declared lost
-    # after 2 x controller_lost_after (3) silent waits, and none after; its law record's liveliness lease (0.5 s)
-    # has lapsed by then, which the event reports
+    # a SIGKILLed controller stays listed in the graph until its discovery lease ends (20 s), but its law
+    # record's liveliness lease (0.5 s) lapses within about a second: declared lost after controller_lost_after
+    # (3) silent waits, or the next one or two if the lapse comes later, not the 2 x 3 of a listed controller
     assert lost[0]["controller_in_graph"] and lost[0]["controller_alive"] == 0, lost[0]
-    assert lost[0]["missed_steps"] == 6 and lost[0]["step"] > 1000, lost[0]
+    assert 3 <= lost[0]["missed_steps"] < 6 and lost[0]["step"] > 1000, lost[0]
     if on_lost == "failsafe":
         assert code == 0 and final["state"] == "finished" and counters["steps"] == 5000
         assert counters["commands"] + counters["failsafe_steps"] == 5000
