@@ -447,8 +447,8 @@ class PlantNode(Node):
         answered every state (nothing to repair) held each run 2.6 s after its end at Fast DDS's 3 s. Once the
         controller is lost, its reader of the mount state may be a killed process, matched until its discovery
         lease ends (20 s): the mount state then gets at most one heartbeat period after the other topics are
-        acknowledged, time enough for the recorder's reader, whose link the
-        others show up, and no wait at all once a recorder of this run says it closed (``shems/recorder_status``).
+        acknowledged, time enough for the recorder's reader, whose link the others show up, and no wait at all
+        once a recorder of this run says it closed (``shems/recorder_status``).
         """
         deadline = time.monotonic() + timeout
         state = self.pub[MOUNT_STATE]
