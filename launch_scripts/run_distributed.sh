@@ -2,14 +2,17 @@
 # Start plant, controller and recorder as three ROS 2 processes on a fresh domain id, wait for the
 # plant to finish, let the recorder close, print shems-rms of the log.
 # Usage: run_distributed.sh [--law L] [--duration S] [--mode lockstep|realtime] [--out DIR] [--params FILE]
-#                           [--namespace NS] [--foxglove [PORT]]
+#                           [--namespace NS] [--foxglove [PORT]] [--discovery S]
 # The log and the nodes' logs go to DIR (default runs/distributed), under DIR/NS with a namespace.
 # --foxglove: the bridge shems-foxglove serves the run live on ws://127.0.0.1:PORT (default 8765) for Foxglove.
 # Uses a sourced ROS 2 install if there is one (ROS_DISTRO set), else the repository's .venv. A domain it
 # picks must have no participants; in a domain given by ROS_DOMAIN_ID, no shems node may be in NS already.
+# --discovery: wall s to look at the domain's graph for those before starting (default 3; the look ends as soon
+# as one is seen). Longer on a loaded machine or a slow network, where discovery takes longer.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 law=fuzzy9; duration=10.0; mode=lockstep; out="$root/runs/distributed"; params=""; namespace="/"; foxglove=""
+discovery=3.0
 while [ $# -gt 0 ]; do
   case "$1" in
     --law) law="$2"; shift 2 ;;
@@ -18,32 +21,39 @@ while [ $# -gt 0 ]; do
     --out) out="$2"; shift 2 ;;
     --params) params="$2"; shift 2 ;;
     --namespace) namespace="/${2#/}"; shift 2 ;;
+    --discovery) discovery="$2"; shift 2 ;;
     --foxglove) if [[ "${2:-}" =~ ^[0-9]+$ ]]; then foxglove="$2"; shift 2; else foxglove=8765; shift; fi ;;
-    -h|--help) sed -n 2,9p "$0"; exit 0 ;;
+    -h|--help) sed -n 2,11p "$0"; exit 0 ;;
     *) echo "run_distributed.sh: unknown option $1" >&2; exit 2 ;;
   esac
 done
+if ! [[ "$discovery" =~ ^[0-9]+([.][0-9]*)?$ ]]; then
+  echo "run_distributed.sh: error: --discovery takes wall seconds (a number >= 0), not '$discovery'" >&2; exit 2
+fi
 if [ -z "${ROS_DISTRO:-}" ]; then
   "$root/launch_scripts/setup.sh"
   source "$root/launch_scripts/ros_env.sh"
 fi
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
-# the ROS graph of a domain as "namespace/name" lines, after 3 s of discovery (the plant's own look for a
-# namesake, discovery_settle; 1.5 s missed a node of the domain on a loaded 2-core machine)
-graph() { python3 -c 'import sys, time, rclpy
-rclpy.init(); n = rclpy.create_node("shems_domain_probe"); end = time.monotonic() + 3.0
-while time.monotonic() < end: rclpy.spin_once(n, timeout_sec=0.1)
-print("\n".join(f"{ns.rstrip(chr(47))}/{name}" for name, ns in n.get_node_names_and_namespaces() if name != "shems_domain_probe"))
-n.destroy_node(); rclpy.try_shutdown()'; }
+# the ROS graph of a domain as "namespace/name" lines, after --discovery s (the plant's own look for a namesake
+# is discovery_settle, 3 s; 1.5 s missed a node of the domain on a loaded 2-core machine, and 3 s once did under
+# the full test suite), or as soon as a node whose "namespace/name" matches the regular expression $1 is seen
+graph() { python3 -c 'import re, sys, time, rclpy
+rclpy.init(); n = rclpy.create_node("shems_domain_probe"); end = time.monotonic() + float(sys.argv[1])
+def names(): return [f"{ns.rstrip(chr(47))}/{name}" for name, ns in n.get_node_names_and_namespaces() if name != "shems_domain_probe"]
+while time.monotonic() < end and not any(re.fullmatch(sys.argv[2], name) for name in names()): rclpy.spin_once(n, timeout_sec=0.1)
+print("\n".join(names()))
+n.destroy_node(); rclpy.try_shutdown()' "$discovery" "$1"; }
 if [ -z "${ROS_DOMAIN_ID:-}" ]; then
   for _ in 1 2 3 4 5; do
     export ROS_DOMAIN_ID=$(( (RANDOM % 100) + 100 ))
-    [ -z "$(graph)" ] && break
+    [ -z "$(graph '.*')" ] && break
     echo "run_distributed.sh: domain $ROS_DOMAIN_ID is in use, trying another" >&2; unset ROS_DOMAIN_ID
   done
   [ -n "${ROS_DOMAIN_ID:-}" ] || { echo "run_distributed.sh: error: no free ROS domain found" >&2; exit 2; }
 else
-  taken=$(graph | grep -x -E "${namespace%/}/shems_(plant|controller|recorder)" || true)
+  names="${namespace%/}/shems_(plant|controller|recorder)"
+  taken=$(graph "$names" | grep -x -E "$names" || true)
   if [ -n "$taken" ]; then
     echo "run_distributed.sh: error: domain $ROS_DOMAIN_ID already runs $(echo $taken) (another run? use --namespace)" >&2
     exit 2

@@ -439,7 +439,8 @@ def test_run_distributed_namespace_runs_beside_another_car_and_refuses_a_taken_o
     assert _spin_until(probe, listed, 60), nodes.output("controller")
     script = ["bash", str(ROOT / "launch_scripts/run_distributed.sh"), "--law", "fuzzy3", "--duration", "0.3"]
     taken = subprocess.run(
-        [*script, "--namespace", "car7", "--out", str(tmp_path / "car7")],
+        # (a look of up to 20 s, over as soon as the other car is seen: 3 s once missed it under the full suite)
+        [*script, "--namespace", "car7", "--discovery", "20", "--out", str(tmp_path / "car7")],
         env=ros_env,
         capture_output=True,
         text=True,
