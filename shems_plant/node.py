@@ -439,46 +439,31 @@ class PlantNode(Node):
 
     def wait_for_acknowledgements(self, timeout: float) -> bool:
         """Wait until every reader has acknowledged every sample this node wrote, or ``timeout`` wall s pass:
-        a reliable writer repairs losses only while it exists. True when all are acknowledged.
+        a reliable writer repairs losses only while it exists. True when all are acknowledged. (A reader
+        acknowledges when a heartbeat asks: within one heartbeat period, :func:`~shems_msgs_py.node.heartbeat_period`.)
 
-        The mount state is waited for on its own, and only while a reader may still need some of it
-        (:meth:`_state_delivered`): a reader acknowledges what it has only when a heartbeat asks, every
-        heartbeat period (:func:`~shems_msgs_py.node.heartbeat_period`), so waiting for a controller that has
-        answered every state (nothing to repair) held each run 2.6 s after its end at Fast DDS's 3 s. Once the
-        controller is lost, its reader of the mount state may be a killed process, matched until its discovery
-        lease ends (20 s): the mount state then gets at most one heartbeat period after the other topics are
-        acknowledged, time enough for the recorder's reader, whose link the others show up, and no wait at all
-        once a recorder of this run says it closed (``shems/recorder_status``).
+        Once the controller is lost, its reader of the mount state may be a killed process, matched until its
+        discovery lease ends (20 s): the mount state then gets at most one heartbeat period after the other
+        topics are acknowledged, time enough for the recorder's reader, whose link the others show up, and no
+        wait at all once a recorder of this run says it closed (``shems/recorder_status``): it takes nothing more.
         """
         deadline = time.monotonic() + timeout
-        state = self.pub[MOUNT_STATE]
-        waiting = self._wait_acknowledged([pub for pub in self.pub.values() if pub is not state], timeout)
-        until = min(deadline, time.monotonic() + heartbeat_period()) if self._lost_at is not None else deadline
-        pending = [state]
-        while pending and not self._state_delivered() and time.monotonic() < until:
-            pending = self._wait_acknowledged(pending, 0.05)
-            spin_for(self.spinner, 0.01)  # (a recorder's account)
-        waiting += [] if self._state_delivered() else pending
+        lost = self._lost_at is not None
+        waiting = self._wait_acknowledged(
+            [pub for topic, pub in self.pub.items() if not (lost and topic == MOUNT_STATE)], timeout
+        )
+        if lost:
+            until = min(deadline, time.monotonic() + heartbeat_period())
+            state = [self.pub[MOUNT_STATE]]
+            while state and not self._recorder_closed and time.monotonic() < until:
+                state = self._wait_acknowledged(state, 0.05)
+                spin_for(self.spinner, 0.01)  # (a recorder's account)
+            waiting += [] if self._recorder_closed else state
         if waiting:
             self.get_logger().warning(
                 f"not acknowledged by every reader within {timeout} s: {[pub.topic_name for pub in waiting]}"
             )
         return not waiting
-
-    def _state_delivered(self) -> bool:
-        """True when no reader of the mount state can need more of it after the run: a lost controller's once a
-        recorder of this run has closed (it takes nothing more), and in lockstep, when every reader is the
-        controller (by the ROS graph, none matched but unlisted) and it answered the final step (every state it
-        was sent, answered in order)."""
-        if self._lost_at is not None:
-            return self._recorder_closed
-        if self.mode != "lockstep" or self.latest is None or self.latest.step != self.plant.n_steps - 1:
-            return False
-        readers = self.get_subscriptions_info_by_topic(self.pub[MOUNT_STATE].topic_name)
-        namespace = self.get_namespace()
-        return self.pub[MOUNT_STATE].get_subscription_count() <= len(readers) and all(
-            (info.node_name, info.node_namespace) == (CONTROLLER_NODE, namespace) for info in readers
-        )
 
     @staticmethod
     def _wait_acknowledged(publishers: list, timeout: float) -> list:
