@@ -7,9 +7,12 @@ recorder's loss under ~0.1 s.
 
 The recorder ends on the plant's final status (finished or failed), once it holds every sample the status says
 the plant published (``last_step`` on the state, body and excitation topics and /clock, ``last_command_step`` on
-the commands), or DRAIN_TIMEOUT (10 s) after the status: a reliable writer repairs a loss at its next heartbeat
-(every 3 s with Fast DDS), so a short link cut at the end is still recorded whole. What it still misses then is
-named in its status and metadata record (``missing``: per topic, how many steps and the first one).
+the commands; not the last command of a controller the plant declared lost with its liveliness lapsed: a dead
+writer repairs nothing, and a controller cut off from the plant as well as from this recorder, whose link heals
+within DRAIN_TIMEOUT, has that command marked lost rather than waited for), or DRAIN_TIMEOUT (10 s) after the status: a reliable writer repairs a loss at its next
+heartbeat (every 0.1 s from our nodes, 3 s with Fast DDS's default), so a short link cut at the end is still
+recorded whole. What it still misses then is named in its status and metadata record (``missing``: per topic,
+how many steps and the first one).
 
 The run recorded is the one of the first complete, valid run_info (never a status or law record: one stray
 String must not take the recorder over). The recorder never stops on a message: a message whose time cannot be
@@ -224,6 +227,9 @@ class RecorderNode(Node):
         self.writer = LogWriter(path, chunk_size=CHUNK_BYTES, topics={self.names[t]: TOPICS[t] for t in TOPICS})
         self.last_ns = 0
         self.finished_at: float | None = None  #: wall time (monotonic, s) of the plant's final status (None: not yet)
+        #: the plant's last word on the controller: lost with its liveliness lapsed (a dead process: its last
+        #: command, if the plant had it and this recorder not, can no longer come), not back since
+        self.controller_dead = False
         self.ledger = StepLedger()  #: the steps held per data topic, against the plant's final status
         self.run_id: str | None = None  #: run id of the first complete, valid run_info
         #: (contract topic, message) of run_info/status/law documents with a run id, before the run is known
@@ -351,9 +357,13 @@ class RecorderNode(Node):
             self.writer.write_raw_run_info(self.last_ns, data, name)
         else:
             self.writer.write(name, self.last_ns, data)  # (a run_info that is not the run's: no metadata record)
-        if topic == STATUS and document is not None and ours and document.get("state") in ("finished", "failed"):
-            self.finished_at = time.monotonic()
-            self.ledger.expect(document)
+        if topic == STATUS and document is not None and ours:
+            event = document.get("event")
+            if event in ("controller_lost", "controller_back"):
+                self.controller_dead = event == "controller_lost" and document.get("controller_alive") == 0
+            if document.get("state") in ("finished", "failed"):
+                self.finished_at = time.monotonic()
+                self.ledger.expect(document)
 
     @property
     def finished(self) -> bool:
@@ -361,10 +371,14 @@ class RecorderNode(Node):
         return self.finished_at is not None
 
     def done(self) -> bool:
-        """True once the plant's final status is in and so is every sample it names, or DRAIN_TIMEOUT has passed."""
+        """True once the plant's final status is in and so is every sample it names (but the last command of a
+        dead controller: a SIGKILL can land between its reaching the plant and its reaching this recorder, and
+        the writer that would repair it is gone), or DRAIN_TIMEOUT has passed. What is missing at the close is
+        marked in the log either way."""
         if self.finished_at is None:
             return False
-        return not self.ledger.missing() or time.monotonic() - self.finished_at >= DRAIN_TIMEOUT
+        missing = set(self.ledger.missing()) - ({DAMPING_CMD} if self.controller_dead else set())
+        return not missing or time.monotonic() - self.finished_at >= DRAIN_TIMEOUT
 
     # -- account ----------------------------------------------------------------------------------
     def account(self, state: str) -> dict[str, Any]:
@@ -404,9 +418,10 @@ class RecorderNode(Node):
         self.publish_account("closed")
         dropped = sum(self.dropped.values())
         if account["missing"]:
+            waited = "the dead controller's last command not waited for" if self.controller_dead else ""
             self.get_logger().error(
-                f"closed without samples the plant published (after {DRAIN_TIMEOUT} s of "
-                f"draining): {account['missing']}"
+                f"closed without samples the plant published ({waited or f'after {DRAIN_TIMEOUT} s of draining'}): "
+                f"{account['missing']}"
             )
         self.get_logger().info(
             f"wrote {self.writer.count} messages to {self.writer.path}"

@@ -54,10 +54,13 @@ def test_dead_controller_detected_and_run_completes(nodes, probe, tmp_path, on_l
     final = next(s for s in reversed(content.statuses) if s.get("state") in ("finished", "failed"))
     counters = final["counters"]
     # SIGKILL can land between the controller's last command reaching the plant and reaching the recorder
-    # (reliable delivery dies with the writer): the recorder then waits DRAIN_TIMEOUT for it and marks the log
-    # with that one loss, and nothing else (seen once in the full suite: the loss record was the last status)
+    # (reliable delivery dies with the writer): the recorder marks the log with that one loss, and nothing else
+    # (seen once in the full suite: the loss record was the last status), and does not wait DRAIN_TIMEOUT for it
+    # (the plant said the controller was lost with its liveliness lapsed: a dead writer repairs nothing)
     losses = [s["missing"] for s in content.statuses if s.get("state") == RECORDER_LOSS]
     assert losses in ([], [{DAMPING_CMD: {"steps": 1, "first": final["last_command_step"]}}]), losses
+    if losses:
+        assert "the dead controller's last command not waited for" in nodes.output("recorder")
     lost = [s for s in content.statuses if s.get("event") == "controller_lost"]
     assert len(lost) == 1 and nodes.output("plant").count("controller lost") == 1 + (on_lost == "stop")
     # a SIGKILLed controller stays listed in the graph until its discovery lease ends (20 s), but its law
