@@ -9,10 +9,10 @@ The recorder ends on the plant's final status (finished or failed), once it hold
 the plant published (``last_step`` on the state, body and excitation topics and /clock, ``last_command_step`` on
 the commands; not the last command of a controller the plant declared lost with its liveliness lapsed: a dead
 writer repairs nothing, and a controller cut off from the plant as well as from this recorder, whose link heals
-within DRAIN_TIMEOUT, has that command marked lost rather than waited for), or DRAIN_TIMEOUT (10 s) after the status: a reliable writer repairs a loss at its next
-heartbeat (every 0.1 s from our nodes, 3 s with Fast DDS's default), so a short link cut at the end is still
-recorded whole. What it still misses then is named in its status and metadata record (``missing``: per topic,
-how many steps and the first one).
+within DRAIN_TIMEOUT, has that command marked lost rather than waited for), or DRAIN_TIMEOUT (10 s) after the
+status: a reliable writer repairs a loss at its next heartbeat (every 0.1 s from our nodes, 3 s with Fast DDS's
+default), so a short link cut at the end is still recorded whole. What it still misses then is named in its
+status and metadata record (``missing``: per topic, how many steps and the first one).
 
 The run recorded is the one of the first complete, valid run_info (never a status or law record: one stray
 String must not take the recorder over). The recorder never stops on a message: a message whose time cannot be
