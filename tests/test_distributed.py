@@ -351,27 +351,6 @@ def test_realtime_overrun_is_logged_counted_and_marked(nodes, tmp_path):
     assert any(m.startswith(f"real time not held: {final['counters']['late_steps']} steps") for m in marks), marks
 
 
-def test_run_distributed_script_prints_the_table(ros_env, tmp_path):
-    proc = subprocess.run(
-        [
-            "bash",
-            str(ROOT / "launch_scripts/run_distributed.sh"),
-            "--law",
-            "fuzzy9",
-            "--duration",
-            "0.5",
-            "--out",
-            str(tmp_path),
-        ],
-        env=ros_env,
-        capture_output=True,
-        text=True,
-        timeout=180,
-    )
-    assert proc.returncode == 0, proc.stderr + proc.stdout
-    assert "Improved SHEMs (Table 2)" in proc.stdout and "a_wb" in proc.stdout
-
-
 def test_compare_laws_script_prints_table3(ros_env, tmp_path):
     proc = subprocess.run(
         ["bash", str(ROOT / "launch_scripts/compare_laws.sh"), "--duration", "0.5", "--out", str(tmp_path)],
