@@ -17,7 +17,7 @@ from shems_analysis.report import evaluate
 from shems_sim.cli import main as sim_main
 from shems_study import calibrate as C
 from shems_study.cli import main as study_main
-from shems_study.engine import run_cases
+from shems_study.engine import Case, run_cases
 
 ROOT = Path(__file__).resolve().parents[1]
 SNAPSHOT = ROOT / "docs" / "findings" / "calibration.json"
@@ -83,21 +83,28 @@ def test_fit_recovers_a_known_car(params):
 
 @pytest.mark.skipif(not SNAPSHOT.exists(), reason="no calibration snapshot committed")
 def test_calibrated_car_reproduces_its_table1_figures_on_new_seeds(tmp_path):
-    """shems-sim with docs/findings/calibrated_car.yaml (fuzzy3 and its fitted scales) on 4 seeds neither the
-    fit nor its check used, evaluated as shems-rms does (with the snapshot's rotational weighting): the mean of
-    each figure lies within the 99 % interval (Bonferroni over the three) of the difference of two seed means
-    around the snapshot's fuzzy3 figures, with the seed spread the snapshot's half-widths give."""
+    """docs/findings/calibrated_car.yaml (fuzzy3 and its fitted scales) on 4 seeds neither the fit nor its check
+    used, with the snapshot's rotational weighting: the mean of each figure lies within the 99 % interval
+    (Bonferroni over the three) of the difference of two seed means around the snapshot's fuzzy3 figures, with
+    the seed spread the snapshot's half-widths give. The seeds run in one batch of the study engine; the first
+    also as a user runs the file, through shems-sim and shems-rms's evaluation, which must give its figures."""
+    from shems_plant.params import from_document
+    from shems_sim.cli import _file_law
+
     record = json.loads(SNAPSHOT.read_text())
     document = yaml.safe_load(CAR.read_text())
     assert document["law"]["name"] == "fuzzy3"
     used = set(record["settings"]["fit_seeds"]) | set(record["time_domain"]["seeds"])
     seeds = [s for s in range(900, 920) if s not in used][:4]
-    figures = []
-    for seed in seeds:
-        log = tmp_path / f"s{seed}.mcap"
-        assert sim_main(["--params", str(CAR), "--seed", str(seed), "--out", str(log), "--quiet"]) == 0
-        ev = evaluate(log, rotational=record.get("rotational_weighting", "We"))
-        figures.append([ev.metrics[f].rms for f in C.FIGURES])
+    rotational = record.get("rotational_weighting", "We")
+    vehicle, law, settings = _file_law(document, str(CAR))
+    car = from_document(vehicle)
+    cases = [Case(car.replace(simulation={"seed": seed}), law, settings) for seed in seeds]
+    figures = [[row[column] for column in C.FIGURES.values()] for row in run_cases(cases, rotational=rotational)]
+    log = tmp_path / "first.mcap"
+    assert sim_main(["--params", str(CAR), "--seed", str(seeds[0]), "--out", str(log), "--quiet"]) == 0
+    ev = evaluate(log, rotational=rotational)
+    assert [ev.metrics[f].rms for f in C.FIGURES] == pytest.approx(figures[0], rel=1e-9)
     mean = np.mean(figures, axis=0)
     td = record["time_domain"]["fuzzy3"]
     n = len(record["time_domain"]["seeds"])

@@ -11,13 +11,9 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from shems_analysis.iso2631 import sos, stationary_zi, weighted
-from shems_analysis.metrics import signal_metrics
-from shems_analysis.report import SIGNALS
 from shems_analysis.spectral import engine_phasors, predict_ride
-from shems_controller.laws import make_law
-from shems_plant.plant import stationary_body
-from shems_sim.runner import simulate
+from shems_analysis.streaming import BODY_COLUMNS
+from shems_study.engine import Case, run_cases
 
 #: Seed-averaged runs. The road of eq. (12) is N harmonics at the centres of uniform intervals dn, so the
 #: differences of their frequencies are multiples of dn v: over a window of one period of that grid,
@@ -27,7 +23,7 @@ from shems_sim.runner import simulate
 #: CPU second this window gave 1.6 (a_wb) to 2.2 (a_wtheta) times the information of the 4 s windows of
 #: 32 x 5 s runs used before. The runs start in the stationary state of their excitation under the reference
 #: damping and the weighting filters in theirs (``shems_plant.plant.stationary_body``,
-#: ``shems_analysis.iso2631.stationary_zi``, the path of ``shems_analysis.report.evaluate``), so the whole
+#: ``shems_analysis.iso2631.stationary_zi``, as ``shems_analysis.report.evaluate`` does), so the whole
 #: run is evaluated: what is left of a start transient is the law's mismatch with the reference damping in
 #: the mount-damped modes (~0.1 % of a mean square, tests/test_stationary_start.py), well inside the intervals.
 SEEDS = 16
@@ -41,27 +37,22 @@ def grid_period(params) -> float:
 
 
 def seed_mean_squares(params, dampings) -> dict[float, np.ndarray]:
-    """Weighted mean squares (seeds, 3) per damping over one T_grid, by the path of
-    ``shems_analysis.report.evaluate`` (filters from the stationary start)."""
-    c_min, c_max = params.mounts.c_semi_min, params.mounts.c_semi_max
+    """Weighted mean squares (seeds, 3) per damping over one T_grid: the rows of the study engine, every seed
+    and damping in one batch (its filters start in the plant's stationary state, as those of
+    ``shems_analysis.report.evaluate``, which tests/test_study.py holds equal to them)."""
     period = params.simulation.control_period
     duration = round(grid_period(params) / period) * period  # whole control periods
-    fs = 1.0 / period
-    out = {}
-    for c in dampings:
-        law = make_law("passive", c_min, c_max) if c == c_min else make_law("constant", c_min, c_max, c_constant=c)
-        rows = []
-        for seed in range(SEEDS):
-            p = params.replace(simulation={"duration": duration, "seed": seed})
-            run = simulate(p, law)
-            omega, a_re, a_im = stationary_body(p)
-            row = []
-            for _, column, w, _ in SIGNALS:
-                zi = stationary_zi(sos(w, fs), omega, period, a_re[:, column], a_im[:, column])
-                row.append(signal_metrics(weighted(run.body_accel[:, column], w, fs, zi), fs).rms ** 2)
-            rows.append(row)
-        out[c] = np.array(rows)
-    return out
+    cases = [
+        Case(
+            params.replace(simulation={"duration": duration, "seed": seed}),
+            *(("passive", {}) if c == params.mounts.c_semi_min else ("constant", {"c_constant": c})),
+            {"c": c},
+        )
+        for c in dampings
+        for seed in range(SEEDS)
+    ]
+    rows = run_cases(cases)
+    return {c: np.array([[r[name] ** 2 for name in BODY_COLUMNS[:3]] for r in rows if r["c"] == c]) for c in dampings}
 
 
 @pytest.fixture(scope="module")

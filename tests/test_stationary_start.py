@@ -128,12 +128,11 @@ def test_passive_run_reads_its_own_stationary_figures(params, rotational):
     -0.10 % (pitch), +0.006 % (roll) unweighted and +0.05 %, -0.015 %, +0.0003 % with We, within 1e-3 (We) and
     2e-3 (unweighted, pitch's transient); a start from rest read 0.3 % (a_wb) to 1.7 % (roll) low, and the
     weighting filters from rest -0.25 % (pitch) and -0.66 % (roll) with We against the stationary figures."""
+    cars = [params.replace(simulation={"seed": seed}) for seed in range(700, 708)]
     ratios = []
-    for seed in range(700, 708):
-        p = params.replace(simulation={"seed": seed})
-        rows = run_cases([Case(p, "passive")], rotational=rotational)[0]
+    for p, row in zip(cars, run_cases([Case(p, "passive") for p in cars], rotational=rotational)):
         exact = _stationary_body(p, 0.0, p.simulation.n_steps, rotational)
-        ratios.append([rows[name] / np.sqrt(np.mean(exact[:, i] ** 2)) for i, name in enumerate(FIGURES)])
+        ratios.append([row[name] / np.sqrt(np.mean(exact[:, i] ** 2)) for i, name in enumerate(FIGURES)])
     deviation = np.array(ratios).mean(axis=0) - 1
     assert np.all(np.abs(deviation) < (2e-3 if rotational == "none" else 1e-3)), deviation
 
