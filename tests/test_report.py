@@ -1,6 +1,7 @@
 """shems-rms on crafted logs: the paper's Table 3 layout, run marks and --strict, bad samples and bad
 run information (the log examples of issue 11), always a figure over the good samples or a named error."""
 
+import contextlib
 import csv
 import io
 import json
@@ -57,9 +58,15 @@ def craft(path: Path, content, body=None, t=None, run_info=None, statuses=None, 
 
 
 def rms_cli(*args) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "shems_analysis.cli", *map(str, args)], capture_output=True, text=True, timeout=120
-    )
+    """``shems-rms ARGS`` as its ``main`` in this process (no interpreter start per call; the command as a
+    process is run by tests/test_iso2631.py's CLI test and the closed-pipe test below): exit status and output."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            status = main([str(a) for a in args])
+        except SystemExit as exc:  # argparse's refusal
+            status = exc.code
+    return subprocess.CompletedProcess(args, status, out.getvalue(), err.getvalue())
 
 
 def test_table3_decrease_column_for_the_papers_values():
