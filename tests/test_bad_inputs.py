@@ -9,8 +9,6 @@ import copy
 import csv
 import json
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -65,11 +63,8 @@ def rewrite(source: Path, target: Path, run_info=None, status=None, extra_body=(
 
 
 def rms(*args: object) -> tuple[int, str, str]:
-    proc = subprocess.run(
-        [sys.executable, "-m", "shems_analysis.cli", *map(str, args)], capture_output=True, text=True, timeout=120
-    )
-    assert "Traceback" not in proc.stderr, proc.stderr
-    return proc.returncode, proc.stdout, proc.stderr
+    """``shems-rms ARGS`` in this process (an exception other than argparse's exit fails the test)."""
+    return call(rms_main, [str(a) for a in args])
 
 
 @pytest.mark.parametrize("step", [3 * 10**8, 10**11, 10**15])

@@ -1,7 +1,6 @@
 """shems-rms on crafted logs: the paper's Table 3 layout, run marks and --strict, bad samples and bad
 run information (the log examples of issue 11), always a figure over the good samples or a named error."""
 
-import contextlib
 import csv
 import io
 import json
@@ -24,6 +23,8 @@ from shems_msgs_py.log import LogWriter, read_log
 from shems_msgs_py.run_info import encode_json
 from shems_msgs_py.samples import BodyAccel
 from shems_sim.runner import simulate
+
+from .test_cli_fuzz import call
 
 
 @pytest.fixture(scope="module")
@@ -60,13 +61,7 @@ def craft(path: Path, content, body=None, t=None, run_info=None, statuses=None, 
 def rms_cli(*args) -> subprocess.CompletedProcess:
     """``shems-rms ARGS`` as its ``main`` in this process (no interpreter start per call; the command as a
     process is run by tests/test_iso2631.py's CLI test and the closed-pipe test below): exit status and output."""
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        try:
-            status = main([str(a) for a in args])
-        except SystemExit as exc:  # argparse's refusal
-            status = exc.code
-    return subprocess.CompletedProcess(args, status, out.getvalue(), err.getvalue())
+    return subprocess.CompletedProcess(args, *call(main, [str(a) for a in args]))
 
 
 def test_table3_decrease_column_for_the_papers_values():
