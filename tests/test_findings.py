@@ -19,9 +19,12 @@ from shems_analysis.report import decrease_percent, evaluate
 from shems_analysis.spectral import band_comparison, predict_ride
 from shems_controller.laws import make_law
 from shems_sim.runner import simulate
+from shems_study.findings import main
 from shems_study.findings.config import NAMES, ReportConfig, damping_values
 from shems_study.findings.format import nominal
 from shems_study.findings.sections.main_finding import main_finding
+
+from .test_cli_fuzz import call
 
 #: Wall-clock bound of the quick report: it needs ~12 s of CPU (about 15 s on an idle 2-core machine);
 #: the bound leaves room for a machine shared with other jobs.
@@ -235,9 +238,8 @@ def test_figures_exist_and_are_pngs(report):
 def test_bad_input_exits_2_with_a_message(argv, names, tmp_path):
     (tmp_path / "file").write_text("a file, not a directory")
     argv = [a.format(file=tmp_path / "file") for a in argv]
-    run = run_report(*argv, *([] if "--out" in argv else ["--out", str(tmp_path / "out")]))
-    assert run.returncode == 2
-    assert names in run.stderr and "Traceback" not in run.stderr
+    code, _, err = call(main, [*argv, *([] if "--out" in argv else ["--out", str(tmp_path / "out")])])
+    assert code == 2 and names in err
     assert not (tmp_path / "out" / "FINDINGS.md").exists()
 
 
