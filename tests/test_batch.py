@@ -135,26 +135,21 @@ _MEMORY_SCRIPT = textwrap.dedent("""
     from shems_plant.params import defaults
     from shems_study.engine import Case, run_cases
     shems_plant.plant._CHUNK = 128  # input chunk shorter than both durations: memory must then be flat
-    p = defaults().replace(simulation={"duration": float(sys.argv[1])}, road={"n_harmonics": 50})
-    cases = [Case(p.replace(simulation={"seed": s}), "passive") for s in range(1000)]
-    rows = run_cases(cases)
-    assert len(rows) == 1000
-    print(json.dumps(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024))
+    peaks = []  # the process's peak RSS after the short run, then after the long one (which can only raise it)
+    for duration in map(float, sys.argv[1:]):
+        p = defaults().replace(simulation={"duration": duration}, road={"n_harmonics": 50})
+        cases = [Case(p.replace(simulation={"seed": s}), "passive") for s in range(1000)]
+        assert len(run_cases(cases)) == 1000
+        peaks.append(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024)
+    print(json.dumps(peaks))
 """)
 
 
 def test_memory_of_1000_cases_is_bounded_and_flat_in_duration():
-    def peak(duration):
-        out = subprocess.run(
-            [sys.executable, "-c", _MEMORY_SCRIPT, str(duration)],
-            capture_output=True,
-            text=True,
-            timeout=120,
-            check=True,
-        )
-        return json.loads(out.stdout)
-
-    short_peak, long_peak = peak(0.2), peak(0.6)
+    out = subprocess.run(
+        [sys.executable, "-c", _MEMORY_SCRIPT, "0.2", "0.6"], capture_output=True, text=True, timeout=120, check=True
+    )
+    short_peak, long_peak = json.loads(out.stdout)
     print(f"peak RSS of 1000 cases: {short_peak / 2**20:.0f} MiB (0.2 s), {long_peak / 2**20:.0f} MiB (0.6 s)")
     assert long_peak < 512 * 2**20
     assert long_peak < 1.1 * short_peak + 8 * 2**20
