@@ -1,4 +1,5 @@
-"""The example scripts run, and the figures they print are the CLI's (shems-sim / shems-rms) on the same case."""
+"""The example scripts run (as processes), and the figures they print are the CLI's (shems-sim / shems-rms, their
+mains in this process) on the same case."""
 
 import json
 import re
@@ -9,11 +10,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from shems_analysis.cli import main as rms_main
 from shems_msgs_py.contract import DAMPING_CMD, MOUNT_STATE
 from shems_msgs_py.log import read_log
+from shems_sim.cli import main as sim_main
+
+from .test_cli_fuzz import call
 
 ROOT = Path(__file__).resolve().parents[1]
-BIN = Path(sys.executable).parent
 DURATION = "1"  # s: short, the figures are compared, not judged
 FIGURES = ("a_wb", "a_wphi", "a_wtheta", "a_v")
 
@@ -30,8 +34,15 @@ def example(name: str, *args: str) -> dict[str, float]:
     return {key: float(value) for key, value in re.findall(r"^(\w+) = (\S+)$", out, re.MULTILINE)}
 
 
+def cli(main, *argv: str) -> str:
+    """A command's ``main`` in this process (the example scripts are the processes here): its output."""
+    code, out, err = call(main, argv)
+    assert code == 0, err
+    return out
+
+
 def cli_figures(log: Path) -> dict:
-    return json.loads(run([str(BIN / "shems-rms"), str(log), "--json"]))[0]
+    return json.loads(cli(rms_main, str(log), "--json"))[0]
 
 
 def assert_close(printed: dict[str, float], reference: dict, keys) -> None:
@@ -45,18 +56,7 @@ def fuzzy3_logs(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("examples")
     printed = example("batch_run.py", "--law", "fuzzy3", "--duration", DURATION, "--out", str(tmp / "example.mcap"))
     summary = json.loads(
-        run(
-            [
-                str(BIN / "shems-sim"),
-                "--law",
-                "fuzzy3",
-                "--duration",
-                DURATION,
-                "--out",
-                str(tmp / "cli.mcap"),
-                "--json",
-            ]
-        )
+        cli(sim_main, "--law", "fuzzy3", "--duration", DURATION, "--out", str(tmp / "cli.mcap"), "--json")
     )
     return printed, summary, tmp / "example.mcap", tmp / "cli.mcap"
 
@@ -82,7 +82,7 @@ def test_custom_law_script(tmp_path):
     """Slope 0 is the passive law (same figures as shems-sim --law passive); the default slope acts, and its
     logged commands are the script's formula on the logged states; its printed figures are shems-rms's."""
     flat = example("custom_law.py", "--slope", "0", "--duration", DURATION, "--out", str(tmp_path / "flat.mcap"))
-    run([str(BIN / "shems-sim"), "--law", "passive", "--duration", DURATION, "--out", str(tmp_path / "passive.mcap")])
+    cli(sim_main, "--law", "passive", "--duration", DURATION, "--out", str(tmp_path / "passive.mcap"))
     assert_close(flat, cli_figures(tmp_path / "passive.mcap"), FIGURES)
 
     printed = example("custom_law.py", "--duration", DURATION, "--out", str(tmp_path / "amplitude.mcap"))
