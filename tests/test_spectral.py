@@ -4,16 +4,17 @@ the ``shems-frf`` command."""
 import csv
 import dataclasses
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 from scipy import stats
 
+from shems_analysis.frf_cli import main as frf_main
 from shems_analysis.spectral import engine_phasors, predict_ride
 from shems_analysis.streaming import BODY_COLUMNS
 from shems_study.engine import Case, run_cases
+
+from .test_cli_fuzz import call
 
 #: Seed-averaged runs. The road of eq. (12) is N harmonics at the centres of uniform intervals dn, so the
 #: differences of their frequencies are multiples of dn v: over a window of one period of that grid,
@@ -256,11 +257,8 @@ def test_cli_refuses_predict_csv_before_predicting(monkeypatch, capsys):
     ],
 )
 def test_cli_bad_input_exits_2_naming_the_option(argv, option):
-    run = subprocess.run(
-        [sys.executable, "-m", "shems_analysis.frf_cli", *argv], capture_output=True, text=True, timeout=60
-    )
-    assert run.returncode == 2, run.stderr
-    assert option in run.stderr and "Traceback" not in run.stderr
+    code, _, err = call(frf_main, argv)
+    assert code == 2 and option in err, err
 
 
 @pytest.mark.parametrize("c", [300.0, 1500.0])  # N s/m: damping ratio 0.05 and 0.27
