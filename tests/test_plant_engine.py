@@ -66,17 +66,18 @@ def _assert_same_runs(cases):
     return rows, states
 
 
-@pytest.mark.parametrize("law", ["passive", "fuzzy3", "fuzzy9"])
-def test_one_car_runs_as_under_the_textbook_engine(params, law):
-    """A full default run (10 s, 10,000 control periods of two steps)."""
-    case = Case(params, law, {}, {})
-    _, states = _assert_same_runs([case])
-    plant, law_one = Plant(params), make_case_law(case)  # Plant is the N = 1 case of the same engine
-    single = [np.concatenate(plant.state)]
-    while not plant.finished:
-        plant.advance(law_one(plant.observe()[0]))
-        single.append(np.concatenate(plant.state))
-    np.testing.assert_array_equal(np.array(single), states[:, 0])
+def test_one_car_under_each_law_runs_as_under_the_textbook_engine(params):
+    """A full default run (10 s, 10,000 control periods of two steps) under each of passive, fuzzy3 and fuzzy9,
+    the three as one batch; and each alone in ``Plant`` (the N = 1 case of the same engine) bit for bit."""
+    cases = [Case(params, law, {}, {}) for law in ("passive", "fuzzy3", "fuzzy9")]
+    _, states = _assert_same_runs(cases)
+    for i, case in enumerate(cases):
+        plant, law = Plant(params), make_case_law(case)
+        single = [np.concatenate(plant.state)]
+        while not plant.finished:
+            plant.advance(law(plant.observe()[0]))
+            single.append(np.concatenate(plant.state))
+        np.testing.assert_array_equal(np.array(single), states[:, i], err_msg=case.law)
 
 
 def test_a_batch_of_different_cars_runs_as_under_the_textbook_engine(params):
