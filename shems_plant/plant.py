@@ -292,57 +292,85 @@ def stationary_lines(
     one ``sigma = 2/h tan(omega h / 2)`` (rad/s) and the real and imaginary parts (lines, 10) of the phasor X of
     q at t = 0 (SI units of :data:`~shems_plant.model.COORDINATES`): at integration step j the steady state is
     ``q = Re(X e^{j omega j h})``, ``q'' = Re(-sigma^2 X e^{j omega j h})``."""
-    f_engine, engine_u = engine.line_phasors()
-    omega = np.append(road.omega, [2.0 * np.pi * f_engine, 0.0])
-    sigma = (2.0 / h) * np.tan(0.5 * omega * h)  # warped omega: s = j sigma; 0 at the static line
-    B0, B1 = input_matrices(model)
-    u = np.zeros((omega.size, 7), dtype=complex)
-    u[:-2, :4] = road.phasors().T
-    u[-2, 4:] = engine_u
-    u[-1, 5] = engine.M_e  # M_ex's mean: the static line
+    return batch_stationary_lines([model], [road], [engine], h, [c_semi])[0]
+
+
+def batch_stationary_lines(
+    models: Sequence[VehicleModel],
+    roads: Sequence[RoadProfile],
+    engines: Sequence[EngineExcitation],
+    h: float,
+    c_semi: Sequence[float],
+) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
+    """:func:`stationary_lines` of several scenarios (integration step ``h``, s; reference damping ``c_semi``,
+    N s/m, per scenario), their lines solved together: the same bits as one scenario at a time, a line's
+    arithmetic being its own, at a fraction of the time for many scenarios (1000 cases of a study)."""
+    omegas, sigmas, loads = [], [], []
+    for model, road, engine in zip(models, roads, engines):
+        f_engine, engine_u = engine.line_phasors()
+        omega = np.append(road.omega, [2.0 * np.pi * f_engine, 0.0])
+        u = np.zeros((omega.size, 7), dtype=complex)
+        u[:-2, :4] = road.phasors().T
+        u[-2, 4:] = engine_u
+        u[-1, 5] = engine.M_e  # M_ex's mean: the static line
+        B0, B1 = input_matrices(model)
+        omegas.append(omega)
+        sigmas.append((2.0 / h) * np.tan(0.5 * omega * h))  # warped omega: s = j sigma; 0 at the static line
+        loads.append(
+            np.concatenate(
+                [_load_phasors(B0, B1, omega[i : i + _LINES], u[i : i + _LINES]) for i in range(0, omega.size, _LINES)]
+            )
+        )
     # In real arithmetic only: NumPy's complex products and quotients round differently in its SIMD loops and in
     # their scalar remainders, so their bits depend on the data's alignment (measured: 1 process in 12 gave a
     # start 1e-16 apart), while a scenario's start must be the same bits in any batch and process (a study's
     # rows equal bit for bit in and out of process). Element-wise real products and short sums round alike
     # everywhere. (K - sigma^2 M + j sigma C) X = (B0 + j omega B1) u, as the real system of twice the size:
-    damper = model.damping(np.full(4, c_semi))
+    owner = np.concatenate([np.full(omega.size, i) for i, omega in enumerate(omegas)])
+    sigma, load = np.concatenate(sigmas), np.concatenate(loads)
+    K, M = np.stack([m.K for m in models]), np.stack([m.M for m in models])
+    C = np.stack([m.damping(np.full(4, c)) for m, c in zip(models, c_semi)])
     X = np.concatenate(  # (lines, 20): real and imaginary parts of the phasor of q per line at t = 0
         [
-            _line_phasors(model, damper, B0, B1, omega[i : i + _LINES], sigma[i : i + _LINES], u[i : i + _LINES])
-            for i in range(0, omega.size, _LINES)
+            _line_phasors(K, M, C, owner[i : i + _LINES], sigma[i : i + _LINES], load[i : i + _LINES])
+            for i in range(0, sigma.size, _LINES)
         ]
     )
-    return omega, sigma, X[:, :N_DOF], X[:, N_DOF:]
+    ends = np.cumsum([omega.size for omega in omegas])
+    return [
+        (omega, sigma_i, X_i[:, :N_DOF], X_i[:, N_DOF:])
+        for omega, sigma_i, X_i in zip(omegas, sigmas, np.split(X, ends[:-1]))
+    ]
 
 
-#: Lines solved at a time by :func:`stationary_lines`: bounds its temporaries (a few MB) at any n_harmonics; a
-#: line's arithmetic is its own, so the blocks give the same bits as one solve.
+#: Lines handled at a time by :func:`batch_stationary_lines`: bounds its temporaries (a few MB) at any
+#: n_harmonics and any number of scenarios; a line's arithmetic is its own, so the blocks give the same bits as
+#: one solve.
 _LINES = 1024
 
 
-def _line_phasors(
-    model: VehicleModel,
-    damper: np.ndarray,
-    B0: np.ndarray,
-    B1: np.ndarray,
-    omega: np.ndarray,
-    sigma: np.ndarray,
-    u: np.ndarray,
-) -> np.ndarray:
-    """(lines, 20) real and imaginary parts of X for the lines ``omega`` (warped ``sigma``) with inputs ``u``."""
+def _load_phasors(B0: np.ndarray, B1: np.ndarray, omega: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """(lines, 20) real and imaginary parts of the load phasors ``(B0 + j omega B1) u`` of the lines ``omega``."""
     u_re, u_im = u.real[:, None, :], u.imag[:, None, :]
     w = omega[:, None]
-    rhs = np.concatenate(
+    return np.concatenate(
         [
             np.sum(B0[None] * u_re, axis=2) - w * np.sum(B1[None] * u_im, axis=2),
             np.sum(B0[None] * u_im, axis=2) + w * np.sum(B1[None] * u_re, axis=2),
         ],
         axis=1,
-    )  # (lines, 20): real and imaginary parts of the load phasors
-    stiffness = model.K[None] - (sigma**2)[:, None, None] * model.M[None]  # (lines, 10, 10)
-    damping = sigma[:, None, None] * damper[None]
+    )
+
+
+def _line_phasors(
+    K: np.ndarray, M: np.ndarray, C: np.ndarray, owner: np.ndarray, sigma: np.ndarray, load: np.ndarray
+) -> np.ndarray:
+    """(lines, 20) real and imaginary parts of X for lines of warped frequency ``sigma`` and loads ``load``,
+    each line of scenario ``owner`` (its stiffness ``K``, mass ``M`` and damping ``C`` matrices)."""
+    stiffness = K[owner] - (sigma**2)[:, None, None] * M[owner]  # (lines, 10, 10)
+    damping = sigma[:, None, None] * C[owner]
     dynamic = np.block([[stiffness, -damping], [damping, stiffness]])  # (lines, 20, 20)
-    return _solve(dynamic, rhs)
+    return _solve(dynamic, load)
 
 
 def stationary_body(params: VehicleParameters) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -534,12 +562,13 @@ class BatchPlant:
         #: per scenario the body accelerations of its start as lines (:func:`body_lines` of its
         #: :func:`stationary_lines` under :func:`reference_damping`; the lines of every coordinate are not kept)
         self.start_body = []
-        for i, (p, model, road, engine) in enumerate(zip(self.params, self.models, self.roads, self.engines)):
-            lines = stationary_lines(model, road, engine, self.h, reference_damping(p))
+        references = [reference_damping(p) for p in self.params]
+        all_lines = batch_stationary_lines(self.models, self.roads, self.engines, self.h, references)
+        for i, (model, lines, reference) in enumerate(zip(self.models, all_lines, references)):
             self.start_body.append(body_lines(lines))
             state = _summed_state(*lines)  # stationary_state
             self._x[i, n : 3 * n] = state[: 2 * n]  # its acceleration is the equilibrium's under the reference damping:
-            self._x[i, 3 * n : n + _STATE] = reference_damping(p) * (model.G_mount @ state[n : 2 * n])  # f of it
+            self._x[i, 3 * n : n + _STATE] = reference * (model.G_mount @ state[n : 2 * n])  # f of it
         self._x[:, :n] = self._chunk[0, :, :n]
         G = _stack(self.models, "G_mount")
         self._observer = _observation_matrix(G, _stack(self.models, "G_engine_point"), self._newmark.acceleration)
