@@ -25,7 +25,8 @@ def test_agrees_with_pyfuzzylite(rb):
     oracle = pyfuzzylite_engine(rb)
     pairs = _inputs()
     ours = MamdaniEngine(rb).evaluate(pairs[:, 0], pairs[:, 1])
-    theirs = np.array([oracle(z, zd) for z, zd in pairs])
+    theirs = oracle(pairs[:, 0], pairs[:, 1])
+    assert theirs.shape == ours.shape
     width = rb.output_range[1] - rb.output_range[0]
     assert np.max(np.abs(ours - theirs)) <= 2e-3 * width
 
