@@ -304,7 +304,9 @@ def batch_stationary_lines(
 ) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
     """:func:`stationary_lines` of several scenarios (integration step ``h``, s; reference damping ``c_semi``,
     N s/m, per scenario), their lines solved together: the same bits as one scenario at a time, a line's
-    arithmetic being its own, at a fraction of the time for many scenarios (1000 cases of a study)."""
+    arithmetic being its own, at a fraction of the time for many scenarios (1000 cases of a study). Memory:
+    about 0.35 kB per line of the batch while it runs (the loads and phasors of every line), against the road
+    sampler's ~1 kB per harmonic and scenario (:func:`~shems_plant.plausibility.memory_estimate`)."""
     omegas, sigmas, loads = [], [], []
     for model, road, engine in zip(models, roads, engines):
         f_engine, engine_u = engine.line_phasors()
