@@ -49,6 +49,8 @@ publisher = node.create_publisher(String, "shems/law", qos_profile(LAW))
 deadline = time.monotonic() + 60
 while not os.path.exists(sys.argv[1]) and time.monotonic() < deadline:
     rclpy.spin_once(node, timeout_sec=0.05)
+while publisher.get_subscription_count() < 2 and time.monotonic() < deadline + 30:  # both bridges' readers matched
+    rclpy.spin_once(node, timeout_sec=0.05)
 message = String(data="x" * 8000)
 for i in range(3000):
     publisher.publish(message)
@@ -227,10 +229,16 @@ def live(tmp_path_factory):
         n.start("plant", "-p", f"simulation.duration:={STEPS / 1000}", "-p", "wait_for_recorder:=true")
         for topic in TOPICS:
             reader.wait_for(f"advertised {topic}", 60)
+        # the decimating bridge too has seen the plant's publishers (at nice 10 it lags on a loaded machine: once
+        # it discovered them after most of the 0.5 s run, and forwarded 10 of its 25 messages)
+        deadline = time.monotonic() + 60
+        while not all(f"{topic}: advertised" in n.output("bridge50") for topic in PLANT_DATA):
+            assert time.monotonic() < deadline, n.output("bridge50")
+            time.sleep(0.05)
         stalled = RawClient(full, receive_buffer=4096)
         subscribe_all(stalled, set(TOPICS))
         garbage_closed = send_garbage(full)
-        time.sleep(0.5)  # the bridge's subscriptions match the plant's writers (the recorder starts the run)
+        time.sleep(0.5)  # the bridges' subscriptions match the plant's writers (the recorder starts the run)
         n.start("recorder", "-p", f"output:={log}")
         assert n.procs["plant"].wait(timeout=120) == 0, n.output("plant")
         assert n.procs["recorder"].wait(timeout=30) == 0, n.output("recorder")
