@@ -330,7 +330,7 @@ def batch_stationary_lines(
     # everywhere. (K - sigma^2 M + j sigma C) X = (B0 + j omega B1) u, as the real system of twice the size:
     owner = np.concatenate([np.full(omega.size, i) for i, omega in enumerate(omegas)])
     sigma, load = np.concatenate(sigmas), np.concatenate(loads)
-    K, M = np.stack([m.K for m in models]), np.stack([m.M for m in models])
+    K, M = _stack(models, "K"), _stack(models, "M")
     C = np.stack([m.damping(np.full(4, c)) for m, c in zip(models, c_semi)])
     X = np.concatenate(  # (lines, 20): real and imaginary parts of the phasor of q per line at t = 0
         [

@@ -7,12 +7,12 @@ recorder's loss under ~0.1 s.
 
 The recorder ends on the plant's final status (finished or failed), once it holds every sample the status says
 the plant published (``last_step`` on the state, body and excitation topics and /clock, ``last_command_step`` on
-the commands; not the last command of a controller the plant declared lost with its liveliness lapsed: a dead
-writer repairs nothing, and a controller cut off from the plant as well as from this recorder, whose link heals
-within DRAIN_TIMEOUT, has that command marked lost rather than waited for), or DRAIN_TIMEOUT (10 s) after the
-status: a reliable writer repairs a loss at its next heartbeat (every 0.1 s from our nodes, 3 s with Fast DDS's
-default), so a short link cut at the end is still recorded whole. What it still misses then is named in its
-status and metadata record (``missing``: per topic, how many steps and the first one).
+the commands; not the commands of a controller the plant declared lost with its liveliness lapsed, in practice
+its last one: a dead writer repairs nothing, and a controller cut off from the plant as well as from this
+recorder, whose link heals within DRAIN_TIMEOUT, has that command marked lost rather than waited for), or
+DRAIN_TIMEOUT (10 s) after the status: a reliable writer repairs a loss at its next heartbeat (every 0.1 s from
+our nodes, 3 s with Fast DDS's default), so a short link cut at the end is still recorded whole. What it still
+misses then is named in its status and metadata record (``missing``: per topic, how many steps and the first one).
 
 The run recorded is the one of the first complete, valid run_info (never a status or law record: one stray
 String must not take the recorder over). The recorder never stops on a message: a message whose time cannot be
@@ -371,10 +371,10 @@ class RecorderNode(Node):
         return self.finished_at is not None
 
     def done(self) -> bool:
-        """True once the plant's final status is in and so is every sample it names (but the last command of a
-        dead controller: a SIGKILL can land between its reaching the plant and its reaching this recorder, and
-        the writer that would repair it is gone), or DRAIN_TIMEOUT has passed. What is missing at the close is
-        marked in the log either way."""
+        """True once the plant's final status is in and so is every sample it names (but the commands of a dead
+        controller, in practice its last: a SIGKILL can land between its reaching the plant and its reaching this
+        recorder, and the writer that would repair it is gone), or DRAIN_TIMEOUT has passed. What is missing at
+        the close is marked in the log either way."""
         if self.finished_at is None:
             return False
         missing = set(self.ledger.missing()) - ({DAMPING_CMD} if self.controller_dead else set())

@@ -5,6 +5,7 @@ with a profile of the user's, at Fast DDS's own 3 s period, 1.8-1.9 s: three sam
 meet their heartbeat within 1 s)."""
 
 import json
+import os
 import subprocess
 import sys
 
@@ -89,11 +90,11 @@ def test_profile_loaded_unless_the_user_gives_one_or_another_rmw(monkeypatch, en
     ros_node.use_writer_profile()
     ours = str(ros_node.WRITER_PROFILE)
     if loaded:
-        assert ros_node.os.environ[ros_node.PROFILE_VARIABLES[0]] == ours
+        assert os.environ[ros_node.PROFILE_VARIABLES[0]] == ours
         assert ros_node.heartbeat_period() == ros_node.WRITER_HEARTBEAT_PERIOD
     else:
         expected = dict.fromkeys(ros_node.PROFILE_VARIABLES) | environment  # the user's, as given
-        assert {name: ros_node.os.environ.get(name) for name in expected} == expected
+        assert {name: os.environ.get(name) for name in expected} == expected
         assert ros_node.heartbeat_period() == ros_node.FASTDDS_HEARTBEAT_PERIOD
 
 
