@@ -244,9 +244,13 @@ def live(tmp_path_factory):
         assert n.procs["recorder"].wait(timeout=30) == 0, n.output("recorder")
         for topic in PLANT_DATA:
             reader.wait_for(f"unadvertised {topic}", 30)
-        # its publishers up 2 s before its 0.2 s run (discovery_settle): a plant that ends right after its run was
-        # gone before the bridge, which looks at the graph every 0.2 s, saw it under the full suite's load
-        second = n.start("plant", "-p", "simulation.duration:=0.2", "-p", "discovery_settle:=2.0", key="plant2")
+        # its publishers up 4 s before its 0.2 s run (discovery_settle): a plant that ends right after its run was
+        # gone before the bridge, which looks at the graph every 0.2 s, saw it under the full suite's load; and
+        # the burst only once the bridge has it (a bridge at nice 10 flooded by the burst once missed a plant that
+        # lived 2.2 s)
+        second = n.start("plant", "-p", "simulation.duration:=0.2", "-p", "discovery_settle:=4.0", key="plant2")
+        for topic in PLANT_DATA:
+            reader.wait_for(f"advertised {topic}", 30, times=2)
         go.touch()  # the burst: 3000 law records of 8 kB, more than the stalled client's socket and outbox hold
         assert second.wait(timeout=60) == 0, n.output("plant2")
         assert burst.wait(timeout=90) == 0
