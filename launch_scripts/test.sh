@@ -5,9 +5,8 @@
 # with a shared fixture on one worker; a ROS test runs on a DDS domain of its worker's own slice of
 # SHEMS_TEST_DOMAINS (tests/ros_fixtures.py), so two never share one.
 # --quick: the pure tests only (no ROS, no fuzz), for the edit loop. Measured on this 2-core VM on 2026-12-22 (its
-# speed varied by a third within the hour): the whole suite 4 min 43 s (ba35732; .ci/run from a fresh clone, set-up
-# included, 5 min 46 s) to 6 min 5 s (6ef4236) of pytest; --quick 109-117 s of pytest at 6ef4236, against 144-146 s
-# at d78332b in alternate runs.
+# speed varies by a third within an hour, so compare back-to-back runs): at 05a13e1 the whole suite 4 min 30 s of
+# pytest, --quick 79 s (107 s at 0532c23, the commit before the BLAS rule below).
 # Usage: test.sh [--quick] [PYTEST ARGUMENTS...]
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
