@@ -39,4 +39,4 @@ for law in fuzzy3 fuzzy9 passive; do
   logs+=("$log")
 done
 "$bin/shems-rms" "${logs[@]}" "${rms_options[@]}" --json > "$out/table3.json"
-"$bin/shems-rms" "${logs[@]}" "${rms_options[@]}" --diagnostics --plot "$out" | tee "$out/table3.txt"
+"$bin/shems-rms" "${logs[@]}" "${rms_options[@]}" --diagnostics --plot "$out" | tee -p "$out/table3.txt"

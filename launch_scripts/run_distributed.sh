@@ -80,6 +80,11 @@ cleanup() {
   wait 2>/dev/null || true
 }
 trap 'cleanup; exit 130' INT TERM
+# a reader of standard output that goes away (`| head -1`) ends neither this script nor the run: the script's
+# own lines are then dropped (say), tee -p goes on writing plant.log, and the closing shems-rms ends quietly
+# with 1, as every command does (docs/bad-input.md)
+trap '' PIPE
+say() { echo "$@" 2>/dev/null || true; }
 # the first line of a node's log that tells what went wrong (an error line, else its last line)
 first_error() { grep -m1 -E 'error|ERROR|Error|Traceback' "$1" || tail -n 1 "$1"; }
 if [ -n "$foxglove" ]; then
@@ -93,13 +98,13 @@ if [ -n "$foxglove" ]; then
     fi
     sleep 0.1
   done
-  echo "live view: open ws://127.0.0.1:$foxglove in Foxglove (Open connection > Foxglove WebSocket); layout: docs/foxglove/shems-layout.json"
+  say "live view: open ws://127.0.0.1:$foxglove in Foxglove (Open connection > Foxglove WebSocket); layout: docs/foxglove/shems-layout.json"
 fi
 shems-recorder --ros-args -r "__ns:=$namespace" -p output:="$log" >"$out/recorder.log" 2>&1 & recorder=$!; pids+=($recorder)
 shems-controller --ros-args -r "__ns:=$namespace" -p law:="$law" >"$out/controller.log" 2>&1 & controller=$!; pids+=($controller)
-echo "domain $ROS_DOMAIN_ID, namespace $namespace: plant in $mode mode, law $law, $duration s -> $log"
+say "domain $ROS_DOMAIN_ID, namespace $namespace: plant in $mode mode, law $law, $duration s -> $log"
 shems-plant --ros-args -p wait_for_recorder:=true -p mode:="$mode" -p simulation.duration:="$duration" "${extra[@]}" \
-  > >(tee "$out/plant.log") 2>&1 &
+  > >(tee -p "$out/plant.log") 2>&1 &
 plant=$!; pids+=("$plant")
 # watch all three: the plant ending ends the run; the controller ending before it, or the recorder failing, is a
 # failure, reported within 0.1 s with the first error line of the node that failed. (The recorder ends with 0

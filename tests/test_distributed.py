@@ -408,6 +408,30 @@ def test_run_distributed_interrupted_leaves_a_readable_log(ros_env, tmp_path):
     assert leftovers == ""  # nothing it started is still running
 
 
+def test_run_distributed_whose_reader_goes_away_runs_on_and_keeps_every_log(ros_env, tmp_path):
+    """``run_distributed.sh | head -1``: the reader of its standard output goes away after the first line. The run
+    goes on to its end, the plant's log (which reaches the terminal through tee) is whole, and the script ends
+    quietly with 1, as the commands do."""
+    proc = subprocess.Popen(
+        ["bash", str(ROOT / "launch_scripts/run_distributed.sh"), "--law", "passive", "--duration", "0.3"]
+        + ["--out", str(tmp_path)],
+        env=ros_env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    first = proc.stdout.readline()
+    proc.stdout.close()
+    try:
+        _, err = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
+    assert first.startswith(f"domain {ros_env['ROS_DOMAIN_ID']}, ") and proc.returncode == 1 and err == "", err
+    assert "finished: {'steps': 300, 'commands': 300," in (tmp_path / "plant.log").read_text()
+    content = read_log(tmp_path / "passive_lockstep.mcap")
+    assert content.complete and sorted(s.step for s in content.samples[BODY_ACCEL]) == list(range(300))
+
+
 def test_run_distributed_namespace_runs_beside_another_car_and_refuses_a_taken_one(nodes, probe, ros_env, tmp_path):
     """``--namespace NS`` in a domain given by ROS_DOMAIN_ID: a namespace that already has a shems node is
     refused (exit 2, naming it); another one runs beside it, its topics under /NS/shems/..., its log and node
