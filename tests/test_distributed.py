@@ -4,6 +4,7 @@ introspection as the ROS tools see it, faults, bad commands, and the shell scrip
 import json
 import signal
 import subprocess
+import threading
 import time
 from pathlib import Path
 
@@ -420,11 +421,14 @@ def test_run_distributed_whose_reader_goes_away_runs_on_and_keeps_every_log(ros_
         stderr=subprocess.PIPE,
         text=True,
     )
-    first = proc.stdout.readline()
-    proc.stdout.close()
+    bound = threading.Timer(120, proc.kill)  # the read of the first line is bounded too
+    bound.start()
     try:
+        first = proc.stdout.readline()
+        proc.stdout.close()
         _, err = proc.communicate(timeout=120)
     finally:
+        bound.cancel()
         proc.kill()
     assert first.startswith(f"domain {ros_env['ROS_DOMAIN_ID']}, ") and proc.returncode == 1 and err == "", err
     assert "finished: {'steps': 300, 'commands': 300," in (tmp_path / "plant.log").read_text()
