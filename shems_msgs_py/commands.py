@@ -20,6 +20,8 @@ from typing import Any
 
 from .files import EXIT_BAD_PATH, EXIT_ENVIRONMENT, output_status
 
+#: The exit status of a command ended by Ctrl-C (SIGINT): 128 + 2, as a shell reports it.
+EXIT_INTERRUPTED = 130
 #: The variables OpenBLAS takes its thread count from, in its order; any one set is the user's choice.
 _BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS", "OMP_NUM_THREADS")
 
@@ -88,7 +90,9 @@ def guarded(prog: str, main: Callable[[], int], *, needs_stdout: bool = True) ->
     - a failing standard output (``> /dev/full``) is one line ``PROG: error: standard output: REASON``,
       exit 1;
     - any OSError that leaves ``main`` (an output file that cannot be written) is one line naming the file
-      and the OS error, exit 2 for a bad path, 1 for a failing system; never a traceback.
+      and the OS error, exit 2 for a bad path, 1 for a failing system; never a traceback;
+    - Ctrl-C (a KeyboardInterrupt that leaves ``main``) is one line ``PROG: interrupted``, exit 130; every
+      output file is whole or absent (:mod:`shems_msgs_py.files`), a log is closed as far as it got.
     """
     if _fill_closed_descriptors() and needs_stdout:
         print(f"{prog}: error: standard output is closed (>&-); redirect it to a file or /dev/null", file=sys.stderr)
@@ -105,6 +109,9 @@ def guarded(prog: str, main: Callable[[], int], *, needs_stdout: bool = True) ->
         if failure.error.errno != errno.EPIPE:
             print(f"{prog}: error: standard output: {failure}", file=sys.stderr)
         return EXIT_ENVIRONMENT
+    except KeyboardInterrupt:
+        print(f"\n{prog}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
     except OSError as exc:
         where = f"{exc.filename}: " if exc.filename else ""
         print(f"{prog}: error: {where}{exc.strerror or exc}", file=sys.stderr)

@@ -115,6 +115,7 @@ def simulate(
     Raises:
         ParameterError: the run would exceed the step or memory limit (before anything is allocated).
         DivergenceError: the state diverged; the log holds every step before and a failed status.
+        KeyboardInterrupt: Ctrl-C; the log holds every step before and an "interrupted" status.
         LawError: the law cannot take what it reads from the run (:meth:`DampingLaw.bind_run`).
         OSError: the log cannot be written.
     """
@@ -167,6 +168,12 @@ def simulate(
         log_steps(n)
         if writer:
             writer.write(STATUS, plant.time_ns, encode_json(status("finished", n, {"steps": n})))
+    except KeyboardInterrupt:
+        if writer:  # Ctrl-C: the steps so far, then a final status that says so, as the plant node's does
+            log_steps(recorded)
+            stopped = status("failed", recorded, {"steps": recorded}, reason="interrupted")
+            writer.write(STATUS, recorded * plant.period_ns, encode_json(stopped))
+        raise
     finally:
         try:
             log_steps(recorded)  # an error mid-run: the steps held so far are not lost
