@@ -16,10 +16,22 @@ cd "$(dirname "$0")/.."
 [ -x .venv/bin/shems-study ] || bash launch_scripts/setup.sh
 out=runs/calibration
 start=$(date +%s)
-.venv/bin/shems-study calibrate --out "$out/none" --rotational-weighting none --starts 8 --bound-samples 24 "$@" || true
-.venv/bin/shems-study calibrate --out "$out/We" --rotational-weighting We --starts 3 --bound-samples 0 "$@" || true
-.venv/bin/shems-study calibrate --out "$out/isotropic" --rotational-weighting none --track-coherence isotropic \
-    --starts 3 --bound-samples 0 "$@" || true
+stamp=$(mktemp); trap 'rm -f "$stamp"' EXIT
+# one fit into $out/DIR; its exit 1 is "no fit within the tolerance" (the best found is written all the same), so
+# the script goes on only on 0, or on 1 with a calibration.json the fit has just written: a bad option (2), Ctrl-C
+# (130) or a failure that wrote nothing stops it before SECTION.md is made of an earlier run's files
+fit() {
+  local dir="$out/$1" code=0
+  shift
+  .venv/bin/shems-study calibrate --out "$dir" "$@" || code=$?
+  if [ "$code" -gt 1 ] || ! [ "$dir/calibration.json" -nt "$stamp" ]; then
+    echo "calibrate.sh: error: the fit into $dir ended with exit $code; SECTION.md not written" >&2
+    exit $(( code > 1 ? code : 1 ))
+  fi
+}
+fit none --rotational-weighting none --starts 8 --bound-samples 24 "$@"
+fit We --rotational-weighting We --starts 3 --bound-samples 0 "$@"
+fit isotropic --rotational-weighting none --track-coherence isotropic --starts 3 --bound-samples 0 "$@"
 elapsed=$(( $(date +%s) - start ))
 .venv/bin/python -m shems_study.calibration_report "$out/none/calibration.json" "$out/We/calibration.json" \
     --coherence "$out/isotropic/calibration.json" --elapsed "$elapsed" --snapshot "$out/calibration.json" > "$out/SECTION.md"

@@ -49,7 +49,8 @@ from shems_controller.laws import V_SCALE_DEFAULT, Z_SCALE_DEFAULT
 from shems_plant.params import TRACK_COHERENCES, ParameterError, VehicleParameters, flatten, unflatten
 
 from .engine import Case
-from .spec import SpecError, StudyCase, parse_seeds
+from .execute import worker_count
+from .spec import MAX_CASES, SpecError, StudyCase, parse_seeds
 
 #: The paper's Table 3 rows: Table 1 (SHEMs [11], law fuzzy3) and Table 2 (improved SHEMs, fuzzy9).
 PAPER_TABLE1: dict[str, dict[str, float]] = {"fuzzy3": {"a_wb": 0.4525, "a_wphi": 0.6816, "a_wtheta": 0.6013}}
@@ -659,8 +660,15 @@ def add_arguments(p: Any) -> None:
     p.add_argument("--params", metavar="FILE", help="YAML over the shipped defaults: the nominal car")
     p.add_argument("--duration", type=float, default=Settings.duration, metavar="S", help="s per run (default 10)")
     p.add_argument("--quiet", action="store_true", help="no progress output")
-    p.add_argument("--workers", type=int, default=None, metavar="N", help="local worker processes (default: all cores)")
+    p.add_argument(
+        "--workers", type=worker_count, metavar="N", help="local worker processes, at most 4 per core (default: all)"
+    )
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on this Dask distributed scheduler instead")
+
+
+#: Most optimiser starts: about 6 CPU hours at ~20 s a start (calibrate.sh's 14 starts took 5.7 min); more is a
+#: mistyped count.
+MAX_STARTS = 1000
 
 
 def run_calibrate(args: Any) -> int:
@@ -675,9 +683,13 @@ def run_calibrate(args: Any) -> int:
 
     from .execute import ExecutionError, connect, local_workers
 
-    for name in ("starts", "bound_samples"):
-        if getattr(args, name) < (1 if name == "starts" else 0):
-            raise CalibrationError(f"--{name.replace('_', '-')}: {getattr(args, name)} is too small")
+    if not 1 <= args.starts <= MAX_STARTS:
+        raise CalibrationError(f"--starts: need 1 .. {MAX_STARTS} optimiser starts, got {args.starts}")
+    # the box's sample is one batch of cases (fuzzy3 and fuzzy9 on each bound seed): a study's case limit
+    most = MAX_CASES // (2 * len(Settings.bound_seeds))
+    if not 0 <= args.bound_samples <= most:
+        got = args.bound_samples
+        raise CalibrationError(f"--bound-samples: need 0 .. {most} points (a study's case limit), got {got}")
     for name in ("tolerance", "regularisation", "duration"):
         value = getattr(args, name)
         if not (math.isfinite(value) and value > 0):

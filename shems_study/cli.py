@@ -27,7 +27,7 @@ from shems_analysis.report import ROTATIONAL_WEIGHTINGS
 from shems_msgs_py.files import special_kind
 
 from .engine import METRIC_COLUMNS
-from .execute import ExecutionError, connect, local_workers, run_study
+from .execute import ExecutionError, connect, local_workers, positive_int, run_study, worker_count
 from .results import (
     RESULTS_FILE,
     STUDY_FILE,
@@ -51,28 +51,6 @@ class UsageError(SpecError):
     """A command-line value that is not a study key (exit 2 like a bad spec)."""
 
 
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
-    return value
-
-
-def _workers(text: str) -> int:
-    """Local worker processes: 1 .. 4 per core of this machine. A case is CPU-bound in one process, so more
-    processes than cores only add memory (each a Python process with NumPy and SciPy, ~0.1 GB); 4 per core
-    leaves room for oversubscribing a machine whose other load comes and goes, and refuses a mistyped count
-    (a pool of 100000 spawned one process per chunk)."""
-    value = _positive_int(text)
-    limit = 4 * local_workers()
-    if value > limit:
-        raise argparse.ArgumentTypeError(f"expected at most {limit} (4 per core of this machine), got {text!r}")
-    return value
-
-
 def _scenario_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--duration", type=float, metavar="S", help="simulated seconds per case (simulation.duration)")
     p.add_argument("--params", metavar="FILE", help="YAML over the shipped vehicle/scenario defaults (as shems-sim)")
@@ -82,7 +60,7 @@ def _scenario_options(p: argparse.ArgumentParser) -> None:
 def _execution_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--workers",
-        type=_workers,
+        type=worker_count,
         default=None,
         metavar="N",
         help="local worker processes, at most 4 per core (default: every core of this machine; 1 runs in this process)",
@@ -90,7 +68,7 @@ def _execution_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on this Dask distributed scheduler instead")
     p.add_argument(
         "--chunk-size",
-        type=_positive_int,
+        type=positive_int,
         metavar="N",
         help="cases per task (default: at most 48, fewer so that every worker gets work)",
     )

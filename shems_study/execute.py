@@ -13,6 +13,7 @@ re-runs the tasks of a lost worker.
 
 from __future__ import annotations
 
+import argparse
 import math
 import multiprocessing
 import os
@@ -79,6 +80,29 @@ def local_workers() -> int:
         return len(os.sched_getaffinity(0))
     except AttributeError:  # not Linux
         return os.cpu_count() or 1
+
+
+def positive_int(text: str) -> int:
+    """An argparse type: an integer >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return value
+
+
+def worker_count(text: str) -> int:
+    """An argparse type (``--workers``): local worker processes, 1 .. 4 per core of this machine. A case is
+    CPU-bound in one process, so more processes than cores only add memory (each a Python process with NumPy
+    and SciPy, ~0.1 GB); 4 per core leaves room for oversubscribing a machine whose other load comes and goes,
+    and refuses a mistyped count (a pool of 100000 spawned one process per chunk)."""
+    value = positive_int(text)
+    limit = 4 * local_workers()
+    if value > limit:
+        raise argparse.ArgumentTypeError(f"expected at most {limit} (4 per core of this machine), got {text!r}")
+    return value
 
 
 def run_local(

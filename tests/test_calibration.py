@@ -6,6 +6,7 @@ docs/findings/calibration.json within the seeds' interval.
 """
 
 import json
+import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -35,6 +36,14 @@ CAR = ROOT / "docs" / "findings" / "calibrated_car.yaml"
         (["--check-seeds", "1-4"], "at least 8 seeds"),
         (["--rotational-weighting", "Wk"], "invalid choice"),
         (["--track-coherence", "partial"], "invalid choice"),
+        (["--starts", "0"], "--starts: need 1 .. 1000"),
+        (["--starts", "1000000"], "--starts: need 1 .. 1000"),
+        (["--bound-samples", "-1"], "--bound-samples: need 0 .. 25000 points"),
+        # 1e11 Sobol points of the 30 declared parameters were 21.8 TiB: refused before any allocation
+        (["--bound-samples", "100000000000"], "--bound-samples: need 0 .. 25000 points"),
+        (["--workers", "-1"], "expected a positive integer, got '-1'"),
+        (["--workers", "0"], "expected a positive integer, got '0'"),
+        (["--workers", "100000"], "(4 per core of this machine)"),
     ],
 )
 def test_bad_input_exits_2_naming_it_and_runs_nothing(tmp_path, capsys, argv, named):
@@ -145,3 +154,22 @@ def test_section_names_the_coherence_whose_best_fit_is_closest_to_table1():
         }
         text = "\n".join(section(record | {"coherence_comparison": [other]}))
         assert f"The fit prefers {preferred} tracks" in text
+
+
+def test_calibrate_script_stops_at_a_refused_fit_and_keeps_the_earlier_section():
+    """calibrate.sh with a bad option: the first fit's exit 2 ends the script with 2, before SECTION.md is made
+    (it once went on, rebuilt SECTION.md from an earlier run's files and exited 0)."""
+    section = ROOT / "runs" / "calibration" / "SECTION.md"
+    before = section.stat().st_mtime_ns if section.exists() else None
+    proc = subprocess.run(
+        ["bash", str(ROOT / "launch_scripts" / "calibrate.sh"), "--starts", "0"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.splitlines()[-2:] == [
+        "shems-study: error: --starts: need 1 .. 1000 optimiser starts, got 0",
+        "calibrate.sh: error: the fit into runs/calibration/none ended with exit 2; SECTION.md not written",
+    ]
+    assert (section.stat().st_mtime_ns if section.exists() else None) == before
