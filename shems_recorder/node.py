@@ -19,6 +19,9 @@ String must not take the recorder over). The recorder never stops on a message: 
 read is recorded at the latest time, one of another run (another run id) is dropped, and every such case is
 counted by reason, logged, published on ``shems/recorder_status`` and stored in the log's ``shems_recorder``
 metadata record when it closes.
+
+The output is replaced once the first message is recorded: a recorder that records nothing (the run it was
+started for never came: a plant that refused its parameters) leaves an earlier log at its path as it was.
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ import math
 import sys
 import time
 from collections import Counter
+from pathlib import Path
 from typing import Any
 
 import rclpy
@@ -224,7 +228,9 @@ class RecorderNode(Node):
             raise ValueError(f"output: expected a file path, got {path!r}")
         #: contract topic -> the name it resolves to here (namespace and remapping applied)
         self.names = {topic: self.resolve_topic_name(relative_name(topic)) for topic in TOPICS}
-        self.writer = LogWriter(path, chunk_size=CHUNK_BYTES, topics={self.names[t]: TOPICS[t] for t in TOPICS})
+        self.output = Path(path)
+        self.earlier = _claim(self.output)  #: an earlier log is at the path (left as it is until a message comes)
+        self._writer: LogWriter | None = None
         self.last_ns = 0
         self.finished_at: float | None = None  #: wall time (monotonic, s) of the plant's final status (None: not yet)
         #: the plant's last word on the controller: lost with its liveliness lapsed (a dead process: its last
@@ -244,6 +250,19 @@ class RecorderNode(Node):
         self.spinner = make_executor(self)  #: the executor that runs this node's callbacks
         self.adapt()
         self.get_logger().info(f"recording to {path}: " + ", ".join(self.names.values()))
+
+    @property
+    def writer(self) -> LogWriter:
+        """The log, opened (an earlier file at the path replaced) when the first message is recorded."""
+        if self._writer is None:
+            topics = {self.names[t]: TOPICS[t] for t in TOPICS}
+            self._writer = LogWriter(self.output, chunk_size=CHUNK_BYTES, topics=topics)
+        return self._writer
+
+    @property
+    def written(self) -> int:
+        """Messages written to the log so far."""
+        return self._writer.count if self._writer is not None else 0
 
     # -- subscriptions --------------------------------------------------------------------------
     def adapt(self) -> None:
@@ -387,9 +406,9 @@ class RecorderNode(Node):
         return {
             "state": state,
             "node": self.get_fully_qualified_name(),
-            "output": str(self.writer.path),
+            "output": str(self.output),
             "run_id": self.run_id,
-            "written": self.writer.count,
+            "written": self.written,
             "recorded_at_latest_time": dict(self.untimed),
             "dropped": dict(self.dropped),
             "missing": {self.names[t]: v for t, v in self.ledger.missing().items()},
@@ -404,6 +423,9 @@ class RecorderNode(Node):
         self.status_pub.publish(encode_json(self.account(state)))
 
     def close(self) -> None:
+        if self._writer is None and not self.pending and self.earlier:
+            self.get_logger().warning(f"recorded nothing: the earlier log {self.output} is left as it was")
+            return self.publish_account("closed")
         for topic, data in self.pending:  # no run_info came: nothing to tell them from the run's, so recorded
             self.writer.write(self.names[topic], self.last_ns, data)
         self.pending = []
@@ -424,10 +446,19 @@ class RecorderNode(Node):
                 f"{account['missing']}"
             )
         self.get_logger().info(
-            f"wrote {self.writer.count} messages to {self.writer.path}"
+            f"wrote {self.written} messages to {self.output}"
             + (f"; dropped {dropped}: {dict(self.dropped)}" if dropped else "")
             + (f"; at the latest time: {dict(self.untimed)}" if self.untimed else "")
         )
+
+
+def _claim(path: Path) -> bool:
+    """Whether a non-empty file is at ``path``, after checking that the path can be written (its parent
+    folders created; a missing file is created empty): an OSError names what is wrong, before the node runs."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "ab"):  # (an earlier file is not touched)
+        pass
+    return path.stat().st_size > 0
 
 
 def _json_object(data: bytes) -> dict | None:
