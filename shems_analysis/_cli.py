@@ -36,6 +36,13 @@ def bounded(kind: type, minimum: float, *, strict: bool = False, unit: str = "")
     return convert
 
 
+def directory(text: str) -> str:
+    """An argparse type: a directory path, not empty (``--plot ""`` once wrote no figure and said nothing)."""
+    if not text:
+        raise argparse.ArgumentTypeError("expected a directory, got an empty path")
+    return text
+
+
 class PlotDirError(ValueError):
     """A ``--plot`` directory that cannot be written; the message names the option."""
 

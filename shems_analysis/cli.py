@@ -12,7 +12,7 @@ from typing import Any
 
 from shems_msgs_py.log import LogError
 
-from ._cli import PlotDirError, bounded, check_plot_dir, write_figures
+from ._cli import PlotDirError, bounded, check_plot_dir, directory, write_figures
 from .report import ROTATIONAL_WEIGHTINGS, SIGNALS, Evaluation, ReportError, decrease_percent, evaluate
 
 _LABELS = {"passive": "PHEMs (passive)", "fuzzy3": "SHEMs[11] (Table 1)", "fuzzy9": "Improved SHEMs (Table 2)"}
@@ -58,7 +58,12 @@ def parser() -> argparse.ArgumentParser:
         help="an interrupted run, fail-safe steps, a real-time run behind the wall clock or a damaged log is an error "
         "(exit 2)",
     )
-    p.add_argument("--plot", metavar="DIR", help="write PNG figures (time histories, bars, weighted PSDs, diagnostics)")
+    p.add_argument(
+        "--plot",
+        type=directory,
+        metavar="DIR",
+        help="write PNG figures (time histories, bars, weighted PSDs, diagnostics)",
+    )
     p.add_argument(
         "--window",
         type=_SECONDS,

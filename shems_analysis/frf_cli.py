@@ -27,7 +27,7 @@ from shems_plant.model import assemble
 from shems_plant.modes import modes
 from shems_plant.params import ParameterError, VehicleParameters, load
 
-from ._cli import PlotDirError, bounded, check_plot_dir, write_figures
+from ._cli import PlotDirError, bounded, check_plot_dir, directory, write_figures
 from .report import SIGNALS
 from .spectral import DEFAULT_POINTS, RidePrediction, band_comparison, predict_ride
 
@@ -111,7 +111,10 @@ def parser() -> argparse.ArgumentParser:
     out.add_argument("--json", action="store_true", help="JSON on stdout")
     out.add_argument("--csv", metavar="FILE", help="CSV records to FILE ('-' for stdout)")
     p.add_argument(
-        "--plot", metavar="DIR", help="write PNG figures (|H| of body accelerations, cumulative weighted r.m.s.)"
+        "--plot",
+        type=directory,
+        metavar="DIR",
+        help="write PNG figures (|H| of body accelerations, cumulative weighted r.m.s.)",
     )
     return p
 

@@ -25,6 +25,7 @@ from typing import Any
 
 from shems_analysis.report import ROTATIONAL_WEIGHTINGS
 from shems_msgs_py.files import special_kind
+from shems_msgs_py.values import show
 
 from .engine import METRIC_COLUMNS
 from .execute import ExecutionError, connect, local_workers, positive_int, run_study, worker_count
@@ -199,6 +200,12 @@ def _run(args: argparse.Namespace) -> int:
     except OSError as exc:
         raise SpecError(f"--out: cannot create {out} ({exc.strerror})") from None
     done = prepare_resume(results, header) if args.resume else set()
+    foreign = done - {c.case_id for c in cases}
+    if foreign:  # (a study.json edited since: its rows cannot be this study's)
+        raise SpecError(
+            f"{results}: holds rows of cases that are not in the study ({len(foreign)}, the first: "
+            f"{show(min(foreign))}); resume with the study that wrote them, or choose another --out"
+        )
     todo = [c for c in cases if c.case_id not in done]
     client = connect(args.scheduler) if args.scheduler and todo else None  # before anything is written
     started = time.time()

@@ -204,6 +204,8 @@ def finished(tmp_path_factory) -> Path:
         ("good", "\n", "results.csv: line 1 is empty, not this study's header"),
         ("good", "case_id,law,seed\n", "results.csv: line 1 holds other columns"),
         ("good", "case_id,law,seed\n" + "x" * 140_000 + "\n", "results.csv: line 2: not a results row (field larger"),
+        # study.json edited to a smaller study: its rows were counted done (done 3 of 2 cases)
+        ("shrunk", None, "results.csv: holds rows of cases that are not in the study (1, the first: '"),
     ],
 )
 def test_resume_on_a_damaged_study_folder_says_what_is_wrong(finished, tmp_path, record, results, message):
@@ -211,7 +213,11 @@ def test_resume_on_a_damaged_study_folder_says_what_is_wrong(finished, tmp_path,
     resumed, lost the header and was marked complete."""
     out = tmp_path / "s"
     shutil.copytree(finished, out)
-    if record != "good":
+    if record == "shrunk":
+        study = json.loads((out / "study.json").read_text())
+        study["spec"]["grid"]["road.speed_kmh"] = [40.0, 60.0]
+        (out / "study.json").write_text(json.dumps(study))
+    elif record != "good":
         (out / "study.json").write_text(record)
     if results == "dir":
         (out / "results.csv").unlink()

@@ -336,8 +336,8 @@ def test_a_closed_pipe_ends_quietly(real, module, args):
     assert proc.returncode == 1 and err == b"", err.decode()
 
 
-def test_options_are_checked():
-    for args in (["--window", "0"], ["--window", "abc"], ["--skip", "-1"], ["--skip", "nan"]):
+def test_options_are_checked(capsys):
+    for args in (["--window", "0"], ["--window", "abc"], ["--skip", "-1"], ["--skip", "nan"], ["--plot", ""]):
         with pytest.raises(SystemExit) as exc:
             main(["x.mcap", *args])
-        assert exc.value.code == 2
+        assert exc.value.code == 2 and f"argument {args[0]}: " in capsys.readouterr().err

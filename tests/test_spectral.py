@@ -254,6 +254,7 @@ def test_cli_refuses_predict_csv_before_predicting(monkeypatch, capsys):
         (["--predict", "--f-min", "1"], "--f-min"),
         (["--predict", "--csv", "x.csv"], "--csv"),
         (["--csv", "/nonexistent/dir/x.csv"], "--csv"),
+        (["--plot", ""], "--plot: expected a directory, got an empty path"),
     ],
 )
 def test_cli_bad_input_exits_2_naming_the_option(argv, option):
