@@ -12,8 +12,11 @@ duration=10.0
 out="$root/runs/compare"
 batch=0
 rms_options=()
+die() { echo "compare_laws.sh: error: $*" >&2; exit 2; }
+need_value() { [ $# -ge 2 ] || die "$1 needs a value"; }
 while [ $# -gt 0 ]; do
   case "$1" in
+    --duration|--out|--window) need_value "$@" ;;&
     --duration) duration="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
     --batch) batch=1; shift ;;
@@ -23,6 +26,7 @@ while [ $# -gt 0 ]; do
     *) echo "compare_laws.sh: unknown option $1" >&2; exit 2 ;;
   esac
 done
+[ ! -e "$out" ] || [ -d "$out" ] || die "--out: '$out' is not a directory"
 "$root/launch_scripts/setup.sh"
 bin="$root/.venv/bin"
 mkdir -p "$out"

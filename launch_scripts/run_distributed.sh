@@ -13,8 +13,11 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 law=fuzzy9; duration=10.0; mode=lockstep; out="$root/runs/distributed"; params=""; namespace="/"; foxglove=""
 discovery=3.0
+die() { echo "run_distributed.sh: error: $*" >&2; exit 2; }
+need_value() { [ $# -ge 2 ] || die "$1 needs a value"; }
 while [ $# -gt 0 ]; do
   case "$1" in
+    --law|--duration|--mode|--out|--params|--namespace|--discovery) need_value "$@" ;;&
     --law) law="$2"; shift 2 ;;
     --duration) duration="$2"; shift 2 ;;
     --mode) mode="$2"; shift 2 ;;
@@ -27,9 +30,13 @@ while [ $# -gt 0 ]; do
     *) echo "run_distributed.sh: unknown option $1" >&2; exit 2 ;;
   esac
 done
-if ! [[ "$discovery" =~ ^[0-9]+([.][0-9]*)?$ ]]; then
-  echo "run_distributed.sh: error: --discovery takes wall seconds (a number >= 0), not '$discovery'" >&2; exit 2
-fi
+# the script's own options are checked before any node starts (a plant that refuses them ends the run too, but
+# only after the other nodes have started)
+[[ "$discovery" =~ ^[0-9]+([.][0-9]*)?$ ]] || die "--discovery takes wall seconds (a number >= 0), not '$discovery'"
+[[ "$duration" =~ ^[0-9]+([.][0-9]+)?$ ]] && [[ ! "$duration" =~ ^0+([.]0+)?$ ]] \
+  || die "--duration: expected simulated seconds > 0, got '$duration'"
+case "$mode" in lockstep|realtime) ;; *) die "--mode: expected lockstep or realtime, got '$mode'" ;; esac
+[ ! -e "$out" ] || [ -d "$out" ] || die "--out: '$out' is not a directory"
 if [ -z "${ROS_DISTRO:-}" ]; then
   "$root/launch_scripts/setup.sh"
   source "$root/launch_scripts/ros_env.sh"

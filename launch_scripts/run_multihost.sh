@@ -66,6 +66,7 @@ number='^[0-9]+([.][0-9]+)?$'
 case "$mode" in lockstep|realtime) ;; *) die "--mode: expected lockstep or realtime, got '$mode'" ;; esac
 case "$discovery" in subnet|static) ;; *) die "--discovery: expected subnet or static, got '$discovery'" ;; esac
 [ -z "$params" ] || [ -r "$params" ] || die "--params: cannot read '$params'"
+[ ! -e "$out" ] || [ -d "$out" ] || die "--out: '$out' is not a directory"
 cut_at=""; cut_for=""
 if [ -n "$cut" ]; then
   [[ "$cut" =~ ^([0-9]+([.][0-9]+)?):([0-9]+([.][0-9]+)?)$ ]] || die "--cut: expected T:D (simulation s : wall s), got '$cut'"
