@@ -14,6 +14,7 @@ import rclpy
 import rclpy.executors
 import rclpy.node
 import rclpy.task
+import rclpy.utilities
 from rclpy.duration import Duration
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -184,9 +185,17 @@ def init(argv: list[str] | None) -> StopRequest:
     writer profile in force (:func:`use_writer_profile`).
 
     Raises:
-        RosArgumentError: a parameter file or another ROS argument that rcl refuses.
+        RosArgumentError: a parameter file or another ROS argument that rcl refuses, or an argument outside
+            ``--ros-args`` (the nodes take none: ``shems-plant -p mode:=realtime`` without ``--ros-args`` once ran
+            in lockstep, the -p ignored).
     """
     args = sys.argv if argv is None else argv
+    outside = rclpy.utilities.remove_ros_args(args)[1:]  # (the first is the program's name)
+    if outside:
+        raise RosArgumentError(
+            f"{outside[0]!r} is not a ROS argument; the node's parameters go after --ros-args "
+            "(--ros-args -p NAME:=VALUE)"
+        )
     for flag, value in itertools.pairwise(args):
         if flag == "--params-file":
             check_params_file(value)

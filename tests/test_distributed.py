@@ -84,6 +84,19 @@ def test_bad_params_file_exits_2(ros_env, tmp_path):
     assert proc.returncode == 2 and "tyre.k_t: expected a number" in proc.stderr and "Traceback" not in proc.stderr
 
 
+@pytest.mark.parametrize("node", ["plant", "controller", "recorder", "foxglove"])
+def test_an_argument_outside_ros_args_exits_2_naming_it(ros_env, node):
+    """``shems-plant -p mode:=realtime``, the --ros-args forgotten: once the -p was ignored and the plant ran in
+    lockstep; now exit 2 before the node starts, naming the argument."""
+    proc = subprocess.run(
+        [str(BIN / f"shems-{node}"), "-p", "mode:=realtime"], env=ros_env, capture_output=True, text=True, timeout=30
+    )
+    assert proc.returncode == 2 and proc.stderr.endswith(
+        f"shems-{node}: error: '-p' is not a ROS argument; the node's parameters go after --ros-args "
+        "(--ros-args -p NAME:=VALUE)\n"
+    ), proc.stderr
+
+
 @pytest.mark.parametrize("executor", ["events", "single"])
 def test_lockstep_equals_batch(nodes, tmp_path, params, executor):
     nodes.env = dict(nodes.env, SHEMS_EXECUTOR=executor)  # rclpy's events executor, or the fallback of Humble
