@@ -46,7 +46,7 @@ import yaml
 from shems_analysis.report import ROTATIONAL_WEIGHTINGS
 from shems_analysis.spectral import predict_ride
 from shems_controller.laws import V_SCALE_DEFAULT, Z_SCALE_DEFAULT
-from shems_plant.params import TRACK_COHERENCES, ParameterError, VehicleParameters, flatten, unflatten
+from shems_plant.params import TRACK_COHERENCES, ParameterError, VehicleParameters, flatten, read_yaml, unflatten
 
 from .engine import Case
 from .execute import worker_count
@@ -152,11 +152,10 @@ def load_targets(source: str) -> dict[str, dict[str, float]]:
     CalibrationError naming an unknown law or figure, a non-finite or non-positive value, a bad file."""
     if source in BUILTIN_TARGETS:
         return {law: dict(figures) for law, figures in BUILTIN_TARGETS[source].items()}
-    try:
-        with open(source, encoding="utf-8") as f:
-            document = yaml.safe_load(f.read(1 << 20))
-    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
-        raise CalibrationError(f"--targets: {source}: {type(exc).__name__}: {exc}".splitlines()[0]) from None
+    try:  # with the parameter files' checks: size, FIFO (was a hang), UTF-8, depth, aliases, duplicate keys
+        document = read_yaml(source)
+    except ParameterError as exc:
+        raise CalibrationError(f"--targets: {exc}") from None
     if not isinstance(document, Mapping) or not document:
         raise CalibrationError(f"--targets: {source}: expected a mapping {{law: {{figure: value}}}}")
     out: dict[str, dict[str, float]] = {}

@@ -6,6 +6,7 @@ docs/findings/calibration.json within the seeds' interval.
 """
 
 import json
+import os
 import subprocess
 from pathlib import Path
 
@@ -19,6 +20,8 @@ from shems_sim.cli import main as sim_main
 from shems_study import calibrate as C
 from shems_study.cli import main as study_main
 from shems_study.engine import Case, run_cases
+
+from .test_cli_fuzz import call
 
 ROOT = Path(__file__).resolve().parents[1]
 SNAPSHOT = ROOT / "docs" / "findings" / "calibration.json"
@@ -60,7 +63,14 @@ def test_bad_input_exits_2_naming_it_and_runs_nothing(tmp_path, capsys, argv, na
     assert not out.exists()
 
 
-@pytest.mark.parametrize("text, named", [("fuzzy3: {a_wb: .nan}", "finite"), ("fuzzy3: {a_wx: 1.0}", "a_wx")])
+@pytest.mark.parametrize(
+    "text, named",
+    [
+        ("fuzzy3: {a_wb: .nan}", "finite"),
+        ("fuzzy3: {a_wx: 1.0}", "a_wx"),
+        ("fuzzy3: {a_wb: 0.4, a_wb: 0.5}", "line 1, column 21: duplicate key 'a_wb'"),
+    ],
+)
 def test_bad_targets_are_named(tmp_path, text, named):
     path = tmp_path / "t.yaml"
     path.write_text(text + "\n")
@@ -173,3 +183,11 @@ def test_calibrate_script_stops_at_a_refused_fit_and_keeps_the_earlier_section()
         "calibrate.sh: error: the fit into runs/calibration/none ended with exit 2; SECTION.md not written",
     ]
     assert (section.stat().st_mtime_ns if section.exists() else None) == before
+
+
+def test_targets_that_are_a_fifo_are_refused_not_waited_on(tmp_path):
+    """--targets is read with the parameter files' checks (it was a plain open: a FIFO hung the command)."""
+    fifo = tmp_path / "targets.yaml"
+    os.mkfifo(fifo)
+    code, _out, err = call(study_main, ["calibrate", "--out", str(tmp_path / "out"), "--targets", str(fifo)])
+    assert code == 2 and f"--targets: {fifo}: cannot read parameter file (not a regular file: a FIFO)" in err, err
