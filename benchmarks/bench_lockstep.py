@@ -64,7 +64,7 @@ def _state(k: int) -> MountState:
 def pong() -> None:
     """Echo process, until SIGTERM: /bench/raw/ping gets a fixed reply, /bench/contract/ping a decoded
     state answered by an encoded command."""
-    stop = ros_init(None)
+    stop = ros_init(sys.argv[:1])  # ("pong" is not a ROS argument)
     node = rclpy.create_node("bench_pong")
     raw = node.create_publisher(Float64MultiArray, "/bench/raw/pong", QOS)
     contract = node.create_publisher(Float64MultiArray, "/bench/contract/pong", QOS)

@@ -197,7 +197,7 @@ from shems_msgs_py import cdr
 from shems_msgs_py.node import init
 
 at_ns, wall, switch, port = round(float(sys.argv[1]) * 1e9), float(sys.argv[2]), sys.argv[3], sys.argv[4]
-stop = init(None)
+stop = init(sys.argv[:1])  # (its own arguments are not ROS arguments)
 node = rclpy.create_node("shems_link_cut")
 seen = []
 

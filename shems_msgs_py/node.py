@@ -190,12 +190,6 @@ def init(argv: list[str] | None) -> StopRequest:
             in lockstep, the -p ignored).
     """
     args = sys.argv if argv is None else argv
-    outside = rclpy.utilities.remove_ros_args(args)[1:]  # (the first is the program's name)
-    if outside:
-        raise RosArgumentError(
-            f"{outside[0]!r} is not a ROS argument; the node's parameters go after --ros-args "
-            "(--ros-args -p NAME:=VALUE)"
-        )
     for flag, value in itertools.pairwise(args):
         if flag == "--params-file":
             check_params_file(value)
@@ -204,6 +198,13 @@ def init(argv: list[str] | None) -> StopRequest:
         rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     except _rclpy.RCLError as exc:
         raise RosArgumentError(str(exc).split(", at ")[0]) from None
+    outside = rclpy.utilities.remove_ros_args(args)[1:]  # (the first is the program's name)
+    if outside:
+        rclpy.try_shutdown()
+        raise RosArgumentError(
+            f"{outside[0]!r} is not a ROS argument; the node's parameters go after --ros-args "
+            "(--ros-args -p NAME:=VALUE)"
+        )
     return StopRequest()
 
 
