@@ -141,7 +141,8 @@ def test_param_set_dump_load_and_params_file_round_trip_for_every_node(nodes, ro
     }
     for name, extra in args.items():
         nodes.start(name, *extra)
-    found = lambda r: "Node not found" not in r.text  # (the CLI's discovery of a node may lag: asked again)
+    # the CLI's discovery of a node, or of its parameter services, may lag on a loaded machine: asked again
+    found = lambda r: "Node not found" not in r.text and "Wait for service timed out" not in r.text
 
     changes = (
         ("controller", "c_max", "1500", "Double value is: 1500.0"),
