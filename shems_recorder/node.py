@@ -425,7 +425,8 @@ class RecorderNode(Node):
     def close(self) -> None:
         if self._writer is None and not self.pending and self.earlier:
             self.get_logger().warning(f"recorded nothing: the earlier log {self.output} is left as it was")
-            return self.publish_account("closed")
+            self.publish_account("closed")
+            return
         for topic, data in self.pending:  # no run_info came: nothing to tell them from the run's, so recorded
             self.writer.write(self.names[topic], self.last_ns, data)
         self.pending = []
