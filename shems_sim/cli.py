@@ -55,6 +55,13 @@ def _duration(text: str) -> float:
     return value
 
 
+def _log_path(text: str) -> str:
+    """The log's path, not empty (``--out ""`` was 'cannot write the log : Is a directory')."""
+    if not text:
+        raise argparse.ArgumentTypeError("expected a file path, got an empty path")
+    return text
+
+
 def _seed(text: str) -> int:
     """A road seed in [0, 2^63 - 1]: numpy's default_rng refuses negatives, ROS parameters are int64."""
     try:
@@ -118,7 +125,7 @@ def parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--duration", type=_duration, help="simulated time, s (default from the parameters: 10)")
     p.add_argument("--seed", type=_seed, help="road seed, >= 0 (default from the parameters: 1)")
-    p.add_argument("--out", metavar="FILE.mcap", help="write the MCAP log here")
+    p.add_argument("--out", type=_log_path, metavar="FILE.mcap", help="write the MCAP log here")
     p.add_argument("--modes", action="store_true", help="print the undamped modes and exit")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.add_argument("--quiet", action="store_true", help="no progress line")

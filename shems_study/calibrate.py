@@ -35,6 +35,7 @@ Every time-domain evaluation goes through the studies' executors (local process 
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
@@ -442,15 +443,24 @@ def fit_start(
     return Fit(start, objective.values(u), misfit, converged, message, history)
 
 
-def starts(vary: Mapping[str, Declared], base: VehicleParameters, n: int, seed: int) -> list[dict[str, float]]:
-    """Initial values: the nominal car (law defaults), then scrambled Sobol points of the box."""
+def sobol(dimensions: int, n: int, seed: int) -> np.ndarray:
+    """The first ``n`` points of a scrambled Sobol' sequence in [0, 1)^dimensions, shape (n, dimensions). ``n`` is
+    the count a user asks for, seldom a power of 2: scipy's warning that the sequence's balance then does not
+    hold is not theirs to act on (``--quiet`` printed it), so it is silenced here."""
     from scipy.stats import qmc
 
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", "The balance properties of Sobol", UserWarning)
+        return qmc.Sobol(dimensions, scramble=True, seed=seed).random(n)
+
+
+def starts(vary: Mapping[str, Declared], base: VehicleParameters, n: int, seed: int) -> list[dict[str, float]]:
+    """Initial values: the nominal car (law defaults), then scrambled Sobol points of the box."""
     nominal = flatten(base.to_dict())
     first = {k: float(nominal[k]) if k in nominal else LAW_DEFAULTS[k] for k in vary}
     if n <= 1:
         return [first]
-    points = qmc.Sobol(len(vary), scramble=True, seed=seed).random(n - 1)
+    points = sobol(len(vary), n - 1, seed)
     return [first] + [{k: float(vary[k].value(x)) for k, x in zip(vary, row)} for row in points]
 
 
@@ -479,9 +489,7 @@ def upper_bound(base: VehicleParameters, box: Mapping[str, Declared], runner: Ru
     """The largest paired decrease of a_wb (fuzzy9 vs fuzzy3) over a Sobol sample of the whole box and the
     :func:`edge_cars`, the best ``bound_confirm`` points rerun on the check seeds; the car of the largest
     confirmed one (the largest found: a search, not a proof of the box's maximum)."""
-    from scipy.stats import qmc
-
-    points = qmc.Sobol(len(box), scramble=True, seed=s.sobol_seed + 1).random(s.bound_samples)
+    points = sobol(len(box), s.bound_samples, s.sobol_seed + 1)
     candidates, cases = [], []
     for values in [*({k: float(box[k].value(x)) for k, x in zip(box, row)} for row in points), *edge_cars(box)]:
         try:

@@ -8,6 +8,7 @@ docs/findings/calibration.json within the seeds' interval.
 import json
 import os
 import subprocess
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -191,3 +192,16 @@ def test_targets_that_are_a_fifo_are_refused_not_waited_on(tmp_path):
     os.mkfifo(fifo)
     code, _out, err = call(study_main, ["calibrate", "--out", str(tmp_path / "out"), "--targets", str(fifo)])
     assert code == 2 and f"--targets: {fifo}: cannot read parameter file (not a regular file: a FIFO)" in err, err
+
+
+def test_sobol_points_are_scipys_without_its_power_of_2_warning():
+    """--quiet printed scipy's warning for a count that is not a power of 2 (the user's --starts, --bound-samples)."""
+    from scipy.stats import qmc
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # any warning fails
+        points = C.sobol(5, 7, 18)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        expected = qmc.Sobol(5, scramble=True, seed=18).random(7)
+    np.testing.assert_array_equal(points, expected)

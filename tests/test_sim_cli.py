@@ -103,6 +103,7 @@ BAD_OPTIONS = [
     (["--seed", str(2**63)], "argument --seed"),
     (["--seed", "1.5"], "argument --seed: expected an integer"),
     (["--law", "nonsense"], "argument --law: invalid choice: 'nonsense'"),
+    (["--out", ""], "argument --out: expected a file path, got an empty path"),
 ]
 
 
