@@ -40,6 +40,10 @@ me=run_multihost.sh
 law=fuzzy9; duration=10.0; mode=lockstep; out="$root/runs/multihost"; params=""
 subnet=198.18.0.0/24; discovery=subnet; cut=""; delay=""; jitter=""; loss=""
 die() { echo "$me: $*" >&2; exit 2; }
+# a reader of standard output that goes away (`| head -1`) ends neither this script nor the run: the script's own
+# lines are then dropped (say), and the closing shems-rms ends quietly with 1, as every command does
+trap '' PIPE
+say() { [ -z "$*" ] || echo "$@" 2>/dev/null || true; }
 need_value() { [ $# -ge 2 ] || die "$1 needs a value"; }
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -234,9 +238,9 @@ EOF
   for _ in $(seq 300); do grep -q "^watching" "$out/cut.log" 2>/dev/null && break; sleep 0.1; done
   grep -q "^watching" "$out/cut.log" || die "the link-cut watcher did not start: $(cat "$out/cut.log")"
 fi
-echo "$me: hosts plant ${addr[plant]}, controller ${addr[controller]}, recorder ${addr[recorder]} ($discovery discovery," \
+say "$me: hosts plant ${addr[plant]}, controller ${addr[controller]}, recorder ${addr[recorder]} ($discovery discovery," \
      "domain $ROS_DOMAIN_ID${delay:+, delay $delay}${jitter:+ jitter $jitter}${loss:+, loss $loss}${cut:+, cut $cut})"
-echo "$me: plant in $mode mode, law $law, $duration s -> $log"
+say "$me: plant in $mode mode, law $law, $duration s -> $log"
 ip netns exec "${ns[plant]}" shems-plant --ros-args -p wait_for_recorder:=true -p mode:="$mode" -p simulation.duration:="$duration" \
   "${extra[@]}" >"$out/plant.log" 2>&1 &
 plant=$!
@@ -253,8 +257,8 @@ wait "$plant" || status=$?   # (a background wait, so that Ctrl-C reaches the tr
 for _ in $(seq 150); do kill -0 "$recorder" 2>/dev/null || break; sleep 0.1; done
 cleanup
 trap - INT TERM
-[ ! -s "$out/cut.log" ] || { grep -v -E "^(watching|matched)" "$out/cut.log" || true; } | sed "s/^/$me: cut: /"
-grep -E "finished:|fail-safe|commands back|rejected|error" "$out/plant.log" | sed "s/^/$me: plant: /" || true
+[ ! -s "$out/cut.log" ] || say "$({ grep -v -E "^(watching|matched)" "$out/cut.log" || true; } | sed "s/^/$me: cut: /")"
+say "$({ grep -E "finished:|fail-safe|commands back|rejected|error" "$out/plant.log" || true; } | sed "s/^/$me: plant: /")"
 [ "$status" -eq 0 ] || { echo "$me: plant exited with $status: $(grep -m1 -E 'error|ERROR|Traceback' "$out/plant.log" || tail -n 1 "$out/plant.log") (its output: $out/plant.log)" >&2; exit "$status"; }
 if [ -n "$cut" ] && ! grep -q "^link of plant down" "$out/cut.log"; then
   # the experiment asked for did not happen: the run is not what was asked for
@@ -262,7 +266,7 @@ if [ -n "$cut" ] && ! grep -q "^link of plant down" "$out/cut.log"; then
   exit 1
 fi
 [ -s "$log" ] || { echo "$me: error: no log $log (the recorder's output: $(tail -n 3 "$out/recorder.log" | tr '\n' ' '))" >&2; exit 1; }
-python3 - "$log" <<'EOF'
+counters=$(python3 - "$log" <<'EOF'
 """The plant's final counters from the log, and in real time its command-age distribution."""
 import sys
 import numpy as np
@@ -280,4 +284,6 @@ if "command_age_steps" in final:
     p50, p99 = np.percentile(sample, [50, 99])
     print(f"command age (control periods): p50 {p50:.0f}, p99 {p99:.0f}, max {sample.max()}")
 EOF
-shems-rms "$log"
+)
+say "$counters"
+shems-rms "$log" || exit $?  # (1 without a word when the reader went away: not the ERR trap's "failed")

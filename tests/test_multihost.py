@@ -8,6 +8,7 @@ import random
 import re
 import shutil
 import subprocess
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -66,8 +67,12 @@ def _namespaces_of(pid: int) -> list[str]:
     return [line.split()[0] for line in listed.splitlines() if line.startswith(f"shems-{pid}-")]
 
 
-def _harness(tmp_path: Path, *args: str, timeout: float = 150) -> subprocess.CompletedProcess:
-    """Run the harness to its end on a domain of the test range; every namespace it made must be gone."""
+def _harness(
+    tmp_path: Path, *args: str, timeout: float = 150, reader_leaves: bool = False
+) -> subprocess.CompletedProcess:
+    """Run the harness to its end on a domain of the test range; every namespace it made must be gone.
+    ``reader_leaves``: the reader of its standard output goes away after the first line (``| head -1``), which
+    is then the output."""
     env = dict(os.environ, PATH=f"{BIN}:{os.environ['PATH']}", ROS_DOMAIN_ID=next_domain())
     proc = subprocess.Popen(
         ["bash", str(SCRIPT), "--out", str(tmp_path), *args],
@@ -77,7 +82,17 @@ def _harness(tmp_path: Path, *args: str, timeout: float = 150) -> subprocess.Com
         text=True,
     )
     try:
-        out, err = proc.communicate(timeout=timeout)
+        if reader_leaves:
+            bound = threading.Timer(timeout, proc.send_signal, (2,))  # the read of the first line is bounded too
+            bound.start()
+            try:
+                out = proc.stdout.readline()
+                proc.stdout.close()
+            finally:
+                bound.cancel()
+            err = proc.communicate(timeout=timeout)[1]
+        else:
+            out, err = proc.communicate(timeout=timeout)
     finally:
         if proc.poll() is None:  # (a timeout: SIGINT is the harness's Ctrl-C, it cleans up itself)
             proc.send_signal(2)
@@ -151,6 +166,17 @@ def test_lockstep_across_three_hosts_equals_batch(tmp_path, params):
     assert "plant 198.19.255.249, controller 198.19.255.250, recorder 198.19.255.251 (subnet discovery" in proc.stdout
     assert TABLE_LABELS["fuzzy3"] in proc.stdout and re.search(r"plant counters: .*\bfailsafe_steps 0\b", proc.stdout)
     _assert_equals_batch(tmp_path / "fuzzy3_lockstep.mcap", params, "fuzzy3", 1.5, tmp_path)
+
+
+@needs_netns
+def test_a_reader_that_goes_away_ends_neither_the_harness_nor_its_run(tmp_path):
+    """``run_multihost.sh | head -1``: the run goes on to its end and its log is whole, the harness ends quietly
+    with 1 as the commands do, its namespaces removed (once it died at its second line, before the plant)."""
+    proc = _harness(tmp_path, "--law", "passive", "--duration", "0.5", reader_leaves=True)
+    assert proc.stdout.startswith("run_multihost.sh: hosts plant ") and proc.returncode == 1, proc.stderr
+    assert proc.stderr == ""
+    content = read_log(tmp_path / "passive_lockstep.mcap")
+    assert content.complete and sorted(s.step for s in content.samples[BODY_ACCEL]) == list(range(500))
 
 
 def _failsafe_stretches(plant_log: str) -> list[range]:
