@@ -60,9 +60,10 @@ def stamp(topic: str, data: bytes) -> tuple[int | None, int | None]:
     a document or bytes whose time cannot be read (forwarded all the same, at the latest time)."""
     if topic == CLOCK:
         try:
-            return None, cdr.decode_clock(data)
+            time_ns = cdr.decode_clock(data)
         except cdr.CdrError:
             return None, None
+        return None, time_ns if time_ns >= 0 else None  # (a negative time, no log time: it killed the server's log)
     codec = _CODECS.get(topic)
     if codec is None:
         return None, None

@@ -108,6 +108,7 @@ class FoxgloveNode(Node):
         self.bridge = Bridge(self.server, self.names, max_rate_hz, client_overflows=overflows)
         self.url = f"ws://{'127.0.0.1' if host == 'localhost' else host}:{self.server.port}"
         self.subscriptions_by_topic: dict[str, Any] = {}
+        self.refused: set[str] = set()  #: reasons of messages the bridge could not take (each logged once)
         self.status_pub = self.create_publisher(
             message_class(STATUS), relative_name(BRIDGE_STATUS), qos_profile(RUN_INFO)
         )
@@ -141,7 +142,7 @@ class FoxgloveNode(Node):
                     qos = DATA_QOS
                 self.bridge.advertise(topic)
                 self.subscriptions_by_topic[topic] = self.create_subscription(
-                    message_class(topic), name, functools.partial(self.bridge.on_message, topic), qos, raw=True
+                    message_class(topic), name, functools.partial(self._forward, topic), qos, raw=True
                 )
                 self.get_logger().info(f"{name}: advertised ({len(offers)} publisher(s))")
             elif not offers and current is not None:
@@ -149,6 +150,17 @@ class FoxgloveNode(Node):
                 self.bridge.unadvertise(topic)
                 counts = json.dumps(self.bridge.accounts[topic].as_dict())
                 self.get_logger().info(f"{name}: removed (no publisher); run {self.bridge.run_id}: {counts}")
+
+    def _forward(self, topic: str, data: bytes) -> None:
+        """Hand one message to the bridge; one that it cannot take is logged (once per reason), never the end of
+        the node (a /clock of negative time once ended it with the SDK's OverflowError)."""
+        try:
+            self.bridge.on_message(topic, data)
+        except Exception as exc:
+            reason = f"{self.names[topic]}: {type(exc).__name__}: {exc}"
+            if reason not in self.refused:
+                self.refused.add(reason)
+                self.get_logger().warning(f"not forwarded: {reason}")
 
     def account(self, state: str) -> dict[str, Any]:
         return {

@@ -91,6 +91,7 @@ class Sink:
         del self.channels[name]
 
     def log(self, name, data, time_ns):
+        assert 0 <= time_ns < 2**64, time_ns  # the SDK's log_time is a u64 (a negative one raised OverflowError)
         self.logged.append((name, data, time_ns))
 
     def new_session(self, run_id):
@@ -186,7 +187,8 @@ def test_bad_bytes_are_forwarded_at_the_latest_time_and_not_counted_as_steps():
     for junk in (b"", b"\x00\x01\x00\x00garbage", DampingCommand(2, float("nan"), np.zeros(4)).encode()):
         b.on_message(BODY_ACCEL, junk)
     b.on_message(RUN_INFO, encode_json({"run_id": "incomplete"}))  # not a run_info: no session
-    assert [t for _, _, t in sink.logged] == [4_000_000] * 5 and sink.sessions == []
+    b.on_message(CLOCK, cdr.encode_clock(-5_000_000_000))  # `ros2 topic pub /clock ... {clock: {sec: -5}}`
+    assert [t for _, _, t in sink.logged] == [4_000_000] * 6 and sink.sessions == []
     assert b.accounts[BODY_ACCEL].missed == 4
 
 
