@@ -18,6 +18,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
 import os
 import socket
 import time
@@ -72,12 +73,29 @@ MAX_RESULTS_BYTES = 256 * 1024**2
 MAX_METRIC = 1e120
 
 
-def _metric(text: str) -> float:
-    """A metric cell: a float within +-MAX_METRIC, else ValueError (an empty cell too)."""
+#: Metric columns that are shares of the (step, mount) values, and the one that counts steps; every metric is
+#: >= 0 (r.m.s., VDV, MTVV, crest factors, strokes, forces, the mean of a damping within [c_min, c_max] >= 0).
+_SHARES = ("c_min_fraction", "c_max_fraction")
+_COUNTS = ("fail_safe_steps",)
+
+
+def _metric(text: str, column: str) -> float:
+    """A metric cell of ``column``: a float in [0, MAX_METRIC] (a share in [0, 1], a count whole), else
+    ValueError (an empty cell too)."""
     value = float(text)
-    if not abs(value) <= MAX_METRIC:
+    if not 0.0 <= value <= (1.0 if column in _SHARES else MAX_METRIC):
+        raise ValueError(text)
+    if column in _COUNTS and value != math.floor(value):
         raise ValueError(text)
     return value
+
+
+def _wrong_metric(column: str) -> str:
+    if column in _SHARES:
+        return "is not a share in [0, 1]"
+    if column in _COUNTS:
+        return "is not a step count (a whole number >= 0)"
+    return f"is not a finite number in [0, {MAX_METRIC:g}] (every metric is >= 0)"
 
 
 def _seed(text: str) -> int:
@@ -87,7 +105,7 @@ def _seed(text: str) -> int:
     return int(text)
 
 
-#: What a bad cell of a column other than a metric is not (a metric's: a finite number within MAX_METRIC).
+#: What a bad cell of a column other than a metric is not (a metric's: :func:`_wrong_metric`).
 _WRONG = {SEED_COLUMN: "is not a seed (decimal digits)", LAW_COLUMN: "is not a law name"}
 
 
@@ -136,9 +154,10 @@ def read_results(path: Path) -> tuple[list[str], list[dict[str, Any]]]:
 
     Raises:
         SpecError: the file is not a regular file or not UTF-8 text, lacks the law or seed column, or a row's
-            law is empty, its seed not decimal digits, a metric not a finite number within
-            :data:`MAX_METRIC` (the study writes only finite figures, so ``nan`` or ``1e308`` is damage),
-            naming the line and column.
+            law is empty, its seed not decimal digits, a metric not a finite number in [0, :data:`MAX_METRIC`]
+            (the study writes only finite figures of quantities >= 0, so ``nan``, ``1e308`` or ``-0.5`` is
+            damage; a share beyond 1 or a fractional step count too), naming the line and column; or a case id
+            given twice with different values (the study writes each once), naming both lines.
     """
     data = _read_limited(path, MAX_RESULTS_BYTES, "the results", "a results file")
     try:
@@ -152,6 +171,7 @@ def read_results(path: Path) -> tuple[list[str], list[dict[str, Any]]]:
     if header and missing:
         raise SpecError(f"{path}: no {missing[0]} column in the header (a study's results name it)")
     rows = []
+    seen: dict[str, tuple[int, list[str]]] = {}  #: case id -> (line, cells) of its first row
     for cells in lines:
         if len(cells) != len(header):
             continue
@@ -159,7 +179,7 @@ def read_results(path: Path) -> tuple[list[str], list[dict[str, Any]]]:
         for column, cell in zip(header, cells):
             try:
                 if column in METRIC_COLUMNS:
-                    row[column] = _metric(cell)
+                    row[column] = _metric(cell, column)
                 elif column == SEED_COLUMN:
                     row[column] = _seed(cell)
                 elif column == LAW_COLUMN and not cell:
@@ -167,8 +187,19 @@ def read_results(path: Path) -> tuple[list[str], list[dict[str, Any]]]:
                 else:
                     row[column] = cell or None  # text: ids such as 1e5 or inf stay ids, labels stay as written
             except ValueError:
-                wrong = _WRONG.get(column, f"is not a finite number within {MAX_METRIC:g}")
+                wrong = _wrong_metric(column) if column in METRIC_COLUMNS else _WRONG[column]
                 raise SpecError(f"{path}: line {reader.line_num}, column {column}: {show(cell)} {wrong}") from None
+        case_id = row.get(ID_COLUMN)
+        if case_id is not None and case_id in seen:
+            first, before = seen[case_id]
+            if before != cells:
+                raise SpecError(
+                    f"{path}: line {reader.line_num}: case {show(case_id)} again, with other values than at line "
+                    f"{first} (a study writes each case once)"
+                )
+            continue  # the same row twice: one row
+        if case_id is not None:
+            seen[case_id] = (reader.line_num, cells)
         rows.append(row)
     return header, rows
 

@@ -101,9 +101,10 @@ def per_seed(rows: Sequence[Mapping[str, Any]], law: str, column: str) -> dict[i
 
 
 def paired_decrease(rows: Sequence[Mapping[str, Any]], reference: str, law: str, column: str) -> Estimate:
-    """Per-seed decrease of ``law`` against ``reference`` in %, over the seeds both ran."""
+    """Per-seed decrease of ``law`` against ``reference`` in %, over the seeds both ran whose reference figure is
+    not 0 (a decrease of nothing is undefined; a figure of 0 once ended the summary in a ZeroDivisionError)."""
     ref, val = per_seed(rows, reference, column), per_seed(rows, law, column)
-    seeds = sorted(set(ref) & set(val))
+    seeds = sorted(s for s in set(ref) & set(val) if ref[s] != 0.0)
     return estimate([100.0 * (ref[s] - val[s]) / ref[s] for s in seeds])
 
 

@@ -278,6 +278,7 @@ def test_case_ids_that_look_like_numbers_stay_ids(tmp_path_factory, case_ids):
     writer = ResultsWriter(folder / "results.csv", header)
     rows = [
         {"case_id": cid, "road.speed_kmh": 40.0, "law": "passive", "seed": 1, **dict.fromkeys(METRIC_COLUMNS, 0.5)}
+        | {"fail_safe_steps": 0}
         for cid in case_ids
     ]
     writer.write(rows)
@@ -290,13 +291,44 @@ def test_case_ids_that_look_like_numbers_stay_ids(tmp_path_factory, case_ids):
 
 
 @FUZZ
-@given(st.sampled_from(["1e308", "-1e200", "1e121", "nan", "inf", "", "0x1p3", "1e5x"]))
+@given(st.sampled_from(["1e308", "-1e200", "-0.5", "1e121", "nan", "inf", "", "0x1p3", "1e5x"]))
 def test_a_metric_cell_that_is_absurd_is_a_named_error(tmp_path_factory, cell):
-    """Was: cells of 1e308 gave ``inf`` in the summary with exit 0."""
+    """Was: cells of 1e308 gave ``inf`` in the summary with exit 0 (and -0.5, an r.m.s. below 0, a decrease)."""
     folder = tmp_path_factory.mktemp("metric")
     (folder / "results.csv").write_text(f"case_id,law,seed,a_wb_m_s2\nab,passive,1,0.5\ncd,passive,2,{cell}\n")
     code, _out, err = call(study_main, ["summary", str(folder)])
-    assert code == 2 and "line 3, column a_wb_m_s2" in err and "is not a finite number within 1e+120" in err, err
+    assert code == 2 and "line 3, column a_wb_m_s2" in err and "is not a finite number in [0, 1e+120]" in err, err
+
+
+@pytest.mark.parametrize(
+    "rows, message",
+    [
+        (["ab,passive,1,0.5,0.1,0", "cd,passive,2,0.5,0.1,2.5"], "line 3, column fail_safe_steps: '2.5' is not a step"),
+        (["ab,passive,1,0.5,5.0,0"], "line 2, column c_min_fraction: '5.0' is not a share in [0, 1]"),
+        (
+            ["ab,passive,1,0.5,0.1,0", "ab,passive,1,99.0,0.1,0"],
+            "line 3: case 'ab' again, with other values than at line 2",
+        ),
+    ],
+)
+def test_a_results_row_no_study_writes_is_a_named_error(tmp_path, rows, message):
+    """Were exit 0: fractional fail-safe steps, a share beyond 1, a case id given twice with another a_wb (the
+    summary used whichever came last)."""
+    (tmp_path / "results.csv").write_text(
+        "case_id,law,seed,a_wb_m_s2,c_min_fraction,fail_safe_steps\n" + "\n".join(rows) + "\n"
+    )
+    code, _out, err = call(study_main, ["summary", str(tmp_path)])
+    assert code == 2 and message in err, err
+
+
+def test_a_reference_figure_of_0_leaves_its_seed_out_of_the_decrease(tmp_path):
+    """Was: a ZeroDivisionError traceback (a decrease against 0 is undefined); the same row twice is one row."""
+    lines = ["a,passive,1,0.0", "b,passive,2,0.5", "c,fuzzy9,1,0.2", "d,fuzzy9,2,0.4", "d,fuzzy9,2,0.4"]
+    (tmp_path / "results.csv").write_text("case_id,law,seed,a_wb_m_s2\n" + "\n".join(lines) + "\n")
+    code, out, err = call(study_main, ["summary", str(tmp_path)])
+    assert code == 0, err
+    decrease = [line.split() for line in out.splitlines() if line.startswith("Decrease (%) Table 2 vs passive")]
+    assert decrease and decrease[0][-1] == "20.00", out  # seed 2 alone: (0.5 - 0.4) / 0.5
 
 
 # --- resource bombs ---
