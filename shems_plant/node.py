@@ -75,10 +75,14 @@ NODE_PARAMETERS: dict[str, tuple] = {
         None,
         False,
     ),
+    # at least 1 ms: lockstep waits for each command by spinning the node's executor, which also answers the
+    # parameter services; 0 never waited, so nearly every step went fail-safe and, with a large
+    # controller_lost_after, `ros2 param set` found no answer for the rest of the run (real time: any value up
+    # to one control period keeps the newest command only, as 0 did)
     "command_timeout": (
         0.5,
         "wall s: lockstep wait for a step's command; real time: oldest usable command",
-        0.0,
+        0.001,
         3600.0,
         True,
     ),

@@ -54,6 +54,7 @@ def _assert_same_figures(log: Path, reference):
         ("plant", ["-p", "body.m_b:=-3.0"], "body.m_b: -3.0 outside [0.001, 1000000.0]"),
         ("plant", ["-p", "mode:=fast"], "mode: must be 'lockstep' or 'realtime'"),
         ("plant", ["-p", "start_timeout:=-1"], "start_timeout: -1.0 outside [0.0, 86400.0]"),
+        ("plant", ["-p", "command_timeout:=0.0"], "command_timeout: 0.0 outside [0.001, 3600.0]"),
         ("plant", ["-p", "on_controller_lost:=retry"], "on_controller_lost: must be 'failsafe' or 'stop'"),
         ("plant", ["-p", "controller_lost_after:=0"], "controller_lost_after: 0 outside [1, "),
         ("plant", ["-p", "wait_for_recorder:=maybe"], "wait_for_recorder: expected true or false"),
