@@ -372,6 +372,14 @@ def run_state(content: LogContent, series: BodySeries) -> RunState:
     marks += _realtime_marks(last, counters, most)
     if state == "finished" and n_steps is not None and series.t.size < n_steps:
         marks.append(f"incomplete: {series.t.size} of {n_steps} steps in the log")
+    counted = finite(counters.get("steps")) if state == "finished" else None
+    if counted is not None and n_steps is not None and counted != n_steps:
+        # (a run_info edited or from another run: the samples beyond its steps were rejected, the figures are
+        # of the others; a real finished run's plant counts exactly the steps of its run_info)
+        marks.append(
+            f"run_info and the final status disagree: run_info's duration and control period give {n_steps} steps, "
+            f"the plant's final status counts {show(counters['steps'])}"
+        )
     for loss in (s for s in content.statuses if s.get("state") == RECORDER_LOSS):
         marks.append(f"recorder lost samples the plant published: {_losses(loss.get('missing'))}")
     if not content.complete:

@@ -155,6 +155,22 @@ def test_interrupted_and_failsafe_runs_are_marked_and_strict_refuses(real, tmp_p
     assert evaluate(unfinished).run.state == "unfinished"
 
 
+@pytest.mark.parametrize("period", [0.004, 0.5])
+def test_a_run_info_whose_steps_the_final_status_does_not_count_is_marked(real, tmp_path, period):
+    """A run_info edited to another control period (found by a probe): 750 or 998 of the 1000 body samples fell
+    outside its 250 or 2 steps and were rejected, and the rest were evaluated unmarked, exit 0 with --strict."""
+    path, content = real
+    info = json.loads(json.dumps(content.run_info))
+    info["parameters"]["simulation"]["control_period"] = period
+    edited = craft(tmp_path / "edited.mcap", content, run_info=info)
+    run = evaluate(edited).run
+    assert run.marks == [
+        "run_info and the final status disagree: run_info's duration and control period give "
+        f"{round(1.0 / period)} steps, the plant's final status counts 1000"
+    ]
+    assert rms_cli(edited, "--strict").returncode == 2 and evaluate(path).run.clean
+
+
 def test_steps_the_recorder_lost_are_a_mark_and_strict_refuses(real, tmp_path):
     """Issue 22: a recorder stalled for 6 s (SIGSTOP) lost 1,623 steps and the log carried no mark; now it writes
     a recorder_loss status at close (tests/test_ros_names.py), which marks the run."""
