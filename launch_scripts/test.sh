@@ -22,8 +22,8 @@ bin="$root/.venv/bin"
 "$bin/ruff" format --check .
 "$bin/mypy"
 # One BLAS thread per process, the rule of the console commands (shems_msgs_py/commands.py): every product of
-# the engine is small, and two workers each with OpenBLAS's threads spin on 2 cores (--quick: 107 s of pytest
-# with them, 79 s without, back-to-back runs at 0532c23; a third of the CPU time went to the spinning).
+# the engine is small, and two workers each with OpenBLAS's threads spin on 2 cores (a third of the CPU time of
+# --quick went to the spinning; the times above)
 if [ -z "${OPENBLAS_NUM_THREADS:-}${GOTO_NUM_THREADS:-}${OMP_NUM_THREADS:-}" ]; then
   export OPENBLAS_NUM_THREADS=1
 fi

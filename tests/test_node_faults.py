@@ -111,7 +111,8 @@ def test_restarted_controller_resumes_lockstep(nodes, probe, tmp_path):
 def test_run_distributed_fails_fast_with_the_nodes_error(ros_env, tmp_path, law_args, failing, message):
     """The node's error within seconds. A plant that refuses its parameters starts no run: an earlier log at the
     run's path is left as it was (the recorder, started before the plant failed, replaces it only with a message
-    to record). (A controller fails once the plant has started its run, whose log replaces an earlier one.)"""
+    to record). (A controller fails once the plant may have started its run, whose log then replaces an earlier
+    one: not checked.)"""
     earlier = tmp_path / "fuzzy9_lockstep.mcap"
     earlier.write_bytes(b"an earlier run's log")
     start = time.monotonic()
@@ -140,7 +141,8 @@ def test_run_distributed_fails_fast_with_the_nodes_error(ros_env, tmp_path, law_
     # a node still importing, could not end before its 5 s grace (5.6-6.5 s measured): the bound is that grace
     node_log = (tmp_path / f"{failing}.log").stat().st_mtime
     assert elapsed < 20 and time.time() - node_log < 5.0, (elapsed, time.time() - node_log)
-    assert earlier.read_bytes() == b"an earlier run's log"  # (of another law than the run's "nonsense")
+    if failing == "plant":
+        assert earlier.read_bytes() == b"an earlier run's log"
 
 
 @pytest.mark.parametrize(
